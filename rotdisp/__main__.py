@@ -1,0 +1,3 @@
+from rotdisp.cli import main
+
+raise SystemExit(main())
