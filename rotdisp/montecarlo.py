@@ -1,0 +1,258 @@
+r"""Event-driven Monte Carlo model of axial dispersion in rolling mode (paper Section 2).
+
+Model
+-----
+A bed of uniform depth h fills the fraction ``fill`` of the cross-section of a cylinder of
+radius R inclined at beta and rotating at n rev/s (symbols and units: :mod:`rotdisp.geometry`).
+Each of N point particles alternates between
+
+1. rigid-body rotation on its circle of radius r = sqrt(d^2 + w^2) about the axis, at
+   constant axial position, for the time T(w) = atan2(w, d) / (pi n) it takes to sweep the
+   arc of that circle inside the bed (d = R - h); and
+2. an instantaneous avalanche from A (distance w1 = w from the surface centre line, on the
+   rising side) down the line of steepest descent to B (w2, on the falling side), which moves
+   it axially by
+
+       Delta z = (w1 + w2) (tan alpha + sigma xi),     xi ~ N(0, 1)          (Eq. 7 + collisional term)
+
+   with tan alpha from Eq. 6 and sigma the collisional dispersion constant (paper: 0.055;
+   0 switches it off). The landing point is drawn from
+
+       perfect mixing:  p(w2) = 2 w2 / W^2 on [0, W], independent of w1     (Eq. 9, W = sqrt(2Rh - h^2))
+       no mixing:       w2 = w1.
+
+Initially the particles are uniform over the bed cross-section at z = 0, so a particle on the
+circle of half-chord w first reaches the surface after a time uniform on [0, T(w)].
+
+Outputs on the grid t_j = j dt_out, j = 0 .. M (t_M <= t_end), with z(t) right-continuous
+(an avalanche at t_j counts at t_j):
+
+       mean_dz(t) = <z(t) - z(0)>,
+       rmsd(t)    = <(z(t) - z(0))^2> - <z(t) - z(0)>^2                        (Eq. 2)
+
+plus their sampling standard errors, sqrt(rmsd / N) and sqrt((m4 - rmsd^2) / N) with m4 the
+fourth central moment.
+
+Algorithm
+---------
+No time stepping: each particle's avalanche times and displacements are generated exactly, one
+event after another. Every avalanche at time t_k changes the particle's z from z to z' and
+adds z'^p - z^p (p = 1..4) to bin ceil(t_k / dt_out) of a difference array; a cumulative sum
+over the bins at the end gives the power sums at every output time. Cost
+O(avalanches + output times), memory O(N + output times) (no N x T array). Particles are
+processed in a fixed number of chunks in parallel, each with its own difference array, and each
+particle draws from its own random stream (:mod:`rotdisp.rng`), so a seed gives the same numbers
+for any number of threads.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import xarray as xr
+from numba import njit, prange
+
+from rotdisp import geometry
+from rotdisp.io import provenance
+from rotdisp.rng import normal_pair, stream, uniform
+from rotdisp.validation import check_choice, check_int, check_range
+
+MIXING = ("perfect", "none")
+#: the paper's collisional dispersion constant (Section 2, Fig. 4)
+SIGMA_PAPER = 0.055
+#: chunks the particles are split into; fixed so results do not depend on the thread count
+N_CHUNKS = 64
+#: largest output grid accepted (memory N_CHUNKS * 4 * 8 bytes per output time)
+MAX_OUTPUT_TIMES = 10_000_000
+
+
+@dataclass(frozen=True)
+class MonteCarloParams:
+    """Inputs of one Monte Carlo run, validated on construction.
+
+    Attributes
+    ----------
+    fill : float        fraction of the cross-section occupied by the bed, (0, 0.5] [1]
+    beta : float        inclination of the axis, [0, 90) [degree]
+    gamma : float       dynamic angle of repose, (beta, 90) [degree]
+    mixing : str        "perfect" (Eq. 9) or "none" (w2 = w1)
+    sigma : float       collisional dispersion constant, >= 0 [1]
+    particles : int     number of particles N, >= 1
+    seed : int          random seed, [0, 2^63)
+    t_end : float       last output time, > 0 [s]
+    dt_out : float      output interval, (0, t_end] [s]
+    radius : float      cylinder radius R, > 0 [m]
+    rps : float         rotation speed n, > 0 [rev/s]
+    """
+
+    fill: float
+    beta: float
+    gamma: float
+    mixing: str
+    sigma: float
+    particles: int
+    seed: int
+    t_end: float
+    dt_out: float
+    radius: float = 0.05
+    rps: float = 1.0 / 12.0
+
+    def __post_init__(self):
+        geometry.check_fill(self.fill)
+        geometry.tan_alpha(self.beta, self.gamma)  # validates beta, gamma and gamma > beta
+        check_choice("mixing", self.mixing, MIXING)
+        check_range("sigma", self.sigma, 0.0)
+        check_int("particles", self.particles, 1)
+        check_int("seed", self.seed, 0, 2**63 - 1)
+        check_range("t_end", self.t_end, 0.0, lo_open=True, unit="s")
+        check_range("dt_out", self.dt_out, 0.0, self.t_end, lo_open=True, unit="s")
+        check_range("radius", self.radius, 0.0, lo_open=True, unit="m")
+        check_range("rps", self.rps, 0.0, lo_open=True, unit="1/s")
+        if self.n_times > MAX_OUTPUT_TIMES:
+            raise ValueError(f"t_end / dt_out = {self.t_end / self.dt_out:.3g} output times exceeds "
+                             f"the allowed {MAX_OUTPUT_TIMES}")
+
+    @property
+    def n_times(self) -> int:
+        """Number of output times t_j = j dt_out <= t_end (tolerating round-off in t_end / dt_out)."""
+        return int(math.floor(self.t_end / self.dt_out * (1.0 + 1e-12))) + 1
+
+    @property
+    def times(self) -> np.ndarray:
+        return np.arange(self.n_times) * self.dt_out
+
+    @property
+    def depth(self) -> float:
+        return geometry.depth_from_fill(self.fill, self.radius)
+
+    @property
+    def tan_alpha(self) -> float:
+        return geometry.tan_alpha(self.beta, self.gamma)
+
+
+@njit(cache=True, parallel=True)
+def _power_sums(n_particles, seed, radius, d, W, tan_a, sigma, perfect, omega, dt_out, n_times):
+    """Power sums S_p(t_j) = sum_i z_i(t_j)^p, p = 1..4, as an (n_times, 4) array."""
+    acc = np.zeros((N_CHUNKS, n_times, 4))
+    t_last = (n_times - 1) * dt_out
+    inv_dt = 1.0 / dt_out
+    depth = radius - d
+    r2max = radius * radius
+    for c in prange(N_CHUNKS):
+        lo = c * n_particles // N_CHUNKS
+        hi = (c + 1) * n_particles // N_CHUNKS
+        for i in range(lo, hi):
+            s = stream(seed, i)
+            # uniform point of the bed segment {x^2 + q^2 <= R^2, q >= d} by rejection from its box;
+            # q = distance below the axis, the rotation carries the point towards +x
+            while True:
+                s, ux = uniform(s)
+                s, uq = uniform(s)
+                x = W * (2.0 * ux - 1.0)
+                q = d + depth * uq
+                if x * x + q * q <= r2max:
+                    break
+            w1 = math.sqrt(max(x * x + q * q - d * d, 0.0))
+            half_arc = math.atan2(w1, d)
+            t = (half_arc - math.atan2(x, q)) / omega  # time to reach the surface at A
+            period = 2.0 * half_arc / omega            # T(w1); constant without mixing
+            z = 0.0
+            spare = 0.0
+            have_spare = False
+            while t <= t_last:
+                if perfect:
+                    s, u = uniform(s)
+                    w2 = W * math.sqrt(u)
+                else:
+                    w2 = w1
+                span = w1 + w2
+                dz = tan_a * span
+                if sigma > 0.0:
+                    if have_spare:
+                        xi = spare
+                    else:
+                        s, xi, spare = normal_pair(s)
+                    have_spare = not have_spare
+                    dz += sigma * span * xi
+                zn = z + dz
+                j = min(int(math.ceil(t * inv_dt)), n_times - 1)
+                z2 = z * z
+                zn2 = zn * zn
+                acc[c, j, 0] += dz
+                acc[c, j, 1] += zn2 - z2
+                acc[c, j, 2] += zn2 * zn - z2 * z
+                acc[c, j, 3] += zn2 * zn2 - z2 * z2
+                z = zn
+                if perfect:
+                    period = 2.0 * math.atan2(w2, d) / omega
+                t += period
+                w1 = w2
+    out = np.zeros((n_times, 4))
+    for c in range(N_CHUNKS):
+        out += acc[c]
+    for j in range(1, n_times):
+        out[j] += out[j - 1]
+    return out
+
+
+def moments(p: MonteCarloParams) -> np.ndarray:
+    """Run the kernel for ``p``: power sums S_1..S_4 of z at every output time, shape (n_times, 4)."""
+    h = p.depth
+    d = p.radius - h
+    W = geometry.half_chord(h, p.radius)
+    return _power_sums(p.particles, p.seed, p.radius, d, W, p.tan_alpha, p.sigma, p.mixing == "perfect",
+                       2.0 * math.pi * p.rps, p.dt_out, p.n_times)
+
+
+def summarise(sums: np.ndarray, n: int) -> dict[str, np.ndarray]:
+    """Mean, RMSD (Eq. 2) and their sampling standard errors from power sums of ``n`` samples."""
+    m1, m2, m3, m4 = (sums[:, k] / n for k in range(4))
+    var = np.maximum(m2 - m1 * m1, 0.0)
+    mu4 = m4 - 4.0 * m1 * m3 + 6.0 * m1 * m1 * m2 - 3.0 * m1**4  # fourth central moment
+    return {
+        "mean_dz": m1,
+        "rmsd": var,
+        "mean_dz_se": np.sqrt(var / n),
+        "rmsd_se": np.sqrt(np.maximum(mu4 - var * var, 0.0) / n),
+    }
+
+
+VARIABLES = {
+    "rmsd": ("m2", "mean square axial displacement relative to the mean displacement (RMSD, Eq. 2)"),
+    "mean_dz": ("m", "mean axial displacement <z(t) - z(0)>, positive in the direction of bulk flow"),
+    "rmsd_se": ("m2", "sampling standard error of rmsd, sqrt((mu4 - rmsd^2) / N)"),
+    "mean_dz_se": ("m", "sampling standard error of mean_dz, sqrt(rmsd / N)"),
+}
+
+
+def simulate(fill: float, beta: float, gamma: float, mixing: str, sigma: float, particles: int,
+             seed: int, t_end: float, dt_out: float, radius: float = 0.05,
+             rps: float = 1.0 / 12.0) -> xr.Dataset:
+    """Run the Monte Carlo model and return RMSD(t) and the mean displacement as an xarray Dataset.
+
+    Parameters are those of :class:`MonteCarloParams` (angles in degrees, SI otherwise). The
+    Dataset has data variables ``rmsd`` [m^2], ``mean_dz`` [m] and their standard errors on
+    coordinate ``t`` [s], auxiliary coordinate ``tn`` (revolutions), and the inputs, ``tan_alpha``,
+    the bed depth and the Froude number as attributes. Warns when the Froude number is outside
+    the rolling-mode range.
+    """
+    p = MonteCarloParams(fill, beta, gamma, mixing, sigma, particles, seed, t_end, dt_out, radius, rps)
+    return to_dataset(p, summarise(moments(p), p.particles))
+
+
+def to_dataset(p: MonteCarloParams, fields: dict[str, np.ndarray]) -> xr.Dataset:
+    """Label the outputs of a run of ``p`` with coordinates, units and provenance."""
+    t = p.times
+    coords = {
+        "t": ("t", t, {"units": "s", "long_name": "time since the start", "standard_name": "time"}),
+        "tn": ("t", t * p.rps, {"units": "1", "long_name": "number of revolutions t n"}),
+    }
+    data = {name: ("t", fields[name], {"units": u, "long_name": ln}) for name, (u, ln) in VARIABLES.items()}
+    h = p.depth
+    attrs = provenance(
+        p, model="montecarlo", title="rotdisp Monte Carlo model of axial dispersion (rolling mode)",
+        tan_alpha=p.tan_alpha, depth=h, half_chord=geometry.half_chord(h, p.radius),
+        froude=geometry.froude(p.rps, p.radius, warn=True),
+    )
+    return xr.Dataset(data, coords=coords, attrs=attrs)
