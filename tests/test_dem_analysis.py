@@ -114,16 +114,16 @@ def test_segment_rmsd_gaussian_increments_is_linear():
 
 
 def test_segment_rmsd_reads_in_bounded_slabs(tmp_path, monkeypatch):
-    """Memory: no read returns more than max_bytes / 2 of float64 (two copies live per slab)."""
+    """Memory: no read returns more than max_bytes / 3 of float64 (three slab-sized arrays live at once)."""
     x, y, z = random_walk(500, 61, 1e-3, 0.0, 0.1, seed=3)
     path = write(make_traj(x, y, z, dtype=np.float32), tmp_path / "traj.nc")
     sizes = []
     real = A._read
     monkeypatch.setattr(A, "_read", lambda ds, name, index: sizes.append(real(ds, name, index).nbytes) or
                         real(ds, name, index))
-    budget = 8 * 500 * 2 * 7  # room for 7 frames of 500 particles, twice
+    budget = 8 * 500 * 3 * 7  # room for 7 frames of 500 particles, three times
     A.segment_rmsd(path, segment=3.0, segments=2, max_bytes=budget)
-    assert max(sizes) <= budget // 2
+    assert max(sizes) <= budget // 3
     assert sum(sizes) >= 8 * 500 * 61  # every frame was read
 
 

@@ -208,7 +208,7 @@ def segment_rmsd(traj: str | PathLike | xr.Dataset, segment: float = 60.0, segme
     dt = frame_interval(ds)
     k_seg = int(segments)
     n_p = ds.sizes["particle"]
-    slab = _slab_frames(n_p, max_bytes, arrays=2)
+    slab = _slab_frames(n_p, max_bytes, arrays=3)  # float64 dz, its squares, the stored-type read
     rmsd = np.empty((k_seg, n_seg + 1))
     mean = np.empty((k_seg, n_seg + 1))
     for k in range(k_seg):
@@ -299,7 +299,7 @@ def solid_fraction_map(traj, *, frames: int = 200, cell: float | None = None, ra
     edges, centres = _grid(radius, cell)
     nb = centres.size
     acc = np.zeros(nb * nb)
-    slab = _slab_frames(ds.sizes["particle"], max_bytes, arrays=2)
+    slab = _slab_frames(ds.sizes["particle"], max_bytes, arrays=5)  # x, y reads, two indices, key
     for j0 in range(0, idx.size, slab):
         sel = idx[j0:j0 + slab]
         ix = _bin_index(_read(ds, "x", sel), edges)
@@ -434,7 +434,7 @@ def axial_velocity(traj, *, max_bytes: int = DEFAULT_MAX_BYTES) -> xr.Dataset:
     """Particle-mean axial position per frame and its least-squares slope, the bed's axial velocity [m/s]."""
     ds = open_trajectory(traj)
     n_frames = ds.sizes["time"]
-    slab = _slab_frames(ds.sizes["particle"], max_bytes)
+    slab = _slab_frames(ds.sizes["particle"], max_bytes, arrays=2)  # stored-type read and its float64 copy
     mz = np.empty(n_frames)
     for i0 in range(0, n_frames, slab):
         i1 = min(i0 + slab, n_frames)
