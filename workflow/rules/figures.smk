@@ -1,0 +1,69 @@
+# Figures of the cube (rotdisp.figures), flagged for `snakemake --report results/report.html`.
+
+
+rule fig_perfect:
+    """Fig. 3: RMSD(t), perfect mixing, no collisional dispersion, paper conditions."""
+    input:
+        cube="results/rmsd.nc",
+    output:
+        png=report("results/figures/rmsd_mc_perfect.png", caption="../report/rmsd_mc_perfect.rst",
+                   category="Monte Carlo", labels={"figure": "Fig. 3: perfect mixing"}),
+    log:
+        "results/logs/figures/rmsd_mc_perfect.log",
+    benchmark:
+        "results/benchmarks/figures/rmsd_mc_perfect.tsv"
+    params:
+        conditions={"beta": FIG["beta"], "gamma": FIG["gamma"]},
+    run:
+        run_figure("rmsd_mc_perfect", input.cube, output.png, log[0], params.conditions)
+
+
+rule fig_collisional:
+    """Fig. 4, Monte Carlo curves: perfect mixing with collisional dispersion (sigma = 0 dashed)."""
+    input:
+        cube="results/rmsd.nc",
+    output:
+        png=report("results/figures/rmsd_mc_collisional.png", caption="../report/rmsd_mc_collisional.rst",
+                   category="Monte Carlo", labels={"figure": "Fig. 4: collisional dispersion"}),
+    log:
+        "results/logs/figures/rmsd_mc_collisional.log",
+    benchmark:
+        "results/benchmarks/figures/rmsd_mc_collisional.tsv"
+    params:
+        conditions={"beta": FIG["beta"], "gamma": FIG["gamma"], "sigma": FIG["sigma_collisional"]},
+    run:
+        run_figure("rmsd_mc_collisional", input.cube, output.png, log[0], params.conditions)
+
+
+rule fig_nomix:
+    """Fig. 5: RMSD(t) without mixing in avalanches (w2 = w1), no collisional dispersion."""
+    input:
+        cube="results/rmsd.nc",
+    output:
+        png=report("results/figures/rmsd_mc_nomix.png", caption="../report/rmsd_mc_nomix.rst",
+                   category="Monte Carlo", labels={"figure": "Fig. 5: no mixing"}),
+    log:
+        "results/logs/figures/rmsd_mc_nomix.log",
+    benchmark:
+        "results/benchmarks/figures/rmsd_mc_nomix.tsv"
+    params:
+        conditions={"beta": FIG["beta"], "gamma": FIG["gamma"]},
+    run:
+        run_figure("rmsd_mc_nomix", input.cube, output.png, log[0], params.conditions)
+
+
+rule fig_collapse:
+    """Eq. 12: RMSD / (tan^2 alpha R^2) against tn for every (beta, gamma) of the grid, sigma = 0."""
+    input:
+        cube="results/rmsd.nc",
+    output:
+        png=report("results/figures/collapse.png", caption="../report/collapse.rst",
+                   category="Monte Carlo", labels={"figure": "Eq. 12: scaling collapse"}),
+    log:
+        "results/logs/figures/collapse.log",
+    benchmark:
+        "results/benchmarks/figures/collapse.tsv"
+    params:
+        conditions={"sigma": 0.0},
+    run:
+        run_figure("collapse", input.cube, output.png, log[0], params.conditions)

@@ -1,0 +1,85 @@
+$schema: "https://json-schema.org/draft/2020-12/schema"
+description: >
+  Configuration of the rotdisp sweep (config.yaml). Ranges are those of the models' own checks;
+  cross-field rules (gamma > beta at every grid point, figure conditions on the grid) are checked
+  in workflow/rules/common.smk.
+type: object
+additionalProperties: false
+required: [models, grid, cylinder, time, mc, figures]
+
+$defs:
+  numbers:
+    type: array
+    minItems: 1
+    uniqueItems: true
+    items: {type: number}
+
+properties:
+  models:
+    description: models to run; mc = Monte Carlo (rotdisp.montecarlo)
+    type: array
+    minItems: 1
+    uniqueItems: true
+    items: {enum: [mc]}
+
+  grid:
+    description: sweep axes; every combination is one run
+    type: object
+    additionalProperties: false
+    required: [fill, beta, gamma, mixing, sigma]
+    properties:
+      fill:
+        description: fraction of the cross-section occupied by the bed [1]
+        $ref: "#/$defs/numbers"
+        items: {exclusiveMinimum: 0, maximum: 0.5}
+      beta:
+        description: inclination of the cylinder axis [degree]
+        $ref: "#/$defs/numbers"
+        items: {minimum: 0, exclusiveMaximum: 90}
+      gamma:
+        description: dynamic angle of repose [degree]
+        $ref: "#/$defs/numbers"
+        items: {exclusiveMinimum: 0, exclusiveMaximum: 90}
+      mixing:
+        description: avalanche mixing hypothesis
+        type: array
+        minItems: 1
+        uniqueItems: true
+        items: {enum: [perfect, none]}
+      sigma:
+        description: collisional dispersion constant [1]
+        $ref: "#/$defs/numbers"
+        items: {minimum: 0}
+
+  cylinder:
+    type: object
+    additionalProperties: false
+    required: [radius, rps]
+    properties:
+      radius: {description: "cylinder radius R [m]", type: number, exclusiveMinimum: 0}
+      rps: {description: "rotation speed n [rev/s]", type: number, exclusiveMinimum: 0}
+
+  time:
+    type: object
+    additionalProperties: false
+    required: [t_end, dt_out]
+    properties:
+      t_end: {description: "last output time [s]", type: number, exclusiveMinimum: 0}
+      dt_out: {description: "output interval [s]", type: number, exclusiveMinimum: 0}
+
+  mc:
+    type: object
+    additionalProperties: false
+    required: [particles, base_seed]
+    properties:
+      particles: {description: "particles N per run", type: integer, minimum: 1}
+      base_seed: {description: "base seed of the per-point seeds", type: integer, minimum: 0, maximum: 9223372036854775807}
+
+  figures:
+    type: object
+    additionalProperties: false
+    required: [beta, gamma, sigma_collisional]
+    properties:
+      beta: {description: "inclination of Figs. 3-5 [degree], a grid value", type: number}
+      gamma: {description: "angle of repose of Figs. 3-5 [degree], a grid value", type: number}
+      sigma_collisional: {description: "sigma of Fig. 4 [1], a grid value > 0", type: number, exclusiveMinimum: 0}
