@@ -55,7 +55,7 @@ from numba import njit, prange
 
 from rotdisp import geometry
 from rotdisp.io import provenance
-from rotdisp.rng import normal_pair, stream, uniform
+from rotdisp.rng import normal, stream, uniform
 from rotdisp.validation import check_choice, check_int, check_range
 
 MIXING = ("perfect", "none")
@@ -131,12 +131,13 @@ class MonteCarloParams:
         return geometry.tan_alpha(self.beta, self.gamma)
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, parallel=True, error_model="numpy")
 def _power_sums(n_particles, seed, radius, d, W, tan_a, sigma, perfect, omega, dt_out, n_times):
     """Power sums S_p(t_j) = sum_i z_i(t_j)^p, p = 1..4, as an (n_times, 4) array."""
     acc = np.zeros((N_CHUNKS, n_times, 4))
     t_last = (n_times - 1) * dt_out
     inv_dt = 1.0 / dt_out
+    two_over_omega = 2.0 / omega
     depth = radius - d
     r2max = radius * radius
     for c in prange(N_CHUNKS):
@@ -158,8 +159,6 @@ def _power_sums(n_particles, seed, radius, d, W, tan_a, sigma, perfect, omega, d
             t = (half_arc - math.atan2(x, q)) / omega  # time to reach the surface at A
             period = 2.0 * half_arc / omega            # T(w1); constant without mixing
             z = 0.0
-            spare = 0.0
-            have_spare = False
             while t <= t_last:
                 if perfect:
                     s, u = uniform(s)
@@ -169,11 +168,7 @@ def _power_sums(n_particles, seed, radius, d, W, tan_a, sigma, perfect, omega, d
                 span = w1 + w2
                 dz = tan_a * span
                 if sigma > 0.0:
-                    if have_spare:
-                        xi = spare
-                    else:
-                        s, xi, spare = normal_pair(s)
-                    have_spare = not have_spare
+                    s, xi = normal(s)
                     dz += sigma * span * xi
                 zn = z + dz
                 j = min(int(math.ceil(t * inv_dt)), n_times - 1)
@@ -185,7 +180,7 @@ def _power_sums(n_particles, seed, radius, d, W, tan_a, sigma, perfect, omega, d
                 acc[c, j, 3] += zn2 * zn2 - z2 * z2
                 z = zn
                 if perfect:
-                    period = 2.0 * math.atan2(w2, d) / omega
+                    period = two_over_omega * math.atan2(w2, d)
                 t += period
                 w1 = w2
     out = np.zeros((n_times, 4))
@@ -256,3 +251,47 @@ def to_dataset(p: MonteCarloParams, fields: dict[str, np.ndarray]) -> xr.Dataset
         froude=geometry.froude(p.rps, p.radius, warn=True),
     )
     return xr.Dataset(data, coords=coords, attrs=attrs)
+
+
+def power_sums_numpy(p: MonteCarloParams) -> np.ndarray:
+    """The same event-driven model as :func:`moments`, written as a plain vectorised numpy loop.
+
+    One iteration advances every particle still inside the time window by one avalanche. It uses
+    numpy's PCG64 generator instead of the per-particle streams, so it is an independent
+    implementation (tests compare the two statistically) and the baseline of
+    ``benchmarks/mc_throughput.py``.
+    """
+    rng = np.random.default_rng(p.seed)
+    n, R = p.particles, p.radius
+    h = p.depth
+    d, W = R - h, geometry.half_chord(h, R)
+    omega = 2.0 * math.pi * p.rps
+    x, q = np.empty(n), np.empty(n)
+    todo = np.arange(n)
+    while todo.size:  # rejection sampling of the bed segment, as in the kernel
+        xs, qs = W * (2.0 * rng.random(todo.size) - 1.0), d + h * rng.random(todo.size)
+        ok = xs**2 + qs**2 <= R * R
+        x[todo[ok]], q[todo[ok]] = xs[ok], qs[ok]
+        todo = todo[~ok]
+    w1 = np.sqrt(np.maximum(x**2 + q**2 - d * d, 0.0))
+    t = (np.arctan2(w1, d) - np.arctan2(x, q)) / omega
+    z = np.zeros(n)
+    sums = np.zeros((p.n_times, 4))
+    t_last = (p.n_times - 1) * p.dt_out
+    live = np.flatnonzero(t <= t_last)
+    while live.size:
+        wa = w1[live]
+        wb = W * np.sqrt(rng.random(live.size)) if p.mixing == "perfect" else wa
+        span = wa + wb
+        dz = p.tan_alpha * span
+        if p.sigma > 0.0:
+            dz = dz + p.sigma * span * rng.standard_normal(live.size)
+        z0 = z[live]
+        z1 = z0 + dz
+        j = np.minimum(np.ceil(t[live] / p.dt_out).astype(np.int64), p.n_times - 1)
+        for k in range(4):
+            sums[:, k] += np.bincount(j, weights=z1 ** (k + 1) - z0 ** (k + 1), minlength=p.n_times)
+        z[live], w1[live] = z1, wb
+        t[live] += 2.0 * np.arctan2(wb, d) / omega
+        live = live[t[live] <= t_last]
+    return np.cumsum(sums, axis=0)

@@ -42,13 +42,58 @@ def uniform(state):
     return state, float(mix64(state) >> _S11) * _TWO_M53
 
 
+def _ziggurat_tables(r: float, v: float, layers: int) -> tuple[np.ndarray, np.ndarray]:
+    """Layer edges x_i and ratios x_{i+1}/x_i of the ziggurat for f(x) = exp(-x^2/2).
+
+    x_0 = v / f(r) (the base layer with the tail folded in), x_1 = r, and each further layer has
+    the same area v: x_i = f^-1(v / x_{i-1} + f(x_{i-1})); x_layers = 0.
+    """
+    x = np.zeros(layers + 1)
+    f = math.exp(-0.5 * r * r)
+    x[0], x[1] = v / f, r
+    for i in range(2, layers):
+        x[i] = math.sqrt(-2.0 * math.log(v / x[i - 1] + f))
+        f = math.exp(-0.5 * x[i] ** 2)
+    return x, x[1:] / x[:-1]
+
+
+#: 128-layer ziggurat of Doornik (2005), "An improved ziggurat method to generate normal random
+#: samples" (ZIGNOR): tail start r and common layer area v
+ZIG_LAYERS, ZIG_R, ZIG_V = 128, 3.442619855899, 9.91256303526217e-3
+_ZX, _ZRATIO = _ziggurat_tables(ZIG_R, ZIG_V, ZIG_LAYERS)
+_LOW7 = np.uint64(ZIG_LAYERS - 1)
+
+
 @njit(cache=True, inline="always")
-def normal_pair(state):
-    """Next (state, g1, g2): two independent standard normal variates (Box-Muller)."""
-    state, u1 = uniform(state)
-    state, u2 = uniform(state)
-    rho = math.sqrt(-2.0 * math.log(1.0 - u1))  # 1 - u1 in (0, 1]
-    return state, rho * math.cos(2.0 * math.pi * u2), rho * math.sin(2.0 * math.pi * u2)
+def normal(state):
+    """Next (state, g): a standard normal variate (ziggurat, Doornik 2005).
+
+    One 64-bit draw gives the layer (low 7 bits) and a uniform u in [-1, 1) (top 53 bits); the
+    point u x_i is accepted at once when it lies inside the layer's rectangle under the curve
+    (about 99 % of draws), otherwise by the exact wedge test or, in the base layer, Marsaglia's
+    tail algorithm beyond r.
+    """
+    while True:
+        state = state + _GAMMA
+        bits = mix64(state)
+        i = int(bits & _LOW7)
+        u = 2.0 * (float(bits >> _S11) * _TWO_M53) - 1.0
+        if abs(u) < _ZRATIO[i]:
+            return state, u * _ZX[i]
+        if i == 0:  # tail |x| > r
+            while True:
+                state, a = uniform(state)
+                state, b = uniform(state)
+                x = math.log(1.0 - a) / ZIG_R
+                y = math.log(1.0 - b)
+                if -2.0 * y >= x * x:
+                    return state, (x - ZIG_R) if u < 0.0 else (ZIG_R - x)
+        x = u * _ZX[i]
+        f0 = math.exp(-0.5 * (_ZX[i] * _ZX[i] - x * x))
+        f1 = math.exp(-0.5 * (_ZX[i + 1] * _ZX[i + 1] - x * x))
+        state, c = uniform(state)
+        if f1 + c * (f0 - f1) < 1.0:
+            return state, x
 
 
 @njit(cache=True)
@@ -63,9 +108,9 @@ def uniforms(seed, i, n):
 
 @njit(cache=True)
 def normals(seed, i, n):
-    """``2 * (n // 2)`` consecutive standard normals of one stream (for tests and diagnostics)."""
-    out = np.empty(2 * (n // 2))
+    """``n`` consecutive standard normals of one stream (for tests and diagnostics)."""
+    out = np.empty(n)
     s = stream(seed, i)
-    for k in range(n // 2):
-        s, out[2 * k], out[2 * k + 1] = normal_pair(s)
+    for k in range(n):
+        s, out[k] = normal(s)
     return out

@@ -1,0 +1,92 @@
+"""Closed forms of rotdisp.theory checked against each other and against direct computation."""
+import math
+
+import numpy as np
+import pytest
+from scipy.integrate import quad
+
+from rotdisp import geometry, theory
+
+PAPER = dict(beta=7.5, gamma=28.0)
+R, N_RPS = 0.05, 1 / 12
+TAU = 1 / (2 * N_RPS)
+
+
+def test_crude_model_eqs_13_14():
+    """Eq. 14 vanishes at integer t/tau, peaks at delta^2/4 half-way, and matches a direct sample
+    of the crude model (uniform move times), within 5 standard errors of that sample's variance."""
+    delta = 0.01
+    assert theory.crude_rmsd(np.array([0.0, TAU, 3 * TAU]), TAU, delta) == pytest.approx(0.0, abs=1e-20)
+    assert theory.crude_rmsd(2.5 * TAU, TAU, delta) == pytest.approx(delta**2 / 4)
+    rng = np.random.default_rng(0)
+    n = 200_000
+    moved = rng.random(n) * TAU
+    for f in (0.1, 0.3, 0.7):
+        z = np.where(moved <= f * TAU, delta, 0.0)
+        se = delta**2 * math.sqrt(f * (1 - f) * (1 - 4 * f * (1 - f)) / n + 1e-30)
+        assert abs(z.var() - theory.crude_rmsd(f * TAU, TAU, delta)) <= 5 * se
+        assert theory.crude_mean(f * TAU, TAU, delta) == pytest.approx(f * delta)
+
+
+def test_bulk_velocity_half_fill_and_no_mixing_average():
+    """v = 8 n a R / 3 at fill 0.5, and at fill 0.26 v equals the particle average of the
+    no-mixing speeds 2 a w / T(w) with the areal density w T(w) (an independent quadrature)."""
+    a = geometry.tan_alpha(**PAPER)
+    assert theory.bulk_velocity(0.5, **PAPER) == pytest.approx(8 * N_RPS * a * R / 3, rel=1e-14)
+    h = geometry.depth_from_fill(0.26, R)
+    W = geometry.half_chord(h, R)
+    T = lambda w: geometry.residence_time(w, h, R, N_RPS)
+    num = quad(lambda w: 2 * a * w / T(w) * w * T(w), 0, W)[0]
+    den = quad(lambda w: w * T(w), 0, W)[0]
+    assert theory.bulk_velocity(0.26, **PAPER) == pytest.approx(num / den, rel=1e-10)
+    # the denominator is the bed area over 2 pi n: a check of T(w) against Eq. 4
+    assert 2 * math.pi * N_RPS * den == pytest.approx(0.26 * math.pi * R * R, rel=1e-10)
+
+
+@pytest.mark.parametrize("sigma", [0.0, 0.055])
+def test_half_fill_slope_two_derivations(sigma):
+    """The renewal-reward rate D (quadrature) equals the per-period growth of the fill-0.5 closed
+    form, R^2 (2 a^2 + 17 sigma^2) / (9 tau) (algebra)."""
+    a = geometry.tan_alpha(**PAPER)
+    D = theory.perfect_mixing_slope(0.5, **PAPER, sigma=sigma)
+    assert D == pytest.approx(R * R * (2 * a * a + 17 * sigma**2) / (9 * TAU), rel=1e-9)
+    t = np.array([40.0, 100.0]) * TAU  # integer multiples of tau: exactly linear there
+    r = theory.half_fill_rmsd(t, **PAPER, mixing="perfect", sigma=sigma)
+    assert (r[1] - r[0]) / (t[1] - t[0]) == pytest.approx(D, rel=1e-12)
+
+
+def test_no_mixing_curvature_half_fill():
+    a = geometry.tan_alpha(**PAPER)
+    c2 = theory.no_mixing_curvature(0.5, **PAPER)
+    assert c2 == pytest.approx(2 * a * a * R * R / (9 * TAU**2), rel=1e-9)
+    t = 100 * TAU
+    assert theory.half_fill_rmsd(t, **PAPER, mixing="none") / t**2 == pytest.approx(c2, rel=1e-12)
+
+
+@pytest.mark.parametrize("mixing", ["perfect", "none"])
+def test_half_fill_closed_form_properties(mixing):
+    """Continuous in t, zero at t = 0, additive in the geometric and collisional parts, and scaled by
+    tan^2 alpha R^2 a function of t n only (Eq. 12)."""
+    t = np.linspace(0, 10 * TAU, 2001)
+    r = theory.half_fill_rmsd(t, **PAPER, mixing=mixing, sigma=0.055)
+    assert r[0] == 0.0
+    edges = np.arange(1, 10) * TAU  # where the number of avalanches changes: no jump
+    left, right = (theory.half_fill_rmsd(edges + e, **PAPER, mixing=mixing, sigma=0.055) for e in (-1e-9, 1e-9))
+    np.testing.assert_allclose(left, right, rtol=1e-8)
+    geo = theory.half_fill_rmsd(t, **PAPER, mixing=mixing)
+    col = theory.half_fill_rmsd(t, beta=0.0, gamma=28.0, mixing=mixing, sigma=0.055)
+    np.testing.assert_allclose(r, geo + col, rtol=1e-12, atol=1e-20)
+    a1, a2 = geometry.tan_alpha(**PAPER), geometry.tan_alpha(3.0, 33.0)
+    other = theory.half_fill_rmsd(t / 3, beta=3.0, gamma=33.0, mixing=mixing, radius=0.2, rps=3 * N_RPS)
+    np.testing.assert_allclose(other / (a2 * 0.2) ** 2, geo / (a1 * R) ** 2, rtol=1e-10, atol=1e-20)
+
+
+def test_theory_bad_input():
+    with pytest.raises(ValueError, match="^mixing"):
+        theory.half_fill_rmsd(1.0, **PAPER, mixing="some")
+    with pytest.raises(ValueError, match="^sigma"):
+        theory.perfect_mixing_slope(0.26, **PAPER, sigma=-1.0)
+    with pytest.raises(ValueError, match="^tau"):
+        theory.crude_rmsd(1.0, 0.0, 0.01)
+    with pytest.raises(ValueError, match="^fill"):
+        theory.bulk_velocity(0.7, **PAPER)
