@@ -367,6 +367,15 @@ def test_cli_end_to_end(tmp_path, capsys):
         assert (figs / name).read_bytes()[:8] == PNG_MAGIC
 
 
+def test_cli_defaults_are_the_analysis_defaults():
+    from rotdisp.dem import analysis_cli
+
+    p0 = A.AnalysisParams()
+    for name, value in vars(analysis_cli._Defaults).items():
+        if not name.startswith("_"):
+            assert getattr(p0, name) == value, name
+
+
 def test_cli_bad_input_writes_nothing(tmp_path, capsys):
     from rotdisp.cli import main
 

@@ -14,10 +14,21 @@ import argparse
 FIGURES = ("rmsd.png", "surface.png", "snapshot.png", "displacement_map.png")
 
 
-def add_parser(subparsers) -> argparse.ArgumentParser:
-    from rotdisp.dem.analysis import AnalysisParams  # light: numpy/xarray only
+class _Defaults:
+    """The defaults of ``rotdisp.dem.analysis.AnalysisParams``, repeated here so that ``--help``
+    does not import xarray (a test checks that the two agree)."""
 
-    p0 = AnalysisParams()
+    segment = 60.0
+    segments = 15
+    observation = 200.0
+    bin = 0.004
+    surface_frames = 200
+    surface_fraction = 0.6
+    max_bytes = 64 * 2**20
+
+
+def add_parser(subparsers) -> argparse.ArgumentParser:
+    p0 = _Defaults
     p = subparsers.add_parser(
         "dem-analyse",
         help="analyse a DEM trajectory: RMSD by segments, angle of repose, fill, Fig. 6/7",
