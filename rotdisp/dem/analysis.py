@@ -127,10 +127,13 @@ def open_trajectory(source: str | PathLike | xr.Dataset) -> xr.Dataset:
 
 def frame_interval(ds: xr.Dataset) -> float:
     """Interval between frames [s]; raises ``ValueError`` if the frames are not evenly spaced."""
-    t = np.asarray(ds["time"].values, dtype=np.float64)
+    raw = np.asarray(ds["time"].values)
+    eps = np.finfo(raw.dtype).eps if np.issubdtype(raw.dtype, np.floating) else 0.0
+    t = raw.astype(np.float64)
     steps = np.diff(t)
     dt = float(np.mean(steps))
-    if not dt > 0.0 or np.max(np.abs(steps - dt)) > TIME_SPACING_RTOL * dt + 1e-9 * abs(t[-1]):
+    # allowed jitter: a relative 1e-6 of the step, or the rounding of the stored times
+    if not dt > 0.0 or np.max(np.abs(steps - dt)) > TIME_SPACING_RTOL * dt + 4.0 * eps * np.max(np.abs(t)):
         raise ValueError("trajectory time coordinate is not evenly spaced and increasing "
                          f"(steps between {steps.min():g} and {steps.max():g} s)")
     return dt
