@@ -133,8 +133,9 @@ class MonteCarloParams:
 
 @njit(cache=True, parallel=True, error_model="numpy")
 def _power_sums(n_particles, seed, radius, d, W, tan_a, sigma, perfect, omega, dt_out, n_times):
-    """Power sums S_p(t_j) = sum_i z_i(t_j)^p, p = 1..4, as an (n_times, 4) array."""
-    acc = np.zeros((N_CHUNKS, n_times, 4))
+    """Power sums S_p(t_j) = sum_i z_i(t_j)^p, p = 1..4, and the number of avalanches up to t_j,
+    as an (n_times, 5) array."""
+    acc = np.zeros((N_CHUNKS, n_times, 5))
     t_last = (n_times - 1) * dt_out
     inv_dt = 1.0 / dt_out
     two_over_omega = 2.0 / omega
@@ -178,12 +179,13 @@ def _power_sums(n_particles, seed, radius, d, W, tan_a, sigma, perfect, omega, d
                 acc[c, j, 1] += zn2 - z2
                 acc[c, j, 2] += zn2 * zn - z2 * z
                 acc[c, j, 3] += zn2 * zn2 - z2 * z2
+                acc[c, j, 4] += 1.0
                 z = zn
                 if perfect:
                     period = two_over_omega * math.atan2(w2, d)
                 t += period
                 w1 = w2
-    out = np.zeros((n_times, 4))
+    out = np.zeros((n_times, 5))
     for c in range(N_CHUNKS):
         out += acc[c]
     for j in range(1, n_times):
@@ -192,7 +194,8 @@ def _power_sums(n_particles, seed, radius, d, W, tan_a, sigma, perfect, omega, d
 
 
 def moments(p: MonteCarloParams) -> np.ndarray:
-    """Run the kernel for ``p``: power sums S_1..S_4 of z at every output time, shape (n_times, 4)."""
+    """Run the kernel for ``p``: power sums S_1..S_4 of z and the avalanche count at every output
+    time, shape (n_times, 5)."""
     h = p.depth
     d = p.radius - h
     W = geometry.half_chord(h, p.radius)
@@ -201,8 +204,9 @@ def moments(p: MonteCarloParams) -> np.ndarray:
 
 
 def summarise(sums: np.ndarray, n: int) -> dict[str, np.ndarray]:
-    """Mean, RMSD (Eq. 2) and their sampling standard errors from power sums of ``n`` samples."""
-    m1, m2, m3, m4 = (sums[:, k] / n for k in range(4))
+    """Mean, RMSD (Eq. 2), their sampling standard errors and the mean avalanche count per particle
+    from the power sums and counts of ``n`` samples."""
+    m1, m2, m3, m4, count = (sums[:, k] / n for k in range(5))
     var = np.maximum(m2 - m1 * m1, 0.0)
     mu4 = m4 - 4.0 * m1 * m3 + 6.0 * m1 * m1 * m2 - 3.0 * m1**4  # fourth central moment
     return {
@@ -210,6 +214,7 @@ def summarise(sums: np.ndarray, n: int) -> dict[str, np.ndarray]:
         "rmsd": var,
         "mean_dz_se": np.sqrt(var / n),
         "rmsd_se": np.sqrt(np.maximum(mu4 - var * var, 0.0) / n),
+        "avalanches": count,
     }
 
 
@@ -218,6 +223,7 @@ VARIABLES = {
     "mean_dz": ("m", "mean axial displacement <z(t) - z(0)>, positive in the direction of bulk flow"),
     "rmsd_se": ("m2", "sampling standard error of rmsd, sqrt((mu4 - rmsd^2) / N)"),
     "mean_dz_se": ("m", "sampling standard error of mean_dz, sqrt(rmsd / N)"),
+    "avalanches": ("1", "mean number of avalanches per particle since t = 0"),
 }
 
 
@@ -276,7 +282,7 @@ def power_sums_numpy(p: MonteCarloParams) -> np.ndarray:
     w1 = np.sqrt(np.maximum(x**2 + q**2 - d * d, 0.0))
     t = (np.arctan2(w1, d) - np.arctan2(x, q)) / omega
     z = np.zeros(n)
-    sums = np.zeros((p.n_times, 4))
+    sums = np.zeros((p.n_times, 5))
     t_last = (p.n_times - 1) * p.dt_out
     live = np.flatnonzero(t <= t_last)
     while live.size:
@@ -291,6 +297,7 @@ def power_sums_numpy(p: MonteCarloParams) -> np.ndarray:
         j = np.minimum(np.ceil(t[live] / p.dt_out).astype(np.int64), p.n_times - 1)
         for k in range(4):
             sums[:, k] += np.bincount(j, weights=z1 ** (k + 1) - z0 ** (k + 1), minlength=p.n_times)
+        sums[:, 4] += np.bincount(j, minlength=p.n_times)
         z[live], w1[live] = z1, wb
         t[live] += 2.0 * np.arctan2(wb, d) / omega
         live = live[t[live] <= t_last]

@@ -75,6 +75,16 @@ def bulk_velocity(fill: float, beta: float, gamma: float, radius: float = 0.05, 
     return 4.0 * rps * geometry.tan_alpha(beta, gamma) * W**3 / (3.0 * fill * radius**2)
 
 
+def avalanche_rate(fill: float, radius: float = 0.05, rps: float = 1 / 12) -> float:
+    """Mean number of avalanches per particle per second [1/s]: n W^2 / (fill R^2).
+
+    The surface flux Omega W^2 / 2 (per unit axial length) divided by the bed area fill pi R^2;
+    1 / tau = 2 n at fill 0.5.
+    """
+    h = geometry.depth_from_fill(fill, radius)
+    return rps * geometry.half_chord(h, radius) ** 2 / (fill * radius**2)
+
+
 def half_fill_rmsd(t, beta: float, gamma: float, mixing: str, sigma: float = 0.0,
                    radius: float = 0.05, rps: float = 1 / 12):
     """Exact expected RMSD(t) [m^2] of the Monte Carlo model at fill 0.5 (see the module docstring)."""

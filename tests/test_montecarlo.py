@@ -42,6 +42,11 @@ def test_half_fill_closed_form(mixing, sigma):
     t = ds.t.values[1:]
     exact = theory.half_fill_rmsd(t, **PAPER, mixing=mixing, sigma=sigma)
     assert_within(ds.rmsd.values[1:], ds.rmsd_se.values[1:], exact)
+    # the avalanche count m is K or K + 1 (Bernoulli with p = f), mean t / tau
+    f = np.mod(t / TAU, 1.0)
+    inside = (f > 0.01) & (f < 0.99)
+    assert_within(ds.avalanches.values[1:][inside], np.sqrt(f * (1 - f) / N)[inside],
+                  t[inside] * theory.avalanche_rate(0.5))
 
 
 @pytest.mark.parametrize("fill", [0.26, 0.5])
