@@ -1,0 +1,131 @@
+"""Force and torque on every particle: pair contacts, rotating wall and rougheners.
+
+System-level loop over the scalar law of :mod:`rotdisp.dem.contact`. Pairs come from the
+half Verlet list of :mod:`rotdisp.dem.neighbour` (each pair once); for a pair i < j
+with n the unit vector from i to j, delta = r_i + r_j - |x_j - x_i| and lever arms
+a_i = r_i - delta/2, a_j = r_j - delta/2, the relative velocity of i with respect to j at
+the contact point is v = v_i - v_j + (a_i omega_i + a_j omega_j) x n; the force F on i
+(contact law) acts as -F on j, torques a_i n x F_t on i and a_j n x F_t on j.
+
+Parallel without races: particles are split into :data:`~rotdisp.dem.integrate.N_CHUNKS`
+fixed index chunks; chunk c accumulates into its own buffer ``fbuf[c]`` (forces on i and
+on its partners j), and the integrator sums the buffers in a fixed order. The result is
+bitwise independent of the number of threads.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit, prange
+
+from rotdisp.dem.contact import contact_force
+from rotdisp.dem.integrate import N_CHUNKS
+from rotdisp.dem.walls import ROUGH_SLOTS, wall_forces
+
+
+@njit(cache=True, parallel=True)
+def compute_forces(pos, vel, omg, radius, mass, nbr, nn, phist, whist, rid, rhist, fbuf,
+                   length, wall_radius, omega, phase, n_r, n_line, d_r, base_cos, base_sin,
+                   kn_pp, kt_pp, kn_pw, kt_pw, eta_n, eta_t, mu, dt):
+    """Accumulate contact forces and torques of this step into ``fbuf`` (N_CHUNKS, N, 6).
+
+    pos (N, 3) [m], z in [0, L); vel [m/s]; omg [rad/s]; radius [m], mass [kg] (N,);
+    nbr, nn half neighbour list; phist (N, cap, 3) pair spring histories [m]; whist (N, 3)
+    wall histories; rid (N, ROUGH_SLOTS) roughener ids, rhist (N, ROUGH_SLOTS, 3) [m];
+    ``length`` L [m]; wall radius R [m]; wall angular velocity omega [rad/s]; phase [rad]
+    angle of roughener line 0; n_r lines of n_line spheres of diameter d_r [m];
+    base_cos/base_sin (n_r,) cos, sin of 2 pi k / n_r; pair stiffnesses particle-particle
+    (kn_pp, kt_pp) and particle-wall/roughener (kn_pw, kt_pw) [N/m]; eta_n, eta_t, mu [1];
+    dt [s] (spring history increment). Histories are updated in place.
+    """
+    n = pos.shape[0]
+    half = 0.5 * length
+    cp = math.cos(phase)
+    sp = math.sin(phase)
+    ccos = np.empty(max(n_r, 1))
+    csin = np.empty(max(n_r, 1))
+    for k in range(n_r):
+        ccos[k] = cp * base_cos[k] - sp * base_sin[k]
+        csin[k] = sp * base_cos[k] + cp * base_sin[k]
+    for c in prange(N_CHUNKS):
+        buf = fbuf[c]
+        scratch = np.empty(2 * ROUGH_SLOTS)
+        lo = c * n // N_CHUNKS
+        hi = (c + 1) * n // N_CHUNKS
+        for i in range(lo, hi):
+            xi = pos[i, 0]
+            yi = pos[i, 1]
+            zi = pos[i, 2]
+            vxi = vel[i, 0]
+            vyi = vel[i, 1]
+            vzi = vel[i, 2]
+            wxi = omg[i, 0]
+            wyi = omg[i, 1]
+            wzi = omg[i, 2]
+            ri = radius[i]
+            mi = mass[i]
+            fx, fy, fz, tx, ty, tz = wall_forces(
+                xi, yi, zi, vxi, vyi, vzi, wxi, wyi, wzi, ri, mi, wall_radius, omega, whist[i], rid[i], rhist[i],
+                n_r, n_line, d_r, phase, ccos, csin, kn_pw, kt_pw, eta_n, eta_t, mu, dt, scratch)
+            for k in range(nn[i]):
+                j = nbr[i, k]
+                dx = pos[j, 0] - xi
+                dy = pos[j, 1] - yi
+                dz = pos[j, 2] - zi
+                if dz > half:
+                    dz -= length
+                elif dz < -half:
+                    dz += length
+                rj = radius[j]
+                rs = ri + rj
+                r2 = dx * dx + dy * dy + dz * dz
+                if r2 >= rs * rs:
+                    phist[i, k, 0] = 0.0
+                    phist[i, k, 1] = 0.0
+                    phist[i, k, 2] = 0.0
+                    continue
+                r = math.sqrt(r2)
+                inv = 1.0 / r
+                nx = dx * inv
+                ny = dy * inv
+                nz = dz * inv
+                dlt = rs - r
+                ai = ri - 0.5 * dlt
+                aj = rj - 0.5 * dlt
+                sx = ai * wxi + aj * omg[j, 0]
+                sy = ai * wyi + aj * omg[j, 1]
+                sz = ai * wzi + aj * omg[j, 2]
+                rvx = vxi - vel[j, 0] + (sy * nz - sz * ny)
+                rvy = vyi - vel[j, 1] + (sz * nx - sx * nz)
+                rvz = vzi - vel[j, 2] + (sx * ny - sy * nx)
+                mj = mass[j]
+                m_eff = mi * mj / (mi + mj)
+                cfx, cfy, cfz, ctx, cty, ctz, hx, hy, hz = contact_force(
+                    dlt, nx, ny, nz, rvx, rvy, rvz, phist[i, k, 0], phist[i, k, 1], phist[i, k, 2],
+                    m_eff, kn_pp, kt_pp, eta_n, eta_t, mu, dt)
+                phist[i, k, 0] = hx
+                phist[i, k, 1] = hy
+                phist[i, k, 2] = hz
+                # n x F_t
+                qx = ny * ctz - nz * cty
+                qy = nz * ctx - nx * ctz
+                qz = nx * cty - ny * ctx
+                fx += cfx
+                fy += cfy
+                fz += cfz
+                tx += ai * qx
+                ty += ai * qy
+                tz += ai * qz
+                buf[j, 0] -= cfx
+                buf[j, 1] -= cfy
+                buf[j, 2] -= cfz
+                buf[j, 3] += aj * qx
+                buf[j, 4] += aj * qy
+                buf[j, 5] += aj * qz
+            buf[i, 0] += fx
+            buf[i, 1] += fy
+            buf[i, 2] += fz
+            buf[i, 3] += tx
+            buf[i, 4] += ty
+            buf[i, 5] += tz

@@ -1,0 +1,145 @@
+"""Verlet neighbour list with a skin, built from a cell list: O(N), parallel over particles.
+
+A pair (i, j) with i < j is listed in row i if |x_j - x_i| < r_i + r_j + skin, with the
+minimum image along the periodic axis z (period L). The list stays valid (no contact can
+be missed) as long as no particle has moved more than skin/2 since the build; the caller
+rebuilds when :func:`rotdisp.dem.integrate.integrate` reports a larger displacement.
+
+Cell list: cells of edge >= cut = d_max + skin over the particles' bounding box in x, y
+(no assumption about walls) and nz = floor(L / cut) >= 3 cells along the periodic z, so the
+27 cells around a particle's cell are distinct; particles are bucketed by a counting sort.
+
+Rows have a fixed capacity (``nbr.shape[1]``); a row that would overflow is truncated and
+:func:`build` returns the largest row length it needed, which the caller must compare
+with the capacity (jax-md's ``did_buffer_overflow``) and rebuild with more room.
+
+Tangential spring histories live alongside the rows (``hist[i, k]`` belongs to the pair
+(i, nbr[i, k])); :func:`transfer_history` carries them over to a new list, so contacts keep
+their springs across rebuilds.
+"""
+from __future__ import annotations
+
+import numpy as np
+from numba import njit, prange
+
+
+@njit(cache=True)
+def _bin(pos, length, cut):
+    n = pos.shape[0]
+    xmin = pos[:, 0].min()
+    ymin = pos[:, 1].min()
+    nx = int((pos[:, 0].max() - xmin) / cut) + 1
+    ny = int((pos[:, 1].max() - ymin) / cut) + 1
+    nz = int(length / cut)
+    cz = length / nz
+    cell = np.empty(n, np.int64)
+    for i in range(n):
+        ix = int((pos[i, 0] - xmin) / cut)
+        iy = int((pos[i, 1] - ymin) / cut)
+        iz = int(pos[i, 2] / cz)
+        if iz >= nz:
+            iz = nz - 1
+        if ix >= nx:
+            ix = nx - 1
+        if iy >= ny:
+            iy = ny - 1
+        cell[i] = (ix * ny + iy) * nz + iz
+    ncell = nx * ny * nz
+    start = np.zeros(ncell + 1, np.int64)
+    for i in range(n):
+        start[cell[i] + 1] += 1
+    for c in range(ncell):
+        start[c + 1] += start[c]
+    fill = start[:-1].copy()
+    order = np.empty(n, np.int64)
+    for i in range(n):
+        c = cell[i]
+        order[fill[c]] = i
+        fill[c] += 1
+    return cell, start, order, nx, ny, nz
+
+
+@njit(cache=True, parallel=True)
+def build(pos, radius, skin, length, nbr, nn):
+    """Fill ``nbr`` (N, cap) int32 and ``nn`` (N,) int32 with the half list; returns max row length.
+
+    pos (N, 3) with z in [0, L) [m]; radius (N,) [m]; skin [m]; length L [m]. If the return
+    value exceeds ``nbr.shape[1]`` the rows are truncated and the list is unusable.
+    """
+    n = pos.shape[0]
+    cap = nbr.shape[1]
+    cut = 2.0 * radius.max() + skin
+    cell, start, order, nx, ny, nz = _bin(pos, length, cut)
+    half = 0.5 * length
+    need = np.zeros(n, np.int64)
+    for i in prange(n):
+        c = cell[i]
+        iz = c % nz
+        iy = (c // nz) % ny
+        ix = c // (nz * ny)
+        xi = pos[i, 0]
+        yi = pos[i, 1]
+        zi = pos[i, 2]
+        ri = radius[i] + skin
+        cnt = 0
+        for ax in range(ix - 1, ix + 2):
+            if ax < 0 or ax >= nx:
+                continue
+            for ay in range(iy - 1, iy + 2):
+                if ay < 0 or ay >= ny:
+                    continue
+                for dz in range(-1, 2):
+                    az = (iz + dz) % nz
+                    cc = (ax * ny + ay) * nz + az
+                    for s in range(start[cc], start[cc + 1]):
+                        j = order[s]
+                        if j <= i:
+                            continue
+                        ddx = pos[j, 0] - xi
+                        ddy = pos[j, 1] - yi
+                        ddz = pos[j, 2] - zi
+                        if ddz > half:
+                            ddz -= length
+                        elif ddz < -half:
+                            ddz += length
+                        rc = ri + radius[j]
+                        if ddx * ddx + ddy * ddy + ddz * ddz < rc * rc:
+                            if cnt < cap:
+                                nbr[i, cnt] = j
+                            cnt += 1
+        need[i] = cnt
+        nn[i] = min(cnt, cap)
+    return need.max()
+
+
+@njit(cache=True, parallel=True)
+def transfer_history(old_nbr, old_nn, old_hist, new_nbr, new_nn, new_hist):
+    """new_hist[i, k] = old history of the pair (i, new_nbr[i, k]) if it was listed, else 0."""
+    n = new_nn.shape[0]
+    for i in prange(n):
+        for k in range(new_nn[i]):
+            j = new_nbr[i, k]
+            new_hist[i, k, 0] = 0.0
+            new_hist[i, k, 1] = 0.0
+            new_hist[i, k, 2] = 0.0
+            for q in range(old_nn[i]):
+                if old_nbr[i, q] == j:
+                    new_hist[i, k, 0] = old_hist[i, q, 0]
+                    new_hist[i, k, 1] = old_hist[i, q, 1]
+                    new_hist[i, k, 2] = old_hist[i, q, 2]
+                    break
+
+
+def brute_force_pairs(pos: np.ndarray, radius: np.ndarray, skin: float, length: float) -> set[tuple[int, int]]:
+    """Reference O(N^2) pair set {(i, j), i < j} for tests (numpy, minimum image along z)."""
+    d = pos[None, :, :] - pos[:, None, :]
+    d[..., 2] -= length * np.round(d[..., 2] / length)
+    r2 = (d**2).sum(-1)
+    rc = radius[:, None] + radius[None, :] + skin
+    i, j = np.nonzero(np.triu(r2 < rc**2, k=1))
+    return set(zip(i.tolist(), j.tolist()))
+
+
+def pairs_of(nbr: np.ndarray, nn: np.ndarray) -> set[tuple[int, int]]:
+    """The pair set {(i, j)} held by a neighbour list."""
+    return {(i, int(nbr[i, k])) for i in range(nn.shape[0]) for k in range(nn[i])}

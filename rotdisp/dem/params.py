@@ -1,0 +1,263 @@
+"""DEM parameters (paper Table 1) and the figures derived from them.
+
+Table 1 of the paper, in SI units (``beta`` in degrees, as the paper quotes it):
+
+=====================  =========  ======================  ==========================
+quantity               symbol     value                   field
+=====================  =========  ======================  ==========================
+particle diameter      d          3.0e-3 m                ``d``
+size distribution      --         +-5 % (uniform)         ``size_spread`` = 0.05
+particle density       rho        2500 kg/m^3             ``rho``
+normal stiffness       k_n        2000 N/m (per particle) ``k_n``
+tangential stiffness   k_t        1000 N/m (per particle) ``k_t``
+normal damping         eta_n      0.22                    ``eta_n``
+tangential damping     eta_t      0.2                     ``eta_t``
+friction coefficient   mu         0.7                     ``mu``
+gravity                g          9.81 m/s^2              ``g``
+inclination            beta       7.5 degree              ``beta``
+cylinder radius        R          0.05 m                  ``radius``
+periodic cell length   L          0.21 m                  ``length``
+rotation speed         n          1/12 rev/s              ``rps``
+particle number        N_p        15360 (fill 0.26),      ``n_particles`` (None: from
+                                  31460 (fill 0.5)        ``fill``, see below)
+time step              dt         1.0e-5 s                ``dt``
+=====================  =========  ======================  ==========================
+
+Pair constants follow the paper's mixing rules (Section 3): 1/k_ij = 1/k_i + 1/k_j
+for k_n and k_t, 1/m_ij = 1/m_i + 1/m_j. With k_n = 2000 N/m per particle the pair
+stiffness is 1000 N/m.
+
+Binary collision of the linear spring-dashpot without attraction (Eq. 16)
+--------------------------------------------------------------------------
+With omega_0 = sqrt(k_n,ij / m_ij) and the damping ratio eta_n (Eq. 16 writes the
+dashpot as 2 eta_n sqrt(m_ij k_n,ij), so eta_n *is* the damping ratio), the overlap of a
+head-on collision with approach speed v0 is
+delta(t) = v0/omega_d exp(-eta_n omega_0 t) sin(omega_d t), omega_d = omega_0 sqrt(1 - eta_n^2).
+Because Eq. 16 clips the force at zero (no attraction), contact ends when
+k delta + c d(delta)/dt reaches zero, before the overlap does (Schwager & Poeschel,
+Granular Matter 9, 465 (2007)):
+
+    t_col = (pi - arctan(2 eta sqrt(1 - eta^2) / (1 - 2 eta^2))) / omega_d   (eta < 1/sqrt 2)
+    e     = -d(delta)/dt(t_col) / v0
+          = exp(-eta omega_0 t_col) * [(eta/sqrt(1-eta^2)) sin(omega_d t_col) - cos(omega_d t_col)]
+
+(:func:`collision_time`, :func:`restitution`). The paper's criterion dt <= t_col/30 is
+checked for the *smallest* particle pair of the size distribution (shortest collision),
+so a step that passes is safe for every pair; the reported ``t_col`` attribute is the one
+of two nominal particles.
+
+Particle number from the fill
+-----------------------------
+The paper gives N_p only for fill 0.26 and 0.5 at R = 0.05 m, L = 0.21 m, d = 3 mm.
+We use the number of particles per unit bed volume of those runs,
+nu(f) = N_p / (f pi R0^2 L0), linearly interpolated in f between the two runs and held
+constant outside [0.26, 0.5], scaled by (d0/d)^3 for other diameters:
+N = round(nu(f) (d0/d)^3 f pi R^2 L). For fill 0.26 this is round(15360 L/0.21).
+``n_particles`` overrides it.
+
+What the paper leaves open (our choices)
+----------------------------------------
+- Smooth wall: the same contact law as particle pairs, the wall acting as a body of
+  infinite mass with the particle's own k_n, k_t (pair stiffness k_n/2, k_t/2) and the
+  same mu, eta_n, eta_t.
+- Rougheners: spheres of diameter ``roughener_diameter`` (3 mm), infinite mass, same k_n,
+  k_t, mu as the particles; ``n_rougheners`` lines of L/d_r touching spheres, so L must be a
+  multiple of d_r.
+- Initial bed: random non-overlapping insertion, settling for ``settle`` seconds with the
+  cylinder at rest, then ``warmup`` seconds of rotation before the first frame.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, fields
+
+#: Table 1: particle numbers of the paper's runs, and the drum they were run in
+PAPER_RUNS = {0.26: 15360, 0.5: 31460}
+PAPER_RADIUS = 0.05  # m
+PAPER_LENGTH = 0.21  # m
+PAPER_DIAMETER = 3.0e-3  # m
+#: the paper's step criterion dt <= t_col / 30 (Section 3)
+STEPS_PER_COLLISION = 30
+
+
+@dataclass(frozen=True)
+class DEMParams:
+    """Inputs of one DEM run; defaults are Table 1 of the paper (SI, ``beta`` in degrees).
+
+    Validated on construction; every error names the field, its value and the allowed range.
+    """
+
+    fill: float = 0.26  #: requested fraction of the cross-section filled by the bed [1]
+    beta: float = 7.5  #: inclination of the axis to the horizontal [degree]
+    rps: float = 1.0 / 12.0  #: rotation speed n [rev/s]
+    radius: float = 0.05  #: cylinder radius R [m]
+    length: float = 0.21  #: periodic cell length L [m]
+    n_particles: int | None = None  #: N_p [1]; None: from fill (module docstring)
+    d: float = 3.0e-3  #: nominal particle diameter [m]
+    size_spread: float = 0.05  #: half width of the uniform diameter distribution, relative [1]
+    rho: float = 2500.0  #: particle density [kg/m^3]
+    k_n: float = 2000.0  #: normal spring stiffness per particle [N/m]
+    k_t: float = 1000.0  #: tangential spring stiffness per particle [N/m]
+    eta_n: float = 0.22  #: normal damping factor [1]
+    eta_t: float = 0.2  #: tangential damping factor [1]
+    mu: float = 0.7  #: coefficient of friction [1]
+    g: float = 9.81  #: gravitational acceleration [m/s^2]
+    dt: float = 1.0e-5  #: time step [s]
+    settle: float = 1.0  #: settling time before rotation starts [s]
+    warmup: float = 40.0  #: rotation before the first frame [s]
+    duration: float = 900.0  #: recorded time after the warm-up [s]
+    dt_out: float = 0.1  #: output interval [s]
+    seed: int = 0  #: random seed for sizes and insertion [1]
+    n_rougheners: int = 52  #: number of roughener lines on the wall [1]
+    roughener_diameter: float = 3.0e-3  #: diameter of the roughener spheres [m]
+    skin: float = 3.0e-4  #: Verlet skin of the neighbour list [m]
+    roughener_phase0: float = field(default=0.0)  #: angle of roughener line 0 at rotation start [rad]
+
+    def __post_init__(self) -> None:
+        def check(name: str, ok: bool, allowed: str) -> None:
+            if not ok:
+                raise ValueError(f"{name} = {getattr(self, name)!r} is out of range: allowed {allowed}")
+
+        for f in fields(self):
+            v = getattr(self, f.name)
+            if f.name == "n_particles":
+                check(f.name, v is None or (isinstance(v, int) and not isinstance(v, bool) and v >= 1),
+                      "None or an integer >= 1")
+            elif f.name in ("seed", "n_rougheners"):
+                check(f.name, isinstance(v, int) and not isinstance(v, bool) and v >= 0, "an integer >= 0")
+            else:
+                check(f.name, isinstance(v, (int, float)) and math.isfinite(v), "a finite number")
+        check("fill", 0.0 < self.fill < 1.0, "0 < fill < 1")
+        check("beta", -90.0 < self.beta < 90.0, "-90 < beta < 90 [degree]")
+        check("rps", self.rps >= 0.0, "rps >= 0 [rev/s]")
+        check("d", self.d > 0.0, "d > 0 [m]")
+        check("size_spread", 0.0 <= self.size_spread < 0.5, "0 <= size_spread < 0.5")
+        check("radius", self.radius > 5.0 * self.d, f"radius > 5 d = {5 * self.d:g} m")
+        for name in ("rho", "k_n", "k_t", "dt", "dt_out", "roughener_diameter", "skin"):
+            check(name, getattr(self, name) > 0.0, f"{name} > 0")
+        for name in ("eta_n", "eta_t"):
+            check(name, 0.0 <= getattr(self, name) < 1.0 / math.sqrt(2.0), f"0 <= {name} < 1/sqrt(2)")
+        for name in ("mu", "g", "settle", "warmup", "duration"):
+            check(name, getattr(self, name) >= 0.0, f"{name} >= 0")
+        check("skin", self.skin <= self.d, f"0 < skin <= d = {self.d:g} m")
+        ratio = self.length / self.roughener_diameter
+        check("length", abs(ratio - round(ratio)) < 1e-9 * max(1.0, ratio) and round(ratio) >= 1,
+              f"a multiple of roughener_diameter = {self.roughener_diameter:g} m "
+              "(the roughener lines are L / d_r touching spheres)")
+        check("length", self.length >= 3.0 * self.cutoff,
+              f"length >= 3 (d_max + skin) = {3.0 * self.cutoff:g} m (three neighbour cells along the axis)")
+        if self.n_rougheners:
+            a_b = 0.5 * (self.d_max + self.roughener_diameter)  # particle + roughener radius
+            check("n_rougheners", self.n_rougheners >= 2
+                  and self.radius * math.sin(min(2.0 * math.pi / self.n_rougheners, 0.5 * math.pi)) >= a_b,
+                  f"0, or >= 2 with R sin(2 pi / n_rougheners) >= (d_max + d_r)/2 = {a_b:g} m "
+                  "(a particle touches at most the two nearest lines)")
+            check("roughener_diameter", 1.5 * self.roughener_diameter >= a_b
+                  and self.rougheners_per_line >= 3,
+                  "1.5 d_r >= (d_max + d_r)/2 and L/d_r >= 3 (a particle touches at most three spheres of a line)")
+        for name in ("warmup", "duration"):
+            q = getattr(self, name) / self.dt_out
+            check(name, abs(q - round(q)) < 1e-6, f"a multiple of dt_out = {self.dt_out:g} s")
+        q = self.dt_out / self.dt
+        check("dt_out", abs(q - round(q)) < 1e-6 and round(q) >= 1, f"a multiple of dt = {self.dt:g} s")
+        if self.n_particles is None and not 0.01 <= self.fill <= 0.6:
+            raise ValueError(f"fill = {self.fill!r} is out of range: allowed 0.01 <= fill <= 0.6 when "
+                             "n_particles is not given")
+        limit = min_collision_time(self) / STEPS_PER_COLLISION
+        if self.dt > limit:
+            raise ValueError(f"dt = {self.dt!r} is out of range: allowed dt <= t_col/{STEPS_PER_COLLISION} = "
+                             f"{limit:.4g} s (t_col of the smallest particle pair, paper Section 3)")
+
+    # ---- derived quantities -------------------------------------------------------------
+    @property
+    def d_max(self) -> float:
+        """Largest particle diameter [m]."""
+        return self.d * (1.0 + self.size_spread)
+
+    @property
+    def cutoff(self) -> float:
+        """Neighbour-list cut-off d_max + skin [m]."""
+        return self.d_max + self.skin
+
+    @property
+    def omega(self) -> float:
+        """Angular velocity of the cylinder, Omega = 2 pi n [rad/s] (about +z)."""
+        return 2.0 * math.pi * self.rps
+
+    @property
+    def gravity(self) -> tuple[float, float, float]:
+        """Gravity in the cylinder frame, (0, -g cos beta, +g sin beta) [m/s^2]."""
+        b = math.radians(self.beta)
+        return (0.0, -self.g * math.cos(b), self.g * math.sin(b))
+
+    @property
+    def k_n_pair(self) -> float:
+        """Pair normal stiffness 1/k = 1/k_i + 1/k_j for two particles (also wall, roughener) [N/m]."""
+        return mix(self.k_n, self.k_n)
+
+    @property
+    def k_t_pair(self) -> float:
+        """Pair tangential stiffness [N/m]."""
+        return mix(self.k_t, self.k_t)
+
+    @property
+    def rougheners_per_line(self) -> int:
+        """Spheres per roughener line, L / d_r [1]."""
+        return int(round(self.length / self.roughener_diameter))
+
+    def particle_number(self) -> int:
+        """N_p: ``n_particles`` if given, else from the fill (module docstring) [1]."""
+        if self.n_particles is not None:
+            return self.n_particles
+        return particle_number(self.fill, self.radius, self.length, self.d)
+
+
+def mix(k_i: float, k_j: float) -> float:
+    """Series combination 1/k_ij = 1/k_i + 1/k_j (paper Section 3), also for masses."""
+    return k_i * k_j / (k_i + k_j)
+
+
+def sphere_mass(d: float, rho: float) -> float:
+    """Mass of a sphere of diameter d [m] and density rho [kg/m^3], in kg."""
+    return rho * math.pi * d**3 / 6.0
+
+
+def collision_time_of(m_eff: float, k: float, eta: float) -> float:
+    """Duration [s] of a head-on collision under Eq. 16 (force clipped at zero), module docstring."""
+    w0 = math.sqrt(k / m_eff)
+    wd = w0 * math.sqrt(1.0 - eta * eta)
+    return (math.pi - math.atan2(2.0 * eta * math.sqrt(1.0 - eta * eta), 1.0 - 2.0 * eta * eta)) / wd
+
+
+def restitution_of(eta: float) -> float:
+    """Normal coefficient of restitution [1] of Eq. 16 with damping factor eta (module docstring)."""
+    s = math.sqrt(1.0 - eta * eta)
+    phase = math.pi - math.atan2(2.0 * eta * s, 1.0 - 2.0 * eta * eta)  # omega_d t_col
+    return math.exp(-eta * phase / s) * (eta / s * math.sin(phase) - math.cos(phase))
+
+
+def collision_time(p: DEMParams) -> float:
+    """t_col [s] of two nominal particles (diameter d) under Eq. 16."""
+    m = sphere_mass(p.d, p.rho)
+    return collision_time_of(mix(m, m), p.k_n_pair, p.eta_n)
+
+
+def min_collision_time(p: DEMParams) -> float:
+    """t_col [s] of the shortest collision: two particles of the smallest diameter d (1 - spread)."""
+    m = sphere_mass(p.d * (1.0 - p.size_spread), p.rho)
+    return collision_time_of(mix(m, m), p.k_n_pair, p.eta_n)
+
+
+def restitution(p: DEMParams) -> float:
+    """Normal coefficient of restitution of a binary collision [1] (independent of mass, Eq. 16)."""
+    return restitution_of(p.eta_n)
+
+
+def particle_number(fill: float, radius: float, length: float, d: float) -> int:
+    """Particles for a bed of the given fill (module docstring: the paper's bed density, by area)."""
+    (f1, n1), (f2, n2) = sorted(PAPER_RUNS.items())
+    area0 = math.pi * PAPER_RADIUS**2 * PAPER_LENGTH
+    nu1, nu2 = n1 / (f1 * area0), n2 / (f2 * area0)
+    w = min(1.0, max(0.0, (fill - f1) / (f2 - f1)))
+    nu = (1.0 - w) * nu1 + w * nu2
+    return max(1, int(round(nu * (PAPER_DIAMETER / d) ** 3 * fill * math.pi * radius**2 * length)))

@@ -1,0 +1,203 @@
+"""Rotating cylinder wall and wall rougheners (paper Section 3, Fig. 6).
+
+Frame (fixed, not rotating): origin on the axis, z along the axis (downhill, the
+direction of bulk flow), x horizontal, gravity (0, -g cos beta, +g sin beta). The
+cylinder and its rougheners rotate rigidly about +z with Omega = (0, 0, 2 pi n)
+(counter-clockwise seen from +z: a wall point at angle theta moves to larger theta;
+angles are measured from +x towards +y). A point r of the wall moves with Omega x r.
+
+Smooth wall: a particle of radius a at distance r from the axis overlaps the cylinder
+(radius R) by delta = r + a - R; the normal is radially outwards, the contact point at
+distance a - delta/2 from the centre. The wall is a body of infinite mass with the
+particle's own stiffnesses (pair k_n/2, k_t/2) and the particles' mu, eta_n, eta_t (our
+choice; the paper does not say).
+
+Rougheners: ``n_r`` lines of M = L/d_r spheres of diameter d_r, centres on the cylinder
+surface (radius R) at angles theta_k = phase + 2 pi k / n_r (phase = phase0 + Omega t) and
+axial positions z_m = (m + 1/2) d_r, m = 0..M-1, periodic with L. They are exact spheres
+of infinite mass with the particle law (stiffness k_n of a particle, so pair k_n/2),
+handled analytically instead of as particles: for a particle only the two lines nearest
+to its angle and the three spheres nearest to its z on each line can be touched, which
+:func:`rotdisp.dem.params.DEMParams` guarantees by geometry checks
+(R sin(2 pi/n_r) >= a_max + d_r/2 and 1.5 d_r >= a_max + d_r/2). Each particle has
+:data:`ROUGH_SLOTS` history slots keyed by the roughener id k M + m.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from rotdisp.dem.contact import contact_force
+
+#: tangential-history slots per particle for roughener contacts (2 lines x 3 spheres)
+ROUGH_SLOTS = 6
+
+
+@njit(cache=True)
+def wall_velocity(omega, x, y):
+    """Velocity (vx, vy, vz) [m/s] of the rigidly rotating wall at the point (x, y, .): Omega x r."""
+    return -omega * y, omega * x, 0.0
+
+
+@njit(cache=True)
+def roughener_centre(k, m, n_r, d_r, radius, phase):
+    """Centre (x, y, z) [m] of sphere m of roughener line k at wall phase ``phase`` [rad]."""
+    th = phase + 2.0 * math.pi * k / n_r
+    return radius * math.cos(th), radius * math.sin(th), (m + 0.5) * d_r
+
+
+@njit(cache=True)
+def _one_contact(dlt, nx, ny, nz, a, x, y, vx, vy, vz, wx, wy, wz, omega, h0, h1, h2, m_eff,
+                 k_n, k_t, eta_n, eta_t, mu, dt):
+    # contact point and velocity of the particle relative to the rotating wall there
+    lev = a - 0.5 * dlt
+    px = x + lev * nx
+    py = y + lev * ny
+    ux, uy, uz = wall_velocity(omega, px, py)
+    rvx = vx + lev * (wy * nz - wz * ny) - ux
+    rvy = vy + lev * (wz * nx - wx * nz) - uy
+    rvz = vz + lev * (wx * ny - wy * nx) - uz
+    fx, fy, fz, tx, ty, tz, hx, hy, hz = contact_force(
+        dlt, nx, ny, nz, rvx, rvy, rvz, h0, h1, h2, m_eff, k_n, k_t, eta_n, eta_t, mu, dt)
+    # torque lev * n x F_t
+    return (fx, fy, fz, lev * (ny * tz - nz * ty), lev * (nz * tx - nx * tz), lev * (nx * ty - ny * tx),
+            hx, hy, hz)
+
+
+@njit(cache=True)
+def wall_forces(x, y, z, vx, vy, vz, wx, wy, wz, a, m, radius, omega, whist, rid, rhist,
+                n_r, n_line, d_r, phase, ccos, csin, k_n, k_t, eta_n, eta_t, mu, dt, scratch):
+    """Force and torque (fx, fy, fz, tx, ty, tz) of wall and rougheners on one particle.
+
+    Particle: centre (x, y, z) with z in [0, L) [m], velocity [m/s], angular velocity
+    [rad/s], radius a [m], mass m [kg]. Wall: ``radius`` R [m], angular velocity omega
+    [rad/s]. whist (3,) wall spring history [m]; rid (ROUGH_SLOTS,) int64 roughener ids
+    (-1: free) and rhist (ROUGH_SLOTS, 3) their histories, updated in place. n_r lines of
+    n_line spheres of diameter d_r; ccos, csin (n_r,) cos and sin of the current line
+    angles, phase [rad] the angle of line 0. ``scratch`` (2 * ROUGH_SLOTS,) float64 work space.
+    """
+    fx = 0.0
+    fy = 0.0
+    fz = 0.0
+    tx = 0.0
+    ty = 0.0
+    tz = 0.0
+    r2 = x * x + y * y
+    b = 0.5 * d_r
+    reach = radius - a - b
+    if n_r == 0 or (reach > 0.0 and r2 <= reach * reach):
+        for s in range(rid.shape[0]):
+            if rid[s] >= 0:
+                rid[s] = -1
+                rhist[s, 0] = 0.0
+                rhist[s, 1] = 0.0
+                rhist[s, 2] = 0.0
+    else:
+        # candidate spheres: two nearest lines x three nearest spheres
+        dth = 2.0 * math.pi / n_r
+        phi = math.atan2(y, x)
+        u = (phi - phase) / dth
+        k0 = int(math.floor(u))
+        mc = int(math.floor(z / d_r))
+        ncont = 0
+        for dk in range(2):
+            k = (k0 + dk) % n_r
+            cxk = radius * ccos[k]
+            cyk = radius * csin[k]
+            ddx = cxk - x
+            ddy = cyk - y
+            rxy2 = ddx * ddx + ddy * ddy
+            if rxy2 >= (a + b) * (a + b):
+                continue
+            for dm in range(-1, 2):
+                mm = mc + dm
+                ddz = (mm + 0.5) * d_r - z
+                dist2 = rxy2 + ddz * ddz
+                if dist2 >= (a + b) * (a + b):
+                    continue
+                ident = k * n_line + (mm % n_line)
+                scratch[ncont] = ident
+                ncont += 1
+        # free slots whose contact ended
+        for s in range(rid.shape[0]):
+            if rid[s] >= 0:
+                keep = False
+                for q in range(ncont):
+                    if scratch[q] == rid[s]:
+                        keep = True
+                        break
+                if not keep:
+                    rid[s] = -1
+                    rhist[s, 0] = 0.0
+                    rhist[s, 1] = 0.0
+                    rhist[s, 2] = 0.0
+        for q in range(ncont):
+            ident = int(scratch[q])
+            slot = -1
+            for s in range(rid.shape[0]):
+                if rid[s] == ident:
+                    slot = s
+                    break
+            if slot < 0:
+                for s in range(rid.shape[0]):
+                    if rid[s] < 0:
+                        slot = s
+                        rid[s] = ident
+                        break
+            k = ident // n_line
+            mm = ident % n_line
+            # nearest periodic image of the sphere's z
+            zc = (mm + 0.5) * d_r
+            ddz = zc - z
+            span = n_line * d_r
+            if ddz > 0.5 * span:
+                ddz -= span
+            elif ddz < -0.5 * span:
+                ddz += span
+            ddx = radius * ccos[k] - x
+            ddy = radius * csin[k] - y
+            dist = math.sqrt(ddx * ddx + ddy * ddy + ddz * ddz)
+            dlt = a + b - dist
+            inv = 1.0 / dist
+            cfx, cfy, cfz, ctx, cty, ctz, hx, hy, hz = _one_contact(
+                dlt, ddx * inv, ddy * inv, ddz * inv, a, x, y, vx, vy, vz, wx, wy, wz, omega,
+                rhist[slot, 0], rhist[slot, 1], rhist[slot, 2], m, k_n, k_t, eta_n, eta_t, mu, dt)
+            rhist[slot, 0] = hx
+            rhist[slot, 1] = hy
+            rhist[slot, 2] = hz
+            fx += cfx
+            fy += cfy
+            fz += cfz
+            tx += ctx
+            ty += cty
+            tz += ctz
+    # smooth cylinder
+    r = math.sqrt(r2)
+    dlt = r + a - radius
+    if dlt > 0.0 and r > 0.0:
+        inv = 1.0 / r
+        cfx, cfy, cfz, ctx, cty, ctz, hx, hy, hz = _one_contact(
+            dlt, x * inv, y * inv, 0.0, a, x, y, vx, vy, vz, wx, wy, wz, omega,
+            whist[0], whist[1], whist[2], m, k_n, k_t, eta_n, eta_t, mu, dt)
+        whist[0] = hx
+        whist[1] = hy
+        whist[2] = hz
+        fx += cfx
+        fy += cfy
+        fz += cfz
+        tx += ctx
+        ty += cty
+        tz += ctz
+    else:
+        whist[0] = 0.0
+        whist[1] = 0.0
+        whist[2] = 0.0
+    return fx, fy, fz, tx, ty, tz
+
+
+def line_angles(n_r: int, phase: float) -> tuple[np.ndarray, np.ndarray]:
+    """cos and sin of the roughener line angles phase + 2 pi k / n_r (numpy, for callers/tests)."""
+    th = phase + 2.0 * np.pi * np.arange(n_r) / max(n_r, 1)
+    return np.cos(th), np.sin(th)
