@@ -47,7 +47,7 @@ def _select(da: xr.DataArray, **sel) -> xr.DataArray:
     for dim, value in sel.items():
         values = da[dim].values
         if value not in values:
-            raise ValueError(f"{dim} = {value!r} is not in the cube; it has {dim} = {list(values)}")
+            raise ValueError(f"{dim} = {value!r} is not in the cube; it has {dim} = {values.tolist()}")
     return da.sel(sel)
 
 

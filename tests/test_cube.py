@@ -1,0 +1,204 @@
+"""The results cube (rotdisp.cube): grid points, per-point seeds, gathering, merging, Eq. 12 scaling.
+
+Runs come from rotdisp.montecarlo.simulate with few particles and a short time grid (the cube
+code only moves numbers; the model's own accuracy is tested in test_montecarlo.py). Comparisons
+of gathered values with the runs they came from are exact: gathering copies numbers.
+"""
+import hashlib
+import itertools
+import math
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+import xarray as xr
+
+from rotdisp import cube, geometry
+from rotdisp.io import write_netcdf
+from rotdisp.montecarlo import simulate
+
+GRID = dict(fill=[0.5, 0.26], beta=[5, 7.5], gamma=[28], mixing=["perfect", "none"], sigma=[0, 0.055])
+RUN = dict(particles=500, t_end=3.0, dt_out=0.5)
+
+
+def run_at(point, seed=None, **kw):
+    seed = cube.point_seed(1, point) if seed is None else seed
+    return simulate(**cube.canonical_point(point), seed=seed, **{**RUN, **kw})
+
+
+@pytest.fixture(scope="module")
+def runs():
+    return [(p, run_at(p)) for p in cube.grid_points(GRID)]
+
+
+@pytest.fixture(scope="module")
+def gathered(runs):
+    return cube.gather(runs, "mc")
+
+
+# ---------------------------------------------------------------- grid points
+def test_grid_points_is_the_sorted_cross_product_with_canonical_values():
+    points = cube.grid_points(GRID)
+    assert len(points) == 2 * 2 * 1 * 2 * 2
+    assert points[0] == dict(fill=0.26, beta=5.0, gamma=28.0, mixing="none", sigma=0.0)
+    assert all(type(p["beta"]) is float and type(p["mixing"]) is str for p in points)
+    expected = list(itertools.product([0.26, 0.5], [5.0, 7.5], [28.0], ["none", "perfect"], [0.0, 0.055]))
+    assert [tuple(p[d] for d in cube.GRID_DIMS) for p in points] == expected
+
+
+@pytest.mark.parametrize("grid, word", [
+    ({**GRID, "beta": []}, "grid.beta"),
+    ({**GRID, "beta": [5, 5.0]}, "repeats"),
+    ({k: v for k, v in GRID.items() if k != "sigma"}, "grid.sigma"),
+    ({**GRID, "omega": [1]}, "omega"),
+    ({**GRID, "mixing": [1]}, "mixing"),
+    ({**GRID, "fill": ["a"]}, "fill"),
+])
+def test_grid_points_rejects_bad_grids_naming_the_axis(grid, word):
+    with pytest.raises(ValueError, match=word):
+        cube.grid_points(grid)
+
+
+def test_point_label_is_exact_and_ignores_int_float_spelling():
+    a = dict(fill=0.26, beta=5, gamma=28, mixing="none", sigma=0)
+    b = dict(fill=0.26, beta=5.0, gamma=28.0, mixing="none", sigma=0.0)
+    assert cube.point_label(a) == cube.point_label(b) == "fill=0.26,beta=5.0,gamma=28.0,mixing=none,sigma=0.0"
+    c = dict(b, fill=0.26 + 2**-52)  # the next float after 0.26 is another point
+    assert cube.point_label(c) != cube.point_label(b)
+
+
+# ---------------------------------------------------------------- seeds
+def test_point_seed_follows_its_documented_recipe():
+    """Independent recomputation: SeedSequence([base, 8 little-endian words of SHA-256(label)]), 2 x uint32."""
+    point = dict(fill=0.26, beta=7.5, gamma=28.0, mixing="perfect", sigma=0.055)
+    label = "fill=0.26,beta=7.5,gamma=28.0,mixing=perfect,sigma=0.055"
+    digest = hashlib.sha256(label.encode()).digest()
+    words = [int.from_bytes(digest[k:k + 4], "little") for k in range(0, 32, 4)]
+    hi, lo = np.random.SeedSequence([42, *words]).generate_state(2, dtype=np.uint32)
+    assert cube.point_seed(42, point) == ((int(hi) << 31) ^ int(lo)) & (2**63 - 1)
+
+
+def test_point_seeds_are_distinct_in_range_and_independent_of_the_rest_of_the_grid():
+    big = {**GRID, "beta": [2.5, 5, 7.5, 10], "gamma": [24, 28, 32]}
+    seeds = {cube.point_label(p): cube.point_seed(7, p) for p in cube.grid_points(big)}
+    assert len(set(seeds.values())) == len(seeds)
+    assert all(0 <= s < 2**63 for s in seeds.values())
+    for p in cube.grid_points(GRID):  # same point, smaller grid: same seed
+        assert cube.point_seed(7, p) == seeds[cube.point_label(p)]
+    p = cube.grid_points(GRID)[0]
+    assert cube.point_seed(8, p) != cube.point_seed(7, p)
+
+
+def test_point_seed_is_the_same_in_a_fresh_interpreter_with_another_hash_seed():
+    p = dict(fill=0.5, beta=10.0, gamma=32.0, mixing="none", sigma=0.0)
+    code = ("from rotdisp.cube import point_seed; "
+            "print(point_seed(3, dict(fill=0.5, beta=10.0, gamma=32.0, mixing='none', sigma=0.0)))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
+                         env={"PYTHONHASHSEED": "12345", "PATH": ""})
+    assert int(out.stdout) == cube.point_seed(3, p)
+
+
+@pytest.mark.parametrize("base", [-1, 1.5, True])
+def test_point_seed_rejects_bad_base_seed(base):
+    with pytest.raises(ValueError, match="base_seed"):
+        cube.point_seed(base, cube.grid_points(GRID)[0])
+
+
+# ---------------------------------------------------------------- gather
+def test_gather_layout_units_and_values(runs, gathered):
+    c = gathered
+    assert dict(c.sizes) == dict(fill=2, beta=2, gamma=1, mixing=2, sigma=2, t=7)
+    for v in ("rmsd_mc", "mean_dz_mc", "rmsd_se_mc", "mean_dz_se_mc"):
+        assert c[v].dims == cube.GRID_DIMS + ("t",)
+    assert c["tan_alpha"].dims == ("beta", "gamma")
+    assert c["tn"].dims == ("t",)
+    units = {"rmsd_mc": "m2", "mean_dz_mc": "m", "tan_alpha": "1", "seed_mc": "1", "fill": "1",
+             "beta": "degree", "gamma": "degree", "sigma": "1", "t": "s", "tn": "1"}
+    for name, unit in units.items():
+        assert c[name].attrs["units"] == unit, name
+    for name in list(c.variables):
+        assert c[name].attrs.get("long_name"), name
+    for p, ds in runs:
+        at = c.sel(p)
+        np.testing.assert_array_equal(at["rmsd_mc"].values, ds["rmsd"].values)
+        np.testing.assert_array_equal(at["mean_dz_se_mc"].values, ds["mean_dz_se"].values)
+        assert int(at["seed_mc"]) == ds.attrs["seed"] == cube.point_seed(1, p)
+    for b, g in itertools.product([5.0, 7.5], [28.0]):
+        assert float(c["tan_alpha"].sel(beta=b, gamma=g)) == geometry.tan_alpha(b, g)
+    assert c.attrs["particles_mc"] == RUN["particles"] and c.attrs["radius_mc"] == 0.05
+    np.testing.assert_allclose(c["tn"].values, c["t"].values / 12.0, rtol=1e-12)
+
+
+def test_gather_does_not_depend_on_run_order(runs, gathered):
+    shuffled = cube.gather(list(reversed(runs)), "mc")
+    xr.testing.assert_identical(shuffled, gathered)
+
+
+def test_gather_rejects_incomplete_duplicated_or_misfiled_runs(runs):
+    with pytest.raises(ValueError, match="complete grid"):
+        cube.gather(runs[1:], "mc")
+    with pytest.raises(ValueError, match="complete grid"):
+        cube.gather(runs + runs[:1], "mc")
+    (p0, d0), (p1, d1) = runs[0], runs[1]
+    with pytest.raises(ValueError, match="filed under"):
+        cube.gather([(p0, d1), (p1, d0)] + runs[2:], "mc")
+    with pytest.raises(ValueError, match="no runs"):
+        cube.gather([], "mc")
+
+
+def test_gather_rejects_runs_that_differ_in_time_grid_or_particles(runs):
+    p0 = runs[0][0]
+    with pytest.raises(ValueError, match="time grid"):
+        cube.gather([(p0, run_at(p0, t_end=2.0))] + runs[1:], "mc")
+    with pytest.raises(ValueError, match="particles"):
+        cube.gather([(p0, run_at(p0, particles=400))] + runs[1:], "mc")
+
+
+def test_cube_survives_a_netcdf_round_trip(gathered, tmp_path):
+    path = write_netcdf(cube.combine({"mc": gathered}, {"base_seed_mc": 1}), tmp_path / "rmsd.nc")
+    with xr.open_dataset(path) as back:
+        back.load()
+    assert list(back["mixing"].values) == ["none", "perfect"]
+    xr.testing.assert_allclose(back["rmsd_mc"], gathered["rmsd_mc"], rtol=0, atol=0)
+    assert back.attrs["models"] == "mc" and back.attrs["base_seed_mc"] == 1
+    assert back["seed_mc"].dtype == np.int64
+
+
+# ---------------------------------------------------------------- a second model beside the first
+def test_combine_puts_a_second_model_on_the_same_axes_with_nan_where_it_has_no_point(runs, gathered):
+    """A model run at a subset of the grid (as the DEM will be) joins as rmsd_<model>; NaN elsewhere."""
+    subset = [(p, ds) for p, ds in runs if p["beta"] == 7.5 and p["mixing"] == "perfect"]
+    other = cube.gather(subset, "dem")
+    both = cube.combine({"mc": gathered, "dem": other}, {"title": "x"})
+    assert both["rmsd_dem"].dims == both["rmsd_mc"].dims
+    assert dict(both.sizes) == dict(gathered.sizes)
+    inside = both["rmsd_dem"].sel(beta=7.5, mixing="perfect")
+    assert np.isfinite(inside.values).all()
+    xr.testing.assert_equal(inside, gathered["rmsd_mc"].sel(beta=7.5, mixing="perfect").rename("rmsd_dem"))
+    assert np.isnan(both["rmsd_dem"].sel(beta=5.0).values).all()
+    assert both.attrs["models"] == "mc dem" and both.attrs["particles_dem"] == RUN["particles"]
+    assert both["rmsd_mc"].attrs["units"] == "m2" and "Monte Carlo" in both["rmsd_mc"].attrs["long_name"]
+
+
+# ---------------------------------------------------------------- Eq. 12
+def test_scaled_rmsd_divides_by_tan2_alpha_R2(gathered):
+    s = cube.scaled_rmsd(gathered)
+    p = dict(fill=0.26, beta=7.5, gamma=28.0, mixing="perfect", sigma=0.0)
+    want = gathered["rmsd_mc"].sel(p).values / (geometry.tan_alpha(7.5, 28.0) ** 2 * 0.05**2)
+    np.testing.assert_allclose(s.sel(p).values, want, rtol=1e-14)
+    assert s.attrs["units"] == "1"
+
+
+def test_same_seed_runs_collapse_exactly_under_eq12_scaling():
+    """With sigma = 0 a particle's path depends on (beta, gamma) only through the factor tan(alpha)
+    of every step (Eq. 7), so runs with one seed at different (beta, gamma) scale onto one curve to
+    rounding (1e-12 relative), and the raw RMSD differ by the ratio of tan^2 alpha."""
+    grid = dict(fill=[0.26], beta=[2.5, 10.0], gamma=[24.0, 32.0], mixing=["perfect"], sigma=[0.0])
+    c = cube.gather([(p, run_at(p, seed=99)) for p in cube.grid_points(grid)], "mc")
+    s = cube.scaled_rmsd(c).isel(fill=0, mixing=0, sigma=0).values.reshape(4, -1)
+    assert np.ptp(s[:, 1:], axis=0).max() <= 1e-12 * s[:, 1:].max()
+    raw = c["rmsd_mc"].isel(fill=0, mixing=0, sigma=0).values.reshape(4, -1)
+    assert raw[:, -1].max() > 4 * raw[:, -1].min()  # tan^2 alpha varies by more than 4x on this grid
+    assert math.isclose(raw[1, -1] / raw[0, -1],
+                        (geometry.tan_alpha(2.5, 32.0) / geometry.tan_alpha(2.5, 24.0)) ** 2, rel_tol=1e-9)

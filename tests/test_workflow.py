@@ -1,0 +1,195 @@
+"""The Snakemake workflow: dry-run of the default DAG, lint, config validation, and a tiny sweep end to end.
+
+Every Snakemake call runs ``python -m snakemake`` on this repository's Snakefile in a temporary
+directory (so results/ of the repository is never touched), with the tests' own tiny config:
+16 grid points, N = 2000 particles, 12 s of output every 0.12 s.
+"""
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import xarray as xr
+import yaml
+
+from rotdisp import cube
+from rotdisp.montecarlo import simulate
+
+REPO = Path(__file__).resolve().parents[1]
+SNAKEFILE = REPO / "Snakefile"
+TINY = {
+    "models": ["mc"],
+    "grid": {"fill": [0.26, 0.5], "beta": [5.0, 7.5], "gamma": [28.0], "mixing": ["perfect", "none"],
+             "sigma": [0.0, 0.055]},
+    "cylinder": {"radius": 0.05, "rps": 1.0 / 12.0},
+    "time": {"t_end": 12.0, "dt_out": 0.12},
+    "mc": {"particles": 2000, "base_seed": 11},
+    "figures": {"beta": 7.5, "gamma": 28.0, "sigma_collisional": 0.055},
+}
+N_POINTS = 2 * 2 * 1 * 2 * 2
+FIGURES = ("rmsd_mc_perfect", "rmsd_mc_collisional", "rmsd_mc_nomix", "collapse")
+
+
+def snakemake(workdir, *args, config=None):
+    """Run Snakemake on the repository's Snakefile in ``workdir``; returns the CompletedProcess."""
+    cmd = [sys.executable, "-m", "snakemake", "--snakefile", str(SNAKEFILE), *args]
+    if config is not None:
+        path = Path(workdir) / "config_test.yaml"
+        path.write_text(yaml.safe_dump(config))
+        cmd += ["--configfile", str(path)]
+    return subprocess.run(cmd, cwd=workdir, capture_output=True, text=True, timeout=300)
+
+
+def job_counts(text):
+    """The 'Job stats' table of a Snakemake run or dry-run, as {rule: count}."""
+    block = text.split("Job stats:", 1)[1]
+    return {m[1]: int(m[2]) for m in re.finditer(r"^(\w+)\s+(\d+)$", block, flags=re.M) if m[1] != "total"}
+
+
+def with_changes(**sections):
+    cfg = yaml.safe_load(yaml.safe_dump(TINY))
+    for key, value in sections.items():
+        if isinstance(value, dict):
+            cfg[key].update(value)
+        else:
+            cfg[key] = value
+    return cfg
+
+
+# ---------------------------------------------------------------- default DAG and lint
+def test_dry_run_of_the_default_config_plans_every_grid_point(tmp_path):
+    out = snakemake(tmp_path, "-n", "--configfile", str(REPO / "config.yaml"))
+    assert out.returncode == 0, out.stderr
+    counts = job_counts(out.stdout + out.stderr)
+    assert counts == {"mc_point": 96, "cube": 1, "fig_perfect": 1, "fig_collisional": 1, "fig_nomix": 1,
+                      "fig_collapse": 1, "all": 1}
+    assert not (tmp_path / "results").exists()
+
+
+def test_lint_prints_no_warnings():
+    out = subprocess.run([sys.executable, "-m", "snakemake", "--lint"], cwd=REPO, capture_output=True,
+                         text=True, timeout=300)
+    text = out.stdout + out.stderr
+    assert out.returncode == 0, text
+    assert "Lints for" not in text
+    assert "Congratulations, your workflow is in a good condition!" in text
+
+
+# ---------------------------------------------------------------- config validation
+@pytest.mark.parametrize("config, needle", [
+    (with_changes(grid={"omega": [1.0]}), "'omega' was unexpected"),
+    (with_changes(colour="red"), "'colour' was unexpected"),
+    (with_changes(grid={"fill": [0.26, 0.7]}), "0.7 is greater than the maximum of 0.5"),
+    (with_changes(mc={"particles": 0}), "0 is less than the minimum of 1"),
+    (with_changes(grid={"beta": [5.0, 30.0]}), "fill=0.26,beta=30.0,gamma=28.0,mixing=none,sigma=0.0"),
+    (with_changes(figures={"beta": 10.0}), "figures.beta = 10.0 is not one of grid.beta = [5.0, 7.5]"),
+])
+def test_a_bad_config_is_an_error_naming_it_and_nothing_is_written(tmp_path, config, needle):
+    out = snakemake(tmp_path, "-j1", config=config)
+    assert out.returncode != 0
+    assert needle in out.stdout + out.stderr
+    assert not (tmp_path / "results").exists()
+
+
+def test_gamma_not_above_beta_lists_every_bad_point(tmp_path):
+    out = snakemake(tmp_path, "-n", config=with_changes(grid={"beta": [5.0, 28.0, 30.0]}))
+    assert out.returncode != 0
+    text = out.stdout + out.stderr
+    assert "16 of 24 grid points are invalid" in text  # beta 28 and 30 against gamma 28
+    assert "fill=0.5,beta=30.0,gamma=28.0,mixing=perfect,sigma=0.055" in text and "gamma" in text
+
+
+# ---------------------------------------------------------------- the tiny sweep, end to end
+@pytest.fixture(scope="module")
+def sweep(tmp_path_factory):
+    workdir = tmp_path_factory.mktemp("sweep")
+    out = snakemake(workdir, "-j2", config=TINY)
+    assert out.returncode == 0, out.stderr[-3000:]
+    return workdir
+
+
+@pytest.fixture(scope="module")
+def rmsd(sweep):
+    with xr.open_dataset(sweep / "results" / "rmsd.nc") as ds:
+        return ds.load()
+
+
+def test_cube_dimensions_coordinates_and_units(rmsd):
+    assert dict(rmsd.sizes) == {"fill": 2, "beta": 2, "gamma": 1, "mixing": 2, "sigma": 2, "t": 101}
+    assert rmsd["fill"].values.tolist() == [0.26, 0.5]
+    assert rmsd["beta"].values.tolist() == [5.0, 7.5]
+    assert rmsd["mixing"].values.tolist() == ["none", "perfect"]
+    assert rmsd["sigma"].values.tolist() == [0.0, 0.055]
+    np.testing.assert_allclose(rmsd["t"].values, np.arange(101) * 0.12, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(rmsd["tn"].values, rmsd["t"].values / 12.0, rtol=1e-12)
+    assert rmsd["tn"].dims == ("t",)
+    units = {"rmsd_mc": "m2", "mean_dz_mc": "m", "rmsd_se_mc": "m2", "mean_dz_se_mc": "m", "tan_alpha": "1",
+             "fill": "1", "beta": "degree", "gamma": "degree", "mixing": "1", "sigma": "1", "t": "s", "tn": "1"}
+    for name, unit in units.items():
+        assert rmsd[name].attrs["units"] == unit, name
+    for name in rmsd.variables:
+        assert rmsd[name].attrs.get("long_name"), name
+    assert rmsd["rmsd_mc"].dims == ("fill", "beta", "gamma", "mixing", "sigma", "t")
+    assert rmsd["tan_alpha"].dims == ("beta", "gamma")
+
+
+def test_cube_values_are_finite_and_provenance_is_complete(rmsd):
+    for name in rmsd.data_vars:
+        assert np.isfinite(rmsd[name].values).all(), name
+    a = rmsd.attrs
+    assert a["Conventions"].startswith("CF-") and a["rotdisp_version"]
+    assert yaml.safe_load(a["config"]) == TINY  # JSON is YAML: the full config used
+    assert (a["particles_mc"], a["radius"], a["rps"], a["base_seed_mc"]) == (2000, 0.05, 1.0 / 12.0, 11)
+
+
+def test_one_grid_point_equals_a_direct_simulate_call_with_its_seed(rmsd):
+    point = dict(fill=0.26, beta=7.5, gamma=28.0, mixing="perfect", sigma=0.055)
+    seed = cube.point_seed(11, point)
+    assert int(rmsd["seed_mc"].sel(point)) == seed
+    direct = simulate(**point, particles=2000, seed=seed, t_end=12.0, dt_out=0.12, radius=0.05, rps=1.0 / 12.0)
+    for var in ("rmsd", "mean_dz", "rmsd_se", "mean_dz_se"):
+        np.testing.assert_array_equal(rmsd[f"{var}_mc"].sel(point).values, direct[var].values)
+
+
+def test_results_layout_one_file_log_and_benchmark_per_point(sweep):
+    res = sweep / "results"
+    points = sorted(p.name for p in (res / "points" / "mc").iterdir())
+    assert len(points) == N_POINTS
+    assert "fill~0.26_beta~7.5_gamma~28.0_mixing~perfect_sigma~0.055.nc" in points
+    stems = {Path(p).stem for p in points}
+    assert {p.stem for p in (res / "logs" / "mc_point").iterdir()} == stems
+    assert {p.stem for p in (res / "benchmarks" / "mc_point").iterdir()} == stems
+    log = (res / "logs" / "mc_point" / "fill~0.26_beta~7.5_gamma~28.0_mixing~perfect_sigma~0.055.log").read_text()
+    assert "rotdisp mc --fill 0.26 --beta 7.5 --gamma 28.0 --mixing perfect --sigma 0.055" in log
+    for name in FIGURES:
+        assert (res / "figures" / f"{name}.png").read_bytes()[:4] == b"\x89PNG"
+        assert (res / "logs" / "figures" / f"{name}.log").exists()
+        assert (res / "benchmarks" / "figures" / f"{name}.tsv").exists()
+    assert not [p for p in res.rglob("*.tmp")]  # atomic writes left no temporary file
+
+
+def test_second_run_does_nothing(sweep):
+    out = snakemake(sweep, "-n", config=TINY)
+    assert out.returncode == 0, out.stderr
+    assert "Nothing to be done" in out.stdout + out.stderr
+
+
+def test_adding_one_grid_value_reruns_only_its_points_the_cube_and_the_figures(sweep):
+    out = snakemake(sweep, "-n", config=with_changes(grid={"beta": [5.0, 7.5, 10.0]}))
+    assert out.returncode == 0, out.stderr
+    counts = job_counts(out.stdout + out.stderr)
+    assert counts == {"mc_point": N_POINTS // 2, "cube": 1, "fig_perfect": 1, "fig_collisional": 1,
+                      "fig_nomix": 1, "fig_collapse": 1, "all": 1}
+    planned = re.findall(r"^\s+output: (results/points/mc/\S+)$", out.stdout + out.stderr, flags=re.M)
+    assert len(planned) == N_POINTS // 2 and all("_beta~10.0_" in p for p in planned)
+
+
+def test_report_has_the_figures_and_their_captions(sweep):
+    out = snakemake(sweep, "--report", "results/report.html", config=TINY)
+    assert out.returncode == 0, out.stderr[-3000:]
+    html = (sweep / "results" / "report.html").read_text(errors="replace")
+    for name in FIGURES:
+        assert f"{name}.png" in html
+    assert "Paper Fig. 3" in html and "Scaling of Eq. 12" in html
