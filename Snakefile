@@ -11,7 +11,7 @@
 #                        one Monte Carlo run per grid point: rmsd [m2], mean_dz [m] and their
 #                        standard errors on t [s] (rotdisp.montecarlo.simulate); a later model
 #                        writes points/<model>/ beside it
-#     rmsd.nc            the cube: rmsd_mc, mean_dz_mc, rmsd_se_mc, mean_dz_se_mc on
+#     rmsd.nc            the cube: rmsd_mc, mean_dz_mc, rmsd_se_mc, mean_dz_se_mc, avalanches_mc on
 #                        (fill, beta, gamma, mixing, sigma, t), tn(t), seed_mc, tan_alpha(beta, gamma);
 #                        units, long names, provenance and the config used as attributes
 #     figures/           rmsd_mc_perfect.png (Fig. 3), rmsd_mc_collisional.png (Fig. 4),

@@ -42,7 +42,8 @@ from rotdisp import geometry
 GRID_DIMS = ("fill", "beta", "gamma", "mixing", "sigma")
 #: string-valued axes; every other axis holds floats
 STRING_DIMS = frozenset({"mixing"})
-#: per-run output variables that the cube stacks, each renamed ``<name>_<model>``
+#: per-run output variables that every run must have; the cube stacks them, and any further
+#: variable on ``t`` that the runs share (e.g. ``avalanches``), each renamed ``<name>_<model>``
 RUN_VARIABLES = ("rmsd", "mean_dz", "rmsd_se", "mean_dz_se")
 #: run-wide inputs that must agree between all points of one model; they become cube attributes
 RUN_CONSTANTS = ("particles", "t_end", "dt_out", "radius", "rps")
@@ -168,7 +169,8 @@ def gather(runs: Iterable[tuple[Mapping, xr.Dataset]], model: str = "mc") -> xr.
     cross product of their axis values, each exactly once; all runs must share the time grid and
     the run-wide inputs (:data:`RUN_CONSTANTS`). Raises ``ValueError`` saying what is wrong.
 
-    Returns variables ``<v>_<model>`` for v in :data:`RUN_VARIABLES`, ``seed_<model>``, and
+    Returns variables ``<v>_<model>`` for v in :data:`RUN_VARIABLES` (and the runs' further
+    variables on ``t``), ``seed_<model>``, and
     ``tan_alpha(beta, gamma)``; coordinates with units and long names; attributes
     ``<c>_<model>`` for the run-wide inputs c.
     """
@@ -197,7 +199,8 @@ def gather(runs: Iterable[tuple[Mapping, xr.Dataset]], model: str = "mc") -> xr.
     t = first["t"].values
     constants = {c: first.attrs.get(c) for c in RUN_CONSTANTS}
     nt = t.size
-    data = {v: np.full(shape + (nt,), np.nan) for v in RUN_VARIABLES}
+    names = list(RUN_VARIABLES) + [v for v in first.data_vars if v not in RUN_VARIABLES and first[v].dims == ("t",)]
+    data = {v: np.full(shape + (nt,), np.nan) for v in names}
     seeds = np.zeros(shape, dtype=np.int64)
     for p, ds in entries:
         label = point_label(p)
@@ -208,14 +211,16 @@ def gather(runs: Iterable[tuple[Mapping, xr.Dataset]], model: str = "mc") -> xr.
                 raise ValueError(f"run at {label} has {c} = {ds.attrs.get(c)!r}, the run at "
                                  f"{point_label(first_p)} has {constants[c]!r}; {c} must be the same for every point")
         k = tuple(index[d][p[d]] for d in GRID_DIMS)
-        for v in RUN_VARIABLES:
+        for v in names:
+            if v not in ds.data_vars:
+                raise ValueError(f"run at {label} lacks variable {v!r}, which the run at {point_label(first_p)} has")
             data[v][k] = ds[v].values
         seeds[k] = int(ds.attrs.get("seed", -1))
 
     name = MODEL_NAMES.get(model, f"model {model}")
     dims = GRID_DIMS + ("t",)
     out = {}
-    for v in RUN_VARIABLES:
+    for v in names:
         attrs = dict(first[v].attrs)
         attrs["long_name"] = f"{attrs.get('long_name', v)}, {name}"
         out[f"{v}_{model}"] = (dims, data[v], attrs)

@@ -111,6 +111,9 @@ def test_gather_layout_units_and_values(runs, gathered):
     assert dict(c.sizes) == dict(fill=2, beta=2, gamma=1, mixing=2, sigma=2, t=7)
     for v in ("rmsd_mc", "mean_dz_mc", "rmsd_se_mc", "mean_dz_se_mc"):
         assert c[v].dims == cube.GRID_DIMS + ("t",)
+    extra = [v for v in runs[0][1].data_vars if v not in cube.RUN_VARIABLES]  # e.g. avalanches
+    for v in extra:
+        assert c[f"{v}_mc"].dims == cube.GRID_DIMS + ("t",)
     assert c["tan_alpha"].dims == ("beta", "gamma")
     assert c["tn"].dims == ("t",)
     units = {"rmsd_mc": "m2", "mean_dz_mc": "m", "tan_alpha": "1", "seed_mc": "1", "fill": "1",
@@ -122,7 +125,8 @@ def test_gather_layout_units_and_values(runs, gathered):
     for p, ds in runs:
         at = c.sel(p)
         np.testing.assert_array_equal(at["rmsd_mc"].values, ds["rmsd"].values)
-        np.testing.assert_array_equal(at["mean_dz_se_mc"].values, ds["mean_dz_se"].values)
+        for v in list(cube.RUN_VARIABLES) + extra:
+            np.testing.assert_array_equal(at[f"{v}_mc"].values, ds[v].values)
         assert int(at["seed_mc"]) == ds.attrs["seed"] == cube.point_seed(1, p)
     for b, g in itertools.product([5.0, 7.5], [28.0]):
         assert float(c["tan_alpha"].sel(beta=b, gamma=g)) == geometry.tan_alpha(b, g)
@@ -147,8 +151,10 @@ def test_gather_rejects_incomplete_duplicated_or_misfiled_runs(runs):
         cube.gather([], "mc")
 
 
-def test_gather_rejects_runs_that_differ_in_time_grid_or_particles(runs):
+def test_gather_rejects_runs_that_differ_in_time_grid_or_particles_or_variables(runs):
     p0 = runs[0][0]
+    with pytest.raises(ValueError, match="lacks variable 'extra'"):
+        cube.gather([(p0, runs[0][1].assign(extra=runs[0][1]["rmsd"]))] + runs[1:], "mc")
     with pytest.raises(ValueError, match="time grid"):
         cube.gather([(p0, run_at(p0, t_end=2.0))] + runs[1:], "mc")
     with pytest.raises(ValueError, match="particles"):

@@ -74,9 +74,14 @@ wildcard_constraints:
     mixing=r"perfect|none",
 
 
+# model -> its grid points; a model run at a subset of the grid (the DEM) adds its own list
+MODEL_POINTS = {"mc": POINTS}
+
+
 def point_files(model):
-    """The per-point output files of ``model``, in the order of POINTS."""
-    return [f"results/points/{model}/{name}.nc" for name in PARAMSPACE.instance_patterns]
+    """The per-point output files of ``model``, in the order of MODEL_POINTS[model]."""
+    names = dict(zip((rcube.point_label(p) for p in POINTS), PARAMSPACE.instance_patterns))
+    return [f"results/points/{model}/{names[rcube.point_label(p)]}.nc" for p in MODEL_POINTS[model]]
 
 
 def cube_inputs(wildcards):
@@ -93,8 +98,9 @@ N_TIMES = MonteCarloParams(**mc_run_params(POINTS[0])).n_times
 
 
 def mc_mem_mb(wildcards):
-    """Memory of one Monte Carlo job [MB]: interpreter share plus twice the kernel's per-chunk sums."""
-    return 100 + math.ceil(2 * N_CHUNKS * N_TIMES * 4 * 8 / 1e6)
+    """Memory of one Monte Carlo job [MB]: interpreter share plus twice the kernel's per-chunk sums
+    (N_CHUNKS x output times x 5 float64: four power sums and the avalanche count)."""
+    return 100 + math.ceil(2 * N_CHUNKS * N_TIMES * 5 * 8 / 1e6)
 
 
 def cube_mem_mb(wildcards, input):
@@ -180,7 +186,8 @@ def run_cube(inputs, output, log):
         parts = {}
         for model in MODELS:
             files = list(getattr(inputs, model))
-            parts[model] = rcube.gather(((p, rcube.open_run(f)) for p, f in zip(POINTS, files)), model)
+            points = MODEL_POINTS[model]
+            parts[model] = rcube.gather(((p, rcube.open_run(f)) for p, f in zip(points, files)), model)
             note(f"{model}: gathered {len(files)} points")
         attrs = provenance(
             None,
@@ -188,8 +195,9 @@ def run_cube(inputs, output, log):
             config=json.dumps(config, sort_keys=True),
             radius=float(config["cylinder"]["radius"]),
             rps=float(config["cylinder"]["rps"]),
-            **{f"base_seed_{m}": int(config[m]["base_seed"]) for m in MODELS},
-            **{f"particles_{m}": int(config[m]["particles"]) for m in MODELS},
+            # each model's settings (mc: particles, base_seed) as <key>_<model>
+            **{f"{k}_{m}": v for m in MODELS for k, v in config[m].items()
+               if isinstance(v, (int, float, str)) and not isinstance(v, bool)},
         )
         write_netcdf(rcube.combine(parts, attrs), output)
 
