@@ -131,6 +131,36 @@ class MonteCarloParams:
         return geometry.tan_alpha(self.beta, self.gamma)
 
 
+_ATAN_GRID = np.array([math.atan(k / 8.0) for k in range(9)])  # atan(k/8), k = 0..8
+_HALF_PI = 0.5 * math.pi
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def arc_half_angle(w, d):
+    """atan2(w, d) for w, d >= 0 (the half-angle of a particle's arc in the bed), ~1 ulp.
+
+    The rigid-rotation time T(w) needs it once per avalanche and libm's atan2 was 70 % of the
+    kernel's run time. y = min(w, d) / max(w, d) in [0, 1] is split as y = c + ..., c = k/8 the
+    nearest grid point, and atan(y) = atan(c) + atan(r), r = (y - c) / (1 + y c), |r| <= 1/16, with
+    atan(r) summed as its Taylor series to r^13 (truncation below 1e-18 relative). w = d = 0
+    (fill 0.5, a particle on the axis) gives pi/2, the half-turn every particle makes there.
+    """
+    if w > d:
+        y = d / w
+    elif d > 0.0:
+        y = w / d
+    else:
+        return _HALF_PI
+    k = int(8.0 * y + 0.5)
+    c = 0.125 * k
+    r = (y - c) / (1.0 + y * c)
+    r2 = r * r
+    series = r * (1.0 + r2 * (-1.0 / 3.0 + r2 * (0.2 + r2 * (-1.0 / 7.0 + r2 * (1.0 / 9.0 + r2 * (
+        -1.0 / 11.0 + r2 / 13.0))))))
+    a = _ATAN_GRID[k] + series
+    return _HALF_PI - a if w > d else a
+
+
 @njit(cache=True, parallel=True, error_model="numpy")
 def _power_sums(n_particles, seed, radius, d, W, tan_a, sigma, perfect, omega, dt_out, n_times):
     """Power sums S_p(t_j) = sum_i z_i(t_j)^p, p = 1..4, and the number of avalanches up to t_j,
@@ -156,7 +186,7 @@ def _power_sums(n_particles, seed, radius, d, W, tan_a, sigma, perfect, omega, d
                 if x * x + q * q <= r2max:
                     break
             w1 = math.sqrt(max(x * x + q * q - d * d, 0.0))
-            half_arc = math.atan2(w1, d)
+            half_arc = arc_half_angle(w1, d)
             t = (half_arc - math.atan2(x, q)) / omega  # time to reach the surface at A
             period = 2.0 * half_arc / omega            # T(w1); constant without mixing
             z = 0.0
@@ -182,7 +212,7 @@ def _power_sums(n_particles, seed, radius, d, W, tan_a, sigma, perfect, omega, d
                 acc[c, j, 4] += 1.0
                 z = zn
                 if perfect:
-                    period = two_over_omega * math.atan2(w2, d)
+                    period = two_over_omega * arc_half_angle(w2, d)
                 t += period
                 w1 = w2
     out = np.zeros((n_times, 5))

@@ -206,3 +206,24 @@ def test_the_tolerance_can_fail():
     wrong = theory.half_fill_rmsd(ds.t.values[1:], beta=7.5, gamma=27.0, mixing="perfect")
     with pytest.raises(AssertionError, match="z-score"):
         assert_within(ds.rmsd.values[1:], ds.rmsd_se.values[1:], wrong)
+
+
+def test_arc_half_angle_is_atan2():
+    """The kernel's atan2 replacement agrees with numpy's arctan2 to 3e-16 over 1e6 points spanning
+    many decades of w / d, and gives pi/2 at w = d = 0."""
+    rng = np.random.default_rng(3)
+    w = rng.random(1_000_000) * np.exp(rng.normal(0.0, 4.0, 1_000_000))
+    d = rng.random(1_000_000)
+    w[:4], d[:4] = [0.0, 0.0, 1.0, 2.0], [0.0, 1.0, 0.0, 2.0]
+    got = _arc_half_angles(w, d)
+    want = np.arctan2(w, d)
+    want[0] = math.pi / 2
+    assert np.max(np.abs(got - want)) <= 3e-16
+
+
+@numba.njit
+def _arc_half_angles(w, d):
+    out = np.empty(w.size)
+    for i in range(w.size):
+        out[i] = mc.arc_half_angle(w[i], d[i])
+    return out
