@@ -159,8 +159,8 @@ def plane_bed(n_p, n_t, psi_deg, fill, seed, wall_climbers=0.0, length=0.021):
     return make_traj(x, y, z, diameter=dia, length=length), c
 
 
-@pytest.mark.parametrize("wall_climbers", [0.0, 0.03])
-def test_bed_surface_recovers_plane_angle(wall_climbers):
+@pytest.mark.parametrize("fill, wall_climbers", [(0.26, 0.0), (0.26, 0.03), (0.5, 0.0)])
+def test_bed_surface_recovers_plane_angle(fill, wall_climbers):
     """A bed whose surface is a plane at psi (from gamma = 28 deg, beta = 7.5 deg by Eq. 3) gives gamma back.
 
     Tolerance on psi: 4 standard errors of the fitted slope, from the fit's own rms
@@ -168,29 +168,32 @@ def test_bed_surface_recovers_plane_angle(wall_climbers):
     sd(psi) = cos^2(psi) sd(s); gamma moves by dgamma/dpsi = sin psi cos beta / sin gamma < 1.
     Fill from the surface: the half-density crossing is interpolated between cell centres,
     which can misplace the chord by up to a quarter cell (0.75 mm); dfill/dh = 2W/(pi R^2)
-    = 11.7 /m here, so 0.009. Packing fraction: median of >= 100 interior cells, each with
+    = 11.7 /m at fill 0.26 and 12.7 /m at 0.5, so 0.0095. Packing fraction: median of >= 100 interior cells, each with
     >= 300 particle-frames (relative sd of one cell <= 6.1 % including the +-5 % size
     spread), so sd(median) <= 1.2533 * 6.1 % / 10 = 0.77 %; tolerance 3 % (about 4 sd),
     also for fill_packing, which is inversely proportional to it.
-    The wall climbers lie outside the fitted central 60 % of the chord and must not matter.
+    The residuals include the in-cell interpolation error, which is not white, so this is
+    conservative: seeds 4-6 of the three cases miss psi by at most 0.21 degree.
+    The wall climbers lie outside the fitted central 60 % of the chord and must not matter
+    (they are taken from the interior, so the packing fraction is not checked then).
     """
     gamma = 28.0
     psi = math.degrees(math.acos(math.cos(math.radians(gamma)) / math.cos(math.radians(BETA))))  # Eq. 3
-    ds, c_true = plane_bed(1800, 40, psi, 0.26, seed=4, wall_climbers=wall_climbers)
+    ds, c_true = plane_bed(round(1800 * fill / 0.26), 40, psi, fill, seed=4, wall_climbers=wall_climbers)
     res = A.bed_surface(ds, frames=40)
     used = res["surface_used"].values.astype(bool)
     xs = res["x_cell"].values[used]
     sd_s = float(res["surface_rms_residual"]) / math.sqrt(np.sum((xs - xs.mean()) ** 2))
     tol_psi = 4 * math.degrees(sd_s) * math.cos(math.radians(psi)) ** 2
-    assert 0.05 < tol_psi < 1.0  # the tolerance itself is meaningful
+    assert 0.05 < tol_psi < 1.5  # the tolerance itself is meaningful (seeds 4-6 give 0.46-0.98 degree)
     assert abs(float(res["psi"]) - psi) < tol_psi
     assert abs(float(res["gamma"]) - gamma) < tol_psi
     assert float(res["surface_slope"]) > 0  # rises towards +x
-    assert abs(float(res["fill_surface"]) - 0.26) < 0.009
+    assert abs(float(res["fill_surface"]) - fill) < 0.0095
     c_meas = float(res["packing_fraction"])
     if wall_climbers == 0.0:
         assert abs(c_meas / c_true - 1) < 0.03
-        assert abs(float(res["fill_packing"]) / 0.26 - 1) < 0.03
+        assert abs(float(res["fill_packing"]) / fill - 1) < 0.03
     for name in ("psi", "gamma", "fill_surface", "fill_packing", "packing_fraction", "solid_fraction"):
         assert {"units", "long_name"} <= set(res[name].attrs)
 
