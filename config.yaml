@@ -3,7 +3,7 @@
 # Every key is required and checked against workflow/schemas/config.schema.yaml before any job
 # runs; a grid point that the model rejects (gamma <= beta, ...) is an error naming the point.
 # Change values here, or on the command line without editing this file:
-#   snakemake -j2 --config 'mc={particles: 20000, base_seed: 1}'
+#   snakemake -j2 --config 'mc={particles: 20000, base_seed: 1}' 'grid={beta: [7.5], gamma: [28]}'
 #   snakemake -j2 --configfile my_grid.yaml      (deep-merged over this file; lists are replaced)
 # Changing one grid value reruns only the new points, the cube and the figures.
 

@@ -68,6 +68,16 @@ def test_dry_run_of_the_default_config_plans_every_grid_point(tmp_path):
     assert not (tmp_path / "results").exists()
 
 
+def test_config_on_the_command_line_changes_the_grid(tmp_path):
+    """Nested --config values reach the workflow as text; the workflow reads numbers back from it
+    (else the schema would reject particles '500' and beta '7.5' as not numbers)."""
+    out = snakemake(tmp_path, "-n", "--configfile", str(REPO / "config.yaml"),
+                    "--config", "grid={beta: [7.5], gamma: [28]}", "mc={particles: 500}")
+    assert out.returncode == 0, out.stdout + out.stderr
+    assert job_counts(out.stdout + out.stderr)["mc_point"] == 2 * 1 * 1 * 2 * 2
+    assert re.search(r"results/points/mc/fill~0.26_beta~7.5_gamma~28.0_mixing~none_sigma~0.0.nc", out.stdout)
+
+
 def test_lint_prints_no_warnings():
     out = subprocess.run([sys.executable, "-m", "snakemake", "--lint"], cwd=REPO, capture_output=True,
                          text=True, timeout=300)

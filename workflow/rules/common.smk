@@ -18,6 +18,25 @@ from rotdisp.montecarlo import N_CHUNKS, MonteCarloParams
 
 
 # ---------------------------------------------------------------- config validation
+def numbers_from_text(value):
+    """Numeric text back to numbers: `--config 'grid={beta: [7.5]}'` reaches the workflow as text
+    (Snakemake reads nested --config values with YAML's BaseLoader)."""
+    if isinstance(value, dict):
+        return {k: numbers_from_text(v) for k, v in value.items()}
+    if isinstance(value, list):
+        return [numbers_from_text(v) for v in value]
+    if isinstance(value, str):
+        for kind in (int, float):
+            try:
+                number = kind(value)
+            except ValueError:
+                continue
+            if math.isfinite(number):
+                return number
+    return value
+
+
+config.update(numbers_from_text(config))
 validate(config, "../schemas/config.schema.yaml")
 
 MODELS = list(config["models"])
