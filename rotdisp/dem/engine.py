@@ -140,12 +140,12 @@ def drum_of(p: DEMParams, step_rot: int = 0) -> Drum:
 @njit(cache=True)
 def _rebuild(pos, radius, image, skin, length, nbr, nn, phist, ref):
     n = pos.shape[0]
-    nbr2 = np.empty_like(nbr)
+    nbr2 = np.zeros_like(nbr)
     nn2 = np.empty_like(nn)
     need = build(pos, radius, skin, length, nbr2, nn2)
     if need > nbr.shape[1]:
         return need
-    phist2 = np.empty_like(phist)
+    phist2 = np.zeros_like(phist)  # unused slots stay zero (clean checkpoints)
     transfer_history(nbr, nn, phist, nbr2, nn2, phist2)
     nbr[:, :] = nbr2
     nn[:] = nn2

@@ -48,9 +48,12 @@ def compute_forces(pos, vel, omg, radius, mass, nbr, nn, phist, whist, rid, rhis
     for k in range(n_r):
         ccos[k] = cp * base_cos[k] - sp * base_sin[k]
         csin[k] = sp * base_cos[k] + cp * base_sin[k]
+    # per-chunk work space allocated outside the parallel loop (numba may hoist allocations
+    # out of a prange body, which would share them between threads)
+    scratch_all = np.empty((N_CHUNKS, 2 * ROUGH_SLOTS))
     for c in prange(N_CHUNKS):
         buf = fbuf[c]
-        scratch = np.empty(2 * ROUGH_SLOTS)
+        scratch = scratch_all[c]
         lo = c * n // N_CHUNKS
         hi = (c + 1) * n // N_CHUNKS
         for i in range(lo, hi):

@@ -139,6 +139,10 @@ class DEMParams:
             check(name, 0.0 <= getattr(self, name) < 1.0 / math.sqrt(2.0), f"0 <= {name} < 1/sqrt(2)")
         for name in ("mu", "g", "settle", "warmup", "duration"):
             check(name, getattr(self, name) >= 0.0, f"{name} >= 0")
+        limit = min_collision_time(self) / STEPS_PER_COLLISION
+        if self.dt > limit:
+            raise ValueError(f"dt = {self.dt!r} is out of range: allowed dt <= t_col/{STEPS_PER_COLLISION} = "
+                             f"{limit:.4g} s (t_col of the smallest particle pair, paper Section 3)")
         check("skin", self.skin <= self.d, f"0 < skin <= d = {self.d:g} m")
         ratio = self.length / self.roughener_diameter
         check("length", abs(ratio - round(ratio)) < 1e-9 * max(1.0, ratio) and round(ratio) >= 1,
@@ -163,10 +167,6 @@ class DEMParams:
         if self.n_particles is None and not 0.01 <= self.fill <= 0.6:
             raise ValueError(f"fill = {self.fill!r} is out of range: allowed 0.01 <= fill <= 0.6 when "
                              "n_particles is not given")
-        limit = min_collision_time(self) / STEPS_PER_COLLISION
-        if self.dt > limit:
-            raise ValueError(f"dt = {self.dt!r} is out of range: allowed dt <= t_col/{STEPS_PER_COLLISION} = "
-                             f"{limit:.4g} s (t_col of the smallest particle pair, paper Section 3)")
 
     # ---- derived quantities -------------------------------------------------------------
     @property

@@ -1,0 +1,42 @@
+"""Table 1 parameters, derived figures, particle numbers and validation."""
+import math
+
+import pytest
+
+from rotdisp.dem.params import DEMParams, collision_time, min_collision_time, particle_number, restitution
+
+
+def test_table1_defaults_and_mixing_rules():
+    p = DEMParams()
+    assert (p.d, p.rho, p.k_n, p.k_t, p.eta_n, p.eta_t, p.mu) == (3e-3, 2500.0, 2000.0, 1000.0, 0.22, 0.2, 0.7)
+    assert (p.g, p.beta, p.radius, p.length, p.dt, p.n_rougheners) == (9.81, 7.5, 0.05, 0.21, 1e-5, 52)
+    assert p.rps == pytest.approx(1 / 12)
+    assert p.k_n_pair == 1000.0 and p.k_t_pair == 500.0  # 1/k_ij = 1/k_i + 1/k_j
+    gx, gy, gz = p.gravity
+    assert gx == 0 and gy == pytest.approx(-9.81 * math.cos(math.radians(7.5))) and gz > 0
+    # t_col of two 3 mm spheres: m_ij = m/2 = 1.767e-5 kg, k = 1000 N/m, eta 0.22 (hand value)
+    assert collision_time(p) == pytest.approx(3.677e-4, rel=1e-3)
+    assert restitution(p) == pytest.approx(0.5442, abs=1e-4)
+    assert p.dt <= min_collision_time(p) / 30
+
+
+def test_particle_numbers_of_the_paper():
+    """The paper's N_p at L = 0.21 m, scaled with L (L = 0.042 m: 3072), interpolated between."""
+    assert particle_number(0.26, 0.05, 0.21, 3e-3) == 15360
+    assert particle_number(0.5, 0.05, 0.21, 3e-3) == 31460
+    assert particle_number(0.26, 0.05, 0.042, 3e-3) == 3072
+    assert particle_number(0.26, 0.05, 0.105, 3e-3) == 7680
+    assert 15360 < particle_number(0.38, 0.05, 0.21, 3e-3) < 31460
+    assert DEMParams(fill=0.5, length=0.105).particle_number() == 15730
+    assert DEMParams(n_particles=100).particle_number() == 100
+
+
+@pytest.mark.parametrize("field,value,words", [
+    ("dt", 1.5e-5, "t_col/30"), ("length", 0.1, "multiple of roughener_diameter"), ("fill", 1.2, "0 < fill < 1"),
+    ("mu", -0.1, "mu >= 0"), ("eta_n", 0.8, "1/sqrt(2)"), ("warmup", 0.05, "multiple of dt_out"),
+    ("n_particles", 0, "integer >= 1"), ("size_spread", 0.6, "size_spread < 0.5"),
+])
+def test_bad_parameters_raise_with_name_and_range(field, value, words):
+    with pytest.raises(ValueError) as err:
+        DEMParams(**{field: value})
+    assert str(err.value).startswith(f"{field} = {value!r}") and words in str(err.value)

@@ -1,0 +1,82 @@
+"""Periodic axial boundary (wrap, image counts, unwrapped z) and momentum conservation."""
+import numba
+import numpy as np
+import pytest
+
+from rotdisp.dem import engine
+from rotdisp.dem.params import DEMParams
+
+
+@pytest.fixture(autouse=True)
+def one_thread():
+    """Small systems run serially: thread start-up would dominate on busy cores (results are
+    bitwise independent of the thread count, see test_dem_periodic)."""
+    before = numba.get_num_threads()
+    numba.set_num_threads(1)
+    yield
+    numba.set_num_threads(before)
+
+
+def box(**kw) -> DEMParams:
+    """No gravity, wall far away (R = 1 m) at rest, no rougheners: a periodic box in z."""
+    base = dict(radius=1.0, length=0.012, n_rougheners=0, rps=0.0, g=0.0, warmup=0.0, duration=0.0)
+    return DEMParams(**(base | kw))
+
+
+def test_wrap_and_unwrap():
+    """Free flight across the boundary in both directions: z stays in [0, L), the image count
+    is floor(z_true / L), and z + image L is the true position (to round-off)."""
+    p = box()
+    vz = np.array([0.37, -0.52, 0.0])
+    z0 = np.array([0.011, 0.0005, 0.006])
+    st = engine.make_state(np.c_[[-0.1, 0.0, 0.1], [0, 0, 0], z0], [3e-3] * 3, p.rho,
+                           vel=np.c_[[0, 0, 0], [0, 0, 0], vz])
+    drum = engine.drum_of(p)
+    for _ in range(10):
+        engine.advance(st, drum, 1000)
+        t = st.step * p.dt
+        true = z0 + vz * t
+        assert np.all((st.pos[:, 2] >= 0) & (st.pos[:, 2] < p.length))
+        assert st.z_unwrapped(p.length) == pytest.approx(true, abs=1e-12)
+        assert st.image.tolist() == np.floor(true / p.length).astype(int).tolist()
+    assert st.image[0] >= 3 and st.image[1] <= -4
+
+
+def test_momentum_conserved_in_periodic_box():
+    """A dense random gas (500 spheres, sizes +-5 %, random v and omega) colliding for 3000 steps
+    with friction and damping, across the periodic boundary: total linear momentum changes by
+    less than 1e-12 of its scale sum m |v| (round-off), while the kinetic energy drops."""
+    p = box(length=0.024)
+    rng = np.random.default_rng(7)
+    n = 500
+    g = np.arange(10) * 3.3e-3
+    sites = np.stack(np.meshgrid(g, g, np.arange(7) * p.length / 7, indexing="ij"), -1).reshape(-1, 3)
+    pos = sites[rng.permutation(len(sites))[:n]] + rng.uniform(-1e-4, 1e-4, (n, 3))
+    pos[:, 2] %= p.length
+    diam = 3e-3 * (1 + 0.05 * rng.uniform(-1, 1, n))
+    st = engine.make_state(pos, diam, p.rho, vel=rng.normal(0, 0.3, (n, 3)), omg=rng.normal(0, 100, (n, 3)))
+    drum = engine.drum_of(p)
+    p0 = (st.mass[:, None] * st.vel).sum(0)
+    scale = (st.mass * np.linalg.norm(st.vel, axis=1)).sum()
+    ke0 = engine.kinetic_energy(st)
+    engine.advance(st, drum, 3000)
+    p1 = (st.mass[:, None] * st.vel).sum(0)
+    assert np.abs(p1 - p0).max() < 1e-12 * scale
+    assert engine.kinetic_energy(st) < 0.5 * ke0
+    assert np.abs(st.image).max() >= 1
+
+
+def test_results_do_not_depend_on_the_thread_count():
+    """The force and integration kernels work in fixed index chunks with private buffers, so
+    a rotating drum (316 spheres, 4000 steps) gives bitwise the same state on 1 and 2 threads."""
+    if numba.config.NUMBA_NUM_THREADS < 2:
+        pytest.fail("needs numba with at least 2 threads to be meaningful")
+    p = DEMParams(radius=0.03, length=0.012, settle=0.01, warmup=0.0, duration=0.0, seed=2)
+    out = []
+    for threads in (1, 2):
+        numba.set_num_threads(threads)
+        pos, diam = engine.insert_bed(p, np.random.default_rng(p.seed))
+        st = engine.make_state(pos, diam, p.rho)
+        engine.advance(st, engine.drum_of(p, step_rot=1000), 4000)
+        out.append(np.concatenate([st.pos, st.vel, st.omg, st.phist.reshape(st.n, -1)], axis=1))
+    assert np.array_equal(out[0], out[1])
