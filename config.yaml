@@ -48,8 +48,9 @@ mc:
   # point's values (rotdisp.cube.point_seed), so changing the grid does not change other points.
   base_seed: 20140101
 
-# Figures (results/figures/): the paper's conditions at which Figs. 3-5 are drawn.
-# Each value must be one of the grid's values.
+# Figures (results/figures/): the paper's conditions at which Figs. 3-5 are drawn. A figure whose
+# conditions are not on the grid (or that needs sigma 0 when the grid lacks it) is skipped, with a
+# note on the terminal; the collapse figure needs only sigma 0.
 figures:
   # inclination [degree] and angle of repose [degree] of Figs. 3, 4, 5
   beta: 7.5

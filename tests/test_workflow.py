@@ -94,13 +94,21 @@ def test_lint_prints_no_warnings():
     (with_changes(grid={"fill": [0.26, 0.7]}), "0.7 is greater than the maximum of 0.5"),
     (with_changes(mc={"particles": 0}), "0 is less than the minimum of 1"),
     (with_changes(grid={"beta": [5.0, 30.0]}), "fill=0.26,beta=30.0,gamma=28.0,mixing=none,sigma=0.0"),
-    (with_changes(figures={"beta": 10.0}), "figures.beta = 10.0 is not one of grid.beta = [5.0, 7.5]"),
 ])
 def test_a_bad_config_is_an_error_naming_it_and_nothing_is_written(tmp_path, config, needle):
     out = snakemake(tmp_path, "-j1", config=config)
     assert out.returncode != 0
     assert needle in out.stdout + out.stderr
     assert not (tmp_path / "results").exists()
+
+
+def test_figures_whose_conditions_are_off_the_grid_are_skipped_with_a_note(tmp_path):
+    out = snakemake(tmp_path, "-n", config=with_changes(figures={"beta": 10.0}, grid={"sigma": [0.055]}))
+    text = out.stdout + out.stderr
+    assert out.returncode == 0, text
+    assert job_counts(text) == {"mc_point": N_POINTS // 2, "cube": 1, "all": 1}
+    for name in FIGURES:
+        assert f"note: figure {name} skipped" in text
 
 
 def test_gamma_not_above_beta_lists_every_bad_point(tmp_path):

@@ -68,17 +68,7 @@ def check_points(points):
         raise ValueError(f"config: {len(bad)} of {len(points)} grid points are invalid:\n" + "\n".join(bad))
 
 
-def check_figure_conditions(cfg):
-    """Raise ValueError unless the figures' paper conditions are values of the grid."""
-    grid = {d: [rcube.canonical_value(d, v) for v in cfg["grid"][d]] for d in rcube.GRID_DIMS}
-    for key, dim in (("beta", "beta"), ("gamma", "gamma"), ("sigma_collisional", "sigma")):
-        value = float(cfg["figures"][key])
-        if value not in grid[dim]:
-            raise ValueError(f"config: figures.{key} = {value!r} is not one of grid.{dim} = {grid[dim]}")
-
-
 check_points(POINTS)
-check_figure_conditions(config)
 
 # ---------------------------------------------------------------- the grid as paths
 # One file per grid point and model, named by its values: fill~0.26_beta~7.5_gamma~28.0_...
@@ -135,16 +125,18 @@ def sel_available(dims):
 
 
 FIG = config["figures"]
+PAPER = {"beta": FIG["beta"], "gamma": FIG["gamma"]}
 # figure name -> the grid values it needs; a figure whose values are not on the grid is skipped
 FIGURE_NEEDS = {
-    "rmsd_mc_perfect": {"mixing": "perfect", "sigma": 0.0},
-    "rmsd_mc_collisional": {"mixing": "perfect", "sigma": FIG["sigma_collisional"]},
-    "rmsd_mc_nomix": {"mixing": "none", "sigma": 0.0},
+    "rmsd_mc_perfect": dict(PAPER, mixing="perfect", sigma=0.0),
+    "rmsd_mc_collisional": dict(PAPER, mixing="perfect", sigma=FIG["sigma_collisional"]),
+    "rmsd_mc_nomix": dict(PAPER, mixing="none", sigma=0.0),
     "collapse": {"sigma": 0.0},
 }
 FIGURES = [name for name, needs in FIGURE_NEEDS.items() if "mc" in MODELS and sel_available(needs)]
 for _name in sorted(set(FIGURE_NEEDS) - set(FIGURES)):
-    print(f"note: figure {_name} skipped: it needs {FIGURE_NEEDS[_name]} on the grid and model mc", file=sys.stderr)
+    print(f"note: figure {_name} skipped: it needs {FIGURE_NEEDS[_name]} on the grid (see figures: in the config)",
+          file=sys.stderr)
 
 
 def figure_files():

@@ -1,8 +1,8 @@
 $schema: "https://json-schema.org/draft/2020-12/schema"
 description: >
   Configuration of the rotdisp sweep (config.yaml). Ranges are those of the models' own checks;
-  cross-field rules (gamma > beta at every grid point, figure conditions on the grid) are checked
-  in workflow/rules/common.smk.
+  the cross-field rule gamma > beta at every grid point is checked in workflow/rules/common.smk
+  (with the model's own parameter checks, rotdisp.montecarlo.MonteCarloParams).
 type: object
 additionalProperties: false
 required: [models, grid, cylinder, time, mc, figures]
@@ -80,6 +80,6 @@ properties:
     additionalProperties: false
     required: [beta, gamma, sigma_collisional]
     properties:
-      beta: {description: "inclination of Figs. 3-5 [degree], a grid value", type: number}
-      gamma: {description: "angle of repose of Figs. 3-5 [degree], a grid value", type: number}
-      sigma_collisional: {description: "sigma of Fig. 4 [1], a grid value > 0", type: number, exclusiveMinimum: 0}
+      beta: {description: "inclination of Figs. 3-5 [degree]; off the grid: Figs. 3-5 skipped", type: number}
+      gamma: {description: "angle of repose of Figs. 3-5 [degree]; off the grid: Figs. 3-5 skipped", type: number}
+      sigma_collisional: {description: "sigma of Fig. 4 [1], > 0; off the grid: Fig. 4 skipped", type: number, exclusiveMinimum: 0}
