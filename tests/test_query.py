@@ -86,7 +86,7 @@ def test_listing_names_every_variable_and_coordinate(capsys, cube_file, ds):
 
 
 @pytest.mark.parametrize("argv, needle", [
-    (["rmsd"], "variable 'rmsd' is not in the cube; it has mean_dz_mc, mean_dz_se_mc, rmsd_mc"),
+    (["rmsd"], "variable 'rmsd' is not in the cube; it has "),
     (["rmsd_mc", "--sel", "fill=0.3"], "fill = 0.3 is not in the cube; fill has values 0.26, 0.5"),
     (["rmsd_mc", "--sel", "mixing=partial"], "mixing has values none, perfect"),
     (["rmsd_mc", "--sel", "omega=1"], "no dimension 'omega'; its dimensions are fill, beta, gamma, mixing, sigma, t"),
@@ -101,6 +101,8 @@ def test_bad_names_and_values_are_errors_that_list_what_is_there(capsys, cube_fi
     rc, out, err = run_cli(capsys, cube_file, *argv)
     assert rc == 2 and out == ""
     assert needle in err
+    if argv == ["rmsd"]:
+        assert "mean_dz_mc, mean_dz_se_mc, rmsd_mc, rmsd_se_mc, seed_mc, tan_alpha" in err
 
 
 def test_at_picks_the_nearest_output_time_within_half_a_step(ds):

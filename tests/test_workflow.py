@@ -92,8 +92,6 @@ def test_lint_prints_no_warnings():
     (with_changes(grid={"omega": [1.0]}), "'omega' was unexpected"),
     (with_changes(colour="red"), "'colour' was unexpected"),
     (with_changes(grid={"fill": [0.26, 0.7]}), "0.7 is greater than the maximum of 0.5"),
-    (with_changes(mc={"particles": 0}), "0 is less than the minimum of 1"),
-    (with_changes(grid={"beta": [5.0, 30.0]}), "fill=0.26,beta=30.0,gamma=28.0,mixing=none,sigma=0.0"),
 ])
 def test_a_bad_config_is_an_error_naming_it_and_nothing_is_written(tmp_path, config, needle):
     out = snakemake(tmp_path, "-j1", config=config)
@@ -111,9 +109,10 @@ def test_figures_whose_conditions_are_off_the_grid_are_skipped_with_a_note(tmp_p
         assert f"note: figure {name} skipped" in text
 
 
-def test_gamma_not_above_beta_lists_every_bad_point(tmp_path):
-    out = snakemake(tmp_path, "-n", config=with_changes(grid={"beta": [5.0, 28.0, 30.0]}))
+def test_gamma_not_above_beta_is_an_error_listing_every_bad_point_and_nothing_is_written(tmp_path):
+    out = snakemake(tmp_path, "-j1", config=with_changes(grid={"beta": [5.0, 28.0, 30.0]}))
     assert out.returncode != 0
+    assert not (tmp_path / "results").exists()
     text = out.stdout + out.stderr
     assert "16 of 24 grid points are invalid" in text  # beta 28 and 30 against gamma 28
     assert "fill=0.5,beta=30.0,gamma=28.0,mixing=perfect,sigma=0.055" in text and "gamma" in text

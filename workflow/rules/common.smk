@@ -3,8 +3,8 @@
 # The science lives in the rotdisp package; these helpers only hand it plain values and write logs.
 
 import json
-import sys
 import math
+import sys
 import threading
 import time
 import traceback
