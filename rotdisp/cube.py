@@ -16,7 +16,8 @@ stacks them into
 
 with the auxiliary coordinate ``tn(t)`` (revolutions, t n) and ``<model>`` a short model name
 ("mc" for the Monte Carlo model), so that further models join as further variables on the same
-axes. :func:`scaled_rmsd` gives Eq. 12's RMSD / (tan^2 alpha R^2), a function of tn and fill only
+axes; a model that does not depend on some axes (the DEM has no mixing hypothesis or sigma)
+gathers on fewer of them, e.g. ``rmsd_dem(fill, beta, gamma, t)``. :func:`scaled_rmsd` gives Eq. 12's RMSD / (tan^2 alpha R^2), a function of tn and fill only
 when sigma = 0.
 
 Seeds: :func:`point_seed` derives one seed per grid point from a base seed and the point's
@@ -76,14 +77,25 @@ def canonical_value(dim: str, value) -> float | str:
     return x
 
 
-def canonical_point(point: Mapping) -> dict[str, float | str]:
-    """The grid point ``point`` (a mapping with exactly the keys :data:`GRID_DIMS`) in canonical form."""
-    missing = [d for d in GRID_DIMS if d not in point]
-    extra = [k for k in point if k not in GRID_DIMS]
+def canonical_point(point: Mapping, dims: Sequence[str] = GRID_DIMS) -> dict[str, float | str]:
+    """The grid point ``point`` in canonical form, keys in :data:`GRID_DIMS` order.
+
+    ``point`` must have exactly the keys ``dims`` (all of :data:`GRID_DIMS` by default; a model
+    that does not depend on some axes, such as the DEM on mixing and sigma, passes fewer).
+    """
+    unknown = [d for d in dims if d not in GRID_DIMS]
+    if unknown or not dims:
+        raise ValueError(f"dims = {list(dims)} must be a non-empty subset of {list(GRID_DIMS)}")
+    missing = [d for d in dims if d not in point]
+    extra = [k for k in point if k not in dims]
     if missing or extra:
-        raise ValueError(f"a grid point needs exactly the keys {list(GRID_DIMS)}; "
+        raise ValueError(f"a grid point needs exactly the keys {list(dims)}; "
                          f"missing {missing}, unexpected {extra}")
-    return {d: canonical_value(d, point[d]) for d in GRID_DIMS}
+    return {d: canonical_value(d, point[d]) for d in GRID_DIMS if d in dims}
+
+
+def _dims_of(point: Mapping) -> tuple[str, ...]:
+    return tuple(d for d in GRID_DIMS if d in point) or tuple(point)
 
 
 def grid_points(grid: Mapping[str, Sequence]) -> list[dict[str, float | str]]:
@@ -113,8 +125,8 @@ def point_label(point: Mapping) -> str:
     Floats are written with ``repr`` (shortest round-trip form), so the label identifies the
     point's exact values.
     """
-    p = canonical_point(point)
-    return ",".join(f"{d}={p[d]!r}" if d not in STRING_DIMS else f"{d}={p[d]}" for d in GRID_DIMS)
+    p = canonical_point(point, _dims_of(point))
+    return ",".join(f"{d}={v!r}" if d not in STRING_DIMS else f"{d}={v}" for d, v in p.items())
 
 
 def point_seed(base_seed: int, point: Mapping) -> int:
@@ -139,8 +151,8 @@ def check_point(point: Mapping, ds: xr.Dataset, source: str = "dataset") -> None
     ``source`` names the dataset (a file name) in the message. Guards against a file filed under
     the wrong grid point.
     """
-    p = canonical_point(point)
-    for dim in GRID_DIMS:
+    p = canonical_point(point, _dims_of(point))
+    for dim in p:
         if dim not in ds.attrs:
             raise ValueError(f"{source}: attribute {dim!r} missing; a run's inputs must be stored as attributes")
         stored = ds.attrs[dim]
@@ -160,11 +172,12 @@ def open_run(path: str | Path) -> xr.Dataset:
         return ds.load()
 
 
-def gather(runs: Iterable[tuple[Mapping, xr.Dataset]], model: str = "mc") -> xr.Dataset:
-    """Stack per-point runs of one model into a cube on the grid axes and ``t``.
+def gather(runs: Iterable[tuple[Mapping, xr.Dataset]], model: str = "mc",
+           dims: Sequence[str] = GRID_DIMS) -> xr.Dataset:
+    """Stack per-point runs of one model into a cube on the grid axes ``dims`` and ``t``.
 
-    ``runs`` yields ``(point, dataset)`` pairs, ``point`` a grid point (see
-    :func:`canonical_point`) and ``dataset`` a run at that point (for example from
+    ``runs`` yields ``(point, dataset)`` pairs, ``point`` a grid point with the keys ``dims``
+    (see :func:`canonical_point`) and ``dataset`` a run at that point (for example from
     :func:`rotdisp.montecarlo.simulate` or :func:`open_run`). The points must form the complete
     cross product of their axis values, each exactly once; all runs must share the time grid and
     the run-wide inputs (:data:`RUN_CONSTANTS`). Raises ``ValueError`` saying what is wrong.
@@ -176,22 +189,23 @@ def gather(runs: Iterable[tuple[Mapping, xr.Dataset]], model: str = "mc") -> xr.
     """
     if not model.isidentifier():
         raise ValueError(f"model = {model!r} must be a short identifier such as 'mc'")
+    dims = tuple(d for d in GRID_DIMS if d in dims)
     entries = []
     for point, ds in runs:
-        p = canonical_point(point)
+        p = canonical_point(point, dims)
         check_point(p, ds, source=ds.encoding.get("source", point_label(p)))
         entries.append((p, ds))
     if not entries:
         raise ValueError("no runs to gather")
 
-    axes = {d: sorted({p[d] for p, _ in entries}) for d in GRID_DIMS}
-    index = {d: {v: k for k, v in enumerate(axes[d])} for d in GRID_DIMS}
-    shape = tuple(len(axes[d]) for d in GRID_DIMS)
+    axes = {d: sorted({p[d] for p, _ in entries}) for d in dims}
+    index = {d: {v: k for k, v in enumerate(axes[d])} for d in dims}
+    shape = tuple(len(axes[d]) for d in dims)
     expected = math.prod(shape)
-    if len(entries) != expected or len({point_label(p) for p, _ in entries}) != expected:
-        seen = {point_label(p) for p, _ in entries}
-        absent = [point_label(dict(zip(GRID_DIMS, c))) for c in itertools.product(*axes.values())
-                  if point_label(dict(zip(GRID_DIMS, c))) not in seen]
+    seen = {point_label(p) for p, _ in entries}
+    if len(entries) != expected or len(seen) != expected:
+        labels = (point_label(dict(zip(dims, c))) for c in itertools.product(*axes.values()))
+        absent = [lab for lab in labels if lab not in seen]
         raise ValueError(f"{len(entries)} runs do not form the complete grid of {expected} points "
                          f"(each point once); missing: {absent[:5]}{' ...' if len(absent) > 5 else ''}")
 
@@ -201,6 +215,7 @@ def gather(runs: Iterable[tuple[Mapping, xr.Dataset]], model: str = "mc") -> xr.
     nt = t.size
     names = list(RUN_VARIABLES) + [v for v in first.data_vars if v not in RUN_VARIABLES and first[v].dims == ("t",)]
     data = {v: np.full(shape + (nt,), np.nan) for v in names}
+    has_seed = all("seed" in ds.attrs for _, ds in entries)
     seeds = np.zeros(shape, dtype=np.int64)
     for p, ds in entries:
         label = point_label(p)
@@ -210,25 +225,27 @@ def gather(runs: Iterable[tuple[Mapping, xr.Dataset]], model: str = "mc") -> xr.
             if ds.attrs.get(c) != constants[c]:
                 raise ValueError(f"run at {label} has {c} = {ds.attrs.get(c)!r}, the run at "
                                  f"{point_label(first_p)} has {constants[c]!r}; {c} must be the same for every point")
-        k = tuple(index[d][p[d]] for d in GRID_DIMS)
+        k = tuple(index[d][p[d]] for d in dims)
         for v in names:
             if v not in ds.data_vars:
                 raise ValueError(f"run at {label} lacks variable {v!r}, which the run at {point_label(first_p)} has")
             data[v][k] = ds[v].values
-        seeds[k] = int(ds.attrs.get("seed", -1))
+        if has_seed:
+            seeds[k] = int(ds.attrs["seed"])
 
     name = MODEL_NAMES.get(model, f"model {model}")
-    dims = GRID_DIMS + ("t",)
     out = {}
     for v in names:
         attrs = dict(first[v].attrs)
         attrs["long_name"] = f"{attrs.get('long_name', v)}, {name}"
-        out[f"{v}_{model}"] = (dims, data[v], attrs)
-    out[f"seed_{model}"] = (GRID_DIMS, seeds, {"units": "1", "long_name": f"random seed of the run at each grid point, {name}"})
-    tan_a = np.array([[geometry.tan_alpha(b, g) for g in axes["gamma"]] for b in axes["beta"]])
-    out["tan_alpha"] = (("beta", "gamma"), tan_a,
-                        {"units": "1", "long_name": "tangent of the avalanche path angle alpha (Eq. 6)"})
-    coords = {d: (d, np.array(axes[d], dtype=object if d in STRING_DIMS else float), COORD_ATTRS[d]) for d in GRID_DIMS}
+        out[f"{v}_{model}"] = (dims + ("t",), data[v], attrs)
+    if has_seed:
+        out[f"seed_{model}"] = (dims, seeds, {"units": "1", "long_name": f"random seed of the run at each grid point, {name}"})
+    if "beta" in dims and "gamma" in dims:
+        tan_a = np.array([[geometry.tan_alpha(b, g) for g in axes["gamma"]] for b in axes["beta"]])
+        out["tan_alpha"] = (("beta", "gamma"), tan_a,
+                            {"units": "1", "long_name": "tangent of the avalanche path angle alpha (Eq. 6)"})
+    coords = {d: (d, np.array(axes[d], dtype=object if d in STRING_DIMS else float), COORD_ATTRS[d]) for d in dims}
     coords["t"] = ("t", t, dict(first["t"].attrs))
     if "tn" in first.coords:
         coords["tn"] = ("t", first["tn"].values, dict(first["tn"].attrs))
@@ -249,7 +266,8 @@ def combine(parts: Mapping[str, xr.Dataset], attrs: Mapping | None = None) -> xr
     for ds in parts.values():
         merged.attrs.update(ds.attrs)
     for d in GRID_DIMS:
-        merged[d].attrs.update(COORD_ATTRS[d])
+        if d in merged.coords:
+            merged[d].attrs.update(COORD_ATTRS[d])
     merged.attrs["models"] = " ".join(parts)
     if attrs:
         merged.attrs.update(attrs)

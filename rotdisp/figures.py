@@ -103,7 +103,8 @@ def rmsd_panels(cube: xr.Dataset, *, mixing: str, sigma: float, beta: float, gam
             _curve(ax, cube, var, dict(sel, fill=fill, sigma=reference_sigma),
                    f"Monte Carlo, sigma = {reference_sigma:g} (geometric only)", color="0.45", linestyle="--")
         if "rmsd_dem" in cube and model != "dem":
-            dem = _select(cube["rmsd_dem"], **dict(sel, fill=fill, sigma=sigma))
+            dem_sel = {k: v for k, v in dict(sel, fill=fill, sigma=sigma).items() if k in cube["rmsd_dem"].dims}
+            dem = _select(cube["rmsd_dem"], **dem_sel)  # the DEM has no mixing or sigma axis
             if np.isfinite(dem.values).any():
                 ax.plot(cube["t"].values, dem.values * MM2_PER_M2, "k.", markersize=3, label="DEM")
         _label_rmsd(ax, f"fill = {fill:g}")

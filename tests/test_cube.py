@@ -187,6 +187,23 @@ def test_combine_puts_a_second_model_on_the_same_axes_with_nan_where_it_has_no_p
     assert both["rmsd_mc"].attrs["units"] == "m2" and "Monte Carlo" in both["rmsd_mc"].attrs["long_name"]
 
 
+def test_a_model_without_mixing_and_sigma_axes_gathers_on_fewer_dimensions(runs, gathered):
+    """The DEM has no mixing hypothesis or sigma: its runs are points of (fill, beta, gamma) only."""
+    dims = ("fill", "beta", "gamma")
+    picked = [(p, ds) for p, ds in runs if p["mixing"] == "perfect" and p["sigma"] == 0.0]
+    sub = [({d: p[d] for d in dims}, ds.drop_attrs().assign_attrs({d: ds.attrs[d] for d in dims}))
+           for p, ds in picked]
+    dem = cube.gather(sub, "dem", dims=dims)
+    assert dem["rmsd_dem"].dims == dims + ("t",) and "seed_dem" not in dem
+    both = cube.combine({"mc": gathered, "dem": dem})
+    assert both["rmsd_dem"].dims == dims + ("t",)
+    np.testing.assert_array_equal(
+        both["rmsd_dem"].sel(fill=0.5, beta=5.0, gamma=28.0).values,
+        gathered["rmsd_mc"].sel(fill=0.5, beta=5.0, gamma=28.0, mixing="perfect", sigma=0.0).values)
+    with pytest.raises(ValueError, match="exactly the keys"):
+        cube.gather(picked, "dem", dims=dims)
+
+
 # ---------------------------------------------------------------- Eq. 12
 def test_scaled_rmsd_divides_by_tan2_alpha_R2(gathered):
     s = cube.scaled_rmsd(gathered)

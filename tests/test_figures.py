@@ -58,9 +58,10 @@ def test_collisional_figure_shows_the_geometric_curve_dashed(c):
 
 
 def test_dem_data_are_overlaid_once_the_cube_has_them(c):
+    """The DEM has no mixing or sigma axis: rmsd_dem(fill, beta, gamma, t), NaN where it did not run."""
     with_dem = c.copy()
-    dem = xr.full_like(c["rmsd_mc"], np.nan)
-    dem.loc[dict(beta=7.5, gamma=28.0, mixing="perfect", sigma=0.055)] = 1e-4
+    dem = xr.full_like(c["rmsd_mc"].isel(mixing=0, sigma=0, drop=True), np.nan)
+    dem.loc[dict(beta=7.5, gamma=28.0)] = 1e-4
     with_dem["rmsd_dem"] = dem
     fig = figures.rmsd_collisional(with_dem, sigma=0.055, **CONDITIONS)
     dots, = lines_with_label(fig.axes[0], "DEM")
