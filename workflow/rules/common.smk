@@ -83,14 +83,23 @@ wildcard_constraints:
     mixing=r"perfect|none",
 
 
-# model -> its grid points; a model run at a subset of the grid (the DEM) adds its own list
+# model -> its grid points and the axes they span. A model run on part of the grid, or on fewer
+# axes (the DEM has no mixing or sigma), adds its own entries in its rule file.
 MODEL_POINTS = {"mc": POINTS}
+MODEL_DIMS = {"mc": rcube.GRID_DIMS}
+
+
+def point_name(point):
+    """File stem of a grid point, as Paramspace writes it: fill~0.26_beta~7.5_gamma~28.0_..."""
+    return "_".join(f"{d}~{v}" for d, v in point.items())
+
+
+assert [point_name(p) for p in POINTS] == list(PARAMSPACE.instance_patterns)
 
 
 def point_files(model):
     """The per-point output files of ``model``, in the order of MODEL_POINTS[model]."""
-    names = dict(zip((rcube.point_label(p) for p in POINTS), PARAMSPACE.instance_patterns))
-    return [f"results/points/{model}/{names[rcube.point_label(p)]}.nc" for p in MODEL_POINTS[model]]
+    return [f"results/points/{model}/{point_name(p)}.nc" for p in MODEL_POINTS[model]]
 
 
 def cube_inputs(wildcards):
@@ -113,8 +122,8 @@ def mc_mem_mb(wildcards):
 
 
 def cube_mem_mb(wildcards, input):
-    """Memory of the cube job [MB]: interpreter share plus three copies of 4 variables per point."""
-    return 200 + math.ceil(3 * 4 * 8 * len(input) * N_TIMES / 1e6)
+    """Memory of the cube job [MB]: interpreter share plus three copies of 5 variables per point."""
+    return 200 + math.ceil(3 * 5 * 8 * len(input) * N_TIMES / 1e6)
 
 
 # ---------------------------------------------------------------- figures
@@ -198,7 +207,8 @@ def run_cube(inputs, output, log):
         for model in MODELS:
             files = list(getattr(inputs, model))
             points = MODEL_POINTS[model]
-            parts[model] = rcube.gather(((p, rcube.open_run(f)) for p, f in zip(points, files)), model)
+            runs = ((p, rcube.open_run(f)) for p, f in zip(points, files))
+            parts[model] = rcube.gather(runs, model, dims=MODEL_DIMS[model])
             note(f"{model}: gathered {len(files)} points")
         attrs = provenance(
             None,
