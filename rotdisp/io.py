@@ -48,8 +48,15 @@ def write_netcdf(ds: xr.Dataset, path: str | os.PathLike, **to_netcdf_kwargs: An
     os.close(fd)
     try:
         ds.to_netcdf(tmp, **to_netcdf_kwargs)
+        os.chmod(tmp, 0o666 & ~_umask())  # mkstemp creates 0600; give the file the usual mode
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
     return path
+
+
+def _umask() -> int:
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
