@@ -27,8 +27,8 @@ K = 1000.0
 
 def forces_on(x, v, w, a, omega, phase, mu=0.7):
     ccos, csin = line_angles(NR, phase)
-    out = wall_forces(x[0], x[1], x[2], v[0], v[1], v[2], w[0], w[1], w[2], a, 3.5e-5, R, omega, np.zeros(3),
-                      np.full(ROUGH_SLOTS, -1, np.int64), np.zeros((ROUGH_SLOTS, 3)), NR, M, DR, phase,
+    out = wall_forces(x[0], x[1], x[2], v[0], v[1], v[2], w[0], w[1], w[2], a, 3.5e-5, R, omega, 0, np.zeros((1, 3)),
+                      np.full((1, ROUGH_SLOTS), -1, np.int64), np.zeros((1, ROUGH_SLOTS, 3)), NR, M, DR, phase,
                       ccos, csin, K, 500.0, 0.22, 0.2, mu, 1e-5, np.empty(2 * ROUGH_SLOTS))
     return np.array(out)
 

@@ -26,6 +26,7 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 from numba import njit
+from rotdisp.dem import kernelcache  # noqa: F401  (cache invalidation across kernel files; before @njit)
 
 from rotdisp.dem.forces import compute_forces
 from rotdisp.dem.integrate import N_CHUNKS, integrate, max_displacement2

@@ -18,6 +18,7 @@ import math
 
 import numpy as np
 from numba import njit, prange
+from rotdisp.dem import kernelcache  # noqa: F401  (cache invalidation across kernel files; before @njit)
 
 from rotdisp.dem.contact import contact_force
 from rotdisp.dem.integrate import N_CHUNKS
@@ -41,6 +42,7 @@ def compute_forces(pos, vel, omg, radius, mass, nbr, nn, phist, whist, rid, rhis
     """
     n = pos.shape[0]
     half = 0.5 * length
+    half_dr = 0.5 * d_r if n_r > 0 else 0.0
     cp = math.cos(phase)
     sp = math.sin(phase)
     ccos = np.empty(max(n_r, 1))
@@ -68,9 +70,30 @@ def compute_forces(pos, vel, omg, radius, mass, nbr, nn, phist, whist, rid, rhis
             wzi = omg[i, 2]
             ri = radius[i]
             mi = mass[i]
-            fx, fy, fz, tx, ty, tz = wall_forces(
-                xi, yi, zi, vxi, vyi, vzi, wxi, wyi, wzi, ri, mi, wall_radius, omega, whist[i], rid[i], rhist[i],
-                n_r, n_line, d_r, phase, ccos, csin, kn_pw, kt_pw, eta_n, eta_t, mu, dt, scratch)
+            r2w = xi * xi + yi * yi
+            reach = wall_radius - ri - half_dr  # inside this radius nothing of the wall is touched
+            if reach < 0.0 or r2w > reach * reach:
+                fx, fy, fz, tx, ty, tz = wall_forces(
+                    xi, yi, zi, vxi, vyi, vzi, wxi, wyi, wzi, ri, mi, wall_radius, omega, i, whist, rid, rhist,
+                    n_r, n_line, d_r, phase, ccos, csin, kn_pw, kt_pw, eta_n, eta_t, mu, dt, scratch)
+            else:
+                fx = 0.0
+                fy = 0.0
+                fz = 0.0
+                tx = 0.0
+                ty = 0.0
+                tz = 0.0
+                # contacts ended: drop their springs (rare writes; slots are read-only otherwise)
+                if whist[i, 0] != 0.0 or whist[i, 1] != 0.0 or whist[i, 2] != 0.0:
+                    whist[i, 0] = 0.0
+                    whist[i, 1] = 0.0
+                    whist[i, 2] = 0.0
+                for s in range(ROUGH_SLOTS):
+                    if rid[i, s] >= 0:
+                        rid[i, s] = -1
+                        rhist[i, s, 0] = 0.0
+                        rhist[i, s, 1] = 0.0
+                        rhist[i, s, 2] = 0.0
             for k in range(nn[i]):
                 j = nbr[i, k]
                 dx = pos[j, 0] - xi
@@ -84,9 +107,10 @@ def compute_forces(pos, vel, omg, radius, mass, nbr, nn, phist, whist, rid, rhis
                 rs = ri + rj
                 r2 = dx * dx + dy * dy + dz * dz
                 if r2 >= rs * rs:
-                    phist[i, k, 0] = 0.0
-                    phist[i, k, 1] = 0.0
-                    phist[i, k, 2] = 0.0
+                    if phist[i, k, 0] != 0.0 or phist[i, k, 1] != 0.0 or phist[i, k, 2] != 0.0:
+                        phist[i, k, 0] = 0.0
+                        phist[i, k, 1] = 0.0
+                        phist[i, k, 2] = 0.0
                     continue
                 r = math.sqrt(r2)
                 inv = 1.0 / r

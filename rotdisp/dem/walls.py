@@ -28,6 +28,7 @@ import math
 
 import numpy as np
 from numba import njit
+from rotdisp.dem import kernelcache  # noqa: F401  (cache invalidation across kernel files; before @njit)
 
 from rotdisp.dem.contact import contact_force
 
@@ -67,14 +68,15 @@ def _one_contact(dlt, nx, ny, nz, a, x, y, vx, vy, vz, wx, wy, wz, omega, h0, h1
 
 
 @njit(cache=True)
-def wall_forces(x, y, z, vx, vy, vz, wx, wy, wz, a, m, radius, omega, whist, rid, rhist,
+def wall_forces(x, y, z, vx, vy, vz, wx, wy, wz, a, m, radius, omega, i, whist, rid, rhist,
                 n_r, n_line, d_r, phase, ccos, csin, k_n, k_t, eta_n, eta_t, mu, dt, scratch):
     """Force and torque (fx, fy, fz, tx, ty, tz) of wall and rougheners on one particle.
 
     Particle: centre (x, y, z) with z in [0, L) [m], velocity [m/s], angular velocity
-    [rad/s], radius a [m], mass m [kg]. Wall: ``radius`` R [m], angular velocity omega
-    [rad/s]. whist (3,) wall spring history [m]; rid (ROUGH_SLOTS,) int64 roughener ids
-    (-1: free) and rhist (ROUGH_SLOTS, 3) their histories, updated in place. n_r lines of
+    [rad/s], radius a [m], mass m [kg], index i. Wall: ``radius`` R [m], angular velocity
+    omega [rad/s]. whist (N, 3) wall spring histories [m]; rid (N, ROUGH_SLOTS) int64
+    roughener ids (-1: free) and rhist (N, ROUGH_SLOTS, 3) their histories; row i is
+    updated in place (whole arrays and an index: no per-particle array views). n_r lines of
     n_line spheres of diameter d_r; ccos, csin (n_r,) cos and sin of the current line
     angles, phase [rad] the angle of line 0. ``scratch`` (2 * ROUGH_SLOTS,) float64 work space.
     """
@@ -88,12 +90,12 @@ def wall_forces(x, y, z, vx, vy, vz, wx, wy, wz, a, m, radius, omega, whist, rid
     b = 0.5 * d_r
     reach = radius - a - b
     if n_r == 0 or (reach > 0.0 and r2 <= reach * reach):
-        for s in range(rid.shape[0]):
-            if rid[s] >= 0:
-                rid[s] = -1
-                rhist[s, 0] = 0.0
-                rhist[s, 1] = 0.0
-                rhist[s, 2] = 0.0
+        for s in range(ROUGH_SLOTS):
+            if rid[i, s] >= 0:
+                rid[i, s] = -1
+                rhist[i, s, 0] = 0.0
+                rhist[i, s, 1] = 0.0
+                rhist[i, s, 2] = 0.0
     else:
         # candidate spheres: two nearest lines x three nearest spheres
         dth = 2.0 * math.pi / n_r
@@ -121,30 +123,30 @@ def wall_forces(x, y, z, vx, vy, vz, wx, wy, wz, a, m, radius, omega, whist, rid
                 scratch[ncont] = ident
                 ncont += 1
         # free slots whose contact ended
-        for s in range(rid.shape[0]):
-            if rid[s] >= 0:
+        for s in range(ROUGH_SLOTS):
+            if rid[i, s] >= 0:
                 keep = False
                 for q in range(ncont):
-                    if scratch[q] == rid[s]:
+                    if scratch[q] == rid[i, s]:
                         keep = True
                         break
                 if not keep:
-                    rid[s] = -1
-                    rhist[s, 0] = 0.0
-                    rhist[s, 1] = 0.0
-                    rhist[s, 2] = 0.0
+                    rid[i, s] = -1
+                    rhist[i, s, 0] = 0.0
+                    rhist[i, s, 1] = 0.0
+                    rhist[i, s, 2] = 0.0
         for q in range(ncont):
             ident = int(scratch[q])
             slot = -1
-            for s in range(rid.shape[0]):
-                if rid[s] == ident:
+            for s in range(ROUGH_SLOTS):
+                if rid[i, s] == ident:
                     slot = s
                     break
             if slot < 0:
-                for s in range(rid.shape[0]):
-                    if rid[s] < 0:
+                for s in range(ROUGH_SLOTS):
+                    if rid[i, s] < 0:
                         slot = s
-                        rid[s] = ident
+                        rid[i, s] = ident
                         break
             k = ident // n_line
             mm = ident % n_line
@@ -163,10 +165,10 @@ def wall_forces(x, y, z, vx, vy, vz, wx, wy, wz, a, m, radius, omega, whist, rid
             inv = 1.0 / dist
             cfx, cfy, cfz, ctx, cty, ctz, hx, hy, hz = _one_contact(
                 dlt, ddx * inv, ddy * inv, ddz * inv, a, x, y, vx, vy, vz, wx, wy, wz, omega,
-                rhist[slot, 0], rhist[slot, 1], rhist[slot, 2], m, k_n, k_t, eta_n, eta_t, mu, dt)
-            rhist[slot, 0] = hx
-            rhist[slot, 1] = hy
-            rhist[slot, 2] = hz
+                rhist[i, slot, 0], rhist[i, slot, 1], rhist[i, slot, 2], m, k_n, k_t, eta_n, eta_t, mu, dt)
+            rhist[i, slot, 0] = hx
+            rhist[i, slot, 1] = hy
+            rhist[i, slot, 2] = hz
             fx += cfx
             fy += cfy
             fz += cfz
@@ -180,10 +182,10 @@ def wall_forces(x, y, z, vx, vy, vz, wx, wy, wz, a, m, radius, omega, whist, rid
         inv = 1.0 / r
         cfx, cfy, cfz, ctx, cty, ctz, hx, hy, hz = _one_contact(
             dlt, x * inv, y * inv, 0.0, a, x, y, vx, vy, vz, wx, wy, wz, omega,
-            whist[0], whist[1], whist[2], m, k_n, k_t, eta_n, eta_t, mu, dt)
-        whist[0] = hx
-        whist[1] = hy
-        whist[2] = hz
+            whist[i, 0], whist[i, 1], whist[i, 2], m, k_n, k_t, eta_n, eta_t, mu, dt)
+        whist[i, 0] = hx
+        whist[i, 1] = hy
+        whist[i, 2] = hz
         fx += cfx
         fy += cfy
         fz += cfz
@@ -191,9 +193,9 @@ def wall_forces(x, y, z, vx, vy, vz, wx, wy, wz, a, m, radius, omega, whist, rid
         ty += cty
         tz += ctz
     else:
-        whist[0] = 0.0
-        whist[1] = 0.0
-        whist[2] = 0.0
+        whist[i, 0] = 0.0
+        whist[i, 1] = 0.0
+        whist[i, 2] = 0.0
     return fx, fy, fz, tx, ty, tz
 
 
