@@ -1,8 +1,10 @@
 """The Snakemake workflow: dry-run of the default DAG, lint, config validation, and a tiny sweep end to end.
 
 Every Snakemake call runs ``python -m snakemake`` on this repository's Snakefile in a temporary
-directory (so results/ of the repository is never touched), with the tests' own tiny config:
-16 grid points, N = 2000 particles, 12 s of output every 0.12 s.
+directory (so results/ of the repository is never touched), with the tests' own tiny config: the
+default grid (96 points) with N = 2000 particles and 12 s of output every 0.12 s. So many short
+jobs make -j2 write NetCDF files from two threads at once; without the workflow's NetCDF lock
+such a sweep crashed (segmentation fault in HDF5) in about one run of three.
 """
 import re
 import subprocess
@@ -21,14 +23,14 @@ REPO = Path(__file__).resolve().parents[1]
 SNAKEFILE = REPO / "Snakefile"
 TINY = {
     "models": ["mc"],
-    "grid": {"fill": [0.26, 0.5], "beta": [5.0, 7.5], "gamma": [28.0], "mixing": ["perfect", "none"],
-             "sigma": [0.0, 0.055]},
+    "grid": {"fill": [0.26, 0.5], "beta": [2.5, 5.0, 7.5, 10.0], "gamma": [24.0, 28.0, 32.0],
+             "mixing": ["perfect", "none"], "sigma": [0.0, 0.055]},
     "cylinder": {"radius": 0.05, "rps": 1.0 / 12.0},
     "time": {"t_end": 12.0, "dt_out": 0.12},
     "mc": {"particles": 2000, "base_seed": 11},
     "figures": {"beta": 7.5, "gamma": 28.0, "sigma_collisional": 0.055},
 }
-N_POINTS = 2 * 2 * 1 * 2 * 2
+N_POINTS = 2 * 4 * 3 * 2 * 2
 FIGURES = ("rmsd_mc_perfect", "rmsd_mc_collisional", "rmsd_mc_nomix", "collapse")
 
 
@@ -101,7 +103,7 @@ def test_a_bad_config_is_an_error_naming_it_and_nothing_is_written(tmp_path, con
 
 
 def test_figures_whose_conditions_are_off_the_grid_are_skipped_with_a_note(tmp_path):
-    out = snakemake(tmp_path, "-n", config=with_changes(figures={"beta": 10.0}, grid={"sigma": [0.055]}))
+    out = snakemake(tmp_path, "-n", config=with_changes(figures={"beta": 20.0}, grid={"sigma": [0.055]}))
     text = out.stdout + out.stderr
     assert out.returncode == 0, text
     assert job_counts(text) == {"mc_point": N_POINTS // 2, "cube": 1, "all": 1}
@@ -114,7 +116,7 @@ def test_gamma_not_above_beta_is_an_error_listing_every_bad_point_and_nothing_is
     assert out.returncode != 0
     assert not (tmp_path / "results").exists()
     text = out.stdout + out.stderr
-    assert "16 of 24 grid points are invalid" in text  # beta 28 and 30 against gamma 28
+    assert "32 of 72 grid points are invalid" in text  # beta 28 and 30 against gamma 24 and 28, x 8
     assert "fill=0.5,beta=30.0,gamma=28.0,mixing=perfect,sigma=0.055" in text and "gamma" in text
 
 
@@ -134,9 +136,10 @@ def rmsd(sweep):
 
 
 def test_cube_dimensions_coordinates_and_units(rmsd):
-    assert dict(rmsd.sizes) == {"fill": 2, "beta": 2, "gamma": 1, "mixing": 2, "sigma": 2, "t": 101}
+    assert dict(rmsd.sizes) == {"fill": 2, "beta": 4, "gamma": 3, "mixing": 2, "sigma": 2, "t": 101}
     assert rmsd["fill"].values.tolist() == [0.26, 0.5]
-    assert rmsd["beta"].values.tolist() == [5.0, 7.5]
+    assert rmsd["beta"].values.tolist() == [2.5, 5.0, 7.5, 10.0]
+    assert rmsd["gamma"].values.tolist() == [24.0, 28.0, 32.0]
     assert rmsd["mixing"].values.tolist() == ["none", "perfect"]
     assert rmsd["sigma"].values.tolist() == [0.0, 0.055]
     np.testing.assert_allclose(rmsd["t"].values, np.arange(101) * 0.12, rtol=0, atol=1e-12)
@@ -194,13 +197,13 @@ def test_second_run_does_nothing(sweep):
 
 
 def test_adding_one_grid_value_reruns_only_its_points_the_cube_and_the_figures(sweep):
-    out = snakemake(sweep, "-n", config=with_changes(grid={"beta": [5.0, 7.5, 10.0]}))
+    out = snakemake(sweep, "-n", config=with_changes(grid={"beta": [2.5, 5.0, 7.5, 10.0, 12.5]}))
     assert out.returncode == 0, out.stderr
     counts = job_counts(out.stdout + out.stderr)
-    assert counts == {"mc_point": N_POINTS // 2, "cube": 1, "fig_perfect": 1, "fig_collisional": 1,
+    assert counts == {"mc_point": N_POINTS // 4, "cube": 1, "fig_perfect": 1, "fig_collisional": 1,
                       "fig_nomix": 1, "fig_collapse": 1, "all": 1}
     planned = re.findall(r"^\s+output: (results/points/mc/\S+)$", out.stdout + out.stderr, flags=re.M)
-    assert len(planned) == N_POINTS // 2 and all("_beta~10.0_" in p for p in planned)
+    assert len(planned) == N_POINTS // 4 and all("_beta~12.5_" in p for p in planned)
 
 
 def test_report_has_the_figures_and_their_captions(sweep):

@@ -157,6 +157,9 @@ def figure_files():
 # (profiles/default: force-use-threads) they run as threads of the Snakemake process: no
 # interpreter start-up, no re-import of numba/xarray and no JIT-cache load per job.
 _FIGURE_LOCK = threading.Lock()  # matplotlib is not thread-safe; figures are drawn one at a time
+# netCDF4/HDF5 is not thread-safe either (concurrent writes of two files crashed a -j2 sweep):
+# every NetCDF read and write of a job holds this lock; the simulations themselves run in parallel
+_NETCDF_LOCK = threading.Lock()
 
 
 @contextmanager
@@ -195,14 +198,15 @@ def run_mc_point(mc, output, log, threads):
         numba.set_num_threads(max(1, min(threads, numba.config.NUMBA_NUM_THREADS)))
         ds = simulate(**mc)
         note(f"simulated {mc['particles']} particles, {ds.sizes['t']} output times")
-        write_netcdf(ds, output)
+        with _NETCDF_LOCK:
+            write_netcdf(ds, output)
 
 
 def run_cube(inputs, output, log):
     """Gather every model's point files into the results cube and write it atomically."""
     from rotdisp.io import provenance, write_netcdf
 
-    with job_log(log) as note:
+    with job_log(log) as note, _NETCDF_LOCK:
         parts = {}
         for model in MODELS:
             files = list(getattr(inputs, model))
@@ -230,7 +234,7 @@ def run_figure(name, cube_file, output, log, conditions):
     from rotdisp import figures
 
     with job_log(log) as note, _FIGURE_LOCK:
-        with xr.open_dataset(cube_file) as ds:
+        with _NETCDF_LOCK, xr.open_dataset(cube_file) as ds:
             cube = ds.load()
         fig = figures.FIGURES[name](cube, **conditions)
         figures.save(fig, output)
