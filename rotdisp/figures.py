@@ -32,6 +32,7 @@ BAND_SE = 2.0
 MM2_PER_M2 = 1e6
 PANEL_SIZE = (5.0, 3.6)  # inches per panel
 DPI = 120
+LINESTYLES = ("-", "--", ":", "-.")
 MIXING_TEXT = {"perfect": "perfect mixing", "none": "no mixing (w2 = w1)"}
 
 
@@ -144,14 +145,16 @@ def collapse(cube: xr.Dataset, *, sigma: float = 0.0, model: str = "mc") -> Figu
     xlabel = "t n (revolutions)" if "tn" in cube.coords else "t (s)"
     for row, mixing in zip(axes, mixings):
         for ax, fill in zip(row, fills):
-            for beta in scaled["beta"].values:
-                for gamma in scaled["gamma"].values:
+            for i, beta in enumerate(scaled["beta"].values):
+                for j, gamma in enumerate(scaled["gamma"].values):  # colour: beta, line style: gamma
                     y = scaled.sel(mixing=mixing, fill=fill, beta=beta, gamma=gamma).values
-                    ax.plot(tn, y, linewidth=1.0, label=f"beta {beta:g}, gamma {gamma:g} deg")
+                    ax.plot(tn, y, linewidth=1.0, color=f"C{i % 10}", linestyle=LINESTYLES[j % len(LINESTYLES)],
+                            label=f"beta {beta:g}, gamma {gamma:g} deg")
             ax.set_xlabel(xlabel)
             ax.set_ylabel("RMSD / (tan$^2\\alpha$ R$^2$) (1)")
             ax.set_title(f"fill = {fill:g}, {MIXING_TEXT.get(mixing, mixing)}")
-            ax.legend(fontsize="x-small", ncol=2, loc="upper left")
+    handles, labels = axes[0, 0].get_legend_handles_labels()  # the same (beta, gamma) in every panel
+    fig.legend(handles, labels, loc="outside right upper", fontsize="small", title="(beta, gamma)")
     fig.suptitle(f"Scaling collapse of Eq. 12, sigma = {sigma:g}: one curve per panel expected")
     return fig
 

@@ -72,6 +72,8 @@ def test_dem_data_are_overlaid_once_the_cube_has_them(c):
 def test_collapse_draws_every_beta_gamma_scaled_per_fill_and_mixing(c):
     fig = figures.collapse(c)
     assert len(fig.axes) == 4
+    legend, = fig.legends  # one legend for the figure: the same (beta, gamma) in every panel
+    assert len(legend.get_texts()) == 4
     titles = [ax.get_title() for ax in fig.axes]
     assert titles[0] == "fill = 0.26, perfect mixing" and titles[3] == "fill = 0.5, no mixing (w2 = w1)"
     scaled = cube.scaled_rmsd(c)
