@@ -13,6 +13,7 @@ from contextlib import contextmanager
 import pandas as pd
 from snakemake.utils import Paramspace, validate
 
+import rotdisp
 from rotdisp import cube as rcube
 from rotdisp.montecarlo import N_CHUNKS, MonteCarloParams
 
@@ -40,6 +41,7 @@ config.update(numbers_from_text(config))
 validate(config, "../schemas/config.schema.yaml")
 
 MODELS = list(config["models"])
+ROTDISP_VERSION = rotdisp.__version__
 POINTS = rcube.grid_points(config["grid"])  # canonical order: fill, beta, gamma, mixing, sigma
 
 

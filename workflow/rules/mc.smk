@@ -13,6 +13,9 @@ rule mc_point:
         f"results/benchmarks/mc_point/{POINT}.tsv"
     params:
         mc=lambda wildcards: mc_run_params(point_of(wildcards)),
+        # a new rotdisp version reruns the points (Snakemake's params trigger); after editing the
+        # model without a version change, use --forcerun mc_point
+        rotdisp_version=ROTDISP_VERSION,
     threads: 1
     resources:
         mem_mb=mc_mem_mb,
