@@ -16,8 +16,11 @@
 #                        units, long names, provenance and the config used as attributes
 #     figures/           rmsd_mc_perfect.png (Fig. 3), rmsd_mc_collisional.png (Fig. 4),
 #                        rmsd_mc_nomix.png (Fig. 5), collapse.png (Eq. 12)
-#     logs/<rule>/       one log per job (the `rotdisp mc` command equivalent to each point)
-#     benchmarks/<rule>/ one Snakemake benchmark TSV per job (wall time s, memory)
+#     logs/mc_point/, logs/cube/, logs/figures/
+#                        one log per job (for a point: the equivalent `rotdisp mc` command line)
+#     benchmarks/mc_point/, benchmarks/cube/, benchmarks/figures/
+#                        one Snakemake benchmark TSV per job (wall time s, memory MB); with jobs
+#                        run as threads, memory and CPU columns are those of the whole process
 #     report.html        from `snakemake --report results/report.html`
 #
 # Rules live in workflow/rules/, the config schema in workflow/schemas/, report captions in
