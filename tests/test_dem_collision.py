@@ -47,10 +47,11 @@ def head_on(p: DEMParams, gap: float, v0: float = 0.1, skip_startup: bool = True
     touched, steps, v_prev = False, 0, -v0
     while True:
         engine.advance(st, drum, 1)
-        v = st.vel[1, 2] - st.vel[0, 2]
+        vel, pos = st.by_id(st.vel), st.by_id(st.pos)  # the engine may renumber particles
+        v = vel[1, 2] - vel[0, 2]
         steps += v != v_prev
         v_prev = v
-        gap_now = st.pos[1, 2] - st.pos[0, 2] - D
+        gap_now = pos[1, 2] - pos[0, 2] - D
         touched |= gap_now < 0
         if touched and gap_now > 0:
             return v / v0, steps, engine.kinetic_energy(st) / ke0

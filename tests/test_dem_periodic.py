@@ -37,9 +37,9 @@ def test_wrap_and_unwrap():
         t = st.step * p.dt
         true = z0 + vz * t
         assert np.all((st.pos[:, 2] >= 0) & (st.pos[:, 2] < p.length))
-        assert st.z_unwrapped(p.length) == pytest.approx(true, abs=1e-12)
-        assert st.image.tolist() == np.floor(true / p.length).astype(int).tolist()
-    assert st.image[0] >= 3 and st.image[1] <= -4
+        assert st.by_id(st.z_unwrapped(p.length)) == pytest.approx(true, abs=1e-12)
+        assert st.by_id(st.image).tolist() == np.floor(true / p.length).astype(int).tolist()
+    assert st.by_id(st.image)[0] >= 3 and st.by_id(st.image)[1] <= -4
 
 
 def test_momentum_conserved_in_periodic_box():

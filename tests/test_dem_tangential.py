@@ -99,7 +99,7 @@ def _pile(steps: int, mode: str) -> np.ndarray:
             engine.rebuild_now(st, drum)
         if mode == "reset":
             st.phist[:] = 0.0
-    return st.pos.copy(), st.n_builds - builds0
+    return st.by_id(st.pos), st.n_builds - builds0
 
 
 def test_spring_history_survives_neighbour_list_rebuilds():

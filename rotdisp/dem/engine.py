@@ -30,12 +30,14 @@ from rotdisp.dem import kernelcache  # noqa: F401  (cache invalidation across ke
 
 from rotdisp.dem.forces import compute_forces
 from rotdisp.dem.integrate import N_CHUNKS, integrate, max_displacement2
-from rotdisp.dem.neighbour import build, transfer_history
+from rotdisp.dem.neighbour import build, spatial_order, transfer_history
 from rotdisp.dem.params import DEMParams
 from rotdisp.dem.walls import ROUGH_SLOTS
 
 #: initial neighbour-row capacity (half list); grown by the driver on overflow
 INITIAL_CAPACITY = 16
+#: renumber particles in spatial order at every SORT_EVERY-th neighbour-list build
+SORT_EVERY = 20
 #: status codes of :func:`run_block`
 OK, OVERFLOW = 0, 1
 
@@ -50,7 +52,10 @@ class DEMState:
     n-1, n-2; nbr (N, cap) int32, nn (N,) int32 half Verlet list; phist (N, cap, 3) pair
     spring histories [m]; ref (N, 3) unwrapped positions at the last build [m]; whist (N, 3)
     wall spring histories; rid (N, ROUGH_SLOTS) int64 roughener ids (-1 free), rhist
-    (N, ROUGH_SLOTS, 3); step: steps taken since t = 0; n_builds: neighbour-list builds.
+    (N, ROUGH_SLOTS, 3); fbuf (N_CHUNKS, N, 6) force/torque buffers (zero between steps);
+    pid (N,) int64 particle identity (the engine renumbers particles in space-filling order
+    every SORT_EVERY builds; row k is particle pid[k], see :meth:`by_id`); step: steps taken
+    since t = 0; n_builds: neighbour-list builds.
     """
 
     pos: np.ndarray
@@ -71,6 +76,7 @@ class DEMState:
     rid: np.ndarray
     rhist: np.ndarray
     fbuf: np.ndarray
+    pid: np.ndarray
     step: int = 0
     n_builds: int = 0
 
@@ -81,6 +87,12 @@ class DEMState:
     def arrays(self) -> dict[str, np.ndarray]:
         """Every array field by name (for checkpoints)."""
         return {f.name: getattr(self, f.name) for f in fields(self) if isinstance(getattr(self, f.name), np.ndarray)}
+
+    def by_id(self, a: np.ndarray) -> np.ndarray:
+        """Per-particle array ``a`` (rows in engine order) reordered by particle identity."""
+        out = np.empty_like(a)
+        out[self.pid] = a
+        return out
 
     def z_unwrapped(self, length: float) -> np.ndarray:
         """True axial positions z + image L [m]."""
@@ -102,7 +114,7 @@ def make_state(pos, diameter, rho, vel=None, omg=None, capacity=INITIAL_CAPACITY
         hv=z(n, 2, 3), ha=z(n, 2, 3), hal=z(n, 2, 3),
         nbr=np.zeros((n, capacity), np.int32), nn=np.zeros(n, np.int32), phist=z(n, capacity, 3),
         ref=np.full((n, 3), 1e30), whist=z(n, 3), rid=np.full((n, ROUGH_SLOTS), -1, np.int64),
-        rhist=z(n, ROUGH_SLOTS, 3), fbuf=z(N_CHUNKS, n, 6),
+        rhist=z(n, ROUGH_SLOTS, 3), fbuf=z(N_CHUNKS, n, 6), pid=np.arange(n, dtype=np.int64),
     )
 
 
@@ -159,15 +171,48 @@ def _rebuild(pos, radius, image, skin, length, nbr, nn, phist, ref):
 
 
 @njit(cache=True)
-def run_block(pos, vel, omg, image, radius, mass, inv_mass, inv_inertia, hv, ha, hal, nbr, nn, phist, ref,
-              whist, rid, rhist, fbuf, step0, nsteps, step_rot, length, wall_radius, omega, phase0,
+def _permute(a, order):
+    tmp = a.copy()
+    for k in range(order.shape[0]):
+        a[k] = tmp[order[k]]
+
+
+@njit(cache=True)
+def _reorder(order, pos, vel, omg, image, diameter, mass, inertia, radius, inv_mass, inv_inertia, hv, ha, hal,
+             nbr, nn, phist, ref, whist, rid, rhist, pid):
+    """Renumber particles: new particle k is old particle order[k] (every array, list remapped)."""
+    n = order.shape[0]
+    inv = np.empty(n, np.int64)
+    for k in range(n):
+        inv[order[k]] = k
+    for a in (pos, vel, omg, ref, whist):
+        _permute(a, order)
+    for a in (diameter, mass, inertia, radius, inv_mass, inv_inertia):
+        _permute(a, order)
+    for a in (hv, ha, hal, rhist, phist):
+        _permute(a, order)
+    _permute(image, order)
+    _permute(rid, order)
+    _permute(pid, order)
+    _permute(nbr, order)
+    _permute(nn, order)
+    for k in range(n):
+        for q in range(nn[k]):
+            nbr[k, q] = inv[nbr[k, q]]
+
+
+@njit(cache=True)
+def run_block(pos, vel, omg, image, diameter, inertia, pid, radius, mass, inv_mass, inv_inertia, hv, ha, hal, nbr,
+              nn, phist, ref, whist, rid, rhist, fbuf, step0, builds0, nsteps, step_rot, length, wall_radius,
+              omega, phase0,
               n_r, n_line, d_r, base_cos, base_sin, gx, gy, gz, kn_pp, kt_pp, kn_pw, kt_pw,
               eta_n, eta_t, mu, dt, skin):
     """Advance ``nsteps`` steps from global step ``step0``; returns (steps done, status, builds).
 
     status OVERFLOW: a neighbour row needed more room than ``nbr.shape[1]``; the state is
     the one after the returned number of steps with its previous (valid) list, and the
-    caller must enlarge the rows and call again.
+    caller must enlarge the rows and call again. Before every SORT_EVERY-th build (counted
+    from ``builds0``, the builds so far) the particles are renumbered in spatial order.
     """
     lim2 = (0.5 * skin) ** 2
     d2 = max_displacement2(pos, image, ref, length)
@@ -175,6 +220,10 @@ def run_block(pos, vel, omg, image, radius, mass, inv_mass, inv_inertia, hv, ha,
     for s in range(nsteps):
         step = step0 + s
         if d2 > lim2:
+            if (builds0 + builds) % SORT_EVERY == 0:
+                order = spatial_order(pos, length, 2.0 * radius.max() + skin)
+                _reorder(order, pos, vel, omg, image, diameter, mass, inertia, radius, inv_mass, inv_inertia,
+                         hv, ha, hal, nbr, nn, phist, ref, whist, rid, rhist, pid)
             need = _rebuild(pos, radius, image, skin, length, nbr, nn, phist, ref)
             if need > nbr.shape[1]:
                 return s, OVERFLOW, builds
@@ -206,9 +255,10 @@ def advance(state: DEMState, drum: Drum, nsteps: int) -> None:
     left = int(nsteps)
     while left > 0:
         done, status, builds = run_block(
-            state.pos, state.vel, state.omg, state.image, radius, state.mass, inv_mass, inv_inertia,
-            state.hv, state.ha, state.hal, state.nbr, state.nn, state.phist, state.ref, state.whist, state.rid,
-            state.rhist, state.fbuf, state.step, left, drum.step_rot, drum.length, drum.radius, drum.omega,
+            state.pos, state.vel, state.omg, state.image, state.diameter, state.inertia, state.pid, radius,
+            state.mass, inv_mass, inv_inertia, state.hv, state.ha, state.hal, state.nbr, state.nn, state.phist,
+            state.ref, state.whist, state.rid, state.rhist, state.fbuf, state.step, state.n_builds, left,
+            drum.step_rot, drum.length, drum.radius, drum.omega,
             drum.phase0, drum.n_r, drum.n_line, drum.d_r, base_cos, base_sin, gx, gy, gz, drum.kn_pp, drum.kt_pp,
             drum.kn_pw, drum.kt_pw, drum.eta_n, drum.eta_t, drum.mu, drum.dt, drum.skin)
         state.step += int(done)

@@ -13,6 +13,10 @@ Rows have a fixed capacity (``nbr.shape[1]``); a row that would overflow is trun
 :func:`build` returns the largest row length it needed, which the caller must compare
 with the capacity (jax-md's ``did_buffer_overflow``) and rebuild with more room.
 
+Cells are numbered axial slab first, so :func:`spatial_order` (the cell-sorted particle
+order) turns index chunks into axial slabs: the engine renumbers particles in that
+order now and then, for cache locality.
+
 Tangential spring histories live alongside the rows (``hist[i, k]`` belongs to the pair
 (i, nbr[i, k])); :func:`transfer_history` carries them over to a new list, so contacts keep
 their springs across rebuilds.
@@ -44,7 +48,7 @@ def _bin(pos, length, cut):
             ix = nx - 1
         if iy >= ny:
             iy = ny - 1
-        cell[i] = (ix * ny + iy) * nz + iz
+        cell[i] = (iz * nx + ix) * ny + iy  # z-major: cell order = axial slabs (spatial sort)
     ncell = nx * ny * nz
     start = np.zeros(ncell + 1, np.int64)
     for i in range(n):
@@ -58,6 +62,12 @@ def _bin(pos, length, cut):
         order[fill[c]] = i
         fill[c] += 1
     return cell, start, order, nx, ny, nz
+
+
+@njit(cache=True)
+def spatial_order(pos, length, cut):
+    """Permutation sorting particles by cell, axial slab first (cache locality, even chunks)."""
+    return _bin(pos, length, cut)[2]
 
 
 @njit(cache=True, parallel=True)
@@ -75,9 +85,9 @@ def build(pos, radius, skin, length, nbr, nn):
     need = np.zeros(n, np.int64)
     for i in prange(n):
         c = cell[i]
-        iz = c % nz
-        iy = (c // nz) % ny
-        ix = c // (nz * ny)
+        iy = c % ny
+        ix = (c // ny) % nx
+        iz = c // (nx * ny)
         xi = pos[i, 0]
         yi = pos[i, 1]
         zi = pos[i, 2]
@@ -91,7 +101,7 @@ def build(pos, radius, skin, length, nbr, nn):
                     continue
                 for dz in range(-1, 2):
                     az = (iz + dz) % nz
-                    cc = (ax * ny + ay) * nz + az
+                    cc = (az * nx + ax) * ny + ay
                     for s in range(start[cc], start[cc + 1]):
                         j = order[s]
                         if j <= i:
@@ -115,7 +125,11 @@ def build(pos, radius, skin, length, nbr, nn):
 
 @njit(cache=True, parallel=True)
 def transfer_history(old_nbr, old_nn, old_hist, new_nbr, new_nn, new_hist):
-    """new_hist[i, k] = old history of the pair (i, new_nbr[i, k]) if it was listed, else 0."""
+    """new_hist[i, k] = old history of the pair (i, new_nbr[i, k]) if it was listed, else 0.
+
+    The old list may hold the pair in row i or, after a reordering of the particles, in
+    row j as (j, i); its history is then -delta_t (the spring of j relative to i).
+    """
     n = new_nn.shape[0]
     for i in prange(n):
         for k in range(new_nn[i]):
@@ -123,12 +137,21 @@ def transfer_history(old_nbr, old_nn, old_hist, new_nbr, new_nn, new_hist):
             new_hist[i, k, 0] = 0.0
             new_hist[i, k, 1] = 0.0
             new_hist[i, k, 2] = 0.0
+            found = False
             for q in range(old_nn[i]):
                 if old_nbr[i, q] == j:
                     new_hist[i, k, 0] = old_hist[i, q, 0]
                     new_hist[i, k, 1] = old_hist[i, q, 1]
                     new_hist[i, k, 2] = old_hist[i, q, 2]
+                    found = True
                     break
+            if not found:
+                for q in range(old_nn[j]):
+                    if old_nbr[j, q] == i:
+                        new_hist[i, k, 0] = -old_hist[j, q, 0]
+                        new_hist[i, k, 1] = -old_hist[j, q, 1]
+                        new_hist[i, k, 2] = -old_hist[j, q, 2]
+                        break
 
 
 def brute_force_pairs(pos: np.ndarray, radius: np.ndarray, skin: float, length: float) -> set[tuple[int, int]]:

@@ -143,6 +143,9 @@ def assemble(output: str | os.PathLike, n_frames: int, diameter: np.ndarray, att
                 pos += k
             if pos != n_frames:
                 raise RuntimeError(f"trajectory parts in {pdir} hold {pos} frames, expected {n_frames}")
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)  # the usual mode, not mkstemp's 0600
         os.replace(tmp, output)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)

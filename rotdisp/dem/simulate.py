@@ -133,8 +133,9 @@ def simulate(p: DEMParams, output: str | Path, *, resume: bool = False, checkpoi
     try:
         while True:
             if nf < n_frames and state.step == frame_step(nf):
-                zu = state.z_unwrapped(p.length)
-                buffer.add((state.step - n_settle) * p.dt, state.pos[:, 0], state.pos[:, 1], zu)
+                zu = state.by_id(state.z_unwrapped(p.length))
+                buffer.add((state.step - n_settle) * p.dt, state.by_id(state.pos[:, 0]), state.by_id(state.pos[:, 1]),
+                           zu)
                 f = bed_figures(state.pos[:, 0], state.pos[:, 1], state.n, p.radius, p.length, p.beta, FIGURE_BIN)
                 figs = [figs[0] + f[0], figs[1] + f[1], figs[2] + f[2], figs[3] + 1]
                 nf += 1
@@ -169,6 +170,6 @@ def simulate(p: DEMParams, output: str | Path, *, resume: bool = False, checkpoi
         wall_model="smooth cylinder, infinite mass, particle's k_n and k_t (pair k/2), same mu, eta_n, eta_t",
         gravity="(0, -g cos(beta), +g sin(beta)) in the (x, y, z) frame; Omega = (0, 0, +2 pi rps)",
     )
-    path = assemble(output, n_frames, state.diameter, attrs)
+    path = assemble(output, n_frames, state.by_id(state.diameter), attrs)
     cpath.unlink(missing_ok=True)
     return path
