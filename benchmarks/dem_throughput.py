@@ -24,7 +24,8 @@ def main() -> None:
     ap.add_argument("--length", type=float, default=0.042, help="periodic cell length, multiple of 3 mm [m]")
     ap.add_argument("--steps", type=int, default=40000, help="timed steps [1]")
     ap.add_argument("--settle", type=float, default=0.4, help="settling time before rotation [s]")
-    ap.add_argument("--spin", type=float, default=0.5, help="rotation before timing [s]")
+    ap.add_argument("--spin", type=float, default=2.0,
+                    help="rotation before timing [s]; the bed needs ~1 s to reach its angle of repose")
     ap.add_argument("--threads", type=int, default=None, help="numba threads (default: all) [1]")
     ap.add_argument("--seed", type=int, default=0, help="random seed [1]")
     args = ap.parse_args()

@@ -80,3 +80,32 @@ def test_results_do_not_depend_on_the_thread_count():
         engine.advance(st, engine.drum_of(p, step_rot=1000), 4000)
         out.append(np.concatenate([st.pos, st.vel, st.omg, st.phist.reshape(st.n, -1)], axis=1))
     assert np.array_equal(out[0], out[1])
+
+
+def test_neighbour_row_overflow_grows_capacity_without_changing_results():
+    """Rows of capacity 2 overflow in a settling bed; the engine enlarges them and the state is
+    bitwise the one of a run with ample rows (capacity only changes storage)."""
+    p = DEMParams(radius=0.03, length=0.012, settle=0.01, warmup=0.0, duration=0.0, seed=5)
+    out = []
+    for capacity in (2, 32):
+        pos, diam = engine.insert_bed(p, np.random.default_rng(p.seed))
+        st = engine.make_state(pos, diam, p.rho, capacity=capacity)
+        engine.advance(st, engine.drum_of(p), 10000)
+        assert st.nn.max() > 2
+        out.append((st.pos.copy(), st.vel.copy(), st.nbr.shape[1]))
+    assert out[0][2] > 2
+    assert np.array_equal(out[0][0], out[1][0]) and np.array_equal(out[0][1], out[1][1])
+
+
+def test_insertion_refuses_a_bed_that_does_not_fit():
+    """Insertion raises (naming n_particles) rather than overlapping spheres."""
+    p = DEMParams(radius=0.03, length=0.012, n_particles=5000)
+    with pytest.raises(ValueError, match="n_particles = 5000"):
+        engine.insert_bed(p, np.random.default_rng(0))
+    pos, diam = engine.insert_bed(DEMParams(radius=0.03, length=0.012), np.random.default_rng(0))
+    d = pos[None] - pos[:, None]
+    d[..., 2] -= 0.012 * np.round(d[..., 2] / 0.012)
+    gap = np.sqrt((d**2).sum(-1)) - 0.5 * (diam[None] + diam[:, None])
+    np.fill_diagonal(gap, 1.0)
+    assert gap.min() > 0  # no overlaps, periodic images included
+    assert np.hypot(pos[:, 0], pos[:, 1]).max() + diam.max() / 2 < 0.03 - 1.5e-3  # clear of the rougheners

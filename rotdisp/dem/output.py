@@ -96,7 +96,8 @@ class FrameBuffer:
 
 
 def assemble(output: str | os.PathLike, n_frames: int, diameter: np.ndarray, attrs: dict[str, Any]) -> Path:
-    """Stream the parts into the final NetCDF file ``output`` (atomic) and delete the parts."""
+    """Stream the parts into the final NetCDF file ``output`` (atomic); the parts stay (see
+    :func:`remove_parts`), so a run killed right after this can still be resumed."""
     import netCDF4
 
     output = Path(output)
@@ -150,5 +151,9 @@ def assemble(output: str | os.PathLike, n_frames: int, diameter: np.ndarray, att
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
-    shutil.rmtree(pdir, ignore_errors=True)
     return output
+
+
+def remove_parts(output: str | os.PathLike) -> None:
+    """Delete the parts of ``output`` (after :func:`assemble` and the checkpoint's removal)."""
+    shutil.rmtree(parts_dir(output), ignore_errors=True)

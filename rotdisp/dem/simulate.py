@@ -26,7 +26,7 @@ import numpy as np
 
 from rotdisp.dem import checkpoint as ckpt
 from rotdisp.dem.engine import advance, bed_figures, drum_of, insert_bed, kinetic_energy, make_state
-from rotdisp.dem.output import FrameBuffer, assemble, parts_dir
+from rotdisp.dem.output import FrameBuffer, assemble, parts_dir, remove_parts
 from rotdisp.dem.params import DEMParams, collision_time, restitution
 from rotdisp.io import provenance
 
@@ -171,5 +171,6 @@ def simulate(p: DEMParams, output: str | Path, *, resume: bool = False, checkpoi
         gravity="(0, -g cos(beta), +g sin(beta)) in the (x, y, z) frame; Omega = (0, 0, +2 pi rps)",
     )
     path = assemble(output, n_frames, state.by_id(state.diameter), attrs)
-    cpath.unlink(missing_ok=True)
+    cpath.unlink(missing_ok=True)  # first the checkpoint, then the parts it refers to
+    remove_parts(output)
     return path
