@@ -41,8 +41,9 @@ FIGURE_BIN = 4.0e-3
 class Progress:
     """tqdm bar on a terminal; elsewhere one plain line every LOG_INTERVAL s (quiet logs)."""
 
-    def __init__(self, total_steps: int, done_steps: int, n: int, dt: float, t_rot: int, enabled: bool = True):
-        self.total, self.n, self.dt, self.t_rot = total_steps, n, dt, t_rot
+    def __init__(self, total_steps: int, done_steps: int, n: int, dt: float, t_rot: int, t_rec: int,
+                 enabled: bool = True):
+        self.total, self.n, self.dt, self.t_rot, self.t_rec = total_steps, n, dt, t_rot, t_rec
         self.start_steps, self.t0 = done_steps, time.perf_counter()
         self.last_log = self.t0
         self.enabled = enabled
@@ -62,16 +63,17 @@ class Progress:
         if not self.enabled:
             return
         t_sim = (steps - self.t_rot) * self.dt
+        phase = "settling" if steps < self.t_rot else "warm-up" if steps < self.t_rec else "recording"
         rate = self.rate(steps)
         if self.bar is not None:
             self.bar.update(steps - self.bar.n)
-            self.bar.set_postfix_str(f"t={t_sim:.3f} s, {rate:.3g} particle-steps/s", refresh=False)
+            self.bar.set_postfix_str(f"{phase}, t={t_sim:.3f} s, {rate:.3g} particle-steps/s", refresh=False)
             return
         now = time.perf_counter()
         if now - self.last_log >= LOG_INTERVAL or steps >= self.total:
             self.last_log = now
             left = (self.total - steps) * self.n / rate if rate > 0 else float("nan")
-            print(f"rotdisp dem: step {steps}/{self.total} ({100.0 * steps / self.total:.1f} %), "
+            print(f"rotdisp dem: step {steps}/{self.total} ({100.0 * steps / max(self.total, 1):.1f} %), {phase}, "
                   f"t = {t_sim:.3f} s, {rate:.3g} particle-steps/s, ETA {left:.0f} s", file=sys.stderr, flush=True)
 
     def close(self) -> None:
@@ -126,7 +128,7 @@ def simulate(p: DEMParams, output: str | Path, *, resume: bool = False, checkpoi
         return n_settle + n_warm + k * n_out
 
     last = frame_step(n_frames - 1)
-    bar = Progress(last, state.step, state.n, p.dt, n_settle, enabled=progress)
+    bar = Progress(last, state.step, state.n, p.dt, n_settle, n_settle + n_warm, enabled=progress)
     nf = buffer.n_written
     done_here = 0
     last_ckpt = state.step
