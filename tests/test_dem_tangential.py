@@ -62,21 +62,23 @@ def test_sticks_below_and_slides_above_the_coulomb_limit():
 
 
 def test_transfer_history_maps_pairs_not_slots():
-    """The history of pair (i, j) follows j to its new slot; new pairs start at zero."""
-    old_nbr = np.array([[1, 2, 3], [2, 0, 0], [0, 0, 0], [0, 0, 0]], np.int32)
-    old_nn = np.array([3, 1, 0, 0], np.int32)
+    """The history of pair (i, j) follows j to its new slot, also from row j (negated); new
+    pairs start at zero."""
+    old_nbr = np.array([[1, 2, 3], [2, 0, 0], [0, 0, 0], [1, 0, 0]], np.int32)
+    old_nn = np.array([3, 1, 0, 1], np.int32)
     old_hist = np.zeros((4, 3, 3))
     old_hist[0, 0] = (1, 2, 3)  # pair (0, 1)
     old_hist[0, 1] = (4, 5, 6)  # pair (0, 2)
     old_hist[0, 2] = (7, 8, 9)  # pair (0, 3)
     old_hist[1, 0] = (-1, -2, -3)  # pair (1, 2)
+    old_hist[3, 0] = (5, 6, 7)  # pair (3, 1): held by the other particle's row (after renumbering)
     new_nbr = np.array([[3, 1, 0], [3, 2, 0], [3, 0, 0], [0, 0, 0]], np.int32)
     new_nn = np.array([2, 2, 1, 0], np.int32)
     new_hist = np.full((4, 3, 3), np.nan)
     transfer_history(old_nbr, old_nn, old_hist, new_nbr, new_nn, new_hist)
     assert new_hist[0, 0].tolist() == [7, 8, 9]
     assert new_hist[0, 1].tolist() == [1, 2, 3]
-    assert new_hist[1, 0].tolist() == [0, 0, 0]  # (1, 3) is new
+    assert new_hist[1, 0].tolist() == [-5, -6, -7]  # (1, 3) was (3, 1): spring of 1 relative to 3
     assert new_hist[1, 1].tolist() == [-1, -2, -3]
     assert new_hist[2, 0].tolist() == [0, 0, 0]
 

@@ -37,6 +37,7 @@ from __future__ import annotations
 import math
 
 from numba import njit
+
 from rotdisp.dem import kernelcache  # noqa: F401  (cache invalidation across kernel files; before @njit)
 
 

@@ -1,11 +1,16 @@
 """Force and torque on every particle: pair contacts, rotating wall and rougheners.
 
 System-level loop over the scalar law of :mod:`rotdisp.dem.contact`. Pairs come from the
-half Verlet list of :mod:`rotdisp.dem.neighbour` (each pair once); for a pair i < j
-with n the unit vector from i to j, delta = r_i + r_j - |x_j - x_i| and lever arms
-a_i = r_i - delta/2, a_j = r_j - delta/2, the relative velocity of i with respect to j at
+half Verlet list of :mod:`rotdisp.dem.neighbour` (each pair once, in the row of one of
+its particles, called i); with n the unit vector from i to j, the overlap
+delta = r_i + r_j - |x_j - x_i| and lever arms a_i = r_i - delta/2, a_j = r_j - delta/2,
+the relative velocity of i with respect to j at
 the contact point is v = v_i - v_j + (a_i omega_i + a_j omega_j) x n; the force F on i
 (contact law) acts as -F on j, torques a_i n x F_t on i and a_j n x F_t on j.
+
+Wall and rougheners (:func:`rotdisp.dem.walls.wall_forces`) are evaluated only for
+particles within reach of them (r > R - r_i - d_r/2); the others just drop stale wall
+springs.
 
 Parallel without races: particles are split into :data:`~rotdisp.dem.integrate.N_CHUNKS`
 fixed index chunks; chunk c accumulates into its own buffer ``fbuf[c]`` (forces on i and
@@ -18,8 +23,8 @@ import math
 
 import numpy as np
 from numba import njit, prange
-from rotdisp.dem import kernelcache  # noqa: F401  (cache invalidation across kernel files; before @njit)
 
+from rotdisp.dem import kernelcache  # noqa: F401  (cache invalidation across kernel files; before @njit)
 from rotdisp.dem.contact import contact_force
 from rotdisp.dem.integrate import N_CHUNKS
 from rotdisp.dem.walls import ROUGH_SLOTS, wall_forces

@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import numpy as np
 from numba import njit, prange
+
 from rotdisp.dem import kernelcache  # noqa: F401  (cache invalidation across kernel files; before @njit)
 
 #: fixed number of work chunks of the parallel kernels (not the thread count: reproducibility)

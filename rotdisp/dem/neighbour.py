@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import numpy as np
 from numba import njit, prange
+
 from rotdisp.dem import kernelcache  # noqa: F401  (cache invalidation across kernel files; before @njit)
 
 
