@@ -100,6 +100,8 @@ def fill_from_depth(h: float, radius: float) -> float:
     """Eqs. 4-5: fill [1] of a bed of depth ``h`` [m] in a cylinder of radius ``radius`` [m]."""
     check_range("radius", radius, 0.0, lo_open=True, unit="m")
     check_range("h", h, 0.0, 2.0 * radius, unit="m")
+    if h == radius:  # exactly half full (phi = pi/2 would round to 0.5 + 1 ulp)
+        return FILL_MAX
     return fill_from_phi(phi_from_depth(h, radius))
 
 
