@@ -1,5 +1,4 @@
 """A tiny drum end to end through ``rotdisp dem``; exact restart; bad input."""
-import numba
 import numpy as np
 import pytest
 import xarray as xr
@@ -9,14 +8,7 @@ from rotdisp.dem.params import DEMParams
 from rotdisp.dem.simulate import simulate
 
 
-@pytest.fixture(autouse=True)
-def one_thread():
-    """Small systems run serially: thread start-up would dominate on busy cores (results are
-    bitwise independent of the thread count, see test_dem_periodic)."""
-    before = numba.get_num_threads()
-    numba.set_num_threads(1)
-    yield
-    numba.set_num_threads(before)
+pytestmark = pytest.mark.usefixtures("one_thread")
 
 
 #: a few hundred spheres (R = 3 cm, L = 12 mm: 316), a fraction of a second

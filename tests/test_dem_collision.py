@@ -6,7 +6,6 @@ scipy integration of the same ODE.
 """
 import math
 
-import numba
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
@@ -15,14 +14,7 @@ from rotdisp.dem import engine
 from rotdisp.dem.params import DEMParams, collision_time_of, mix, restitution_of, sphere_mass
 
 
-@pytest.fixture(autouse=True)
-def one_thread():
-    """Small systems run serially: thread start-up would dominate on busy cores (results are
-    bitwise independent of the thread count, see test_dem_periodic)."""
-    before = numba.get_num_threads()
-    numba.set_num_threads(1)
-    yield
-    numba.set_num_threads(before)
+pytestmark = pytest.mark.usefixtures("one_thread")
 
 
 D = 3.0e-3

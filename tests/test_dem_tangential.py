@@ -1,7 +1,6 @@
 """Tangential law (Eq. 17): stick and slide on a plane; spring history across list rebuilds."""
 import math
 
-import numba
 import numpy as np
 import pytest
 
@@ -10,14 +9,7 @@ from rotdisp.dem.neighbour import transfer_history
 from rotdisp.dem.params import DEMParams, sphere_mass
 
 
-@pytest.fixture(autouse=True)
-def one_thread():
-    """Small systems run serially: thread start-up would dominate on busy cores (results are
-    bitwise independent of the thread count, see test_dem_periodic)."""
-    before = numba.get_num_threads()
-    numba.set_num_threads(1)
-    yield
-    numba.set_num_threads(before)
+pytestmark = pytest.mark.usefixtures("one_thread")
 
 
 D = 3.0e-3

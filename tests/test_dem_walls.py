@@ -1,7 +1,6 @@
 """Wall and rougheners: geometry against brute force, velocities equal rigid rotation."""
 import math
 
-import numba
 import numpy as np
 import pytest
 
@@ -10,14 +9,7 @@ from rotdisp.dem.params import DEMParams
 from rotdisp.dem.walls import ROUGH_SLOTS, line_angles, roughener_centre, wall_forces, wall_velocity
 
 
-@pytest.fixture(autouse=True)
-def one_thread():
-    """Small systems run serially: thread start-up would dominate on busy cores (results are
-    bitwise independent of the thread count, see test_dem_periodic)."""
-    before = numba.get_num_threads()
-    numba.set_num_threads(1)
-    yield
-    numba.set_num_threads(before)
+pytestmark = pytest.mark.usefixtures("one_thread")
 
 
 R, L, NR, DR = 0.05, 0.021, 52, 3e-3
