@@ -25,7 +25,7 @@ import math
 from dataclasses import dataclass, fields
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
 
 from rotdisp.dem import kernelcache  # noqa: F401  (cache invalidation across kernel files; before @njit)
 from rotdisp.dem.forces import compute_forces
@@ -152,22 +152,40 @@ def drum_of(p: DEMParams, step_rot: int = 0) -> Drum:
 
 @njit(cache=True)
 def _rebuild(pos, radius, image, skin, length, nbr, nn, phist, ref):
-    n = pos.shape[0]
-    nbr2 = np.zeros_like(nbr)
+    nbr2 = np.empty_like(nbr)  # build and transfer_history write slots k < nn2[i] only
     nn2 = np.empty_like(nn)
     need = build(pos, radius, skin, length, nbr2, nn2)
     if need > nbr.shape[1]:
         return need
-    phist2 = np.zeros_like(phist)  # unused slots stay zero (clean checkpoints)
+    phist2 = np.empty_like(phist)
     transfer_history(nbr, nn, phist, nbr2, nn2, phist2)
-    nbr[:, :] = nbr2
-    nn[:] = nn2
-    phist[:, :, :] = phist2
-    for i in range(n):
+    _commit(pos, image, length, nbr, nn, phist, ref, nbr2, nn2, phist2)
+    return need
+
+
+@njit(cache=True, parallel=True)
+def _commit(pos, image, length, nbr, nn, phist, ref, nbr2, nn2, phist2):
+    """Copy the new list's used slots into the state; slots past a row's end stay zero (clean checkpoints).
+
+    Invariant (kept by every writer of the list): nbr[i, k] = 0 and phist[i, k] = 0 for
+    k >= nn[i], so only the old rows' used slots need clearing.
+    """
+    for i in prange(pos.shape[0]):
+        m = nn2[i]
+        for k in range(m):
+            nbr[i, k] = nbr2[i, k]
+            phist[i, k, 0] = phist2[i, k, 0]
+            phist[i, k, 1] = phist2[i, k, 1]
+            phist[i, k, 2] = phist2[i, k, 2]
+        for k in range(m, nn[i]):
+            nbr[i, k] = 0
+            phist[i, k, 0] = 0.0
+            phist[i, k, 1] = 0.0
+            phist[i, k, 2] = 0.0
+        nn[i] = m
         ref[i, 0] = pos[i, 0]
         ref[i, 1] = pos[i, 1]
         ref[i, 2] = pos[i, 2] + image[i] * length
-    return need
 
 
 @njit(cache=True)

@@ -94,31 +94,29 @@ def build(pos, radius, skin, length, nbr, nn):
         zi = pos[i, 2]
         ri = radius[i] + skin
         cnt = 0
-        for ax in range(ix - 1, ix + 2):
-            if ax < 0 or ax >= nx:
-                continue
-            for ay in range(iy - 1, iy + 2):
-                if ay < 0 or ay >= ny:
-                    continue
-                for dz in range(-1, 2):
-                    az = (iz + dz) % nz
-                    cc = (az * nx + ax) * ny + ay
-                    for s in range(start[cc], start[cc + 1]):
-                        j = order[s]
-                        if j <= i:
-                            continue
-                        ddx = pos[j, 0] - xi
-                        ddy = pos[j, 1] - yi
-                        ddz = pos[j, 2] - zi
-                        if ddz > half:
-                            ddz -= length
-                        elif ddz < -half:
-                            ddz += length
-                        rc = ri + radius[j]
-                        if ddx * ddx + ddy * ddy + ddz * ddz < rc * rc:
-                            if cnt < cap:
-                                nbr[i, cnt] = j
-                            cnt += 1
+        ay0 = max(iy - 1, 0)
+        ay1 = min(iy + 1, ny - 1)
+        for ax in range(max(ix - 1, 0), min(ix + 2, nx)):
+            for dz in range(-1, 2):
+                az = (iz + dz) % nz
+                # cells ay0..ay1 of one (az, ax) column are consecutive: one particle range
+                base = (az * nx + ax) * ny
+                for s in range(start[base + ay0], start[base + ay1 + 1]):
+                    j = order[s]
+                    if j <= i:
+                        continue
+                    ddx = pos[j, 0] - xi
+                    ddy = pos[j, 1] - yi
+                    ddz = pos[j, 2] - zi
+                    if ddz > half:
+                        ddz -= length
+                    elif ddz < -half:
+                        ddz += length
+                    rc = ri + radius[j]
+                    if ddx * ddx + ddy * ddy + ddz * ddz < rc * rc:
+                        if cnt < cap:
+                            nbr[i, cnt] = j
+                        cnt += 1
         need[i] = cnt
         nn[i] = min(cnt, cap)
     return need.max()
