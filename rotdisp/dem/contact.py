@@ -41,7 +41,7 @@ from numba import njit
 from rotdisp.dem import kernelcache  # noqa: F401  (cache invalidation across kernel files; before @njit)
 
 
-@njit(cache=True, fastmath=False)
+@njit(cache=True, fastmath={"contract"})
 def contact_force(delta, nx, ny, nz, vx, vy, vz, hx, hy, hz, m_eff, k_n, k_t, eta_n, eta_t, mu, dt):
     """One contact of Eqs. 16-17.
 

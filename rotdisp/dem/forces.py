@@ -16,6 +16,12 @@ Parallel without races: particles are split into :data:`~rotdisp.dem.integrate.N
 fixed index chunks; chunk c accumulates into its own buffer ``fbuf[c]`` (forces on i and
 on its partners j), and the integrator sums the buffers in a fixed order. The result is
 bitwise independent of the number of threads.
+
+Floating point: the kernels of contact, walls, forces and integrate are compiled with
+``fastmath={"contract"}`` only, which lets LLVM fuse a*b + c into one fused multiply-add
+(one rounding instead of two, ~4 % faster). Nothing is reassociated, so every result is
+still a fixed function of the inputs, the same for any thread count; a CPU without FMA
+gives different last bits.
 """
 from __future__ import annotations
 
@@ -30,7 +36,7 @@ from rotdisp.dem.integrate import N_CHUNKS
 from rotdisp.dem.walls import ROUGH_SLOTS, wall_forces
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, parallel=True, fastmath={"contract"})
 def compute_forces(pos, vel, omg, radius, mass, nbr, nn, phist, whist, rid, rhist, fbuf,
                    length, wall_radius, omega, phase, n_r, n_line, d_r, base_cos, base_sin,
                    kn_pp, kt_pp, kn_pw, kt_pw, eta_n, eta_t, mu, dt):

@@ -44,7 +44,7 @@ def ab_coefficients(order):
     return 23.0 / 12.0, -16.0 / 12.0, 5.0 / 12.0
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, parallel=True, fastmath={"contract"})
 def integrate(pos, vel, omg, hv, ha, hal, fbuf, inv_mass, inv_inertia, gx, gy, gz, dt, order,
               length, image, ref):
     """Advance every particle by one step; returns the largest squared displacement since ``ref``.

@@ -36,20 +36,20 @@ from rotdisp.dem.contact import contact_force
 ROUGH_SLOTS = 6
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath={"contract"})
 def wall_velocity(omega, x, y):
     """Velocity (vx, vy, vz) [m/s] of the rigidly rotating wall at the point (x, y, .): Omega x r."""
     return -omega * y, omega * x, 0.0
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath={"contract"})
 def roughener_centre(k, m, n_r, d_r, radius, phase):
     """Centre (x, y, z) [m] of sphere m of roughener line k at wall phase ``phase`` [rad]."""
     th = phase + 2.0 * math.pi * k / n_r
     return radius * math.cos(th), radius * math.sin(th), (m + 0.5) * d_r
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath={"contract"})
 def _one_contact(dlt, nx, ny, nz, a, x, y, vx, vy, vz, wx, wy, wz, omega, h0, h1, h2, m_eff,
                  k_n, k_t, eta_n, eta_t, mu, dt):
     # contact point and velocity of the particle relative to the rotating wall there
@@ -67,7 +67,7 @@ def _one_contact(dlt, nx, ny, nz, a, x, y, vx, vy, vz, wx, wy, wz, omega, h0, h1
             hx, hy, hz)
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath={"contract"})
 def wall_forces(x, y, z, vx, vy, vz, wx, wy, wz, a, m, radius, omega, i, whist, rid, rhist,
                 n_r, n_line, d_r, phase, ccos, csin, k_n, k_t, eta_n, eta_t, mu, dt, scratch):
     """Force and torque (fx, fy, fz, tx, ty, tz) of wall and rougheners on one particle.
