@@ -30,8 +30,11 @@ from numba import njit, prange
 
 from rotdisp.dem import kernelcache  # noqa: F401  (cache invalidation across kernel files; before @njit)
 
-#: fixed number of work chunks of the parallel kernels (not the thread count: reproducibility)
-N_CHUNKS = 4
+#: fixed number of work chunks of the force kernel (not the thread count: reproducibility).
+#: Each chunk has its own N x 6 force buffer that the integrator sums and clears, so more
+#: chunks cost memory traffic every step; 2 matches the 2-core target machine (7 % faster
+#: than 4 there) and parallelises the force loop over at most 2 threads.
+N_CHUNKS = 2
 #: blocks of the parallel integration loop (any number: particles are independent there)
 N_BLOCKS = 8
 
@@ -55,9 +58,9 @@ def integrate(pos, vel, omg, hv, ha, hal, fbuf, inv_mass, inv_inertia, gx, gy, g
     v, a, alpha of the two previous steps (index 0: n-1, 1: n-2) and are shifted;
     fbuf (N_CHUNKS, N, 6) holds the chunk-wise force [N] and torque [N m] sums of this step
     and is reset to zero (chunk b only writes rows from its first row b N / N_CHUNKS on, so
-    row i sums the buffers of the chunks up to its own, in chunk order); inv_mass [1/kg], inv_inertia [1/(kg m^2)] (N,); (gx, gy, gz) gravity
-    [m/s^2]; ``order`` 1, 2 or 3 (start-up); image (N,) int64 periodic image counters;
-    ref (N, 3) positions (z unwrapped) at the last neighbour-list build [m].
+    row i sums the buffers of the chunks up to its own, in chunk order); inv_mass [1/kg],
+    inv_inertia [1/(kg m^2)] (N,); (gx, gy, gz) gravity [m/s^2]; ``order`` 1, 2 or 3
+    (start-up); image (N,) int64 periodic image counters; ref (N, 3) positions (z unwrapped) at the last neighbour-list build [m].
     """
     n = pos.shape[0]
     c0, c1, c2 = ab_coefficients(order)
