@@ -49,6 +49,33 @@ def roughener_centre(k, m, n_r, d_r, radius, phase):
     return radius * math.cos(th), radius * math.sin(th), (m + 0.5) * d_r
 
 
+#: bound [rad] on the error of :func:`fast_atan2` (measured: 2.0e-4 rad), with a margin
+ATAN_TOL = 1.0e-3
+
+
+@njit(cache=True, fastmath={"contract"})
+def fast_atan2(y, x):
+    """atan2(y, x) [rad] to within 2.0e-4 rad (degree-7 odd polynomial on [0, 1], octant reduction).
+
+    Only picks the candidate roughener lines; contacts themselves use exact distances.
+    """
+    ax = abs(x)
+    ay = abs(y)
+    if ax >= ay:
+        t = ay / ax if ax > 0.0 else 0.0
+    else:
+        t = ax / ay
+    t2 = t * t
+    p = t * (0.99931656 + t2 * (-0.32228674 + t2 * (0.14903308 - 0.040864 * t2)))
+    if ay > ax:
+        p = 0.5 * math.pi - p
+    if x < 0.0:
+        p = math.pi - p
+    if y < 0.0:
+        p = -p
+    return p
+
+
 @njit(cache=True, fastmath={"contract"})
 def _one_contact(dlt, nx, ny, nz, a, x, y, vx, vy, vz, wx, wy, wz, omega, h0, h1, h2, m_eff,
                  k_n, k_t, eta_n, eta_t, mu, dt):
@@ -99,13 +126,16 @@ def wall_forces(x, y, z, vx, vy, vz, wx, wy, wz, a, m, radius, omega, i, whist, 
     else:
         # candidate spheres: two nearest lines x three nearest spheres
         dth = 2.0 * math.pi / n_r
-        phi = math.atan2(y, x)
-        u = (phi - phase) / dth
-        k0 = int(math.floor(u))
+        u = (fast_atan2(y, x) - phase) / dth
+        # lines k0 = floor(u) and k0 + 1 bracket the particle; with the approximate angle
+        # (error < ATAN_TOL / dth in u) scan floor(u - tol) .. floor(u + tol) + 1 (2 or 3 lines)
+        tol = ATAN_TOL / dth
+        k_lo = int(math.floor(u - tol))
+        k_hi = int(math.floor(u + tol)) + 1
         mc = int(math.floor(z / d_r))
         ncont = 0
-        for dk in range(2):
-            k = (k0 + dk) % n_r
+        for kk in range(k_lo, k_hi + 1):
+            k = kk % n_r
             cxk = radius * ccos[k]
             cyk = radius * csin[k]
             ddx = cxk - x
