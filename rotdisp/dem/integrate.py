@@ -35,8 +35,6 @@ from rotdisp.dem import kernelcache  # noqa: F401  (cache invalidation across ke
 #: chunks cost memory traffic every step; 2 matches the 2-core target machine (7 % faster
 #: than 4 there) and parallelises the force loop over at most 2 threads.
 N_CHUNKS = 2
-#: blocks of the parallel integration loop (any number: particles are independent there)
-N_BLOCKS = 8
 
 
 @njit(cache=True)
@@ -60,68 +58,68 @@ def integrate(pos, vel, omg, hv, ha, hal, fbuf, inv_mass, inv_inertia, gx, gy, g
     and is reset to zero (chunk b only writes rows from its first row b N / N_CHUNKS on, so
     row i sums the buffers of the chunks up to its own, in chunk order); inv_mass [1/kg],
     inv_inertia [1/(kg m^2)] (N,); (gx, gy, gz) gravity [m/s^2]; ``order`` 1, 2 or 3
-    (start-up); image (N,) int64 periodic image counters; ref (N, 3) positions (z unwrapped) at the last neighbour-list build [m].
+    (start-up); image (N,) int64 periodic image counters; ref (N, 3) positions (z unwrapped)
+    at the last neighbour-list build [m].
     """
     n = pos.shape[0]
     c0, c1, c2 = ab_coefficients(order)
     h = dt
-    dmax = np.zeros(N_BLOCKS)
-    # block q takes the q-th part of every force chunk: equal work per block although rows
-    # of later chunks sum more buffers (chunk b writes rows >= its first row only)
-    for q in prange(N_BLOCKS):
+    dmax = np.zeros(N_CHUNKS)
+    # chunk c integrates the rows whose forces it computed (they stay in its thread's cache);
+    # chunk b writes rows >= its first row only, so rows of chunk c sum buffers 0..c
+    for c in prange(N_CHUNKS):
         dm = 0.0
-        for c in range(N_CHUNKS):
-            lo = c * n // N_CHUNKS
-            hi = (c + 1) * n // N_CHUNKS
-            for i in range(lo + q * (hi - lo) // N_BLOCKS, lo + (q + 1) * (hi - lo) // N_BLOCKS):
-                fx = 0.0
-                fy = 0.0
-                fz = 0.0
-                tx = 0.0
-                ty = 0.0
-                tz = 0.0
-                for b in range(c + 1):
-                    fx += fbuf[b, i, 0]
-                    fy += fbuf[b, i, 1]
-                    fz += fbuf[b, i, 2]
-                    tx += fbuf[b, i, 3]
-                    ty += fbuf[b, i, 4]
-                    tz += fbuf[b, i, 5]
-                    for k in range(6):
-                        fbuf[b, i, k] = 0.0
-                im = inv_mass[i]
-                ii = inv_inertia[i]
-                acc = (fx * im + gx, fy * im + gy, fz * im + gz)
-                alp = (tx * ii, ty * ii, tz * ii)
-                for k in range(3):
-                    v = vel[i, k]
-                    pos[i, k] += h * (c0 * v + c1 * hv[i, 0, k] + c2 * hv[i, 1, k])
-                    hv[i, 1, k] = hv[i, 0, k]
-                    hv[i, 0, k] = v
-                    a = acc[k]
-                    vel[i, k] = v + h * (c0 * a + c1 * ha[i, 0, k] + c2 * ha[i, 1, k])
-                    ha[i, 1, k] = ha[i, 0, k]
-                    ha[i, 0, k] = a
-                    al = alp[k]
-                    omg[i, k] += h * (c0 * al + c1 * hal[i, 0, k] + c2 * hal[i, 1, k])
-                    hal[i, 1, k] = hal[i, 0, k]
-                    hal[i, 0, k] = al
-                z = pos[i, 2]
-                if z >= length:
-                    pos[i, 2] = z - length
-                    image[i] += 1
-                elif z < 0.0:
-                    pos[i, 2] = z + length
-                    image[i] -= 1
-                    if pos[i, 2] >= length:  # z + L rounded up to L
-                        pos[i, 2] = 0.0
-                ddx = pos[i, 0] - ref[i, 0]
-                ddy = pos[i, 1] - ref[i, 1]
-                ddz = pos[i, 2] + image[i] * length - ref[i, 2]
-                d2 = ddx * ddx + ddy * ddy + ddz * ddz
-                if d2 > dm:
-                    dm = d2
-        dmax[q] = dm
+        lo = c * n // N_CHUNKS
+        hi = (c + 1) * n // N_CHUNKS
+        for i in range(lo, hi):
+            fx = 0.0
+            fy = 0.0
+            fz = 0.0
+            tx = 0.0
+            ty = 0.0
+            tz = 0.0
+            for b in range(c + 1):
+                fx += fbuf[b, i, 0]
+                fy += fbuf[b, i, 1]
+                fz += fbuf[b, i, 2]
+                tx += fbuf[b, i, 3]
+                ty += fbuf[b, i, 4]
+                tz += fbuf[b, i, 5]
+                for k in range(6):
+                    fbuf[b, i, k] = 0.0
+            im = inv_mass[i]
+            ii = inv_inertia[i]
+            acc = (fx * im + gx, fy * im + gy, fz * im + gz)
+            alp = (tx * ii, ty * ii, tz * ii)
+            for k in range(3):
+                v = vel[i, k]
+                pos[i, k] += h * (c0 * v + c1 * hv[i, 0, k] + c2 * hv[i, 1, k])
+                hv[i, 1, k] = hv[i, 0, k]
+                hv[i, 0, k] = v
+                a = acc[k]
+                vel[i, k] = v + h * (c0 * a + c1 * ha[i, 0, k] + c2 * ha[i, 1, k])
+                ha[i, 1, k] = ha[i, 0, k]
+                ha[i, 0, k] = a
+                al = alp[k]
+                omg[i, k] += h * (c0 * al + c1 * hal[i, 0, k] + c2 * hal[i, 1, k])
+                hal[i, 1, k] = hal[i, 0, k]
+                hal[i, 0, k] = al
+            z = pos[i, 2]
+            if z >= length:
+                pos[i, 2] = z - length
+                image[i] += 1
+            elif z < 0.0:
+                pos[i, 2] = z + length
+                image[i] -= 1
+                if pos[i, 2] >= length:  # z + L rounded up to L
+                    pos[i, 2] = 0.0
+            ddx = pos[i, 0] - ref[i, 0]
+            ddy = pos[i, 1] - ref[i, 1]
+            ddz = pos[i, 2] + image[i] * length - ref[i, 2]
+            d2 = ddx * ddx + ddy * ddy + ddz * ddz
+            if d2 > dm:
+                dm = d2
+        dmax[c] = dm
     return dmax.max()
 
 
