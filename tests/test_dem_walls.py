@@ -104,3 +104,24 @@ def test_rotating_drum_drags_bed_to_plus_x():
     assert st.pos[:, 0].mean() > x0 + 1e-3
     r = np.hypot(st.pos[:, 0], st.pos[:, 1])
     assert r.max() < p.radius - 1.4e-3  # nobody leaves through the wall
+
+
+def test_fast_atan2_error_is_inside_the_roughener_scan_margin():
+    """The approximate angle only picks candidate roughener lines; the scan is widened by ATAN_TOL,
+    so the approximation's error must stay below it everywhere (all quadrants, octant edges)."""
+    from numba import njit
+
+    from rotdisp.dem.walls import ATAN_TOL, fast_atan2
+
+    @njit
+    def many(y, x):
+        out = np.empty(y.size)
+        for i in range(y.size):
+            out[i] = fast_atan2(y[i], x[i])
+        return out
+
+    theta = np.concatenate([np.linspace(-np.pi, np.pi, 400_001), np.arange(-8, 9) * np.pi / 4])
+    r = np.random.default_rng(5).uniform(1e-3, 0.05, theta.size)
+    y, x = r * np.sin(theta), r * np.cos(theta)
+    err = np.abs(np.angle(np.exp(1j * (many(y, x) - np.arctan2(y, x)))))  # wrap the +-pi seam
+    assert err.max() < 2.5e-4 < ATAN_TOL

@@ -57,7 +57,9 @@ ATAN_TOL = 1.0e-3
 def fast_atan2(y, x):
     """atan2(y, x) [rad] to within 2.0e-4 rad (degree-7 odd polynomial on [0, 1], octant reduction).
 
-    Only picks the candidate roughener lines; contacts themselves use exact distances.
+    Only picks the candidate roughener lines; contacts themselves use exact distances. The
+    coefficients are a least-maximum-error fit of atan(t)/t on [0, 1] by a cubic in t^2 (a
+    standard approximation; its bound is checked by tests/test_dem_walls.py).
     """
     ax = abs(x)
     ay = abs(y)
