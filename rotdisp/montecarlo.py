@@ -31,14 +31,14 @@ Outputs on the grid t_j = j dt_out, j = 0 .. M (t_M <= t_end), with z(t) right-c
        rmsd(t)    = <(z(t) - z(0))^2> - <z(t) - z(0)>^2                        (Eq. 2)
 
 plus their sampling standard errors, sqrt(rmsd / N) and sqrt((m4 - rmsd^2) / N) with m4 the
-fourth central moment.
+fourth central moment, and the mean number of avalanches per particle.
 
 Algorithm
 ---------
 No time stepping: each particle's avalanche times and displacements are generated exactly, one
 event after another. Every avalanche at time t_k changes the particle's z from z to z' and
-adds z'^p - z^p (p = 1..4) to bin ceil(t_k / dt_out) of a difference array; a cumulative sum
-over the bins at the end gives the power sums at every output time. Cost
+adds z'^p - z^p (p = 1..4), and 1 to the count, in bin ceil(t_k / dt_out) of a difference
+array; a cumulative sum over the bins at the end gives the power sums at every output time. Cost
 O(avalanches + output times), memory O(N + output times) (no N x T array). Particles are
 processed in a fixed number of chunks in parallel, each with its own difference array, and each
 particle draws from its own random stream (:mod:`rotdisp.rng`), so a seed gives the same numbers
