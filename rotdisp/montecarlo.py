@@ -53,6 +53,7 @@ import numpy as np
 import xarray as xr
 from numba import njit, prange
 
+from rotdisp import kernelcache  # noqa: F401  (cache invalidation across kernel files; before @njit)
 from rotdisp import geometry
 from rotdisp.io import provenance
 from rotdisp.rng import normal, stream, uniform

@@ -13,6 +13,8 @@ import math
 import numpy as np
 from numba import njit
 
+from rotdisp import kernelcache  # noqa: F401  (cache invalidation across kernel files; before @njit)
+
 _GAMMA = np.uint64(0x9E3779B97F4A7C15)  # 2^64 / golden ratio, SplitMix64 increment
 _M1 = np.uint64(0xBF58476D1CE4E5B9)    # SplitMix64 finaliser constants (Stafford's Mix13)
 _M2 = np.uint64(0x94D049BB133111EB)

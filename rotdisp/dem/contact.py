@@ -38,7 +38,7 @@ import math
 
 from numba import njit
 
-from rotdisp.dem import kernelcache  # noqa: F401  (cache invalidation across kernel files; before @njit)
+from rotdisp import kernelcache  # noqa: F401  (cache invalidation across kernel files; before @njit)
 
 
 @njit(cache=True, fastmath={"contract"})

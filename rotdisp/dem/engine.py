@@ -27,7 +27,7 @@ from dataclasses import dataclass, fields
 import numpy as np
 from numba import njit, prange
 
-from rotdisp.dem import kernelcache  # noqa: F401  (cache invalidation across kernel files; before @njit)
+from rotdisp import kernelcache  # noqa: F401  (cache invalidation across kernel files; before @njit)
 from rotdisp.dem.forces import compute_forces
 from rotdisp.dem.integrate import N_CHUNKS, integrate, max_displacement2
 from rotdisp.dem.neighbour import build, spatial_order, transfer_history

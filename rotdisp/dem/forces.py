@@ -30,7 +30,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from rotdisp.dem import kernelcache  # noqa: F401  (cache invalidation across kernel files; before @njit)
+from rotdisp import kernelcache  # noqa: F401  (cache invalidation across kernel files; before @njit)
 from rotdisp.dem.contact import contact_force
 from rotdisp.dem.integrate import N_CHUNKS
 from rotdisp.dem.walls import ROUGH_SLOTS, wall_forces

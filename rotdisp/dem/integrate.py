@@ -28,7 +28,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from rotdisp.dem import kernelcache  # noqa: F401  (cache invalidation across kernel files; before @njit)
+from rotdisp import kernelcache  # noqa: F401  (cache invalidation across kernel files; before @njit)
 
 #: fixed number of work chunks of the force kernel (not the thread count: reproducibility).
 #: Each chunk has its own N x 6 force buffer that the integrator sums and clears, so more

@@ -26,7 +26,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from rotdisp.dem import kernelcache  # noqa: F401  (cache invalidation across kernel files; before @njit)
+from rotdisp import kernelcache  # noqa: F401  (cache invalidation across kernel files; before @njit)
 
 
 @njit(cache=True)

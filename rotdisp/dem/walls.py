@@ -29,7 +29,7 @@ import math
 import numpy as np
 from numba import njit
 
-from rotdisp.dem import kernelcache  # noqa: F401  (cache invalidation across kernel files; before @njit)
+from rotdisp import kernelcache  # noqa: F401  (cache invalidation across kernel files; before @njit)
 from rotdisp.dem.contact import contact_force
 
 #: tangential-history slots per particle for roughener contacts (2 lines x 3 spheres)
