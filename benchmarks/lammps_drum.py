@@ -475,7 +475,7 @@ def _bounded(kind, lo, hi, name, unit=""):
         try:
             value = kind(text)
         except ValueError:
-            raise argparse.ArgumentTypeError(f"{name} = {text!r} is not a {kind.__name__}")
+            raise argparse.ArgumentTypeError(f"{name} = {text!r} is not a {kind.__name__}") from None
         if not lo <= value <= hi:
             raise argparse.ArgumentTypeError(
                 f"{name} = {value!r}{unit} outside the allowed range [{lo}, {hi}]{unit}")

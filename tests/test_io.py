@@ -22,7 +22,7 @@ def test_failed_write_keeps_the_old_file_and_cleans_up(tmp_path):
     out = tmp_path / "x.nc"
     write_netcdf(xr.Dataset({"a": ("t", [1.0])}), out)
     bad = xr.Dataset({"a": ("t", [object()])})  # netCDF cannot store a Python object
-    with pytest.raises(Exception):
+    with pytest.raises(ValueError):
         write_netcdf(bad, out)
     assert list(tmp_path.iterdir()) == [out]
     assert xr.open_dataset(out).a.values.tolist() == [1.0]

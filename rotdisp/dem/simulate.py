@@ -16,7 +16,6 @@ averaged over the recorded frames and stored as attributes with t_col and restit
 from __future__ import annotations
 
 import json
-import math
 import sys
 import time
 from dataclasses import asdict
