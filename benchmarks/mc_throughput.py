@@ -20,6 +20,7 @@ import time
 import numba
 
 from rotdisp import montecarlo as mc
+from rotdisp.montecarlo import kernel, reference
 
 CASE = mc.MonteCarloParams(fill=0.26, beta=7.5, gamma=28.0, mixing="perfect", sigma=mc.SIGMA_PAPER,
                            particles=100_000, seed=1, t_end=120.0, dt_out=0.12)
@@ -46,10 +47,10 @@ def main() -> None:
     numba.set_num_threads(args.threads)
     first = float(subprocess.run([sys.executable, "-c", FIRST_CALL], capture_output=True, text=True,
                                  check=True).stdout)
-    sums = mc.moments(CASE)  # warm-up (JIT compile or cache load)
+    sums = kernel.moments(CASE)  # warm-up (JIT compile or cache load)
     avalanches = sums[-1, 4]
-    t_numba = median_time(lambda: mc.moments(CASE), args.repeats)
-    t_numpy = median_time(lambda: mc.power_sums_numpy(CASE), max(3, args.repeats // 2))
+    t_numba = median_time(lambda: kernel.moments(CASE), args.repeats)
+    t_numpy = median_time(lambda: reference.power_sums_numpy(CASE), max(3, args.repeats // 2))
     print(f"machine: {os.cpu_count()} cores, numba threads: {numba.get_num_threads()}")
     print(f"case: N = {CASE.particles}, t_end = {CASE.t_end} s ({CASE.t_end * CASE.rps:g} rev), "
           f"{CASE.n_times} output times, fill {CASE.fill}, sigma {CASE.sigma}, {CASE.mixing} mixing")

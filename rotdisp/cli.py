@@ -14,7 +14,7 @@ from collections.abc import Sequence
 import rotdisp
 
 #: modules that contribute a sub-command, in the order ``--help`` lists them
-COMMAND_MODULES = ("rotdisp.montecarlo_cli", "rotdisp.dem.cli", "rotdisp.dem.analysis_cli", "rotdisp.query")
+COMMAND_MODULES = ("rotdisp.montecarlo.cli", "rotdisp.dem.cli", "rotdisp.dem.analysis_cli", "rotdisp.cube.query")
 
 
 def build_parser() -> argparse.ArgumentParser:

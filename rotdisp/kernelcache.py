@@ -22,7 +22,7 @@ from pathlib import Path
 _ROOT = Path(__file__).resolve().parent
 #: folder -> the modules whose compiled code ends up inside other modules' kernels
 KERNEL_GROUPS = {
-    _ROOT: ("rng", "montecarlo"),
+    _ROOT / "montecarlo": ("rng", "kernel"),
     _ROOT / "dem": ("contact", "walls", "neighbour", "forces", "integrate", "engine"),
 }
 

@@ -1,9 +1,10 @@
-"""Figures of the cube (rotdisp.figures): what is drawn is the cube's data, with labelled axes and legends."""
+"""Figures of the cube (rotdisp.cube.figures): what is drawn is the cube's data, with labelled axes and legends."""
 import numpy as np
 import pytest
 import xarray as xr
 
-from rotdisp import cube, figures
+from rotdisp import cube
+from rotdisp.cube import figures
 from rotdisp.montecarlo import simulate
 
 GRID = dict(fill=[0.26, 0.5], beta=[5.0, 7.5], gamma=[24.0, 28.0], mixing=["perfect", "none"], sigma=[0.0, 0.055])

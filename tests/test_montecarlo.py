@@ -12,8 +12,10 @@ import numba
 import numpy as np
 import pytest
 
-from rotdisp import geometry, theory
+from rotdisp import geometry
+from rotdisp.montecarlo import theory
 from rotdisp import montecarlo as mc
+from rotdisp.montecarlo import kernel, reference
 
 Z = 5.0
 N = 100_000
@@ -147,23 +149,23 @@ def test_scaling_eq12_independent_seeds():
 def test_numpy_reference_agrees():
     """The plain numpy event loop (independent RNG) gives the same statistics as the numba kernel."""
     p = mc.MonteCarloParams(0.26, 7.5, 28.0, "perfect", mc.SIGMA_PAPER, N, 61, 60.0, 1.0)
-    a = mc.summarise(mc.moments(p), N)
-    b = mc.summarise(mc.power_sums_numpy(p), N)
+    a = mc.summarise(kernel.moments(p), N)
+    b = mc.summarise(reference.power_sums_numpy(p), N)
     assert_within(a["rmsd"][1:] - b["rmsd"][1:], np.hypot(a["rmsd_se"], b["rmsd_se"])[1:], 0.0)
     assert_within(a["mean_dz"][1:] - b["mean_dz"][1:], np.hypot(a["mean_dz_se"], b["mean_dz_se"])[1:], 0.0)
 
 
 def test_reproducible_for_any_thread_count():
     p = mc.MonteCarloParams(0.26, 7.5, 28.0, "perfect", mc.SIGMA_PAPER, 5000, 3, 30.0, 0.5)
-    ref = mc.moments(p)
+    ref = kernel.moments(p)
     before = numba.get_num_threads()
     try:
         numba.set_num_threads(1)
-        np.testing.assert_array_equal(mc.moments(p), ref)
+        np.testing.assert_array_equal(kernel.moments(p), ref)
     finally:
         numba.set_num_threads(before)
-    np.testing.assert_array_equal(mc.moments(p), ref)
-    other = mc.moments(mc.MonteCarloParams(0.26, 7.5, 28.0, "perfect", mc.SIGMA_PAPER, 5000, 4, 30.0, 0.5))
+    np.testing.assert_array_equal(kernel.moments(p), ref)
+    other = kernel.moments(mc.MonteCarloParams(0.26, 7.5, 28.0, "perfect", mc.SIGMA_PAPER, 5000, 4, 30.0, 0.5))
     assert not np.array_equal(other, ref)
 
 
@@ -225,5 +227,5 @@ def test_arc_half_angle_is_atan2():
 def _arc_half_angles(w, d):
     out = np.empty(w.size)
     for i in range(w.size):
-        out[i] = mc.arc_half_angle(w[i], d[i])
+        out[i] = kernel.arc_half_angle(w[i], d[i])
     return out

@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from rotdisp import cube, query
+from rotdisp import cube
+from rotdisp.cube import query
 from rotdisp.cli import main
 from rotdisp.io import write_netcdf
 from rotdisp.montecarlo import simulate

@@ -1,4 +1,4 @@
-"""Per-particle random streams (rotdisp.rng).
+"""Per-particle random streams (rotdisp.montecarlo.rng).
 
 Statistical checks use fixed seeds and bounds at the 1e-4 level or stricter, so they are
 deterministic and fail only if the generator is wrong.
@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from rotdisp import rng
+from rotdisp.montecarlo import rng
 
 N = 200_000
 KS_CRIT = 1.95 / math.sqrt(N)  # Kolmogorov-Smirnov critical value at alpha = 0.001 (asymptotic)

@@ -5,7 +5,8 @@ import numpy as np
 import pytest
 from scipy.integrate import quad
 
-from rotdisp import geometry, theory
+from rotdisp import geometry
+from rotdisp.montecarlo import theory
 
 PAPER = dict(beta=7.5, gamma=28.0)
 R, N_RPS = 0.05, 1 / 12

@@ -15,7 +15,8 @@ from snakemake.utils import Paramspace, validate
 
 import rotdisp
 from rotdisp import cube as rcube
-from rotdisp.montecarlo import N_CHUNKS, MonteCarloParams
+from rotdisp.montecarlo import MonteCarloParams
+from rotdisp.montecarlo.kernel import N_CHUNKS
 
 
 # ---------------------------------------------------------------- config validation
@@ -233,7 +234,7 @@ def run_figure(name, cube_file, output, log, conditions):
     """Draw figure ``name`` (rotdisp.figures.FIGURES) from the cube and save it atomically."""
     import xarray as xr
 
-    from rotdisp import figures
+    from rotdisp.cube import figures
 
     with job_log(log) as note, _FIGURE_LOCK:
         with _NETCDF_LOCK, xr.open_dataset(cube_file) as ds:

@@ -1,0 +1,50 @@
+r"""Event-driven Monte Carlo model of axial dispersion in rolling mode (paper Section 2).
+
+Model
+-----
+A bed of uniform depth h fills the fraction ``fill`` of the cross-section of a cylinder of
+radius R inclined at beta and rotating at n rev/s (symbols and units: :mod:`rotdisp.geometry`).
+Each of N point particles alternates between
+
+1. rigid-body rotation on its circle of radius r = sqrt(d^2 + w^2) about the axis, at
+   constant axial position, for the time T(w) = atan2(w, d) / (pi n) it takes to sweep the
+   arc of that circle inside the bed (d = R - h); and
+2. an instantaneous avalanche from A (distance w1 = w from the surface centre line, on the
+   rising side) down the line of steepest descent to B (w2, on the falling side), which moves
+   it axially by
+
+       Delta z = (w1 + w2) (tan alpha + sigma xi),     xi ~ N(0, 1)          (Eq. 7 + collisional term)
+
+   with tan alpha from Eq. 6 and sigma the collisional dispersion constant (paper: 0.055;
+   0 switches it off). The landing point is drawn from
+
+       perfect mixing:  p(w2) = 2 w2 / W^2 on [0, W], independent of w1     (Eq. 9, W = sqrt(2Rh - h^2))
+       no mixing:       w2 = w1.
+
+Initially the particles are uniform over the bed cross-section at z = 0, so a particle on the
+circle of half-chord w first reaches the surface after a time uniform on [0, T(w)].
+
+Outputs on the grid t_j = j dt_out, j = 0 .. M (t_M <= t_end), with z(t) right-continuous
+(an avalanche at t_j counts at t_j):
+
+       mean_dz(t) = <z(t) - z(0)>,
+       rmsd(t)    = <(z(t) - z(0))^2> - <z(t) - z(0)>^2                        (Eq. 2)
+
+plus their sampling standard errors, sqrt(rmsd / N) and sqrt((m4 - rmsd^2) / N) with m4 the
+fourth central moment, and the mean number of avalanches per particle.
+
+Algorithm
+---------
+No time stepping: each particle's avalanche times and displacements are generated exactly, one
+event after another. Every avalanche at time t_k changes the particle's z from z to z' and
+adds z'^p - z^p (p = 1..4), and 1 to the count, in bin ceil(t_k / dt_out) of a difference
+array; a cumulative sum over the bins at the end gives the power sums at every output time. Cost
+O(avalanches + output times), memory O(N + output times) (no N x T array). Particles are
+processed in a fixed number of chunks in parallel, each with its own difference array, and each
+particle draws from its own random stream (:mod:`rotdisp.montecarlo.rng`), so a seed gives the same numbers
+for any number of threads.
+"""
+from rotdisp.montecarlo.model import simulate, summarise, to_dataset
+from rotdisp.montecarlo.params import MIXING, SIGMA_PAPER, MonteCarloParams
+
+__all__ = ["MIXING", "SIGMA_PAPER", "MonteCarloParams", "simulate", "summarise", "to_dataset"]

@@ -1,0 +1,66 @@
+"""One Monte Carlo run as a labelled Dataset: :func:`simulate` (the model: :mod:`rotdisp.montecarlo`)."""
+from __future__ import annotations
+
+import numpy as np
+import xarray as xr
+
+from rotdisp import geometry
+from rotdisp.io import provenance
+from rotdisp.montecarlo.kernel import moments
+from rotdisp.montecarlo.params import MonteCarloParams
+
+
+def summarise(sums: np.ndarray, n: int) -> dict[str, np.ndarray]:
+    """Mean, RMSD (Eq. 2), their sampling standard errors and the mean avalanche count per particle
+    from the power sums and counts of ``n`` samples."""
+    m1, m2, m3, m4, count = (sums[:, k] / n for k in range(5))
+    var = np.maximum(m2 - m1 * m1, 0.0)
+    mu4 = m4 - 4.0 * m1 * m3 + 6.0 * m1 * m1 * m2 - 3.0 * m1**4  # fourth central moment
+    return {
+        "mean_dz": m1,
+        "rmsd": var,
+        "mean_dz_se": np.sqrt(var / n),
+        "rmsd_se": np.sqrt(np.maximum(mu4 - var * var, 0.0) / n),
+        "avalanches": count,
+    }
+
+
+VARIABLES = {
+    "rmsd": ("m2", "mean square axial displacement relative to the mean displacement (RMSD, Eq. 2)"),
+    "mean_dz": ("m", "mean axial displacement <z(t) - z(0)>, positive in the direction of bulk flow"),
+    "rmsd_se": ("m2", "sampling standard error of rmsd, sqrt((mu4 - rmsd^2) / N)"),
+    "mean_dz_se": ("m", "sampling standard error of mean_dz, sqrt(rmsd / N)"),
+    "avalanches": ("1", "mean number of avalanches per particle since t = 0"),
+}
+
+
+def simulate(fill: float, beta: float, gamma: float, mixing: str, sigma: float, particles: int,
+             seed: int, t_end: float, dt_out: float, radius: float = 0.05,
+             rps: float = 1.0 / 12.0) -> xr.Dataset:
+    """Run the Monte Carlo model and return RMSD(t) and the mean displacement as an xarray Dataset.
+
+    Parameters are those of :class:`MonteCarloParams` (angles in degrees, SI otherwise). The
+    Dataset has data variables ``rmsd`` [m^2], ``mean_dz`` [m] and their standard errors on
+    coordinate ``t`` [s], auxiliary coordinate ``tn`` (revolutions), and the inputs, ``tan_alpha``,
+    the bed depth and the Froude number as attributes. Warns when the Froude number is outside
+    the rolling-mode range.
+    """
+    p = MonteCarloParams(fill, beta, gamma, mixing, sigma, particles, seed, t_end, dt_out, radius, rps)
+    return to_dataset(p, summarise(moments(p), p.particles))
+
+
+def to_dataset(p: MonteCarloParams, fields: dict[str, np.ndarray]) -> xr.Dataset:
+    """Label the outputs of a run of ``p`` with coordinates, units and provenance."""
+    t = p.times
+    coords = {
+        "t": ("t", t, {"units": "s", "long_name": "time since the start", "standard_name": "time"}),
+        "tn": ("t", t * p.rps, {"units": "1", "long_name": "number of revolutions t n"}),
+    }
+    data = {name: ("t", fields[name], {"units": u, "long_name": ln}) for name, (u, ln) in VARIABLES.items()}
+    h = p.depth
+    attrs = provenance(
+        p, model="montecarlo", title="rotdisp Monte Carlo model of axial dispersion (rolling mode)",
+        tan_alpha=p.tan_alpha, depth=h, half_chord=geometry.half_chord(h, p.radius),
+        froude=geometry.froude(p.rps, p.radius, warn=True),
+    )
+    return xr.Dataset(data, coords=coords, attrs=attrs)

@@ -1,0 +1,58 @@
+"""An independent implementation of the Monte Carlo model: a plain vectorised numpy event loop.
+
+It is the statistical cross-check of :mod:`rotdisp.montecarlo.kernel` in the tests and the
+baseline of ``benchmarks/mc_throughput.py``.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from rotdisp import geometry
+from rotdisp.montecarlo.params import MonteCarloParams
+
+
+def power_sums_numpy(p: MonteCarloParams) -> np.ndarray:
+    """The same event-driven model as :func:`moments`, written as a plain vectorised numpy loop.
+
+    One iteration advances every particle still inside the time window by one avalanche. It uses
+    numpy's PCG64 generator instead of the per-particle streams, so it is an independent
+    implementation (tests compare the two statistically) and the baseline of
+    ``benchmarks/mc_throughput.py``.
+    """
+    rng = np.random.default_rng(p.seed)
+    n, R = p.particles, p.radius
+    h = p.depth
+    d, W = R - h, geometry.half_chord(h, R)
+    omega = 2.0 * math.pi * p.rps
+    x, q = np.empty(n), np.empty(n)
+    todo = np.arange(n)
+    while todo.size:  # rejection sampling of the bed segment, as in the kernel
+        xs, qs = W * (2.0 * rng.random(todo.size) - 1.0), d + h * rng.random(todo.size)
+        ok = xs**2 + qs**2 <= R * R
+        x[todo[ok]], q[todo[ok]] = xs[ok], qs[ok]
+        todo = todo[~ok]
+    w1 = np.sqrt(np.maximum(x**2 + q**2 - d * d, 0.0))
+    t = (np.arctan2(w1, d) - np.arctan2(x, q)) / omega
+    z = np.zeros(n)
+    sums = np.zeros((p.n_times, 5))
+    t_last = (p.n_times - 1) * p.dt_out
+    live = np.flatnonzero(t <= t_last)
+    while live.size:
+        wa = w1[live]
+        wb = W * np.sqrt(rng.random(live.size)) if p.mixing == "perfect" else wa
+        span = wa + wb
+        dz = p.tan_alpha * span
+        if p.sigma > 0.0:
+            dz = dz + p.sigma * span * rng.standard_normal(live.size)
+        z0 = z[live]
+        z1 = z0 + dz
+        j = np.minimum(np.ceil(t[live] / p.dt_out).astype(np.int64), p.n_times - 1)
+        for k in range(4):
+            sums[:, k] += np.bincount(j, weights=z1 ** (k + 1) - z0 ** (k + 1), minlength=p.n_times)
+        sums[:, 4] += np.bincount(j, minlength=p.n_times)
+        z[live], w1[live] = z1, wb
+        t[live] += 2.0 * np.arctan2(wb, d) / omega
+        live = live[t[live] <= t_last]
+    return np.cumsum(sums, axis=0)
