@@ -56,16 +56,36 @@ FILL_MAX = 0.5
 
 
 def psi(beta: float, gamma: float) -> float:
-    """Angle of the free surface to the horizontal in a cross-section [degree], Eq. 3."""
+    """Angle of the free surface to the horizontal in a cross-section [degree], Eq. 3.
+
+    Written as tan psi = sqrt(sin(gamma - beta) sin(gamma + beta)) / cos gamma, the same angle as
+    arccos(cos gamma / cos beta) but without arccos's loss of digits near 1 (small angles).
+    """
     b, g = _angles(beta, gamma)
-    return math.degrees(math.acos(math.cos(g) / math.cos(b)))
+    return math.degrees(math.atan2(math.sqrt(math.sin(g - b) * math.sin(g + b)), math.cos(g)))
 
 
-def gamma_from_psi(beta: float, psi_: float) -> float:
-    """Inverse of Eq. 3: the angle of repose [degree] from the cross-sectional surface angle."""
-    check_range("beta", beta, 0.0, 90.0, hi_open=True, unit="degree")
-    check_range("psi", psi_, 0.0, 90.0, hi_open=True, unit="degree")
-    return math.degrees(math.acos(math.cos(math.radians(psi_)) * math.cos(math.radians(beta))))
+def gamma_from_psi(beta, psi_):
+    """Inverse of Eq. 3: the angle of repose [degree] from the cross-sectional surface angle [degree].
+
+    cos gamma = cos psi cos beta, evaluated as gamma = atan2(sqrt(sin^2 psi + sin^2 beta cos^2 psi),
+    cos psi cos beta) (well conditioned at small angles). Takes scalars or arrays (broadcast).
+    """
+    b = np.radians(_check_angles("beta", beta, 0.0))
+    p = np.radians(_check_angles("psi", psi_, 0.0))
+    out = np.degrees(np.arctan2(np.hypot(np.sin(p), np.sin(b) * np.cos(p)), np.cos(p) * np.cos(b)))
+    return float(out) if out.ndim == 0 else out
+
+
+def _check_angles(name: str, value, lo: float):
+    """``value`` (scalar or array) as a float array after checking lo <= value < 90 degree."""
+    x = np.asarray(value, dtype=np.float64)
+    if x.ndim == 0:
+        check_range(name, float(x), lo, 90.0, hi_open=True, unit="degree")
+    elif not np.all(np.isfinite(x) & (x >= lo) & (x < 90.0)):
+        bad = x[~(np.isfinite(x) & (x >= lo) & (x < 90.0))][0]
+        raise ValueError(f"{name} = {bad!r} degree is outside the allowed range [{lo:g}, 90) degree")
+    return x
 
 
 def tan_alpha(beta: float, gamma: float) -> float:
@@ -103,6 +123,19 @@ def fill_from_depth(h: float, radius: float) -> float:
     if h == radius:  # exactly half full (phi = pi/2 would round to 0.5 + 1 ulp)
         return FILL_MAX
     return fill_from_phi(phi_from_depth(h, radius))
+
+
+def fill_from_chord(a, s, radius: float):
+    """Eqs. 4-5 for the bed below the straight free surface y = a + s x of a cross-section [1].
+
+    The chord's signed distance below the axis gives the depth h = R + a / sqrt(1 + s^2) [m]
+    (clipped to [0, 2R]); ``a`` [m] and the slope ``s`` [1] may be arrays (broadcast).
+    """
+    check_range("radius", radius, 0.0, lo_open=True, unit="m")
+    h = np.clip(radius + np.asarray(a, dtype=np.float64) / np.sqrt(1.0 + np.asarray(s, dtype=np.float64) ** 2),
+                0.0, 2.0 * radius)
+    out = np.array([fill_from_depth(float(x), radius) for x in h.ravel()]).reshape(h.shape)
+    return float(out) if out.ndim == 0 else out
 
 
 def depth_from_fill(fill: float, radius: float) -> float:

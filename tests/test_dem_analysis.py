@@ -13,6 +13,7 @@ import pytest
 import xarray as xr
 from scipy.optimize import brentq
 
+from rotdisp import geometry
 from rotdisp.dem import analysis as A
 from rotdisp.dem import plots
 
@@ -138,7 +139,7 @@ def plane_bed(n_p, n_t, psi_deg, fill, seed, wall_climbers=0.0, length=0.021):
     """
     rng = np.random.default_rng(seed)
     s = math.tan(math.radians(psi_deg))
-    h = brentq(lambda h: float(A.fill_from_chord((h - R) * math.sqrt(1 + s * s), s, R)) - fill, 1e-9, 2 * R)
+    h = brentq(lambda h: float(geometry.fill_from_chord((h - R) * math.sqrt(1 + s * s), s, R)) - fill, 1e-9, 2 * R)
     a = (h - R) * math.sqrt(1 + s * s)
     x = np.empty((n_t, n_p))
     y = np.empty((n_t, n_p))
@@ -202,16 +203,16 @@ def test_gamma_from_psi_inverts_eq3():
     """Eq. 3 forward (cos psi = cos gamma / cos beta) and the inverse used by the analysis."""
     for gamma, beta in [(28.0, 7.5), (35.0, 0.0), (40.0, 20.0)]:
         psi = math.degrees(math.acos(math.cos(math.radians(gamma)) / math.cos(math.radians(beta))))
-        assert A.gamma_from_psi(psi, beta) == pytest.approx(gamma, abs=1e-10)
-    assert A.gamma_from_psi(30.0, 0.0) == pytest.approx(30.0, abs=1e-12)  # horizontal axis: psi = gamma
+        assert geometry.gamma_from_psi(beta, psi) == pytest.approx(gamma, abs=1e-10)
+    assert geometry.gamma_from_psi(0.0, 30.0) == pytest.approx(30.0, abs=1e-12)  # horizontal axis: psi = gamma
 
 
 def test_fill_from_chord_limits():
     """Eqs. 4-5: chord through the axis -> 1/2; chord at y = -R/2 (h = R/2) -> (pi/3 - sin cos)/pi."""
-    assert float(A.fill_from_chord(0.0, 0.7, R)) == pytest.approx(0.5, abs=1e-14)
+    assert float(geometry.fill_from_chord(0.0, 0.7, R)) == pytest.approx(0.5, abs=1e-14)
     phi = math.acos(0.5)
-    assert float(A.fill_from_chord(-R / 2, 0.0, R)) == pytest.approx((phi - math.sin(phi) * math.cos(phi)) / math.pi)
-    assert float(A.fill_from_chord(R, 0.0, R)) == pytest.approx(1.0)
+    assert float(geometry.fill_from_chord(-R / 2, 0.0, R)) == pytest.approx((phi - math.sin(phi) * math.cos(phi)) / math.pi)
+    assert float(geometry.fill_from_chord(R, 0.0, R)) == pytest.approx(1.0)
 
 
 # ---------------------------------------------------------------------------- axial velocity
@@ -364,7 +365,7 @@ def test_cli_end_to_end(tmp_path, capsys):
             assert {"units", "long_name"} <= set(res[name].attrs), name
         assert res.attrs["Conventions"] and "parameters" in res.attrs and res.attrs["segments"] == 4
         assert res.attrs["source"].endswith("traj.nc")
-        assert abs(float(res["gamma"]) - A.gamma_from_psi(27.0, BETA)) < 1.5
+        assert abs(float(res["gamma"]) - geometry.gamma_from_psi(BETA, 27.0)) < 1.5
         assert res["displacement_map"].attrs["windows"] == 2
     for name in ("rmsd.png", "surface.png", "snapshot.png", "displacement_map.png"):
         assert (figs / name).read_bytes()[:8] == PNG_MAGIC

@@ -3,7 +3,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 from scipy.integrate import quad
 
@@ -49,6 +49,7 @@ def test_fill_limits_and_segment_area():
 
 @settings(max_examples=200, deadline=None)
 @given(beta_gamma())
+@example(bg=(0.004, 0.014))  # failed once with acos near 1 (psi and the slope lost digits)
 def test_eq3_eq6_against_vector_geometry(bg):
     """Eqs. 3 and 6 from first principles: build the bed-surface plane in 3-D from beta and psi,
     measure its steepest slope (must be gamma) and the angle of its line of steepest descent to the
@@ -60,7 +61,7 @@ def test_eq3_eq6_against_vector_geometry(bg):
     horiz = np.array([0.0, 1.0, 0.0])                        # horizontal in the cross-section
     transverse = math.cos(p) * horiz - math.sin(p) * normal_xs  # surface line in the cross-section
     nrm = np.cross(axis, transverse)
-    slope = math.degrees(math.acos(abs(nrm[2]) / np.linalg.norm(nrm)))
+    slope = math.degrees(math.atan2(math.hypot(nrm[0], nrm[1]), abs(nrm[2])))  # not acos: digits near 1
     assert slope == pytest.approx(gamma, abs=1e-9)
     down = np.array([0.0, 0.0, -1.0])
     steepest = down - nrm * (down @ nrm) / (nrm @ nrm)      # gravity projected on the plane

@@ -1,17 +1,12 @@
 """benchmarks/lammps_drum.py without LAMMPS: the Table 1 -> pair granular mapping and the
 drum's geometry (the LAMMPS run itself is a benchmark, run by hand)."""
-import importlib.util
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-_PATH = Path(__file__).resolve().parents[1] / "benchmarks" / "lammps_drum.py"
-_spec = importlib.util.spec_from_file_location("lammps_drum", _PATH)
-ld = importlib.util.module_from_spec(_spec)
-_spec.loader.exec_module(ld)
+from benchmarks import lammps_drum as ld
 
 
 def test_pair_stiffness_is_the_series_value_of_table_1():

@@ -73,6 +73,7 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
+from rotdisp import geometry
 from rotdisp.validation import check_int, check_range
 
 #: memory budget for one slab of frames read from the file [bytes] (float64 copy)
@@ -354,18 +355,6 @@ def _fit_surface(x: np.ndarray, y: np.ndarray, fraction: float) -> tuple[float, 
     return float(a), float(s), use
 
 
-def fill_from_chord(a, s, radius):
-    """Eqs. 4-5 for the bed below the chord y = a + s x: h = R + a / sqrt(1 + s^2) [m] -> fill [1]."""
-    h = np.clip(radius + np.asarray(a) / np.sqrt(1.0 + np.asarray(s) ** 2), 0.0, 2.0 * radius)
-    phi = np.arccos(1.0 - h / radius)
-    return (phi - np.sin(phi) * np.cos(phi)) / math.pi
-
-
-def gamma_from_psi(psi_deg, beta_deg):
-    """Eq. 3 solved for the angle of repose: gamma = arccos(cos psi cos beta) [degree]."""
-    return np.degrees(np.arccos(np.cos(np.radians(psi_deg)) * np.cos(np.radians(beta_deg))))
-
-
 def bed_surface(traj, *, frames: int = 200, cell: float | None = None, fraction: float = 0.6,
                 beta: float | None = None, radius: float | None = None, length: float | None = None,
                 max_bytes: int = DEFAULT_MAX_BYTES) -> xr.Dataset:
@@ -400,7 +389,7 @@ def bed_surface(traj, *, frames: int = 200, cell: float | None = None, fraction:
     x, y = _surface_points(c, centres, 0.5 * c_bulk, radius, margin)
     a, s, used = _fit_surface(x, y, fraction)
     psi = math.degrees(math.atan(abs(s)))
-    gamma = float(gamma_from_psi(psi, beta))
+    gamma = float(geometry.gamma_from_psi(beta, psi))
     resid = y[used] - (a + s * x[used])
     fill_packing = float(_particle_volumes(ds).sum() / (c_bulk * math.pi * radius**2 * length))
     xcoord = {"x_cell": cmap["x_cell"]}
@@ -420,7 +409,7 @@ def bed_surface(traj, *, frames: int = 200, cell: float | None = None, fraction:
             "surface_used": _da(used.astype(np.int8), "x_cell", xcoord, units="1",
                                 long_name="1 where the column entered the line fit (central part of the chord)"),
             "packing_fraction": _da(c_bulk, (), units="1", long_name="bulk solid fraction of the bed interior"),
-            "fill_surface": _da(float(fill_from_chord(a, s, radius)), (), units="1",
+            "fill_surface": _da(float(geometry.fill_from_chord(a, s, radius)), (), units="1",
                                 long_name="fill from the fitted free surface (Eqs. 4-5)"),
             "fill_packing": _da(fill_packing, (), units="1",
                                 long_name="fill from the particle volume at the bulk solid fraction"),

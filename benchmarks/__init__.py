@@ -1,0 +1,1 @@
+"""Speed measurements (scripts that print figures; importable so that tests can check their pure helpers)."""
