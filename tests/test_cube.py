@@ -1,4 +1,4 @@
-"""The results cube (rotdisp.cube): grid points, per-point seeds, gathering, merging, Eq. 12 scaling.
+"""The results cube (rotdisp.cube): grid points, per-point seeds, the point contract, gathering, merging, Eq. 12.
 
 Runs come from rotdisp.montecarlo.simulate with few particles and a short time grid (the cube
 code only moves numbers; the model's own accuracy is tested in test_montecarlo.py). Comparisons
@@ -44,7 +44,7 @@ def test_grid_points_is_the_sorted_cross_product_with_canonical_values():
     assert points[0] == dict(fill=0.26, beta=5.0, gamma=28.0, mixing="none", sigma=0.0)
     assert all(type(p["beta"]) is float and type(p["mixing"]) is str for p in points)
     expected = list(itertools.product([0.26, 0.5], [5.0, 7.5], [28.0], ["none", "perfect"], [0.0, 0.055]))
-    assert [tuple(p[d] for d in cube.GRID_DIMS) for p in points] == expected
+    assert [tuple(p[d] for d in cube.MC_DIMS) for p in points] == expected
 
 
 @pytest.mark.parametrize("grid, word", [
@@ -109,11 +109,11 @@ def test_point_seed_rejects_bad_base_seed(base):
 def test_gather_layout_units_and_values(runs, gathered):
     c = gathered
     assert dict(c.sizes) == dict(fill=2, beta=2, gamma=1, mixing=2, sigma=2, t=7)
-    for v in ("rmsd_mc", "mean_dz_mc", "rmsd_se_mc", "mean_dz_se_mc"):
-        assert c[v].dims == cube.GRID_DIMS + ("t",)
-    extra = [v for v in runs[0][1].data_vars if v not in cube.RUN_VARIABLES]  # e.g. avalanches
+    for v in ("rmsd_mc", "mean_dz_mc", "rmsd_se_mc", "mean_dz_se_mc", "avalanches_mc"):
+        assert c[v].dims == cube.MC_DIMS + ("t",)
+    extra = [v for v in runs[0][1].data_vars if v not in cube.CONTRACTS["mc"].series]
     for v in extra:
-        assert c[f"{v}_mc"].dims == cube.GRID_DIMS + ("t",)
+        assert c[f"{v}_mc"].dims == cube.MC_DIMS + ("t",)
     assert c["tan_alpha"].dims == ("beta", "gamma")
     assert c["tn"].dims == ("t",)
     units = {"rmsd_mc": "m2", "mean_dz_mc": "m", "tan_alpha": "1", "seed_mc": "1", "fill": "1",
@@ -125,7 +125,7 @@ def test_gather_layout_units_and_values(runs, gathered):
     for p, ds in runs:
         at = c.sel(p)
         np.testing.assert_array_equal(at["rmsd_mc"].values, ds["rmsd"].values)
-        for v in list(cube.RUN_VARIABLES) + extra:
+        for v in list(cube.CONTRACTS["mc"].series) + extra:
             np.testing.assert_array_equal(at[f"{v}_mc"].values, ds[v].values)
         assert int(at["seed_mc"]) == ds.attrs["seed"] == cube.point_seed(1, p)
     for b, g in itertools.product([5.0, 7.5], [28.0]):
@@ -147,7 +147,7 @@ def test_gather_rejects_incomplete_duplicated_or_misfiled_runs(runs):
     (p0, d0), (p1, d1) = runs[0], runs[1]
     with pytest.raises(ValueError, match="filed under"):
         cube.gather([(p0, d1), (p1, d0)] + runs[2:], "mc")
-    with pytest.raises(ValueError, match="no runs"):
+    with pytest.raises(ValueError, match="no Monte Carlo model point files"):
         cube.gather([], "mc")
 
 
@@ -171,37 +171,99 @@ def test_cube_survives_a_netcdf_round_trip(gathered, tmp_path):
     assert back["seed_mc"].dtype == np.int64
 
 
-# ---------------------------------------------------------------- a second model beside the first
-def test_combine_puts_a_second_model_on_the_same_axes_with_nan_where_it_has_no_point(runs, gathered):
-    """A model run at a subset of the grid (as the DEM will be) joins as rmsd_<model>; NaN elsewhere."""
-    subset = [(p, ds) for p, ds in runs if p["beta"] == 7.5 and p["mixing"] == "perfect"]
-    other = cube.gather(subset, "dem")
-    both = cube.combine({"mc": gathered, "dem": other}, {"title": "x"})
-    assert both["rmsd_dem"].dims == both["rmsd_mc"].dims
-    assert dict(both.sizes) == dict(gathered.sizes)
-    inside = both["rmsd_dem"].sel(beta=7.5, mixing="perfect")
-    assert np.isfinite(inside.values).all()
-    xr.testing.assert_equal(inside, gathered["rmsd_mc"].sel(beta=7.5, mixing="perfect").rename("rmsd_dem"))
-    assert np.isnan(both["rmsd_dem"].sel(beta=5.0).values).all()
-    assert both.attrs["models"] == "mc dem" and both.attrs["particles_dem"] == RUN["particles"]
-    assert both["rmsd_mc"].attrs["units"] == "m2" and "Monte Carlo" in both["rmsd_mc"].attrs["long_name"]
+# ---------------------------------------------------------------- the point contract, a second model
+def dem_point(fill, beta, length, n_t=4, dt_out=0.5, **attrs):
+    """A synthetic point file in the DEM's contract (values derived from the point, so a misplaced
+    value would show)."""
+    t = cube.time_grid(dt_out, n_t)
+    series = {"rmsd": "m2", "mean_dz": "m", "rmsd_se": "m2", "mean_dz_se": "m"}
+    data = {v: ("t", (fill + beta + 10 * length + k) * (1.0 + t), {"units": u, "long_name": v})
+            for k, (v, u) in enumerate(series.items())}
+    data.update(gamma=((), 28.0 + fill + beta, {"units": "degree", "long_name": "angle of repose"}),
+                fill=((), 0.9 * fill, {"units": "1", "long_name": "fill the bed has"}),
+                axial_velocity=((), 1e-3 * beta, {"units": "m s-1", "long_name": "axial velocity"}))
+    base = dict(model="dem", Conventions="CF-1.8", rotdisp_version="x", parameters="{}", dt_out=dt_out,
+                fill=fill, beta=beta, length=length, n_particles=100, radius=0.05, rps=1 / 12, segment=1.5,
+                segments=2, seed=3)
+    coords = {"t": ("t", t, {"units": "s", "long_name": "lag"}), "tn": ("t", t / 12, {"units": "1", "long_name": "tn"})}
+    return xr.Dataset(data, coords=coords, attrs={**base, **attrs})
 
 
-def test_a_model_without_mixing_and_sigma_axes_gathers_on_fewer_dimensions(runs, gathered):
-    """The DEM has no mixing hypothesis or sigma: its runs are points of (fill, beta, gamma) only."""
-    dims = ("fill", "beta", "gamma")
-    picked = [(p, ds) for p, ds in runs if p["mixing"] == "perfect" and p["sigma"] == 0.0]
-    sub = [({d: p[d] for d in dims}, ds.drop_attrs().assign_attrs({d: ds.attrs[d] for d in dims}))
-           for p, ds in picked]
-    dem = cube.gather(sub, "dem", dims=dims)
-    assert dem["rmsd_dem"].dims == dims + ("t",) and "seed_dem" not in dem
-    both = cube.combine({"mc": gathered, "dem": dem})
-    assert both["rmsd_dem"].dims == dims + ("t",)
-    np.testing.assert_array_equal(
-        both["rmsd_dem"].sel(fill=0.5, beta=5.0, gamma=28.0).values,
-        gathered["rmsd_mc"].sel(fill=0.5, beta=5.0, gamma=28.0, mixing="perfect", sigma=0.0).values)
-    with pytest.raises(ValueError, match="exactly the keys"):
-        cube.gather(picked, "dem", dims=dims)
+DEM_GRID = dict(fill=[0.26, 0.5], beta=[0.0, 7.5], length=[0.012, 0.021])
+
+
+@pytest.fixture(scope="module")
+def dem_runs():
+    return [(p, dem_point(**p)) for p in cube.grid_points(DEM_GRID, cube.MODEL_DIMS["dem"])]
+
+
+def test_a_dem_like_point_file_gathers_on_fill_beta_length_beside_the_monte_carlo(dem_runs, gathered, tmp_path):
+    """The DEM's inputs (fill, beta, L) are its axes; its measured gamma and fill are variables on them;
+    its shorter time record is NaN after its last lag on the shared t (same dt_out)."""
+    paths = []
+    for p, ds in dem_runs:
+        paths.append(write_netcdf(ds, tmp_path / f"{cube.point_name(p)}.nc"))
+    mc_files = [write_netcdf(ds, tmp_path / f"mc_{k}.nc") for k, (_, ds) in enumerate(gathered_runs())]
+    both = cube.build_cube(paths + mc_files, config={"models": ["mc", "dem"], "cylinder": {"radius": 0.05, "rps": 1 / 12},
+                                                     "mc": {"particles": 500}})
+    assert both["rmsd_dem"].dims == ("fill", "beta", "length", "t")
+    assert both["gamma_dem"].dims == both["fill_dem"].dims == both["axial_velocity_dem"].dims == ("fill", "beta", "length")
+    assert both["rmsd_mc"].dims == cube.MC_DIMS + ("t",)
+    assert both.sizes["t"] == gathered.sizes["t"] == 7  # the longer (Monte Carlo) record
+    for p, ds in dem_runs:
+        at = both.sel(p)
+        np.testing.assert_array_equal(at["rmsd_dem"].values[:4], ds["rmsd"].values)
+        assert np.isnan(at["rmsd_dem"].values[4:]).all()
+        assert float(at["gamma_dem"]) == float(ds["gamma"]) and float(at["fill_dem"]) == float(ds["fill"])
+    assert both["gamma_dem"].attrs["units"] == "degree" and both["length"].attrs["units"] == "m"
+    assert both.attrs["models"] == "mc dem" and both.attrs["n_particles_dem"] == 100
+    assert both.attrs["radius"] == 0.05 and both.attrs["particles_mc"] == 500 and "config" in both.attrs
+    # the axes are joined: the DEM's horizontal drum adds beta = 0, where the Monte Carlo has no point
+    assert list(both["beta"].values) == [0.0, 5.0, 7.5] and np.isnan(both["rmsd_mc"].sel(beta=0.0)).all()
+    np.testing.assert_array_equal(both["rmsd_mc"].sel(beta=gathered["beta"]).values, gathered["rmsd_mc"].values)
+
+
+def gathered_runs():
+    return [(p, run_at(p)) for p in cube.grid_points(GRID)]
+
+
+def test_the_contract_names_the_file_and_everything_wrong_with_it(dem_runs, tmp_path):
+    bad = dem_runs[0][1].drop_vars(["gamma"]).drop_attrs()
+    bad = bad.assign_attrs(model="dem", dt_out=0.5)
+    bad["rmsd"].attrs["units"] = "m"
+    path = write_netcdf(bad, tmp_path / "bad.nc")
+    with pytest.raises(ValueError) as err:
+        cube.build_cube([path])
+    msg = str(err.value)
+    assert str(path) in msg and "not a DEM point file" in msg
+    for word in ("'gamma' missing", "units 'm', expected 'm2'", "'fill'", "'length'", "'rotdisp_version'"):
+        assert word in msg, word
+
+
+@pytest.mark.parametrize("change, word", [
+    (lambda ds: ds.assign_coords(t=ds["t"] * 1.01), "t is not the grid"),
+    (lambda ds: ds.assign_attrs(model="lammps"), "not one of"),
+    (lambda ds: ds.assign_attrs(beta="steep"), "beta"),
+])
+def test_the_contract_refuses_a_wrong_time_grid_model_or_axis_value(dem_runs, tmp_path, change, word):
+    path = write_netcdf(change(dem_runs[0][1]), tmp_path / "x.nc")
+    with pytest.raises(ValueError, match=word):
+        cube.build_cube([path])
+
+
+def test_gather_refuses_a_point_file_that_is_not_a_file(tmp_path):
+    (tmp_path / "empty.nc").write_bytes(b"")
+    for path in (tmp_path / "missing.nc", tmp_path / "empty.nc", tmp_path):
+        with pytest.raises(ValueError, match="point file"):
+            cube.build_cube([path])
+
+
+def test_dem_points_filed_under_another_point_or_on_the_wrong_axes_are_refused(dem_runs):
+    (p0, d0), (p1, d1) = dem_runs[:2]
+    with pytest.raises(ValueError, match="filed under"):
+        cube.gather([(p0, d1), (p1, d0)] + dem_runs[2:], "dem")
+    with pytest.raises(ValueError, match="span exactly"):
+        cube.gather(dem_runs, "dem", dims=("fill", "beta", "gamma"))
 
 
 # ---------------------------------------------------------------- Eq. 12

@@ -24,7 +24,7 @@ import xarray as xr
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
-from rotdisp.cube.grid import scaled_rmsd
+from rotdisp.cube.gather import scaled_rmsd
 
 #: width of the error band, in sampling standard errors
 BAND_SE = 2.0

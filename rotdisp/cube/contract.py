@@ -1,0 +1,144 @@
+r"""The point contract: what the file of one grid point of any model must hold.
+
+Every model writes one NetCDF file per grid point (the Monte Carlo from
+:func:`rotdisp.montecarlo.simulate`, the DEM from :func:`rotdisp.dem.analysis.point_dataset`);
+the cube (:mod:`rotdisp.cube.gather`) accepts only files that satisfy the model's
+:class:`PointContract` in :data:`CONTRACTS`:
+
+- global attributes: ``model`` (the contract's ``model_attr``), ``Conventions``,
+  ``rotdisp_version``, ``parameters`` (JSON of every input), ``dt_out`` [s], one attribute per
+  axis the model spans (its value at this point: the point is read from the file, never from the
+  file's name), and the model's run-wide constants;
+- the time grid: coordinate ``t`` [s] equal to t_j = j dt_out, j = 0 .. M (to a relative
+  :data:`TIME_RTOL` of dt_out). Every model of a sweep uses the same dt_out, so their t values
+  coincide and the cube's ``t`` is the longest model's grid; a model with a shorter window (the
+  DEM's segments) is NaN after its last lag;
+- variables on ``t`` (the RMSD of Eq. 2 [m^2], the mean displacement [m], their standard errors)
+  and, for the DEM, scalars measured from the run (its angle of repose, fill, axial velocity),
+  each with the declared ``units`` and a ``long_name``.
+
+A file that breaks the contract is refused with a message naming the file and everything that is
+wrong with it.
+"""
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+
+import numpy as np
+import xarray as xr
+
+from rotdisp.cube.grid import MODEL_DIMS, STRING_DIMS, canonical_point
+
+#: a point file's t must equal j dt_out to this fraction of dt_out
+TIME_RTOL = 1e-9
+#: global attributes every point file carries (besides its axes and the model's constants)
+COMMON_ATTRS = ("model", "Conventions", "rotdisp_version", "parameters", "dt_out")
+#: variables on ``t`` of every model: name -> units
+SERIES = {"rmsd": "m2", "mean_dz": "m", "rmsd_se": "m2", "mean_dz_se": "m"}
+
+
+@dataclass(frozen=True)
+class PointContract:
+    """What a point file of one model holds; :meth:`check` validates a Dataset against it."""
+
+    model: str  #: short name, the suffix of the model's cube variables (``rmsd_<model>``)
+    model_attr: str  #: value of the file's ``model`` attribute
+    title: str  #: the model's name in the cube's long names
+    dims: tuple[str, ...]  #: the grid axes its points span (inputs), from :data:`MODEL_DIMS`
+    series: Mapping[str, str]  #: variables on t: name -> units
+    scalars: Mapping[str, str] = field(default_factory=dict)  #: measured scalars: name -> units
+    constants: tuple[str, ...] = ()  #: run-wide attributes that must agree between points
+
+    @property
+    def variables(self) -> dict[str, tuple[tuple[str, ...], str]]:
+        """Every required variable: name -> (dims, units)."""
+        return {**{v: (("t",), u) for v, u in self.series.items()}, **{v: ((), u) for v, u in self.scalars.items()}}
+
+    def problems(self, ds: xr.Dataset) -> list[str]:
+        """Everything about ``ds`` that breaks this contract (empty list: it complies)."""
+        out = []
+        if ds.attrs.get("model") != self.model_attr:
+            out.append(f"attribute model = {ds.attrs.get('model')!r}, expected {self.model_attr!r}")
+        missing = [a for a in COMMON_ATTRS + self.dims + self.constants if a not in ds.attrs]
+        if missing:
+            out.append(f"global attribute(s) {missing} missing")
+        for name, (dims, units) in self.variables.items():
+            if name not in ds.variables:
+                out.append(f"variable {name!r} missing")
+                continue
+            v = ds[name]
+            if v.dims != dims:
+                out.append(f"variable {name!r} has dims {v.dims}, expected {dims}")
+            if v.attrs.get("units") != units:
+                out.append(f"variable {name!r} has units {v.attrs.get('units')!r}, expected {units!r}")
+            if not v.attrs.get("long_name"):
+                out.append(f"variable {name!r} has no long_name")
+        out += _time_problems(ds)
+        return out
+
+    def check(self, ds: xr.Dataset, source: str = "dataset") -> dict[str, float | str]:
+        """Raise ``ValueError`` naming ``source`` and every problem unless ``ds`` complies; return
+        the grid point it holds (from its attributes, canonical form)."""
+        bad = self.problems(ds)
+        if not bad:
+            try:
+                return canonical_point({d: _attr_value(d, ds.attrs[d]) for d in self.dims}, self.dims)
+            except ValueError as err:
+                bad = [str(err)]
+        raise ValueError(f"{source}: not a {self.title} point file: " + "; ".join(bad))
+
+
+def _attr_value(dim: str, value):
+    if dim in STRING_DIMS:
+        return str(value)
+    try:
+        return float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"attribute {dim} = {value!r} is not a number") from None
+
+
+def _time_problems(ds: xr.Dataset) -> list[str]:
+    if "t" not in ds.coords:
+        return ["coordinate 't' missing"]
+    if ds["t"].attrs.get("units") != "s":
+        return [f"coordinate 't' has units {ds['t'].attrs.get('units')!r}, expected 's'"]
+    try:
+        dt = float(ds.attrs["dt_out"])
+    except (KeyError, TypeError, ValueError):
+        return []  # reported with the attributes
+    if not (math.isfinite(dt) and dt > 0):
+        return [f"dt_out = {ds.attrs['dt_out']!r} is not a positive time"]
+    t = np.asarray(ds["t"].values, dtype=np.float64)
+    if t.size < 1 or not np.allclose(t, time_grid(dt, t.size), rtol=0.0, atol=TIME_RTOL * dt):
+        return [f"t is not the grid j dt_out, j = 0 .. {t.size - 1}, with dt_out = {dt!r} s"]
+    return []
+
+
+def time_grid(dt_out: float, n: int) -> np.ndarray:
+    """The shared time grid t_j = j dt_out [s], j = 0 .. n - 1 (every model computes it this way)."""
+    return np.arange(n) * dt_out
+
+
+CONTRACTS = {
+    "mc": PointContract(
+        model="mc", model_attr="montecarlo", title="Monte Carlo model", dims=MODEL_DIMS["mc"],
+        series={**SERIES, "avalanches": "1"}, constants=("particles", "t_end", "radius", "rps"),
+    ),
+    "dem": PointContract(
+        model="dem", model_attr="dem", title="DEM", dims=MODEL_DIMS["dem"], series=SERIES,
+        scalars={"gamma": "degree", "fill": "1", "axial_velocity": "m s-1"},
+        constants=("n_particles", "radius", "rps", "segment", "segments"),
+    ),
+}
+
+
+def contract_of(ds: xr.Dataset, source: str = "dataset") -> PointContract:
+    """The contract of the model that wrote ``ds`` (by its ``model`` attribute)."""
+    by_attr = {c.model_attr: c for c in CONTRACTS.values()}
+    name = ds.attrs.get("model")
+    if name not in by_attr:
+        raise ValueError(f"{source}: attribute model = {name!r} is not one of {sorted(by_attr)}; "
+                         "not a point file of any model")
+    return by_attr[name]
