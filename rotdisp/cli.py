@@ -3,11 +3,17 @@
 Each command lives in its own module, which exposes ``add_parser(subparsers)``
 registering the sub-command and setting ``func`` (called with the parsed
 arguments, returns an exit status). Heavy imports (numba kernels) happen inside
-``func`` so that ``--help`` is instant.
+``func`` where the module allows it.
+
+Exit status: 0 done; 2 bad input (one line naming the parameter or file, its value and
+what is allowed; nothing written); 75 (EX_TEMPFAIL) ``rotdisp dem --max-wall`` stopped at a
+checkpoint; 130 interrupted; 1 a failure during the work, with what was kept and how to go
+on. Tracebacks only for bugs.
 """
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from collections.abc import Sequence
 
@@ -15,12 +21,23 @@ import rotdisp
 
 #: modules that contribute a sub-command, in the order ``--help`` lists them
 COMMAND_MODULES = ("rotdisp.montecarlo.cli", "rotdisp.dem.cli", "rotdisp.dem.analysis_cli", "rotdisp.cube.query")
+#: exit status of bad input (argparse's own)
+EXIT_USAGE = 2
+#: exit status after an interrupt (128 + SIGINT)
+EXIT_INTERRUPTED = 130
+
+
+class Parser(argparse.ArgumentParser):
+    """argparse with one-line errors (exit status 2); sub-commands get the same class."""
+
+    def error(self, message: str):
+        self.exit(EXIT_USAGE, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
 
 
 def build_parser() -> argparse.ArgumentParser:
     import importlib
 
-    parser = argparse.ArgumentParser(
+    parser = Parser(
         prog="rotdisp",
         description="Axial dispersion in inclined rotating cylinders (rolling mode): "
         "Monte Carlo model, DEM and result queries. SI units unless an option says otherwise.",
@@ -35,11 +52,20 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
+    prog = f"rotdisp {args.command}"
     try:
-        return int(args.func(args) or 0)
+        status = int(args.func(args) or 0)
+        sys.stdout.flush()
+        return status
     except ValueError as err:  # bad input: one clear line, no traceback
-        print(f"rotdisp {args.command}: error: {err}", file=sys.stderr)
-        return 2
+        print(f"{prog}: error: {err}", file=sys.stderr)
+        return EXIT_USAGE
+    except KeyboardInterrupt:
+        print(f"{prog}: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    except BrokenPipeError:  # the reader of stdout went away (``| head``): stop quietly
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 1
 
 
 if __name__ == "__main__":

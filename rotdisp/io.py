@@ -1,23 +1,37 @@
-"""Output helpers shared by every model: provenance attributes and atomic NetCDF writes.
+"""Files: provenance attributes, the one atomic writer, and the checks of paths before work.
 
-Every file rotdisp writes goes through :func:`write_netcdf`, which writes to a
-temporary file in the destination directory and renames it into place, so an
-interrupted run never leaves a truncated file under the final name.
+Every file rotdisp writes -- NetCDF (:func:`write_netcdf`), PNG figures (:func:`save_figure`),
+``.npz`` trajectory parts and checkpoints (:func:`save_npz`) -- goes through
+:func:`atomic_write`: the content is written to a temporary file ``.<name>.<8 hex>.tmp`` in
+the destination directory, given the mode a new file gets under the user's umask, fsynced,
+renamed over the destination (atomic on POSIX) and the directory fsynced. A run killed at
+any moment leaves either the old file or the new one under the final name, never a
+truncated one; its temporary file is removed by :func:`remove_temporary_files` on the next
+run that writes the same path (commands call it after their checks).
+
+Commands check their paths before any work: :func:`check_output` (the directory exists and
+takes new files, the path is no directory and none of the inputs), :func:`check_output_dir`,
+:func:`check_input_file`; :func:`open_netcdf` turns an unreadable file into a one-line
+``ValueError``.
 """
 from __future__ import annotations
 
 import json
 import os
-import tempfile
+import re
+import secrets
+from collections.abc import Callable, Iterable
 from dataclasses import asdict, is_dataclass
 from pathlib import Path
 from typing import Any
 
-import xarray as xr
-
 import rotdisp
 
 CONVENTIONS = "CF-1.8"
+#: suffix and random part of the temporary names (mkstemp's alphabet too, for older files)
+_TEMP_RE = r"\.{name}\.[a-z0-9_]{{8}}\.tmp"
+#: fsync, a module attribute so that tests can kill a process inside a write (before the rename)
+_sync = os.fsync
 
 
 def provenance(params: Any = None, **extra: Any) -> dict[str, Any]:
@@ -40,23 +54,201 @@ def provenance(params: Any = None, **extra: Any) -> dict[str, Any]:
     return attrs
 
 
-def write_netcdf(ds: xr.Dataset, path: str | os.PathLike, **to_netcdf_kwargs: Any) -> Path:
-    """Write ``ds`` to ``path`` atomically (temporary file in the same directory, then rename)."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    os.close(fd)
+# ---------------------------------------------------------------- the atomic writer
+def umask() -> int:
+    """The process's umask (read without changing it where Linux allows)."""
     try:
-        ds.to_netcdf(tmp, **to_netcdf_kwargs)
-        os.chmod(tmp, 0o666 & ~_umask())  # mkstemp creates 0600; give the file the usual mode
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    return path
-
-
-def _umask() -> int:
+        with open("/proc/self/status") as fh:
+            for line in fh:
+                if line.startswith("Umask:"):
+                    return int(line.split()[1], 8)
+    except OSError:
+        pass
     mask = os.umask(0o022)
     os.umask(mask)
     return mask
+
+
+def file_mode() -> int:
+    """Mode of a new regular file under the user's umask (0666 & ~umask)."""
+    return 0o666 & ~umask()
+
+
+def temporary_name(path: str | os.PathLike) -> Path:
+    """A fresh temporary name for ``path``: ``.<name>.<8 hex>.tmp`` in the same directory."""
+    path = Path(path)
+    return path.with_name(f".{path.name}.{secrets.token_hex(4)}.tmp")
+
+
+def temporary_files(path: str | os.PathLike, name_pattern: str | None = None) -> list[Path]:
+    """Temporary files of writes of ``path`` that did not finish (a killed process), in name order.
+
+    ``name_pattern``: a regular expression for the final names instead of ``path``'s own name
+    (the temporary files of any of them in ``path``'s directory)."""
+    path = Path(path)
+    name = re.escape(path.name) if name_pattern is None else f"(?:{name_pattern})"
+    pattern = re.compile(_TEMP_RE.format(name=name))
+    parent = path.parent
+    if not parent.is_dir():
+        return []
+    return sorted(q for q in parent.iterdir() if pattern.fullmatch(q.name) and q.is_file())
+
+
+def remove_temporary_files(path: str | os.PathLike, name_pattern: str | None = None) -> list[Path]:
+    """Delete the :func:`temporary_files` of ``path``; returns what was removed."""
+    found = temporary_files(path, name_pattern)
+    for q in found:
+        q.unlink(missing_ok=True)
+    return found
+
+
+def _fsync_path(path: Path, directory: bool = False) -> None:
+    fd = os.open(path, os.O_RDONLY | (os.O_DIRECTORY if directory else 0))
+    try:
+        _sync(fd)
+    finally:
+        os.close(fd)
+
+
+def atomic_write(path: str | os.PathLike, write: Callable[[Path], Any]) -> Path:
+    """Write ``path`` atomically: ``write(tmp)`` fills the temporary file ``tmp`` (which exists, empty),
+    then it gets the umask's mode, is fsynced and renamed over ``path``. On any exception the
+    temporary file is removed and ``path`` is untouched. The parent directory is created if missing."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    while True:
+        tmp = temporary_name(path)
+        try:
+            os.close(os.open(tmp, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o600))
+            break
+        except FileExistsError:  # pragma: no cover (2^-32 chance)
+            continue
+    try:
+        write(tmp)
+        os.chmod(tmp, file_mode())
+        _fsync_path(tmp)
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+    _fsync_path(path.parent, directory=True)
+    return path
+
+
+def write_netcdf(ds, path: str | os.PathLike, **to_netcdf_kwargs: Any) -> Path:
+    """Write the ``xarray.Dataset`` ``ds`` to ``path`` atomically (:func:`atomic_write`)."""
+    return atomic_write(path, lambda tmp: ds.to_netcdf(tmp, **to_netcdf_kwargs))
+
+
+def save_figure(fig, path: str | os.PathLike, dpi: float) -> Path:
+    """Write the matplotlib ``Figure`` ``fig`` as PNG to ``path`` atomically (:func:`atomic_write`)."""
+    return atomic_write(path, lambda tmp: fig.savefig(tmp, format="png", dpi=dpi))
+
+
+def save_npz(path: str | os.PathLike, **arrays) -> Path:
+    """Write ``arrays`` as an uncompressed ``.npz`` file to ``path`` atomically (:func:`atomic_write`)."""
+    import numpy as np
+
+    def write(tmp: Path) -> None:
+        with open(tmp, "wb") as fh:
+            np.savez(fh, **arrays)
+
+    return atomic_write(path, write)
+
+
+# ---------------------------------------------------------------- paths checked before work
+def _probe(directory: Path, name: str, what: str) -> None:
+    """Create and remove a temporary file in ``directory``: the only sure test that it takes new files."""
+    probe = temporary_name(directory / Path(name).name)
+    try:
+        os.close(os.open(probe, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o600))
+    except OSError as err:
+        raise ValueError(f"{what}: cannot create files in directory {str(directory)!r} ({err.strerror})") from None
+    probe.unlink(missing_ok=True)
+
+
+def _same_file(a: Path, b: Path) -> bool:
+    try:
+        return (a.exists() and b.exists() and os.path.samefile(a, b)) or a.resolve() == b.resolve()
+    except OSError:
+        return False
+
+
+def check_output(path: str | os.PathLike, name: str = "output", inputs: Iterable[str | os.PathLike] = ()) -> Path:
+    """``path`` as a Path if a file can be written there, else ``ValueError`` naming ``name`` and the path.
+
+    Checked: not empty, not an existing directory or other non-regular file, not the same
+    file as any of ``inputs``, its directory exists and new files can be created in it.
+    Nothing is left behind.
+    """
+    text = os.fspath(path)
+    what = f"{name} = {text!r}"
+    if not text.strip():
+        raise ValueError(f"{what}: an empty path is no file name")
+    p = Path(text)
+    if p.is_dir():
+        raise ValueError(f"{what} is a directory; give a file name")
+    if p.exists() and not p.is_file():
+        raise ValueError(f"{what} exists and is not a regular file")
+    for q in inputs:
+        if _same_file(p, Path(q)):
+            raise ValueError(f"{what} is also an input ({str(q)!r}); writing it would destroy that input")
+    parent = p.parent
+    if not parent.is_dir():
+        problem = "is not a directory" if parent.exists() else "does not exist"
+        raise ValueError(f"{what}: directory {str(parent)!r} {problem}")
+    _probe(parent, p.name, what)
+    return p
+
+
+def check_output_dir(path: str | os.PathLike, name: str, files: Iterable[str] = (),
+                     inputs: Iterable[str | os.PathLike] = ()) -> Path:
+    """A directory that will receive ``files``: it exists as a directory or can be made in an existing
+    writable one, and none of ``path/file`` is a directory or one of ``inputs``; else ``ValueError``."""
+    text = os.fspath(path)
+    what = f"{name} = {text!r}"
+    if not text.strip():
+        raise ValueError(f"{what}: an empty path is no directory name")
+    p = Path(text)
+    if p.exists() and not p.is_dir():
+        raise ValueError(f"{what} exists and is not a directory")
+    if not p.exists():
+        if not p.parent.is_dir():
+            raise ValueError(f"{what}: directory {str(p.parent)!r} does not exist")
+        _probe(p.parent, p.name, what)
+        return p
+    _probe(p, name, what)
+    for f in files:
+        check_output(p / f, f"{name} file", inputs)
+    return p
+
+
+def check_input_file(path: str | os.PathLike, name: str) -> Path:
+    """``path`` if it is an existing, readable, non-empty regular file, else ``ValueError`` naming it."""
+    text = os.fspath(path)
+    what = f"{name} = {text!r}"
+    p = Path(text)
+    if not text.strip():
+        raise ValueError(f"{what}: an empty path is no file name")
+    if p.is_dir():
+        raise ValueError(f"{what} is a directory, not a file")
+    if not p.is_file():
+        raise ValueError(f"{what} is not an existing file")
+    if not os.access(p, os.R_OK):
+        raise ValueError(f"{what} is not readable")
+    if p.stat().st_size == 0:
+        raise ValueError(f"{what} is empty (0 bytes)")
+    return p
+
+
+def open_netcdf(path: str | os.PathLike, name: str, **open_kwargs: Any):
+    """``xarray.open_dataset(path)`` (lazy) after :func:`check_input_file`; a file that is not readable
+    NetCDF (truncated, corrupt, another format) is a one-line ``ValueError`` naming it."""
+    import xarray as xr
+
+    p = check_input_file(path, name)
+    try:
+        return xr.open_dataset(p, engine="netcdf4", **open_kwargs)
+    except (OSError, ValueError, RuntimeError, KeyError) as err:
+        reason = " ".join(str(err).split())[:200] or type(err).__name__
+        raise ValueError(f"{name} = {str(path)!r} is not a readable NetCDF file ({reason})") from None

@@ -32,9 +32,12 @@ def test_particle_numbers_of_the_paper():
 
 
 @pytest.mark.parametrize("field,value,words", [
-    ("dt", 1.5e-5, "t_col/30"), ("length", 0.1, "multiple of roughener_diameter"), ("fill", 1.2, "0 < fill < 1"),
-    ("mu", -0.1, "mu >= 0"), ("eta_n", 0.8, "1/sqrt(2)"), ("warmup", 0.05, "multiple of dt_out"),
-    ("n_particles", 0, "integer >= 1"), ("size_spread", 0.6, "size_spread < 0.5"),
+    ("dt", 1.5e-5, "t_col/30"), ("length", 0.1, "multiple of roughener_diameter"), ("fill", 1.2, "(0, 1) [1]"),
+    ("mu", -0.1, "[0, inf) [1]"), ("eta_n", 0.8, "[0, 1/sqrt(2)) [1]"), ("warmup", 0.05, "multiple of dt_out"),
+    ("n_particles", 0, "an integer in [1, 2^31 - 1]"), ("size_spread", 0.6, "[0, 0.5) [1]"),
+    ("seed", 2**63, "[0, 2^63 - 1]"), ("beta", float("nan"), "(-90, 90) [degree]"), ("rho", "2500", "not a number"),
+    ("n_rougheners", 2.5, "not an integer"), ("radius", 1e300, "more than the allowed 2147483647"),
+    ("d", 1e-300, "no finite collision time"), ("duration", 1e300, "more than the allowed 2^53"),
 ])
 def test_bad_parameters_raise_with_name_and_range(field, value, words):
     with pytest.raises(ValueError) as err:

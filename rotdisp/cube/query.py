@@ -43,13 +43,19 @@ def add_parser(sub) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    import xarray as xr
+    from rotdisp.io import open_netcdf
 
-    with xr.open_dataset(args.cube) as ds:
+    sel, at = parse_selection(args.sel), parse_at(args.at)  # the arguments first, then the file
+    with open_netcdf(args.cube, "cube") as ds:
         if args.variable is None:
             sys.stdout.write(describe(ds))
             return 0
-        da = select(ds, args.variable, parse_selection(args.sel), parse_at(args.at)).load()
+        da = select(ds, args.variable, sel, at)
+        try:
+            da = da.load()
+        except (OSError, RuntimeError) as err:  # a damaged file whose header was readable
+            reason = " ".join(str(err).split())[:200]
+            raise ValueError(f"cube = {args.cube!r}: {args.variable} could not be read ({reason})") from None
     header, rows = table(da)
     sys.stdout.write(format_csv(header, rows) if args.csv else format_table(header, rows))
     return 0
@@ -69,7 +75,10 @@ def parse_selection(items: Sequence[str]) -> dict[str, list[str]]:
         name, value = _split_pair(item, "--sel")
         if name in out:
             raise ValueError(f"--sel names {name!r} twice")
-        out[name] = [v.strip() for v in value.split(",") if v.strip()]
+        values = [v.strip() for v in value.split(",")]
+        if not all(values):
+            raise ValueError(f"--sel {item!r}: an empty value; give DIM=VALUE[,VALUE...]")
+        out[name] = values
     return out
 
 
@@ -77,13 +86,15 @@ def parse_at(text: str | None) -> tuple[str, float] | None:
     """``"tn=2.5"`` -> ``("tn", 2.5)``; the coordinate must be t or tn."""
     if text is None:
         return None
+    from rotdisp.validation import parse_number
+
     name, value = _split_pair(text, "--at")
     if name not in ("t", "tn"):
         raise ValueError(f"--at {text!r}: the time coordinate must be t [s] or tn [revolutions], got {name!r}")
     try:
-        return name, float(value)
-    except ValueError:
-        raise ValueError(f"--at {text!r}: {value!r} is not a number") from None
+        return name, parse_number(value)
+    except ValueError as err:
+        raise ValueError(f"--at {text!r}: {err}") from None
 
 
 def _listing(values: np.ndarray) -> str:
@@ -94,12 +105,14 @@ def _listing(values: np.ndarray) -> str:
 
 def _match(coord, texts: list[str], dim: str) -> list:
     """The coordinate values of ``coord`` named by ``texts``, or ``ValueError`` listing the values."""
+    from rotdisp.validation import parse_number
+
     values = coord.values
     chosen = []
     for text in texts:
         if values.dtype.kind in "fiu":
             try:
-                x = float(text)
+                x = parse_number(text)
             except ValueError:
                 raise ValueError(f"{dim} = {text!r} is not a number; {dim} has values {_listing(values)}") from None
             hit = np.flatnonzero(np.isclose(values.astype(float), x, rtol=RTOL, atol=0.0))

@@ -74,7 +74,7 @@ import numpy as np
 import xarray as xr
 
 from rotdisp import geometry
-from rotdisp.validation import check_int, check_range
+from rotdisp.validation import INT64_MAX, check_fields, check_int, check_range, param
 
 #: memory budget for one slab of frames read from the file [bytes] (float64 copy)
 DEFAULT_MAX_BYTES = 64 * 2**20
@@ -90,17 +90,28 @@ REQUIRED_VARIABLES = ("x", "y", "z", "diameter")
 
 @dataclass(frozen=True)
 class AnalysisParams:
-    """Parameters of :func:`analyse` (defaults: the paper's Section 3)."""
+    """Parameters of :func:`analyse` (defaults: the paper's Section 3), validated on construction
+    (ranges: the field declarations); :func:`check_params` checks them against a record."""
 
-    segment: float = 60.0  #: length of one RMSD segment [s] (paper: 60 s)
-    segments: int = 15  #: number of RMSD segments [1] (paper: 15, i.e. 900 s)
-    observation: float = 200.0  #: observation time of the Fig. 7 map [s] (paper: 200 s)
-    bin: float = 0.004  #: side of the square bins of the Fig. 7 map [m] (paper: 4 mm)
-    window_step: float | None = None  #: spacing of observation windows [s]; None: = observation
-    surface_frames: int = 200  #: frames (evenly spread over the record) averaged for the surface [1]
-    surface_fraction: float = 0.6  #: central fraction of the chord used in the surface fit [1]
-    surface_bin: float | None = None  #: cell side for the surface [m]; None: median diameter
-    max_bytes: int = DEFAULT_MAX_BYTES  #: memory budget of one read slab [bytes]
+    segment: float = param(60.0, help="length of one RMSD segment (paper 60)", unit="s", lo=0.0, lo_open=True)
+    segments: int = param(15, help="number of RMSD segments (paper 15, i.e. 900 s)", kind=int, lo=1, hi=INT64_MAX)
+    observation: float = param(200.0, help="observation time of the Fig. 7 displacement map (paper 200)", unit="s",
+                               lo=0.0, lo_open=True)
+    bin: float = param(0.004, help="side of the square bins of the Fig. 7 map (paper 4 mm), <= 2 R", unit="m",
+                       lo=0.0, lo_open=True)
+    window_step: float | None = param(None, help="spacing of the displacement-map windows", unit="s", lo=0.0,
+                                      lo_open=True, nullable=True, none_text="the observation time")
+    surface_frames: int = param(200, help="frames (evenly spread over the record) averaged to find the free surface",
+                                kind=int, lo=1, hi=INT64_MAX)
+    surface_fraction: float = param(0.6, help="central fraction of the surface chord used in the line fit", lo=0.0,
+                                    hi=1.0, lo_open=True)
+    surface_bin: float | None = param(None, help="cell side for the surface detection, <= R", unit="m", lo=0.0,
+                                      lo_open=True, nullable=True, none_text="the median particle diameter")
+    max_bytes: int = param(DEFAULT_MAX_BYTES, help="memory budget of one slab of frames read at a time",
+                           unit="bytes", kind=int, lo=1, hi=INT64_MAX)
+
+    def __post_init__(self) -> None:
+        check_fields(self)
 
 
 # ---------------------------------------------------------------------------- input
@@ -501,18 +512,16 @@ def displacement_map(traj, observation: float = 200.0, bin: float = 0.004, *,
 # ---------------------------------------------------------------------------- everything at once
 
 def check_params(ds: xr.Dataset, p: AnalysisParams) -> None:
-    """Validate every parameter of :func:`analyse` against the record before any work is done."""
+    """Validate the parameters of :func:`analyse` against the record before any work is done
+    (their own ranges were checked when ``p`` was made)."""
     check_segments(ds, p.segment, p.segments)
     check_observation(ds, p.observation, p.window_step)
     radius = check_range("radius", _attr(ds, "radius", None, "m"), 0.0, lo_open=True, unit="m")
     check_range("length", _attr(ds, "length", None, "m"), 0.0, lo_open=True, unit="m")
     check_range("beta", _attr(ds, "beta", None, "degree"), 0.0, 90.0, hi_open=True, unit="degree")
     check_range("bin", p.bin, 0.0, 2.0 * radius, lo_open=True, unit="m")
-    check_int("surface_frames", p.surface_frames, 1)
-    check_range("surface_fraction", p.surface_fraction, 0.0, 1.0, lo_open=True)
     if p.surface_bin is not None:
         check_range("surface_bin", p.surface_bin, 0.0, radius, lo_open=True, unit="m")
-    check_int("max_bytes", p.max_bytes, 1)
 
 
 def analyse(traj, params: AnalysisParams = AnalysisParams()) -> xr.Dataset:

@@ -14,85 +14,83 @@ import argparse
 FIGURES = ("rmsd.png", "surface.png", "snapshot.png", "displacement_map.png")
 
 
-class _Defaults:
-    """The defaults of ``rotdisp.dem.analysis.AnalysisParams``, repeated here so that ``--help``
-    does not import xarray (a test checks that the two agree)."""
+def _analysis_params():
+    from rotdisp.dem.analysis import AnalysisParams
 
-    segment = 60.0
-    segments = 15
-    observation = 200.0
-    bin = 0.004
-    surface_frames = 200
-    surface_fraction = 0.6
-    max_bytes = 64 * 2**20
+    return AnalysisParams
+
+
+def __getattr__(name: str):
+    """``_Defaults``: the defaults of AnalysisParams as attributes (the options are generated from it;
+    kept only for tests/test_dem_analysis.py::test_cli_defaults_are_the_analysis_defaults)."""
+    if name == "_Defaults":
+        from dataclasses import asdict
+        from types import SimpleNamespace
+
+        return SimpleNamespace(**asdict(_analysis_params()()))
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
-    p0 = _Defaults
+    from rotdisp.validation import INTEGER, add_options
+
     p = subparsers.add_parser(
         "dem-analyse",
         help="analyse a DEM trajectory: RMSD by segments, angle of repose, fill, Fig. 6/7",
         description=__doc__.split("\n\n")[1].replace("\n", " "),
     )
     p.add_argument("trajectory", help="trajectory NetCDF file written by `rotdisp dem`")
-    p.add_argument("-o", "--output", required=True, help="analysis NetCDF file to write")
-    p.add_argument("--segment", type=float, default=p0.segment,
-                   help=f"length of one RMSD segment [s] (default {p0.segment:g}, paper)")
-    p.add_argument("--segments", type=int, default=p0.segments,
-                   help=f"number of RMSD segments [1] (default {p0.segments}, paper)")
-    p.add_argument("--observation", type=float, default=p0.observation,
-                   help=f"observation time of the displacement map [s] (default {p0.observation:g}, paper Fig. 7)")
-    p.add_argument("--bin", type=float, default=p0.bin,
-                   help=f"side of the square bins of the displacement map [m] (default {p0.bin:g}, paper Fig. 7)")
-    p.add_argument("--window-step", type=float, default=None,
-                   help="spacing of the displacement-map windows [s] (default: the observation time)")
-    p.add_argument("--surface-frames", type=int, default=p0.surface_frames,
-                   help=f"frames averaged to find the free surface [1] (default {p0.surface_frames})")
-    p.add_argument("--surface-fraction", type=float, default=p0.surface_fraction,
-                   help=f"central fraction of the surface chord used in the line fit [1] "
-                        f"(default {p0.surface_fraction:g})")
-    p.add_argument("--surface-bin", type=float, default=None,
-                   help="cell side for the surface detection [m] (default: median particle diameter)")
-    p.add_argument("--max-bytes", type=int, default=p0.max_bytes,
-                   help=f"memory budget of one slab of frames read at a time [bytes] (default {p0.max_bytes})")
+    p.add_argument("-o", "--output", required=True,
+                   help="analysis NetCDF file to write (atomically; its directory must exist; not the trajectory)")
+    add_options(p, _analysis_params())
     p.add_argument("--figures", default=None, metavar="DIR",
-                   help="directory for the PNG figures (" + ", ".join(FIGURES) + ")")
-    p.add_argument("--snapshot-frame", type=int, default=-1,
-                   help="frame index of the Fig. 6 snapshot [1] (default -1: the last frame)")
+                   help="directory for the PNG figures (" + ", ".join(FIGURES) + "); created if its parent exists")
+    p.add_argument("--snapshot-frame", type=INTEGER, default=-1, metavar="N",
+                   help="frame index of the Fig. 6 snapshot [1], negative from the end; default -1 (the last frame)")
     p.set_defaults(func=run)
     return p
 
 
 def run(args: argparse.Namespace) -> int:
     import json
+    from dataclasses import fields
     from pathlib import Path
 
+    from rotdisp import io
     from rotdisp.dem import analysis, plots
-    from rotdisp.io import provenance, write_netcdf
 
-    params = analysis.AnalysisParams(
-        segment=args.segment, segments=args.segments, observation=args.observation, bin=args.bin,
-        window_step=args.window_step, surface_frames=args.surface_frames,
-        surface_fraction=args.surface_fraction, surface_bin=args.surface_bin, max_bytes=args.max_bytes,
-    )
-    traj = analysis.open_trajectory(args.trajectory)
+    params = analysis.AnalysisParams(**{f.name: getattr(args, f.name) for f in fields(analysis.AnalysisParams)})
+    output = io.check_output(args.output, "output", inputs=[args.trajectory])
+    fig_dir = None
+    if args.figures is not None:
+        fig_dir = io.check_output_dir(args.figures, "figures", FIGURES, inputs=[args.trajectory, args.output])
+        if Path(args.output).resolve().parent == fig_dir.resolve() and Path(args.output).name in FIGURES:
+            raise ValueError(f"output = {args.output!r} is also one of the figures {list(FIGURES)}")
+    traj = analysis.open_trajectory(io.open_netcdf(args.trajectory, "trajectory", decode_times=False,
+                                                   decode_timedelta=False))
     try:
         analysis.check_params(traj, params)  # everything validated before any work
-        if args.figures is not None:
+        if fig_dir is not None:
             plots.check_snapshot(traj, args.snapshot_frame)
-        res = analysis.analyse(traj, params)
-        res.attrs = provenance(params, source=str(Path(args.trajectory).resolve()),
-                               source_parameters=traj.attrs.get("parameters", json.dumps(
-                                   {k: v for k, v in traj.attrs.items() if isinstance(v, (int, float, str))},
-                                   default=str)),
-                               source_rotdisp_version=str(traj.attrs.get("rotdisp_version", "unknown")),
-                               beta=float(traj.attrs["beta"]), radius=float(traj.attrs["radius"]),
-                               length=float(traj.attrs["length"]),
-                               fill_requested=float(traj.attrs.get("fill", float("nan"))),
-                               fill_measured_engine=float(traj.attrs.get("fill_measured", float("nan"))))
-        write_netcdf(res, args.output)
-        if args.figures is not None:
-            fig_dir = Path(args.figures)
+        io.remove_temporary_files(output)
+        try:
+            res = analysis.analyse(traj, params)
+        except (OSError, RuntimeError) as err:  # netCDF/HDF5 read errors of a damaged file
+            reason = " ".join(str(err).split())[:200]
+            raise ValueError(f"trajectory = {args.trajectory!r} could not be read to its end ({reason})") from None
+        res.attrs = io.provenance(params, source=str(Path(args.trajectory).resolve()),
+                                  source_parameters=traj.attrs.get("parameters", json.dumps(
+                                      {k: v for k, v in traj.attrs.items() if isinstance(v, (int, float, str))},
+                                      default=str)),
+                                  source_rotdisp_version=str(traj.attrs.get("rotdisp_version", "unknown")),
+                                  beta=float(traj.attrs["beta"]), radius=float(traj.attrs["radius"]),
+                                  length=float(traj.attrs["length"]),
+                                  fill_requested=float(traj.attrs.get("fill", float("nan"))),
+                                  fill_measured_engine=float(traj.attrs.get("fill_measured", float("nan"))))
+        io.write_netcdf(res, output)
+        if fig_dir is not None:
+            for name in FIGURES:
+                io.remove_temporary_files(fig_dir / name)
             plots.plot_rmsd(res, fig_dir / "rmsd.png")
             plots.plot_surface(res, fig_dir / "surface.png")
             plots.plot_snapshot(traj, fig_dir / "snapshot.png", frame=args.snapshot_frame)

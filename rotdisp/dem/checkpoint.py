@@ -1,25 +1,31 @@
-"""Checkpoints: the complete :class:`~rotdisp.dem.engine.DEMState` plus run bookkeeping.
+"""Checkpoints: the complete :class:`~rotdisp.dem.state.DEMState` plus run bookkeeping.
 
 Everything a step reads is saved bit for bit -- positions, velocities, AB3 histories,
 periodic images, the neighbour list in its row order, pair/wall/roughener spring
 histories, the step counter -- so a resumed run repeats exactly the floating-point
-operations of an uninterrupted one and writes the same trajectory. Files are written to a
-temporary name, fsynced and renamed (atomic); a run killed while writing keeps the
-previous checkpoint.
+operations of an uninterrupted one and writes the same trajectory. Files are written
+atomically (:func:`rotdisp.io.save_npz`: temporary name, fsync, rename); a run killed while
+writing keeps the previous checkpoint. :func:`load` refuses, with one line naming the file,
+a checkpoint that is truncated, corrupt (every array's CRC is checked) or inconsistent.
 """
 from __future__ import annotations
 
+import dataclasses
 import json
 import os
+import zipfile
+import zlib
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from rotdisp.dem.engine import DEMState
-from rotdisp.dem.output import _atomic_save
+from rotdisp.dem.state import DEMState
+from rotdisp.io import save_npz
 
 FORMAT = 1  #: checkpoint format version
+#: keys of the run bookkeeping ``meta`` that :mod:`rotdisp.dem.simulate` stores
+META_KEYS = ("params", "frames", "figures")
 
 
 def checkpoint_path(output: str | os.PathLike) -> Path:
@@ -31,15 +37,53 @@ def checkpoint_path(output: str | os.PathLike) -> Path:
 def save(path: str | os.PathLike, state: DEMState, meta: dict[str, Any]) -> None:
     """Write ``state`` and the JSON-serialisable ``meta`` atomically to ``path``."""
     head = {"format": FORMAT, "step": state.step, "n_builds": state.n_builds, "meta": meta}
-    _atomic_save(Path(path), _head=np.frombuffer(json.dumps(head).encode(), np.uint8), **state.arrays())
+    save_npz(Path(path), _head=np.frombuffer(json.dumps(head).encode(), np.uint8), **state.arrays())
+
+
+def _array_fields() -> list[str]:
+    return [f.name for f in dataclasses.fields(DEMState) if f.name not in ("step", "n_builds")]
+
+
+def _consistent(head: Any, arrays: dict[str, np.ndarray]) -> str:
+    """What is wrong with a loaded checkpoint, or '' if nothing."""
+    if not isinstance(head, dict) or head.get("format") != FORMAT:
+        return f"format {head.get('format') if isinstance(head, dict) else None!r}, expected {FORMAT}"
+    meta = head.get("meta")
+    if not isinstance(meta, dict) or any(k not in meta for k in META_KEYS):
+        return f"bookkeeping lacks {list(META_KEYS)}"
+    figures = meta["figures"]
+    if (not isinstance(meta["params"], dict) or not isinstance(meta["frames"], int) or meta["frames"] < 0
+            or not isinstance(figures, list) or len(figures) != 4
+            or not all(isinstance(f, (int, float)) for f in figures)):
+        return "bookkeeping (params, frames, figures) has the wrong types"
+    for key in ("step", "n_builds"):
+        if not isinstance(head.get(key), int) or head[key] < 0:
+            return f"{key} = {head.get(key)!r} is not a count"
+    names = _array_fields()
+    if sorted(arrays) != sorted(names):
+        return f"arrays {sorted(arrays)}, expected {sorted(names)}"
+    n = arrays["pos"].shape[0] if arrays["pos"].ndim == 2 else -1
+    for name, a in arrays.items():
+        axis = 1 if name == "fbuf" else 0
+        if a.ndim <= axis or a.shape[axis] != n or a.dtype.kind not in "fi":
+            return f"array {name} has shape {a.shape} and type {a.dtype}, not one row per particle (N = {n})"
+    if not np.array_equal(np.sort(arrays["pid"]), np.arange(n)):
+        return "particle identities are not a permutation"
+    return ""
 
 
 def load(path: str | os.PathLike) -> tuple[DEMState, dict[str, Any]]:
-    """Read a checkpoint written by :func:`save`: (state, meta)."""
-    with np.load(path) as z:
-        head = json.loads(bytes(z["_head"]).decode())
-        if head.get("format") != FORMAT:
-            raise ValueError(f"checkpoint {path} has format {head.get('format')!r}, expected {FORMAT}")
-        arrays = {k: np.ascontiguousarray(z[k]) for k in z.files if k != "_head"}
-    state = DEMState(**arrays, step=int(head["step"]), n_builds=int(head["n_builds"]))
+    """Read a checkpoint written by :func:`save`: (state, meta). ``ValueError`` naming the file if it
+    cannot be read to its end or is inconsistent."""
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            head = json.loads(bytes(z["_head"]).decode())
+            arrays = {k: np.ascontiguousarray(z[k]) for k in z.files if k != "_head"}
+    except (OSError, EOFError, ValueError, KeyError, UnicodeDecodeError, zipfile.BadZipFile, zlib.error) as err:
+        reason = " ".join(str(err).split())[:120] or type(err).__name__
+        raise ValueError(f"checkpoint {str(path)!r} is unreadable, truncated or corrupt ({reason})") from None
+    problem = _consistent(head, arrays)
+    if problem:
+        raise ValueError(f"checkpoint {str(path)!r} is inconsistent: {problem}")
+    state = DEMState(**arrays, step=head["step"], n_builds=head["n_builds"])
     return state, head["meta"]

@@ -1,85 +1,103 @@
-"""``rotdisp dem``: run the soft-sphere DEM of the drum and write its trajectory file."""
+"""``rotdisp dem``: run the soft-sphere DEM of the drum and write its trajectory file.
+
+The model options are the fields of :class:`~rotdisp.dem.params.DEMParams` (unit, range,
+help and the Table 1 default declared there once); the run options those of
+:class:`RunOptions`. Exit status: 0 done, 2 bad input (nothing written), 75 (EX_TEMPFAIL)
+stopped at a checkpoint by ``--max-wall``, 1 a file could not be written during the run
+(what was done is kept; the message says how to go on), 130 interrupted.
+"""
 from __future__ import annotations
 
 import argparse
-from fractions import Fraction
+import sys
+import time
+from dataclasses import dataclass, fields
+
+from rotdisp.validation import check_fields, param
+
+#: exit status of a run stopped by --max-wall at a checkpoint (sysexits.h EX_TEMPFAIL: try again)
+EX_TEMPFAIL = 75
 
 
-def _number(text: str) -> float:
-    """A float, also written as a fraction (``1/12``)."""
-    try:
-        return float(Fraction(text))
-    except (ValueError, ZeroDivisionError):
-        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+@dataclass(frozen=True)
+class RunOptions:
+    """How a run is carried out (not the physics: results do not depend on these)."""
 
+    checkpoint_interval: float = param(10.0, help="simulated time between checkpoints (<output>.ckpt.npz)",
+                                       unit="s", lo=0.0, lo_open=True)
+    threads: int | None = param(None, help="numba threads, at most the cores numba sees", kind=int, lo=1,
+                                nullable=True, none_text="all cores")
+    max_wall: float | None = param(None, help="wall time limit: checkpoint and exit with status 75 when the next "
+                                   "block of steps would pass it, counted from the start of the command",
+                                   unit="s", lo=0.0, lo_open=True, nullable=True, none_text="no limit")
 
-#: (option, field, type, help) for the DEMParams fields; defaults come from DEMParams (Table 1)
-OPTIONS = (
-    ("--fill", "fill", _number, "requested fraction of the cross-section filled by the bed [1]"),
-    ("--beta", "beta", _number, "inclination of the cylinder axis to the horizontal [degree]"),
-    ("--length", "length", _number, "periodic cell length L, a multiple of the roughener diameter [m]"),
-    ("--warmup", "warmup", _number, "rotation before the first frame (paper 40) [s]"),
-    ("--duration", "duration", _number, "recorded time after the warm-up (paper 900) [s]"),
-    ("--dt-out", "dt_out", _number, "output interval, a multiple of dt [s]"),
-    ("--radius", "radius", _number, "cylinder radius R [m]"),
-    ("--rps", "rps", _number, "rotation speed n, e.g. 1/12 [rev/s]"),
-    ("--n-particles", "n_particles", int, "number of particles [1]; default: from fill and L (paper: 15360 at "
-                                          "fill 0.26, 31460 at fill 0.5, L = 0.21 m)"),
-    ("--d", "d", _number, "nominal particle diameter [m]"),
-    ("--size-spread", "size_spread", _number, "half width of the uniform size distribution, relative [1]"),
-    ("--rho", "rho", _number, "particle density [kg/m^3]"),
-    ("--k-n", "k_n", _number, "normal spring stiffness per particle (pair: half) [N/m]"),
-    ("--k-t", "k_t", _number, "tangential spring stiffness per particle (pair: half) [N/m]"),
-    ("--eta-n", "eta_n", _number, "normal damping factor [1]"),
-    ("--eta-t", "eta_t", _number, "tangential damping factor [1]"),
-    ("--mu", "mu", _number, "coefficient of friction [1]"),
-    ("--g", "g", _number, "gravitational acceleration [m/s^2]"),
-    ("--dt", "dt", _number, "time step, <= t_col/30 [s]"),
-    ("--settle", "settle", _number, "settling time with the cylinder at rest, before rotation [s]"),
-    ("--seed", "seed", int, "random seed of sizes and insertion (same seed, same numbers) [1]"),
-    ("--n-rougheners", "n_rougheners", int, "number of roughener lines on the wall [1]"),
-    ("--roughener-diameter", "roughener_diameter", _number, "diameter of the roughener spheres [m]"),
-    ("--roughener-phase0", "roughener_phase0", _number, "angle of roughener line 0 at rotation start [rad]"),
-    ("--skin", "skin", _number, "Verlet skin of the neighbour list (numerics only) [m]"),
-)
+    def __post_init__(self) -> None:
+        check_fields(self)
 
 
 def add_parser(sub) -> None:
     from rotdisp.dem.params import DEMParams  # light module (no numba kernels)
+    from rotdisp.validation import add_options
 
-    defaults = DEMParams()
     p = sub.add_parser(
         "dem", help="soft-sphere DEM of the rotating cylinder (paper Section 3)",
         description="Soft-sphere DEM of the inclined rotating cylinder (paper Section 3, Table 1 defaults): "
         "insertion, settling, warm-up, then x, y, unwrapped z [m] of every particle every dt-out written to a "
         "chunked NetCDF trajectory. z is along the axis, downhill positive; x horizontal; gravity "
-        "(0, -g cos beta, g sin beta); the cylinder turns about +z.",
-        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+        "(0, -g cos beta, g sin beta); the cylinder turns about +z. Numbers may be written as fractions (1/12). "
+        "Exit status: 0 done, 2 bad input, 75 stopped by --max-wall (continue with --resume or --auto-resume), "
+        "1 a file could not be written (the checkpoint is kept).",
     )
-    for flag, name, typ, text in OPTIONS:
-        p.add_argument(flag, dest=name, type=typ, default=getattr(defaults, name), help=text)
-    p.add_argument("-o", "--output", required=True, help="output NetCDF trajectory (written atomically)")
-    p.add_argument("--checkpoint-interval", type=_number, default=10.0,
-                   help="simulated time between checkpoints (<output>.ckpt.npz) [s]")
-    p.add_argument("--resume", action="store_true",
-                   help="continue from the checkpoint of --output (same parameters required)")
-    p.add_argument("--threads", type=int, default=None, help="numba threads (default: all cores) [1]")
+    add_options(p, DEMParams)
+    p.add_argument("-o", "--output", required=True,
+                   help="output NetCDF trajectory (written atomically; its directory must exist); the run keeps "
+                   "<output>.ckpt.npz and <output>.parts/ until it is complete")
+    add_options(p, RunOptions)
+    start = p.add_mutually_exclusive_group()
+    start.add_argument("--resume", action="store_true",
+                       help="continue from the checkpoint of --output (same parameters required)")
+    start.add_argument("--auto-resume", action="store_true",
+                       help="continue from the checkpoint of --output if there is one with the same parameters, "
+                       "else start afresh (for workflows that retry a job)")
+    start.add_argument("--overwrite", action="store_true",
+                       help="discard the checkpoint and parts of an unfinished run of --output and start afresh")
     p.add_argument("--no-progress", action="store_true", help="no progress bar or progress lines")
     p.set_defaults(func=run)
+
+
+def _hint(output: str) -> str:
+    return f"continue with the same command and --resume (or --auto-resume), -o {output}"
 
 
 def run(args: argparse.Namespace) -> int:
     from rotdisp.dem.params import DEMParams
 
-    params = DEMParams(**{name: getattr(args, name) for _, name, _, _ in OPTIONS})
-    if args.threads is not None:
-        import numba
+    wall_start = time.monotonic()
+    params = DEMParams(**{f.name: getattr(args, f.name) for f in fields(DEMParams)})
+    opts = RunOptions(**{f.name: getattr(args, f.name) for f in fields(RunOptions)})
+    import numba
 
-        if not 1 <= args.threads <= numba.config.NUMBA_NUM_THREADS:
-            raise ValueError(f"threads = {args.threads} is out of range: allowed 1..{numba.config.NUMBA_NUM_THREADS}")
-        numba.set_num_threads(args.threads)
-    from rotdisp.dem.simulate import simulate
+    if opts.threads is not None:
+        if opts.threads > numba.config.NUMBA_NUM_THREADS:
+            raise ValueError(f"threads = {opts.threads} is out of range: allowed an integer in "
+                             f"[1, {numba.config.NUMBA_NUM_THREADS}] (the cores numba sees)")
+        numba.set_num_threads(opts.threads)
+    from rotdisp.dem.simulate import Stopped, Unfinished, simulate
 
-    simulate(params, args.output, resume=args.resume, checkpoint_interval=args.checkpoint_interval,
-             progress=not args.no_progress)
+    try:
+        result = simulate(params, args.output, resume=args.resume, auto_resume=args.auto_resume,
+                          overwrite=args.overwrite, checkpoint_interval=opts.checkpoint_interval,
+                          progress=not args.no_progress, max_wall=opts.max_wall, wall_start=wall_start)
+    except Unfinished as err:
+        print(f"rotdisp dem: error: {err}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print(f"rotdisp dem: interrupted; the last checkpoint and its parts are kept: {_hint(args.output)}",
+              file=sys.stderr)
+        return 130
+    if isinstance(result, Stopped):
+        print(f"rotdisp dem: stopped before --max-wall {opts.max_wall:g} s after {result.wall:.1f} s: checkpointed "
+              f"at simulated time t = {result.time:.6g} s (step {result.step} of {result.total_steps}) in "
+              f"{str(result.checkpoint)!r}; {_hint(args.output)}", file=sys.stderr)
+        return EX_TEMPFAIL
     return 0

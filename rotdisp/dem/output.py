@@ -20,17 +20,24 @@ File layout (the DEM trajectory contract):
 from __future__ import annotations
 
 import os
+import re
 import shutil
-import tempfile
+import zipfile
+import zlib
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from rotdisp.io import atomic_write, remove_temporary_files, save_npz
+
 #: storage type of positions: float32 resolves 1 um up to |z| = 16 m
 POSITION_DTYPE = np.float32
 #: target size of one NetCDF chunk [bytes]
 CHUNK_BYTES = 4 << 20
+#: name of a part: its first frame, 8 digits
+PART_RE = r"part_(\d{8})\.npz"
 
 VARIABLES = {
     "x": ("m", "horizontal coordinate across the axis (float32)"),
@@ -45,25 +52,29 @@ def parts_dir(output: str | os.PathLike) -> Path:
     return output.with_name(output.name + ".parts")
 
 
-def _atomic_save(path: Path, **arrays: np.ndarray) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    os.close(fd)
-    try:
-        with open(tmp, "wb") as fh:
-            np.savez(fh, **arrays)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+def part_files(output: str | os.PathLike) -> list[tuple[int, Path]]:
+    """(first frame, path) of every part of ``output``, in frame order (other files are ignored)."""
+    pdir = parts_dir(output)
+    if not pdir.is_dir():
+        return []
+    found = []
+    for q in pdir.iterdir():
+        m = re.fullmatch(PART_RE, q.name)
+        if m:
+            found.append((int(m.group(1)), q))
+    return sorted(found)
+
+
+def remove_part_temporaries(output: str | os.PathLike) -> list[Path]:
+    """Delete the temporary files of part writes that a killed run left in ``<output>.parts/``."""
+    return remove_temporary_files(parts_dir(output) / "part", PART_RE)
 
 
 class FrameBuffer:
     """Frames since the last checkpoint; :meth:`flush` writes them as one part."""
 
     def __init__(self, output: str | os.PathLike, first_frame: int = 0) -> None:
+        self.output = Path(output)
         self.dir = parts_dir(output)
         self.first = first_frame
         self.times: list[float] = []
@@ -81,33 +92,66 @@ class FrameBuffer:
     def flush(self) -> int:
         """Write buffered frames as ``part_<first frame>.npz``; returns frames on disk."""
         if self.frames:
-            path = self.dir / f"part_{self.first:08d}.npz"
-            _atomic_save(path, time=np.asarray(self.times), xyz=np.stack(self.frames, axis=1))
+            save_npz(self.dir / f"part_{self.first:08d}.npz", time=np.asarray(self.times),
+                     xyz=np.stack(self.frames, axis=1))
             self.first += len(self.frames)
             self.times, self.frames = [], []
         return self.first
 
     def discard_after(self, n_frames: int) -> None:
         """Remove parts that start at or after frame ``n_frames`` (written after the last checkpoint)."""
-        if self.dir.is_dir():
-            for part in self.dir.glob("part_*.npz"):
-                if int(part.stem.split("_")[1]) >= n_frames:
-                    part.unlink()
+        for first, part in part_files(self.output):
+            if first >= n_frames:
+                part.unlink()
+
+
+def _read_part(part: Path) -> tuple[np.ndarray, np.ndarray]:
+    """(time, xyz) of a part; ``ValueError`` naming it if it is unreadable (truncated, corrupt)."""
+    try:
+        with np.load(part, allow_pickle=False) as z:
+            return np.asarray(z["time"]), np.asarray(z["xyz"])
+    except (OSError, EOFError, ValueError, KeyError, zipfile.BadZipFile, zlib.error) as err:
+        reason = " ".join(str(err).split())[:120] or type(err).__name__
+        raise ValueError(f"trajectory part {str(part)!r} is unreadable ({reason})") from None
+
+
+def check_parts(output: str | os.PathLike, n_frames: int, n_particles: int,
+                frame_time: Callable[[int], float]) -> None:
+    """Check that the parts of ``output`` hold exactly frames 0 .. n_frames - 1 of ``n_particles``
+    particles at the times ``frame_time(k)``, every part readable to its end (CRC checked);
+    parts starting at or after ``n_frames`` are not looked at. ``ValueError`` naming the part."""
+    pos = 0
+    for first, part in part_files(output):
+        if first >= n_frames:
+            continue
+        if first != pos:
+            raise ValueError(f"trajectory parts in {str(parts_dir(output))!r}: frames {pos} to {first - 1} "
+                             f"are missing (expected part_{pos:08d}.npz)")
+        times, xyz = _read_part(part)
+        k = times.shape[0] if times.ndim == 1 else -1
+        want = np.array([frame_time(j) for j in range(first, first + max(k, 0))])
+        if (k < 1 or first + k > n_frames or xyz.shape != (3, k, n_particles) or xyz.dtype != POSITION_DTYPE
+                or not np.array_equal(times, want)):
+            raise ValueError(f"trajectory part {str(part)!r} does not hold frames {first}.. of {n_particles} "
+                             f"particles at the run's frame times (time {times.shape}, xyz {xyz.shape} {xyz.dtype})")
+        pos = first + k
+    if pos != n_frames:
+        raise ValueError(f"trajectory parts in {str(parts_dir(output))!r} hold {pos} frames, the checkpoint "
+                         f"refers to {n_frames}")
 
 
 def assemble(output: str | os.PathLike, n_frames: int, diameter: np.ndarray, attrs: dict[str, Any]) -> Path:
     """Stream the parts into the final NetCDF file ``output`` (atomic); the parts stay (see
     :func:`remove_parts`), so a run killed right after this can still be resumed."""
-    import netCDF4
-
     output = Path(output)
     pdir = parts_dir(output)
-    parts = sorted(pdir.glob("part_*.npz"), key=lambda q: int(q.stem.split("_")[1]))
+    parts = part_files(output)
     n = diameter.shape[0]
     chunk_t = int(max(1, min(n_frames, CHUNK_BYTES // (4 * n))))
-    fd, tmp = tempfile.mkstemp(prefix=f".{output.name}.", suffix=".tmp", dir=output.parent)
-    os.close(fd)
-    try:
+
+    def write(tmp: Path) -> None:
+        import netCDF4
+
         with netCDF4.Dataset(tmp, "w", format="NETCDF4") as nc:
             nc.createDimension("time", n_frames)
             nc.createDimension("particle", n)
@@ -132,11 +176,10 @@ def assemble(output: str | os.PathLike, n_frames: int, diameter: np.ndarray, att
             for key, value in attrs.items():
                 nc.setncattr(key, value)
             pos = 0
-            for part in parts:
-                with np.load(part) as z:
-                    times, xyz = z["time"], z["xyz"]
+            for first, part in parts:
+                times, xyz = _read_part(part)
                 k = len(times)
-                if int(part.stem.split("_")[1]) != pos or pos + k > n_frames:
+                if first != pos or pos + k > n_frames:
                     raise RuntimeError(f"trajectory parts in {pdir} are not contiguous at frame {pos}")
                 t[pos:pos + k] = times
                 for q, name in enumerate(VARIABLES):
@@ -144,14 +187,8 @@ def assemble(output: str | os.PathLike, n_frames: int, diameter: np.ndarray, att
                 pos += k
             if pos != n_frames:
                 raise RuntimeError(f"trajectory parts in {pdir} hold {pos} frames, expected {n_frames}")
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)  # the usual mode, not mkstemp's 0600
-        os.replace(tmp, output)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    return output
+
+    return atomic_write(output, write)
 
 
 def remove_parts(output: str | os.PathLike) -> None:

@@ -69,7 +69,9 @@ What the paper leaves open (our choices)
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass
+
+from rotdisp.validation import INT64_MAX, check_fields, param
 
 #: Table 1: particle numbers of the paper's runs, and the drum they were run in
 PAPER_RUNS = {0.26: 15360, 0.5: 31460}
@@ -78,68 +80,78 @@ PAPER_LENGTH = 0.21  # m
 PAPER_DIAMETER = 3.0e-3  # m
 #: the paper's step criterion dt <= t_col / 30 (Section 3)
 STEPS_PER_COLLISION = 30
+#: most particles: neighbour indices are int32 (rotdisp.dem.state)
+MAX_PARTICLES = 2**31 - 1
+#: most steps of a run: the wall angle is computed from step * dt, exact up to 2^53
+MAX_STEPS = 2**53
+#: the eta range where the clipped dashpot's closed forms hold (module docstring)
+ETA_MAX = 1.0 / math.sqrt(2.0)
+
+
+def _positive(default: float, help: str, unit: str) -> float:
+    return param(default, help=help, unit=unit, lo=0.0, lo_open=True)
+
+
+def _non_negative(default: float, help: str, unit: str) -> float:
+    return param(default, help=help, unit=unit, lo=0.0)
 
 
 @dataclass(frozen=True)
 class DEMParams:
     """Inputs of one DEM run; defaults are Table 1 of the paper (SI, ``beta`` in degrees).
 
-    Validated on construction; every error names the field, its value and the allowed range.
+    Validated on construction; every error names the field, its value and the allowed range
+    (ranges: the field declarations; cross-field rules: ``__post_init__``).
     """
 
-    fill: float = 0.26  #: requested fraction of the cross-section filled by the bed [1]
-    beta: float = 7.5  #: inclination of the axis to the horizontal [degree]
-    rps: float = 1.0 / 12.0  #: rotation speed n [rev/s]
-    radius: float = 0.05  #: cylinder radius R [m]
-    length: float = 0.21  #: periodic cell length L [m]
-    n_particles: int | None = None  #: N_p [1]; None: from fill (module docstring)
-    d: float = 3.0e-3  #: nominal particle diameter [m]
-    size_spread: float = 0.05  #: half width of the uniform diameter distribution, relative [1]
-    rho: float = 2500.0  #: particle density [kg/m^3]
-    k_n: float = 2000.0  #: normal spring stiffness per particle [N/m]
-    k_t: float = 1000.0  #: tangential spring stiffness per particle [N/m]
-    eta_n: float = 0.22  #: normal damping factor [1]
-    eta_t: float = 0.2  #: tangential damping factor [1]
-    mu: float = 0.7  #: coefficient of friction [1]
-    g: float = 9.81  #: gravitational acceleration [m/s^2]
-    dt: float = 1.0e-5  #: time step [s]
-    settle: float = 1.0  #: settling time before rotation starts [s]
-    warmup: float = 40.0  #: rotation before the first frame [s]
-    duration: float = 900.0  #: recorded time after the warm-up [s]
-    dt_out: float = 0.1  #: output interval [s]
-    seed: int = 0  #: random seed for sizes and insertion [1]
-    n_rougheners: int = 52  #: number of roughener lines on the wall [1]
-    roughener_diameter: float = 3.0e-3  #: diameter of the roughener spheres [m]
-    skin: float = 3.0e-4  #: Verlet skin of the neighbour list [m]
-    roughener_phase0: float = field(default=0.0)  #: angle of roughener line 0 at rotation start [rad]
+    fill: float = param(0.26, help="requested fraction of the cross-section filled by the bed", lo=0.0, hi=1.0,
+                        lo_open=True, hi_open=True)
+    beta: float = param(7.5, help="inclination of the cylinder axis to the horizontal", unit="degree", lo=-90.0,
+                        hi=90.0, lo_open=True, hi_open=True)
+    rps: float = param(1.0 / 12.0, help="rotation speed n, e.g. 1/12", unit="rev/s", lo=0.0, default_text="1/12")
+    radius: float = _positive(0.05, "cylinder radius R, > 5 d", "m")
+    length: float = _positive(0.21, "periodic cell length L, a multiple of the roughener diameter", "m")
+    n_particles: int | None = param(None, help="number of particles (paper: 15360 at fill 0.26, 31460 at fill 0.5, "
+                                    "L = 0.21 m)", kind=int, lo=1, hi=MAX_PARTICLES, nullable=True,
+                                    none_text="from fill and L")
+    d: float = _positive(3.0e-3, "nominal particle diameter", "m")
+    size_spread: float = param(0.05, help="half width of the uniform size distribution, relative", lo=0.0, hi=0.5,
+                               hi_open=True)
+    rho: float = _positive(2500.0, "particle density", "kg/m^3")
+    k_n: float = _positive(2000.0, "normal spring stiffness per particle (pair: half)", "N/m")
+    k_t: float = _positive(1000.0, "tangential spring stiffness per particle (pair: half)", "N/m")
+    eta_n: float = param(0.22, help="normal damping factor", lo=0.0, hi=ETA_MAX, hi_open=True, hi_text="1/sqrt(2)")
+    eta_t: float = param(0.2, help="tangential damping factor", lo=0.0, hi=ETA_MAX, hi_open=True,
+                         hi_text="1/sqrt(2)")
+    mu: float = _non_negative(0.7, "coefficient of friction", "1")
+    g: float = _non_negative(9.81, "gravitational acceleration", "m/s^2")
+    dt: float = _positive(1.0e-5, "time step, <= t_col/30", "s")
+    settle: float = _non_negative(1.0, "settling time with the cylinder at rest, before rotation", "s")
+    warmup: float = _non_negative(40.0, "rotation before the first frame (paper 40), a multiple of dt_out", "s")
+    duration: float = _non_negative(900.0, "recorded time after the warm-up (paper 900), a multiple of dt_out", "s")
+    dt_out: float = _positive(0.1, "output interval, a multiple of dt", "s")
+    seed: int = param(0, help="random seed of sizes and insertion (same seed, same numbers)", kind=int, lo=0,
+                      hi=INT64_MAX)
+    n_rougheners: int = param(52, help="number of roughener lines on the wall", kind=int, lo=0, hi=MAX_PARTICLES)
+    roughener_diameter: float = _positive(3.0e-3, "diameter of the roughener spheres", "m")
+    skin: float = _positive(3.0e-4, "Verlet skin of the neighbour list (numerics only), <= d", "m")
+    roughener_phase0: float = param(0.0, help="angle of roughener line 0 at rotation start", unit="rad")
 
     def __post_init__(self) -> None:
+        check_fields(self)
+
         def check(name: str, ok: bool, allowed: str) -> None:
             if not ok:
                 raise ValueError(f"{name} = {getattr(self, name)!r} is out of range: allowed {allowed}")
 
-        for f in fields(self):
-            v = getattr(self, f.name)
-            if f.name == "n_particles":
-                check(f.name, v is None or (isinstance(v, int) and not isinstance(v, bool) and v >= 1),
-                      "None or an integer >= 1")
-            elif f.name in ("seed", "n_rougheners"):
-                check(f.name, isinstance(v, int) and not isinstance(v, bool) and v >= 0, "an integer >= 0")
-            else:
-                check(f.name, isinstance(v, (int, float)) and math.isfinite(v), "a finite number")
-        check("fill", 0.0 < self.fill < 1.0, "0 < fill < 1")
-        check("beta", -90.0 < self.beta < 90.0, "-90 < beta < 90 [degree]")
-        check("rps", self.rps >= 0.0, "rps >= 0 [rev/s]")
-        check("d", self.d > 0.0, "d > 0 [m]")
-        check("size_spread", 0.0 <= self.size_spread < 0.5, "0 <= size_spread < 0.5")
         check("radius", self.radius > 5.0 * self.d, f"radius > 5 d = {5 * self.d:g} m")
-        for name in ("rho", "k_n", "k_t", "dt", "dt_out", "roughener_diameter", "skin"):
-            check(name, getattr(self, name) > 0.0, f"{name} > 0")
-        for name in ("eta_n", "eta_t"):
-            check(name, 0.0 <= getattr(self, name) < 1.0 / math.sqrt(2.0), f"0 <= {name} < 1/sqrt(2)")
-        for name in ("mu", "g", "settle", "warmup", "duration"):
-            check(name, getattr(self, name) >= 0.0, f"{name} >= 0")
-        limit = min_collision_time(self) / STEPS_PER_COLLISION
+        try:
+            limit = min_collision_time(self) / STEPS_PER_COLLISION
+        except (OverflowError, ZeroDivisionError):
+            limit = math.nan
+        if not 0.0 < limit < math.inf:
+            raise ValueError(f"d = {self.d!r} m, size_spread = {self.size_spread!r}, rho = {self.rho!r} kg/m^3 and "
+                             f"k_n = {self.k_n!r} N/m give no finite collision time t_col (outside the float range)")
         if self.dt > limit:
             raise ValueError(f"dt = {self.dt!r} is out of range: allowed dt <= t_col/{STEPS_PER_COLLISION} = "
                              f"{limit:.4g} s (t_col of the smallest particle pair, paper Section 3)")
@@ -159,14 +171,25 @@ class DEMParams:
             check("roughener_diameter", 1.5 * self.roughener_diameter >= a_b
                   and self.rougheners_per_line >= 3,
                   "1.5 d_r >= (d_max + d_r)/2 and L/d_r >= 3 (a particle touches at most three spheres of a line)")
+        q = self.dt_out / self.dt
+        check("dt_out", abs(q - round(q)) < 1e-6 and round(q) >= 1, f"a multiple of dt = {self.dt:g} s")
         for name in ("warmup", "duration"):
             q = getattr(self, name) / self.dt_out
             check(name, abs(q - round(q)) < 1e-6, f"a multiple of dt_out = {self.dt_out:g} s")
-        q = self.dt_out / self.dt
-        check("dt_out", abs(q - round(q)) < 1e-6 and round(q) >= 1, f"a multiple of dt = {self.dt:g} s")
-        if self.n_particles is None and not 0.01 <= self.fill <= 0.6:
-            raise ValueError(f"fill = {self.fill!r} is out of range: allowed 0.01 <= fill <= 0.6 when "
-                             "n_particles is not given")
+        steps = (self.settle + self.warmup + self.duration) / self.dt
+        if not steps <= MAX_STEPS:
+            raise ValueError(f"duration = {self.duration!r} s with settle = {self.settle!r} s, warmup = "
+                             f"{self.warmup!r} s and dt = {self.dt!r} s is {steps:.3g} steps, more than the allowed "
+                             "2^53")
+        if self.n_particles is None:
+            if not 0.01 <= self.fill <= 0.6:
+                raise ValueError(f"fill = {self.fill!r} is out of range: allowed 0.01 <= fill <= 0.6 when "
+                                 "n_particles is not given")
+            n = _bed_count(self.fill, self.radius, self.length, self.d)
+            if not n <= MAX_PARTICLES:
+                raise ValueError(f"radius = {self.radius!r} m with length = {self.length!r} m, d = {self.d!r} m and "
+                                 f"fill = {self.fill!r} gives {n:.3g} particles, more than the allowed "
+                                 f"{MAX_PARTICLES}")
 
     # ---- derived quantities -------------------------------------------------------------
     @property
@@ -253,11 +276,17 @@ def restitution(p: DEMParams) -> float:
     return restitution_of(p.eta_n)
 
 
-def particle_number(fill: float, radius: float, length: float, d: float) -> int:
-    """Particles for a bed of the given fill (module docstring: the paper's bed density, by area)."""
+def _bed_count(fill: float, radius: float, length: float, d: float) -> float:
+    """nu(f) (d0/d)^3 f pi R^2 L, unrounded (module docstring)."""
     (f1, n1), (f2, n2) = sorted(PAPER_RUNS.items())
     area0 = math.pi * PAPER_RADIUS**2 * PAPER_LENGTH
     nu1, nu2 = n1 / (f1 * area0), n2 / (f2 * area0)
     w = min(1.0, max(0.0, (fill - f1) / (f2 - f1)))
     nu = (1.0 - w) * nu1 + w * nu2
-    return max(1, int(round(nu * (PAPER_DIAMETER / d) ** 3 * fill * math.pi * radius**2 * length)))
+    s = PAPER_DIAMETER / d
+    return nu * s * s * s * fill * math.pi * radius * radius * length
+
+
+def particle_number(fill: float, radius: float, length: float, d: float) -> int:
+    """Particles for a bed of the given fill (module docstring: the paper's bed density, by area)."""
+    return max(1, int(round(_bed_count(fill, radius, length, d))))

@@ -1,26 +1,24 @@
 """Figures of the DEM analysis: Fig. 4 style RMSD(t), Fig. 6 snapshot, Fig. 7 displacement map.
 
 Matplotlib's object API with the Agg canvas (no pyplot, no global state, no
-display needed). Every figure is written atomically (temporary file in the same
-directory, then rename). Views are along the cylinder axis, looking from +z
-towards -z: x to the right, y up (gravity's transverse component points down),
-rotation counter-clockwise (the engine's Omega = +2 pi n about +z).
+display needed). Every figure is written atomically by :func:`rotdisp.io.save_figure`.
+Views are along the cylinder axis, looking from +z towards -z: x to the right, y up
+(gravity's transverse component points down), rotation counter-clockwise (the engine's
+Omega = +2 pi n about +z).
 """
 from __future__ import annotations
 
 import math
-import os
-import tempfile
 from os import PathLike
 from pathlib import Path
 
 import numpy as np
 import xarray as xr
-from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.collections import EllipseCollection
 from matplotlib.figure import Figure
 from matplotlib.patches import Circle
 
+from rotdisp import io
 from rotdisp.validation import check_int
 
 #: resolution of the PNG files [dots per inch]
@@ -30,22 +28,8 @@ ROUGHENER_ATTRS = ("radius", "rps", "n_rougheners", "roughener_diameter", "rough
 
 
 def save_figure(fig: Figure, path: str | PathLike) -> Path:
-    """Write ``fig`` as PNG to ``path`` atomically."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    FigureCanvasAgg(fig)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp.png", dir=path.parent)
-    os.close(fd)
-    try:
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes it private; give it a normal file's mode
-        fig.savefig(tmp, dpi=DPI, format="png")
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    return path
+    """Write ``fig`` as PNG to ``path`` atomically (:func:`rotdisp.io.save_figure`)."""
+    return io.save_figure(fig, path, DPI)
 
 
 def _cylinder(ax, radius: float) -> None:

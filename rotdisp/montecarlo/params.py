@@ -11,18 +11,25 @@ from dataclasses import dataclass
 import numpy as np
 
 from rotdisp import geometry
-from rotdisp.validation import check_choice, check_int, check_range
+from rotdisp.validation import INT64_MAX, check_fields, param
 
 MIXING = ("perfect", "none")
 #: the paper's collisional dispersion constant (Section 2, Fig. 4)
 SIGMA_PAPER = 0.055
-#: largest output grid accepted (memory N_CHUNKS * 4 * 8 bytes per output time)
-MAX_OUTPUT_TIMES = 10_000_000
+#: largest output grid accepted: the kernel keeps N_CHUNKS (64) x 5 float64 sums per output
+#: time, 2.56 kB, so 1e6 output times are 2.6 GB
+MAX_OUTPUT_TIMES = 1_000_000
+#: longest run in revolutions t_end n: the kernel's float64 time t += T(w), T ~ 1/(2n), keeps
+#: each increment to ulp(t) / T ~ 2e9 * 1.1e-16 ~ 2e-7 of itself up to here
+MAX_REVOLUTIONS = 1e9
+#: largest radius: the kernel's R^2 and W^2 = 2 R h - h^2 stay finite floats [m]
+MAX_RADIUS = 1e150
 
 
 @dataclass(frozen=True)
 class MonteCarloParams:
-    """Inputs of one Monte Carlo run, validated on construction.
+    """Inputs of one Monte Carlo run, validated on construction (ranges: the field declarations;
+    cross-field rules: gamma > beta, dt_out <= t_end, the size of the output grid).
 
     Attributes
     ----------
@@ -39,32 +46,36 @@ class MonteCarloParams:
     rps : float         rotation speed n, > 0 [rev/s]
     """
 
-    fill: float
-    beta: float
-    gamma: float
-    mixing: str
-    sigma: float
-    particles: int
-    seed: int
-    t_end: float
-    dt_out: float
-    radius: float = 0.05
-    rps: float = 1.0 / 12.0
+    fill: float = param(help="fraction of the cross-section filled by the bed", lo=0.0, lo_open=True,
+                        hi=geometry.FILL_MAX)
+    beta: float = param(help="inclination of the cylinder axis", unit="degree", lo=0.0, hi=90.0, hi_open=True)
+    gamma: float = param(help="dynamic angle of repose, > beta", unit="degree", lo=0.0, lo_open=True, hi=90.0,
+                         hi_open=True)
+    mixing: str = param(help="avalanche mixing: perfect (w2 drawn from Eq. 9) or none (w2 = w1)", kind=str,
+                        choices=MIXING)
+    sigma: float = param(help="collisional dispersion: std of the extra axial step per unit (w1 + w2); "
+                         f"paper {SIGMA_PAPER}", lo=0.0)
+    particles: int = param(help="number of particles N", kind=int, lo=1, hi=INT64_MAX)
+    seed: int = param(help="random seed (same seed, same numbers)", kind=int, lo=0, hi=INT64_MAX)
+    t_end: float = param(help="last output time", unit="s", lo=0.0, lo_open=True)
+    dt_out: float = param(help="output interval, <= t_end", unit="s", lo=0.0, lo_open=True)
+    radius: float = param(0.05, help="cylinder radius R", unit="m", lo=0.0, lo_open=True, hi=MAX_RADIUS)
+    rps: float = param(1.0 / 12.0, help="rotation speed n, e.g. 1/12", unit="rev/s", lo=0.0, lo_open=True,
+                       default_text="1/12")
 
     def __post_init__(self):
-        geometry.check_fill(self.fill)
-        geometry.tan_alpha(self.beta, self.gamma)  # validates beta, gamma and gamma > beta
-        check_choice("mixing", self.mixing, MIXING)
-        check_range("sigma", self.sigma, 0.0)
-        check_int("particles", self.particles, 1)
-        check_int("seed", self.seed, 0, 2**63 - 1)
-        check_range("t_end", self.t_end, 0.0, lo_open=True, unit="s")
-        check_range("dt_out", self.dt_out, 0.0, self.t_end, lo_open=True, unit="s")
-        check_range("radius", self.radius, 0.0, lo_open=True, unit="m")
-        check_range("rps", self.rps, 0.0, lo_open=True, unit="1/s")
-        if self.n_times > MAX_OUTPUT_TIMES:
-            raise ValueError(f"t_end / dt_out = {self.t_end / self.dt_out:.3g} output times exceeds "
-                             f"the allowed {MAX_OUTPUT_TIMES}")
+        check_fields(self)
+        geometry.tan_alpha(self.beta, self.gamma)  # gamma > beta
+        if self.dt_out > self.t_end:
+            raise ValueError(f"dt_out = {self.dt_out!r} s is out of range: allowed (0, t_end] = "
+                             f"(0, {self.t_end:g}] [s]")
+        ratio = self.t_end / self.dt_out
+        if not ratio < MAX_OUTPUT_TIMES:
+            raise ValueError(f"t_end / dt_out = {ratio:.3g} output times exceeds the allowed {MAX_OUTPUT_TIMES} "
+                             f"(t_end = {self.t_end:g} s, dt_out = {self.dt_out:g} s)")
+        if self.t_end * self.rps > MAX_REVOLUTIONS:
+            raise ValueError(f"t_end * rps = {self.t_end * self.rps:.3g} revolutions exceeds the allowed "
+                             f"{MAX_REVOLUTIONS:g} (t_end = {self.t_end:g} s, rps = {self.rps:g} rev/s)")
 
     @property
     def n_times(self) -> int:
