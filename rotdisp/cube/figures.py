@@ -16,7 +16,6 @@ Every function takes the cube (an ``xarray.Dataset``) and the conditions to draw
 from __future__ import annotations
 
 import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -169,15 +168,7 @@ FIGURES = {
 
 
 def save(fig: Figure, path: str | os.PathLike, dpi: int = DPI) -> Path:
-    """Write ``fig`` as PNG to ``path`` atomically (temporary file in the same directory, then rename)."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    os.close(fd)
-    try:
-        fig.savefig(tmp, format="png", dpi=dpi)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    return path
+    """Write ``fig`` as PNG to ``path`` atomically, with the umask's mode (:func:`rotdisp.io.save_figure`)."""
+    from rotdisp.io import save_figure
+
+    return save_figure(fig, path, dpi)
