@@ -66,8 +66,12 @@ def run(args: argparse.Namespace) -> int:
         fig_dir = io.check_output_dir(args.figures, "figures", FIGURES, inputs=[args.trajectory, args.output])
         if Path(args.output).resolve().parent == fig_dir.resolve() and Path(args.output).name in FIGURES:
             raise ValueError(f"output = {args.output!r} is also one of the figures {list(FIGURES)}")
-    traj = analysis.open_trajectory(io.open_netcdf(args.trajectory, "trajectory", decode_times=False,
-                                                   decode_timedelta=False))
+    ds = io.open_netcdf(args.trajectory, "trajectory", decode_times=False, decode_timedelta=False)
+    try:
+        traj = analysis.open_trajectory(ds)
+    except ValueError as err:
+        ds.close()
+        raise ValueError(f"trajectory = {args.trajectory!r}: {err}") from None
     try:
         analysis.check_params(traj, params)  # everything validated before any work
         if fig_dir is not None:

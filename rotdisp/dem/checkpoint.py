@@ -76,6 +76,8 @@ def load(path: str | os.PathLike) -> tuple[DEMState, dict[str, Any]]:
     """Read a checkpoint written by :func:`save`: (state, meta). ``ValueError`` naming the file if it
     cannot be read to its end or is inconsistent."""
     try:
+        if not zipfile.is_zipfile(path):  # np.load would try a pickle and talk about it
+            raise ValueError("not an .npz archive")
         with np.load(path, allow_pickle=False) as z:
             head = json.loads(bytes(z["_head"]).decode())
             arrays = {k: np.ascontiguousarray(z[k]) for k in z.files if k != "_head"}

@@ -65,8 +65,8 @@ def add_parser(sub) -> None:
     p.set_defaults(func=run)
 
 
-def _hint(output: str) -> str:
-    return f"continue with the same command and --resume (or --auto-resume), -o {output}"
+#: how to go on after a stop that kept the checkpoint
+HINT = "run the same command with --resume (or --auto-resume) to continue"
 
 
 def run(args: argparse.Namespace) -> int:
@@ -92,12 +92,12 @@ def run(args: argparse.Namespace) -> int:
         print(f"rotdisp dem: error: {err}", file=sys.stderr)
         return 1
     except KeyboardInterrupt:
-        print(f"rotdisp dem: interrupted; the last checkpoint and its parts are kept: {_hint(args.output)}",
+        print(f"rotdisp dem: interrupted; the last checkpoint and its parts are kept: {HINT}",
               file=sys.stderr)
         return 130
     if isinstance(result, Stopped):
-        print(f"rotdisp dem: stopped before --max-wall {opts.max_wall:g} s after {result.wall:.1f} s: checkpointed "
-              f"at simulated time t = {result.time:.6g} s (step {result.step} of {result.total_steps}) in "
-              f"{str(result.checkpoint)!r}; {_hint(args.output)}", file=sys.stderr)
+        print(f"rotdisp dem: stopped before --max-wall {opts.max_wall:g} s, after {result.wall:.1f} s: checkpointed at "
+              f"simulated time t = {result.time:.6g} s since the rotation started (step {result.step} of "
+              f"{result.total_steps}) in {str(result.checkpoint)!r}; {HINT}", file=sys.stderr)
         return EX_TEMPFAIL
     return 0

@@ -108,6 +108,8 @@ class FrameBuffer:
 def _read_part(part: Path) -> tuple[np.ndarray, np.ndarray]:
     """(time, xyz) of a part; ``ValueError`` naming it if it is unreadable (truncated, corrupt)."""
     try:
+        if not zipfile.is_zipfile(part):  # np.load would try a pickle and talk about it
+            raise ValueError("not an .npz archive")
         with np.load(part, allow_pickle=False) as z:
             return np.asarray(z["time"]), np.asarray(z["xyz"])
     except (OSError, EOFError, ValueError, KeyError, zipfile.BadZipFile, zlib.error) as err:
