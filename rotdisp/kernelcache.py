@@ -23,7 +23,7 @@ _ROOT = Path(__file__).resolve().parent
 #: folder -> the modules whose compiled code ends up inside other modules' kernels
 KERNEL_GROUPS = {
     _ROOT / "montecarlo": ("rng", "kernel"),
-    _ROOT / "dem": ("contact", "walls", "neighbour", "forces", "integrate", "engine"),
+    _ROOT / "dem": ("contact", "walls", "neighbour", "forces", "integrate", "state", "drum", "engine"),
 }
 
 
@@ -75,3 +75,22 @@ def _install() -> bool:
 
 
 INSTALLED = _install()
+
+
+def sources_stamp(*names: str) -> str:
+    """SHA-256 over the sources of the named parts of the package (module files such as
+    ``"geometry.py"`` or sub-packages such as ``"montecarlo"``, relative to ``rotdisp/``).
+
+    The workflow passes it to a rule as a parameter, so that editing the code a job runs reruns
+    the job (Snakemake's params trigger), not only a version bump.
+    """
+    h = hashlib.sha256()
+    for name in names:
+        path = _ROOT / name
+        files = sorted(path.rglob("*.py")) if path.is_dir() else [path]
+        if not files or not all(f.is_file() for f in files):
+            raise ValueError(f"sources_stamp: {name!r} is not a module or sub-package of rotdisp")
+        for f in files:
+            h.update(str(f.relative_to(_ROOT)).encode())
+            h.update(f.read_bytes())
+    return h.hexdigest()

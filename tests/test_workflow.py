@@ -2,10 +2,10 @@
 
 Every Snakemake call runs ``python -m snakemake`` on this repository's Snakefile in a temporary
 directory (so results/ of the repository is never touched), with the tests' own tiny config: the
-default grid (96 points) with N = 2000 particles and 12 s of output every 0.12 s. So many short
-jobs make -j2 write NetCDF files from two threads at once; without the workflow's NetCDF lock
-such a sweep crashed (segmentation fault in HDF5) in about one run of three.
+default grid (96 points in 8 slice jobs of (fill, mixing, sigma)) with N = 2000 particles and 12 s
+of output every 0.12 s. Every job is its own process.
 """
+import hashlib
 import re
 import subprocess
 import sys
@@ -13,6 +13,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+
+pytestmark = pytest.mark.workflow
 import xarray as xr
 import yaml
 
@@ -31,6 +33,7 @@ TINY = {
     "figures": {"beta": 7.5, "gamma": 28.0, "sigma_collisional": 0.055},
 }
 N_POINTS = 2 * 4 * 3 * 2 * 2
+N_SLICES = 2 * 2 * 2  # fill x mixing x sigma
 FIGURES = ("rmsd_mc_perfect", "rmsd_mc_collisional", "rmsd_mc_nomix", "collapse")
 
 
@@ -65,7 +68,7 @@ def test_dry_run_of_the_default_config_plans_every_grid_point(tmp_path):
     out = snakemake(tmp_path, "-n", "--configfile", str(REPO / "config.yaml"))
     assert out.returncode == 0, out.stderr
     counts = job_counts(out.stdout + out.stderr)
-    assert counts == {"mc_point": 96, "cube": 1, "fig_perfect": 1, "fig_collisional": 1, "fig_nomix": 1,
+    assert counts == {"mc_slice": 8, "cube": 1, "fig_perfect": 1, "fig_collisional": 1, "fig_nomix": 1,
                       "fig_collapse": 1, "all": 1}
     assert not (tmp_path / "results").exists()
 
@@ -76,7 +79,7 @@ def test_config_on_the_command_line_changes_the_grid(tmp_path):
     out = snakemake(tmp_path, "-n", "--configfile", str(REPO / "config.yaml"),
                     "--config", "grid={beta: [7.5], gamma: [28]}", "mc={particles: 500}")
     assert out.returncode == 0, out.stdout + out.stderr
-    assert job_counts(out.stdout + out.stderr)["mc_point"] == 2 * 1 * 1 * 2 * 2
+    assert job_counts(out.stdout + out.stderr)["mc_slice"] == 2 * 2 * 2
     assert re.search(r"results/points/mc/fill~0.26_beta~7.5_gamma~28.0_mixing~none_sigma~0.0.nc", out.stdout)
 
 
@@ -106,7 +109,7 @@ def test_figures_whose_conditions_are_off_the_grid_are_skipped_with_a_note(tmp_p
     out = snakemake(tmp_path, "-n", config=with_changes(figures={"beta": 20.0}, grid={"sigma": [0.055]}))
     text = out.stdout + out.stderr
     assert out.returncode == 0, text
-    assert job_counts(text) == {"mc_point": N_POINTS // 2, "cube": 1, "all": 1}
+    assert job_counts(text) == {"mc_slice": N_SLICES // 2, "cube": 1, "all": 1}
     for name in FIGURES:
         assert f"note: figure {name} skipped" in text
 
@@ -173,16 +176,17 @@ def test_one_grid_point_equals_a_direct_simulate_call_with_its_seed(rmsd):
         np.testing.assert_array_equal(rmsd[f"{var}_mc"].sel(point).values, direct[var].values)
 
 
-def test_results_layout_one_file_log_and_benchmark_per_point(sweep):
+def test_results_layout_one_file_per_point_one_log_and_benchmark_per_slice(sweep):
     res = sweep / "results"
     points = sorted(p.name for p in (res / "points" / "mc").iterdir())
     assert len(points) == N_POINTS
     assert "fill~0.26_beta~7.5_gamma~28.0_mixing~perfect_sigma~0.055.nc" in points
-    stems = {Path(p).stem for p in points}
-    assert {p.stem for p in (res / "logs" / "mc_point").iterdir()} == stems
-    assert {p.stem for p in (res / "benchmarks" / "mc_point").iterdir()} == stems
-    log = (res / "logs" / "mc_point" / "fill~0.26_beta~7.5_gamma~28.0_mixing~perfect_sigma~0.055.log").read_text()
+    slices = {f"fill~{f}_mixing~{m}_sigma~{s}" for f in (0.26, 0.5) for m in ("perfect", "none") for s in (0.0, 0.055)}
+    assert {p.stem for p in (res / "logs" / "mc_slice").iterdir()} == slices
+    assert {p.stem for p in (res / "benchmarks" / "mc_slice").iterdir()} == slices
+    log = (res / "logs" / "mc_slice" / "fill~0.26_mixing~perfect_sigma~0.055.log").read_text()
     assert "rotdisp mc --fill 0.26 --beta 7.5 --gamma 28.0 --mixing perfect --sigma 0.055" in log
+    assert log.count("same as: rotdisp mc") == N_POINTS // N_SLICES
     for name in FIGURES:
         assert (res / "figures" / f"{name}.png").read_bytes()[:4] == b"\x89PNG"
         assert (res / "logs" / "figures" / f"{name}.log").exists()
@@ -196,14 +200,23 @@ def test_second_run_does_nothing(sweep):
     assert "Nothing to be done" in out.stdout + out.stderr
 
 
-def test_adding_one_grid_value_reruns_only_its_points_the_cube_and_the_figures(sweep):
-    out = snakemake(sweep, "-n", config=with_changes(grid={"beta": [2.5, 5.0, 7.5, 10.0, 12.5]}))
-    assert out.returncode == 0, out.stderr
-    counts = job_counts(out.stdout + out.stderr)
-    assert counts == {"mc_point": N_POINTS // 4, "cube": 1, "fig_perfect": 1, "fig_collisional": 1,
-                      "fig_nomix": 1, "fig_collapse": 1, "all": 1}
-    planned = re.findall(r"^\s+output: (results/points/mc/\S+)$", out.stdout + out.stderr, flags=re.M)
-    assert len(planned) == N_POINTS // 4 and all("_beta~12.5_" in p for p in planned)
+def test_a_failed_cube_job_keeps_the_last_good_cube(sweep):
+    """The cube is an update() output: it stays in place while its job runs and is restored when the
+    job fails (here: a truncated point file, refused by the point contract)."""
+    cube_file = sweep / "results" / "rmsd.nc"
+    before = cube_file.read_bytes()
+    victim = sweep / "results" / "points" / "mc" / "fill~0.5_beta~5.0_gamma~24.0_mixing~none_sigma~0.0.nc"
+    good = victim.read_bytes()
+    victim.write_bytes(good[:100])
+    try:
+        out = snakemake(sweep, "-j1", "--forcerun", "cube", "--until", "cube", config=TINY)
+        assert out.returncode != 0
+        assert "cannot be read as NetCDF" in (sweep / "results" / "logs" / "cube" / "cube.log").read_text()
+        assert cube_file.read_bytes() == before
+    finally:
+        victim.write_bytes(good)
+    out = snakemake(sweep, "-j1", "--forcerun", "cube", "--until", "cube", config=TINY)
+    assert out.returncode == 0, out.stderr[-3000:]
 
 
 def test_report_has_the_figures_and_their_captions(sweep):
@@ -213,3 +226,27 @@ def test_report_has_the_figures_and_their_captions(sweep):
     for name in FIGURES:
         assert f"{name}.png" in html
     assert "Paper Fig. 3" in html and "Scaling of Eq. 12" in html
+
+
+# last: it changes the sweep's grid
+def test_adding_one_grid_value_runs_only_its_points_then_the_cube_and_the_figures(sweep):
+    """The slices of the new beta rerun, but keep every point file that holds the same run of the
+    same code (not rewritten: same inode and bytes; Snakemake itself touches the mtime of update()
+outputs) and run only the new points."""
+    bigger = with_changes(grid={"beta": [2.5, 5.0, 7.5, 10.0, 12.5]})
+    def state(p):
+        return p.stat().st_ino, hashlib.sha256(p.read_bytes()).hexdigest()
+
+    old = {p: state(p) for p in (sweep / "results" / "points" / "mc").iterdir()}
+    out = snakemake(sweep, "-j2", config=bigger)
+    assert out.returncode == 0, out.stderr[-3000:]
+    counts = job_counts(out.stdout + out.stderr)
+    assert counts == {"mc_slice": N_SLICES, "cube": 1, "fig_perfect": 1, "fig_collisional": 1,
+                      "fig_nomix": 1, "fig_collapse": 1, "all": 1}
+    assert {p: state(p) for p in old} == old
+    logs = "".join(p.read_text() for p in (sweep / "results" / "logs" / "mc_slice").iterdir())
+    assert logs.count("same as: rotdisp mc") == N_POINTS // 4 and logs.count("kept") == N_POINTS
+    ran = re.findall(r"same as: rotdisp mc .* -o (\S+)$", logs, flags=re.M)
+    assert len(ran) == N_POINTS // 4 and all("_beta~12.5_" in p for p in ran)
+    with xr.open_dataset(sweep / "results" / "rmsd.nc") as ds:
+        assert ds.sizes["beta"] == 5

@@ -167,6 +167,17 @@ FIGURES = {
 }
 
 
+def draw(name: str, cube: str | os.PathLike | xr.Dataset, output: str | os.PathLike, **conditions) -> Path:
+    """Draw figure ``name`` (:data:`FIGURES`) of ``cube`` (a Dataset or a cube file) at
+    ``conditions`` (its keyword arguments, e.g. beta, gamma) and save it atomically to ``output``."""
+    if name not in FIGURES:
+        raise ValueError(f"figure = {name!r} is not one of {sorted(FIGURES)}")
+    if not isinstance(cube, xr.Dataset):
+        with xr.open_dataset(cube) as ds:
+            cube = ds.load()
+    return save(FIGURES[name](cube, **conditions), output)
+
+
 def save(fig: Figure, path: str | os.PathLike, dpi: int = DPI) -> Path:
     """Write ``fig`` as PNG to ``path`` atomically, with the umask's mode (:func:`rotdisp.io.save_figure`)."""
     from rotdisp.io import save_figure

@@ -138,3 +138,20 @@ def point_name(point: Mapping) -> str:
     (Snakemake's Paramspace naming: ``<dim>~<value>`` joined by ``_``, floats as ``repr``)."""
     p = canonical_point(point)
     return "_".join(f"{d}~{v}" for d, v in p.items())
+
+
+def point_from_name(stem: str) -> dict[str, float | str]:
+    """The grid point of a file stem written by :func:`point_name` (canonical form)."""
+    try:
+        pairs = dict(item.split("~", 1) for item in stem.split("_"))
+    except ValueError:
+        raise ValueError(f"{stem!r} is not a grid point name such as 'fill~0.26_beta~7.5'") from None
+    return canonical_point({d: v if d in STRING_DIMS else _number(d, v) for d, v in pairs.items()})
+
+
+def _number(dim: str, text: str) -> float:
+    try:
+        return float(text)
+    except ValueError:
+        raise ValueError(f"{dim} = {text!r} in a grid point name is not a number") from None
+

@@ -45,7 +45,11 @@ def simulate(fill: float, beta: float, gamma: float, mixing: str, sigma: float, 
     the bed depth and the Froude number as attributes. Warns when the Froude number is outside
     the rolling-mode range.
     """
-    p = MonteCarloParams(fill, beta, gamma, mixing, sigma, particles, seed, t_end, dt_out, radius, rps)
+    return run(MonteCarloParams(fill, beta, gamma, mixing, sigma, particles, seed, t_end, dt_out, radius, rps))
+
+
+def run(p: MonteCarloParams) -> xr.Dataset:
+    """:func:`simulate` for validated parameters ``p``."""
     return to_dataset(p, summarise(moments(p), p.particles))
 
 

@@ -2,11 +2,13 @@
 
 
 rule cube:
-    """Stack the per-point runs of every model into one NetCDF cube with units and provenance."""
+    """Stack the point files of every model into one NetCDF cube with units and provenance."""
     input:
-        unpack(cube_inputs),
+        [f for model in MODELS for f in point_files(model)],
     output:
-        cube="results/rmsd.nc",
+        # update(): the last good cube stays in place (and is restored if the job fails) until the
+        # new one is renamed over it
+        cube=update("results/rmsd.nc"),
     log:
         "results/logs/cube/cube.log",
     benchmark:
@@ -14,7 +16,11 @@ rule cube:
     params:
         # the whole config is stored in the cube, so a change to it rewrites the cube
         config=json.dumps(config, sort_keys=True),
+        code=sources_stamp("cube", "io.py"),
     resources:
         mem_mb=cube_mem_mb,
-    run:
-        run_cube(input, output.cube, log[0])
+        runtime=10,
+    conda:
+        "../envs/rotdisp.yaml"
+    script:
+        "../scripts/cube.py"

@@ -1,4 +1,4 @@
-# Figures of the cube (rotdisp.figures), flagged for `snakemake --report results/report.html`.
+# Figures of the cube (rotdisp.cube.figures), flagged for `snakemake --report results/report.html`.
 
 
 rule fig_perfect:
@@ -14,8 +14,14 @@ rule fig_perfect:
         "results/benchmarks/figures/rmsd_mc_perfect.tsv"
     params:
         conditions={"beta": FIG["beta"], "gamma": FIG["gamma"]},
-    run:
-        run_figure("rmsd_mc_perfect", input.cube, output.png, log[0], params.conditions)
+        name="rmsd_mc_perfect",
+        code=FIGURE_CODE,
+    resources:
+        runtime=5,
+    conda:
+        "../envs/rotdisp.yaml"
+    script:
+        "../scripts/figure.py"
 
 
 rule fig_collisional:
@@ -31,8 +37,14 @@ rule fig_collisional:
         "results/benchmarks/figures/rmsd_mc_collisional.tsv"
     params:
         conditions={"beta": FIG["beta"], "gamma": FIG["gamma"], "sigma": FIG["sigma_collisional"]},
-    run:
-        run_figure("rmsd_mc_collisional", input.cube, output.png, log[0], params.conditions)
+        name="rmsd_mc_collisional",
+        code=FIGURE_CODE,
+    resources:
+        runtime=5,
+    conda:
+        "../envs/rotdisp.yaml"
+    script:
+        "../scripts/figure.py"
 
 
 rule fig_nomix:
@@ -48,8 +60,14 @@ rule fig_nomix:
         "results/benchmarks/figures/rmsd_mc_nomix.tsv"
     params:
         conditions={"beta": FIG["beta"], "gamma": FIG["gamma"]},
-    run:
-        run_figure("rmsd_mc_nomix", input.cube, output.png, log[0], params.conditions)
+        name="rmsd_mc_nomix",
+        code=FIGURE_CODE,
+    resources:
+        runtime=5,
+    conda:
+        "../envs/rotdisp.yaml"
+    script:
+        "../scripts/figure.py"
 
 
 rule fig_collapse:
@@ -65,5 +83,11 @@ rule fig_collapse:
         "results/benchmarks/figures/collapse.tsv"
     params:
         conditions={"sigma": 0.0},
-    run:
-        run_figure("collapse", input.cube, output.png, log[0], params.conditions)
+        name="collapse",
+        code=FIGURE_CODE,
+    resources:
+        runtime=5,
+    conda:
+        "../envs/rotdisp.yaml"
+    script:
+        "../scripts/figure.py"

@@ -1,23 +1,28 @@
-# The Monte Carlo model (rotdisp.montecarlo, paper Section 2): one run per grid point.
-# A further model (the DEM) gets its own rule file writing results/points/<model>/<point>.nc in
-# the same way, and its name in config["models"]; the cube job then gathers it beside this one.
+# The Monte Carlo model (rotdisp.montecarlo, paper Section 2): one point file per grid point,
+# written by one job per (fill, mixing, sigma) slice.
 
 
-rule mc_point:
-    """Monte Carlo run at one grid point: RMSD(t) and mean displacement, N particles, own seed."""
+rule mc_slice:
+    """Monte Carlo runs of one (fill, mixing, sigma) slice: RMSD(t) and mean displacement at each
+    of its beta x gamma points, N particles, each point with its own seed."""
     output:
-        nc=f"results/points/mc/{POINT}.nc",
+        # update(): the files stay while the job runs; it keeps those that hold the same run of the
+        # same code (rotdisp.montecarlo.batch), so a new grid value runs only the new points
+        update(slice_files()),
     log:
-        f"results/logs/mc_point/{POINT}.log",
+        "results/logs/mc_slice/fill~{fill}_mixing~{mixing}_sigma~{sigma}.log",
     benchmark:
-        f"results/benchmarks/mc_point/{POINT}.tsv"
+        "results/benchmarks/mc_slice/fill~{fill}_mixing~{mixing}_sigma~{sigma}.tsv"
     params:
-        mc=lambda wildcards: mc_run_params(point_of(wildcards)),
-        # a new rotdisp version reruns the points (Snakemake's params trigger); after editing the
-        # model without a version change, use --forcerun mc_point
+        runs=mc_slice_runs,
+        # a new rotdisp version or an edit of the Monte Carlo's code reruns the slices (params trigger)
         rotdisp_version=ROTDISP_VERSION,
+        code=MC_CODE,
     threads: 1
     resources:
         mem_mb=mc_mem_mb,
-    run:
-        run_mc_point(params.mc, output.nc, log[0], threads)
+        runtime=mc_runtime_min,
+    conda:
+        "../envs/rotdisp.yaml"
+    script:
+        "../scripts/mc_slice.py"

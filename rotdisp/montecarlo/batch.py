@@ -1,0 +1,90 @@
+"""Several Monte Carlo runs in one process: a slice of the sweep's grid (one workflow job).
+
+Start-up (interpreter, imports, loading the compiled kernel) costs about 2 s per process and a
+run of the default sweep about 0.1 s, so the workflow runs the points of one (fill, mixing,
+sigma) slice in one job. Every run and every output path is checked before the first run; each
+file is written atomically as soon as its run is done, so a job killed half-way keeps the files
+it finished. With ``code`` (a stamp of the sources, stored as the attribute ``code_sha256``), a
+point whose existing file holds the same parameters and code is kept instead of run again: adding
+a value to one axis of the grid runs only the new points.
+"""
+from __future__ import annotations
+
+import sys
+from collections.abc import Mapping, Sequence
+from os import PathLike
+from pathlib import Path
+from typing import TextIO
+
+from rotdisp.montecarlo.params import MonteCarloParams
+
+
+def command_line(run: Mapping, output: str | PathLike) -> str:
+    """The ``rotdisp mc`` command that repeats ``run`` (keyword arguments of ``simulate``) alone."""
+    opts = " ".join(f"--{k.replace('_', '-')} {v!r}" if not isinstance(v, str) else f"--{k.replace('_', '-')} {v}"
+                    for k, v in run.items())
+    return f"rotdisp mc {opts} -o {output}"
+
+
+def check_runs(runs: Sequence[Mapping], outputs: Sequence[str | PathLike]) -> list[MonteCarloParams]:
+    """Validate every run and its output path; ``ValueError`` naming the first bad one."""
+    if len(runs) != len(outputs):
+        raise ValueError(f"{len(runs)} runs but {len(outputs)} output files; one output per run")
+    if len({str(Path(o).resolve()) for o in outputs}) != len(outputs):
+        raise ValueError("two runs write the same output file")
+    params = []
+    for run, out in zip(runs, outputs):
+        try:
+            params.append(MonteCarloParams(**run))
+        except (TypeError, ValueError) as err:
+            raise ValueError(f"run for {str(out)!r}: {err}") from None
+        parent = Path(out).parent
+        if Path(out).is_dir() or not parent.is_dir():
+            raise ValueError(f"output = {str(out)!r}: must be a file in an existing directory")
+    return params
+
+
+def is_current(path: str | PathLike, p: MonteCarloParams, code: str) -> bool:
+    """True if ``path`` is a readable Monte Carlo point file of exactly ``p`` written by ``code``."""
+    import json
+    from dataclasses import asdict
+
+    import xarray as xr
+
+    try:
+        with xr.open_dataset(path) as ds:
+            attrs = dict(ds.attrs)
+    except (OSError, ValueError, RuntimeError):
+        return False
+    try:
+        stored = json.loads(attrs.get("parameters", ""))
+    except ValueError:
+        return False
+    return attrs.get("code_sha256") == code and stored == json.loads(json.dumps(asdict(p)))
+
+
+def run_points(runs: Sequence[Mapping], outputs: Sequence[str | PathLike], *, code: str | None = None,
+               log: TextIO = sys.stderr) -> None:
+    """Run the Monte Carlo model for each of ``runs`` (keyword arguments of
+    :func:`rotdisp.montecarlo.simulate`) and write its Dataset atomically to the matching output.
+
+    Every run and path is validated first (nothing runs if one is bad). With ``code``, an output
+    that already holds the same run of the same code (:func:`is_current`) is kept. ``log``
+    receives, per run, the equivalent ``rotdisp mc`` command and its wall time.
+    """
+    import time
+
+    from rotdisp.io import write_netcdf
+    from rotdisp.montecarlo.model import run
+
+    params = check_runs(runs, outputs)
+    for p, spec, out in zip(params, runs, outputs):
+        if code is not None and is_current(out, p, code):
+            print(f"[  kept   ] {out}: same parameters and code", file=log, flush=True)
+            continue
+        t0 = time.perf_counter()
+        ds = run(p)
+        if code is not None:
+            ds.attrs["code_sha256"] = code
+        write_netcdf(ds, out)
+        print(f"[{time.perf_counter() - t0:7.3f} s] same as: {command_line(spec, out)}", file=log, flush=True)
