@@ -1,0 +1,251 @@
+"""Nothing lost, nothing half-done: a tiny DEM run killed, stopped by --max-wall, refused, damaged and
+resumed, always ending in the same bytes as an uninterrupted run, or in a one-line error that leaves
+every file as it was.
+
+The drum: 316 spheres (R = 3 cm, L = 12 mm), 8000 steps (0.02 s settling, 0.02 s warm-up, 0.04 s
+recorded, 5 frames); a checkpoint every 1000 steps. The reference file is written by one uninterrupted
+call, and a resumed run must give the same file byte for byte (NetCDF4 files carry no time stamps).
+"""
+import os
+import shutil
+import subprocess
+import sys
+
+import numba
+import numpy as np
+import pytest
+
+from rotdisp.cli import main
+from rotdisp.dem import simulate as sim
+from rotdisp.dem.params import DEMParams
+from rotdisp.dem.simulate import Stopped, simulate
+
+P = DEMParams(radius=0.03, length=0.012, settle=0.02, warmup=0.02, duration=0.04, dt_out=0.01, seed=3)
+CI = 0.01  #: checkpoint interval [s]: 1000 steps
+ARGS = ["dem", "--radius", "0.03", "--length", "0.012", "--settle", "0.02", "--warmup", "0.02", "--duration", "0.04",
+        "--dt-out", "0.01", "--seed", "3", "--checkpoint-interval", str(CI), "--no-progress", "--threads", "1"]
+TOTAL_STEPS = 8000
+
+
+@pytest.fixture(scope="module", autouse=True)
+def _one_thread():
+    before = numba.get_num_threads()
+    numba.set_num_threads(1)
+    yield
+    numba.set_num_threads(before)
+
+
+@pytest.fixture(scope="module")
+def reference(tmp_path_factory) -> bytes:
+    path = tmp_path_factory.mktemp("ref") / "ref.nc"
+    assert simulate(P, path, progress=False, checkpoint_interval=CI) == path
+    return path.read_bytes()
+
+
+@pytest.fixture(scope="module")
+def unfinished(tmp_path_factory):
+    """A run stopped (as if killed) at step 5500: its checkpoint (step 5000, frames 0-1) and parts."""
+    d = tmp_path_factory.mktemp("unfinished")
+    assert simulate(P, d / "out.nc", progress=False, checkpoint_interval=CI, stop_after=5500) is None
+    return d
+
+
+def copy_unfinished(unfinished, tmp_path):
+    for q in unfinished.iterdir():
+        (shutil.copytree if q.is_dir() else shutil.copy)(q, tmp_path / q.name)
+    return tmp_path / "out.nc"
+
+
+def snapshot(d):
+    """Every file under d with its bytes (to show that a refused command changed nothing)."""
+    return {str(p.relative_to(d)): p.read_bytes() for p in sorted(d.rglob("*")) if p.is_file()}
+
+
+def run_cli(capsys, out, *extra):
+    rc = main([*ARGS, "-o", str(out), *extra])
+    return rc, capsys.readouterr().err
+
+
+def test_killed_at_random_points_and_resumed_gives_the_same_bytes(tmp_path, reference):
+    """Stops after a random number of steps (fixed-seed generator), as a kill would: nothing is written
+    at the stop, each call goes on from the last regular checkpoint."""
+    rng = np.random.default_rng(20240607)
+    out = tmp_path / "out.nc"
+    stops = []
+    for _ in range(20):
+        k = int(rng.integers(1000, 2600))
+        result = simulate(P, out, auto_resume=True, progress=False, checkpoint_interval=CI, stop_after=k)
+        if result is not None:
+            break
+        stops.append(k)
+    assert result == out and len(stops) >= 3, stops
+    assert out.read_bytes() == reference
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["out.nc"]  # checkpoint and parts removed
+
+
+KILLER = """
+import os, signal, sys
+from rotdisp import io
+n, calls, real = int(sys.argv[1]), [0], io._sync
+def sync(fd):  # the n-th fsync of this process is its last moment
+    calls[0] += 1
+    if calls[0] == n:
+        os.kill(os.getpid(), signal.SIGKILL)
+    real(fd)
+io._sync = sync
+from rotdisp.cli import main
+sys.exit(main(sys.argv[2:]))
+"""
+
+
+def test_sigkill_inside_checkpoint_and_part_writes_then_resume_gives_the_same_bytes(tmp_path, reference, capsys):
+    """Real kills (SIGKILL) of `rotdisp dem --auto-resume` inside a write: at an fsync chosen by a
+    fixed-seed generator, either before a rename (a whole temporary file stays behind) or after it.
+    The next run cleans the temporaries and goes on; the end is the reference, byte for byte."""
+    rng = np.random.default_rng(7)
+    out = tmp_path / "out.nc"
+    left_behind = 0
+    for n in (int(rng.integers(3, 8)), int(rng.integers(2, 10))):  # 3 and 9 with this seed
+        proc = subprocess.run([sys.executable, "-c", KILLER, str(n), *ARGS, "-o", str(out), "--auto-resume"],
+                              capture_output=True, text=True, timeout=300)
+        assert proc.returncode == -9, (n, proc.stderr)
+        left_behind += len(list(tmp_path.glob(".out.nc.ckpt.npz.*.tmp")) + list(tmp_path.glob("out.nc.parts/.*.tmp")))
+        assert not out.exists()
+    assert left_behind >= 1  # at least one kill hit a write before its rename
+    rc, err = run_cli(capsys, out, "--auto-resume")
+    assert rc == 0, err
+    assert out.read_bytes() == reference
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["out.nc"]  # temporaries gone too
+
+
+def test_max_wall_stops_at_checkpoints_and_auto_resume_continues_to_the_same_bytes(tmp_path, reference, capsys):
+    """A limit below any block's time: every call does one block (progress is always made), writes a
+    checkpoint there (off the regular grid: --checkpoint-interval 1 s is longer than the run), exits 75.
+    Blocks end every BLOCK_STEPS = 2000 steps and at the frames (steps 4000, 5000, ..., 8000)."""
+    out = tmp_path / "out.nc"
+    codes, steps = [], []
+    for _ in range(15):
+        rc, err = run_cli(capsys, out, "--auto-resume", "--max-wall", "1e-9", "--checkpoint-interval", "1")
+        codes.append(rc)
+        if rc != 75:
+            break
+        assert "checkpointed at simulated time t = " in err and "--resume" in err and err.count("\n") == 1
+        steps.append(int(err.split("(step ")[1].split()[0]))
+        assert not out.exists() and (tmp_path / "out.nc.ckpt.npz").is_file()
+    assert codes[-1] == 0 and len(codes) >= 4, codes
+    assert steps == [2000, 4000, 5000, 6000, 7000]  # settling, warm-up, and three stops while recording
+    assert out.read_bytes() == reference
+
+
+def test_max_wall_stops_before_the_limit(tmp_path, reference, monkeypatch):
+    """With a clock on which every step takes 1 ms (8 s for the run), a 3.5 s limit stops the run at a
+    checkpoint before 3.5 s have passed, not after; the continued run is the reference."""
+    now = [0.0]
+    real_advance = sim.advance
+
+    def timed_advance(state, drum, n):
+        now[0] += 1e-3 * n
+        real_advance(state, drum, n)
+
+    monkeypatch.setattr(sim, "advance", timed_advance)
+    out = tmp_path / "out.nc"
+    result = simulate(P, out, progress=False, checkpoint_interval=CI, max_wall=3.5, clock=lambda: now[0])
+    assert isinstance(result, Stopped) and result.wall <= 3.5 and 2500 <= result.step <= 3500, result
+    assert result.total_steps == TOTAL_STEPS and result.time == pytest.approx((result.step - 2000) * 1e-5)
+    assert simulate(P, out, auto_resume=True, progress=False, checkpoint_interval=CI) == out
+    assert out.read_bytes() == reference
+
+
+def test_a_rerun_without_resume_is_refused_and_overwrite_starts_afresh(tmp_path, unfinished, reference, capsys):
+    out = copy_unfinished(unfinished, tmp_path)
+    before = snapshot(tmp_path)
+    rc, err = run_cli(capsys, out)
+    assert rc == 2 and "--resume" in err and "--overwrite" in err and "out.nc.ckpt.npz" in err
+    assert err.count("\n") == 1 and snapshot(tmp_path) == before
+    rc, err = run_cli(capsys, out, "--overwrite")
+    assert rc == 0 and out.read_bytes() == reference
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["out.nc"]
+
+
+def _damage(out, how, rng):
+    ckpt, part = out.with_name("out.nc.ckpt.npz"), out.with_name("out.nc.parts") / "part_00000001.npz"
+    data = ckpt.read_bytes()
+    if how == "checkpoint truncated":
+        ckpt.write_bytes(data[: len(data) // 2])
+    elif how == "checkpoint empty":
+        ckpt.write_bytes(b"")
+    elif how == "checkpoint random bytes":
+        ckpt.write_bytes(rng.bytes(len(data)))
+    elif how.startswith("checkpoint byte flipped"):
+        b = bytearray(data)
+        b[int(rng.integers(len(b)))] ^= 1 << int(rng.integers(8))
+        ckpt.write_bytes(bytes(b))
+    elif how == "checkpoint is a directory":
+        ckpt.unlink()
+        ckpt.mkdir()
+    elif how == "part missing":
+        part.unlink()
+    elif how == "part truncated":
+        part.write_bytes(part.read_bytes()[:-50])
+    elif how == "part byte flipped":
+        b = bytearray(part.read_bytes())
+        b[len(b) // 2] ^= 0x04
+        part.write_bytes(bytes(b))
+    elif how == "parts directory missing":
+        shutil.rmtree(part.parent)
+    return "part" if how.startswith("part") else "checkpoint"
+
+
+@pytest.mark.parametrize("how", [
+    "checkpoint truncated", "checkpoint empty", "checkpoint random bytes", "checkpoint byte flipped 1",
+    "checkpoint byte flipped 2", "checkpoint byte flipped 3", "checkpoint is a directory", "part missing",
+    "part truncated", "part byte flipped", "parts directory missing",
+])
+def test_a_damaged_checkpoint_or_part_is_refused_before_any_work(tmp_path, unfinished, capsys, how):
+    out = copy_unfinished(unfinished, tmp_path)
+    what = _damage(out, how, np.random.default_rng(list(how.encode())))  # a fixed generator per case
+    before = snapshot(tmp_path)
+    for flag in ("--resume", "--auto-resume"):
+        rc, err = run_cli(capsys, out, flag)
+        assert rc == 2, (flag, err)
+        assert err.count("\n") == 1 and "Traceback" not in err
+        assert ("part" in err if what == "part" else "out.nc.ckpt.npz" in err), err
+        assert snapshot(tmp_path) == before  # nothing written, nothing removed
+
+
+def test_resume_needs_a_checkpoint_with_the_same_parameters(tmp_path, unfinished, capsys):
+    out = copy_unfinished(unfinished, tmp_path)
+    before = snapshot(tmp_path)
+    rc, err = run_cli(capsys, out, "--resume", "--mu", "0.5")
+    assert rc == 2 and "other parameters (mu)" in err and snapshot(tmp_path) == before
+    rc, err = run_cli(capsys, tmp_path / "other.nc", "--resume")
+    assert rc == 2 and "no checkpoint" in err and snapshot(tmp_path) == before
+    # auto-resume starts afresh when the parameters differ, and says so
+    rc, err = run_cli(capsys, out, "--auto-resume", "--duration", "0.01")
+    assert rc == 0 and "other parameters (duration" in err and "starting afresh" in err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["out.nc"]
+
+
+def test_a_finished_run_whose_assembly_fails_keeps_everything_and_resume_writes_it(tmp_path, reference, capsys,
+                                                                                monkeypatch):
+    out = tmp_path / "out.nc"
+
+    def disk_full(*args, **kwargs):
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(sim, "assemble", disk_full)
+    rc, err = run_cli(capsys, out)
+    assert rc == 1 and err.count("\n") == 1
+    assert "the run is complete" in err and "No space left on device" in err and "--resume" in err
+    assert not out.exists() and (tmp_path / "out.nc.ckpt.npz").is_file()
+    assert len(list((tmp_path / "out.nc.parts").glob("part_*.npz"))) >= 1
+    monkeypatch.undo()
+
+    def no_stepping(*args, **kwargs):
+        raise AssertionError("the final checkpoint holds the end of the run: no step is needed")
+
+    monkeypatch.setattr(sim, "advance", no_stepping)
+    rc, err = run_cli(capsys, out, "--resume")
+    assert rc == 0, err
+    assert out.read_bytes() == reference
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["out.nc"]
