@@ -79,7 +79,7 @@ def test_segment_rmsd_equals_direct_computation(tmp_path):
         res = A.segment_rmsd(path, segment=1.2, segments=k, max_bytes=max_bytes)
         np.testing.assert_allclose(res["rmsd_segment"].values, ref, rtol=1e-12, atol=1e-20)
         np.testing.assert_allclose(res["rmsd"].values, ref.mean(0), rtol=1e-12, atol=1e-20)
-        np.testing.assert_allclose(res["rmsd_sem"].values, ref.std(0, ddof=1) / math.sqrt(k), rtol=1e-10, atol=1e-20)
+        np.testing.assert_allclose(res["rmsd_se"].values, ref.std(0, ddof=1) / math.sqrt(k), rtol=1e-10, atol=1e-20)
         np.testing.assert_allclose(res["mean_dz"].values, ref_dz.mean(0), rtol=1e-12, atol=1e-18)
     np.testing.assert_allclose(res["t"].values, 0.1 * np.arange(n + 1), rtol=1e-12)
     np.testing.assert_allclose(res["tn"].values, 0.1 * np.arange(n + 1) * RPS, rtol=1e-12)
@@ -87,6 +87,44 @@ def test_segment_rmsd_equals_direct_computation(tmp_path):
     assert res["rmsd"].values[0] == 0.0
     for name in list(res.data_vars) + list(res.coords):
         assert {"units", "long_name"} <= set(res[name].attrs), name
+
+
+def test_overlapping_origins_and_output_lags_equal_direct_computation(tmp_path):
+    """Windows every 0.4 s within the 3 x 1.2 s span (7 origins), lags every 0.3 s: the mean is over
+    all 7 windows, the standard error still that of the 3 non-overlapping segments."""
+    x, y, z = random_walk(29, 40, 1e-3, 5e-3, 0.1, seed=4)
+    ds = make_traj(x, y, z)
+    zz = ds["z"].values
+    n, k, step, stride = 12, 3, 4, 3
+    origins = range(0, (k - 1) * n + 1, step)
+    lags = np.arange(0, n + 1, stride)
+    ref = np.array([np.var(zz[o + lags] - zz[o], axis=1) for o in origins])
+    seg = np.array([np.var(zz[s * n + lags] - zz[s * n], axis=1) for s in range(k)])
+    for max_bytes in (A.DEFAULT_MAX_BYTES, 1):
+        res = A.segment_rmsd(ds, segment=1.2, segments=k, origin_step=0.4, dt_out=0.3, max_bytes=max_bytes)
+        assert res.attrs["windows"] == 7 and res.sizes["segment"] == k
+        np.testing.assert_allclose(res["rmsd"].values, ref.mean(0), rtol=1e-12, atol=1e-20)
+        np.testing.assert_allclose(res["rmsd_segment"].values, seg, rtol=1e-12, atol=1e-20)
+        np.testing.assert_allclose(res["rmsd_se"].values, seg.std(0, ddof=1) / math.sqrt(k), rtol=1e-10, atol=1e-20)
+    np.testing.assert_array_equal(res["t"].values, np.arange(5) * 0.3)  # the cube's grid j dt_out, exactly
+
+
+def test_point_dataset_satisfies_the_dem_point_contract(tmp_path):
+    """The analysis of a trajectory written as a point file gathers into the cube on (fill, beta, length)."""
+    from rotdisp import cube
+    from rotdisp.io import write_netcdf
+
+    bed, _ = plane_bed(800, 41, 27.0, 0.26, seed=10)
+    traj = write(bed.assign_attrs(n_particles=800, seed=5, warmup=40.0, duration=4.0, dt=1e-5), tmp_path / "traj.nc")
+    params = A.AnalysisParams(segment=2.0, segments=2, observation=2.0, dt_out=0.2, surface_frames=5)
+    point = A.point_dataset(traj, params)
+    assert cube.CONTRACTS["dem"].problems(point) == []
+    path = write_netcdf(point, tmp_path / "point.nc")
+    c = cube.build_cube([path])
+    assert c["rmsd_dem"].dims == ("fill", "beta", "length", "t") and c.sizes["t"] == 11
+    assert float(c["fill_dem"].squeeze()) == float(point["fill_surface"])
+    assert c.attrs["segment_dem"] == 2.0 and c.attrs["n_particles_dem"] == 800 and int(c["seed_dem"].squeeze()) == 5
+    assert abs(float(c["gamma_dem"].squeeze()) - geometry.gamma_from_psi(BETA, 27.0)) < 1.5
 
 
 def test_segment_rmsd_gaussian_increments_is_linear():
@@ -110,7 +148,7 @@ def test_segment_rmsd_gaussian_increments_is_linear():
     assert abs(slope / (sigma**2 / dt) - 1.0) < 5 * rel_sd
     sd_dz = sigma * np.sqrt(lag / (n_p * k))
     np.testing.assert_array_less(np.abs(res["mean_dz"].values - v * dt * lag)[1:], 5 * sd_dz[1:])
-    ratio = res["rmsd_sem"].values[-1] / (expect[-1] * math.sqrt(2.0 / n_p) / math.sqrt(k))
+    ratio = res["rmsd_se"].values[-1] / (expect[-1] * math.sqrt(2.0 / n_p) / math.sqrt(k))
     assert 0.29 < ratio < 1.86
 
 
@@ -290,15 +328,18 @@ def test_displacement_map_reproduces_radial_field(tmp_path):
     (dict(observation=0.0), "observation"),
     (dict(surface_fraction=0.0), "surface_fraction"),
     (dict(surface_frames=0), "surface_frames"),
+    (dict(origin_step=0.3), "segment"),  # 1 s is not a multiple of 0.3 s
+    (dict(origin_step=0.15), "origin_step"),  # not a multiple of the frame interval
+    (dict(dt_out=0.0), "dt_out"),
+    (dict(dt_out=0.3), "segment"),
 ])
 def test_bad_parameters_raise_naming_the_parameter(kwargs, name):
+    """Either when the parameters are made (their own ranges) or against the record, before any work."""
     x, y, z = random_walk(20, 41, 1e-3, 0.0, 0.1, seed=7)
     ds = make_traj(x, y, z)
-    params = A.AnalysisParams(**{**dict(segment=1.0, segments=4, observation=2.0, bin=0.004), **kwargs})
-    with pytest.raises(ValueError, match=rf"^{name} = "):
-        A.check_params(ds, params)
-    with pytest.raises(ValueError, match=rf"^{name} = "):
-        A.analyse(ds, params)
+    for check in (A.check_params, A.analyse):
+        with pytest.raises(ValueError, match=rf"^{name} = "):
+            check(ds, A.AnalysisParams(**{**dict(segment=1.0, segments=4, observation=2.0, bin=0.004), **kwargs}))
 
 
 def test_bad_trajectory_layout_raises():

@@ -82,7 +82,7 @@ def rmsd_shape(res) -> dict:
     rps = float(res["tn"].values[-1] / t[-1]) if "tn" in res.coords else float("nan")
     return {
         "rmsd_end_m2": float(r[-1]),
-        "rmsd_sem_end_m2": float(res["rmsd_sem"].values[-1]),
+        "rmsd_se_end_m2": float(res["rmsd_se"].values[-1]),
         "linear_slope_m2_per_s": float(lin[0]),
         "D_ax_equivalent_m2_per_s": float(lin[0] / 2.0),
         "quadratic_term_share_at_end": float(quad[0] * t[-1] ** 2 / r[-1]) if r[-1] else float("nan"),

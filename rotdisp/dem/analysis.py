@@ -95,6 +95,13 @@ class AnalysisParams:
 
     segment: float = param(60.0, help="length of one RMSD segment (paper 60)", unit="s", lo=0.0, lo_open=True)
     segments: int = param(15, help="number of RMSD segments (paper 15, i.e. 900 s)", kind=int, lo=1, hi=INT64_MAX)
+    origin_step: float | None = param(None, help="spacing of the RMSD windows' time origins; a divisor of segment "
+                                      "(overlapping windows use the record better; the uncertainty stays that of "
+                                      "the non-overlapping segments)", unit="s", lo=0.0, lo_open=True, nullable=True,
+                                      none_text="segment: the paper's non-overlapping segments")
+    dt_out: float | None = param(None, help="interval of the output lags, a multiple of the frame interval dividing "
+                                 "segment (the sweep's time.dt_out, so that DEM and Monte Carlo share t)", unit="s",
+                                 lo=0.0, lo_open=True, nullable=True, none_text="the frame interval")
     observation: float = param(200.0, help="observation time of the Fig. 7 displacement map (paper 200)", unit="s",
                                lo=0.0, lo_open=True)
     bin: float = param(0.004, help="side of the square bins of the Fig. 7 map (paper 4 mm), <= 2 R", unit="m",
@@ -206,69 +213,102 @@ def check_segments(ds: xr.Dataset, segment: float, segments: int) -> int:
     return n_seg
 
 
+def lag_stride(ds: xr.Dataset, segment: float, dt_out: float | None) -> int:
+    """Frames between two output lags: ``dt_out`` [s] (default: the frame interval) must be a
+    whole multiple of the frame interval and divide ``segment``."""
+    dt = frame_interval(ds)
+    if dt_out is None:
+        return 1
+    stride = _frames("dt_out", dt_out, dt)
+    if _frames("segment", segment, dt) % stride:
+        raise ValueError(f"segment = {segment!r} s must be a whole multiple of dt_out = {dt_out!r} s")
+    return stride
+
+
 def segment_rmsd(traj: str | PathLike | xr.Dataset, segment: float = 60.0, segments: int = 15,
-                 *, max_bytes: int = DEFAULT_MAX_BYTES) -> xr.Dataset:
+                 *, origin_step: float | None = None, dt_out: float | None = None,
+                 max_bytes: int = DEFAULT_MAX_BYTES) -> xr.Dataset:
     """RMSD(t) [m^2] by segment averaging (Eq. 2; paper Section 3 / Fig. 4).
 
-    The record (which starts after the warm-up) is cut into ``segments`` consecutive
-    segments of ``segment`` seconds starting at its first frame; for each, Eq. 2
-    over every particle with z(0) the position at the segment's start. Returns a
-    Dataset on lag time ``t`` (with ``tn`` = t n when the trajectory has ``rps``):
-    ``rmsd`` (segment mean), ``rmsd_sem`` (standard error of that mean, NaN for a
-    single segment), ``mean_dz`` and ``mean_dz_sem`` (mean axial displacement of the
-    bed), and the per-segment curves ``rmsd_segment`` / ``mean_dz_segment``.
+    The first ``segments`` x ``segment`` seconds of the record (which starts after the warm-up) are
+    used. Paper (``origin_step`` None): they are cut into ``segments`` consecutive, non-overlapping
+    segments; for each, Eq. 2 over every particle with z(0) the position at the segment's start, and
+    RMSD(t) is the mean over the segments. With ``origin_step`` [s] (a divisor of ``segment``),
+    windows of ``segment`` seconds start every ``origin_step`` seconds within that span (overlapping:
+    the record is used better) and RMSD(t) is the mean over all of them. The uncertainty is always
+    that of independent, non-overlapping blocks: ``rmsd_se`` is the standard error of the mean of
+    the non-overlapping segments, s_K / sqrt(K) (ddof = 1; NaN for one segment), an upper bound for
+    the overlapping-origin mean. Lags are sampled every ``dt_out`` seconds (default: every frame).
+
+    Returns a Dataset on lag time ``t`` = j dt_out (with ``tn`` = t n when the trajectory has
+    ``rps``): ``rmsd``, ``rmsd_se``, ``mean_dz``, ``mean_dz_se`` and the non-overlapping segments'
+    curves ``rmsd_segment`` / ``mean_dz_segment``.
     """
     ds = open_trajectory(traj)
     n_seg = check_segments(ds, segment, segments)
     dt = frame_interval(ds)
+    stride = lag_stride(ds, segment, dt_out)
+    n_o = n_seg if origin_step is None else _frames("origin_step", origin_step, dt)
+    if n_seg % n_o:
+        raise ValueError(f"segment = {segment!r} s must be a whole multiple of origin_step = {origin_step!r} s")
     k_seg = int(segments)
-    n_p = ds.sizes["particle"]
-    slab = _slab_frames(n_p, max_bytes, arrays=3)  # float64 dz, its squares, the stored-type read
-    rmsd = np.empty((k_seg, n_seg + 1))
-    mean = np.empty((k_seg, n_seg + 1))
-    for k in range(k_seg):
-        start = k * n_seg
-        z0 = _read(ds, "z", start)
-        for i0 in range(0, n_seg + 1, slab):
-            i1 = min(i0 + slab, n_seg + 1)
-            dz = _read(ds, "z", slice(start + i0, start + i1)) - z0
+    origins = np.arange(0, (k_seg - 1) * n_seg + 1, n_o)
+    lags = np.arange(0, n_seg + 1, stride)
+    slab = max(1, _slab_frames(ds.sizes["particle"], max_bytes, arrays=3))  # float64 dz, its squares, the read
+    rmsd = np.empty((origins.size, lags.size))
+    mean = np.empty((origins.size, lags.size))
+    for k, start in enumerate(origins):
+        z0 = _read(ds, "z", int(start))
+        for i0 in range(0, lags.size, slab):
+            i1 = min(i0 + slab, lags.size)
+            dz = _read(ds, "z", slice(int(start + lags[i0]), int(start + lags[i1 - 1]) + 1, stride)) - z0
             m = dz.mean(axis=1)
             mean[k, i0:i1] = m
             # central second moment computed about the mean (no cancellation of <dz^2> - <dz>^2)
             rmsd[k, i0:i1] = np.mean((dz - m[:, None]) ** 2, axis=1)
-    return _rmsd_dataset(ds, rmsd, mean, n_seg, dt)
+    blocks = np.flatnonzero(origins % n_seg == 0)  # the non-overlapping segments
+    return _rmsd_dataset(ds, rmsd, mean, blocks, origins, dt if dt_out is None else float(dt_out))
 
 
-def _rmsd_dataset(ds, rmsd, mean, n_seg, dt) -> xr.Dataset:
-    k_seg = rmsd.shape[0]
-    t = np.arange(n_seg + 1) * dt
-    t0 = np.asarray(ds["time"].values, dtype=np.float64)[np.arange(k_seg) * n_seg]
+def _rmsd_dataset(ds, rmsd, mean, blocks, origins, dt_out) -> xr.Dataset:
+    from rotdisp.cube import time_grid
+
+    k_seg = blocks.size
+    t = time_grid(dt_out, rmsd.shape[1])
+    frame_t = np.asarray(ds["time"].values, dtype=np.float64)
     coords = {
-        "t": ("t", t, {"units": "s", "long_name": "lag time since the start of the segment"}),
-        "segment": ("segment", np.arange(k_seg), {"units": "1", "long_name": "segment index"}),
-        "segment_start": ("segment", t0, {"units": "s", "long_name": "simulated time at the start of the segment"}),
+        "t": ("t", t, {"units": "s", "long_name": "lag time since the start of the window"}),
+        "segment": ("segment", np.arange(k_seg), {"units": "1", "long_name": "non-overlapping segment index"}),
+        "segment_start": ("segment", frame_t[origins[blocks]],
+                          {"units": "s", "long_name": "simulated time at the start of the segment"}),
     }
     if "rps" in ds.attrs:
         coords["tn"] = ("t", t * float(ds.attrs["rps"]),
                         {"units": "1", "long_name": "revolutions of the cylinder during the lag, t n"})
+    seg_r, seg_m = rmsd[blocks], mean[blocks]
     with np.errstate(invalid="ignore", divide="ignore"):
-        sem = rmsd.std(axis=0, ddof=1) / math.sqrt(k_seg) if k_seg > 1 else np.full(n_seg + 1, np.nan)
-        sem_dz = mean.std(axis=0, ddof=1) / math.sqrt(k_seg) if k_seg > 1 else np.full(n_seg + 1, np.nan)
-    note = f"mean over {k_seg} segments of {n_seg * dt:g} s"
+        se = seg_r.std(axis=0, ddof=1) / math.sqrt(k_seg) if k_seg > 1 else np.full(t.size, np.nan)
+        se_dz = seg_m.std(axis=0, ddof=1) / math.sqrt(k_seg) if k_seg > 1 else np.full(t.size, np.nan)
+    note = (f"mean over {origins.size} windows starting every {(origins[1] - origins[0]) * float(np.diff(frame_t[:2])[0]):g} s"
+            if origins.size > k_seg else f"mean over {k_seg} non-overlapping segments")
+    block_note = (f"sample standard deviation (ddof=1) between the {k_seg} non-overlapping segments / sqrt({k_seg}); "
+                  "independent blocks, an upper bound when windows overlap")
     out = xr.Dataset(
         {
             "rmsd": _da(rmsd.mean(axis=0), "t", units="m2",
                         long_name="mean square axial displacement about the bed mean, RMSD (Eq. 2)", comment=note),
-            "rmsd_sem": _da(sem, "t", units="m2", long_name="standard error of the segment-mean RMSD",
-                            comment="sample standard deviation (ddof=1) between segments / sqrt(segments)"),
+            "rmsd_se": _da(se, "t", units="m2", long_name="standard error of RMSD from the segment spread",
+                           comment=block_note),
             "mean_dz": _da(mean.mean(axis=0), "t", units="m",
-                           long_name="mean axial displacement of the bed since the start of the segment", comment=note),
-            "mean_dz_sem": _da(sem_dz, "t", units="m", long_name="standard error of the segment-mean axial displacement"),
-            "rmsd_segment": _da(rmsd, ("segment", "t"), units="m2", long_name="RMSD of each segment (Eq. 2)"),
-            "mean_dz_segment": _da(mean, ("segment", "t"), units="m",
+                           long_name="mean axial displacement of the bed since the start of the window", comment=note),
+            "mean_dz_se": _da(se_dz, "t", units="m", long_name="standard error of mean_dz from the segment spread",
+                              comment=block_note),
+            "rmsd_segment": _da(seg_r, ("segment", "t"), units="m2", long_name="RMSD of each segment (Eq. 2)"),
+            "mean_dz_segment": _da(seg_m, ("segment", "t"), units="m",
                                    long_name="mean axial displacement of each segment"),
         },
         coords=coords,
+        attrs={"windows": int(origins.size)},
     )
     return out
 
@@ -514,7 +554,10 @@ def displacement_map(traj, observation: float = 200.0, bin: float = 0.004, *,
 def check_params(ds: xr.Dataset, p: AnalysisParams) -> None:
     """Validate the parameters of :func:`analyse` against the record before any work is done
     (their own ranges were checked when ``p`` was made)."""
-    check_segments(ds, p.segment, p.segments)
+    n_seg = check_segments(ds, p.segment, p.segments)
+    lag_stride(ds, p.segment, p.dt_out)
+    if p.origin_step is not None and n_seg % _frames("origin_step", p.origin_step, frame_interval(ds)):
+        raise ValueError(f"segment = {p.segment!r} s must be a whole multiple of origin_step = {p.origin_step!r} s")
     check_observation(ds, p.observation, p.window_step)
     radius = check_range("radius", _attr(ds, "radius", None, "m"), 0.0, lo_open=True, unit="m")
     check_range("length", _attr(ds, "length", None, "m"), 0.0, lo_open=True, unit="m")
@@ -528,14 +571,57 @@ def analyse(traj, params: AnalysisParams = AnalysisParams()) -> xr.Dataset:
     """RMSD by segments, bed surface / angle of repose / fill, axial velocity and the Fig. 7 map in one Dataset."""
     ds = open_trajectory(traj)
     check_params(ds, params)
-    rmsd = segment_rmsd(ds, params.segment, params.segments, max_bytes=params.max_bytes)
+    rmsd = segment_rmsd(ds, params.segment, params.segments, origin_step=params.origin_step, dt_out=params.dt_out,
+                        max_bytes=params.max_bytes)
     surface = bed_surface(ds, frames=params.surface_frames, cell=params.surface_bin,
                           fraction=params.surface_fraction, max_bytes=params.max_bytes)
     vel = axial_velocity(ds, max_bytes=params.max_bytes)
     dmap = displacement_map(ds, params.observation, params.bin, window_step=params.window_step)
     out = xr.merge([rmsd, surface, vel], combine_attrs="override")
-    out.attrs = {}
+    out.attrs = {"windows": rmsd.attrs["windows"]}
     out["displacement_map"] = dmap
     out = out.rename({"count": "displacement_count"})
     out["displacement_count"].attrs.update(units="1", long_name="particle-windows that started in the bin")
     return out
+
+
+#: trajectory attributes a DEM point file must carry over (its axes and the drum), and those it
+#: carries when present (the run's seed, particle size, phases and time step)
+POINT_ATTRS = ("fill", "beta", "length", "radius", "rps")
+POINT_ATTRS_OPTIONAL = ("seed", "d", "warmup", "duration", "dt", "dt_out", "fill_measured")
+
+
+def point_dataset(traj, params: AnalysisParams = AnalysisParams(), *, source: str | None = None) -> xr.Dataset:
+    """:func:`analyse` as a DEM point file of the sweep (the contract ``rotdisp.cube.CONTRACTS["dem"]``).
+
+    Beside the analysis it holds the measured ``fill`` [1] (the bed below the fitted free surface,
+    Eqs. 4-5; the requested fill is the attribute ``fill``), and as attributes the trajectory's
+    axes and drum (:data:`POINT_ATTRS`, :data:`POINT_ATTRS_OPTIONAL`, the trajectory's frame
+    interval as ``frame_interval``), ``n_particles``, the analysis parameters, ``dt_out`` (the
+    lag interval) and the provenance of both (``source``, ``source_parameters``,
+    ``source_rotdisp_version``).
+    """
+    import json
+
+    from rotdisp.io import provenance
+
+    ds = open_trajectory(traj)
+    missing = [a for a in POINT_ATTRS if a not in ds.attrs]
+    if missing:
+        raise ValueError(f"trajectory lacks attribute(s) {missing}; it was not written by rotdisp dem")
+    check_params(ds, params)
+    res = analyse(ds, params)
+    res["fill"] = _da(float(res["fill_surface"]), (), units="1",
+                      long_name="fill the bed has: below the fitted free surface (Eqs. 4-5)",
+                      comment="the requested fill is the global attribute fill")
+    carried = {a: ds.attrs[a] for a in POINT_ATTRS + POINT_ATTRS_OPTIONAL if a in ds.attrs}
+    carried["frame_interval"] = carried.pop("dt_out", frame_interval(ds))
+    res.attrs = provenance(
+        params, model="dem", title="rotdisp DEM analysis: RMSD(t), angle of repose, fill, axial velocity",
+        windows=res.attrs["windows"], **carried, n_particles=int(ds.sizes["particle"]),
+        dt_out=float(params.dt_out or frame_interval(ds)),
+        source=source or str(ds.encoding.get("source", "dataset")),
+        source_parameters=str(ds.attrs.get("parameters", json.dumps({}))),
+        source_rotdisp_version=str(ds.attrs.get("rotdisp_version", "unknown")),
+    )
+    return res

@@ -52,7 +52,6 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
 
 
 def run(args: argparse.Namespace) -> int:
-    import json
     from dataclasses import fields
     from pathlib import Path
 
@@ -78,19 +77,10 @@ def run(args: argparse.Namespace) -> int:
             plots.check_snapshot(traj, args.snapshot_frame)
         io.remove_temporary_files(output)
         try:
-            res = analysis.analyse(traj, params)
+            res = analysis.point_dataset(traj, params, source=str(Path(args.trajectory).resolve()))
         except (OSError, RuntimeError) as err:  # netCDF/HDF5 read errors of a damaged file
             reason = " ".join(str(err).split())[:200]
             raise ValueError(f"trajectory = {args.trajectory!r} could not be read to its end ({reason})") from None
-        res.attrs = io.provenance(params, source=str(Path(args.trajectory).resolve()),
-                                  source_parameters=traj.attrs.get("parameters", json.dumps(
-                                      {k: v for k, v in traj.attrs.items() if isinstance(v, (int, float, str))},
-                                      default=str)),
-                                  source_rotdisp_version=str(traj.attrs.get("rotdisp_version", "unknown")),
-                                  beta=float(traj.attrs["beta"]), radius=float(traj.attrs["radius"]),
-                                  length=float(traj.attrs["length"]),
-                                  fill_requested=float(traj.attrs.get("fill", float("nan"))),
-                                  fill_measured_engine=float(traj.attrs.get("fill_measured", float("nan"))))
         io.write_netcdf(res, output)
         if fig_dir is not None:
             for name in FIGURES:
@@ -114,6 +104,6 @@ def summary(res) -> str:
         f"fill: {float(res['fill_surface']):.3f} from the surface, {float(res['fill_packing']):.3f} from the "
         f"particle volume at packing fraction {float(res['packing_fraction']):.3f}",
         f"mean axial velocity = {float(res['axial_velocity']):.4g} m/s",
-        f"RMSD({t_end:g} s) = {float(res['rmsd'].values[-1]):.4g} +- {float(res['rmsd_sem'].values[-1]):.2g} m^2 "
+        f"RMSD({t_end:g} s) = {float(res['rmsd'].values[-1]):.4g} +- {float(res['rmsd_se'].values[-1]):.2g} m^2 "
         f"({res.sizes['segment']} segments)",
     ])

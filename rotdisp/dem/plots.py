@@ -119,7 +119,7 @@ def plot_rmsd(res: xr.Dataset, path: str | PathLike) -> Path:
     top = float(np.nanmax(np.abs(res["rmsd"].values)))
     p = int(math.floor(math.log10(top))) if top > 0 else 0  # axis in units of 10^p m^2
     r = res["rmsd"].values / 10.0**p
-    sem = np.nan_to_num(res["rmsd_sem"].values) / 10.0**p
+    sem = np.nan_to_num(res["rmsd_se"].values) / 10.0**p
     fig = Figure(figsize=(6.0, 4.0))
     ax = fig.add_subplot()
     ax.fill_between(t, r - sem, r + sem, color="C0", alpha=0.3, lw=0, label="+-1 standard error")
