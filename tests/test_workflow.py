@@ -96,7 +96,9 @@ def test_lint_prints_no_warnings():
 @pytest.mark.parametrize("config, needle", [
     (with_changes(grid={"omega": [1.0]}), "'omega' was unexpected"),
     (with_changes(colour="red"), "'colour' was unexpected"),
-    (with_changes(grid={"fill": [0.26, 0.7]}), "0.7 is greater than the maximum of 0.5"),
+    (with_changes(grid={"fill": [0.26, 0.7]}), "fill = 0.7 is out of range"),
+    (with_changes(mc={"particles": 0}), "particles = 0 is out of range"),
+    (with_changes(time={"t_end": 1e300, "dt_out": 1e-10}), "output times"),
 ])
 def test_a_bad_config_is_an_error_naming_it_and_nothing_is_written(tmp_path, config, needle):
     out = snakemake(tmp_path, "-j1", config=config)

@@ -1,8 +1,9 @@
 $schema: "https://json-schema.org/draft/2020-12/schema"
 description: >
-  Configuration of the rotdisp sweep (config.yaml). Ranges are those of the models' own checks;
-  the cross-field rule gamma > beta at every grid point is checked in workflow/rules/common.smk
-  (with the model's own parameter checks, rotdisp.montecarlo.MonteCarloParams).
+  Configuration of the rotdisp sweep (config.yaml): its structure and types. The allowed range of
+  every model parameter is declared once, in the field metadata of the model's parameter class
+  (rotdisp.montecarlo.MonteCarloParams; `rotdisp mc --help` shows them), and checked at parse time
+  for every grid point by workflow/rules/common.smk, with the cross-field rules (gamma > beta).
 type: object
 additionalProperties: false
 required: [models, grid, cylinder, time, mc, figures]
@@ -31,15 +32,12 @@ properties:
       fill:
         description: fraction of the cross-section occupied by the bed [1]
         $ref: "#/$defs/numbers"
-        items: {exclusiveMinimum: 0, maximum: 0.5}
       beta:
         description: inclination of the cylinder axis [degree]
         $ref: "#/$defs/numbers"
-        items: {minimum: 0, exclusiveMaximum: 90}
       gamma:
         description: dynamic angle of repose [degree]
         $ref: "#/$defs/numbers"
-        items: {exclusiveMinimum: 0, exclusiveMaximum: 90}
       mixing:
         description: avalanche mixing hypothesis
         type: array
@@ -49,31 +47,30 @@ properties:
       sigma:
         description: collisional dispersion constant [1]
         $ref: "#/$defs/numbers"
-        items: {minimum: 0}
 
   cylinder:
     type: object
     additionalProperties: false
     required: [radius, rps]
     properties:
-      radius: {description: "cylinder radius R [m]", type: number, exclusiveMinimum: 0}
-      rps: {description: "rotation speed n [rev/s]", type: number, exclusiveMinimum: 0}
+      radius: {description: "cylinder radius R [m]", type: number}
+      rps: {description: "rotation speed n [rev/s]", type: number}
 
   time:
     type: object
     additionalProperties: false
     required: [t_end, dt_out]
     properties:
-      t_end: {description: "last output time [s]", type: number, exclusiveMinimum: 0}
-      dt_out: {description: "output interval [s]", type: number, exclusiveMinimum: 0}
+      t_end: {description: "last output time [s]", type: number}
+      dt_out: {description: "output interval [s]", type: number}
 
   mc:
     type: object
     additionalProperties: false
     required: [particles, base_seed]
     properties:
-      particles: {description: "particles N per run", type: integer, minimum: 1}
-      base_seed: {description: "base seed of the per-point seeds", type: integer, minimum: 0, maximum: 9223372036854775807}
+      particles: {description: "particles N per run", type: integer}
+      base_seed: {description: "base seed of the per-point seeds", type: integer}
 
   figures:
     type: object
@@ -82,4 +79,4 @@ properties:
     properties:
       beta: {description: "inclination of Figs. 3-5 [degree]; off the grid: Figs. 3-5 skipped", type: number}
       gamma: {description: "angle of repose of Figs. 3-5 [degree]; off the grid: Figs. 3-5 skipped", type: number}
-      sigma_collisional: {description: "sigma of Fig. 4 [1], > 0; off the grid: Fig. 4 skipped", type: number, exclusiveMinimum: 0}
+      sigma_collisional: {description: "sigma of Fig. 4 [1], > 0; off the grid: Fig. 4 skipped", type: number}
