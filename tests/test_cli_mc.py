@@ -36,10 +36,11 @@ def test_bad_option_is_a_clear_error_and_writes_nothing(tmp_path, capsys):
     assert not out.exists() and not list(tmp_path.iterdir())
 
 
-def test_help_lists_every_option_with_its_unit():
-    proc = subprocess.run([sys.executable, "-m", "rotdisp", "mc", "--help"], capture_output=True, text=True)
-    assert proc.returncode == 0
-    options = " ".join(proc.stdout.split("options:", 1)[1].split())
+def test_help_lists_every_option_with_its_unit(capsys):
+    with pytest.raises(SystemExit) as exc:
+        main(["mc", "--help"])
+    assert exc.value.code == 0
+    options = " ".join(capsys.readouterr().out.split("options:", 1)[1].split())
     for option, unit in [("--fill", "1"), ("--beta", "degree"), ("--gamma", "degree"), ("--sigma", "1"),
                          ("--t-end", "s"), ("--dt-out", "s"), ("--radius", "m"), ("--rps", "rev/s"),
                          ("--particles", "1"), ("--seed", "1")]:

@@ -5,7 +5,6 @@ import xarray as xr
 
 from rotdisp.cli import main
 from rotdisp.dem.params import DEMParams
-from rotdisp.dem.simulate import simulate
 
 
 pytestmark = pytest.mark.usefixtures("one_thread")
@@ -38,21 +37,24 @@ def test_tiny_drum_through_the_command_line(tmp_path):
     assert not list(tmp_path.glob("*.parts")) and not list(tmp_path.glob("*.ckpt*"))
 
 
-def test_restart_reproduces_uninterrupted_run(tmp_path):
-    """A run stopped (as if killed) mid-warm-up and again mid-record, then resumed twice,
-    writes exactly the same numbers as an uninterrupted run."""
-    p = DEMParams(radius=0.03, length=0.012, settle=0.02, warmup=0.02, duration=0.04, dt_out=0.01, seed=3)
-    ref = simulate(p, tmp_path / "ref.nc", progress=False, checkpoint_interval=0.01)
-    out = tmp_path / "cut.nc"
-    assert simulate(p, out, progress=False, checkpoint_interval=0.01, stop_after=3333) is None
-    assert simulate(p, out, progress=False, checkpoint_interval=0.01, stop_after=2500, resume=True) is None
-    assert simulate(p, out, progress=False, checkpoint_interval=0.01, resume=True) == out
-    a, b = xr.open_dataset(ref), xr.open_dataset(out)
-    for name in ("x", "y", "z", "diameter", "time"):
-        np.testing.assert_array_equal(a[name].values, b[name].values)
-    assert a.attrs["fill_measured"] == b.attrs["fill_measured"]
-    with pytest.raises(ValueError, match="checkpoint"):
-        simulate(p, out, resume=True, progress=False)
+def test_help_lists_every_parameter_with_unit_range_and_table1_default(capsys):
+    """The options are generated from DEMParams: every field is an option, named as before."""
+    with pytest.raises(SystemExit) as exc:
+        main(["dem", "--help"])
+    assert exc.value.code == 0
+    text = " ".join(capsys.readouterr().out.split("options:", 1)[1].split())
+    for flag, unit, default in [("--fill", "[1]", "0.26"), ("--beta", "[degree]", "7.5"), ("--rps", "[rev/s]", "1/12"),
+                                ("--k-n", "[N/m]", "2000"), ("--eta-n", "[1]", "0.22"), ("--dt", "[s]", "1e-05"),
+                                ("--n-particles", "[1]", "from fill and L"), ("--rho", "[kg/m^3]", "2500"),
+                                ("--roughener-phase0", "[rad]", "0"), ("--checkpoint-interval", "[s]", "10"),
+                                ("--max-wall", "[s]", "no limit")]:
+        help_text = text.split(flag + " ", 1)[1].split(" --", 1)[0]
+        assert unit in help_text and f"default {default}" in help_text, (flag, help_text)
+    assert "allowed [0, 1/sqrt(2))" in text.split("--eta-n ", 1)[1]
+    for name in DEMParams.__dataclass_fields__:
+        assert "--" + name.replace("_", "-") + " " in text
+    for flag in ("-o OUTPUT", "--resume", "--auto-resume", "--overwrite", "--threads", "--no-progress"):
+        assert flag in text
 
 
 def test_bad_input_is_refused_before_any_work(tmp_path, capsys):

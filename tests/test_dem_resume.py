@@ -93,11 +93,16 @@ def sync(fd):  # the n-th fsync of this process is its last moment
         os.kill(os.getpid(), signal.SIGKILL)
     real(fd)
 io._sync = sync
-from rotdisp.cli import main
-sys.exit(main(sys.argv[2:]))
+from rotdisp.cli import Parser  # only `rotdisp dem` (the other commands' imports cost seconds)
+from rotdisp.dem import cli
+parser = Parser(prog="rotdisp")
+cli.add_parser(parser.add_subparsers(dest="command"))
+args = parser.parse_args(sys.argv[2:])
+sys.exit(args.func(args))
 """
 
 
+@pytest.mark.slow  # two fresh interpreters: about 8-12 s on 2 busy cores
 def test_sigkill_inside_checkpoint_and_part_writes_then_resume_gives_the_same_bytes(tmp_path, reference, capsys):
     """Real kills (SIGKILL) of `rotdisp dem --auto-resume` inside a write: at an fsync chosen by a
     fixed-seed generator, either before a rename (a whole temporary file stays behind) or after it.

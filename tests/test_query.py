@@ -120,3 +120,37 @@ def test_numbers_match_to_a_relative_1e9():
     assert query._match(coord, ["5", "7.50000000001"], "beta") == [5.0, 7.5]
     with pytest.raises(ValueError, match="not in the cube"):
         query._match(coord, ["7.5001"], "beta")
+
+
+def test_a_closed_stdout_ends_quietly(cube_file, capsys, monkeypatch):
+    """``rotdisp query ... | head -1``: the reader goes away; no traceback, status 1."""
+    import os
+    import sys
+
+    read_end, write_end = os.pipe()
+
+    class Gone(io.StringIO):
+        def write(self, text):
+            raise BrokenPipeError(32, "Broken pipe")
+
+        def fileno(self):
+            return write_end
+
+    monkeypatch.setattr(sys, "stdout", Gone())
+    assert main(["query", cube_file]) == 1
+    assert capsys.readouterr().err == ""
+    os.close(read_end)
+    os.close(write_end)
+
+
+def test_empty_selections_and_unusable_times_are_refused(capsys, cube_file):
+    for argv, needle in [(["rmsd_mc", "--sel", "fill=,"], "an empty value"),
+                         (["rmsd_mc", "--sel", "beta=5,,7.5"], "an empty value"),
+                         (["rmsd_mc", "--at", "t=nan"], "is not a number"),
+                         (["rmsd_mc", "--at", "t=1e400"], "float range"),
+                         (["rmsd_mc", "--sel", "beta=inf"], "beta = 'inf' is not a number")]:
+        rc, out, err = run_cli(capsys, cube_file, *argv)
+        assert rc == 2 and out == "" and needle in err and err.count("\n") == 1, (argv, err)
+    rc, out, _ = run_cli(capsys, cube_file, "rmsd_mc", "--sel", "fill=13/50", "mixing=none", "beta=5", "sigma=0",
+                         "--at", "tn=1/2")
+    assert rc == 0 and len(out.splitlines()) == 2  # fractions are numbers too: fill 0.26 at 6 s

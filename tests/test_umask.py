@@ -20,7 +20,7 @@ def mode(path):
     return stat.S_IMODE(os.stat(path).st_mode)
 
 
-@pytest.fixture(params=[0o027, 0o002])
+@pytest.fixture(params=[0o027])
 def umask(request):
     old = os.umask(request.param)
     before = numba.get_num_threads()

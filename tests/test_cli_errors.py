@@ -1,0 +1,229 @@
+"""Bad input to every command is one line naming the parameter or file, exit status 2, and nothing
+written: a table of bad values for every option of every subcommand (generated from the parameter
+declarations, plus the cross-field rules by hand), bad output paths and unreadable inputs."""
+import os
+
+import numba
+import numpy as np
+import pytest
+import xarray as xr
+
+from rotdisp.cli import main
+from rotdisp.dem.analysis import AnalysisParams
+from rotdisp.dem.cli import RunOptions
+from rotdisp.dem.params import DEMParams
+from rotdisp.dem.simulate import simulate
+from rotdisp.io import write_netcdf
+from rotdisp.montecarlo.params import MonteCarloParams
+from rotdisp.validation import specs
+
+DEM_TINY = ["--radius", "0.03", "--length", "0.012", "--settle", "0.01", "--warmup", "0", "--duration", "0.04",
+            "--dt-out", "0.01", "--no-progress", "--threads", "1"]
+ANALYSIS = ["--segment", "0.02", "--segments", "2", "--observation", "0.02"]
+
+
+@pytest.fixture(scope="module")
+def inputs(tmp_path_factory):
+    """A real tiny trajectory (316 spheres, 5 frames) and a small cube-like file, in a directory of their own."""
+    d = tmp_path_factory.mktemp("inputs")
+    before = numba.get_num_threads()
+    numba.set_num_threads(1)
+    p = DEMParams(radius=0.03, length=0.012, settle=0.01, warmup=0.0, duration=0.04, dt_out=0.01)
+    simulate(p, d / "traj.nc", progress=False)
+    numba.set_num_threads(before)
+    t = np.arange(11) * 0.12
+    cube = xr.Dataset({"rmsd_mc": (("fill", "t"), np.ones((2, 11)), {"units": "m2"})},
+                      coords={"fill": [0.26, 0.5], "t": t, "tn": ("t", t / 12)})
+    write_netcdf(cube, d / "cube.nc")
+    return d
+
+
+def command(name, inputs, out):
+    """A command line that works, writing ``out``."""
+    return {
+        "mc": ["mc", "--fill", "0.26", "--particles", "100", "--t-end", "1.2", "-o", out],
+        "dem": ["dem", *DEM_TINY, "-o", out],
+        "dem-analyse": ["dem-analyse", str(inputs / "traj.nc"), "-o", out, *ANALYSIS],
+        "query": ["query", str(inputs / "cube.nc"), "rmsd_mc", "--sel", "fill=0.26"],
+    }[name]
+
+
+def call(argv, capsys):
+    """(exit status, stderr) of ``rotdisp argv``; argparse's own errors end in SystemExit."""
+    try:
+        rc = main([str(a) for a in argv])
+    except SystemExit as exc:
+        rc = exc.code
+    captured = capsys.readouterr()
+    return rc, captured.err, captured.out
+
+
+def set_option(argv, flag, value):
+    argv = list(argv)
+    if flag in argv:
+        argv[argv.index(flag) + 1] = value
+    else:
+        argv += [flag, value]
+    return argv
+
+
+def bad_values(spec):
+    """Values each declaration refuses: not numbers, not finite, outside the float range, past each end."""
+    if spec.kind is str:
+        return ["other"]
+    values = ["abc", "nan", "inf", "1e400", "1/0"] + (["2.5"] if spec.kind is int else [])
+    step = 1 if spec.kind is int else None
+    for end, is_open, sign in ((spec.lo, spec.lo_open, -1), (spec.hi, spec.hi_open, +1)):
+        if end is None:
+            continue
+        if is_open:
+            values.append(repr(end))
+        else:
+            values.append(str(end + sign * step) if step else repr(end + sign * max(abs(end), 1.0) * 1e-6))
+    return values
+
+
+GENERATED = [(cmd, name, v) for cmd, classes in [("mc", [MonteCarloParams]), ("dem", [DEMParams, RunOptions]),
+                                                  ("dem-analyse", [AnalysisParams])]
+             for cls in classes for name, (_, spec) in specs(cls).items() for v in bad_values(spec)]
+
+
+def assert_refused(rc, err, out_text, name, tmp_path, inputs):
+    assert rc == 2, (name, err)
+    assert name in err, (name, err)
+    assert err.count("\n") == 1 and "Traceback" not in err, err
+    assert out_text == ""
+    assert list(tmp_path.iterdir()) == [], list(tmp_path.iterdir())  # no output, no directory, no parts
+    assert sorted(p.name for p in inputs.iterdir()) == ["cube.nc", "traj.nc"]
+
+
+@pytest.mark.parametrize("cmd, name, value", GENERATED, ids=[f"{c}-{n}={v}" for c, n, v in GENERATED])
+def test_every_option_refuses_bad_values(tmp_path, inputs, capsys, cmd, name, value):
+    flag = "--" + name.replace("_", "-")
+    argv = set_option(command(cmd, inputs, tmp_path / "out.nc"), flag, value)
+    rc, err, out = call(argv, capsys)
+    assert_refused(rc, err, out, flag if "argument" in err else name, tmp_path, inputs)
+
+
+CROSS_FIELD = [
+    ("mc", ["--beta", "30", "--gamma", "28"], "gamma"),
+    ("mc", ["--t-end", "1.2", "--dt-out", "2"], "dt_out"),
+    ("mc", ["--t-end", "1e300", "--dt-out", "1e-10"], "t_end / dt_out"),
+    ("mc", ["--t-end", "1e12", "--dt-out", "1e7"], "t_end * rps"),
+    ("mc", ["--fill"], "--fill"),
+    ("mc", ["--bogus", "1"], "--bogus"),
+    ("mc", ["--mixing", "partial"], "--mixing"),
+    ("dem", ["--dt", "2e-5"], "dt"),
+    ("dem", ["--length", "0.013"], "length"),
+    ("dem", ["--length", "0.006"], "length"),
+    ("dem", ["--skin", "0.004"], "skin"),
+    ("dem", ["--warmup", "0.015"], "warmup"),
+    ("dem", ["--dt-out", "0.0100005"], "dt_out"),
+    ("dem", ["--radius", "0.01"], "radius"),
+    ("dem", ["--radius", "1e300"], "radius"),
+    ("dem", ["--d", "1e-300", "--n-particles", "10"], "d"),
+    ("dem", ["--duration", "1e300"], "duration"),
+    ("dem", ["--fill", "0.9"], "fill"),
+    ("dem", ["--n-rougheners", "1"], "n_rougheners"),
+    ("dem", ["--n-particles", "100000"], "n_particles"),
+    ("dem", ["--threads", "100000"], "threads"),
+    ("dem", ["--resume"], "checkpoint"),
+    ("dem", ["--resume", "--overwrite"], "--overwrite"),
+    ("dem-analyse", ["--segments", "50"], "segments"),
+    ("dem-analyse", ["--segment", "0.015"], "segment"),
+    ("dem-analyse", ["--observation", "1"], "observation"),
+    ("dem-analyse", ["--window-step", "0.015"], "window_step"),
+    ("dem-analyse", ["--bin", "0.07"], "bin"),
+    ("dem-analyse", ["--surface-bin", "0.04"], "surface_bin"),
+    ("dem-analyse", ["--snapshot-frame", "5", "--figures", "FIGS"], "snapshot_frame"),
+    ("dem-analyse", ["--snapshot-frame", "x"], "--snapshot-frame"),
+    ("query", ["--sel", "fill=,"], "--sel"),
+    ("query", ["--sel", "fill=0.26,,0.5"], "--sel"),
+    ("query", ["--sel", "fill=0.3"], "fill"),
+    ("query", ["--sel", "fill=nan"], "fill"),
+    ("query", ["--at", "t=nan"], "--at"),
+    ("query", ["--at", "tn=1e400"], "--at"),
+    ("query", ["--at", "t=99"], "--at"),
+]
+
+
+@pytest.mark.parametrize("cmd, extra, name", CROSS_FIELD, ids=[f"{c}-{' '.join(e)}" for c, e, _ in CROSS_FIELD])
+def test_cross_field_rules_and_selections_are_refused(tmp_path, inputs, capsys, cmd, extra, name):
+    argv = command(cmd, inputs, tmp_path / "out.nc")
+    for flag, value in zip(extra[::2], extra[1::2]):
+        argv = set_option(argv, flag, str(tmp_path / "figs") if value == "FIGS" else value)
+    if len(extra) % 2:
+        argv = [a for a in argv if a != extra[-1]] + [extra[-1]]
+        if extra[-1] == "--fill":
+            argv.remove("0.26")
+    rc, err, out = call(argv, capsys)
+    assert_refused(rc, err, out, name, tmp_path, inputs)
+
+
+def test_the_base_commands_work(tmp_path, inputs, capsys):
+    """The table's command lines are valid: each refusal above is due to its bad value."""
+    for cmd in ("mc", "dem-analyse", "query"):
+        rc, err, out = call(command(cmd, inputs, tmp_path / f"{cmd}.nc"), capsys)
+        assert rc == 0, (cmd, err)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["dem-analyse.nc", "mc.nc"]
+
+
+def _unwritable():
+    if os.geteuid() != 0:
+        return "/"
+    return "/sys"  # root ignores permission bits; sysfs takes no new files
+
+
+@pytest.mark.parametrize("cmd, case", [(c, k) for c in ("mc", "dem", "dem-analyse")
+                                       for k in ("directory", "empty", "no-parent", "parent-is-file", "unwritable")]
+                         + [("dem-analyse", "input")])
+def test_bad_output_paths_are_refused_before_any_work(tmp_path, inputs, capsys, cmd, case):
+    traj = str(inputs / "traj.nc")
+    out = {"directory": str(tmp_path), "empty": "", "no-parent": str(tmp_path / "nodir" / "x.nc"),
+           "parent-is-file": traj + "/x.nc", "unwritable": os.path.join(_unwritable(), "rotdisp-x.nc"),
+           "input": traj}[case]
+    rc, err, text = call(command(cmd, inputs, out), capsys)
+    assert_refused(rc, err, text, "output", tmp_path, inputs)
+
+
+@pytest.mark.parametrize("case", ["file", "no-parent", "output-as-figure", "input-as-figure"])
+def test_bad_figure_directories_are_refused_before_any_work(tmp_path, inputs, capsys, case):
+    out = tmp_path / "analysis.nc"
+    figs = {"file": inputs / "traj.nc", "no-parent": tmp_path / "a" / "b", "output-as-figure": tmp_path,
+            "input-as-figure": inputs}[case]
+    if case == "output-as-figure":
+        out = tmp_path / "rmsd.png"
+    if case == "input-as-figure":
+        (inputs / "snapshot.png").symlink_to(inputs / "traj.nc")
+    try:
+        argv = ["dem-analyse", str(inputs / ("snapshot.png" if case == "input-as-figure" else "traj.nc")),
+                "-o", str(out), *ANALYSIS, "--figures", str(figs)]
+        rc, err, text = call(argv, capsys)
+        assert rc == 2 and ("figures" in err or "output" in err) and err.count("\n") == 1, err
+        assert list(tmp_path.iterdir()) == []
+    finally:
+        (inputs / "snapshot.png").unlink(missing_ok=True)
+
+
+@pytest.mark.parametrize("cmd", ["dem-analyse", "query"])
+@pytest.mark.parametrize("case", ["missing", "empty", "truncated", "random", "directory", "wrong-kind"])
+def test_unreadable_inputs_are_one_line_errors(tmp_path, inputs, capsys, cmd, case):
+    bad = tmp_path / "in" / "bad.nc"
+    bad.parent.mkdir()
+    data = (inputs / "traj.nc").read_bytes()
+    if case == "empty":
+        bad.write_bytes(b"")
+    elif case == "truncated":
+        bad.write_bytes(data[: len(data) // 3])
+    elif case == "random":
+        bad.write_bytes(np.random.default_rng(3).bytes(5000))
+    elif case == "directory":
+        bad.mkdir()
+    elif case == "wrong-kind":  # readable NetCDF, but not what the command reads
+        bad.write_bytes((inputs / "cube.nc").read_bytes() if cmd == "dem-analyse" else data)
+    name = "trajectory" if cmd == "dem-analyse" else "cube" if case != "wrong-kind" else "rmsd_mc"
+    argv = command(cmd, inputs, tmp_path / "out.nc")
+    argv[1] = str(bad)
+    rc, err, text = call(argv, capsys)
+    assert rc == 2 and name in err and err.count("\n") == 1 and "Traceback" not in err, err
+    assert text == "" and sorted(p.name for p in tmp_path.iterdir()) == ["in"]
