@@ -6,8 +6,8 @@ Every file rotdisp writes -- NetCDF (:func:`write_netcdf`), PNG figures (:func:`
 the destination directory, given the mode a new file gets under the user's umask, fsynced,
 renamed over the destination (atomic on POSIX) and the directory fsynced. A run killed at
 any moment leaves either the old file or the new one under the final name, never a
-truncated one; its temporary file is removed by :func:`remove_temporary_files` on the next
-run that writes the same path (commands call it after their checks).
+truncated one; its temporary file is removed (:func:`remove_temporary_files`) by the next
+write of the same path, and commands remove them as soon as their checks have passed.
 
 Commands check their paths before any work: :func:`check_output` (the directory exists and
 takes new files, the path is no directory and none of the inputs), :func:`check_output_dir`,
@@ -113,9 +113,12 @@ def _fsync_path(path: Path, directory: bool = False) -> None:
 def atomic_write(path: str | os.PathLike, write: Callable[[Path], Any]) -> Path:
     """Write ``path`` atomically: ``write(tmp)`` fills the temporary file ``tmp`` (which exists, empty),
     then it gets the umask's mode, is fsynced and renamed over ``path``. On any exception the
-    temporary file is removed and ``path`` is untouched. The parent directory is created if missing."""
+    temporary file is removed and ``path`` is untouched. The parent directory is created if
+    missing; temporary files that killed writes of ``path`` left are removed first (one writer
+    per path at a time, as in a workflow)."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
+    remove_temporary_files(path)
     while True:
         tmp = temporary_name(path)
         try:

@@ -88,12 +88,13 @@ def test_a_write_killed_before_its_rename_keeps_the_old_file_and_leaves_a_tempor
               "io.write_netcdf(xr.Dataset({'a': ('t', [2.0, 3.0])}), sys.argv[1])\n")
     proc = subprocess.run([sys.executable, "-c", script, str(out)], capture_output=True)
     assert proc.returncode == -9
-    from rotdisp.io import remove_temporary_files
+    from rotdisp.io import remove_temporary_files, temporary_files
 
     with xr.open_dataset(out) as ds:
         assert ds.a.values.tolist() == [1.0]  # the old file, whole
-    left = remove_temporary_files(out)
-    assert len(left) == 1 and sorted(tmp_path.iterdir()) == [out]
+    assert len(temporary_files(out)) == 1
+    write_netcdf(xr.Dataset({"a": ("t", [4.0])}), out)  # the next write of that path removes it
+    assert sorted(tmp_path.iterdir()) == [out] and remove_temporary_files(out) == []
 
 
 # ---------------------------------------------------------------- paths checked before work
