@@ -216,7 +216,8 @@ def test_a_dem_like_point_file_gathers_on_fill_beta_length_beside_the_monte_carl
         assert np.isnan(at["rmsd_dem"].values[4:]).all()
         assert float(at["gamma_dem"]) == float(ds["gamma"]) and float(at["fill_dem"]) == float(ds["fill"])
     assert both["gamma_dem"].attrs["units"] == "degree" and both["length"].attrs["units"] == "m"
-    assert both.attrs["models"] == "mc dem" and both.attrs["n_particles_dem"] == 100
+    assert both.attrs["models"] == "mc dem" and (both["n_particles_dem"].sel(beta=[0.0, 7.5]).values == 100).all()
+    assert "rmsd_dem_err" in both and "rmsd_se_dem" not in both
     assert both.attrs["radius"] == 0.05 and both.attrs["particles_mc"] == 500 and "config" in both.attrs
     # the axes are joined: the DEM's horizontal drum adds beta = 0, where the Monte Carlo has no point
     assert list(both["beta"].values) == [0.0, 5.0, 7.5] and np.isnan(both["rmsd_mc"].sel(beta=0.0)).all()

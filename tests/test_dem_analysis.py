@@ -123,7 +123,7 @@ def test_point_dataset_satisfies_the_dem_point_contract(tmp_path):
     c = cube.build_cube([path])
     assert c["rmsd_dem"].dims == ("fill", "beta", "length", "t") and c.sizes["t"] == 11
     assert float(c["fill_dem"].squeeze()) == float(point["fill_surface"])
-    assert c.attrs["segment_dem"] == 2.0 and c.attrs["n_particles_dem"] == 800 and int(c["seed_dem"].squeeze()) == 5
+    assert c.attrs["segment_dem"] == 2.0 and int(c["n_particles_dem"].squeeze()) == 800 and int(c["seed_dem"].squeeze()) == 5
     assert abs(float(c["gamma_dem"].squeeze()) - geometry.gamma_from_psi(BETA, 27.0)) < 1.5
 
 

@@ -50,6 +50,14 @@ class PointContract:
     series: Mapping[str, str]  #: variables on t: name -> units
     scalars: Mapping[str, str] = field(default_factory=dict)  #: measured scalars: name -> units
     constants: tuple[str, ...] = ()  #: run-wide attributes that must agree between points
+    cube_names: Mapping[str, str] = field(default_factory=dict)  #: cube names other than ``<v>_<model>``
+    #: numeric attributes that differ between points, stacked as ``<a>_<model>`` on the model's axes:
+    #: name -> (units, long_name)
+    stacked: Mapping[str, tuple[str, str]] = field(default_factory=dict)
+
+    def cube_name(self, variable: str) -> str:
+        """The name of a point file's variable in the cube."""
+        return self.cube_names.get(variable, f"{variable}_{self.model}")
 
     @property
     def variables(self) -> dict[str, tuple[tuple[str, ...], str]]:
@@ -61,7 +69,7 @@ class PointContract:
         out = []
         if ds.attrs.get("model") != self.model_attr:
             out.append(f"attribute model = {ds.attrs.get('model')!r}, expected {self.model_attr!r}")
-        missing = [a for a in COMMON_ATTRS + self.dims + self.constants if a not in ds.attrs]
+        missing = [a for a in COMMON_ATTRS + self.dims + self.constants + tuple(self.stacked) if a not in ds.attrs]
         if missing:
             out.append(f"global attribute(s) {missing} missing")
         for name, (dims, units) in self.variables.items():
@@ -129,7 +137,17 @@ CONTRACTS = {
     "dem": PointContract(
         model="dem", model_attr="dem", title="DEM", dims=MODEL_DIMS["dem"], series=SERIES,
         scalars={"gamma": "degree", "fill": "1", "axial_velocity": "m s-1"},
-        constants=("n_particles", "radius", "rps", "segment", "segments"),
+        constants=("radius", "rps", "segment", "segments"), cube_names={"rmsd_se": "rmsd_dem_err"},
+        stacked={"n_particles": ("1", "number of particles in the periodic cell")},
+    ),
+    "cal": PointContract(
+        model="cal", model_attr="calibration", title="sigma calibration on the horizontal drum", dims=MODEL_DIMS["cal"],
+        series={"rmsd_unit": "m2"}, scalars={"sigma": "1", "sigma_err": "1"}, constants=("particles",),
+        cube_names={"rmsd_unit": "rmsd_cal_unit", "sigma": "sigma_cal", "sigma_err": "sigma_cal_err"},
+    ),
+    "mc_matched": PointContract(
+        model="mc_matched", model_attr="montecarlo_matched", title="Monte Carlo matched to the DEM",
+        dims=MODEL_DIMS["mc_matched"], series={**SERIES, "avalanches": "1"}, constants=("particles", "t_end", "radius", "rps"),
     ),
 }
 

@@ -109,6 +109,7 @@ def _stack(contract: PointContract, entries: list[tuple[dict, xr.Dataset]]) -> x
     data = {v: np.full(shape + ((t.size,) if v in series else ()), np.nan) for v in names}
     has_seed = all("seed" in ds.attrs for _, ds in entries)
     seeds = np.zeros(shape, dtype=np.int64)
+    stacked = {a: np.zeros(shape, dtype=np.float64) for a in contract.stacked}
     for p, ds in entries:
         where = f"{ds.encoding.get('source', point_label(p))} ({point_label(p)})"
         if ds["t"].size != t.size or not np.array_equal(ds["t"].values, t):
@@ -124,15 +125,20 @@ def _stack(contract: PointContract, entries: list[tuple[dict, xr.Dataset]]) -> x
             data[v][k] = ds[v].values
         if has_seed:
             seeds[k] = int(ds.attrs["seed"])
+        for a in stacked:
+            stacked[a][k] = float(ds.attrs[a])
 
     out = {}
     for v in names:
         attrs = dict(first[v].attrs)
         attrs["long_name"] = f"{attrs.get('long_name', v)}, {contract.title}"
-        out[f"{v}_{model}"] = (dims + (("t",) if v in series else ()), data[v], attrs)
+        out[contract.cube_name(v)] = (dims + (("t",) if v in series else ()), data[v], attrs)
     if has_seed:
         out[f"seed_{model}"] = (dims, seeds, {"units": "1",
                                               "long_name": f"random seed of the run at each grid point, {contract.title}"})
+    for a, (units, long_name) in contract.stacked.items():
+        values = stacked[a].astype(np.int64) if np.all(stacked[a] == np.round(stacked[a])) else stacked[a]
+        out[f"{a}_{model}"] = (dims, values, {"units": units, "long_name": f"{long_name}, {contract.title}"})
     if "beta" in dims and "gamma" in dims:
         tan_a = np.array([[geometry.tan_alpha(b, g) for g in axes["gamma"]] for b in axes["beta"]])
         out["tan_alpha"] = (("beta", "gamma"), tan_a,

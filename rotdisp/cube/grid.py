@@ -32,6 +32,8 @@ STRING_DIMS = frozenset({"mixing"})
 MODEL_DIMS = {
     "mc": ("fill", "beta", "gamma", "mixing", "sigma"),
     "dem": ("fill", "beta", "length"),
+    "cal": ("fill", "length"),  # sigma calibrated on the horizontal drum of each (fill, L)
+    "mc_matched": ("fill", "beta", "mixing", "length"),  # the Monte Carlo matched to each DEM point
 }
 MC_DIMS = MODEL_DIMS["mc"]
 
