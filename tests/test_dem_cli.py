@@ -1,4 +1,6 @@
-"""A tiny drum end to end through ``rotdisp dem``; exact restart; bad input."""
+"""A tiny drum end to end through ``rotdisp dem``; its --help; bad input; the --max-wall clock (resumes: test_dem_resume)."""
+import time
+
 import numpy as np
 import pytest
 import xarray as xr
@@ -65,3 +67,14 @@ def test_bad_input_is_refused_before_any_work(tmp_path, capsys):
     assert main(["dem", *TINY, "--length", "0.013", "-o", str(out)]) == 2
     assert "length" in capsys.readouterr().err
     assert not list(tmp_path.iterdir())
+
+
+_IMPORTED = time.monotonic()
+
+
+def test_max_wall_counts_from_the_start_of_the_process():
+    """The process began before this module was imported, so its age is at least the time since then."""
+    from rotdisp.dem.cli import process_start
+
+    age = time.monotonic() - process_start()
+    assert time.monotonic() - _IMPORTED <= age + 0.02 < 7 * 86400  # /proc's start time has 10 ms ticks

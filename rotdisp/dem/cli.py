@@ -9,6 +9,7 @@ stopped at a checkpoint by ``--max-wall``, 1 a file could not be written during 
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import time
 from dataclasses import dataclass, fields
@@ -28,7 +29,7 @@ class RunOptions:
     threads: int | None = param(None, help="numba threads, at most the cores numba sees", kind=int, lo=1,
                                 nullable=True, none_text="all cores")
     max_wall: float | None = param(None, help="wall time limit: checkpoint and exit with status 75 when the next "
-                                   "block of steps would pass it, counted from the start of the command",
+                                   "block of steps would pass it, counted from the start of the process",
                                    unit="s", lo=0.0, lo_open=True, nullable=True, none_text="no limit")
 
     def __post_init__(self) -> None:
@@ -65,6 +66,19 @@ def add_parser(sub) -> None:
     p.set_defaults(func=run)
 
 
+def process_start() -> float:
+    """When this process started, on the ``time.monotonic`` clock (Linux: /proc/self/stat, so that
+    --max-wall counts Python's start-up and imports too, as a scheduler does); elsewhere: now."""
+    now = time.monotonic()
+    try:
+        with open("/proc/self/stat") as fh:
+            start_ticks = int(fh.read().rsplit(")", 1)[1].split()[19])  # field 22, starttime
+        age = time.clock_gettime(time.CLOCK_BOOTTIME) - start_ticks / os.sysconf("SC_CLK_TCK")
+    except (OSError, ValueError, IndexError, AttributeError):
+        return now
+    return now - age if 0.0 <= age else now
+
+
 #: how to go on after a stop that kept the checkpoint
 HINT = "run the same command with --resume (or --auto-resume) to continue"
 
@@ -72,7 +86,7 @@ HINT = "run the same command with --resume (or --auto-resume) to continue"
 def run(args: argparse.Namespace) -> int:
     from rotdisp.dem.params import DEMParams
 
-    wall_start = time.monotonic()
+    wall_start = process_start()
     params = DEMParams(**{f.name: getattr(args, f.name) for f in fields(DEMParams)})
     opts = RunOptions(**{f.name: getattr(args, f.name) for f in fields(RunOptions)})
     import numba
