@@ -164,7 +164,7 @@ def _from_checkpoint(p: DEMParams, sched: Schedule, output: Path, cpath: Path, p
     if diff:
         if strict:
             raise ValueError(f"resume: checkpoint {str(cpath)!r} was written with other parameters "
-                             f"({', '.join(diff)})")
+                             f"({', '.join(diff)}): give the same ones, or add --overwrite to start afresh")
         print(f"rotdisp dem: checkpoint {str(cpath)!r} was written with other parameters ({', '.join(diff)}): "
               "starting afresh", file=sys.stderr)
         return None
