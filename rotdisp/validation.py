@@ -180,7 +180,8 @@ class Spec:
             raise TypeError(f"Spec kind must be float, int or str, not {self.kind!r}")
 
     def range_text(self, unit: bool = True) -> str:
-        """The allowed values in words: ``(0, 0.5] [1]``, ``an integer in [1, 2^63 - 1] [1]``, ``one of perfect, none``."""
+        """The allowed values in words: ``(0, 0.5] [1]``, ``an integer in [1, 2^63 - 1] [1]``,
+        ``one of perfect, none``; without the unit if not ``unit``."""
         if self.kind is str:
             text = "one of " + ", ".join(self.choices) if self.choices else "a string"
         else:

@@ -1,4 +1,6 @@
-"""A tiny drum end to end through ``rotdisp dem``; its --help; bad input; the --max-wall clock (resumes: test_dem_resume)."""
+"""A tiny drum end to end through ``rotdisp dem``; its --help; bad input; the --max-wall clock.
+
+Kills, stops and resumes: tests/test_dem_resume.py."""
 import time
 
 import numpy as np
