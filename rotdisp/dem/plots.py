@@ -2,29 +2,43 @@
 
 Matplotlib's object API with the Agg canvas (no pyplot, no global state, no
 display needed). Every figure is written atomically by :func:`rotdisp.io.save_figure`.
-Views are along the cylinder axis, looking from +z towards -z: x to the right, y up
-(gravity's transverse component points down), rotation counter-clockwise (the engine's
-Omega = +2 pi n about +z).
+Cross-section views are along the cylinder axis, looking from +z towards -z: x to the right,
+y up (gravity's transverse component points down), rotation counter-clockwise (the engine's
+Omega = +2 pi n about +z). The snapshot (Fig. 6) is a perspective view of the periodic cell
+from above its downhill end, drawn by our own pinhole projection (:class:`Camera`) with the
+painter's algorithm: one disc per sphere, far to near (mplot3d sizes markers in points, not
+by distance, and is slow for 30000 spheres).
 """
 from __future__ import annotations
 
 import math
 from os import PathLike
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 import xarray as xr
+from matplotlib import colormaps
+from matplotlib.cm import ScalarMappable
 from matplotlib.collections import EllipseCollection
+from matplotlib.colors import Normalize
 from matplotlib.figure import Figure
 from matplotlib.patches import Circle
 
 from rotdisp import io
-from rotdisp.validation import check_int
+from rotdisp.validation import check_int, check_range
 
 #: resolution of the PNG files [dots per inch]
 DPI = 150
 #: attributes the snapshot needs to place the rougheners (the DEM contract)
 ROUGHENER_ATTRS = ("radius", "rps", "n_rougheners", "roughener_diameter", "roughener_phase0")
+#: attributes the Fig. 6 snapshot needs: the rougheners' and the cell length L
+SNAPSHOT_ATTRS = ROUGHENER_ATTRS + ("length",)
+#: default viewpoint of the snapshot [degree, degree, units of max(L, 2R)]: from above the
+#: downhill end, far enough for a mild perspective (chosen by eye to resemble the paper's Fig. 6)
+SNAPSHOT_AZIMUTH, SNAPSHOT_ELEVATION, SNAPSHOT_DISTANCE = 35.0, 28.0, 2.4
+SNAPSHOT_CMAP = "viridis_r"  # near particles bright
+ROUGHENER_GREY = (0.55, 0.55, 0.55)
 
 
 def save_figure(fig: Figure, path: str | PathLike) -> Path:
@@ -55,45 +69,150 @@ def roughener_positions(attrs: dict, time: float) -> tuple[np.ndarray, np.ndarra
 
 
 def check_snapshot(ds: xr.Dataset, frame: int) -> int:
-    """Validate the snapshot frame index (negative counts from the end) and the roughener attributes."""
+    """Validate the snapshot frame index (negative counts from the end) and the drum attributes
+    (:data:`SNAPSHOT_ATTRS`: the rougheners, and the cell length, a whole number of roughener spheres)."""
     n = ds.sizes["time"]
     f = check_int("snapshot_frame", frame, -n, n - 1)
-    roughener_positions(ds.attrs, 0.0)
+    roughener_centres(ds.attrs, 0.0)
     return f % n
 
 
-def plot_snapshot(ds: xr.Dataset, path: str | PathLike, frame: int = -1) -> Path:
-    """Fig. 6: cross-section view of one frame, circles of the particles' diameters, rougheners in grey.
+def roughener_centres(attrs: dict, time: float) -> np.ndarray:
+    """Centres (x, y, z) [m], shape (n_r M, 3), of every roughener sphere at ``time`` [s].
 
-    The particles of the whole periodic cell are projected on the (x, y) plane and
-    drawn from far (small z mod L) to near, coloured by z mod L as a depth cue.
+    Line k at the angle of :func:`roughener_positions`; sphere m of a line at z_m = (m + 1/2) d_r,
+    m = 0 .. M - 1 with M = L / d_r (:func:`rotdisp.dem.walls.roughener_centre`, the engine's
+    convention). Ordered line by line.
+    """
+    missing = [a for a in SNAPSHOT_ATTRS if a not in attrs]
+    if missing:
+        raise ValueError(f"trajectory lacks the attribute(s) {missing} needed to draw the drum and its rougheners")
+    rx, ry = roughener_positions(attrs, time)
+    length = check_range("length", attrs["length"], 0.0, lo_open=True, unit="m")
+    d_r = check_range("roughener_diameter", attrs["roughener_diameter"], 0.0, lo_open=True, unit="m")
+    m = round(length / d_r)
+    if m < 1 or abs(m * d_r - length) > 1e-6 * length:
+        raise ValueError(f"length = {length!r} m is not a whole multiple of roughener_diameter = {d_r!r} m")
+    z = (np.arange(m) + 0.5) * d_r
+    return np.column_stack([np.repeat(rx, m), np.repeat(ry, m), np.tile(z, rx.size)])
+
+
+class Camera(NamedTuple):
+    """A pinhole camera: ``eye`` [m], orthonormal ``right``, ``up``, ``forward`` (viewing direction)."""
+
+    eye: np.ndarray
+    right: np.ndarray
+    up: np.ndarray
+    forward: np.ndarray
+
+    def project(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Screen coordinates (u, v) [1] (tangent of the angle off the viewing axis, right and up)
+        and distance from the eye [m] of ``points`` (n, 3); every point must lie in front of the eye."""
+        rel = np.asarray(points, dtype=np.float64) - self.eye
+        depth = rel @ self.forward
+        if not np.all(depth > 0.0):
+            raise ValueError("the snapshot's viewpoint is inside the drum's bounding box; increase distance")
+        return rel @ self.right / depth, rel @ self.up / depth, np.linalg.norm(rel, axis=1)
+
+
+def camera(radius: float, length: float, azimuth: float = SNAPSHOT_AZIMUTH, elevation: float = SNAPSHOT_ELEVATION,
+           distance: float = SNAPSHOT_DISTANCE) -> Camera:
+    """Camera aimed at the cell centre (0, 0, L/2) from ``azimuth`` [degree] (from +z towards +x,
+    the downhill end seen), ``elevation`` [degree] (above the x-z plane) and ``distance``
+    (in units of the cell's extent max(L, 2R))."""
+    a, e = math.radians(azimuth), math.radians(elevation)
+    back = np.array([math.sin(a) * math.cos(e), math.sin(e), math.cos(a) * math.cos(e)])
+    target = np.array([0.0, 0.0, 0.5 * length])
+    forward = -back
+    right = np.cross(forward, [0.0, 1.0, 0.0])
+    right /= np.linalg.norm(right)
+    return Camera(target + distance * max(length, 2.0 * radius) * back, right, np.cross(right, forward), forward)
+
+
+def _discs(u, v, dist, diameter, focal) -> dict:
+    """EllipseCollection arguments for spheres of ``diameter`` seen at ``dist``: screen diameter d / dist."""
+    w = focal * diameter / dist
+    return dict(widths=w, heights=w, angles=np.zeros(w.size), units="xy", offsets=np.c_[focal * u, focal * v])
+
+
+def _outline(ax, cam: Camera, radius: float, length: float, focal: float) -> None:
+    """The cylinder: both end circles and, seen from outside, the two silhouette generators.
+
+    The end nearer the eye and the silhouettes are in front of everything inside the cylinder
+    (drawn on top); the far end circle is drawn beneath the spheres, which may hide it.
+    """
+    th = np.linspace(0.0, 2.0 * math.pi, 241)
+    near = length if cam.eye[2] > 0.5 * length else 0.0
+    for z in (0.0, length):
+        u, v, _ = cam.project(np.c_[radius * np.cos(th), radius * np.sin(th), np.full(th.size, z)])
+        ax.plot(focal * u, focal * v, color="k", lw=0.6, alpha=0.7, zorder=4 if z == near else 1)
+    rho = math.hypot(cam.eye[0], cam.eye[1])
+    if rho > radius:  # generators where the view ray grazes the wall: cos(theta - theta_eye) = R / rho
+        for sgn in (-1.0, 1.0):
+            t = math.atan2(cam.eye[1], cam.eye[0]) + sgn * math.acos(radius / rho)
+            p = [[radius * math.cos(t), radius * math.sin(t), z] for z in (0.0, length)]
+            u, v, _ = cam.project(np.array(p))
+            ax.plot(focal * u, focal * v, color="k", lw=0.6, alpha=0.7, zorder=4)
+
+
+def snapshot_figure(ds: xr.Dataset, frame: int = -1, *, azimuth: float = SNAPSHOT_AZIMUTH,
+                    elevation: float = SNAPSHOT_ELEVATION, distance: float = SNAPSHOT_DISTANCE) -> Figure:
+    """Fig. 6: perspective view of one frame of the periodic cell, the bed and the rougheners.
+
+    Every particle (at z mod L) and every roughener sphere is drawn once as a disc of its
+    projected diameter, far to near (painter's algorithm), particles coloured by their distance
+    from the eye. Rougheners on the half of the wall that faces the eye are drawn as outlines
+    only (the near wall cut away, so the bed is seen through it); the others are grey spheres
+    sorted with the particles. Screen units: metres at the distance of the cell centre.
     """
     f = check_snapshot(ds, frame)
     radius = float(ds.attrs["radius"])
+    length = float(ds.attrs["length"])
     t = float(ds["time"].values[f])
-    x = np.asarray(ds["x"].isel(time=f).values, dtype=np.float64)
-    y = np.asarray(ds["y"].isel(time=f).values, dtype=np.float64)
-    z = np.asarray(ds["z"].isel(time=f).values, dtype=np.float64)
+    pos = np.column_stack([np.asarray(ds[v].isel(time=f).values, dtype=np.float64) for v in ("x", "y", "z")])
+    pos[:, 2] = np.mod(pos[:, 2], length)
     d = np.asarray(ds["diameter"].values, dtype=np.float64)
-    length = float(ds.attrs.get("length", np.ptp(z) or 1.0))
-    zw = np.mod(z, length)
-    order = np.argsort(zw)
-    fig = Figure(figsize=(6.0, 5.2))
+    rough = roughener_centres(ds.attrs, t)
+    d_r = float(ds.attrs["roughener_diameter"])
+    cam = camera(radius, length, azimuth, elevation, distance)
+    focal = float(np.linalg.norm(cam.eye - [0.0, 0.0, 0.5 * length]))
+    facing = rough[:, 0] * cam.eye[0] + rough[:, 1] * cam.eye[1] > radius**2  # outward normal towards the eye
+    back = rough[~facing]
+    u, v, dist = cam.project(np.vstack([pos, back]))
+    diam = np.r_[d, np.full(len(back), d_r)]
+    n = len(pos)
+    norm = Normalize(float(dist[:n].min()), float(dist[:n].max()) if n > 1 else float(dist[0]) + 1e-3)
+    cmap = colormaps[SNAPSHOT_CMAP]
+    colours = np.empty((dist.size, 4))
+    colours[:n] = cmap(norm(dist[:n]))
+    colours[n:] = (*ROUGHENER_GREY, 1.0)
+    order = np.argsort(-dist, kind="stable")  # far to near
+    fig = Figure(figsize=(7.0, 5.6), layout="constrained")
     ax = fig.add_subplot()
-    col = EllipseCollection(d[order], d[order], np.zeros(order.size), units="xy", offsets=np.c_[x[order], y[order]],
-                            offset_transform=ax.transData, cmap="viridis", edgecolors="k", linewidths=0.1)
-    col.set_array(zw[order])
-    col.set_clim(0.0, length)
-    ax.add_collection(col)
-    rx, ry = roughener_positions(ds.attrs, t)
-    dr = float(ds.attrs["roughener_diameter"])
-    ax.add_collection(EllipseCollection(np.full(rx.size, dr), np.full(rx.size, dr), np.zeros(rx.size), units="xy",
-                                        offsets=np.c_[rx, ry], offset_transform=ax.transData,
-                                        facecolors="0.6", edgecolors="k", linewidths=0.3))
-    _cylinder(ax, radius)
-    fig.colorbar(col, ax=ax, label="axial position z mod L (m)")
-    ax.set_title(f"t = {t:.2f} s: {x.size} particles, {rx.size} roughener lines (grey)", fontsize=9)
-    return save_figure(fig, path)
+    ax.add_collection(EllipseCollection(**_discs(u[order], v[order], dist[order], diam[order], focal),
+                                        offset_transform=ax.transData, facecolors=colours[order],
+                                        edgecolors=(0.0, 0.0, 0.0, 0.35), linewidths=0.15, zorder=2))
+    uf, vf, df = cam.project(rough[facing])
+    ax.add_collection(EllipseCollection(**_discs(uf, vf, df, np.full(len(uf), d_r), focal),
+                                        offset_transform=ax.transData, facecolors="none",
+                                        edgecolors=(*ROUGHENER_GREY, 0.6), linewidths=0.3, zorder=3))
+    _outline(ax, cam, radius, length, focal)
+    ax.set_aspect("equal")
+    ax.autoscale_view()
+    ax.set_axis_off()
+    fig.colorbar(ScalarMappable(norm, cmap), ax=ax, shrink=0.7, label="particle distance from the eye (m)")
+    t_rec = ds["time"].values
+    m = len(rough) // max(int(ds.attrs["n_rougheners"]), 1)
+    ax.set_title(f"Fig. 6: N = {n} particles, L = {length:g} m, R = {radius:g} m, t = {t:.2f} s\n"
+                 f"(frame {f} of {t_rec.size}, record {t_rec[0]:g} to {t_rec[-1]:g} s); {ds.attrs['n_rougheners']} "
+                 f"roughener lines x {m} spheres, grey (near wall: outlines)\nview from azimuth {azimuth:g} deg off "
+                 f"the downhill axis +z, elevation {elevation:g} deg", fontsize=8)
+    return fig
+
+
+def plot_snapshot(ds: xr.Dataset, path: str | PathLike, frame: int = -1) -> Path:
+    """Fig. 6: :func:`snapshot_figure` of frame ``frame`` written to ``path``."""
+    return save_figure(snapshot_figure(ds, frame), path)
 
 
 def plot_displacement_map(dmap: xr.DataArray, path: str | PathLike, radius: float | None = None) -> Path:

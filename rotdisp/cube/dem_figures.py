@@ -1,0 +1,506 @@
+r"""Figures of the DEM in the cube (paper Section 3, Figs. 4, 6, 7) and of its DEM point files.
+
+Every function returns a ``matplotlib.figure.Figure`` drawn with the Agg canvas (no pyplot),
+and :func:`draw` saves one atomically (:func:`rotdisp.cube.figures.save`, the umask's mode).
+:data:`FIGURES` maps the file stem the workflow writes under ``results/figures/`` to the function.
+
+- :func:`rmsd_dem_vs_mc`      Fig. 4 a, b: per fill, the DEM's RMSD(t) at beta (band +-2
+  ``rmsd_dem_err``), the Monte Carlo at the paper's gamma = 28 deg, sigma = 0.055 (``rmsd_mc``,
+  perfect mixing; omitted, with a note, when not on the grid) and the matched Monte Carlo
+  (``rmsd_mc_matched``, perfect mixing: the DEM's measured gamma and fill, calibrated sigma).
+- :func:`rmsd_dem_vs_nomix`   at fill 0.5 (or the largest fill), the DEM against the matched Monte
+  Carlo of both mixing hypotheses (Section 3: transverse mixing is weak at fill 0.5).
+- :func:`sigma_calibration`   per (fill, L): the horizontal drum's DEM RMSD (beta = 0) against the
+  fitted Monte Carlo ``sigma_cal^2 rmsd_cal_unit`` (tan alpha = 0 leaves only the collisional
+  term, exactly proportional to sigma^2), and the paper's sigma = 0.055 dashed.
+- :func:`displacement_map`    Fig. 7 from DEM point files: mean axial displacement per bin, one
+  panel per (fill, L) at one beta.
+- :func:`snapshot`            Fig. 6, a perspective view of a trajectory frame
+  (:func:`rotdisp.dem.plots.snapshot_figure`).
+- :func:`collapse_with_dem`   the Monte Carlo collapse of Eq. 12 (:func:`rotdisp.cube.figures.collapse`)
+  with the DEM (beta > 0) scaled by tan^2 alpha(beta, gamma_dem) R^2 (Eq. 6 at its measured gamma).
+- :func:`length_independence` the DEM's RMSD(t) per cell length L at each fill (two or more L).
+- :func:`axial_velocity`      the DEM's bulk axial velocity against the closed form
+  (:func:`rotdisp.montecarlo.theory.bulk_velocity`) at its measured gamma and fill.
+
+Time runs along t n (revolutions) with t (s) on the top axis; RMSD is drawn in mm^2, lengths in
+m and velocities in mm/s. Every figure states the DEM's scale: N, L and the record length
+(``segments_dem`` x ``segment_dem`` s). The cube's beta axis joins the Monte Carlo's and the
+DEM's, so each model is NaN where it did not run: only curves with data are drawn.
+"""
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Iterable
+from pathlib import Path
+
+import numpy as np
+import xarray as xr
+
+from rotdisp import geometry
+from rotdisp.cube import figures
+from rotdisp.cube.figures import BAND_SE, LINESTYLES, MIXING_TEXT, MM2_PER_M2, _new_figure, _select, save
+from rotdisp.dem import plots
+from rotdisp.montecarlo.theory import bulk_velocity
+
+#: the paper's collisional constant and DEM angle of repose (Section 3, Fig. 4) [1, degree]
+PAPER_SIGMA = 0.055
+PAPER_GAMMA = 28.0
+#: velocities and displacements are drawn in mm (the cube holds m)
+MM_PER_M = 1e3
+#: one marker per cell length L
+MARKERS = ("o", "s", "^", "D", "v", "P")
+#: DEM curves drawn as markers show about this many of them
+MARKS_PER_CURVE = 40
+DEM_COLOUR = "k"
+#: size of a figure of one RMSD panel [inches]: room for the legend
+WIDE_PANEL = (7.5, 4.8)
+PAPER_COLOUR, MATCHED_COLOUR, NOMIX_COLOUR = "C0", "C1", "C2"
+
+
+# ---------------------------------------------------------------------------- the cube's DEM
+
+def _require(cube: xr.Dataset, figure: str, variables: Iterable[str] = (), attrs: Iterable[str] = ()) -> None:
+    """Raise ``ValueError`` naming every variable and attribute of the cube ``figure`` needs but lacks."""
+    gone = [v for v in variables if v not in cube.variables]
+    gone_attrs = [a for a in attrs if a not in cube.attrs]
+    if gone or gone_attrs:
+        what = "; ".join([f"variable(s) {gone}"] * bool(gone) + [f"attribute(s) {gone_attrs}"] * bool(gone_attrs))
+        raise ValueError(f"figure {figure}: the cube lacks {what}; it has variables {sorted(cube.data_vars)}")
+
+
+def _dem_points(cube: xr.Dataset, beta: float, figure: str) -> list[tuple[float, float]]:
+    """The (fill, length) pairs where ``rmsd_dem`` has data at ``beta`` (an error if none)."""
+    has = np.isfinite(_select(cube["rmsd_dem"], beta=beta)).any("t")
+    pts = [(float(f), float(L)) for f in has["fill"].values for L in has["length"].values
+           if bool(has.sel(fill=f, length=L))]
+    if not pts:
+        raise ValueError(f"figure {figure}: rmsd_dem has no data at beta = {beta!r}; "
+                         f"the DEM ran at beta = {_betas_with_data(cube, 'rmsd_dem')}")
+    return pts
+
+
+def _betas_with_data(cube: xr.Dataset, var: str) -> list[float]:
+    """The betas [degree] at which ``var`` is not NaN throughout (the cube's beta axis joins the models')."""
+    return [float(b) for b in cube["beta"].values if bool(np.isfinite(cube[var].sel(beta=b)).any())]
+
+
+def _n_particles(cube: xr.Dataset, fill: float, length: float) -> list[int]:
+    """N of the DEM at (fill, length): the variable ``n_particles_dem(fill, beta, length)`` where the
+    numbers differ between points, else the cube's attribute ``n_particles_dem``."""
+    if "n_particles_dem" in cube.variables:
+        v = cube["n_particles_dem"]
+        v = v.sel({d: x for d, x in (("fill", fill), ("length", length)) if d in v.dims}).values
+        return sorted({int(n) for n in np.ravel(v) if np.isfinite(n)})
+    if "n_particles_dem" in cube.attrs:
+        return [int(cube.attrs["n_particles_dem"])]
+    raise ValueError("the cube has neither a variable nor an attribute n_particles_dem (the DEM's particle number N)")
+
+
+def _record(cube: xr.Dataset) -> str:
+    """The DEM's record: segments x segment length (and the number of time origins, if the cube says)."""
+    _require(cube, "DEM scale", attrs=("segment_dem", "segments_dem"))
+    seg, k = float(cube.attrs["segment_dem"]), int(cube.attrs["segments_dem"])
+    text = f"record {k} x {seg:g} s segments = {k * seg:g} s"
+    return text + (f", {int(cube.attrs['windows_dem'])} windows" if "windows_dem" in cube.attrs else "")
+
+
+def scale_text(cube: xr.Dataset, points: Iterable[tuple[float, float]]) -> str:
+    """The DEM's scale at the (fill, length) ``points`` drawn: N, L and the record length; where N
+    differs between the points, a second line gives N per fill (and per L where a fill has several)."""
+    points = sorted(set(points))
+    counts = {p: "/".join(map(str, _n_particles(cube, *p))) for p in points}
+    lengths = ", ".join(f"{L:g}" for L in sorted({L for _, L in points}))
+    if len(set(counts.values())) == 1:
+        return f"DEM: N = {next(iter(counts.values()))}, L = {lengths} m, {_record(cube)}"
+    per_fill = []
+    for fill, ls in _by_fill(points).items():
+        n = [f"{counts[fill, L]} (L {L:g} m)" if len(ls) > 1 else counts[fill, L] for L in ls]
+        per_fill.append(f"{', '.join(n)} at fill {fill:g}")
+    return f"DEM: L = {lengths} m, {_record(cube)}\nN = {'; '.join(per_fill)}"
+
+
+def _at(cube: xr.Dataset, var: str, **sel) -> float:
+    return float(cube[var].sel({d: v for d, v in sel.items() if d in cube[var].dims}))
+
+
+# ---------------------------------------------------------------------------- drawing
+
+def _tn_of(cube: xr.Dataset) -> xr.DataArray:
+    """Revolutions t n on t: the cube's coordinate tn, else t rps_dem."""
+    if "tn" in cube.coords:
+        return cube["tn"]
+    _require(cube, "tn", attrs=("rps_dem",))
+    return cube["t"] * float(cube.attrs["rps_dem"])
+
+
+def _rmsd_curve(ax, cube: xr.Dataset, da: xr.DataArray, label: str, err: xr.DataArray | None = None, **style):
+    """RMSD(t) of ``da`` [m^2] in mm^2 against t n where it has data, with a band of +-2 ``err``;
+    None (nothing drawn) when ``da`` is NaN throughout."""
+    s = da.dropna("t")
+    if s.size == 0:
+        return None
+    x = _tn_of(cube).sel(t=s["t"]).values
+    y = s.values * MM2_PER_M2
+    line, = ax.plot(x, y, label=label, **style)
+    if err is not None:
+        e = np.nan_to_num(err.sel(t=s["t"]).values) * MM2_PER_M2
+        ax.fill_between(x, y - BAND_SE * e, y + BAND_SE * e, color=line.get_color(), alpha=0.25, linewidth=0)
+    return line
+
+
+def _rmsd_axes(ax, cube: xr.Dataset, title: str) -> None:
+    """Labels (t n in revolutions, RMSD in mm^2), the top axis in seconds, the legend, the title."""
+    ax.set_xlabel("t n (revolutions)")
+    ax.set_ylabel("RMSD (mm$^2$)")
+    tn = _tn_of(cube).values
+    if tn.size > 1 and tn[-1] > 0:
+        rps = float(tn[-1] / cube["t"].values[-1])
+        top = ax.secondary_xaxis("top", functions=(lambda x: x / rps, lambda t: t * rps))
+        top.set_xlabel("t (s)")
+    ax.set_title(title)
+    ax.legend(loc="upper left", fontsize="x-small")
+
+
+def _dem_band(ax, cube, sel: dict, label: str = "DEM", **style):
+    return _rmsd_curve(ax, cube, cube["rmsd_dem"].sel(sel), f"{label}, band +-{BAND_SE:g} s.e.",
+                       cube["rmsd_dem_err"].sel(sel), **{"color": DEM_COLOUR, "zorder": 3, **style})
+
+
+def _matched(ax, cube, sel: dict, mixing: str, **style):
+    """The matched Monte Carlo at the DEM point ``sel`` (fill, beta, length) and ``mixing``."""
+    sel = dict(sel, mixing=mixing)
+    da = _select(cube["rmsd_mc_matched"], **sel)
+    err = cube["rmsd_se_mc_matched"].sel(sel) if "rmsd_se_mc_matched" in cube else None
+    g, f = _at(cube, "gamma_dem", **sel), _at(cube, "fill_dem", **sel)
+    cal = f", sigma {_at(cube, 'sigma_cal', **sel):.3g}" if "sigma_cal" in cube else ""
+    label = f"MC matched, {MIXING_TEXT.get(mixing, mixing)} (gamma {g:.1f} deg, fill {f:.3f}{cal})"
+    return _rmsd_curve(ax, cube, da, label, err, **style)
+
+
+def _by_fill(points: list[tuple[float, float]]) -> dict[float, list[float]]:
+    out: dict[float, list[float]] = {}
+    for f, L in sorted(points):
+        out.setdefault(f, []).append(L)
+    return out
+
+
+def _length_label(lengths: list[float], L: float) -> str:
+    return f", L = {L:g} m" if len(lengths) > 1 else ""
+
+
+# ---------------------------------------------------------------------------- the figures
+
+def rmsd_dem_vs_mc(cube: xr.Dataset, *, beta: float, sigma_paper: float = PAPER_SIGMA,
+                   gamma_paper: float = PAPER_GAMMA):
+    """Fig. 4 a, b: per fill, the DEM at ``beta`` [degree], the Monte Carlo at the paper's values
+    (``gamma_paper`` [degree], ``sigma_paper`` [1], perfect mixing) and the matched Monte Carlo."""
+    _require(cube, "rmsd_dem_vs_mc", ("rmsd_dem", "rmsd_dem_err", "rmsd_mc_matched", "gamma_dem", "fill_dem"))
+    points = _dem_points(cube, beta, "rmsd_dem_vs_mc")
+    by_fill = _by_fill(points)
+    fig, axes = _new_figure(1, len(by_fill))
+    for ax, (fill, lengths) in zip(axes[0], by_fill.items()):
+        for j, L in enumerate(lengths):
+            sel = dict(fill=fill, beta=beta, length=L)
+            ls = LINESTYLES[j % len(LINESTYLES)]
+            _dem_band(ax, cube, sel, "DEM" + _length_label(lengths, L), linestyle=ls)
+            _matched(ax, cube, sel, "perfect", color=MATCHED_COLOUR, linestyle=ls)
+        _paper_mc(ax, cube, fill, beta, gamma_paper, sigma_paper)
+        _rmsd_axes(ax, cube, f"fill = {fill:g}")
+    fig.suptitle(f"RMSD: DEM and Monte Carlo (MC), beta = {beta:g} deg (Fig. 4)\n{scale_text(cube, points)}",
+                 fontsize="medium")
+    return fig
+
+
+def _paper_mc(ax, cube: xr.Dataset, fill: float, beta: float, gamma: float, sigma: float) -> None:
+    """The Monte Carlo at the paper's (gamma, sigma), perfect mixing; a legend note when not on the grid."""
+    label = f"MC, paper's values (gamma {gamma:g} deg, sigma {sigma:g}), perfect mixing"
+    sel = dict(fill=fill, beta=beta, gamma=gamma, sigma=sigma, mixing="perfect")
+    if "rmsd_mc" in cube and all(v in cube[d].values for d, v in sel.items()):
+        err = cube["rmsd_se_mc"].sel(sel) if "rmsd_se_mc" in cube else None
+        if _rmsd_curve(ax, cube, cube["rmsd_mc"].sel(sel), label, err, color=PAPER_COLOUR) is not None:
+            return
+    ax.plot([], [], " ", label=f"({label}: not on the grid)")
+
+
+def rmsd_dem_vs_nomix(cube: xr.Dataset, *, beta: float, fill: float = 0.5):
+    """The DEM at ``fill`` (else the largest fill it ran) and ``beta`` [degree] against the matched
+    Monte Carlo with perfect mixing and without mixing (w2 = w1)."""
+    _require(cube, "rmsd_dem_vs_nomix", ("rmsd_dem", "rmsd_dem_err", "rmsd_mc_matched", "gamma_dem", "fill_dem"))
+    by_fill = _by_fill(_dem_points(cube, beta, "rmsd_dem_vs_nomix"))
+    near = [f for f in by_fill if math.isclose(f, fill, rel_tol=1e-9)]
+    chosen = near[0] if near else max(by_fill)
+    lengths = by_fill[chosen]
+    fig, axes = _new_figure(1, 1)
+    fig.set_size_inches(WIDE_PANEL)
+    ax = axes[0, 0]
+    for j, L in enumerate(lengths):
+        sel = dict(fill=chosen, beta=beta, length=L)
+        ls = LINESTYLES[j % len(LINESTYLES)]
+        _dem_band(ax, cube, sel, "DEM" + _length_label(lengths, L), linestyle=ls)
+        _matched(ax, cube, sel, "perfect", color=MATCHED_COLOUR, linestyle=ls)
+        _matched(ax, cube, sel, "none", color=NOMIX_COLOUR, linestyle=ls)
+    note = "" if near else f" (no DEM at fill {fill:g}: the largest fill)"
+    _rmsd_axes(ax, cube, f"fill = {chosen:g}{note}")
+    fig.suptitle(f"RMSD: DEM and the matched Monte Carlo (MC) of both mixing\nhypotheses, beta = {beta:g} deg; "
+                 f"{scale_text(cube, [(chosen, L) for L in lengths])}", fontsize="medium")
+    return fig
+
+
+def sigma_calibration(cube: xr.Dataset):
+    """Per (fill, L): the horizontal drum's DEM RMSD (beta = 0) against the fitted Monte Carlo
+    sigma_cal^2 rmsd_cal_unit, and the curve at the paper's sigma = 0.055 dashed."""
+    _require(cube, "sigma_calibration", ("rmsd_dem", "rmsd_dem_err", "sigma_cal", "sigma_cal_err", "rmsd_cal_unit"))
+    points = _dem_points(cube, 0.0, "sigma_calibration")
+    fills = sorted({f for f, _ in points})
+    lengths = sorted({L for _, L in points})
+    fig, axes = _new_figure(len(lengths), len(fills))
+    for row, L in zip(axes, lengths):
+        for ax, fill in zip(row, fills):
+            if (fill, L) not in points:
+                ax.text(0.5, 0.5, f"no horizontal-drum run\nat fill {fill:g}, L {L:g} m", ha="center",
+                        va="center", transform=ax.transAxes)
+                ax.set_axis_off()
+                continue
+            sel = dict(fill=fill, length=L)
+            _dem_band(ax, cube, dict(sel, beta=0.0), "DEM, horizontal drum")
+            s, e = _at(cube, "sigma_cal", **sel), _at(cube, "sigma_cal_err", **sel)
+            unit = cube["rmsd_cal_unit"].sel(sel)
+            _rmsd_curve(ax, cube, s**2 * unit, f"MC fit: sigma_cal = {s:.4f} +- {e:.4f}",
+                        color=MATCHED_COLOUR)
+            _rmsd_curve(ax, cube, PAPER_SIGMA**2 * unit, f"MC at the paper's sigma = {PAPER_SIGMA:g}",
+                        color=PAPER_COLOUR, linestyle="--")
+            _rmsd_axes(ax, cube, f"fill = {fill:g}, L = {L:g} m")
+    fig.suptitle("sigma calibrated on the horizontal drum (beta = 0): Monte Carlo (MC)\nRMSD = sigma$^2$ x "
+                 f"(RMSD at sigma = 1), paper: sigma = {PAPER_SIGMA:g}\n{scale_text(cube, points)}",
+                 fontsize="medium")
+    return fig
+
+
+def collapse_with_dem(cube: xr.Dataset, *, sigma: float = 0.0):
+    """:func:`rotdisp.cube.figures.collapse` of the Monte Carlo (its betas with data) with the DEM's
+    RMSD / (tan^2 alpha R^2) at every beta > 0, tan alpha from Eq. 6 at the measured gamma_dem;
+    one marker per cell length, the colour of the Monte Carlo's beta where it has it."""
+    _require(cube, "collapse", ("rmsd_mc", "tan_alpha", "rmsd_dem", "gamma_dem"), ("radius_dem",))
+    mc_betas = _betas_with_data(cube, "rmsd_mc")
+    if not mc_betas:
+        raise ValueError("figure collapse: rmsd_mc has no data at any beta")
+    fig = figures.collapse(cube.sel(beta=mc_betas), sigma=sigma)
+    dem_betas = [b for b in _betas_with_data(cube, "rmsd_dem") if b > 0]
+    if not dem_betas:
+        raise ValueError("figure collapse: rmsd_dem has no data at any beta > 0")
+    fills = cube["fill"].values
+    axes = np.reshape(fig.axes, (-1, fills.size))
+    radius = float(cube.attrs["radius_dem"])
+    tn = _tn_of(cube)
+    shown = []
+    for col, fill in enumerate(fills):
+        for ax in axes[:, col]:
+            assert ax.get_title().startswith(f"fill = {fill:g},"), ax.get_title()  # collapse's panel order
+            handles = []
+            for beta in dem_betas:
+                for j, L in enumerate(cube["length"].values):
+                    sel = dict(fill=fill, beta=beta, length=L)
+                    s = cube["rmsd_dem"].sel(sel).dropna("t")
+                    gamma = _at(cube, "gamma_dem", **sel)
+                    if s.size == 0 or not np.isfinite(gamma):
+                        continue
+                    shown.append((float(fill), float(L)))
+                    scale = geometry.tan_alpha(beta, gamma) ** 2 * radius**2
+                    colour = f"C{mc_betas.index(beta) % 10}" if beta in mc_betas else DEM_COLOUR
+                    line, = ax.plot(tn.sel(t=s["t"]).values, s.values / scale, linestyle="none",
+                                    marker=MARKERS[j % len(MARKERS)], markersize=3.5, markerfacecolor="none",
+                                    color=colour, markevery=max(1, s.size // MARKS_PER_CURVE),
+                                    label=f"DEM beta {beta:g} deg, L = {L:g} m, gamma_dem = {gamma:.1f} deg")
+                    handles.append(line)
+            if handles:
+                ax.legend(handles=handles, loc="upper left", fontsize="x-small")
+    if not shown:
+        raise ValueError("figure collapse: rmsd_dem has no data with a measured gamma_dem at any beta > 0")
+    fig.suptitle(f"{fig.get_suptitle()}\nDEM (markers) scaled by tan$^2\\alpha$(beta, gamma_dem) R$^2$, "
+                 f"R = {radius:g} m\n{scale_text(cube, shown)}", fontsize="medium")
+    return fig
+
+
+def length_independence(cube: xr.Dataset, *, beta: float):
+    """The DEM's RMSD(t) at ``beta`` [degree] for every cell length L, one panel per fill;
+    ``ValueError`` when the DEM has data at fewer than two lengths."""
+    _require(cube, "length_independence", ("rmsd_dem", "rmsd_dem_err", "gamma_dem"))
+    points = _dem_points(cube, beta, "length_independence")
+    lengths = sorted({L for _, L in points})
+    if len(lengths) < 2:
+        raise ValueError(f"figure length_independence needs DEM data at two or more lengths at beta = {beta!r}; "
+                         f"it has length = {lengths} m (the cube's length axis: {cube['length'].values.tolist()})")
+    by_fill = _by_fill(points)
+    fig, axes = _new_figure(1, len(by_fill))
+    for ax, (fill, ls) in zip(axes[0], by_fill.items()):
+        for L in ls:
+            sel = dict(fill=fill, beta=beta, length=L)
+            n = "/".join(map(str, _n_particles(cube, fill, L)))
+            _dem_band(ax, cube, sel, f"L = {L:g} m, N = {n}, gamma_dem = {_at(cube, 'gamma_dem', **sel):.2f} deg",
+                      color=f"C{lengths.index(L) % 10}")
+        _rmsd_axes(ax, cube, f"fill = {fill:g}")
+    fig.suptitle(f"Independence of the periodic cell length L, DEM, beta = {beta:g} deg\n{scale_text(cube, points)}",
+                 fontsize="medium")
+    return fig
+
+
+def axial_velocity(cube: xr.Dataset):
+    """The DEM's bulk axial velocity against the closed form v = 4 n tan(alpha) W^3 / (3 fill R^2)
+    at its measured gamma_dem and fill_dem: against beta (left), measured against predicted with
+    the identity line (right); one colour per fill, one marker per cell length."""
+    _require(cube, "axial_velocity", ("axial_velocity_dem", "gamma_dem", "fill_dem"), ("radius_dem", "rps_dem"))
+    radius, rps = float(cube.attrs["radius_dem"]), float(cube.attrs["rps_dem"])
+    fig, axes = _new_figure(1, 2)
+    by_beta, identity = axes[0]
+    shown, extremes = [], [0.0]
+    for i, fill in enumerate(cube["fill"].values):
+        for j, L in enumerate(cube["length"].values):
+            pt = cube[["axial_velocity_dem", "gamma_dem", "fill_dem"]].sel(fill=fill, length=L)
+            ok = np.isfinite(pt.to_array()).all("variable").values
+            if not ok.any():
+                continue
+            shown.append((float(fill), float(L)))
+            betas = cube["beta"].values[ok]
+            measured = pt["axial_velocity_dem"].values[ok] * MM_PER_M
+            predicted = np.array([bulk_velocity(f, b, g, radius, rps) for f, b, g in
+                                  zip(pt["fill_dem"].values[ok], betas, pt["gamma_dem"].values[ok])]) * MM_PER_M
+            style = dict(color=f"C{i % 10}", marker=MARKERS[j % len(MARKERS)])
+            what = f"fill {fill:g}, L = {L:g} m"
+            by_beta.plot(betas, measured, linestyle="none", label=f"DEM, {what}", **style)
+            by_beta.plot(betas, predicted, linestyle="--", markerfacecolor="none", label=f"closed form, {what}",
+                         **style)
+            identity.plot(predicted, measured, linestyle="none", label=what, **style)
+            extremes += [*measured, *predicted]
+    if not shown:
+        raise ValueError("figure axial_velocity: axial_velocity_dem has no point with a measured gamma_dem "
+                         "and fill_dem")
+    lo, hi = min(extremes), max(extremes)
+    pad = 0.05 * (hi - lo or 1.0)
+    identity.plot([lo - pad, hi + pad], [lo - pad, hi + pad], color="0.5", linewidth=0.8, label="1:1")
+    by_beta.set_xlabel("beta (degree)")
+    by_beta.set_ylabel("bulk axial velocity (mm s$^{-1}$)")
+    by_beta.set_title("against inclination: DEM (filled), closed form (open, dashed)")
+    identity.set_xlabel("closed form at gamma_dem, fill_dem (mm s$^{-1}$)")
+    identity.set_ylabel("DEM (mm s$^{-1}$)")
+    identity.set_title("measured against predicted")
+    identity.set_xlim(lo - pad, hi + pad)
+    identity.set_ylim(lo - pad, hi + pad)
+    identity.set_aspect("equal", adjustable="box")
+    for ax in (by_beta, identity):
+        ax.legend(loc="upper left", fontsize="x-small")
+    fig.suptitle(f"Bulk axial velocity, DEM and the closed form (R = {radius:g} m, n = {rps:.4g} rev/s)\n"
+                 f"{scale_text(cube, shown)}", fontsize="medium")
+    return fig
+
+
+# ---------------------------------------------------------------------------- DEM point files
+
+#: what :func:`displacement_map` needs of a DEM point file (:func:`rotdisp.dem.analysis.point_dataset`)
+POINT_ATTRS = ("fill", "beta", "length", "radius")
+
+
+def _open_points(points) -> list[tuple[str, xr.Dataset]]:
+    """(name, loaded Dataset) of each point file or Dataset, checked for the displacement map."""
+    items = [points] if isinstance(points, (str, os.PathLike, xr.Dataset)) else list(points)
+    if not items:
+        raise ValueError("figure displacement_map: no DEM point files given")
+    out = []
+    for item in items:
+        if isinstance(item, xr.Dataset):
+            name, ds = str(item.encoding.get("source", "dataset")), item
+        else:
+            name = str(item)
+            if not Path(name).is_file():
+                raise ValueError(f"figure displacement_map: DEM point file {name!r} does not exist")
+            with xr.open_dataset(name) as f:
+                ds = f.load()
+        gone = ([] if "displacement_map" in ds.variables else ["variable 'displacement_map'"]) + \
+               [f"attribute {a!r}" for a in POINT_ATTRS if a not in ds.attrs]
+        if gone:
+            raise ValueError(f"figure displacement_map: {name} lacks {', '.join(gone)}; "
+                             "not a DEM point file of rotdisp.dem.analysis.point_dataset")
+        out.append((name, ds))
+    return out
+
+
+def _edges(centres: np.ndarray) -> np.ndarray:
+    """Bin edges of evenly spaced bin ``centres``."""
+    half = 0.5 * (centres[1] - centres[0]) if centres.size > 1 else 0.5
+    return np.append(centres - half, centres[-1] + half)
+
+
+def displacement_map(points, *, beta: float | None = None):
+    """Fig. 7: the mean axial displacement map [mm] of each DEM point file at ``beta`` [degree]
+    (default: the largest beta among them), one panel per (fill, L), with the cylinder outline."""
+    loaded = _open_points(points)
+    betas = sorted({float(ds.attrs["beta"]) for _, ds in loaded})
+    beta = betas[-1] if beta is None else beta
+    chosen = [ds for _, ds in loaded if math.isclose(float(ds.attrs["beta"]), beta, rel_tol=1e-9, abs_tol=1e-12)]
+    if not chosen:
+        raise ValueError(f"figure displacement_map: no DEM point file at beta = {beta!r}; they have beta = {betas}")
+    chosen.sort(key=lambda ds: (float(ds.attrs["fill"]), float(ds.attrs["length"])))
+    fig, axes = _new_figure(1, len(chosen))
+    for ax, ds in zip(axes[0], chosen):
+        dmap = ds["displacement_map"]
+        mesh = ax.pcolormesh(_edges(dmap["x_bin"].values), _edges(dmap["y_bin"].values),
+                             np.ma.masked_invalid(dmap.values * MM_PER_M), cmap="viridis", shading="flat")
+        fig.colorbar(mesh, ax=ax, label="mean axial displacement (mm)")
+        plots._cylinder(ax, float(ds.attrs["radius"]))
+        measured = f" (bed {float(ds['fill']):.3f})" if "fill" in ds.variables else ""
+        n = ds.attrs.get("n_particles", "?")
+        ax.set_title(f"fill = {float(ds.attrs['fill']):g}{measured}, N = {n}, L = {float(ds.attrs['length']):g} m",
+                     fontsize="small")
+    a = chosen[0]["displacement_map"].attrs
+    windows = sorted({int(ds["displacement_map"].attrs.get("windows", -1)) for ds in chosen})
+    record = ", ".join(sorted({_point_record(ds) for ds in chosen}))
+    fig.suptitle(f"Mean axial displacement after {float(a.get('observation', math.nan)):g} s by position at the "
+                 f"window start (Fig. 7), beta = {beta:g} deg\n{float(a.get('bin', math.nan)) * MM_PER_M:g} mm bins, "
+                 f"{'/'.join(map(str, windows))} windows; {record}", fontsize="medium")
+    return fig
+
+
+def _point_record(ds: xr.Dataset) -> str:
+    """A point file's record: its duration, else its segments (the attributes it carries)."""
+    if "duration" in ds.attrs:
+        return f"record {float(ds.attrs['duration']):g} s"
+    if "segment" in ds.attrs and "segments" in ds.attrs:
+        return f"record {int(ds.attrs['segments'])} x {float(ds.attrs['segment']):g} s"
+    return "record length not stated in the file"
+
+
+def snapshot(trajectory, *, frame: int = -1):
+    """Fig. 6: perspective view of frame ``frame`` of a DEM trajectory (a path or Dataset), drawn
+    by :func:`rotdisp.dem.plots.snapshot_figure` (the figure of ``plot_snapshot``)."""
+    from rotdisp.dem.analysis import open_trajectory
+
+    if isinstance(trajectory, xr.Dataset):
+        return plots.snapshot_figure(open_trajectory(trajectory), frame)
+    with open_trajectory(trajectory) as ds:
+        return plots.snapshot_figure(ds, frame)
+
+
+#: the workflow's DEM figures: file stem -> function(**inputs)
+FIGURES = {
+    "rmsd_dem_vs_mc": rmsd_dem_vs_mc,
+    "rmsd_dem_vs_nomix": rmsd_dem_vs_nomix,
+    "sigma_calibration": sigma_calibration,
+    "displacement_map": displacement_map,
+    "snapshot": snapshot,
+    "collapse": collapse_with_dem,
+    "length_independence": length_independence,
+    "axial_velocity": axial_velocity,
+}
+
+
+def draw(name: str, output: str | os.PathLike, **inputs) -> Path:
+    """Draw figure ``name`` of :data:`FIGURES` from ``inputs`` (its keyword arguments; ``cube`` may
+    be a path, loaded here) and save it atomically to ``output`` with the umask's mode."""
+    if name not in FIGURES:
+        raise ValueError(f"figure = {name!r} is not one of {sorted(FIGURES)}")
+    cube = inputs.get("cube")
+    if cube is not None and not isinstance(cube, xr.Dataset):
+        with xr.open_dataset(cube) as ds:
+            inputs["cube"] = ds.load()
+    return save(FIGURES[name](**inputs), output)
