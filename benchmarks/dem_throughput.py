@@ -32,29 +32,33 @@ def main() -> None:
 
     import numba
 
-    from rotdisp.dem import engine
+    from rotdisp.dem.drum import drum_of
+    from rotdisp.dem.engine import advance
+    from rotdisp.dem.insert import insert_bed
+    from rotdisp.dem.observables import kinetic_energy
     from rotdisp.dem.params import DEMParams
+    from rotdisp.dem.state import make_state
 
     if args.threads:
         numba.set_num_threads(args.threads)
     p = DEMParams(fill=args.fill, length=args.length, seed=args.seed)
-    pos, diam = engine.insert_bed(p, np.random.default_rng(p.seed))
-    st = engine.make_state(pos, diam, p.rho)
+    pos, diam = insert_bed(p, np.random.default_rng(p.seed))
+    st = make_state(pos, diam, p.rho)
     n_settle = int(round(args.settle / p.dt))
-    drum = engine.drum_of(p, step_rot=n_settle)
+    drum = drum_of(p, step_rot=n_settle)
     t0 = time.perf_counter()
-    engine.advance(st, drum, n_settle + int(round(args.spin / p.dt)))
+    advance(st, drum, n_settle + int(round(args.spin / p.dt)))
     t_prep = time.perf_counter() - t0
     builds0 = st.n_builds
     t0 = time.perf_counter()
-    engine.advance(st, drum, args.steps)
+    advance(st, drum, args.steps)
     wall = time.perf_counter() - t0
     rate = st.n * args.steps / wall
     print(f"cores: {os.cpu_count()}, numba threads: {numba.get_num_threads()} ({numba.threading_layer()})")
     print(f"particles: {st.n}, fill {p.fill}, L = {p.length} m, settle {args.settle} s + spin {args.spin} s "
           f"({t_prep:.1f} s wall incl. compilation)")
     print(f"timed: {args.steps} steps in {wall:.2f} s, {st.n_builds - builds0} neighbour-list builds, "
-          f"mean half-list row {st.nn.mean():.2f}, kinetic energy {engine.kinetic_energy(st):.3g} J")
+          f"mean half-list row {st.nn.mean():.2f}, kinetic energy {kinetic_energy(st):.3g} J")
     print(f"particle-steps/s: {rate:.4g}")
 
 

@@ -10,8 +10,11 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from rotdisp.dem import engine
+from rotdisp.dem.drum import drum_of
+from rotdisp.dem.engine import advance
+from rotdisp.dem.observables import kinetic_energy
 from rotdisp.dem.params import DEMParams, collision_time_of, mix, restitution_of, sphere_mass
+from rotdisp.dem.state import make_state
 
 
 pytestmark = pytest.mark.usefixtures("one_thread")
@@ -31,14 +34,14 @@ def free_params(**kw) -> DEMParams:
 def head_on(p: DEMParams, gap: float, v0: float = 0.1, skip_startup: bool = True):
     """Two equal spheres approaching along z; returns (restitution, contact steps, KE ratio)."""
     pos = np.array([[0.0, 0.0, 0.006 - D / 2 - gap / 2], [0.0, 0.0, 0.006 + D / 2 + gap / 2]])
-    st = engine.make_state(pos, [D, D], p.rho, vel=[[0, 0, v0 / 2], [0, 0, -v0 / 2]])
+    st = make_state(pos, [D, D], p.rho, vel=[[0, 0, v0 / 2], [0, 0, -v0 / 2]])
     if skip_startup:
         st.step = 3  # constant velocities: the zero AB history is exact, so AB3 from the first step
-    drum = engine.drum_of(p)
-    ke0 = engine.kinetic_energy(st)
+    drum = drum_of(p)
+    ke0 = kinetic_energy(st)
     touched, steps, v_prev = False, 0, -v0
     while True:
-        engine.advance(st, drum, 1)
+        advance(st, drum, 1)
         vel, pos = st.by_id(st.vel), st.by_id(st.pos)  # the engine may renumber particles
         v = vel[1, 2] - vel[0, 2]
         steps += v != v_prev
@@ -46,7 +49,7 @@ def head_on(p: DEMParams, gap: float, v0: float = 0.1, skip_startup: bool = True
         gap_now = pos[1, 2] - pos[0, 2] - D
         touched |= gap_now < 0
         if touched and gap_now > 0:
-            return v / v0, steps, engine.kinetic_energy(st) / ke0
+            return v / v0, steps, kinetic_energy(st) / ke0
 
 
 def test_closed_forms_match_independent_integration():
@@ -119,13 +122,13 @@ def _oscillator_error(dt: float, periods: float = 5.0) -> float:
     w = math.sqrt(k / m)
     y_eq = -(p.radius - D / 2) - m * p.g / k
     v0 = 1e-3  # amplitude v0/w = 1.9e-7 m < static overlap m g / k = 3.5e-7 m: never loses contact
-    st = engine.make_state([[0.0, y_eq, 0.006]], [D], p.rho, vel=[[0.0, v0, 0.0]])
+    st = make_state([[0.0, y_eq, 0.006]], [D], p.rho, vel=[[0.0, v0, 0.0]])
     for q, t in enumerate((-dt, -2 * dt)):
         st.hv[0, q, 1] = v0 * math.cos(w * t)
         st.ha[0, q, 1] = -v0 * w * math.sin(w * t)
     st.step = 2
     n = int(round(periods * 2 * math.pi / w / dt))
-    engine.advance(st, engine.drum_of(p), n)
+    advance(st, drum_of(p), n)
     t = n * dt
     dy = st.pos[0, 1] - (y_eq + v0 / w * math.sin(w * t))
     dv = st.vel[0, 1] - v0 * math.cos(w * t)

@@ -3,8 +3,12 @@ import numba
 import numpy as np
 import pytest
 
-from rotdisp.dem import engine
+from rotdisp.dem.drum import drum_of
+from rotdisp.dem.engine import advance
+from rotdisp.dem.insert import insert_bed
+from rotdisp.dem.observables import kinetic_energy
 from rotdisp.dem.params import DEMParams
+from rotdisp.dem.state import make_state
 
 
 pytestmark = pytest.mark.usefixtures("one_thread")
@@ -22,11 +26,11 @@ def test_wrap_and_unwrap():
     p = box()
     vz = np.array([0.37, -0.52, 0.0])
     z0 = np.array([0.011, 0.0005, 0.006])
-    st = engine.make_state(np.c_[[-0.1, 0.0, 0.1], [0, 0, 0], z0], [3e-3] * 3, p.rho,
+    st = make_state(np.c_[[-0.1, 0.0, 0.1], [0, 0, 0], z0], [3e-3] * 3, p.rho,
                            vel=np.c_[[0, 0, 0], [0, 0, 0], vz])
-    drum = engine.drum_of(p)
+    drum = drum_of(p)
     for _ in range(10):
-        engine.advance(st, drum, 1000)
+        advance(st, drum, 1000)
         t = st.step * p.dt
         true = z0 + vz * t
         assert np.all((st.pos[:, 2] >= 0) & (st.pos[:, 2] < p.length))
@@ -47,15 +51,15 @@ def test_momentum_conserved_in_periodic_box():
     pos = sites[rng.permutation(len(sites))[:n]] + rng.uniform(-1e-4, 1e-4, (n, 3))
     pos[:, 2] %= p.length
     diam = 3e-3 * (1 + 0.05 * rng.uniform(-1, 1, n))
-    st = engine.make_state(pos, diam, p.rho, vel=rng.normal(0, 0.3, (n, 3)), omg=rng.normal(0, 100, (n, 3)))
-    drum = engine.drum_of(p)
+    st = make_state(pos, diam, p.rho, vel=rng.normal(0, 0.3, (n, 3)), omg=rng.normal(0, 100, (n, 3)))
+    drum = drum_of(p)
     p0 = (st.mass[:, None] * st.vel).sum(0)
     scale = (st.mass * np.linalg.norm(st.vel, axis=1)).sum()
-    ke0 = engine.kinetic_energy(st)
-    engine.advance(st, drum, 3000)
+    ke0 = kinetic_energy(st)
+    advance(st, drum, 3000)
     p1 = (st.mass[:, None] * st.vel).sum(0)
     assert np.abs(p1 - p0).max() < 1e-12 * scale
-    assert engine.kinetic_energy(st) < 0.5 * ke0
+    assert kinetic_energy(st) < 0.5 * ke0
     assert np.abs(st.image).max() >= 1
 
 
@@ -68,9 +72,9 @@ def test_results_do_not_depend_on_the_thread_count():
     out = []
     for threads in (1, 2):
         numba.set_num_threads(threads)
-        pos, diam = engine.insert_bed(p, np.random.default_rng(p.seed))
-        st = engine.make_state(pos, diam, p.rho)
-        engine.advance(st, engine.drum_of(p, step_rot=1000), 4000)
+        pos, diam = insert_bed(p, np.random.default_rng(p.seed))
+        st = make_state(pos, diam, p.rho)
+        advance(st, drum_of(p, step_rot=1000), 4000)
         out.append(np.concatenate([st.pos, st.vel, st.omg, st.phist.reshape(st.n, -1)], axis=1))
     assert np.array_equal(out[0], out[1])
 
@@ -81,9 +85,9 @@ def test_neighbour_row_overflow_grows_capacity_without_changing_results():
     p = DEMParams(radius=0.03, length=0.012, settle=0.01, warmup=0.0, duration=0.0, seed=5)
     out = []
     for capacity in (2, 32):
-        pos, diam = engine.insert_bed(p, np.random.default_rng(p.seed))
-        st = engine.make_state(pos, diam, p.rho, capacity=capacity)
-        engine.advance(st, engine.drum_of(p), 10000)
+        pos, diam = insert_bed(p, np.random.default_rng(p.seed))
+        st = make_state(pos, diam, p.rho, capacity=capacity)
+        advance(st, drum_of(p), 10000)
         assert st.nn.max() > 2
         out.append((st.pos.copy(), st.vel.copy(), st.nbr.shape[1]))
     assert out[0][2] > 2
@@ -94,8 +98,8 @@ def test_insertion_refuses_a_bed_that_does_not_fit():
     """Insertion raises (naming n_particles) rather than overlapping spheres."""
     p = DEMParams(radius=0.03, length=0.012, n_particles=5000)
     with pytest.raises(ValueError, match="n_particles = 5000"):
-        engine.insert_bed(p, np.random.default_rng(0))
-    pos, diam = engine.insert_bed(DEMParams(radius=0.03, length=0.012), np.random.default_rng(0))
+        insert_bed(p, np.random.default_rng(0))
+    pos, diam = insert_bed(DEMParams(radius=0.03, length=0.012), np.random.default_rng(0))
     d = pos[None] - pos[:, None]
     d[..., 2] -= 0.012 * np.round(d[..., 2] / 0.012)
     gap = np.sqrt((d**2).sum(-1)) - 0.5 * (diam[None] + diam[:, None])

@@ -4,9 +4,12 @@ import math
 import numpy as np
 import pytest
 
-from rotdisp.dem import engine
+from rotdisp.dem.drum import drum_of
+from rotdisp.dem.engine import advance, rebuild_now
+from rotdisp.dem.insert import insert_bed
 from rotdisp.dem.neighbour import transfer_history
 from rotdisp.dem.params import DEMParams, sphere_mass
+from rotdisp.dem.state import make_state
 
 
 pytestmark = pytest.mark.usefixtures("one_thread")
@@ -24,12 +27,12 @@ def incline(beta: float, mu: float) -> tuple[float, float]:
     p = DEMParams(radius=1.0, length=0.012, n_rougheners=0, rps=0.0, beta=beta, mu=mu, warmup=0.0, duration=0.0)
     m = sphere_mass(D, p.rho)
     overlap = m * p.g * math.cos(math.radians(beta)) / p.k_n_pair  # static normal overlap
-    st = engine.make_state([[0.0, -(p.radius - D / 2) - overlap, 0.006]], [D], p.rho)
-    drum = engine.drum_of(p)
-    engine.advance(st, drum, 1000)
+    st = make_state([[0.0, -(p.radius - D / 2) - overlap, 0.006]], [D], p.rho)
+    drum = drum_of(p)
+    advance(st, drum, 1000)
     t, v = [], []
     for _ in range(40):
-        engine.advance(st, drum, 100)
+        advance(st, drum, 100)
         t.append(st.step * p.dt)
         v.append(st.vel[0, 2])
     slope = np.polyfit(t, v, 1)[0]
@@ -82,15 +85,15 @@ def _pile(steps: int, mode: str) -> np.ndarray:
     every step; 'reset': rebuilt every step and the pair springs zeroed (history lost).
     """
     p = DEMParams(radius=0.02, length=0.012, n_rougheners=24, rps=0.0, beta=20.0, settle=0.1, warmup=0.0, duration=0.0, seed=4)
-    pos, diam = engine.insert_bed(p, np.random.default_rng(p.seed))
-    st = engine.make_state(pos, diam, p.rho)
-    drum = engine.drum_of(p)
-    engine.advance(st, drum, 10000)
+    pos, diam = insert_bed(p, np.random.default_rng(p.seed))
+    st = make_state(pos, diam, p.rho)
+    drum = drum_of(p)
+    advance(st, drum, 10000)
     builds0 = st.n_builds
     for _ in range(steps):
-        engine.advance(st, drum, 1)
+        advance(st, drum, 1)
         if mode != "normal":
-            engine.rebuild_now(st, drum)
+            rebuild_now(st, drum)
         if mode == "reset":
             st.phist[:] = 0.0
     return st.by_id(st.pos), st.n_builds - builds0

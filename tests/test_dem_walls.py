@@ -4,9 +4,13 @@ import math
 import numpy as np
 import pytest
 
-from rotdisp.dem import engine
+from rotdisp.dem.contact import contact_law
+from rotdisp.dem.drum import drum_of
+from rotdisp.dem.engine import advance
+from rotdisp.dem.insert import insert_bed
 from rotdisp.dem.params import DEMParams
-from rotdisp.dem.walls import ROUGH_SLOTS, line_angles, roughener_centre, wall_forces, wall_velocity
+from rotdisp.dem.state import make_state
+from rotdisp.dem.walls import ROUGH_SLOTS, Cylinder, line_angles, roughener_centre, wall_forces, wall_velocity
 
 
 pytestmark = pytest.mark.usefixtures("one_thread")
@@ -19,9 +23,10 @@ K = 1000.0
 
 def forces_on(x, v, w, a, omega, phase, mu=0.7):
     ccos, csin = line_angles(NR, phase)
-    out = wall_forces(x[0], x[1], x[2], v[0], v[1], v[2], w[0], w[1], w[2], a, 3.5e-5, R, omega, 0, np.zeros((1, 3)),
-                      np.full((1, ROUGH_SLOTS), -1, np.int64), np.zeros((1, ROUGH_SLOTS, 3)), NR, M, DR, phase,
-                      ccos, csin, K, 500.0, 0.22, 0.2, mu, 1e-5, np.empty(2 * ROUGH_SLOTS))
+    cyl = Cylinder(radius=R, length=L, omega=omega, phase0=0.0, step_rot=0, n_r=NR, n_line=M, d_r=DR)
+    out = wall_forces(x[0], x[1], x[2], v[0], v[1], v[2], w[0], w[1], w[2], a, 3.5e-5, 0, np.zeros((1, 3)),
+                      np.full((1, ROUGH_SLOTS), -1, np.int64), np.zeros((1, ROUGH_SLOTS, 3)), cyl, omega, phase,
+                      ccos, csin, contact_law(K, 500.0, 0.22, 0.2, mu, 1e-5), np.empty(2 * ROUGH_SLOTS))
     return np.array(out)
 
 
@@ -95,12 +100,12 @@ def test_rotating_drum_drags_bed_to_plus_x():
     """Rotation about +z (x towards y) lifts the bed on the +x side: after 0.3 s of rotation of
     a small settled bed, the bed centroid has x > 0 and its particles move with the wall."""
     p = DEMParams(radius=0.03, length=0.012, rps=0.5, settle=0.1, warmup=0.0, duration=0.0, seed=1)
-    pos, diam = engine.insert_bed(p, np.random.default_rng(p.seed))
-    st = engine.make_state(pos, diam, p.rho)
-    drum = engine.drum_of(p, step_rot=10000)
-    engine.advance(st, drum, 10000)
+    pos, diam = insert_bed(p, np.random.default_rng(p.seed))
+    st = make_state(pos, diam, p.rho)
+    drum = drum_of(p, step_rot=10000)
+    advance(st, drum, 10000)
     x0 = st.pos[:, 0].mean()
-    engine.advance(st, drum, 30000)
+    advance(st, drum, 30000)
     assert st.pos[:, 0].mean() > x0 + 1e-3
     r = np.hypot(st.pos[:, 0], st.pos[:, 1])
     assert r.max() < p.radius - 1.4e-3  # nobody leaves through the wall

@@ -4,9 +4,8 @@ System-level loop over the scalar law of :mod:`rotdisp.dem.contact`. Pairs come 
 half Verlet list of :mod:`rotdisp.dem.neighbour` (each pair once, in the row of one of
 its particles, called i); with n the unit vector from i to j, the overlap
 delta = r_i + r_j - |x_j - x_i| and lever arms a_i = r_i - delta/2, a_j = r_j - delta/2,
-the relative velocity of i with respect to j at
-the contact point is v = v_i - v_j + (a_i omega_i + a_j omega_j) x n; the force F on i
-(contact law) acts as -F on j, torques a_i n x F_t on i and a_j n x F_t on j.
+every listed pair goes through :func:`rotdisp.dem.contact.contact` (kinematics, Eqs. 16-17,
+torques): the force F on i acts as -F on j, torques a_i n x F_t on i and a_j n x F_t on j.
 
 Wall and rougheners (:func:`rotdisp.dem.walls.wall_forces`) are evaluated only for
 particles within reach of them (r > R - r_i - d_r/2); the others just drop stale wall
@@ -31,27 +30,30 @@ import numpy as np
 from numba import njit, prange
 
 from rotdisp import kernelcache  # noqa: F401  (cache invalidation across kernel files; before @njit)
-from rotdisp.dem.contact import contact_force
+from rotdisp.dem.contact import contact
 from rotdisp.dem.integrate import N_CHUNKS
 from rotdisp.dem.walls import ROUGH_SLOTS, wall_forces
 
 
 @njit(cache=True, parallel=True, fastmath={"contract"})
-def compute_forces(pos, vel, omg, radius, mass, nbr, nn, phist, whist, rid, rhist, fbuf,
-                   length, wall_radius, omega, phase, n_r, n_line, d_r, base_cos, base_sin,
-                   kn_pp, kt_pp, kn_pw, kt_pw, eta_n, eta_t, mu, dt):
+def compute_forces(pos, vel, omg, radius, mass, nbr, nn, phist, whist, rid, rhist, fbuf, cyl, omega, phase,
+                   base_cos, base_sin, pair_law, wall_law):
     """Accumulate contact forces and torques of this step into ``fbuf`` (N_CHUNKS, N, 6).
 
     pos (N, 3) [m], z in [0, L); vel [m/s]; omg [rad/s]; radius [m], mass [kg] (N,);
     nbr, nn half neighbour list; phist (N, cap, 3) pair spring histories [m]; whist (N, 3)
     wall histories; rid (N, ROUGH_SLOTS) roughener ids, rhist (N, ROUGH_SLOTS, 3) [m];
-    ``length`` L [m]; wall radius R [m]; wall angular velocity omega [rad/s]; phase [rad]
-    angle of roughener line 0; n_r lines of n_line spheres of diameter d_r [m];
-    base_cos/base_sin (n_r,) cos, sin of 2 pi k / n_r; pair stiffnesses particle-particle
-    (kn_pp, kt_pp) and particle-wall/roughener (kn_pw, kt_pw) [N/m]; eta_n, eta_t, mu [1];
-    dt [s] (spring history increment). Histories are updated in place.
+    ``cyl`` the :class:`~rotdisp.dem.walls.Cylinder`; the wall's angular velocity omega
+    [rad/s] and phase [rad] (angle of roughener line 0) at this step; base_cos/base_sin
+    (n_r,) cos, sin of 2 pi k / n_r; ``pair_law`` and ``wall_law`` the
+    :class:`~rotdisp.dem.contact.ContactLaw` of particle-particle and of particle-wall and
+    particle-roughener contacts. Histories are updated in place.
     """
     n = pos.shape[0]
+    length = cyl.length
+    wall_radius = cyl.radius
+    n_r = cyl.n_r
+    d_r = cyl.d_r
     half = 0.5 * length
     half_dr = 0.5 * d_r if n_r > 0 else 0.0
     cp = math.cos(phase)
@@ -85,8 +87,8 @@ def compute_forces(pos, vel, omg, radius, mass, nbr, nn, phist, whist, rid, rhis
             reach = wall_radius - ri - half_dr  # inside this radius nothing of the wall is touched
             if reach < 0.0 or r2w > reach * reach:
                 fx, fy, fz, tx, ty, tz = wall_forces(
-                    xi, yi, zi, vxi, vyi, vzi, wxi, wyi, wzi, ri, mi, wall_radius, omega, i, whist, rid, rhist,
-                    n_r, n_line, d_r, phase, ccos, csin, kn_pw, kt_pw, eta_n, eta_t, mu, dt, scratch)
+                    xi, yi, zi, vxi, vyi, vzi, wxi, wyi, wzi, ri, mi, i, whist, rid, rhist, cyl, omega, phase,
+                    ccos, csin, wall_law, scratch)
             else:
                 fx = 0.0
                 fy = 0.0
@@ -129,38 +131,26 @@ def compute_forces(pos, vel, omg, radius, mass, nbr, nn, phist, whist, rid, rhis
                 ny = dy * inv
                 nz = dz * inv
                 dlt = rs - r
-                ai = ri - 0.5 * dlt
-                aj = rj - 0.5 * dlt
-                sx = ai * wxi + aj * omg[j, 0]
-                sy = ai * wyi + aj * omg[j, 1]
-                sz = ai * wzi + aj * omg[j, 2]
-                rvx = vxi - vel[j, 0] + (sy * nz - sz * ny)
-                rvy = vyi - vel[j, 1] + (sz * nx - sx * nz)
-                rvz = vzi - vel[j, 2] + (sx * ny - sy * nx)
                 mj = mass[j]
-                m_eff = mi * mj / (mi + mj)
-                cfx, cfy, cfz, ctx, cty, ctz, hx, hy, hz = contact_force(
-                    dlt, nx, ny, nz, rvx, rvy, rvz, phist[i, k, 0], phist[i, k, 1], phist[i, k, 2],
-                    m_eff, kn_pp, kt_pp, eta_n, eta_t, mu, dt)
+                cfx, cfy, cfz, tix, tiy, tiz, tjx, tjy, tjz, hx, hy, hz = contact(
+                    dlt, nx, ny, nz, ri - 0.5 * dlt, rj - 0.5 * dlt, vxi - vel[j, 0], vyi - vel[j, 1],
+                    vzi - vel[j, 2], wxi, wyi, wzi, omg[j, 0], omg[j, 1], omg[j, 2],
+                    phist[i, k, 0], phist[i, k, 1], phist[i, k, 2], mi * mj / (mi + mj), pair_law)
                 phist[i, k, 0] = hx
                 phist[i, k, 1] = hy
                 phist[i, k, 2] = hz
-                # n x F_t
-                qx = ny * ctz - nz * cty
-                qy = nz * ctx - nx * ctz
-                qz = nx * cty - ny * ctx
                 fx += cfx
                 fy += cfy
                 fz += cfz
-                tx += ai * qx
-                ty += ai * qy
-                tz += ai * qz
+                tx += tix
+                ty += tiy
+                tz += tiz
                 buf[j, 0] -= cfx
                 buf[j, 1] -= cfy
                 buf[j, 2] -= cfz
-                buf[j, 3] += aj * qx
-                buf[j, 4] += aj * qy
-                buf[j, 5] += aj * qz
+                buf[j, 3] += tjx
+                buf[j, 4] += tjy
+                buf[j, 5] += tjz
             buf[i, 0] += fx
             buf[i, 1] += fy
             buf[i, 2] += fz

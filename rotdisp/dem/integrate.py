@@ -48,8 +48,7 @@ def ab_coefficients(order):
 
 
 @njit(cache=True, parallel=True, fastmath={"contract"})
-def integrate(pos, vel, omg, hv, ha, hal, fbuf, inv_mass, inv_inertia, gx, gy, gz, dt, order,
-              length, image, ref):
+def integrate(pos, vel, omg, hv, ha, hal, fbuf, inv_mass, inv_inertia, gravity, dt, order, length, image, ref):
     """Advance every particle by one step; returns the largest squared displacement since ``ref``.
 
     pos, vel, omg (N, 3) [m, m/s, rad/s] are advanced in place; hv, ha, hal (N, 2, 3) hold
@@ -57,11 +56,12 @@ def integrate(pos, vel, omg, hv, ha, hal, fbuf, inv_mass, inv_inertia, gx, gy, g
     fbuf (N_CHUNKS, N, 6) holds the chunk-wise force [N] and torque [N m] sums of this step
     and is reset to zero (chunk b only writes rows from its first row b N / N_CHUNKS on, so
     row i sums the buffers of the chunks up to its own, in chunk order); inv_mass [1/kg],
-    inv_inertia [1/(kg m^2)] (N,); (gx, gy, gz) gravity [m/s^2]; ``order`` 1, 2 or 3
+    inv_inertia [1/(kg m^2)] (N,); ``gravity`` (gx, gy, gz) [m/s^2]; dt [s]; ``order`` 1, 2 or 3
     (start-up); image (N,) int64 periodic image counters; ref (N, 3) positions (z unwrapped)
     at the last neighbour-list build [m].
     """
     n = pos.shape[0]
+    gx, gy, gz = gravity
     c0, c1, c2 = ab_coefficients(order)
     h = dt
     dmax = np.zeros(N_CHUNKS)

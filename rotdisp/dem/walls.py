@@ -4,36 +4,68 @@ Frame (fixed, not rotating): origin on the axis, z along the axis (downhill, the
 direction of bulk flow), x horizontal, gravity (0, -g cos beta, +g sin beta). The
 cylinder and its rougheners rotate rigidly about +z with Omega = (0, 0, 2 pi n)
 (counter-clockwise seen from +z: a wall point at angle theta moves to larger theta;
-angles are measured from +x towards +y). A point r of the wall moves with Omega x r.
+angles are measured from +x towards +y). A point p of the wall moves with
+u = Omega x p = (-Omega p_y, Omega p_x, 0) [m/s]. The wall is at rest before step
+``step_rot`` (settling); from then on its angle is phase(t) = phase0 + Omega (t - t_rot)
+(:func:`wall_motion`).
 
 Smooth wall: a particle of radius a at distance r from the axis overlaps the cylinder
-(radius R) by delta = r + a - R; the normal is radially outwards, the contact point at
-distance a - delta/2 from the centre. The wall is a body of infinite mass with the
-particle's own stiffnesses (pair k_n/2, k_t/2) and the particles' mu, eta_n, eta_t (our
-choice; the paper does not say).
+(radius R) by delta = r + a - R; the normal is radially outwards, the contact point
+p = x + (a - delta/2) n. The wall is a body of infinite mass with the particle's own
+stiffnesses (pair k_n/2, k_t/2) and the particles' mu, eta_n, eta_t (our choice; the
+paper does not say).
 
 Rougheners: ``n_r`` lines of M = L/d_r spheres of diameter d_r, centres on the cylinder
-surface (radius R) at angles theta_k = phase + 2 pi k / n_r (phase = phase0 + Omega t) and
-axial positions z_m = (m + 1/2) d_r, m = 0..M-1, periodic with L. They are exact spheres
-of infinite mass with the particle law (stiffness k_n of a particle, so pair k_n/2),
-handled analytically instead of as particles: for a particle only the two lines nearest
-to its angle and the three spheres nearest to its z on each line can be touched, which
+surface (radius R) at angles theta_k = phase + 2 pi k / n_r and axial positions
+z_m = (m + 1/2) d_r, m = 0..M-1, periodic with L. They are exact spheres of infinite
+mass with the particle law (stiffness k_n of a particle, so pair k_n/2), handled
+analytically instead of as particles: for a particle only the two lines nearest to its
+angle and the three spheres nearest to its z on each line can be touched, which
 :func:`rotdisp.dem.params.DEMParams` guarantees by geometry checks
 (R sin(2 pi/n_r) >= a_max + d_r/2 and 1.5 d_r >= a_max + d_r/2). Each particle has
 :data:`ROUGH_SLOTS` history slots keyed by the roughener id k M + m.
+
+Both kinds of contact go through :func:`rotdisp.dem.contact.contact` with body j the
+rigidly rotating wall: v_j = u(p), omega_j = 0, a_j = 0 (its material velocity at the
+contact point carries the whole rotation).
+
+Kernel records: :class:`Cylinder` (geometry and motion of the wall), and the wall's
+:class:`~rotdisp.dem.contact.ContactLaw`.
 """
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
 
 from rotdisp import kernelcache  # noqa: F401  (cache invalidation across kernel files; before @njit)
-from rotdisp.dem.contact import contact_force
+from rotdisp.dem.contact import contact
 
 #: tangential-history slots per particle for roughener contacts (2 lines x 3 spheres)
 ROUGH_SLOTS = 6
+
+
+class Cylinder(NamedTuple):
+    """Geometry and motion of the wall (kernel record; ints and floats as annotated)."""
+
+    radius: float  #: R [m]
+    length: float  #: periodic cell length L [m]
+    omega: float  #: angular velocity once rotating [rad/s]
+    phase0: float  #: angle of roughener line 0 at rotation start [rad]
+    step_rot: int  #: first step with the wall rotating [1]
+    n_r: int  #: roughener lines [1]
+    n_line: int  #: spheres per roughener line, L / d_r [1]
+    d_r: float  #: roughener diameter [m]
+
+
+@njit(cache=True)
+def wall_motion(cyl, step, dt):
+    """(Omega(t_n), phase(t_n)) [rad/s, rad] of the wall at global step ``step`` (module docstring)."""
+    if step >= cyl.step_rot:
+        return cyl.omega, cyl.phase0 + cyl.omega * ((step - cyl.step_rot) * dt)
+    return 0.0, cyl.phase0
 
 
 @njit(cache=True, fastmath={"contract"})
@@ -79,36 +111,33 @@ def fast_atan2(y, x):
 
 
 @njit(cache=True, fastmath={"contract"})
-def _one_contact(dlt, nx, ny, nz, a, x, y, vx, vy, vz, wx, wy, wz, omega, h0, h1, h2, m_eff,
-                 k_n, k_t, eta_n, eta_t, mu, dt):
-    # contact point and velocity of the particle relative to the rotating wall there
+def _wall_contact(dlt, nx, ny, nz, a, x, y, vx, vy, vz, wx, wy, wz, omega, h0, h1, h2, m, law):
+    """One contact with the rotating wall or a roughener: body j moves with Omega x p at the contact point p."""
     lev = a - 0.5 * dlt
-    px = x + lev * nx
-    py = y + lev * ny
-    ux, uy, uz = wall_velocity(omega, px, py)
-    rvx = vx + lev * (wy * nz - wz * ny) - ux
-    rvy = vy + lev * (wz * nx - wx * nz) - uy
-    rvz = vz + lev * (wx * ny - wy * nx) - uz
-    fx, fy, fz, tx, ty, tz, hx, hy, hz = contact_force(
-        dlt, nx, ny, nz, rvx, rvy, rvz, h0, h1, h2, m_eff, k_n, k_t, eta_n, eta_t, mu, dt)
-    # torque lev * n x F_t
-    return (fx, fy, fz, lev * (ny * tz - nz * ty), lev * (nz * tx - nx * tz), lev * (nx * ty - ny * tx),
-            hx, hy, hz)
+    ux, uy, uz = wall_velocity(omega, x + lev * nx, y + lev * ny)
+    fx, fy, fz, tx, ty, tz, _, _, _, hx, hy, hz = contact(
+        dlt, nx, ny, nz, lev, 0.0, vx - ux, vy - uy, vz - uz, wx, wy, wz, 0.0, 0.0, 0.0, h0, h1, h2, m, law)
+    return fx, fy, fz, tx, ty, tz, hx, hy, hz
 
 
 @njit(cache=True, fastmath={"contract"})
-def wall_forces(x, y, z, vx, vy, vz, wx, wy, wz, a, m, radius, omega, i, whist, rid, rhist,
-                n_r, n_line, d_r, phase, ccos, csin, k_n, k_t, eta_n, eta_t, mu, dt, scratch):
+def wall_forces(x, y, z, vx, vy, vz, wx, wy, wz, a, m, i, whist, rid, rhist, cyl, omega, phase, ccos, csin,
+                law, scratch):
     """Force and torque (fx, fy, fz, tx, ty, tz) of wall and rougheners on one particle.
 
     Particle: centre (x, y, z) with z in [0, L) [m], velocity [m/s], angular velocity
-    [rad/s], radius a [m], mass m [kg], index i. Wall: ``radius`` R [m], angular velocity
-    omega [rad/s]. whist (N, 3) wall spring histories [m]; rid (N, ROUGH_SLOTS) int64
-    roughener ids (-1: free) and rhist (N, ROUGH_SLOTS, 3) their histories; row i is
-    updated in place (whole arrays and an index: no per-particle array views). n_r lines of
-    n_line spheres of diameter d_r; ccos, csin (n_r,) cos and sin of the current line
-    angles, phase [rad] the angle of line 0. ``scratch`` (2 * ROUGH_SLOTS,) float64 work space.
+    [rad/s], radius a [m], mass m [kg], index i. whist (N, 3) wall spring histories [m];
+    rid (N, ROUGH_SLOTS) int64 roughener ids (-1: free) and rhist (N, ROUGH_SLOTS, 3) their
+    histories; row i is updated in place (whole arrays and an index: no per-particle array
+    views). ``cyl`` a :class:`Cylinder`; the wall's current angular velocity omega [rad/s]
+    and phase [rad] (angle of roughener line 0), ccos, csin (n_r,) cos and sin of the
+    current line angles; ``law`` the wall's :class:`~rotdisp.dem.contact.ContactLaw`;
+    ``scratch`` (2 * ROUGH_SLOTS,) float64 work space.
     """
+    radius = cyl.radius
+    n_r = cyl.n_r
+    n_line = cyl.n_line
+    d_r = cyl.d_r
     fx = 0.0
     fy = 0.0
     fz = 0.0
@@ -195,9 +224,9 @@ def wall_forces(x, y, z, vx, vy, vz, wx, wy, wz, a, m, radius, omega, i, whist, 
             dist = math.sqrt(ddx * ddx + ddy * ddy + ddz * ddz)
             dlt = a + b - dist
             inv = 1.0 / dist
-            cfx, cfy, cfz, ctx, cty, ctz, hx, hy, hz = _one_contact(
+            cfx, cfy, cfz, ctx, cty, ctz, hx, hy, hz = _wall_contact(
                 dlt, ddx * inv, ddy * inv, ddz * inv, a, x, y, vx, vy, vz, wx, wy, wz, omega,
-                rhist[i, slot, 0], rhist[i, slot, 1], rhist[i, slot, 2], m, k_n, k_t, eta_n, eta_t, mu, dt)
+                rhist[i, slot, 0], rhist[i, slot, 1], rhist[i, slot, 2], m, law)
             rhist[i, slot, 0] = hx
             rhist[i, slot, 1] = hy
             rhist[i, slot, 2] = hz
@@ -212,9 +241,9 @@ def wall_forces(x, y, z, vx, vy, vz, wx, wy, wz, a, m, radius, omega, i, whist, 
     dlt = r + a - radius
     if dlt > 0.0 and r > 0.0:
         inv = 1.0 / r
-        cfx, cfy, cfz, ctx, cty, ctz, hx, hy, hz = _one_contact(
+        cfx, cfy, cfz, ctx, cty, ctz, hx, hy, hz = _wall_contact(
             dlt, x * inv, y * inv, 0.0, a, x, y, vx, vy, vz, wx, wy, wz, omega,
-            whist[i, 0], whist[i, 1], whist[i, 2], m, k_n, k_t, eta_n, eta_t, mu, dt)
+            whist[i, 0], whist[i, 1], whist[i, 2], m, law)
         whist[i, 0] = hx
         whist[i, 1] = hy
         whist[i, 2] = hz

@@ -1,0 +1,57 @@
+"""Initial bed of the drum: random non-overlapping insertion (paper Section 3: the bed is
+inserted, then settles under gravity with the cylinder at rest).
+
+Symbols (SI): d nominal diameter, d_max = d (1 + size_spread) [m]; R cylinder radius,
+L cell length [m]; d_r roughener diameter [m]; s lattice spacing of the candidate sites
+[m]; N_p particle number (:meth:`~rotdisp.dem.params.DEMParams.particle_number`).
+Numpy only (no kernels).
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from rotdisp.dem.params import DEMParams
+
+
+def insert_bed(p: DEMParams, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+    """Random non-overlapping insertion: positions (N, 3) [m] and diameters (N,) [m].
+
+    Diameters are uniform in d (1 +- size_spread). Candidate sites form a cubic lattice of
+    spacing s >= d_max inside the drum, clear of the wall and the rougheners; the N lowest
+    sites (ties broken at random) are taken and every sphere is displaced at random by up
+    to (s - d_i)/2 per coordinate, so no two spheres overlap. The spacing is the largest of
+    1.25 d_max, 1.25 d_max / 1.02, ... that offers N sites; if even s = d_max does not,
+    ValueError. Particle indices are shuffled (load balance of the index chunks).
+    """
+    n = p.particle_number()
+    diam = p.d * (1.0 + p.size_spread * rng.uniform(-1.0, 1.0, n))
+    wall = p.radius - (p.roughener_diameter / 2.0 if p.n_rougheners else 0.0)  # innermost wall point
+    s = 1.25 * p.d_max
+    while True:
+        # a site at distance r_s holds sphere i inside if r_s + (s - d_i)/sqrt(2) + d_i/2 <= wall,
+        # implied by r_s <= wall - s/sqrt(2) because d_i <= s
+        r_site = wall - s / math.sqrt(2.0)
+        nz = int(p.length / s)
+        sz = p.length / nz
+        m = int(r_site / s) + 1
+        g = (np.arange(-m, m + 1)) * s
+        gx, gy = np.meshgrid(g, g, indexing="ij")
+        inside = gx**2 + gy**2 <= r_site**2
+        nsite = int(inside.sum()) * nz
+        if nsite >= n or s <= p.d_max:
+            break
+        s = max(p.d_max, s / 1.02)
+    if nsite < n:
+        raise ValueError(f"n_particles = {n} is out of range: at most {nsite} spheres fit the drum at insertion "
+                         f"(radius {p.radius} m, length {p.length} m, d_max {p.d_max:.4g} m); lower fill or n_particles")
+    cx, cy = gx[inside], gy[inside]
+    sites = np.stack([np.repeat(cx, nz), np.repeat(cy, nz), np.tile((np.arange(nz) + 0.5) * sz, cx.size)], axis=1)
+    key = np.lexsort((rng.random(len(sites)), sites[:, 1]))
+    pos = sites[key[:n]]
+    amp = 0.5 * (s - diam)[:, None]
+    pos = pos + amp * rng.uniform(-1.0, 1.0, (n, 3))
+    pos[:, 2] %= p.length
+    perm = rng.permutation(n)
+    return np.ascontiguousarray(pos[perm]), np.ascontiguousarray(diam[perm])
