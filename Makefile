@@ -15,7 +15,7 @@ $(STAMP): pyproject.toml
 	touch $@
 
 run: $(STAMP)
-	$(BIN)/snakemake -j$(JOBS)
+	PATH="$(abspath $(BIN)):$$PATH" $(BIN)/snakemake -j$(JOBS)
 
 test: $(STAMP)
 	PATH="$(abspath $(BIN)):$$PATH" $(BIN)/python -m pytest

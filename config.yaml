@@ -7,8 +7,10 @@
 #   snakemake -j2 --configfile my_grid.yaml      (deep-merged over this file; lists are replaced)
 # Changing one grid value reruns only the new points, the cube and the figures.
 
-# Models to run. "mc": the event-driven Monte Carlo model (rotdisp.montecarlo, paper Section 2).
-models: [mc]
+# Models to run. "mc": the event-driven Monte Carlo model (rotdisp.montecarlo, paper Section 2);
+# "dem": the soft-sphere DEM (rotdisp.dem, Section 3) with its analysis, the calibration of sigma on
+# the horizontal drum and the Monte Carlo matched to every DEM point (rotdisp.calibrate).
+models: [mc, dem]
 
 # The sweep: every combination of the values below is one run (one file under results/points/).
 # The paper's conditions (Figs. 3-5) are fill 0.26 and 0.5, beta 7.5, gamma 28, sigma 0 and 0.055.
@@ -57,3 +59,49 @@ figures:
   gamma: 28.0
   # collisional dispersion constant of Fig. 4 [1] (a grid sigma > 0)
   sigma_collisional: 0.055
+
+# The DEM (paper Section 3, Table 1 unless set here). Reduced scale so that the whole default run
+# (`make run`) finishes within about 30 min on 2 cores: a 12 mm periodic cell (4 particle diameters;
+# the paper's is 210 mm) with the paper's bed density, i.e. 878 particles at fill 0.26 and 1798 at
+# fill 0.5, 0.5 s settling + 3.6 s warm-up (paper 40 s) + a record of 2 x 20.16 s (paper 15 x 60 s):
+# 4.4e6 steps per run, 2.4e10 particle-steps for the four runs (two fills, beta 7.5 and the
+# horizontal drum), about 28 min at 1.4e7 particle-steps/s. Expect larger errors than the paper's:
+# two segments, few particles, a short cell (see README, "What the short cell costs").
+# The paper's own scale is config_paper.yaml (`snakemake --configfile config_paper.yaml`).
+dem:
+  # the DEM's inputs; every combination is one run, and the horizontal drum (beta 0) is added for
+  # every (fill, length) because the calibration of sigma needs it
+  grid:
+    # requested fill [1] (the bed's actual fill is measured), each in (0, 0.6]
+    fill: [0.26, 0.5]
+    # inclination [degree], each in [0, 90)
+    beta: [7.5]
+    # periodic cell length L [m], each a multiple of the roughener diameter (3 mm) and >= 10.35 mm
+    length: [0.012]
+  # rotdisp dem options (Table 1 defaults otherwise; `rotdisp dem --help` lists every one with its
+  # unit and range). fill, beta, length and seed come from the point; duration from the analysis.
+  run:
+    settle: 0.5      # settling with the cylinder at rest [s]
+    warmup: 3.6      # rotation before the record (paper 40) [s], a multiple of the frame interval
+    dt_out: 0.12     # frame interval [s] (default: time.dt_out, which it must divide)
+  # rotdisp dem-analyse options; the lag interval is time.dt_out (DEM and Monte Carlo share t)
+  analysis:
+    segment: 20.16     # RMSD window [s] (paper 60), a multiple of time.dt_out: 1.68 revolutions
+    segments: 2        # non-overlapping segments (paper 15): the record, and the blocks of the error
+    origin_step: 1.2   # windows start every 1.2 s within the record (overlapping; the mean uses them all)
+    observation: 20.16 # observation time of the Fig. 7 map (paper 200) [s]
+  # base seed of the per-point seeds of the DEM runs (sizes and insertion)
+  base_seed: 20140102
+  # threads per DEM job (results are bitwise the same for any number)
+  threads: 2
+  # measured throughput of one DEM job [particle-steps/s] (README, Performance); sets each job's
+  # runtime (twice the estimate, more on a retry) and so its --max-wall
+  throughput: 1.2e7
+  # simulated time between checkpoints [s]
+  checkpoint_interval: 10.0
+  # attempts after a failure or a --max-wall stop; each continues from the checkpoint
+  retries: 3
+  # calibration of sigma: fit window 0 < t <= t_max [s] (null: the whole RMSD window)
+  calibration:
+    t_max: null
+

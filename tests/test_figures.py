@@ -58,16 +58,18 @@ def test_collisional_figure_shows_the_geometric_curve_dashed(c):
     np.testing.assert_array_equal(ref.get_ydata(), want)
 
 
-def test_dem_data_are_overlaid_once_the_cube_has_them(c):
-    """The DEM has no mixing or sigma axis: rmsd_dem(fill, beta, gamma, t), NaN where it did not run."""
-    with_dem = c.copy()
-    dem = xr.full_like(c["rmsd_mc"].isel(mixing=0, sigma=0, drop=True), np.nan)
-    dem.loc[dict(beta=7.5, gamma=28.0)] = 1e-4
-    with_dem["rmsd_dem"] = dem
-    fig = figures.rmsd_collisional(with_dem, sigma=0.055, **CONDITIONS)
-    dots, = lines_with_label(fig.axes[0], "DEM")
-    np.testing.assert_allclose(dots.get_ydata(), 100.0)  # 1e-4 m^2 = 100 mm^2
-    assert not lines_with_label(figures.rmsd_collisional(c, sigma=0.055, **CONDITIONS).axes[0], "DEM")
+def test_monte_carlo_figures_are_unchanged_by_the_dem_axes_of_a_combined_cube(c):
+    """The DEM joins on (fill, beta, length) and adds the horizontal drum (beta = 0) to the shared
+    beta axis: the Monte Carlo figures draw the same curves, and no empty beta = 0 curve."""
+    dem = xr.DataArray(np.ones((2, 2, 1, c.sizes["t"])), dims=("fill", "beta", "length", "t"),
+                       coords={"fill": c["fill"], "beta": [0.0, 7.5], "length": [0.012], "t": c["t"]})
+    both = cube.combine({"mc": c, "dem": xr.Dataset({"rmsd_dem": dem})})
+    assert 0.0 in both["beta"].values
+    alone, joined = (figures.rmsd_collisional(x, sigma=0.055, **CONDITIONS) for x in (c, both))
+    for a, b in zip(alone.axes[0].get_lines(), joined.axes[0].get_lines()):
+        np.testing.assert_array_equal(a.get_ydata(), b.get_ydata())
+    legend, = figures.collapse(both).legends
+    assert len(legend.get_texts()) == 4 and not any("beta 0," in t.get_text() for t in legend.get_texts())
 
 
 def test_collapse_draws_every_beta_gamma_scaled_per_fill_and_mixing(c):

@@ -87,8 +87,8 @@ def rmsd_panels(cube: xr.Dataset, *, mixing: str, sigma: float, beta: float, gam
                 model: str = "mc", reference_sigma: float | None = None, title: str = "") -> Figure:
     """RMSD(t) of ``rmsd_<model>`` at one (mixing, sigma, beta, gamma), one panel per fill.
 
-    With ``reference_sigma`` the curve at that sigma is drawn dashed in each panel as well; a
-    DEM variable ``rmsd_dem`` in the cube is drawn at the same conditions where it has data.
+    With ``reference_sigma`` the curve at that sigma is drawn dashed in each panel as well. (The
+    DEM against the Monte Carlo, Fig. 4 with DEM data, is :mod:`rotdisp.cube.dem_figures`.)
     """
     var = f"rmsd_{model}"
     if var not in cube:
@@ -102,11 +102,6 @@ def rmsd_panels(cube: xr.Dataset, *, mixing: str, sigma: float, beta: float, gam
         if reference_sigma is not None:
             _curve(ax, cube, var, dict(sel, fill=fill, sigma=reference_sigma),
                    f"Monte Carlo, sigma = {reference_sigma:g} (geometric only)", color="0.45", linestyle="--")
-        if "rmsd_dem" in cube and model != "dem":
-            dem_sel = {k: v for k, v in dict(sel, fill=fill, sigma=sigma).items() if k in cube["rmsd_dem"].dims}
-            dem = _select(cube["rmsd_dem"], **dem_sel)  # the DEM has no mixing or sigma axis
-            if np.isfinite(dem.values).any():
-                ax.plot(cube["t"].values, dem.values * MM2_PER_M2, "k.", markersize=3, label="DEM")
         _label_rmsd(ax, f"fill = {fill:g}")
         _tn_axis(ax, cube)
     fig.suptitle(f"{title}{': ' if title else ''}{_conditions(cube, beta, gamma, model)}")
@@ -144,7 +139,9 @@ def collapse(cube: xr.Dataset, *, sigma: float = 0.0, model: str = "mc") -> Figu
     xlabel = "t n (revolutions)" if "tn" in cube.coords else "t (s)"
     for row, mixing in zip(axes, mixings):
         for ax, fill in zip(row, fills):
-            for i, beta in enumerate(scaled["beta"].values):
+            # only the betas the model ran (the beta axis is shared: the DEM's horizontal drum adds 0)
+            betas = [b for b in scaled["beta"].values if np.isfinite(scaled.sel(beta=b)).any()]
+            for i, beta in enumerate(betas):
                 for j, gamma in enumerate(scaled["gamma"].values):  # colour: beta, line style: gamma
                     y = scaled.sel(mixing=mixing, fill=fill, beta=beta, gamma=gamma).values
                     ax.plot(tn, y, linewidth=1.0, color=f"C{i % 10}", linestyle=LINESTYLES[j % len(LINESTYLES)],

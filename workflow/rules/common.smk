@@ -17,6 +17,7 @@ from rotdisp.kernelcache import sources_stamp
 from rotdisp.montecarlo import MonteCarloParams
 from rotdisp.montecarlo.kernel import N_CHUNKS
 from rotdisp.montecarlo.theory import avalanche_rate
+from rotdisp.dem import sweep as dem_sweep
 
 
 # ---------------------------------------------------------------- config validation
@@ -93,6 +94,10 @@ wildcard_constraints:
 SLICE_DIMS = ("fill", "mixing", "sigma")
 AXIS = {d: sorted({p[d] for p in POINTS}) for d in rcube.MC_DIMS}
 MC_POINT_FILE = "results/points/mc/fill~{fill}_beta~{beta}_gamma~{gamma}_mixing~{mixing}_sigma~{sigma}.nc"
+DEM_TRAJ = "results/dem/fill~{fill}_beta~{beta}_length~{length}.nc"
+DEM_POINT_FILE = "results/points/dem/fill~{fill}_beta~{beta}_length~{length}.nc"
+CAL_FILE = "results/points/cal/fill~{fill}_length~{length}.nc"
+MATCHED_FILE = "results/points/mc_matched/fill~{fill}_beta~{beta}_mixing~{mixing}_length~{length}.nc"
 # a change to the code a Monte Carlo job runs reruns it (params trigger), not only a version bump
 MC_CODE = sources_stamp("montecarlo", "geometry.py", "io.py", "validation.py")
 
@@ -104,9 +109,13 @@ def slice_files():
 
 
 def point_files(model):
-    """Every point file of ``model``."""
+    """Every point file of ``model`` (the DEM brings its calibration and matched Monte Carlo)."""
     if model == "mc":
         return [MC_POINT_FILE.format(**p) for p in POINTS]
+    if model == "dem":
+        return ([DEM_POINT_FILE.format(**p) for p in DEM_POINTS]
+                + [CAL_FILE.format(**p) for p in rcube.grid_points(DEM_CAL_GRID, rcube.MODEL_DIMS["cal"])]
+                + [MATCHED_FILE.format(**p, mixing=m) for p in DEM_POINTS for m in ("none", "perfect")])
     raise ValueError(f"models: {model!r} has no rules")
 
 
@@ -141,6 +150,45 @@ def cube_mem_mb(wildcards, input):
     return 400 + math.ceil(3 * 5 * 8 * len(input) * n_times / 1e6)
 
 
+# ---------------------------------------------------------------- the DEM (rotdisp.dem.sweep)
+# Its points are fill x beta x length of dem.grid plus the horizontal drum (beta = 0) for every
+# (fill, L); every bad point (or key) is listed before any job runs.
+DEM = config.get("dem", {})
+DT_OUT = float(config["time"]["dt_out"])
+if "dem" in MODELS:
+    _bad = dem_sweep.check_points(DEM, DT_OUT)
+    if _bad:
+        raise ValueError(f"config: {len(_bad)} problem(s) in the dem block:\n" + "\n".join(f"  {b}" for b in _bad))
+    DEM_POINTS = dem_sweep.points(DEM)
+    DEM_ANALYSIS = dem_sweep.analysis_params(DEM, DT_OUT)
+    DEM_CAL_GRID = {"fill": DEM["grid"]["fill"], "length": DEM["grid"]["length"]}
+else:
+    DEM_POINTS = []
+# the settings of the calibration's and the matched Monte Carlo runs
+MATCHED_SETTINGS = dict(particles=int(config["mc"]["particles"]), base_seed=int(config["mc"]["base_seed"]),
+                        radius=float(config["cylinder"]["radius"]), rps=float(config["cylinder"]["rps"]))
+# the code a DEM run executes (not its analysis or plots: editing those reruns only the analysis)
+DEM_RUN_CODE = sources_stamp(*(f"dem/{f.name}" for f in sorted(Path(rotdisp.__file__).parent.joinpath("dem").glob("*.py"))
+                               if f.stem not in ("analysis", "analysis_cli", "plots", "sweep")), "io.py", "validation.py")
+DEM_ANALYSIS_CODE = sources_stamp("dem/analysis.py", "dem/analysis_cli.py", "cube", "geometry.py", "io.py")
+
+
+def dem_run_params(wildcards):
+    """The DEMParams of a DEM job, from its wildcards."""
+    point = rcube.canonical_point({d: float(getattr(wildcards, d)) for d in rcube.MODEL_DIMS["dem"]})
+    return dem_sweep.run_params(DEM, point, DT_OUT)
+
+
+def dem_runtime_min(wildcards, attempt):
+    """Time limit of a DEM job [min]: twice its particle-steps at dem.throughput, longer on each retry
+    (a run stopped by it continues from its checkpoint on the next attempt)."""
+    return attempt * math.ceil(2.0 * dem_sweep.runtime_s(dem_run_params(wildcards), float(DEM["throughput"])) / 60)
+
+
+def dem_mem_mb(wildcards):
+    return dem_sweep.memory_mb(dem_run_params(wildcards), float(DEM["checkpoint_interval"]))
+
+
 # ---------------------------------------------------------------- figures
 def sel_available(dims):
     """True when every (dim, value) of ``dims`` is on the grid."""
@@ -161,8 +209,29 @@ FIGURES = [name for name, needs in FIGURE_NEEDS.items() if "mc" in MODELS and se
 for _name in sorted(set(FIGURE_NEEDS) - set(FIGURES)):
     print(f"note: figure {_name} skipped: it needs {FIGURE_NEEDS[_name]} on the grid (see figures: in the config)",
           file=sys.stderr)
-FIGURE_CODE = sources_stamp("cube")
+FIGURE_CODE = sources_stamp("cube", "dem/plots.py")
+
+# DEM figures (rotdisp.cube.dem_figures): name -> (named inputs, keyword arguments)
+DEM_FIGURES = {}
+if "dem" in MODELS:
+    _cube = {"cube": "results/rmsd.nc"}
+    _betas = sorted({float(b) for b in DEM["grid"]["beta"]})
+    _beta = float(FIG["beta"]) if float(FIG["beta"]) in _betas else _betas[-1]
+    _fills = sorted({float(f) for f in DEM["grid"]["fill"]})
+    _lengths = sorted({float(v) for v in DEM["grid"]["length"]})
+    _at_beta = [p for p in DEM_POINTS if p["beta"] == _beta]
+    DEM_FIGURES = {
+        "rmsd_dem_vs_mc": (_cube, {"beta": _beta}),
+        "rmsd_dem_vs_nomix": (_cube, {"beta": _beta, "fill": 0.5 if 0.5 in _fills else _fills[-1]}),
+        "sigma_calibration": (_cube, {}),
+        "axial_velocity": (_cube, {}),
+        "displacement_map": ({"points": [DEM_POINT_FILE.format(**p) for p in _at_beta]}, {"beta": _beta}),
+        # Fig. 6: the fullest drum at the figures' inclination, L the longest
+        "snapshot": ({"trajectory": DEM_TRAJ.format(fill=_fills[-1], beta=_beta, length=_lengths[-1])}, {}),
+    }
+    if len(_lengths) >= 2:
+        DEM_FIGURES["length_independence"] = (_cube, {"beta": _beta})
 
 
 def figure_files():
-    return [f"results/figures/{name}.png" for name in FIGURES]
+    return [f"results/figures/{name}.png" for name in FIGURES + list(DEM_FIGURES)]

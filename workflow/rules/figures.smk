@@ -13,8 +13,9 @@ rule fig_perfect:
     benchmark:
         "results/benchmarks/figures/rmsd_mc_perfect.tsv"
     params:
-        conditions={"beta": FIG["beta"], "gamma": FIG["gamma"]},
+        kwargs={"beta": FIG["beta"], "gamma": FIG["gamma"]},
         name="rmsd_mc_perfect",
+        module="figures",
         code=FIGURE_CODE,
     resources:
         runtime=5,
@@ -36,8 +37,9 @@ rule fig_collisional:
     benchmark:
         "results/benchmarks/figures/rmsd_mc_collisional.tsv"
     params:
-        conditions={"beta": FIG["beta"], "gamma": FIG["gamma"], "sigma": FIG["sigma_collisional"]},
+        kwargs={"beta": FIG["beta"], "gamma": FIG["gamma"], "sigma": FIG["sigma_collisional"]},
         name="rmsd_mc_collisional",
+        module="figures",
         code=FIGURE_CODE,
     resources:
         runtime=5,
@@ -59,8 +61,9 @@ rule fig_nomix:
     benchmark:
         "results/benchmarks/figures/rmsd_mc_nomix.tsv"
     params:
-        conditions={"beta": FIG["beta"], "gamma": FIG["gamma"]},
+        kwargs={"beta": FIG["beta"], "gamma": FIG["gamma"]},
         name="rmsd_mc_nomix",
+        module="figures",
         code=FIGURE_CODE,
     resources:
         runtime=5,
@@ -71,19 +74,22 @@ rule fig_nomix:
 
 
 rule fig_collapse:
-    """Eq. 12: RMSD / (tan^2 alpha R^2) against tn for every (beta, gamma) of the grid, sigma = 0."""
+    """Eq. 12: RMSD / (tan^2 alpha R^2) against tn for every (beta, gamma) of the grid, sigma = 0
+    (with the DEM at its measured gamma when the sweep has it)."""
     input:
         cube="results/rmsd.nc",
     output:
-        png=report("results/figures/collapse.png", caption="../report/collapse.rst",
+        png=report("results/figures/collapse.png",
+                   caption="../report/collapse_with_dem.rst" if "dem" in MODELS else "../report/collapse.rst",
                    category="Monte Carlo", labels={"figure": "Eq. 12: scaling collapse"}),
     log:
         "results/logs/figures/collapse.log",
     benchmark:
         "results/benchmarks/figures/collapse.tsv"
     params:
-        conditions={"sigma": 0.0},
+        kwargs={"sigma": 0.0},
         name="collapse",
+        module="dem_figures" if "dem" in MODELS else "figures",
         code=FIGURE_CODE,
     resources:
         runtime=5,
@@ -91,3 +97,32 @@ rule fig_collapse:
         "../envs/rotdisp.yaml"
     script:
         "../scripts/figure.py"
+
+
+# The DEM's figures (rotdisp.cube.dem_figures), one rule each: the cube, or DEM point files, or a trajectory.
+for _name, (_inputs, _kwargs) in DEM_FIGURES.items():
+
+    rule:
+        name:
+            f"fig_{_name}"
+        input:
+            **_inputs,
+        output:
+            png=report(f"results/figures/{_name}.png", caption=f"../report/{_name}.rst", category="DEM",
+                       labels={"figure": _name}),
+        log:
+            f"results/logs/figures/{_name}.log",
+        benchmark:
+            f"results/benchmarks/figures/{_name}.tsv"
+        params:
+            name=_name,
+            module="dem_figures",
+            kwargs=_kwargs,
+            code=FIGURE_CODE,
+        resources:
+            runtime=10,
+        conda:
+            "../envs/rotdisp.yaml"
+        script:
+            "../scripts/figure.py"
+

@@ -17,11 +17,11 @@ $defs:
 
 properties:
   models:
-    description: models to run; mc = Monte Carlo (rotdisp.montecarlo)
+    description: models to run; mc = Monte Carlo (rotdisp.montecarlo), dem = DEM (rotdisp.dem)
     type: array
     minItems: 1
     uniqueItems: true
-    items: {enum: [mc]}
+    items: {enum: [mc, dem]}
 
   grid:
     description: sweep axes; every combination is one run
@@ -80,3 +80,32 @@ properties:
       beta: {description: "inclination of Figs. 3-5 [degree]; off the grid: Figs. 3-5 skipped", type: number}
       gamma: {description: "angle of repose of Figs. 3-5 [degree]; off the grid: Figs. 3-5 skipped", type: number}
       sigma_collisional: {description: "sigma of Fig. 4 [1], > 0; off the grid: Fig. 4 skipped", type: number}
+
+  dem:
+    description: the DEM, its analysis and calibration (rotdisp.dem.sweep); ranges checked per point
+    type: object
+    additionalProperties: false
+    required: [grid, run, analysis, base_seed, threads, throughput, checkpoint_interval, retries, calibration]
+    properties:
+      grid:
+        type: object
+        additionalProperties: false
+        required: [fill, beta, length]
+        properties:
+          fill: {$ref: "#/$defs/numbers"}
+          beta: {$ref: "#/$defs/numbers"}
+          length: {$ref: "#/$defs/numbers"}
+      run: {description: "rotdisp dem options (DEMParams fields)", type: object}
+      analysis: {description: "rotdisp dem-analyse options (AnalysisParams fields)", type: object}
+      base_seed: {type: integer}
+      threads: {type: integer, minimum: 1}
+      throughput: {description: "particle-steps/s of one DEM job", type: number, exclusiveMinimum: 0}
+      checkpoint_interval: {type: number, exclusiveMinimum: 0}
+      retries: {type: integer, minimum: 0}
+      calibration:
+        type: object
+        additionalProperties: false
+        required: [t_max]
+        properties:
+          t_max: {type: ["number", "null"]}
+

@@ -1,0 +1,133 @@
+"""The DEM part of a sweep: its grid points, each point's run and analysis parameters, their cost.
+
+A sweep's ``dem`` settings (plain values, e.g. the ``dem:`` block of the workflow's config):
+
+- ``grid``: value lists of ``fill`` [1], ``beta`` [degree] and ``length`` [m] (the DEM's inputs; its
+  angle of repose and the fill its bed has are measured). For every (fill, L) the horizontal drum,
+  beta = 0, is added: the calibration of sigma needs it.
+- ``run``: fields of :class:`~rotdisp.dem.params.DEMParams` (Table 1 defaults otherwise), except
+  fill, beta, length, seed and duration, which come from the point, ``base_seed`` and the analysis
+  (the record is ``segments`` x ``segment`` long unless ``run.duration`` says otherwise); the frame
+  interval ``run.dt_out`` defaults to the sweep's output interval.
+- ``analysis``: fields of :class:`~rotdisp.dem.analysis.AnalysisParams`; the lag interval is the
+  sweep's output interval ``dt_out``, so that the DEM and the Monte Carlo share t.
+- ``base_seed``: the seed of each point is :func:`rotdisp.cube.point_seed` of it.
+
+:func:`check_points` validates every point and returns the messages of the bad ones, so that a
+sweep can stop before any job, listing them all.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Mapping
+
+from rotdisp.cube.grid import MODEL_DIMS, grid_points, point_label, point_seed
+from rotdisp.dem.analysis import AnalysisParams
+from rotdisp.dem.params import DEMParams
+
+#: DEMParams fields that the sweep sets itself
+SET_BY_SWEEP = ("fill", "beta", "length", "seed")
+#: the horizontal drum, run for every (fill, L)
+HORIZONTAL = 0.0
+#: wall seconds per run on top of the stepping: start-up, a first compilation of the kernels (~2 min on a
+#: busy 2-core machine), checkpoints and the assembly [s]
+OVERHEAD_S = 180.0
+#: bytes of state per particle (positions, velocities, AB3 histories, neighbour rows, spring histories)
+STATE_BYTES_PER_PARTICLE = 4096
+
+
+def points(dem: Mapping) -> list[dict[str, float]]:
+    """The DEM grid points: fill x (beta values and 0) x length, canonical order."""
+    grid = dict(dem["grid"])
+    grid["beta"] = sorted({float(b) for b in grid["beta"]} | {HORIZONTAL})
+    return grid_points(grid, MODEL_DIMS["dem"])
+
+
+def unknown_keys(dem: Mapping) -> list[str]:
+    """Keys of ``run`` and ``analysis`` that are no parameters (``run.<key>``, ``analysis.<key>``)."""
+    run_fields = {f.name for f in dataclasses.fields(DEMParams)} - set(SET_BY_SWEEP)
+    ana_fields = {f.name for f in dataclasses.fields(AnalysisParams)} - {"dt_out"}
+    return ([f"run.{k}" for k in dem.get("run", {}) if k not in run_fields]
+            + [f"analysis.{k}" for k in dem.get("analysis", {}) if k not in ana_fields])
+
+
+def analysis_params(dem: Mapping, dt_out: float) -> AnalysisParams:
+    """The analysis of every DEM point, lags every ``dt_out`` seconds."""
+    return AnalysisParams(**{**dem.get("analysis", {}), "dt_out": float(dt_out)})
+
+
+def run_params(dem: Mapping, point: Mapping, dt_out: float) -> DEMParams:
+    """The DEM run of ``point`` (module docstring); ``ValueError`` naming a bad value."""
+    ana = analysis_params(dem, dt_out)
+    run = dict(dem.get("run", {}))
+    record = ana.segment * ana.segments
+    run.setdefault("duration", record)
+    run.setdefault("dt_out", float(dt_out))
+    p = DEMParams(**run, fill=point["fill"], beta=point["beta"], length=point["length"],
+                  seed=point_seed(int(dem["base_seed"]), point))
+    if record > p.duration * (1 + 1e-12):
+        raise ValueError(f"analysis: segments x segment = {ana.segments} x {ana.segment:g} s = {record:g} s "
+                         f"is longer than the record, run.duration = {p.duration:g} s")
+    if ana.observation > p.duration * (1 + 1e-12):
+        raise ValueError(f"analysis.observation = {ana.observation:g} s is longer than the record, "
+                         f"run.duration = {p.duration:g} s")
+    for name, span in (("segment", ana.segment), ("dt_out (the sweep's output interval)", dt_out)):
+        q = span / p.dt_out
+        if abs(q - round(q)) > 1e-6 * max(1.0, q):
+            raise ValueError(f"{name} = {span:g} s must be a whole multiple of the frame interval "
+                             f"run.dt_out = {p.dt_out:g} s")
+    return p
+
+
+def check_points(dem: Mapping, dt_out: float) -> list[str]:
+    """One message per bad DEM point (or a bad key of ``run``/``analysis``); empty if all are fine."""
+    bad = [f"dem.{k}: not a parameter (see `rotdisp dem --help` and `rotdisp dem-analyse --help`)"
+           for k in unknown_keys(dem)]
+    if bad:
+        return bad
+    for point in points(dem):
+        try:
+            run_params(dem, point, dt_out)
+        except (TypeError, ValueError) as err:
+            bad.append(f"{point_label(point)}: {err}")
+    return bad
+
+
+def steps(p: DEMParams) -> int:
+    """Time steps of a whole run: settling, warm-up and record."""
+    return int(round((p.settle + p.warmup + p.duration) / p.dt))
+
+
+def particle_steps(p: DEMParams) -> float:
+    """The work of a run [particle-steps]."""
+    return float(p.particle_number()) * steps(p)
+
+
+def runtime_s(p: DEMParams, throughput: float) -> float:
+    """Wall time of a run at ``throughput`` particle-steps per second, plus :data:`OVERHEAD_S` [s]."""
+    return particle_steps(p) / throughput + OVERHEAD_S
+
+
+def memory_mb(p: DEMParams, checkpoint_interval: float) -> int:
+    """Memory of a run [MB]: interpreter and libraries, the state, and the frames buffered between
+    checkpoints (x, y, z float32 per particle and frame)."""
+    n = p.particle_number()
+    frames = math.ceil(checkpoint_interval / p.dt_out) + 1
+    return 500 + math.ceil(n * (STATE_BYTES_PER_PARTICLE + 12 * frames) / 1e6)
+
+
+def options(p: DEMParams) -> str:
+    """``rotdisp dem`` options that give the run ``p`` (every field, so the command says it all)."""
+    out = []
+    for f in dataclasses.fields(p):
+        v = getattr(p, f.name)
+        if v is not None:
+            out.append(f"--{f.name.replace('_', '-')} {v!r}")
+    return " ".join(out)
+
+
+def analysis_options(a: AnalysisParams) -> str:
+    """``rotdisp dem-analyse`` options that give the analysis ``a``."""
+    return " ".join(f"--{f.name.replace('_', '-')} {getattr(a, f.name)!r}" for f in dataclasses.fields(a)
+                    if getattr(a, f.name) is not None)

@@ -1,0 +1,99 @@
+# The DEM (rotdisp.dem, paper Section 3) and the paper's method between DEM and Monte Carlo:
+# per DEM point a run and its analysis; per (fill, L) the horizontal drum's calibration of sigma;
+# per DEM point and mixing hypothesis the matched Monte Carlo (rotdisp.calibrate).
+
+
+rule dem_run:
+    """DEM run of one point: insertion, settling, warm-up, the recorded trajectory. A killed or
+    time-limited run continues from its checkpoint when the job runs again (--auto-resume), and
+    stops at a checkpoint before its runtime (--max-wall), so a retry continues instead of restarting."""
+    output:
+        traj=DEM_TRAJ,
+    log:
+        "results/logs/dem_run/fill~{fill}_beta~{beta}_length~{length}.log",
+    benchmark:
+        "results/benchmarks/dem_run/fill~{fill}_beta~{beta}_length~{length}.tsv"
+    params:
+        options=lambda wildcards: dem_sweep.options(dem_run_params(wildcards)),
+        checkpoint_interval=DEM["checkpoint_interval"],
+        # a new rotdisp version or an edit of the engine's code reruns the point (params trigger)
+        rotdisp_version=ROTDISP_VERSION,
+        code=DEM_RUN_CODE,
+    threads: DEM["threads"]
+    resources:
+        mem_mb=dem_mem_mb,
+        runtime=dem_runtime_min,
+    retries: DEM["retries"]
+    conda:
+        "../envs/rotdisp.yaml"
+    shell:
+        "rotdisp dem {params.options} --threads {threads} --checkpoint-interval {params.checkpoint_interval}"
+        " --max-wall $(( {resources.runtime} * 60 - 60 )) --auto-resume --no-progress -o {output.traj} 2> {log}"
+
+
+rule dem_analyse:
+    """The DEM point file: RMSD(t) by segments on the sweep's t, angle of repose, fill, axial velocity, Fig. 7 map."""
+    input:
+        traj=DEM_TRAJ,
+    output:
+        point=DEM_POINT_FILE,
+    log:
+        "results/logs/dem_analyse/fill~{fill}_beta~{beta}_length~{length}.log",
+    benchmark:
+        "results/benchmarks/dem_analyse/fill~{fill}_beta~{beta}_length~{length}.tsv"
+    params:
+        options=dem_sweep.analysis_options(DEM_ANALYSIS),
+        code=DEM_ANALYSIS_CODE,
+    resources:
+        mem_mb=1000,
+        runtime=30,
+    conda:
+        "../envs/rotdisp.yaml"
+    shell:
+        "rotdisp dem-analyse {input.traj} -o {output.point} {params.options} > {log} 2>&1"
+
+
+rule dem_calibrate:
+    """sigma of one (fill, L) from its horizontal drum: least squares of sigma^2 against the Monte
+    Carlo at sigma = 1 (exactly proportional to sigma^2 at beta = 0)."""
+    input:
+        point=DEM_POINT_FILE.replace("{beta}", "0.0"),
+    output:
+        cal=CAL_FILE,
+    log:
+        "results/logs/dem_calibrate/fill~{fill}_length~{length}.log",
+    benchmark:
+        "results/benchmarks/dem_calibrate/fill~{fill}_length~{length}.tsv"
+    params:
+        settings=lambda wildcards: dict(MATCHED_SETTINGS, t_max=DEM["calibration"]["t_max"]),
+        code=MC_CODE,
+    resources:
+        mem_mb=mc_mem_mb,
+        runtime=10,
+    conda:
+        "../envs/rotdisp.yaml"
+    script:
+        "../scripts/dem_calibrate.py"
+
+
+rule mc_matched:
+    """The Monte Carlo at one DEM point's measured gamma and fill and its calibrated sigma."""
+    input:
+        point=DEM_POINT_FILE,
+        cal=CAL_FILE,
+    output:
+        matched=MATCHED_FILE,
+    log:
+        "results/logs/mc_matched/fill~{fill}_beta~{beta}_mixing~{mixing}_length~{length}.log",
+    benchmark:
+        "results/benchmarks/mc_matched/fill~{fill}_beta~{beta}_mixing~{mixing}_length~{length}.tsv"
+    params:
+        settings=dict(MATCHED_SETTINGS, t_end=float(config["time"]["t_end"])),
+        code=MC_CODE,
+    resources:
+        mem_mb=mc_mem_mb,
+        runtime=10,
+    conda:
+        "../envs/rotdisp.yaml"
+    script:
+        "../scripts/mc_matched.py"
