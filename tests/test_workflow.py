@@ -6,6 +6,7 @@ default grid (96 points in 8 slice jobs of (fill, mixing, sigma)) with N = 2000 
 of output every 0.12 s. Every job is its own process.
 """
 import hashlib
+import os
 import re
 import subprocess
 import sys
@@ -37,6 +38,10 @@ N_SLICES = 2 * 2 * 2  # fill x mixing x sigma
 FIGURES = ("rmsd_mc_perfect", "rmsd_mc_collisional", "rmsd_mc_nomix", "collapse")
 
 
+#: the jobs' `rotdisp` command is the one installed beside this interpreter
+ENV = {**os.environ, "PATH": f"{Path(sys.executable).parent}{os.pathsep}{os.environ.get('PATH', '')}"}
+
+
 def snakemake(workdir, *args, config=None):
     """Run Snakemake on the repository's Snakefile in ``workdir``; returns the CompletedProcess."""
     cmd = [sys.executable, "-m", "snakemake", "--snakefile", str(SNAKEFILE), *args]
@@ -44,7 +49,7 @@ def snakemake(workdir, *args, config=None):
         path = Path(workdir) / "config_test.yaml"
         path.write_text(yaml.safe_dump(config))
         cmd += ["--configfile", str(path)]
-    return subprocess.run(cmd, cwd=workdir, capture_output=True, text=True, timeout=300)
+    return subprocess.run(cmd, cwd=workdir, capture_output=True, text=True, timeout=600, env=ENV)
 
 
 def job_counts(text):

@@ -176,6 +176,8 @@ def _from_checkpoint(p: DEMParams, sched: Schedule, output: Path, cpath: Path, p
         check_parts(output, frames, state.n, sched.frame_time)
     except ValueError as err:
         raise ValueError(f"resume: {err}; {hint}") from None
+    print(f"rotdisp dem: continuing from checkpoint {str(cpath)!r} at step {state.step} of {sched.last} "
+          f"({frames} frames on disk)", file=sys.stderr, flush=True)
     return state, frames, meta["figures"]
 
 

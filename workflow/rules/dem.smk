@@ -28,7 +28,7 @@ rule dem_run:
         "../envs/rotdisp.yaml"
     shell:
         "rotdisp dem {params.options} --threads {threads} --checkpoint-interval {params.checkpoint_interval}"
-        " --max-wall $(( {resources.runtime} * 60 - 60 )) --auto-resume --no-progress -o {output.traj} 2> {log}"
+        " --max-wall $(( {resources.runtime} * 60 - 60 )) --auto-resume -o {output.traj} 2> {log}"
 
 
 rule dem_analyse:

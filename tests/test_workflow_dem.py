@@ -1,0 +1,150 @@
+"""The DEM in the workflow, end to end on a tiny grid: DEM runs and their analyses, the horizontal
+drum's calibration of sigma, the matched Monte Carlo, the cube's DEM variables and figures; and a
+DEM job killed mid-way that the workflow resumes to the same analysis.
+
+The drum is tiny (300 particles in a 12 mm cell, 0.36 s of settling and warm-up and a record of
+2 x 0.48 s): the numbers mean nothing physically, the test checks that they flow through the DAG.
+"""
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+import xarray as xr
+import yaml
+
+from test_workflow import ENV, REPO, job_counts, snakemake
+
+pytestmark = [pytest.mark.workflow, pytest.mark.slow]
+
+TINY_DEM = {
+    "models": ["mc", "dem"],
+    "grid": {"fill": [0.26], "beta": [7.5], "gamma": [28.0], "mixing": ["perfect", "none"], "sigma": [0.0, 0.055]},
+    "cylinder": {"radius": 0.05, "rps": 1.0 / 12.0},
+    "time": {"t_end": 2.4, "dt_out": 0.12},
+    "mc": {"particles": 2000, "base_seed": 11},
+    "figures": {"beta": 7.5, "gamma": 28.0, "sigma_collisional": 0.055},
+    "dem": {
+        "grid": {"fill": [0.26], "beta": [7.5], "length": [0.012]},
+        "run": {"n_particles": 300, "settle": 0.12, "warmup": 0.24},
+        "analysis": {"segment": 0.48, "segments": 2, "origin_step": 0.24, "observation": 0.48, "surface_frames": 9},
+        "base_seed": 3, "threads": 1, "throughput": 1.0e6, "checkpoint_interval": 0.12, "retries": 1,
+        "calibration": {"t_max": None},
+    },
+}
+DEM_FIGURES = ("rmsd_dem_vs_mc", "rmsd_dem_vs_nomix", "sigma_calibration", "axial_velocity", "displacement_map",
+               "snapshot", "collapse")
+POINT = "fill~0.26_beta~7.5_length~0.012"
+
+
+@pytest.fixture(scope="module")
+def sweep(tmp_path_factory):
+    workdir = tmp_path_factory.mktemp("dem_sweep")
+    out = snakemake(workdir, "-j2", config=TINY_DEM)
+    assert out.returncode == 0, out.stderr[-4000:]
+    return workdir
+
+
+@pytest.fixture(scope="module")
+def rmsd(sweep):
+    with xr.open_dataset(sweep / "results" / "rmsd.nc") as ds:
+        return ds.load()
+
+
+def test_the_cube_has_the_dem_variables_on_the_dem_axes(rmsd):
+    on_t = ("fill", "beta", "length", "t")
+    for name in ("rmsd_dem", "rmsd_dem_err", "mean_dz_dem"):
+        assert rmsd[name].dims == on_t, name
+    for name in ("gamma_dem", "fill_dem", "axial_velocity_dem", "n_particles_dem"):
+        assert rmsd[name].dims == ("fill", "beta", "length"), name
+    assert rmsd["sigma_cal"].dims == rmsd["sigma_cal_err"].dims == ("fill", "length")
+    assert rmsd["rmsd_mc_matched"].dims == ("fill", "beta", "mixing", "length", "t")
+    assert rmsd["beta"].values.tolist() == [0.0, 7.5]  # the horizontal drum joined the grid
+    units = {"rmsd_dem": "m2", "rmsd_dem_err": "m2", "gamma_dem": "degree", "fill_dem": "1",
+             "axial_velocity_dem": "m s-1", "sigma_cal": "1", "rmsd_mc_matched": "m2", "length": "m"}
+    for name, unit in units.items():
+        assert rmsd[name].attrs["units"] == unit and rmsd[name].attrs["long_name"], name
+    dem = rmsd["rmsd_dem"].sel(fill=0.26, length=0.012)
+    assert np.isfinite(dem.isel(t=slice(0, 5))).all() and np.isnan(dem.isel(t=slice(5, None))).all()  # 0.48 s window
+    assert int(rmsd["n_particles_dem"].sel(fill=0.26, beta=7.5, length=0.012)) == 300
+    assert 0.0 < float(rmsd["sigma_cal"].squeeze()) < 1.0
+    assert np.isfinite(rmsd["rmsd_mc_matched"]).all()
+
+
+def test_the_closed_loop_runs_the_monte_carlo_at_the_dem_measured_gamma_fill_and_sigma(sweep, rmsd):
+    for beta in (0.0, 7.5):
+        for mixing in ("perfect", "none"):
+            name = f"fill~0.26_beta~{beta}_mixing~{mixing}_length~0.012.nc"
+            with xr.open_dataset(sweep / "results" / "points" / "mc_matched" / name) as m:
+                at = dict(fill=0.26, beta=beta, length=0.012)
+                assert m.attrs["mc_gamma"] == float(rmsd["gamma_dem"].sel(at))
+                assert m.attrs["mc_fill"] == min(float(rmsd["fill_dem"].sel(at)), 0.5)
+                assert m.attrs["mc_sigma"] == float(rmsd["sigma_cal"].sel(fill=0.26, length=0.012))
+                assert m.attrs["mixing"] == mixing and m.attrs["mc_beta"] == beta
+
+
+def test_dem_figures_logs_and_a_second_run_that_does_nothing(sweep):
+    res = sweep / "results"
+    for name in DEM_FIGURES:
+        assert (res / "figures" / f"{name}.png").read_bytes()[:4] == b"\x89PNG", name
+    log = (res / "logs" / "dem_run" / f"{POINT}.log").read_text()
+    assert "rotdisp dem" in log
+    out = snakemake(sweep, "-n", config=TINY_DEM)
+    assert out.returncode == 0 and "Nothing to be done" in out.stdout + out.stderr
+
+
+def test_a_killed_dem_job_resumes_through_the_workflow_to_the_same_analysis(sweep, tmp_path):
+    """SIGKILL of Snakemake and its DEM job once a checkpoint exists; `snakemake --unlock` and a rerun
+    continue the run from its checkpoint (--auto-resume): the analysis equals the uninterrupted one's."""
+    cfg = tmp_path / "config_test.yaml"
+    cfg.write_text(yaml.safe_dump(TINY_DEM))
+    target = f"results/points/dem/{POINT}.nc"
+    traj = tmp_path / "results" / "dem" / f"{POINT}.nc"
+    ckpt = traj.with_name(traj.name + ".ckpt.npz")
+    cmd = [sys.executable, "-m", "snakemake", "--snakefile", str(REPO / "Snakefile"), "-j1", target,
+           "--configfile", str(cfg)]
+    proc = subprocess.Popen(cmd, cwd=tmp_path, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                            start_new_session=True, env=ENV)
+    deadline = time.monotonic() + 240
+    while not ckpt.exists() and proc.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.01)
+    os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait()
+    assert ckpt.exists() and not traj.exists(), "the run must be killed after its first checkpoint, before its end"
+    assert snakemake(tmp_path, "--unlock", config=TINY_DEM).returncode == 0
+    out = snakemake(tmp_path, "-j1", target, config=TINY_DEM)
+    assert out.returncode == 0, out.stderr[-4000:]
+    assert "continuing" in (tmp_path / "results" / "logs" / "dem_run" / f"{POINT}.log").read_text().lower()
+    with xr.open_dataset(tmp_path / target) as a, xr.open_dataset(sweep / target) as b:
+        for name in ("rmsd", "rmsd_se", "mean_dz", "gamma", "fill", "axial_velocity", "displacement_map"):
+            np.testing.assert_array_equal(a[name].values, b[name].values, err_msg=name)
+    assert not ckpt.exists() and not traj.with_name(traj.name + ".parts").exists()
+
+
+def test_a_bad_dem_block_stops_before_any_job_listing_every_bad_point(tmp_path):
+    bad = yaml.safe_load(yaml.safe_dump(TINY_DEM))
+    bad["dem"]["grid"]["length"] = [0.012, 0.0125]  # not a multiple of the 3 mm roughener
+    bad["dem"]["run"]["dt"] = 1e-4  # above t_col / 30
+    out = snakemake(tmp_path, "-j1", config=bad)
+    text = out.stdout + out.stderr
+    assert out.returncode != 0 and not (tmp_path / "results").exists()
+    assert "4 problem(s) in the dem block" in text  # (beta 0 and 7.5) x (two lengths), each listed
+    assert "length=0.0125" in text and "dt = 0.0001" in text
+    bad = yaml.safe_load(yaml.safe_dump(TINY_DEM))
+    bad["dem"]["run"]["colour"] = "red"
+    bad["dem"]["analysis"]["segments"] = 3
+    bad["dem"]["run"]["duration"] = 0.96  # shorter than 3 x 0.48 s
+    out = snakemake(tmp_path, "-n", config=bad)
+    assert out.returncode != 0 and "dem.run.colour: not a parameter" in out.stdout + out.stderr
+    del bad["dem"]["run"]["colour"]
+    out = snakemake(tmp_path, "-n", config=bad)
+    assert out.returncode != 0 and "longer than the record" in out.stdout + out.stderr
+
+
+def test_the_dry_run_plans_the_dem_jobs(tmp_path):
+    out = snakemake(tmp_path, "-n", config=TINY_DEM)
+    counts = job_counts(out.stdout + out.stderr)
+    assert (counts["dem_run"], counts["dem_analyse"], counts["dem_calibrate"], counts["mc_matched"]) == (2, 2, 1, 4)
