@@ -131,18 +131,26 @@ def test_gamma_not_above_beta_is_an_error_listing_every_bad_point_and_nothing_is
 
 
 # ---------------------------------------------------------------- the tiny sweep, end to end
+def run_sweep(workdir, config):
+    """The workflow run to its end in ``workdir`` with ``config`` (asserted); returns ``workdir``."""
+    out = snakemake(workdir, "-j2", config=config)
+    assert out.returncode == 0, out.stderr[-4000:]
+    return workdir
+
+
+def load_cube(workdir):
+    with xr.open_dataset(workdir / "results" / "rmsd.nc") as ds:
+        return ds.load()
+
+
 @pytest.fixture(scope="module")
 def sweep(tmp_path_factory):
-    workdir = tmp_path_factory.mktemp("sweep")
-    out = snakemake(workdir, "-j2", config=TINY)
-    assert out.returncode == 0, out.stderr[-3000:]
-    return workdir
+    return run_sweep(tmp_path_factory.mktemp("sweep"), TINY)
 
 
 @pytest.fixture(scope="module")
 def rmsd(sweep):
-    with xr.open_dataset(sweep / "results" / "rmsd.nc") as ds:
-        return ds.load()
+    return load_cube(sweep)
 
 
 def test_cube_dimensions_coordinates_and_units(rmsd):

@@ -16,7 +16,7 @@ import pytest
 import xarray as xr
 import yaml
 
-from test_workflow import ENV, REPO, job_counts, snakemake
+from test_workflow import ENV, REPO, job_counts, load_cube, run_sweep, snakemake
 
 pytestmark = [pytest.mark.workflow, pytest.mark.slow]
 
@@ -42,16 +42,12 @@ POINT = "fill~0.26_beta~7.5_length~0.012"
 
 @pytest.fixture(scope="module")
 def sweep(tmp_path_factory):
-    workdir = tmp_path_factory.mktemp("dem_sweep")
-    out = snakemake(workdir, "-j2", config=TINY_DEM)
-    assert out.returncode == 0, out.stderr[-4000:]
-    return workdir
+    return run_sweep(tmp_path_factory.mktemp("dem_sweep"), TINY_DEM)
 
 
 @pytest.fixture(scope="module")
 def rmsd(sweep):
-    with xr.open_dataset(sweep / "results" / "rmsd.nc") as ds:
-        return ds.load()
+    return load_cube(sweep)
 
 
 def test_the_cube_has_the_dem_variables_on_the_dem_axes(rmsd):
