@@ -74,7 +74,11 @@ def test_dry_run_of_the_default_config_plans_every_grid_point(tmp_path):
     assert out.returncode == 0, out.stderr
     counts = job_counts(out.stdout + out.stderr)
     assert counts == {"mc_slice": 8, "cube": 1, "fig_perfect": 1, "fig_collisional": 1, "fig_nomix": 1,
-                      "fig_collapse": 1, "all": 1}
+                      "fig_collapse": 1, "all": 1,
+                      # the DEM: two fills x (beta 7.5 and the horizontal drum) x one L
+                      "dem_run": 4, "dem_analyse": 4, "dem_calibrate": 2, "mc_matched": 8, "fig_rmsd_dem_vs_mc": 1,
+                      "fig_rmsd_dem_vs_nomix": 1, "fig_sigma_calibration": 1, "fig_axial_velocity": 1,
+                      "fig_displacement_map": 1, "fig_snapshot": 1}
     assert not (tmp_path / "results").exists()
 
 
