@@ -15,7 +15,7 @@ from scipy.optimize import brentq
 
 from rotdisp import geometry
 from rotdisp.dem import analysis as A
-from rotdisp.dem import plots
+from rotdisp.dem import plots, rmsd
 
 R = 0.05  # cylinder radius [m] (Table 1)
 BETA = 7.5  # inclination [degree] (Table 1)
@@ -157,8 +157,8 @@ def test_segment_rmsd_reads_in_bounded_slabs(tmp_path, monkeypatch):
     x, y, z = random_walk(500, 61, 1e-3, 0.0, 0.1, seed=3)
     path = write(make_traj(x, y, z, dtype=np.float32), tmp_path / "traj.nc")
     sizes = []
-    real = A._read
-    monkeypatch.setattr(A, "_read", lambda ds, name, index: sizes.append(real(ds, name, index).nbytes) or
+    real = rmsd._read
+    monkeypatch.setattr(rmsd, "_read", lambda ds, name, index: sizes.append(real(ds, name, index).nbytes) or
                         real(ds, name, index))
     budget = 8 * 500 * 3 * 7  # room for 7 frames of 500 particles, three times
     A.segment_rmsd(path, segment=3.0, segments=2, max_bytes=budget)
