@@ -8,6 +8,11 @@ s, cylinder at rest), rotates it for ``--spin`` s so that the bed flows, then ti
 figure is N x steps / wall seconds. Compilation happens before timing (numba cache).
 The last line is ``particle-steps/s: <value>``; compare with LAMMPS on the same machine
 in the same session (benchmarks/lammps*).
+
+On a machine shared with other jobs, set ``OMP_WAIT_POLICY=PASSIVE``: with the default
+(spinning) OpenMP threads, a step's two parallel loops wait for a descheduled thread at
+every barrier, and 2 threads ran 4-30 times slower than 1 on 2 busy cores. Compare
+codes by interleaved runs (a, b, a, b, ...) and medians.
 """
 from __future__ import annotations
 
