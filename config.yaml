@@ -65,7 +65,8 @@ figures:
 # the paper's is 210 mm) with the paper's bed density, i.e. 878 particles at fill 0.26 and 1798 at
 # fill 0.5, 0.5 s settling + 3.6 s warm-up (paper 40 s) + a record of 2 x 20.16 s (paper 15 x 60 s):
 # 4.4e6 steps per run, 2.4e10 particle-steps for the four runs (two fills, beta 7.5 and the
-# horizontal drum), about 28 min at 1.4e7 particle-steps/s. Expect larger errors than the paper's:
+# horizontal drum), about 25 min as two 1-thread jobs at a time of 8e6 particle-steps/s each (README,
+# Performance, for what it measured). Expect larger errors than the paper's:
 # two segments, few particles, a short cell (see README, "What the short cell costs").
 # The paper's own scale is config_paper.yaml (`snakemake --configfile config_paper.yaml`).
 dem:
@@ -92,11 +93,13 @@ dem:
     observation: 20.16 # observation time of the Fig. 7 map (paper 200) [s]
   # base seed of the per-point seeds of the DEM runs (sizes and insertion)
   base_seed: 20140102
-  # threads per DEM job (results are bitwise the same for any number)
-  threads: 2
+  # threads per DEM job (results are bitwise the same for any number). 1: with -j2 two DEM jobs run
+  # at once, one per core, which gives more particle-steps/s in all than one 2-thread job and does
+  # not slow down badly when another process takes a core (OpenMP threads wait for each other)
+  threads: 1
   # measured throughput of one DEM job [particle-steps/s] (README, Performance); sets each job's
   # runtime (twice the estimate, more on a retry) and so its --max-wall
-  throughput: 1.2e7
+  throughput: 8.0e6
   # simulated time between checkpoints [s]
   checkpoint_interval: 10.0
   # attempts after a failure or a --max-wall stop; each continues from the checkpoint

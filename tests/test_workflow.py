@@ -211,6 +211,11 @@ def test_results_layout_one_file_per_point_one_log_and_benchmark_per_slice(sweep
         assert (res / "logs" / "figures" / f"{name}.log").exists()
         assert (res / "benchmarks" / "figures" / f"{name}.tsv").exists()
     assert not [p for p in res.rglob("*.tmp")]  # atomic writes left no temporary file
+    mask = os.umask(0)
+    os.umask(mask)
+    for p in (res / "points").rglob("*.nc"), (res / "figures").glob("*.png"), [res / "rmsd.nc"]:
+        for f in p:  # every rule's outputs get the user's umask (the atomic writer's temporaries are 0600)
+            assert f.stat().st_mode & 0o777 == 0o666 & ~mask, f
 
 
 def test_second_run_does_nothing(sweep):
