@@ -1,25 +1,40 @@
-# rotdisp sweep: the Monte Carlo model over a parameter grid, gathered into one NetCDF cube.
+# rotdisp sweep: the Monte Carlo model and the DEM over parameter grids, the paper's method between
+# them (sigma calibrated on the horizontal drum, the Monte Carlo matched to every DEM point), all
+# gathered into one NetCDF cube.
 #
 #   snakemake -j2                                  run the default config (config.yaml)
-#   snakemake -j2 --configfile my.yaml             or --config 'mc={particles: 20000, base_seed: 1}'
+#   snakemake -j2 --configfile config_paper.yaml   the paper's scale (merged over config.yaml)
+#   snakemake -j2 --config 'mc={particles: 20000}' or change single values
 #   snakemake --report results/report.html         browsable report of the figures
 #
 # Results layout (everything under results/, safe to delete):
 #
 #   results/
 #     points/mc/fill~F_beta~B_gamma~G_mixing~M_sigma~S.nc
-#                        one Monte Carlo run per grid point: rmsd [m2], mean_dz [m] and their
-#                        standard errors on t [s] (rotdisp.montecarlo.simulate), in the point
-#                        contract of rotdisp.cube.contract; a further model writes points/<model>/
-#     rmsd.nc            the cube: rmsd_mc, mean_dz_mc, rmsd_se_mc, mean_dz_se_mc, avalanches_mc on
-#                        (fill, beta, gamma, mixing, sigma, t), tn(t), seed_mc, tan_alpha(beta, gamma);
-#                        units, long names, provenance and the config used as attributes
+#                        one Monte Carlo run per grid point (rotdisp.montecarlo.simulate)
+#     dem/fill~F_beta~B_length~L.nc
+#                        one DEM trajectory per DEM point (rotdisp dem; while running also
+#                        .ckpt.npz and .parts/, from which a killed run continues)
+#     points/dem/fill~F_beta~B_length~L.nc
+#                        its analysis (rotdisp dem-analyse): RMSD(t) on the sweep's t, gamma, fill, ...
+#     points/cal/fill~F_length~L.nc
+#                        sigma calibrated on the horizontal drum (beta 0) of each (fill, L)
+#     points/mc_matched/fill~F_beta~B_mixing~M_length~L.nc
+#                        the Monte Carlo at a DEM point's measured gamma and fill and calibrated sigma
+#                        (every points/ file is in the point contract of rotdisp.cube.contract)
+#     rmsd.nc            the cube (rotdisp.cube): rmsd_mc, ... on (fill, beta, gamma, mixing, sigma, t);
+#                        rmsd_dem, rmsd_dem_err, gamma_dem, fill_dem, axial_velocity_dem on
+#                        (fill, beta, length[, t]); sigma_cal(fill, length); rmsd_mc_matched on
+#                        (fill, beta, mixing, length, t); tn(t), tan_alpha(beta, gamma); units, long
+#                        names, provenance and the config used as attributes
 #     figures/           rmsd_mc_perfect.png (Fig. 3), rmsd_mc_collisional.png (Fig. 4),
-#                        rmsd_mc_nomix.png (Fig. 5), collapse.png (Eq. 12)
-#     logs/mc_slice/fill~F_mixing~M_sigma~S.log, logs/cube/, logs/figures/
-#                        one log per job (a slice's log: each point's equivalent `rotdisp mc` command)
-#     benchmarks/mc_slice/, benchmarks/cube/, benchmarks/figures/
-#                        one Snakemake benchmark TSV per job (wall time s, memory MB of its process)
+#                        rmsd_mc_nomix.png (Fig. 5), collapse.png (Eq. 12), rmsd_dem_vs_mc.png (Fig. 4
+#                        with the DEM), rmsd_dem_vs_nomix.png, sigma_calibration.png,
+#                        displacement_map.png (Fig. 7), snapshot.png (Fig. 6), axial_velocity.png,
+#                        length_independence.png (two or more L)
+#     logs/<rule>/<job>.log, benchmarks/<rule>/<job>.tsv
+#                        one log and one Snakemake benchmark (wall time s, memory MB of its process) per
+#                        job; a slice's log holds each point's equivalent `rotdisp mc` command
 #     report.html        from `snakemake --report results/report.html`
 #
 # Rules live in workflow/rules/, the config schema in workflow/schemas/, report captions in
