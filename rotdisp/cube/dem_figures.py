@@ -13,10 +13,8 @@ and :func:`draw` saves one atomically (:func:`rotdisp.cube.figures.save`, the um
 - :func:`sigma_calibration`   per (fill, L): the horizontal drum's DEM RMSD (beta = 0) against the
   fitted Monte Carlo ``sigma_cal^2 rmsd_cal_unit`` (tan alpha = 0 leaves only the collisional
   term, exactly proportional to sigma^2), and the paper's sigma = 0.055 dashed.
-- :func:`displacement_map`    Fig. 7 from DEM point files: mean axial displacement per bin, one
-  panel per (fill, L) at one beta.
-- :func:`snapshot`            Fig. 6, a perspective view of a trajectory frame
-  (:func:`rotdisp.dem.plots.snapshot_figure`).
+- ``displacement_map``, ``snapshot``: Figs. 7 and 6, drawn from DEM point files and a trajectory
+  (:mod:`rotdisp.cube.dem_maps`).
 - :func:`collapse_with_dem`   the Monte Carlo collapse of Eq. 12 (:func:`rotdisp.cube.figures.collapse`)
   with the DEM (beta > 0) scaled by tan^2 alpha(beta, gamma_dem) R^2 (Eq. 6 at its measured gamma).
 - :func:`length_independence` the DEM's RMSD(t) per cell length L at each fill (two or more L).
@@ -26,13 +24,13 @@ and :func:`draw` saves one atomically (:func:`rotdisp.cube.figures.save`, the um
 Time runs along t n (revolutions) with t (s) on the top axis; RMSD is drawn in mm^2, lengths in
 m and velocities in mm/s. Every figure states the DEM's scale: N, L and the record length
 (``segments_dem`` x ``segment_dem`` s). The cube's beta axis joins the Monte Carlo's and the
-DEM's, so each model is NaN where it did not run: only curves with data are drawn.
+DEM's, so each model is NaN where it did not run: only curves with data are drawn. What the
+figures share (the cube's DEM, the scale line, the RMSD curves) is :mod:`rotdisp.cube.dem_panels`.
 """
 from __future__ import annotations
 
 import math
 import os
-from collections.abc import Iterable
 from pathlib import Path
 
 import numpy as np
@@ -40,154 +38,23 @@ import xarray as xr
 
 from rotdisp import geometry
 from rotdisp.cube import figures
-from rotdisp.cube.figures import BAND_SE, LINESTYLES, MIXING_TEXT, MM2_PER_M2, _new_figure, _select, save
-from rotdisp.dem import plots
+from rotdisp.cube.dem_maps import MM_PER_M, displacement_map, snapshot
+from rotdisp.cube.dem_panels import (DEM_COLOUR, _at, _betas_with_data, _by_fill, _dem_band, _dem_points,
+                                     _length_label, _matched, _n_particles, _require, _rmsd_axes, _rmsd_curve,
+                                     _tn_of, scale_text)
+from rotdisp.cube.figures import LINESTYLES, _new_figure, save
 from rotdisp.montecarlo.theory import bulk_velocity
 
 #: the paper's collisional constant and DEM angle of repose (Section 3, Fig. 4) [1, degree]
 PAPER_SIGMA = 0.055
 PAPER_GAMMA = 28.0
-#: velocities and displacements are drawn in mm (the cube holds m)
-MM_PER_M = 1e3
 #: one marker per cell length L
 MARKERS = ("o", "s", "^", "D", "v", "P")
 #: DEM curves drawn as markers show about this many of them
 MARKS_PER_CURVE = 40
-DEM_COLOUR = "k"
 #: size of a figure of one RMSD panel [inches]: room for the legend
 WIDE_PANEL = (7.5, 4.8)
 PAPER_COLOUR, MATCHED_COLOUR, NOMIX_COLOUR = "C0", "C1", "C2"
-
-
-# ---------------------------------------------------------------------------- the cube's DEM
-
-def _require(cube: xr.Dataset, figure: str, variables: Iterable[str] = (), attrs: Iterable[str] = ()) -> None:
-    """Raise ``ValueError`` naming every variable and attribute of the cube ``figure`` needs but lacks."""
-    gone = [v for v in variables if v not in cube.variables]
-    gone_attrs = [a for a in attrs if a not in cube.attrs]
-    if gone or gone_attrs:
-        what = "; ".join([f"variable(s) {gone}"] * bool(gone) + [f"attribute(s) {gone_attrs}"] * bool(gone_attrs))
-        raise ValueError(f"figure {figure}: the cube lacks {what}; it has variables {sorted(cube.data_vars)}")
-
-
-def _dem_points(cube: xr.Dataset, beta: float, figure: str) -> list[tuple[float, float]]:
-    """The (fill, length) pairs where ``rmsd_dem`` has data at ``beta`` (an error if none)."""
-    has = np.isfinite(_select(cube["rmsd_dem"], beta=beta)).any("t")
-    pts = [(float(f), float(L)) for f in has["fill"].values for L in has["length"].values
-           if bool(has.sel(fill=f, length=L))]
-    if not pts:
-        raise ValueError(f"figure {figure}: rmsd_dem has no data at beta = {beta!r}; "
-                         f"the DEM ran at beta = {_betas_with_data(cube, 'rmsd_dem')}")
-    return pts
-
-
-def _betas_with_data(cube: xr.Dataset, var: str) -> list[float]:
-    """The betas [degree] at which ``var`` is not NaN throughout (the cube's beta axis joins the models')."""
-    return [float(b) for b in cube["beta"].values if bool(np.isfinite(cube[var].sel(beta=b)).any())]
-
-
-def _n_particles(cube: xr.Dataset, fill: float, length: float) -> list[int]:
-    """N of the DEM at (fill, length): the variable ``n_particles_dem(fill, beta, length)`` where the
-    numbers differ between points, else the cube's attribute ``n_particles_dem``."""
-    if "n_particles_dem" in cube.variables:
-        v = cube["n_particles_dem"]
-        v = v.sel({d: x for d, x in (("fill", fill), ("length", length)) if d in v.dims}).values
-        return sorted({int(n) for n in np.ravel(v) if np.isfinite(n)})
-    if "n_particles_dem" in cube.attrs:
-        return [int(cube.attrs["n_particles_dem"])]
-    raise ValueError("the cube has neither a variable nor an attribute n_particles_dem (the DEM's particle number N)")
-
-
-def _record(cube: xr.Dataset) -> str:
-    """The DEM's record: segments x segment length (and the number of time origins, if the cube says)."""
-    _require(cube, "DEM scale", attrs=("segment_dem", "segments_dem"))
-    seg, k = float(cube.attrs["segment_dem"]), int(cube.attrs["segments_dem"])
-    text = f"record {k} x {seg:g} s segments = {k * seg:g} s"
-    return text + (f", {int(cube.attrs['windows_dem'])} windows" if "windows_dem" in cube.attrs else "")
-
-
-def scale_text(cube: xr.Dataset, points: Iterable[tuple[float, float]]) -> str:
-    """The DEM's scale at the (fill, length) ``points`` drawn: N, L and the record length; where N
-    differs between the points, a second line gives N per fill (and per L where a fill has several)."""
-    points = sorted(set(points))
-    counts = {p: "/".join(map(str, _n_particles(cube, *p))) for p in points}
-    lengths = ", ".join(f"{L:g}" for L in sorted({L for _, L in points}))
-    if len(set(counts.values())) == 1:
-        return f"DEM: N = {next(iter(counts.values()))}, L = {lengths} m, {_record(cube)}"
-    per_fill = []
-    for fill, ls in _by_fill(points).items():
-        n = [f"{counts[fill, L]} (L {L:g} m)" if len(ls) > 1 else counts[fill, L] for L in ls]
-        per_fill.append(f"{', '.join(n)} at fill {fill:g}")
-    return f"DEM: L = {lengths} m, {_record(cube)}\nN = {'; '.join(per_fill)}"
-
-
-def _at(cube: xr.Dataset, var: str, **sel) -> float:
-    return float(cube[var].sel({d: v for d, v in sel.items() if d in cube[var].dims}))
-
-
-# ---------------------------------------------------------------------------- drawing
-
-def _tn_of(cube: xr.Dataset) -> xr.DataArray:
-    """Revolutions t n on t: the cube's coordinate tn, else t rps_dem."""
-    if "tn" in cube.coords:
-        return cube["tn"]
-    _require(cube, "tn", attrs=("rps_dem",))
-    return cube["t"] * float(cube.attrs["rps_dem"])
-
-
-def _rmsd_curve(ax, cube: xr.Dataset, da: xr.DataArray, label: str, err: xr.DataArray | None = None, **style):
-    """RMSD(t) of ``da`` [m^2] in mm^2 against t n where it has data, with a band of +-2 ``err``;
-    None (nothing drawn) when ``da`` is NaN throughout."""
-    s = da.dropna("t")
-    if s.size == 0:
-        return None
-    x = _tn_of(cube).sel(t=s["t"]).values
-    y = s.values * MM2_PER_M2
-    line, = ax.plot(x, y, label=label, **style)
-    if err is not None:
-        e = np.nan_to_num(err.sel(t=s["t"]).values) * MM2_PER_M2
-        ax.fill_between(x, y - BAND_SE * e, y + BAND_SE * e, color=line.get_color(), alpha=0.25, linewidth=0)
-    return line
-
-
-def _rmsd_axes(ax, cube: xr.Dataset, title: str) -> None:
-    """Labels (t n in revolutions, RMSD in mm^2), the top axis in seconds, the legend, the title."""
-    ax.set_xlabel("t n (revolutions)")
-    ax.set_ylabel("RMSD (mm$^2$)")
-    tn = _tn_of(cube).values
-    if tn.size > 1 and tn[-1] > 0:
-        rps = float(tn[-1] / cube["t"].values[-1])
-        top = ax.secondary_xaxis("top", functions=(lambda x: x / rps, lambda t: t * rps))
-        top.set_xlabel("t (s)")
-    ax.set_title(title)
-    ax.legend(loc="upper left", fontsize="x-small")
-
-
-def _dem_band(ax, cube, sel: dict, label: str = "DEM", **style):
-    return _rmsd_curve(ax, cube, cube["rmsd_dem"].sel(sel), f"{label}, band +-{BAND_SE:g} s.e.",
-                       cube["rmsd_dem_err"].sel(sel), **{"color": DEM_COLOUR, "zorder": 3, **style})
-
-
-def _matched(ax, cube, sel: dict, mixing: str, **style):
-    """The matched Monte Carlo at the DEM point ``sel`` (fill, beta, length) and ``mixing``."""
-    sel = dict(sel, mixing=mixing)
-    da = _select(cube["rmsd_mc_matched"], **sel)
-    err = cube["rmsd_se_mc_matched"].sel(sel) if "rmsd_se_mc_matched" in cube else None
-    g, f = _at(cube, "gamma_dem", **sel), _at(cube, "fill_dem", **sel)
-    cal = f", sigma {_at(cube, 'sigma_cal', **sel):.3g}" if "sigma_cal" in cube else ""
-    label = f"MC matched, {MIXING_TEXT.get(mixing, mixing)} (gamma {g:.1f} deg, fill {f:.3f}{cal})"
-    return _rmsd_curve(ax, cube, da, label, err, **style)
-
-
-def _by_fill(points: list[tuple[float, float]]) -> dict[float, list[float]]:
-    out: dict[float, list[float]] = {}
-    for f, L in sorted(points):
-        out.setdefault(f, []).append(L)
-    return out
-
-
-def _length_label(lengths: list[float], L: float) -> str:
-    return f", L = {L:g} m" if len(lengths) > 1 else ""
 
 
 # ---------------------------------------------------------------------------- the figures
@@ -393,92 +260,6 @@ def axial_velocity(cube: xr.Dataset):
     fig.suptitle(f"Bulk axial velocity, DEM and the closed form (R = {radius:g} m, n = {rps:.4g} rev/s)\n"
                  f"{scale_text(cube, shown)}", fontsize="medium")
     return fig
-
-
-# ---------------------------------------------------------------------------- DEM point files
-
-#: what :func:`displacement_map` needs of a DEM point file (:func:`rotdisp.dem.analysis.point_dataset`)
-POINT_ATTRS = ("fill", "beta", "length", "radius")
-
-
-def _open_points(points) -> list[tuple[str, xr.Dataset]]:
-    """(name, loaded Dataset) of each point file or Dataset, checked for the displacement map."""
-    items = [points] if isinstance(points, (str, os.PathLike, xr.Dataset)) else list(points)
-    if not items:
-        raise ValueError("figure displacement_map: no DEM point files given")
-    out = []
-    for item in items:
-        if isinstance(item, xr.Dataset):
-            name, ds = str(item.encoding.get("source", "dataset")), item
-        else:
-            name = str(item)
-            if not Path(name).is_file():
-                raise ValueError(f"figure displacement_map: DEM point file {name!r} does not exist")
-            with xr.open_dataset(name) as f:
-                ds = f.load()
-        gone = ([] if "displacement_map" in ds.variables else ["variable 'displacement_map'"]) + \
-               [f"attribute {a!r}" for a in POINT_ATTRS if a not in ds.attrs]
-        if gone:
-            raise ValueError(f"figure displacement_map: {name} lacks {', '.join(gone)}; "
-                             "not a DEM point file of rotdisp.dem.analysis.point_dataset")
-        out.append((name, ds))
-    return out
-
-
-def _edges(centres: np.ndarray) -> np.ndarray:
-    """Bin edges of evenly spaced bin ``centres``."""
-    half = 0.5 * (centres[1] - centres[0]) if centres.size > 1 else 0.5
-    return np.append(centres - half, centres[-1] + half)
-
-
-def displacement_map(points, *, beta: float | None = None):
-    """Fig. 7: the mean axial displacement map [mm] of each DEM point file at ``beta`` [degree]
-    (default: the largest beta among them), one panel per (fill, L), with the cylinder outline."""
-    loaded = _open_points(points)
-    betas = sorted({float(ds.attrs["beta"]) for _, ds in loaded})
-    beta = betas[-1] if beta is None else beta
-    chosen = [ds for _, ds in loaded if math.isclose(float(ds.attrs["beta"]), beta, rel_tol=1e-9, abs_tol=1e-12)]
-    if not chosen:
-        raise ValueError(f"figure displacement_map: no DEM point file at beta = {beta!r}; they have beta = {betas}")
-    chosen.sort(key=lambda ds: (float(ds.attrs["fill"]), float(ds.attrs["length"])))
-    fig, axes = _new_figure(1, len(chosen))
-    for ax, ds in zip(axes[0], chosen):
-        dmap = ds["displacement_map"]
-        mesh = ax.pcolormesh(_edges(dmap["x_bin"].values), _edges(dmap["y_bin"].values),
-                             np.ma.masked_invalid(dmap.values * MM_PER_M), cmap="viridis", shading="flat")
-        fig.colorbar(mesh, ax=ax, label="mean axial displacement (mm)")
-        plots._cylinder(ax, float(ds.attrs["radius"]))
-        measured = f" (bed {float(ds['fill']):.3f})" if "fill" in ds.variables else ""
-        n = ds.attrs.get("n_particles", "?")
-        ax.set_title(f"fill = {float(ds.attrs['fill']):g}{measured}, N = {n}, L = {float(ds.attrs['length']):g} m",
-                     fontsize="small")
-    a = chosen[0]["displacement_map"].attrs
-    windows = sorted({int(ds["displacement_map"].attrs.get("windows", -1)) for ds in chosen})
-    record = ", ".join(sorted({_point_record(ds) for ds in chosen}))
-    fig.suptitle(f"Mean axial displacement after {float(a.get('observation', math.nan)):g} s by position at the "
-                 f"window start (Fig. 7), beta = {beta:g} deg\n{float(a.get('bin', math.nan)) * MM_PER_M:g} mm bins, "
-                 f"{'/'.join(map(str, windows))} windows; {record}", fontsize="medium")
-    return fig
-
-
-def _point_record(ds: xr.Dataset) -> str:
-    """A point file's record: its duration, else its segments (the attributes it carries)."""
-    if "duration" in ds.attrs:
-        return f"record {float(ds.attrs['duration']):g} s"
-    if "segment" in ds.attrs and "segments" in ds.attrs:
-        return f"record {int(ds.attrs['segments'])} x {float(ds.attrs['segment']):g} s"
-    return "record length not stated in the file"
-
-
-def snapshot(trajectory, *, frame: int = -1):
-    """Fig. 6: perspective view of frame ``frame`` of a DEM trajectory (a path or Dataset), drawn
-    by :func:`rotdisp.dem.plots.snapshot_figure` (the figure of ``plot_snapshot``)."""
-    from rotdisp.dem.analysis import open_trajectory
-
-    if isinstance(trajectory, xr.Dataset):
-        return plots.snapshot_figure(open_trajectory(trajectory), frame)
-    with open_trajectory(trajectory) as ds:
-        return plots.snapshot_figure(ds, frame)
 
 
 #: the workflow's DEM figures: file stem -> function(**inputs)
