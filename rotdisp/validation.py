@@ -7,6 +7,8 @@ From that one declaration
 - :func:`check_fields` validates every field (called first in ``__post_init__``; the
   cross-field rules stay explicit code in each class),
 - :func:`add_options` builds the ``argparse`` options (``--help`` shows unit, range, default),
+  :func:`add_command` a subcommand of them with its ``-o/--output``, and :func:`from_args`
+  the dataclass back from the parsed options,
 - :func:`json_schema` writes the JSON-Schema fragment of a workflow config block,
 
 so the range in ``--help``, the error message and the config schema cannot disagree.
@@ -321,6 +323,21 @@ def add_options(parser: argparse.ArgumentParser, cls: Any, names: Iterable[str] 
         parser.add_argument("--" + name.replace("_", "-"), help=text.replace("%", "%%"), **kw)
         added.append(name)
     return added
+
+
+def add_command(sub, name: str, cls: Any, *, help: str, description: str, output: str,
+                defaults: Mapping[str, Any] | None = None) -> argparse.ArgumentParser:
+    """Subcommand ``name`` of the ``sub`` parsers: the :func:`add_options` of ``cls`` (with
+    ``defaults``), then a required ``-o/--output`` whose help is ``output``; returns its parser."""
+    parser = sub.add_parser(name, help=help, description=description)
+    add_options(parser, cls, defaults=defaults)
+    parser.add_argument("-o", "--output", required=True, help=output)
+    return parser
+
+
+def from_args(cls: Any, args: argparse.Namespace) -> Any:
+    """``cls`` built (and so validated) from parsed options: one per field, as :func:`add_options` adds them."""
+    return cls(**{f.name: getattr(args, f.name) for f in dataclasses.fields(cls)})
 
 
 def json_schema(cls: Any, fields: Iterable[str] | Mapping[str, str] | None = None) -> dict[str, Any]:

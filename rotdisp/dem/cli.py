@@ -12,9 +12,9 @@ import argparse
 import os
 import sys
 import time
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 
-from rotdisp.validation import check_fields, param
+from rotdisp.validation import check_fields, from_args, param
 
 #: exit status of a run stopped by --max-wall at a checkpoint (sysexits.h EX_TEMPFAIL: try again)
 EX_TEMPFAIL = 75
@@ -38,21 +38,19 @@ class RunOptions:
 
 def add_parser(sub) -> None:
     from rotdisp.dem.params import DEMParams  # light module (no numba kernels)
-    from rotdisp.validation import add_options
+    from rotdisp.validation import add_command, add_options
 
-    p = sub.add_parser(
-        "dem", help="soft-sphere DEM of the rotating cylinder (paper Section 3)",
+    p = add_command(
+        sub, "dem", DEMParams, help="soft-sphere DEM of the rotating cylinder (paper Section 3)",
         description="Soft-sphere DEM of the inclined rotating cylinder (paper Section 3, Table 1 defaults): "
         "insertion, settling, warm-up, then x, y, unwrapped z [m] of every particle every dt-out written to a "
         "chunked NetCDF trajectory. z is along the axis, downhill positive; x horizontal; gravity "
         "(0, -g cos beta, g sin beta); the cylinder turns about +z. Numbers may be written as fractions (1/12). "
         "Exit status: 0 done, 2 bad input, 75 stopped by --max-wall (continue with --resume or --auto-resume), "
         "1 a file could not be written (the checkpoint is kept).",
+        output="output NetCDF trajectory (written atomically; its directory must exist); the run keeps "
+        "<output>.ckpt.npz and <output>.parts/ until it is complete",
     )
-    add_options(p, DEMParams)
-    p.add_argument("-o", "--output", required=True,
-                   help="output NetCDF trajectory (written atomically; its directory must exist); the run keeps "
-                   "<output>.ckpt.npz and <output>.parts/ until it is complete")
     add_options(p, RunOptions)
     start = p.add_mutually_exclusive_group()
     start.add_argument("--resume", action="store_true",
@@ -87,8 +85,7 @@ def run(args: argparse.Namespace) -> int:
     from rotdisp.dem.params import DEMParams
 
     wall_start = process_start()
-    params = DEMParams(**{f.name: getattr(args, f.name) for f in fields(DEMParams)})
-    opts = RunOptions(**{f.name: getattr(args, f.name) for f in fields(RunOptions)})
+    params, opts = from_args(DEMParams, args), from_args(RunOptions, args)
     import numba
 
     if opts.threads is not None:

@@ -14,28 +14,27 @@ DEFAULTS = dict(beta=7.5, gamma=28.0, mixing="perfect", sigma=0.0, particles=100
 
 def add_parser(sub) -> None:
     from rotdisp.montecarlo.params import MonteCarloParams
-    from rotdisp.validation import add_options
+    from rotdisp.validation import add_command
 
-    p = sub.add_parser(
-        "mc", help="event-driven Monte Carlo model (paper Section 2)",
+    p = add_command(
+        sub, "mc", MonteCarloParams, defaults=DEFAULTS, help="event-driven Monte Carlo model (paper Section 2)",
         description="Event-driven Monte Carlo model of avalanching in rolling mode (paper Section 2). "
         "Writes rmsd [m^2] and mean_dz [m] with their sampling standard errors on the time grid "
         "t = 0, dt_out, ..., t_end [s] to a NetCDF file. Defaults are the paper's conditions. "
         "Numbers may be written as fractions (1/12).",
+        output="output NetCDF file (written atomically; its directory must exist)",
     )
-    add_options(p, MonteCarloParams, defaults=DEFAULTS)
-    p.add_argument("-o", "--output", required=True,
-                   help="output NetCDF file (written atomically; its directory must exist)")
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
-    from dataclasses import asdict, fields
+    from dataclasses import asdict
 
     from rotdisp.io import check_output, remove_temporary_files, write_netcdf
     from rotdisp.montecarlo import MonteCarloParams, simulate
+    from rotdisp.validation import from_args
 
-    p = MonteCarloParams(**{f.name: getattr(args, f.name) for f in fields(MonteCarloParams)})
+    p = from_args(MonteCarloParams, args)
     output = check_output(args.output)
     remove_temporary_files(output)
     ds = simulate(**asdict(p))
