@@ -167,10 +167,13 @@ else:
 # the settings of the calibration's and the matched Monte Carlo runs
 MATCHED_SETTINGS = dict(particles=int(config["mc"]["particles"]), base_seed=int(config["mc"]["base_seed"]),
                         radius=float(config["cylinder"]["radius"]), rps=float(config["cylinder"]["rps"]))
-# the code a DEM run executes (not its analysis or plots: editing those reruns only the analysis)
+# the code a DEM run executes (not its analysis, plots or sweep settings: editing those reruns only
+# the analyses), and the code of an analysis
+DEM_ANALYSIS_MODULES = ("analysis", "analysis_cli", "rmsd", "surface", "plots", "sweep")
 DEM_RUN_CODE = sources_stamp(*(f"dem/{f.name}" for f in sorted(Path(rotdisp.__file__).parent.joinpath("dem").glob("*.py"))
-                               if f.stem not in ("analysis", "analysis_cli", "plots", "sweep")), "io.py", "validation.py")
-DEM_ANALYSIS_CODE = sources_stamp("dem/analysis.py", "dem/analysis_cli.py", "cube", "geometry.py", "io.py")
+                               if f.stem not in DEM_ANALYSIS_MODULES), "io.py", "validation.py")
+DEM_ANALYSIS_CODE = sources_stamp(*(f"dem/{m}.py" for m in DEM_ANALYSIS_MODULES if m != "sweep"), "cube", "geometry.py",
+                                  "io.py")
 
 
 def dem_run_params(wildcards):
