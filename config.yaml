@@ -100,8 +100,8 @@ dem:
   # measured throughput of one DEM job [particle-steps/s] (README, Performance); sets each job's
   # runtime (twice the estimate, more on a retry) and so its --max-wall
   throughput: 8.0e6
-  # simulated time between checkpoints [s]
-  checkpoint_interval: 10.0
+  # simulated time between checkpoints [s]: what a hard kill can lose (a --max-wall stop checkpoints first)
+  checkpoint_interval: 2.0
   # attempts after a failure or a --max-wall stop; each continues from the checkpoint
   retries: 3
   # calibration of sigma: fit window 0 < t <= t_max [s] (null: the whole RMSD window)

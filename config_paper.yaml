@@ -34,7 +34,7 @@ dem:
   base_seed: 20140102
   threads: 2
   throughput: 1.46e7
-  checkpoint_interval: 10.0
+  checkpoint_interval: 5.0
   retries: 10
   calibration:
     t_max: null
