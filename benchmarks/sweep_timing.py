@@ -1,19 +1,19 @@
 """Wall time of the Snakemake sweep and its per-job overhead, from the jobs' benchmark files.
 
-    python benchmarks/sweep_timing.py                  # the default config (96 points, N = 1e5), -j2
-    python benchmarks/sweep_timing.py --points 16 --no-threads   # a smaller grid, one process per job
+    python benchmarks/sweep_timing.py                  # the default Monte Carlo part (96 points, N = 1e5), -j2
+    python benchmarks/sweep_timing.py --points 16      # a smaller grid
+    python benchmarks/sweep_timing.py --with-dem       # the whole default config, DEM included (~30 min)
 
 Runs in a temporary directory (the repository's results/ is not touched): times the dry-run and
-the full run, then reads results/benchmarks/*/*.tsv and prints the sum of the jobs' own wall
-times next to the sweep's wall time. The difference is Snakemake's scheduling and the per-job
-overhead that the jobs' benchmarks do not see. ``--no-threads`` turns the workflow profile off
-(``--workflow-profile none``), so that every `run:` job is spawned as its own Snakemake process,
-for comparison with the default (jobs as threads of one process).
+the full run, then reads results/benchmarks/<rule>/*.tsv and prints, per rule, the jobs and the
+sum of their own wall times next to the sweep's wall time. The difference is Snakemake's
+scheduling and the per-process start-up that the jobs' benchmarks do not see.
 """
 from __future__ import annotations
 
 import argparse
 import csv
+import os
 import statistics
 import subprocess
 import sys
@@ -28,8 +28,9 @@ REPO = Path(__file__).resolve().parents[1]
 
 def snakemake(workdir: Path, *args: str) -> float:
     cmd = [sys.executable, "-m", "snakemake", "--snakefile", str(REPO / "Snakefile"), *args]
+    env = {**os.environ, "PATH": f"{Path(sys.executable).parent}{os.pathsep}{os.environ.get('PATH', '')}"}
     start = time.perf_counter()
-    subprocess.run(cmd, cwd=workdir, check=True, capture_output=True, text=True)
+    subprocess.run(cmd, cwd=workdir, check=True, capture_output=True, text=True, env=env)
     return time.perf_counter() - start
 
 
@@ -48,7 +49,7 @@ def main() -> None:
     ap.add_argument("--points", type=int, choices=(16, 96), default=96,
                     help="96: the default grid; 16: beta {5, 7.5}, gamma {28}")
     ap.add_argument("--particles", type=int, default=None, help="override mc.particles")
-    ap.add_argument("--no-threads", action="store_true", help="--workflow-profile none: one process per job")
+    ap.add_argument("--with-dem", action="store_true", help="keep the config's DEM (default: models [mc])")
     args = ap.parse_args()
 
     config = yaml.safe_load((REPO / "config.yaml").read_text())
@@ -56,25 +57,22 @@ def main() -> None:
         config["grid"].update(beta=[5.0, 7.5], gamma=[28.0])
     if args.particles:
         config["mc"]["particles"] = args.particles
-    extra = ["--workflow-profile", "none"] if args.no_threads else []
+    if not args.with_dem:
+        config["models"] = ["mc"]
     with tempfile.TemporaryDirectory() as tmp:
         work = Path(tmp)
         (work / "config.yaml").write_text(yaml.safe_dump(config))
-        dry = snakemake(work, "-n", *extra)
-        wall = snakemake(work, f"-j{args.jobs}", *extra)
+        dry = snakemake(work, "-n")
+        wall = snakemake(work, f"-j{args.jobs}")
         bench = work / "results" / "benchmarks"
-        points = job_seconds(bench / "mc_point")
-        cube = job_seconds(bench / "cube")
-        figs = job_seconds(bench / "figures")
-    jobs = len(points) + len(cube) + len(figs)
-    mode = "one process per job" if args.no_threads else "jobs as threads (workflow profile)"
-    print(f"sweep: {len(points)} points, N = {config['mc']['particles']}, -j{args.jobs}, {mode}")
+        per_rule = {d.name: job_seconds(d) for d in sorted(bench.iterdir())}
+    print(f"cores: {os.cpu_count()}; models {config['models']}, N = {config['mc']['particles']}, -j{args.jobs}")
     print(f"  dry-run (snakemake -n)         {dry:7.2f} s")
-    print(f"  full run wall time             {wall:7.2f} s  ({jobs} jobs)")
-    print(f"  mc_point jobs: sum {sum(points):7.2f} s, mean {statistics.mean(points):.3f} s, "
-          f"max {max(points):.3f} s")
-    print(f"  cube job {sum(cube):.2f} s, figure jobs sum {sum(figs):.2f} s")
-    busy = (sum(points) + sum(cube) + sum(figs))
+    print(f"  full run wall time             {wall:7.2f} s  ({sum(map(len, per_rule.values()))} jobs)")
+    for rule, times in per_rule.items():
+        print(f"  {rule:14s} {len(times):3d} jobs: sum {sum(times):8.2f} s, mean {statistics.mean(times):7.2f} s, "
+              f"max {max(times):7.2f} s")
+    busy = sum(sum(t) for t in per_rule.values())
     print(f"  job time / ({args.jobs} x wall) = {busy / (args.jobs * wall):.2f} "
           "(1 = the cores spend all wall time inside jobs)")
 
