@@ -54,7 +54,11 @@ report: "workflow/report/workflow.rst"
 
 include: "workflow/rules/common.smk"
 include: "workflow/rules/mc.smk"
-include: "workflow/rules/dem.smk"
+if "dem" in MODELS:
+
+    include: "workflow/rules/dem.smk"
+
+
 include: "workflow/rules/cube.smk"
 include: "workflow/rules/figures.smk"
 

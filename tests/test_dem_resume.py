@@ -134,7 +134,9 @@ def test_max_wall_stops_at_checkpoints_and_auto_resume_continues_to_the_same_byt
         codes.append(rc)
         if rc != 75:
             break
-        assert "checkpointed at simulated time t = " in err and "--resume" in err and err.count("\n") == 1
+        # one line for the stop, and from the second call one saying where it continues
+        assert "checkpointed at simulated time t = " in err and "--resume" in err
+        assert err.count("\n") == (1 if not steps else 2) and ("continuing from checkpoint" in err) == bool(steps)
         steps.append(int(err.split("(step ")[1].split()[0]))
         assert not out.exists() and (tmp_path / "out.nc.ckpt.npz").is_file()
     assert codes[-1] == 0 and len(codes) >= 4, codes
