@@ -91,7 +91,6 @@ wildcard_constraints:
 
 # Monte Carlo jobs: one per (fill, mixing, sigma) slice, writing the point files of its beta x gamma
 # values (a process start costs ~2 s, a run of the default sweep ~0.1 s).
-SLICE_DIMS = ("fill", "mixing", "sigma")
 AXIS = {d: sorted({p[d] for p in POINTS}) for d in rcube.MC_DIMS}
 MC_POINT_FILE = "results/points/mc/fill~{fill}_beta~{beta}_gamma~{gamma}_mixing~{mixing}_sigma~{sigma}.nc"
 DEM_TRAJ = "results/dem/fill~{fill}_beta~{beta}_length~{length}.nc"
