@@ -64,6 +64,7 @@ include: "workflow/rules/figures.smk"
 
 
 rule all:
+    localrule: True
     input:
         cube="results/rmsd.nc",
         figures=figure_files(),

@@ -20,6 +20,7 @@ rule cube:
     resources:
         mem_mb=cube_mem_mb,
         runtime=10,
+    localrule: True  # cheap: on a cluster it runs on the submitting host
     conda:
         "../envs/rotdisp.yaml"
     script:

@@ -19,6 +19,7 @@ rule fig_perfect:
         code=FIGURE_CODE,
     resources:
         runtime=5,
+    localrule: True  # cheap: on a cluster it runs on the submitting host
     conda:
         "../envs/rotdisp.yaml"
     script:
@@ -43,6 +44,7 @@ rule fig_collisional:
         code=FIGURE_CODE,
     resources:
         runtime=5,
+    localrule: True  # cheap: on a cluster it runs on the submitting host
     conda:
         "../envs/rotdisp.yaml"
     script:
@@ -67,6 +69,7 @@ rule fig_nomix:
         code=FIGURE_CODE,
     resources:
         runtime=5,
+    localrule: True  # cheap: on a cluster it runs on the submitting host
     conda:
         "../envs/rotdisp.yaml"
     script:
@@ -93,6 +96,7 @@ rule fig_collapse:
         code=FIGURE_CODE,
     resources:
         runtime=5,
+    localrule: True  # cheap: on a cluster it runs on the submitting host
     conda:
         "../envs/rotdisp.yaml"
     script:
@@ -121,6 +125,7 @@ for _name, (_inputs, _kwargs) in DEM_FIGURES.items():
             code=FIGURE_CODE,
         resources:
             runtime=10,
+        localrule: True
         conda:
             "../envs/rotdisp.yaml"
         script:
