@@ -6,7 +6,7 @@ BIN     = $(VENV)/bin
 STAMP   = $(VENV)/.installed
 JOBS   ?= 2
 
-.PHONY: run test bench clean
+.PHONY: run test test-slurm bench clean
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -19,6 +19,11 @@ run: $(STAMP)
 
 test: $(STAMP)
 	PATH="$(abspath $(BIN)):$$PATH" $(BIN)/python -m pytest
+
+# the sweep through a real one-node SLURM on this machine (root; Debian's packages), not part of
+# `test`: scripts/test_slurm.sh installs the slurm extra, starts and stops the cluster
+test-slurm: $(STAMP)
+	VENV=$(VENV) bash scripts/test_slurm.sh
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/mc_throughput.py
