@@ -23,7 +23,9 @@ rule dem_run:
     resources:
         mem_mb=dem_mem_mb,
         runtime=dem_runtime_min,
-    retries: DEM["retries"]
+    # only the submitting Snakemake retries: inside a cluster job a retry would get the job's
+    # remaining time only and be killed at its limit (snakemake-executor-plugin-slurm issue 284)
+    retries: 0 if workflow.remote_exec else DEM["retries"]
     conda:
         "../envs/rotdisp.yaml"
     shell:
