@@ -2,7 +2,8 @@
 # The sweep through a real SLURM (`make test-slurm`; not part of `make test`): a one-node cluster on
 # this machine (scripts/slurm_local.sh), the executor plugin in the venv, a tiny Monte Carlo + DEM
 # grid (the one of tests/test_workflow_dem.py) run with the workflow's profile (profiles/slurm) in a
-# temporary folder; then the cube is checked and the jobs are shown to have gone through sbatch.
+# temporary folder; then the cube is checked and the jobs are shown to have gone through sbatch
+# (the cube and the figures, local rules, on this host).
 # The cluster is stopped again, also on failure, if this script started it. Run as root.
 #
 #   scripts/test_slurm.sh    environment: VENV (default .venv), ROTDISP_SLURM_DIR (the cluster's
@@ -12,7 +13,7 @@
 # CONTINUATION=1: the partition gets a 2-minute limit and one DEM run of about 3 minutes (a longer
 # warm-up) runs with runtime 2 (--max-wall 60 s): it must take several SLURM jobs, each continuing
 # from the last one's checkpoint, none killed by the limit. That needs the DEM rule to retry only in
-# the submitting Snakemake (docs/cluster.md); with a retry inside the job, the job runs into the
+# the submitting Snakemake (README, "Running on a cluster"); with a retry inside the job, the job runs into the
 # limit (TIMEOUT) and the check fails.
 #
 # Prints the wall time and the SLURM jobs per rule or group; keeps the run folder on failure.
@@ -130,6 +131,9 @@ if started:  # a cluster of its own: the controller saw exactly these submission
     accepted = re.findall(r"_slurm_rpc_submit_batch_job: JobId=(\d+)", ctld_log.read_text())
     assert set(accepted) == submitted, (accepted, sorted(submitted))
 local = collections.Counter(re.findall(r"^localrule (\w+):", log, flags=re.M))
+# the cheap rules are local rules: they run on the submitting host, not through sbatch
+assert local["cube"] == 1 and local["fig_collapse"] == 1, f"cube and figures did not run locally: {dict(local)}"
+assert not any(k.startswith(("rule_cube", "rule_fig_")) for k in per_kind), dict(per_kind)
 stats = dict(re.findall(r"^(\w+)\s+(\d+)$", log.split("Job stats:", 1)[1], flags=re.M))
 print(f"test_slurm: results/rmsd.nc has rmsd_mc, rmsd_dem, sigma_cal = {sigma:.4f}, rmsd_mc_matched")
 print(f"test_slurm: {stats.get('total')} Snakemake jobs; {len(submitted)} SLURM jobs (sbatch): "

@@ -34,7 +34,7 @@ default-resources:
 # and the next attempt (`retries:` = dem.retries, 10 in config_paper.yaml) continues it from the
 # checkpoint (--auto-resume): 3 jobs of 24 h for the 56 h run. (While the rule's `retries:` also
 # acts inside the SLURM job, Snakemake there first retries in the same job, which the limit then
-# kills; the next SLURM job still continues from the last checkpoint. docs/cluster.md.)
+# kills; the next SLURM job still continues from the last checkpoint. README, "Running on a cluster".)
 set-resources:
   dem_run:
     runtime: 1440   # [min]: the partition's MaxTime (sinfo -o "%P %l")
@@ -54,9 +54,8 @@ group-components:
   mc: 8
   matched: 2
 
-# The cheap rules (cube, fig_*) should run on the submitting host, but Snakemake 9 has no
-# command-line option (so no profile key) for local rules: the workflow marks them (`localrule:
-# True`); until then they are submitted like the others. `all` is local already (it runs nothing).
+# The cheap rules (all, cube, fig_*) run on the submitting host: the workflow marks them
+# `localrule: True` (Snakemake 9 has no command-line option, so no profile key, for that).
 
 # Without an accounting database (slurmdbd) sacct fails and the plugin would wait forever; squeue
 # sees a finished job for MinJobAge (default 300 s), enough for the plugin's status checks (the plugin
