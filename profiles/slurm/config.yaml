@@ -32,9 +32,8 @@ default-resources:
 # is more than a partition allows, and a job above the limit never starts. Capped at the limit, the
 # run checkpoints and exits (status 75) one minute before it (`rotdisp dem --max-wall <runtime - 60 s>`),
 # and the next attempt (`retries:` = dem.retries, 10 in config_paper.yaml) continues it from the
-# checkpoint (--auto-resume): 3 jobs of 24 h for the 56 h run. (While the rule's `retries:` also
-# acts inside the SLURM job, Snakemake there first retries in the same job, which the limit then
-# kills; the next SLURM job still continues from the last checkpoint. README, "Running on a cluster".)
+# checkpoint (--auto-resume): 3 jobs of 24 h for the 56 h run. (The rule's `retries:` act only in
+# the submitting Snakemake, never inside a SLURM job; README, "Running on a cluster".)
 set-resources:
   dem_run:
     runtime: 1440   # [min]: the partition's MaxTime (sinfo -o "%P %l")
