@@ -36,6 +36,7 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
+from rotdisp.cube.gather import open_run
 from rotdisp.cube.grid import point_seed
 from rotdisp.geometry import FILL_MAX
 from rotdisp.montecarlo import MonteCarloParams
@@ -160,18 +161,12 @@ def matched(dem: xr.Dataset, cal: xr.Dataset, mixing: str, *, particles: int, ba
     return out
 
 
-def _open(path: str | PathLike) -> xr.Dataset:
-    from rotdisp.cube.gather import open_run
-
-    return open_run(path)
-
-
 def write_calibration(dem_point: str | PathLike, output: str | PathLike, **kw) -> Path:
     """:func:`calibration` of the DEM point file ``dem_point``, written atomically to ``output``."""
     from rotdisp.cube.contract import CONTRACTS
     from rotdisp.io import write_netcdf
 
-    dem = _open(dem_point)
+    dem = open_run(dem_point)
     CONTRACTS["dem"].check(dem, str(dem_point))
     return write_netcdf(calibration(dem, source=str(dem_point), **kw), output)
 
@@ -182,7 +177,7 @@ def write_matched(dem_point: str | PathLike, cal_file: str | PathLike, output: s
     from rotdisp.cube.contract import CONTRACTS
     from rotdisp.io import write_netcdf
 
-    dem, cal = _open(dem_point), _open(cal_file)
+    dem, cal = open_run(dem_point), open_run(cal_file)
     CONTRACTS["dem"].check(dem, str(dem_point))
     CONTRACTS["cal"].check(cal, str(cal_file))
     return write_netcdf(matched(dem, cal, mixing, **kw), output)

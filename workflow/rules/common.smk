@@ -131,11 +131,13 @@ def mc_slice_cost():
     return len(AXIS["beta"]) * len(AXIS["gamma"]) * n * (1.0 + rate * t_end)
 
 
+N_TIMES = MonteCarloParams(**mc_run_params(POINTS[0])).n_times  # output times of every Monte Carlo run
+
+
 def mc_mem_mb(wildcards):
     """Memory of one Monte Carlo job [MB]: interpreter and libraries plus twice the kernel's
     per-chunk sums (N_CHUNKS x output times x 5 float64) and the particles' state."""
-    n_times = MonteCarloParams(**mc_run_params(POINTS[0])).n_times
-    return 400 + math.ceil((2 * N_CHUNKS * n_times * 5 * 8 + 64 * int(config["mc"]["particles"])) / 1e6)
+    return 400 + math.ceil((2 * N_CHUNKS * N_TIMES * 5 * 8 + 64 * int(config["mc"]["particles"])) / 1e6)
 
 
 def mc_runtime_min(wildcards):
@@ -145,8 +147,7 @@ def mc_runtime_min(wildcards):
 
 def cube_mem_mb(wildcards, input):
     """Memory of the cube job [MB]: interpreter share plus three copies of 5 variables per point."""
-    n_times = MonteCarloParams(**mc_run_params(POINTS[0])).n_times
-    return 400 + math.ceil(3 * 5 * 8 * len(input) * n_times / 1e6)
+    return 400 + math.ceil(3 * 5 * 8 * len(input) * N_TIMES / 1e6)
 
 
 # ---------------------------------------------------------------- the DEM (rotdisp.dem.sweep)
