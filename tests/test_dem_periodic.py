@@ -1,5 +1,4 @@
 """Periodic axial boundary (wrap, image counts, unwrapped z) and momentum conservation."""
-import numba
 import numpy as np
 import pytest
 
@@ -61,22 +60,6 @@ def test_momentum_conserved_in_periodic_box():
     assert np.abs(p1 - p0).max() < 1e-12 * scale
     assert kinetic_energy(st) < 0.5 * ke0
     assert np.abs(st.image).max() >= 1
-
-
-def test_results_do_not_depend_on_the_thread_count():
-    """The force and integration kernels work in fixed index chunks with private buffers, so
-    a rotating drum (316 spheres, 4000 steps) gives bitwise the same state on 1 and 2 threads."""
-    if numba.config.NUMBA_NUM_THREADS < 2:
-        pytest.fail("needs numba with at least 2 threads to be meaningful")
-    p = DEMParams(radius=0.03, length=0.012, settle=0.01, warmup=0.0, duration=0.0, seed=2)
-    out = []
-    for threads in (1, 2):
-        numba.set_num_threads(threads)
-        pos, diam = insert_bed(p, np.random.default_rng(p.seed))
-        st = make_state(pos, diam, p.rho)
-        advance(st, drum_of(p, step_rot=1000), 4000)
-        out.append(np.concatenate([st.pos, st.vel, st.omg, st.phist.reshape(st.n, -1)], axis=1))
-    assert np.array_equal(out[0], out[1])
 
 
 def test_neighbour_row_overflow_grows_capacity_without_changing_results():

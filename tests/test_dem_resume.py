@@ -256,3 +256,33 @@ def test_a_finished_run_whose_assembly_fails_keeps_everything_and_resume_writes_
     assert rc == 0, err
     assert out.read_bytes() == reference
     assert sorted(p.name for p in tmp_path.iterdir()) == ["out.nc"]
+
+
+def _as_format_1(ckpt, fbuf_value):
+    """Rewrite a checkpoint as rotdisp's format 1 wrote it: with per-chunk force buffers (2, N, 6)."""
+    import json
+
+    from rotdisp.io import save_npz
+    with np.load(ckpt) as z:
+        arrays = {k: z[k] for k in z.files if k != "fbuf"}
+    head = json.loads(bytes(arrays.pop("_head")).decode())
+    head["format"] = 1
+    n = arrays["pos"].shape[0]
+    save_npz(ckpt, _head=np.frombuffer(json.dumps(head).encode(), np.uint8),
+             fbuf=np.full((2, n, 6), fbuf_value), **arrays)
+
+
+def test_a_format_1_checkpoint_resumes_and_one_with_force_sums_left_in_it_is_refused(tmp_path, unfinished,
+                                                                                        reference, capsys):
+    """Format 1 held the force buffers, zero between steps: dropped on reading, the run goes on to the
+    same bytes (the state is the same). Non-zero buffers mean a damaged file: refused, nothing written."""
+    out = copy_unfinished(unfinished, tmp_path)
+    ckpt = out.with_name(out.name + ".ckpt.npz")
+    _as_format_1(ckpt, 1.0)
+    before = snapshot(tmp_path)
+    rc, err = run_cli(capsys, out, "--resume")
+    assert rc == 2 and "force buffers are not zero" in err and snapshot(tmp_path) == before
+    _as_format_1(ckpt, 0.0)
+    rc, err = run_cli(capsys, out, "--resume")
+    assert rc == 0, err
+    assert out.read_bytes() == reference

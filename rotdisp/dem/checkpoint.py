@@ -7,6 +7,12 @@ operations of an uninterrupted one and writes the same trajectory. Files are wri
 atomically (:func:`rotdisp.io.save_npz`: temporary name, fsync, rename); a run killed while
 writing keeps the previous checkpoint. :func:`load` refuses, with one line naming the file,
 a checkpoint that is truncated, corrupt (every array's CRC is checked) or inconsistent.
+
+Format 2 holds no force buffers (the step loop's work space, :mod:`rotdisp.dem.forces`).
+Format 1 (rotdisp before the thread-scalable force loop) also held ``fbuf``, the
+per-chunk force sums, which are zero between steps; it is read by dropping them, so a
+run checkpointed by the older code goes on (in the new summation order: the same
+physics, not bitwise the trajectory the older code would have written).
 """
 from __future__ import annotations
 
@@ -23,7 +29,7 @@ import numpy as np
 from rotdisp.dem.state import DEMState
 from rotdisp.io import save_npz
 
-FORMAT = 1  #: checkpoint format version
+FORMAT = 2  #: checkpoint format version (1: with the force buffers ``fbuf``, read by dropping them)
 #: keys of the run bookkeeping ``meta`` that :mod:`rotdisp.dem.simulate` stores
 META_KEYS = ("params", "frames", "figures")
 
@@ -46,6 +52,11 @@ def _array_fields() -> list[str]:
 
 def _consistent(head: Any, arrays: dict[str, np.ndarray]) -> str:
     """What is wrong with a loaded checkpoint, or '' if nothing."""
+    if isinstance(head, dict) and head.get("format") == 1 and "fbuf" in arrays:
+        fbuf = arrays.pop("fbuf")  # zero between steps (module docstring)
+        if fbuf.size and np.any(fbuf != 0.0):
+            return "format-1 force buffers are not zero"
+        head["format"] = FORMAT
     if not isinstance(head, dict) or head.get("format") != FORMAT:
         return f"format {head.get('format') if isinstance(head, dict) else None!r}, expected {FORMAT}"
     meta = head.get("meta")
@@ -64,8 +75,7 @@ def _consistent(head: Any, arrays: dict[str, np.ndarray]) -> str:
         return f"arrays {sorted(arrays)}, expected {sorted(names)}"
     n = arrays["pos"].shape[0] if arrays["pos"].ndim == 2 else -1
     for name, a in arrays.items():
-        axis = 1 if name == "fbuf" else 0
-        if a.ndim <= axis or a.shape[axis] != n or a.dtype.kind not in "fi":
+        if a.ndim == 0 or a.shape[0] != n or a.dtype.kind not in "fi":
             return f"array {name} has shape {a.shape} and type {a.dtype}, not one row per particle (N = {n})"
     if not np.array_equal(np.sort(arrays["pid"]), np.arange(n)):
         return "particle identities are not a permutation"

@@ -16,6 +16,11 @@ locality); (2) forces and torques at t_n with the wall at angle phase(t_n) and a
 velocity Omega(t_n) (:func:`~rotdisp.dem.walls.wall_motion`); (3) AB3 update of x, v,
 omega and the periodic wrap of z into [0, L).
 
+Work space of the force loop (the chunks' force windows, :mod:`rotdisp.dem.forces`) lives
+inside :func:`run_block`: the chunks are a function of N and ``drum.chunk``, the windows a
+function of the list, and the buffer is zero between steps, so it is neither part of the
+state nor of a checkpoint.
+
 Capacity: neighbour rows have a fixed length; :func:`run_block` stops with status
 :data:`OVERFLOW` when a row needs more, and :func:`advance` enlarges the rows and goes on
 (explicit flag, as jax-md's ``did_buffer_overflow``), so results never depend on it.
@@ -27,7 +32,7 @@ from numba import njit, prange
 
 from rotdisp import kernelcache  # noqa: F401  (cache invalidation across kernel files; before @njit)
 from rotdisp.dem.drum import Drum
-from rotdisp.dem.forces import compute_forces
+from rotdisp.dem.forces import SCRATCH, chunk_bounds, compute_forces, windows
 from rotdisp.dem.integrate import integrate, max_displacement2
 from rotdisp.dem.neighbour import build, spatial_order, transfer_history
 from rotdisp.dem.state import DEMState, grow_capacity, renumber
@@ -78,6 +83,12 @@ def _commit(pos, image, length, nbr, nn, phist, ref, nbr2, nn2, phist2):
 
 
 @njit(cache=True)
+def _buffer_rows(rows):
+    """Room for the force windows and some growth (fewer reallocations as windows change)."""
+    return rows + rows // 8 + 64
+
+
+@njit(cache=True)
 def run_block(s, drum, base_cos, base_sin, step0, builds0, nsteps):
     """Advance the :class:`~rotdisp.dem.state.KernelArrays` ``s`` by ``nsteps`` steps from global step ``step0``.
 
@@ -93,6 +104,13 @@ def run_block(s, drum, base_cos, base_sin, step0, builds0, nsteps):
     skin = drum.skin
     dt = drum.dt
     lim2 = (0.5 * skin) ** 2
+    lo = chunk_bounds(s.pos.shape[0], drum.chunk)
+    nch = lo.shape[0] - 1
+    scratch = np.empty((nch, SCRATCH))
+    wend = np.empty(nch, np.int64)
+    woff = np.empty(nch, np.int64)
+    cfirst = np.empty(nch, np.int64)
+    buf = np.zeros((_buffer_rows(windows(s.nbr, s.nn, lo, wend, woff, cfirst)), 6))
     d2 = max_displacement2(s.pos, s.image, s.ref, length)
     builds = 0
     for q in range(nsteps):
@@ -104,11 +122,14 @@ def run_block(s, drum, base_cos, base_sin, step0, builds0, nsteps):
             if need > s.nbr.shape[1]:
                 return q, OVERFLOW, builds
             builds += 1
+            rows = windows(s.nbr, s.nn, lo, wend, woff, cfirst)  # buf is all zero here
+            if rows > buf.shape[0]:
+                buf = np.zeros((_buffer_rows(rows), 6))
         omega, phase = wall_motion(cyl, step, dt)
-        compute_forces(s.pos, s.vel, s.omg, s.radius, s.mass, s.nbr, s.nn, s.phist, s.whist, s.rid, s.rhist, s.fbuf,
-                       cyl, omega, phase, base_cos, base_sin, drum.pair, drum.wall_law)
-        d2 = integrate(s.pos, s.vel, s.omg, s.hv, s.ha, s.hal, s.fbuf, s.inv_mass, s.inv_inertia, drum.gravity, dt,
-                       min(step + 1, 3), length, s.image, s.ref)
+        compute_forces(s.pos, s.vel, s.omg, s.radius, s.mass, s.nbr, s.nn, s.phist, s.whist, s.rid, s.rhist, lo, woff,
+                       buf, scratch, cyl, omega, phase, base_cos, base_sin, drum.pair, drum.wall_law)
+        d2 = integrate(s.pos, s.vel, s.omg, s.hv, s.ha, s.hal, lo, woff, wend, cfirst, buf, s.inv_mass, s.inv_inertia,
+                       drum.gravity, dt, min(step + 1, 3), length, s.image, s.ref)
     return nsteps, OK, builds
 
 

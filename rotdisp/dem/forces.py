@@ -1,20 +1,33 @@
 """Force and torque on every particle: pair contacts, rotating wall and rougheners.
 
-System-level loop over the scalar law of :mod:`rotdisp.dem.contact`. Pairs come from the
-half Verlet list of :mod:`rotdisp.dem.neighbour` (each pair once, in the row of one of
-its particles, called i); with n the unit vector from i to j, the overlap
-delta = r_i + r_j - |x_j - x_i| and lever arms a_i = r_i - delta/2, a_j = r_j - delta/2,
-every listed pair goes through :func:`rotdisp.dem.contact.contact` (kinematics, Eqs. 16-17,
-torques): the force F on i acts as -F on j, torques a_i n x F_t on i and a_j n x F_t on j.
+System-level loop over the contact model of :mod:`rotdisp.dem.contact` (Eqs. 16-17 with
+their kinematics and torques). Pairs come from the half Verlet list of
+:mod:`rotdisp.dem.neighbour` (each pair once, in the row of one of its particles, called
+i); with n the unit vector from i to j, the overlap delta = r_i + r_j - |x_j - x_i| and
+lever arms a_i = r_i - delta/2, a_j = r_j - delta/2, every listed pair goes through
+:func:`rotdisp.dem.contact.contact`: the force F on i acts as -F on j, torques
+a_i n x F_t on i and a_j n x F_t on j [N, N m].
 
 Wall and rougheners (:func:`rotdisp.dem.walls.wall_forces`) are evaluated only for
 particles within reach of them (r > R - r_i - d_r/2); the others just drop stale wall
 springs.
 
-Parallel without races: particles are split into :data:`~rotdisp.dem.integrate.N_CHUNKS`
-fixed index chunks; chunk c accumulates into its own buffer ``fbuf[c]`` (forces on i and
-on its partners j), and the integrator sums the buffers in a fixed order. The result is
-bitwise independent of the number of threads.
+Parallel without races, bitwise independent of the number of threads: particles are
+split into a fixed number of index chunks (:func:`chunk_bounds`: about ``chunk``
+particles each, at most :data:`MAX_CHUNKS`; a function of N, not of the thread count),
+processed in parallel. Chunk c accumulates the forces on its own particles i and on
+their partners j into a private window of the force buffer, rows lo_c .. wend_c - 1
+(:func:`windows`: the half list holds j > i, so the window reaches from the chunk's first
+particle to its last partner); the integrator sums, for each particle, the windows that
+cover it in ascending chunk order and clears them. Every sum is a fixed sequence of
+operations whatever the thread count. Particles are renumbered in spatial order (axial
+slabs), so a window overhangs its chunk by about one slab and a particle is covered by
+1 + slab/chunk windows: chunks of :data:`CHUNK` = 1536 particles keep that near one in the
+paper's drum (the fill-0.26 bed at L = 0.042 m has 2 chunks, at L = 0.21 m 10, a bed of
+1e6 particles 64), so memory traffic stays that of two fixed buffers while the loop
+scales with the thread count up to the chunk count. (One pair slot per pair gathered
+per particle, the shape of a GPU kernel, was measured 9-19 % slower on 2 cores: it reads
+every listed pair's slot once more per step.)
 
 Floating point: the kernels of contact, walls, forces and integrate are compiled with
 ``fastmath={"contract"}`` only, which lets LLVM fuse a*b + c into one fused multiply-add
@@ -31,25 +44,71 @@ from numba import njit, prange
 
 from rotdisp import kernelcache  # noqa: F401  (cache invalidation across kernel files; before @njit)
 from rotdisp.dem.contact import contact
-from rotdisp.dem.integrate import N_CHUNKS
 from rotdisp.dem.walls import ROUGH_SLOTS, wall_forces
+
+#: default particles per work chunk (module docstring; a chunk is one task of a thread)
+CHUNK = 1536
+#: most chunks (threads a run can use); bounds the windows' overlap for large N
+MAX_CHUNKS = 64
+#: scratch values per chunk (candidate roughener ids of one particle, see walls.wall_forces)
+SCRATCH = 2 * ROUGH_SLOTS
+
+
+@njit(cache=True)
+def chunk_bounds(n, chunk):
+    """First particle of each of the max(1, min(MAX_CHUNKS, n // chunk)) chunks, and n: (chunks + 1,) int64."""
+    nch = max(1, min(MAX_CHUNKS, n // chunk))
+    lo = np.empty(nch + 1, np.int64)
+    for c in range(nch + 1):
+        lo[c] = c * n // nch
+    return lo
+
+
+@njit(cache=True)
+def windows(nbr, nn, lo, wend, woff, cfirst):
+    """Buffer windows of the chunks ``lo`` for the half list (nbr, nn); returns the buffer rows needed.
+
+    Chunk c writes rows lo[c] <= j < wend[c] (its particles and their partners, j > i);
+    its window starts at buffer row woff[c]; cfirst[c] is the first chunk whose window
+    reaches into chunk c (the integrator looks at chunks cfirst[c] .. c for c's particles,
+    and adds those whose window covers the particle).
+    """
+    nch = lo.shape[0] - 1
+    total = 0
+    for c in range(nch):
+        end = lo[c + 1]
+        for i in range(lo[c], lo[c + 1]):
+            for k in range(nn[i]):
+                if nbr[i, k] >= end:
+                    end = nbr[i, k] + 1
+        wend[c] = end
+        woff[c] = total
+        total += end - lo[c]
+    for c in range(nch):
+        b = 0
+        while b < c and wend[b] <= lo[c]:
+            b += 1
+        cfirst[c] = b
+    return total
 
 
 @njit(cache=True, parallel=True, fastmath={"contract"})
-def compute_forces(pos, vel, omg, radius, mass, nbr, nn, phist, whist, rid, rhist, fbuf, cyl, omega, phase,
-                   base_cos, base_sin, pair_law, wall_law):
-    """Accumulate contact forces and torques of this step into ``fbuf`` (N_CHUNKS, N, 6).
+def compute_forces(pos, vel, omg, radius, mass, nbr, nn, phist, whist, rid, rhist, lo, woff, buf, scratch,
+                   cyl, omega, phase, base_cos, base_sin, pair_law, wall_law):
+    """Accumulate contact forces and torques of this step into the chunk windows of ``buf``.
 
     pos (N, 3) [m], z in [0, L); vel [m/s]; omg [rad/s]; radius [m], mass [kg] (N,);
     nbr, nn half neighbour list; phist (N, cap, 3) pair spring histories [m]; whist (N, 3)
     wall histories; rid (N, ROUGH_SLOTS) roughener ids, rhist (N, ROUGH_SLOTS, 3) [m];
+    lo (chunks + 1,) chunk bounds and woff (chunks,) window offsets (:func:`windows`); buf
+    (rows, 6) force [N] and torque [N m] windows, zero on entry (the integrator clears
+    them); scratch (chunks, SCRATCH);
     ``cyl`` the :class:`~rotdisp.dem.walls.Cylinder`; the wall's angular velocity omega
     [rad/s] and phase [rad] (angle of roughener line 0) at this step; base_cos/base_sin
     (n_r,) cos, sin of 2 pi k / n_r; ``pair_law`` and ``wall_law`` the
     :class:`~rotdisp.dem.contact.ContactLaw` of particle-particle and of particle-wall and
     particle-roughener contacts. Histories are updated in place.
     """
-    n = pos.shape[0]
     length = cyl.length
     wall_radius = cyl.radius
     n_r = cyl.n_r
@@ -63,15 +122,10 @@ def compute_forces(pos, vel, omg, radius, mass, nbr, nn, phist, whist, rid, rhis
     for k in range(n_r):
         ccos[k] = cp * base_cos[k] - sp * base_sin[k]
         csin[k] = sp * base_cos[k] + cp * base_sin[k]
-    # per-chunk work space allocated outside the parallel loop (numba may hoist allocations
-    # out of a prange body, which would share them between threads)
-    scratch_all = np.empty((N_CHUNKS, 2 * ROUGH_SLOTS))
-    for c in prange(N_CHUNKS):
-        buf = fbuf[c]
-        scratch = scratch_all[c]
-        lo = c * n // N_CHUNKS
-        hi = (c + 1) * n // N_CHUNKS
-        for i in range(lo, hi):
+    for c in prange(lo.shape[0] - 1):
+        sc = scratch[c]
+        base = woff[c] - lo[c]  # buffer row of particle j in this chunk's window: base + j
+        for i in range(lo[c], lo[c + 1]):
             xi = pos[i, 0]
             yi = pos[i, 1]
             zi = pos[i, 2]
@@ -88,7 +142,7 @@ def compute_forces(pos, vel, omg, radius, mass, nbr, nn, phist, whist, rid, rhis
             if reach < 0.0 or r2w > reach * reach:
                 fx, fy, fz, tx, ty, tz = wall_forces(
                     xi, yi, zi, vxi, vyi, vzi, wxi, wyi, wzi, ri, mi, i, whist, rid, rhist, cyl, omega, phase,
-                    ccos, csin, wall_law, scratch)
+                    ccos, csin, wall_law, sc)
             else:
                 fx = 0.0
                 fy = 0.0
@@ -145,15 +199,17 @@ def compute_forces(pos, vel, omg, radius, mass, nbr, nn, phist, whist, rid, rhis
                 tx += tix
                 ty += tiy
                 tz += tiz
-                buf[j, 0] -= cfx
-                buf[j, 1] -= cfy
-                buf[j, 2] -= cfz
-                buf[j, 3] += tjx
-                buf[j, 4] += tjy
-                buf[j, 5] += tjz
-            buf[i, 0] += fx
-            buf[i, 1] += fy
-            buf[i, 2] += fz
-            buf[i, 3] += tx
-            buf[i, 4] += ty
-            buf[i, 5] += tz
+                row = base + j
+                buf[row, 0] -= cfx
+                buf[row, 1] -= cfy
+                buf[row, 2] -= cfz
+                buf[row, 3] += tjx
+                buf[row, 4] += tjy
+                buf[row, 5] += tjz
+            row = base + i
+            buf[row, 0] += fx
+            buf[row, 1] += fy
+            buf[row, 2] += fz
+            buf[row, 3] += tx
+            buf[row, 4] += ty
+            buf[row, 5] += tz

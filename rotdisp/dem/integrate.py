@@ -19,9 +19,10 @@ image counter is incremented (z >= L) or decremented (z < 0), so the unwrapped p
 z + image L is the true axial displacement. The kernel also returns the largest squared
 displacement since the last neighbour-list build (for the Verlet skin criterion).
 
-Deterministic parallelism: particles are split into a fixed number of index chunks
-(:data:`N_CHUNKS`, independent of the number of threads), so results are bitwise the same
-for any thread count.
+Forces: the force and torque on particle i are the sums of the chunk windows of the
+force buffer that cover it (:mod:`rotdisp.dem.forces`), added in ascending chunk order
+and cleared, so results are bitwise the same for any thread count; the particle loop
+runs over the same chunks, in parallel.
 """
 from __future__ import annotations
 
@@ -29,12 +30,6 @@ import numpy as np
 from numba import njit, prange
 
 from rotdisp import kernelcache  # noqa: F401  (cache invalidation across kernel files; before @njit)
-
-#: fixed number of work chunks of the force kernel (not the thread count: reproducibility).
-#: Each chunk has its own N x 6 force buffer that the integrator sums and clears, so more
-#: chunks cost memory traffic every step; 2 matches the 2-core target machine (7 % faster
-#: than 4 there) and parallelises the force loop over at most 2 threads.
-N_CHUNKS = 2
 
 
 @njit(cache=True)
@@ -48,45 +43,44 @@ def ab_coefficients(order):
 
 
 @njit(cache=True, parallel=True, fastmath={"contract"})
-def integrate(pos, vel, omg, hv, ha, hal, fbuf, inv_mass, inv_inertia, gravity, dt, order, length, image, ref):
+def integrate(pos, vel, omg, hv, ha, hal, lo, woff, wend, cfirst, buf, inv_mass, inv_inertia, gravity, dt, order,
+              length, image, ref):
     """Advance every particle by one step; returns the largest squared displacement since ``ref``.
 
     pos, vel, omg (N, 3) [m, m/s, rad/s] are advanced in place; hv, ha, hal (N, 2, 3) hold
-    v, a, alpha of the two previous steps (index 0: n-1, 1: n-2) and are shifted;
-    fbuf (N_CHUNKS, N, 6) holds the chunk-wise force [N] and torque [N m] sums of this step
-    and is reset to zero (chunk b only writes rows from its first row b N / N_CHUNKS on, so
-    row i sums the buffers of the chunks up to its own, in chunk order); inv_mass [1/kg],
-    inv_inertia [1/(kg m^2)] (N,); ``gravity`` (gx, gy, gz) [m/s^2]; dt [s]; ``order`` 1, 2 or 3
+    v, a, alpha of the two previous steps (index 0: n-1, 1: n-2) and are shifted; lo, woff,
+    wend, cfirst the chunks and their windows (:func:`rotdisp.dem.forces.windows`), buf the
+    windows' force [N] and torque [N m] sums of this step, cleared here; inv_mass [1/kg], inv_inertia
+    [1/(kg m^2)] (N,); ``gravity`` (gx, gy, gz) [m/s^2]; dt [s]; ``order`` 1, 2 or 3
     (start-up); image (N,) int64 periodic image counters; ref (N, 3) positions (z unwrapped)
     at the last neighbour-list build [m].
     """
-    n = pos.shape[0]
     gx, gy, gz = gravity
     c0, c1, c2 = ab_coefficients(order)
     h = dt
-    dmax = np.zeros(N_CHUNKS)
-    # chunk c integrates the rows whose forces it computed (they stay in its thread's cache);
-    # chunk b writes rows >= its first row only, so rows of chunk c sum buffers 0..c
-    for c in prange(N_CHUNKS):
+    nch = lo.shape[0] - 1
+    dmax = np.zeros(nch)
+    # chunk c integrates the rows whose forces it computed (they stay in its thread's cache)
+    for c in prange(nch):
         dm = 0.0
-        lo = c * n // N_CHUNKS
-        hi = (c + 1) * n // N_CHUNKS
-        for i in range(lo, hi):
+        for i in range(lo[c], lo[c + 1]):
             fx = 0.0
             fy = 0.0
             fz = 0.0
             tx = 0.0
             ty = 0.0
             tz = 0.0
-            for b in range(c + 1):
-                fx += fbuf[b, i, 0]
-                fy += fbuf[b, i, 1]
-                fz += fbuf[b, i, 2]
-                tx += fbuf[b, i, 3]
-                ty += fbuf[b, i, 4]
-                tz += fbuf[b, i, 5]
-                for k in range(6):
-                    fbuf[b, i, k] = 0.0
+            for b in range(cfirst[c], c + 1):
+                if i < wend[b]:
+                    row = woff[b] - lo[b] + i
+                    fx += buf[row, 0]
+                    fy += buf[row, 1]
+                    fz += buf[row, 2]
+                    tx += buf[row, 3]
+                    ty += buf[row, 4]
+                    tz += buf[row, 5]
+                    for k in range(6):
+                        buf[row, k] = 0.0
             im = inv_mass[i]
             ii = inv_inertia[i]
             acc = (fx * im + gx, fy * im + gy, fz * im + gz)

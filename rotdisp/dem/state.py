@@ -9,8 +9,11 @@ keeps one tangential spring delta_t [m] per pair, per wall contact and per rough
 contact.
 
 :class:`DEMState` holds everything a step needs, so a checkpoint of it restarts a run
-bit for bit. Memory is O(N): about (cap * 28 + 430) bytes per particle for a neighbour
-row capacity ``cap`` (see ``benchmarks/dem_scaling.py``).
+bit for bit. Memory is O(N): the state takes 500 + 28 cap bytes per particle for a
+neighbour-row capacity ``cap`` (16 at first, grown on overflow); the step loop's work space
+adds about 24 + 54 (1 + h) bytes (the force windows, h their overlap, 0.1-1 in a sorted
+bed; :mod:`rotdisp.dem.forces`), a list rebuild briefly 28 cap + 30 more
+(``benchmarks/dem_scaling.py`` measures it).
 
 The compiled step loop takes the arrays as one :class:`KernelArrays` record (a
 namedtuple of arrays, with the derived radius, 1/m and 1/I) built by
@@ -25,11 +28,12 @@ import numpy as np
 from numba import njit
 
 from rotdisp import kernelcache  # noqa: F401  (cache invalidation across kernel files; before @njit)
-from rotdisp.dem.integrate import N_CHUNKS
 from rotdisp.dem.walls import ROUGH_SLOTS
 
 #: initial neighbour-row capacity (half list); grown by the driver on overflow
 INITIAL_CAPACITY = 16
+#: most particles a state may hold: neighbour indices are int32 (every other count is int64)
+MAX_PARTICLES = 2**31 - 1
 
 
 @dataclass
@@ -42,7 +46,7 @@ class DEMState:
     n-1, n-2; nbr (N, cap) int32, nn (N,) int32 half Verlet list; phist (N, cap, 3) pair
     spring histories [m]; ref (N, 3) unwrapped positions at the last build [m]; whist (N, 3)
     wall spring histories; rid (N, ROUGH_SLOTS) int64 roughener ids (-1 free), rhist
-    (N, ROUGH_SLOTS, 3); fbuf (N_CHUNKS, N, 6) force/torque buffers (zero between steps);
+    (N, ROUGH_SLOTS, 3);
     pid (N,) int64 particle identity (the engine renumbers particles in space-filling order
     every SORT_EVERY builds; row k is particle pid[k], see :meth:`by_id`); step: steps taken
     since t = 0; n_builds: neighbour-list builds.
@@ -65,7 +69,6 @@ class DEMState:
     whist: np.ndarray
     rid: np.ndarray
     rhist: np.ndarray
-    fbuf: np.ndarray
     pid: np.ndarray
     step: int = 0
     n_builds: int = 0
@@ -104,6 +107,8 @@ def make_state(pos, diameter, rho, vel=None, omg=None, capacity=INITIAL_CAPACITY
     """A state at rest (unless vel/omg given) with no neighbour list yet (built on the first step)."""
     pos = np.ascontiguousarray(pos, dtype=np.float64)
     n = pos.shape[0]
+    if n > MAX_PARTICLES:
+        raise ValueError(f"n = {n} particles is out of range: at most {MAX_PARTICLES} (int32 neighbour indices)")
     diameter = np.ascontiguousarray(diameter, dtype=np.float64)
     mass = rho * np.pi * diameter**3 / 6.0
     z = lambda *shape: np.zeros(shape, np.float64)  # noqa: E731
@@ -115,7 +120,7 @@ def make_state(pos, diameter, rho, vel=None, omg=None, capacity=INITIAL_CAPACITY
         hv=z(n, 2, 3), ha=z(n, 2, 3), hal=z(n, 2, 3),
         nbr=np.zeros((n, capacity), np.int32), nn=np.zeros(n, np.int32), phist=z(n, capacity, 3),
         ref=np.full((n, 3), 1e30), whist=z(n, 3), rid=np.full((n, ROUGH_SLOTS), -1, np.int64),
-        rhist=z(n, ROUGH_SLOTS, 3), fbuf=z(N_CHUNKS, n, 6), pid=np.arange(n, dtype=np.int64),
+        rhist=z(n, ROUGH_SLOTS, 3), pid=np.arange(n, dtype=np.int64),
     )
 
 
