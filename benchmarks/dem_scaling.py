@@ -16,7 +16,7 @@ core count. ``--large`` adds the fill-0.5 bed of an R = 0.3 m, L = 0.21 m drum (
 contacts, mainly to show memory O(N) and no size limits) for ``--large-steps`` steps.
 Needs NUMBA_NUM_THREADS >= the largest thread count (numba's default is the core count).
 A run uses at most as many threads as it has work chunks (:mod:`rotdisp.dem.forces`:
-N / 1536, at most 64), which is printed.
+N / 256, at most 64), which is printed.
 """
 from __future__ import annotations
 

@@ -18,7 +18,7 @@ import sys
 
 import numpy as np
 
-from rotdisp.dem.forces import MAX_CHUNKS, chunk_bounds, windows
+from rotdisp.dem.forces import MAX_CHUNKS, chunk_bounds, new_windows, windows
 from rotdisp.dem.neighbour import build
 
 RUN = """
@@ -63,38 +63,69 @@ def test_state_is_bitwise_independent_of_the_thread_count():
     assert len(set(digests.values())) == 1, digests
 
 
-def test_chunk_windows_cover_every_write_and_the_integrator_visits_each_once():
-    """chunk_bounds splits N into max(1, min(MAX_CHUNKS, N // chunk)) contiguous chunks; for a
-    half list of random spheres (scattered indices: wide windows), chunk c's window
-    [lo_c, wend_c) holds its particles and all their partners, windows are laid out without
-    overlap, and the chunks cfirst[c] .. c that the integrator looks at for c's particles
-    start at the first one whose window reaches into chunk c (windows need not be monotone)."""
+def _check_windows(nbr, nn, w, rows):
+    """Every row a chunk writes lies in its windows, windows tile the buffer, and the
+    integrator's walk (near windows cfirst[c] .. c, then the listed tails) reads every
+    buffer row exactly once, each at the particle whose row it is."""
+    lo, n = w.lo, w.lo[-1]
+    nch = len(lo) - 1
+    slots = {}  # buffer row -> particle, from the windows' layout
+    for c in range(nch):
+        near = range(lo[c], w.wend[c])
+        tail = range(w.tlo[c], n)
+        assert w.woff[c] == len(slots)
+        slots.update({w.woff[c] + k: j for k, j in enumerate(near)})
+        assert w.toff[c] == len(slots)
+        slots.update({w.toff[c] + k: j for k, j in enumerate(tail)})
+        for i in range(lo[c], lo[c + 1]):
+            assert i in near
+            for j in nbr[i, :nn[i]]:
+                assert (j in near) != (j in tail)  # one window holds it
+        listed = [b for b in w.tails if b >= 0]
+        assert listed == [b for b in range(nch) if w.tlo[b] < n] and list(w.tails[len(listed):]) == [-1] * (nch - len(listed))
+    assert rows == len(slots)
+    read = []
+    for c in range(nch):
+        for i in range(lo[c], lo[c + 1]):
+            mine = [w.woff[b] - lo[b] + i for b in range(w.cfirst[c], c + 1) if i < w.wend[b]]
+            mine += [w.toff[b] - w.tlo[b] + i for b in w.tails if 0 <= b <= c and i >= w.tlo[b]]
+            assert [slots[r] for r in mine] == [i] * len(mine)
+            read += mine
+    assert sorted(read) == list(range(rows))
+
+
+def test_chunk_windows_cover_every_write_and_the_integrator_reads_each_row_once():
+    """chunk_bounds splits N into max(1, min(MAX_CHUNKS, N // chunk)) contiguous chunks. For a half
+    list of random spheres in random order (wide, non-monotone windows) and in axial order
+    (narrow windows, the pairs across the periodic seam in tail windows), the windows hold
+    every row a chunk writes and the integrator reads each buffer row once (_check_windows)."""
     assert chunk_bounds(100, 1536).tolist() == [0, 100]
     assert chunk_bounds(3072, 1536).tolist() == [0, 1536, 3072]
     assert len(chunk_bounds(10**7, 1536)) == MAX_CHUNKS + 1
     rng = np.random.default_rng(4)
-    n = 500
-    pos = np.c_[rng.uniform(-0.01, 0.01, (n, 2)), rng.uniform(0.0, 0.012, n)]
+    n, length = 500, 0.024
+    pos = np.c_[rng.uniform(-0.006, 0.006, (n, 2)), rng.uniform(0.0, length, n)]
     radius = rng.uniform(1.425e-3, 1.575e-3, n)
-    nbr = np.zeros((n, 64), np.int32)
-    nn = np.zeros(n, np.int32)
-    assert build(pos, radius, 3e-4, 0.012, nbr, nn) <= 64
-    lo = chunk_bounds(n, 60)
-    nch = len(lo) - 1
-    wend, woff, cfirst = (np.empty(nch, np.int64) for _ in range(3))
-    rows = windows(nbr, nn, lo, wend, woff, cfirst)
-    assert nch == 8 and rows == woff[-1] + wend[-1] - lo[-2]
-    for c in range(nch):
-        written = {j for i in range(lo[c], lo[c + 1]) for j in [i, *nbr[i, :nn[i]]]}
-        assert lo[c] <= min(written) and max(written) < wend[c] <= n
-        reaching = [b for b in range(c + 1) if wend[b] > lo[c]]
-        assert cfirst[c] == reaching[0]  # the integrator looks at chunks cfirst[c] .. c
-    assert (np.diff(woff) == (wend - lo[:-1])[:-1]).all()
-    # non-monotone windows: chunk 0 reaches chunk 3 over chunks 1 and 2, which stay inside their own
+    for order in ("random", "axial"):
+        if order == "axial":
+            pos = pos[np.argsort(pos[:, 2])]
+        nbr = np.zeros((n, 64), np.int32)
+        nn = np.zeros(n, np.int32)
+        assert build(pos, radius, 3e-4, length, nbr, nn) <= 64
+        w = new_windows(n, 60)
+        rows = windows(nbr, nn, w)
+        assert len(w.lo) - 1 == 8
+        _check_windows(nbr, nn, w, rows)
+        if order == "axial":
+            assert (w.tails >= 0).sum() >= 1 and w.tlo[0] > n // 2  # the seam's pairs: chunk 0's tail
+            assert rows < 2 * n  # narrow near windows, short tails (random order: about N per chunk)
+    # non-monotone near windows: chunk 0 reaches chunk 3 over chunks 1 and 2 (j = 3 < split = 4)
     nbr = np.zeros((8, 2), np.int32)
-    nbr[0, 0] = 7
-    nn = np.array([1, 0, 0, 0, 0, 0, 0, 0], np.int32)
-    lo = chunk_bounds(8, 2)
-    wend, woff, cfirst = (np.empty(4, np.int64) for _ in range(3))
-    assert windows(nbr, nn, lo, wend, woff, cfirst) == 8 + 2 + 2 + 2
-    assert wend.tolist() == [8, 4, 6, 8] and woff.tolist() == [0, 8, 10, 12] and cfirst.tolist() == [0, 0, 0, 0]
+    nbr[0, 0] = 3
+    nbr[0, 1] = 7  # >= split: chunk 0's tail
+    nn = np.array([2, 0, 0, 0, 0, 0, 0, 0], np.int32)
+    w = new_windows(8, 2)
+    rows = windows(nbr, nn, w)
+    assert w.wend.tolist() == [4, 4, 6, 8] and w.tlo.tolist() == [7, 8, 8, 8] and w.tails.tolist() == [0, -1, -1, -1]
+    assert w.cfirst.tolist() == [0, 0, 2, 3] and rows == 4 + 1 + 2 + 2 + 2
+    _check_windows(nbr, nn, w, rows)

@@ -32,7 +32,7 @@ from numba import njit, prange
 
 from rotdisp import kernelcache  # noqa: F401  (cache invalidation across kernel files; before @njit)
 from rotdisp.dem.drum import Drum
-from rotdisp.dem.forces import SCRATCH, chunk_bounds, compute_forces, windows
+from rotdisp.dem.forces import SCRATCH, compute_forces, new_windows, windows
 from rotdisp.dem.integrate import integrate, max_displacement2
 from rotdisp.dem.neighbour import build, spatial_order, transfer_history
 from rotdisp.dem.state import DEMState, grow_capacity, renumber
@@ -104,13 +104,9 @@ def run_block(s, drum, base_cos, base_sin, step0, builds0, nsteps):
     skin = drum.skin
     dt = drum.dt
     lim2 = (0.5 * skin) ** 2
-    lo = chunk_bounds(s.pos.shape[0], drum.chunk)
-    nch = lo.shape[0] - 1
-    scratch = np.empty((nch, SCRATCH))
-    wend = np.empty(nch, np.int64)
-    woff = np.empty(nch, np.int64)
-    cfirst = np.empty(nch, np.int64)
-    buf = np.zeros((_buffer_rows(windows(s.nbr, s.nn, lo, wend, woff, cfirst)), 6))
+    win = new_windows(s.pos.shape[0], drum.chunk)
+    scratch = np.empty((win.lo.shape[0] - 1, SCRATCH))
+    buf = np.zeros((_buffer_rows(windows(s.nbr, s.nn, win)), 6))
     d2 = max_displacement2(s.pos, s.image, s.ref, length)
     builds = 0
     for q in range(nsteps):
@@ -122,14 +118,13 @@ def run_block(s, drum, base_cos, base_sin, step0, builds0, nsteps):
             if need > s.nbr.shape[1]:
                 return q, OVERFLOW, builds
             builds += 1
-            rows = windows(s.nbr, s.nn, lo, wend, woff, cfirst)  # buf is all zero here
+            rows = windows(s.nbr, s.nn, win)  # buf is all zero here
             if rows > buf.shape[0]:
                 buf = np.zeros((_buffer_rows(rows), 6))
         omega, phase = wall_motion(cyl, step, dt)
-        compute_forces(s.pos, s.vel, s.omg, s.radius, s.mass, s.nbr, s.nn, s.phist, s.whist, s.rid, s.rhist, lo, woff,
-                       buf, scratch, cyl, omega, phase, base_cos, base_sin, drum.pair, drum.wall_law)
-        d2 = integrate(s.pos, s.vel, s.omg, s.hv, s.ha, s.hal, lo, woff, wend, cfirst, buf, s.inv_mass, s.inv_inertia,
-                       drum.gravity, dt, min(step + 1, 3), length, s.image, s.ref)
+        compute_forces(s.pos, s.vel, s.omg, s.radius, s.mass, s.nbr, s.nn, s.phist, s.whist, s.rid, s.rhist, win, buf,
+                       scratch, cyl, omega, phase, base_cos, base_sin, drum.pair, drum.wall_law)
+        d2 = integrate(s.pos, s.vel, s.omg, s.hv, s.ha, s.hal, win, buf, s.inv_mass, s.inv_inertia, drum.gravity, dt, min(step + 1, 3), length, s.image, s.ref)
     return nsteps, OK, builds
 
 

@@ -16,18 +16,22 @@ Parallel without races, bitwise independent of the number of threads: particles 
 split into a fixed number of index chunks (:func:`chunk_bounds`: about ``chunk``
 particles each, at most :data:`MAX_CHUNKS`; a function of N, not of the thread count),
 processed in parallel. Chunk c accumulates the forces on its own particles i and on
-their partners j into a private window of the force buffer, rows lo_c .. wend_c - 1
-(:func:`windows`: the half list holds j > i, so the window reaches from the chunk's first
-particle to its last partner); the integrator sums, for each particle, the windows that
-cover it in ascending chunk order and clears them. Every sum is a fixed sequence of
-operations whatever the thread count. Particles are renumbered in spatial order (axial
-slabs), so a window overhangs its chunk by about one slab and a particle is covered by
-1 + slab/chunk windows: chunks of :data:`CHUNK` = 1536 particles keep that near one in the
-paper's drum (the fill-0.26 bed at L = 0.042 m has 2 chunks, at L = 0.21 m 10, a bed of
-1e6 particles 64), so memory traffic stays that of two fixed buffers while the loop
-scales with the thread count up to the chunk count. (One pair slot per pair gathered
-per particle, the shape of a GPU kernel, was measured 9-19 % slower on 2 cores: it reads
-every listed pair's slot once more per step.)
+their partners j into private windows of the force buffer (:class:`Windows`): the half
+list holds j > i, so the near window reaches from the chunk's first particle to its last
+nearby partner, and the partners across the periodic seam (in spatial order the last
+axial slab, N/2 or more indices away) go to a tail window that ends at N. The integrator
+sums, for each particle, the windows that cover it in a fixed order (near windows by
+ascending chunk, then tails) and clears them. Every sum is a fixed sequence of operations
+whatever the thread count. Particles are renumbered in spatial order (axial slabs), so a
+near window overhangs its chunk by about one slab and a particle is covered by about
+1 + slab/chunk windows. :data:`CHUNK` = 256 particles gives the paper's fill-0.26 drum
+60 chunks at L = 0.21 m (slabs of ~240 particles), 12 at L = 0.042 m and 3 at the
+default's L = 0.012 m, so the loop can keep 16 threads busy at Table 1 scale; on 2 cores
+chunks of 192 to 1536 particles ran equally fast (module-level measurement in the
+README). :data:`MAX_CHUNKS` = 64 keeps chunks of large drums at least a slab long
+(R = 0.3 m: 1.1e6 particles, ~18000 per slab). (One pair slot per pair gathered per
+particle, the shape of a GPU kernel, was measured 9-19 % slower on 2 cores: it reads every
+listed pair's slot once more per step.)
 
 Floating point: the kernels of contact, walls, forces and integrate are compiled with
 ``fastmath={"contract"}`` only, which lets LLVM fuse a*b + c into one fused multiply-add
@@ -38,6 +42,7 @@ gives different last bits.
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit, prange
@@ -47,8 +52,8 @@ from rotdisp.dem.contact import contact
 from rotdisp.dem.walls import ROUGH_SLOTS, wall_forces
 
 #: default particles per work chunk (module docstring; a chunk is one task of a thread)
-CHUNK = 1536
-#: most chunks (threads a run can use); bounds the windows' overlap for large N
+CHUNK = 256
+#: most chunks (threads a run can use); keeps a chunk of a large drum at least a slab long
 MAX_CHUNKS = 64
 #: scratch values per chunk (candidate roughener ids of one particle, see walls.wall_forces)
 SCRATCH = 2 * ROUGH_SLOTS
@@ -64,45 +69,87 @@ def chunk_bounds(n, chunk):
     return lo
 
 
-@njit(cache=True)
-def windows(nbr, nn, lo, wend, woff, cfirst):
-    """Buffer windows of the chunks ``lo`` for the half list (nbr, nn); returns the buffer rows needed.
+class Windows(NamedTuple):
+    """The chunks and their force-buffer windows (int64 arrays; :func:`new_windows`, :func:`windows`).
 
-    Chunk c writes rows lo[c] <= j < wend[c] (its particles and their partners, j > i);
-    its window starts at buffer row woff[c]; cfirst[c] is the first chunk whose window
-    reaches into chunk c (the integrator looks at chunks cfirst[c] .. c for c's particles,
-    and adds those whose window covers the particle).
+    Chunk c's particles are lo[c] <= i < lo[c + 1]. Its near window holds buffer rows for
+    particles lo[c] <= j < wend[c] from row woff[c] on; its tail window, for the partners
+    across the periodic seam, particles tlo[c] <= j < N from row toff[c] on (tlo[c] = N:
+    none). The integrator adds, for a particle of chunk c, the near windows of chunks
+    cfirst[c] .. c that cover it, then the tail windows of the chunks listed in ``tails``
+    (ascending, -1 after the last) that cover it.
     """
+
+    lo: np.ndarray  #: (chunks + 1,) first particle of each chunk, and N
+    wend: np.ndarray  #: (chunks,) end of each near window (exclusive)
+    woff: np.ndarray  #: (chunks,) buffer row of each near window's first particle
+    cfirst: np.ndarray  #: (chunks,) first chunk whose near window reaches into chunk c
+    tlo: np.ndarray  #: (chunks,) first particle of each tail window (N: none)
+    toff: np.ndarray  #: (chunks,) buffer row of each tail window's first particle
+    tails: np.ndarray  #: (chunks,) the chunks with a tail window, ascending, then -1
+
+
+@njit(cache=True)
+def new_windows(n, chunk):
+    """:class:`Windows` of the max(1, min(MAX_CHUNKS, n // chunk)) chunks of n particles (filled by :func:`windows`)."""
+    lo = chunk_bounds(n, chunk)
     nch = lo.shape[0] - 1
+    return Windows(lo, np.empty(nch, np.int64), np.empty(nch, np.int64), np.empty(nch, np.int64),
+                   np.full(nch, n, np.int64), np.empty(nch, np.int64), np.full(nch, -1, np.int64))
+
+
+@njit(cache=True)
+def windows(nbr, nn, w):
+    """Fill the :class:`Windows` ``w`` for the half list (nbr, nn); returns the buffer rows they need.
+
+    A partner j of a particle of chunk c is in the tail window when j >= lo[c] + N // 2
+    (in spatial order only pairs across the periodic seam are that far apart in index),
+    else in the near window, which always holds the chunk's own particles.
+    """
+    lo = w.lo
+    nch = lo.shape[0] - 1
+    n = lo[nch]
     total = 0
+    ntail = 0
     for c in range(nch):
+        split = lo[c] + n // 2
         end = lo[c + 1]
+        tail = n
         for i in range(lo[c], lo[c + 1]):
             for k in range(nn[i]):
-                if nbr[i, k] >= end:
-                    end = nbr[i, k] + 1
-        wend[c] = end
-        woff[c] = total
+                j = nbr[i, k]
+                if j >= split:
+                    tail = min(tail, j)
+                elif j >= end:
+                    end = j + 1
+        w.wend[c] = end
+        w.woff[c] = total
         total += end - lo[c]
+        w.tlo[c] = tail
+        w.toff[c] = total
+        total += n - tail
+        if tail < n:
+            w.tails[ntail] = c
+            ntail += 1
+    w.tails[ntail:] = -1
     for c in range(nch):
         b = 0
-        while b < c and wend[b] <= lo[c]:
+        while b < c and w.wend[b] <= lo[c]:
             b += 1
-        cfirst[c] = b
+        w.cfirst[c] = b
     return total
 
 
 @njit(cache=True, parallel=True, fastmath={"contract"})
-def compute_forces(pos, vel, omg, radius, mass, nbr, nn, phist, whist, rid, rhist, lo, woff, buf, scratch,
+def compute_forces(pos, vel, omg, radius, mass, nbr, nn, phist, whist, rid, rhist, win, buf, scratch,
                    cyl, omega, phase, base_cos, base_sin, pair_law, wall_law):
     """Accumulate contact forces and torques of this step into the chunk windows of ``buf``.
 
     pos (N, 3) [m], z in [0, L); vel [m/s]; omg [rad/s]; radius [m], mass [kg] (N,);
     nbr, nn half neighbour list; phist (N, cap, 3) pair spring histories [m]; whist (N, 3)
     wall histories; rid (N, ROUGH_SLOTS) roughener ids, rhist (N, ROUGH_SLOTS, 3) [m];
-    lo (chunks + 1,) chunk bounds and woff (chunks,) window offsets (:func:`windows`); buf
-    (rows, 6) force [N] and torque [N m] windows, zero on entry (the integrator clears
-    them); scratch (chunks, SCRATCH);
+    ``win`` the :class:`Windows` of this list; buf (rows, 6) their force [N] and torque
+    [N m] rows, zero on entry (the integrator clears them); scratch (chunks, SCRATCH);
     ``cyl`` the :class:`~rotdisp.dem.walls.Cylinder`; the wall's angular velocity omega
     [rad/s] and phase [rad] (angle of roughener line 0) at this step; base_cos/base_sin
     (n_r,) cos, sin of 2 pi k / n_r; ``pair_law`` and ``wall_law`` the
@@ -122,9 +169,12 @@ def compute_forces(pos, vel, omg, radius, mass, nbr, nn, phist, whist, rid, rhis
     for k in range(n_r):
         ccos[k] = cp * base_cos[k] - sp * base_sin[k]
         csin[k] = sp * base_cos[k] + cp * base_sin[k]
+    lo = win.lo
     for c in prange(lo.shape[0] - 1):
         sc = scratch[c]
-        base = woff[c] - lo[c]  # buffer row of particle j in this chunk's window: base + j
+        base = win.woff[c] - lo[c]  # buffer row of particle j in this chunk's near window: base + j
+        tlo = win.tlo[c]
+        tbase = win.toff[c] - tlo  # ... and in its tail window (j >= tlo)
         for i in range(lo[c], lo[c + 1]):
             xi = pos[i, 0]
             yi = pos[i, 1]
@@ -199,7 +249,7 @@ def compute_forces(pos, vel, omg, radius, mass, nbr, nn, phist, whist, rid, rhis
                 tx += tix
                 ty += tiy
                 tz += tiz
-                row = base + j
+                row = (tbase if j >= tlo else base) + j
                 buf[row, 0] -= cfx
                 buf[row, 1] -= cfy
                 buf[row, 2] -= cfz

@@ -42,15 +42,28 @@ def ab_coefficients(order):
     return 23.0 / 12.0, -16.0 / 12.0, 5.0 / 12.0
 
 
+@njit(cache=True, inline="always")
+def _take(buf, row, fx, fy, fz, tx, ty, tz):
+    """Add buffer row ``row`` to the sums and clear it."""
+    fx += buf[row, 0]
+    fy += buf[row, 1]
+    fz += buf[row, 2]
+    tx += buf[row, 3]
+    ty += buf[row, 4]
+    tz += buf[row, 5]
+    for k in range(6):
+        buf[row, k] = 0.0
+    return fx, fy, fz, tx, ty, tz
+
+
 @njit(cache=True, parallel=True, fastmath={"contract"})
-def integrate(pos, vel, omg, hv, ha, hal, lo, woff, wend, cfirst, buf, inv_mass, inv_inertia, gravity, dt, order,
-              length, image, ref):
+def integrate(pos, vel, omg, hv, ha, hal, win, buf, inv_mass, inv_inertia, gravity, dt, order, length, image, ref):
     """Advance every particle by one step; returns the largest squared displacement since ``ref``.
 
     pos, vel, omg (N, 3) [m, m/s, rad/s] are advanced in place; hv, ha, hal (N, 2, 3) hold
-    v, a, alpha of the two previous steps (index 0: n-1, 1: n-2) and are shifted; lo, woff,
-    wend, cfirst the chunks and their windows (:func:`rotdisp.dem.forces.windows`), buf the
-    windows' force [N] and torque [N m] sums of this step, cleared here; inv_mass [1/kg], inv_inertia
+    v, a, alpha of the two previous steps (index 0: n-1, 1: n-2) and are shifted; ``win``
+    the chunks and their :class:`~rotdisp.dem.forces.Windows`, buf the windows' force [N]
+    and torque [N m] sums of this step, cleared here; inv_mass [1/kg], inv_inertia
     [1/(kg m^2)] (N,); ``gravity`` (gx, gy, gz) [m/s^2]; dt [s]; ``order`` 1, 2 or 3
     (start-up); image (N,) int64 periodic image counters; ref (N, 3) positions (z unwrapped)
     at the last neighbour-list build [m].
@@ -58,6 +71,7 @@ def integrate(pos, vel, omg, hv, ha, hal, lo, woff, wend, cfirst, buf, inv_mass,
     gx, gy, gz = gravity
     c0, c1, c2 = ab_coefficients(order)
     h = dt
+    lo = win.lo
     nch = lo.shape[0] - 1
     dmax = np.zeros(nch)
     # chunk c integrates the rows whose forces it computed (they stay in its thread's cache)
@@ -70,17 +84,15 @@ def integrate(pos, vel, omg, hv, ha, hal, lo, woff, wend, cfirst, buf, inv_mass,
             tx = 0.0
             ty = 0.0
             tz = 0.0
-            for b in range(cfirst[c], c + 1):
-                if i < wend[b]:
-                    row = woff[b] - lo[b] + i
-                    fx += buf[row, 0]
-                    fy += buf[row, 1]
-                    fz += buf[row, 2]
-                    tx += buf[row, 3]
-                    ty += buf[row, 4]
-                    tz += buf[row, 5]
-                    for k in range(6):
-                        buf[row, k] = 0.0
+            for b in range(win.cfirst[c], c + 1):
+                if i < win.wend[b]:
+                    fx, fy, fz, tx, ty, tz = _take(buf, win.woff[b] - lo[b] + i, fx, fy, fz, tx, ty, tz)
+            for t in range(nch):
+                b = win.tails[t]
+                if b < 0 or b > c:
+                    break
+                if i >= win.tlo[b]:
+                    fx, fy, fz, tx, ty, tz = _take(buf, win.toff[b] - win.tlo[b] + i, fx, fy, fz, tx, ty, tz)
             im = inv_mass[i]
             ii = inv_inertia[i]
             acc = (fx * im + gx, fy * im + gy, fz * im + gz)

@@ -11,9 +11,9 @@ contact.
 :class:`DEMState` holds everything a step needs, so a checkpoint of it restarts a run
 bit for bit. Memory is O(N): the state takes 500 + 28 cap bytes per particle for a
 neighbour-row capacity ``cap`` (16 at first, grown on overflow); the step loop's work space
-adds about 24 + 54 (1 + h) bytes (the force windows, h their overlap, 0.1-1 in a sorted
-bed; :mod:`rotdisp.dem.forces`), a list rebuild briefly 28 cap + 30 more
-(``benchmarks/dem_scaling.py`` measures it).
+adds about 24 + 54 (1 + h) bytes (the force windows, h their overlap: about one axial slab
+per chunk, ~1 in the paper's drum; :mod:`rotdisp.dem.forces`), a list rebuild briefly
+28 cap + 30 more (``benchmarks/dem_scaling.py`` measures it).
 
 The compiled step loop takes the arrays as one :class:`KernelArrays` record (a
 namedtuple of arrays, with the derived radius, 1/m and 1/I) built by
