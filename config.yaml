@@ -65,8 +65,9 @@ figures:
 # the paper's is 210 mm) with the paper's bed density, i.e. 878 particles at fill 0.26 and 1798 at
 # fill 0.5, 0.5 s settling + 3.6 s warm-up (paper 40 s) + a record of 2 x 20.16 s (paper 15 x 60 s):
 # 4.4e6 steps per run, 2.4e10 particle-steps for the four runs (two fills, beta 7.5 and the
-# horizontal drum), about 25 min as two 1-thread jobs at a time of 8e6 particle-steps/s each (README,
-# Performance, for what it measured). Expect larger errors than the paper's:
+# horizontal drum): about 25 min as two 1-thread jobs at a time at the 8e6 particle-steps/s per job
+# this 2-core host gave in session 2, about 90 min at the 2.3e6 it gave on 2026-12-16 (README,
+# "How long it took"). Expect larger errors than the paper's:
 # two segments, few particles, a short cell (see README, "What the short cell costs").
 # The paper's own scale is config_paper.yaml (`snakemake --configfile config_paper.yaml`).
 dem:
@@ -97,9 +98,11 @@ dem:
   # at once, one per core, which gives more particle-steps/s in all than one 2-thread job and does
   # not slow down badly when another process takes a core (OpenMP threads wait for each other)
   threads: 1
-  # measured throughput of one DEM job [particle-steps/s] (README, Performance); sets each job's
-  # runtime (twice the estimate, more on a retry) and so its --max-wall
-  throughput: 8.0e6
+  # measured throughput of one DEM job [particle-steps/s]: the slowest measured on this 2-core host,
+  # one thread at L = 0.012 m on 2026-12-16 (8e6 in session 2; README, "How long it took"). Sets
+  # each job's runtime (twice the estimate, more on a retry) and so its --max-wall; too high only
+  # means a --max-wall stop and a retry that continues from the checkpoint
+  throughput: 2.3e6
   # simulated time between checkpoints [s]: what a hard kill can lose (a --max-wall stop checkpoints first)
   checkpoint_interval: 2.0
   # attempts after a failure or a --max-wall stop; each continues from the checkpoint
