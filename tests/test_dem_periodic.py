@@ -38,6 +38,17 @@ def test_wrap_and_unwrap():
     assert st.by_id(st.image)[0] >= 3 and st.by_id(st.image)[1] <= -4
 
 
+def test_a_particle_creeping_below_z_0_by_less_than_rounding_keeps_its_image():
+    """z = -1e-19 m (|z| < ulp(L)/2, so z + L rounds to L): the wrapped position is 0.0 and the
+    image count stays 0. The old wrap counted an image at every such step: in a default-scale
+    horizontal drum a resting particle at z = 0 moved 330 cell lengths (-3.96 m) in 0.12 s."""
+    p = box()
+    st = make_state(np.array([[0.0, 0.0, -1e-19]]), [3e-3], p.rho, vel=np.array([[0.0, 0.0, -1e-16]]))
+    advance(st, drum_of(p), 500)  # 500 steps of -1e-21 m each: all below ulp(L)/2
+    assert st.pos[0, 2] == 0.0 and st.image[0] == 0
+    assert abs(st.z_unwrapped(p.length)[0]) < 1e-17
+
+
 def test_momentum_conserved_in_periodic_box():
     """A dense random gas (500 spheres, sizes +-5 %, random v and omega) colliding for 3000 steps
     with friction and damping, across the periodic boundary: total linear momentum changes by

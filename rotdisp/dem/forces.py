@@ -27,9 +27,9 @@ near window overhangs its chunk by about one slab and a particle is covered by a
 1 + slab/chunk windows. :data:`CHUNK` = 256 particles gives the paper's fill-0.26 drum
 60 chunks at L = 0.21 m (slabs of ~240 particles), 12 at L = 0.042 m and 3 at the
 default's L = 0.012 m, so the loop can keep 16 threads busy at Table 1 scale; on 2 cores
-chunks of 192 to 1536 particles ran equally fast (module-level measurement in the
-README). :data:`MAX_CHUNKS` = 64 keeps chunks of large drums at least a slab long
-(R = 0.3 m: 1.1e6 particles, ~18000 per slab). (One pair slot per pair gathered per
+chunks of 192 to 1536 particles ran equally fast (README, "The DEM on many cores").
+:data:`MAX_CHUNKS` = 64 keeps chunks of large drums at least a slab long (R = 0.3 m:
+1.1e6 particles, ~18000 per slab). (One pair slot per pair gathered per
 particle, the shape of a GPU kernel, was measured 9-19 % slower on 2 cores: it reads every
 listed pair's slot once more per step.)
 

@@ -43,6 +43,15 @@ def ab_coefficients(order):
 
 
 @njit(cache=True, inline="always")
+def _displacement2(pos, image, ref, length, i):
+    """Squared displacement [m^2] of particle i since ``ref`` (z unwrapped)."""
+    ddx = pos[i, 0] - ref[i, 0]
+    ddy = pos[i, 1] - ref[i, 1]
+    ddz = pos[i, 2] + image[i] * length - ref[i, 2]
+    return ddx * ddx + ddy * ddy + ddz * ddz
+
+
+@njit(cache=True, inline="always")
 def _take(buf, row, fx, fy, fz, tx, ty, tz):
     """Add buffer row ``row`` to the sums and clear it."""
     fx += buf[row, 0]
@@ -78,12 +87,7 @@ def integrate(pos, vel, omg, hv, ha, hal, win, buf, inv_mass, inv_inertia, gravi
     for c in prange(nch):
         dm = 0.0
         for i in range(lo[c], lo[c + 1]):
-            fx = 0.0
-            fy = 0.0
-            fz = 0.0
-            tx = 0.0
-            ty = 0.0
-            tz = 0.0
+            fx = fy = fz = tx = ty = tz = 0.0
             for b in range(win.cfirst[c], c + 1):
                 if i < win.wend[b]:
                     fx, fy, fz, tx, ty, tz = _take(buf, win.woff[b] - lo[b] + i, fx, fy, fz, tx, ty, tz)
@@ -115,16 +119,13 @@ def integrate(pos, vel, omg, hv, ha, hal, win, buf, inv_mass, inv_inertia, gravi
                 pos[i, 2] = z - length
                 image[i] += 1
             elif z < 0.0:
-                pos[i, 2] = z + length
-                image[i] -= 1
-                if pos[i, 2] >= length:  # z + L rounded up to L
+                zw = z + length
+                if zw < length:
+                    pos[i, 2] = zw
+                    image[i] -= 1
+                else:  # -ulp(L)/2 < z < 0: z + L rounds to L, and 0.0 is z within rounding
                     pos[i, 2] = 0.0
-            ddx = pos[i, 0] - ref[i, 0]
-            ddy = pos[i, 1] - ref[i, 1]
-            ddz = pos[i, 2] + image[i] * length - ref[i, 2]
-            d2 = ddx * ddx + ddy * ddy + ddz * ddz
-            if d2 > dm:
-                dm = d2
+            dm = max(dm, _displacement2(pos, image, ref, length, i))
         dmax[c] = dm
     return dmax.max()
 
@@ -134,10 +135,5 @@ def max_displacement2(pos, image, ref, length):
     """Largest squared displacement [m^2] of any particle since ``ref`` (z unwrapped)."""
     dm = 0.0
     for i in range(pos.shape[0]):
-        ddx = pos[i, 0] - ref[i, 0]
-        ddy = pos[i, 1] - ref[i, 1]
-        ddz = pos[i, 2] + image[i] * length - ref[i, 2]
-        d2 = ddx * ddx + ddy * ddy + ddz * ddz
-        if d2 > dm:
-            dm = d2
+        dm = max(dm, _displacement2(pos, image, ref, length, i))
     return dm
