@@ -90,7 +90,7 @@ dem:
   analysis:
     segment: 20.16     # RMSD window [s] (paper 60), a multiple of time.dt_out: 1.68 revolutions
     segments: 2        # non-overlapping segments (paper 15): the record, and the blocks of the error
-    origin_step: 1.2   # windows start every 1.2 s within the record (overlapping; the mean uses them all)
+    origin_step: 1.44  # windows start every 1.44 s within the record (overlapping; the mean uses them all); divides segment
     observation: 20.16 # observation time of the Fig. 7 map (paper 200) [s]
   # base seed of the per-point seeds of the DEM runs (sizes and insertion)
   base_seed: 20140102

@@ -138,6 +138,13 @@ def test_a_bad_dem_block_stops_before_any_job_listing_every_bad_point(tmp_path):
     del bad["dem"]["run"]["colour"]
     out = snakemake(tmp_path, "-n", config=bad)
     assert out.returncode != 0 and "longer than the record" in out.stdout + out.stderr
+    # what only the analysis job used to find, against the finished trajectory
+    bad = yaml.safe_load(yaml.safe_dump(TINY_DEM))
+    bad["dem"]["analysis"]["origin_step"] = 0.36  # 0.48 s windows cannot start every 0.36 s
+    out = snakemake(tmp_path, "-n", config=bad)
+    text = out.stdout + out.stderr
+    assert out.returncode != 0 and "2 problem(s) in the dem block" in text
+    assert "analysis: segment = 0.48 s must be a whole multiple of origin_step = 0.36 s" in text
 
 
 def test_the_dry_run_plans_the_dem_jobs(tmp_path):

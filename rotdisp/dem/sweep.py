@@ -22,8 +22,11 @@ import dataclasses
 import math
 from collections.abc import Mapping
 
+import numpy as np
+import xarray as xr
+
 from rotdisp.cube.grid import MODEL_DIMS, grid_points, point_label, point_seed
-from rotdisp.dem.analysis import AnalysisParams
+from rotdisp.dem.analysis import AnalysisParams, check_params
 from rotdisp.dem.params import DEMParams
 
 #: DEMParams fields that the sweep sets itself
@@ -77,7 +80,20 @@ def run_params(dem: Mapping, point: Mapping, dt_out: float) -> DEMParams:
         if abs(q - round(q)) > 1e-6 * max(1.0, q):
             raise ValueError(f"{name} = {span:g} s must be a whole multiple of the frame interval "
                              f"run.dt_out = {p.dt_out:g} s")
+    try:  # everything the analysis job will check against the trajectory, checked now
+        check_params(record_outline(p), ana)
+    except ValueError as err:
+        raise ValueError(f"analysis: {err}") from None
     return p
+
+
+def record_outline(p: DEMParams) -> xr.Dataset:
+    """What :func:`rotdisp.dem.analysis.check_params` reads of the trajectory that run ``p`` will
+    write (its frame times from the warm-up's end, every ``dt_out``, and the drum's attributes),
+    without the particles: the analysis's checks run before the run."""
+    frames = int(round(p.duration / p.dt_out)) + 1
+    return xr.Dataset(coords={"time": p.warmup + p.dt_out * np.arange(frames)},
+                      attrs={"radius": p.radius, "length": p.length, "beta": p.beta})
 
 
 def check_points(dem: Mapping, dt_out: float) -> list[str]:
