@@ -15,8 +15,9 @@ constant (free fall), so this costs nothing in practice. Restarts from a checkpo
 the history f_{n-1}, f_{n-2} and therefore continue at third order.
 
 Periodic axial boundary: after each step z is wrapped into [0, L) and the per-particle
-image counter is incremented (z >= L) or decremented (z < 0), so the unwrapped position
-z + image L is the true axial displacement. The kernel also returns the largest squared
+image counter is incremented (z >= L) or decremented (z < 0; a z above -ulp(L)/2, where
+z + L rounds to L, goes to 0.0 without an image), so the unwrapped position z + image L is
+the true axial displacement. The kernel also returns the largest squared
 displacement since the last neighbour-list build (for the Verlet skin criterion).
 
 Forces: the force and torque on particle i are the sums of the chunk windows of the
