@@ -124,7 +124,8 @@ def run_block(s, drum, base_cos, base_sin, step0, builds0, nsteps):
         omega, phase = wall_motion(cyl, step, dt)
         compute_forces(s.pos, s.vel, s.omg, s.radius, s.mass, s.nbr, s.nn, s.phist, s.whist, s.rid, s.rhist, win, buf,
                        scratch, cyl, omega, phase, base_cos, base_sin, drum.pair, drum.wall_law)
-        d2 = integrate(s.pos, s.vel, s.omg, s.hv, s.ha, s.hal, win, buf, s.inv_mass, s.inv_inertia, drum.gravity, dt, min(step + 1, 3), length, s.image, s.ref)
+        d2 = integrate(s.pos, s.vel, s.omg, s.hv, s.ha, s.hal, win, buf, s.inv_mass, s.inv_inertia, drum.gravity, dt,
+                       min(step + 1, 3), length, s.image, s.ref)
     return nsteps, OK, builds
 
 
