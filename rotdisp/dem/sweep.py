@@ -69,21 +69,11 @@ def run_params(dem: Mapping, point: Mapping, dt_out: float) -> DEMParams:
     run.setdefault("dt_out", float(dt_out))
     p = DEMParams(**run, fill=point["fill"], beta=point["beta"], length=point["length"],
                   seed=point_seed(int(dem["base_seed"]), point))
-    if record > p.duration * (1 + 1e-12):
-        raise ValueError(f"analysis: segments x segment = {ana.segments} x {ana.segment:g} s = {record:g} s "
-                         f"is longer than the record, run.duration = {p.duration:g} s")
-    if ana.observation > p.duration * (1 + 1e-12):
-        raise ValueError(f"analysis.observation = {ana.observation:g} s is longer than the record, "
-                         f"run.duration = {p.duration:g} s")
-    for name, span in (("segment", ana.segment), ("dt_out (the sweep's output interval)", dt_out)):
-        q = span / p.dt_out
-        if abs(q - round(q)) > 1e-6 * max(1.0, q):
-            raise ValueError(f"{name} = {span:g} s must be a whole multiple of the frame interval "
-                             f"run.dt_out = {p.dt_out:g} s")
     try:  # everything the analysis job will check against the trajectory, checked now
         check_params(record_outline(p), ana)
     except ValueError as err:
-        raise ValueError(f"analysis: {err}") from None
+        raise ValueError(f"analysis: {err} (the record of the run: run.duration = {p.duration:g} s, "
+                         f"frames every run.dt_out = {p.dt_out:g} s)") from None
     return p
 
 
