@@ -134,9 +134,9 @@ def test_max_wall_stops_at_checkpoints_and_auto_resume_continues_to_the_same_byt
         codes.append(rc)
         if rc != 75:
             break
-        # one line for the stop, and from the second call one saying where it continues
+        # one line for the stop, and before it one saying how the call started: afresh, then continuing
         assert "checkpointed at simulated time t = " in err and "--resume" in err
-        assert err.count("\n") == (1 if not steps else 2) and ("continuing from checkpoint" in err) == bool(steps)
+        assert err.count("\n") == 2 and ("continuing from checkpoint" in err) == bool(steps) != ("afresh" in err)
         steps.append(int(err.split("(step ")[1].split()[0]))
         assert not out.exists() and (tmp_path / "out.nc.ckpt.npz").is_file()
     assert codes[-1] == 0 and len(codes) >= 4, codes
@@ -172,6 +172,16 @@ def test_a_rerun_without_resume_is_refused_and_overwrite_starts_afresh(tmp_path,
     rc, err = run_cli(capsys, out, "--overwrite")
     assert rc == 0 and out.read_bytes() == reference
     assert sorted(p.name for p in tmp_path.iterdir()) == ["out.nc"]
+
+
+@pytest.mark.parametrize("mode", [[], ["--resume"], ["--auto-resume"]])
+def test_a_finished_trajectory_is_not_redone_and_replaced_without_overwrite(tmp_path, reference, capsys, mode):
+    out = tmp_path / "out.nc"
+    out.write_bytes(reference)
+    rc, err = run_cli(capsys, out, *mode)
+    assert rc == 2 and "exists (a finished run's trajectory)" in err and "--overwrite" in err
+    assert err.count("\n") == 1 and sorted(p.name for p in tmp_path.iterdir()) == ["out.nc"]
+    assert out.read_bytes() == reference
 
 
 def _damage(out, how, rng):
@@ -242,7 +252,7 @@ def test_a_finished_run_whose_assembly_fails_keeps_everything_and_resume_writes_
 
     monkeypatch.setattr(sim, "assemble", disk_full)
     rc, err = run_cli(capsys, out)
-    assert rc == 1 and err.count("\n") == 1
+    assert rc == 1 and err.count("\n") == 2 and err.index("afresh") < err.index("the run is complete")
     assert "the run is complete" in err and "No space left on device" in err and "--resume" in err
     assert not out.exists() and (tmp_path / "out.nc.ckpt.npz").is_file()
     assert len(list((tmp_path / "out.nc.parts").glob("part_*.npz"))) >= 1

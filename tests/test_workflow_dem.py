@@ -113,7 +113,9 @@ def test_a_killed_dem_job_resumes_through_the_workflow_to_the_same_analysis(swee
     assert snakemake(tmp_path, "--unlock", config=TINY_DEM).returncode == 0
     out = snakemake(tmp_path, "-j1", target, config=TINY_DEM)
     assert out.returncode == 0, out.stderr[-4000:]
-    assert "continuing" in (tmp_path / "results" / "logs" / "dem_run" / f"{POINT}.log").read_text().lower()
+    log = (tmp_path / "results" / "logs" / "dem_run" / f"{POINT}.log").read_text()
+    # both attempts are in the log: the killed one's start, then the continuation
+    assert log.index("afresh") < log.index("continuing from checkpoint"), log[-2000:]
     with xr.open_dataset(tmp_path / target) as a, xr.open_dataset(sweep / target) as b:
         for name in ("rmsd", "rmsd_se", "mean_dz", "gamma", "fill", "axial_velocity", "displacement_map"):
             np.testing.assert_array_equal(a[name].values, b[name].values, err_msg=name)
@@ -137,7 +139,9 @@ def test_a_bad_dem_block_stops_before_any_job_listing_every_bad_point(tmp_path):
     assert out.returncode != 0 and "dem.run.colour: not a parameter" in out.stdout + out.stderr
     del bad["dem"]["run"]["colour"]
     out = snakemake(tmp_path, "-n", config=bad)
-    assert out.returncode != 0 and "longer than the record" in out.stdout + out.stderr
+    text = out.stdout + out.stderr
+    assert out.returncode != 0 and "segments = 3 of segment = 0.48 s need 1.44 s" in text
+    assert "but the record is 0.96 s" in text and "run.duration = 0.96 s" in text
     # what only the analysis job used to find, against the finished trajectory
     bad = yaml.safe_load(yaml.safe_dump(TINY_DEM))
     bad["dem"]["analysis"]["origin_step"] = 0.36  # 0.48 s windows cannot start every 0.36 s

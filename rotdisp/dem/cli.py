@@ -59,7 +59,8 @@ def add_parser(sub) -> None:
                        help="continue from the checkpoint of --output if there is one with the same parameters, "
                        "else start afresh (for workflows that retry a job)")
     start.add_argument("--overwrite", action="store_true",
-                       help="discard the checkpoint and parts of an unfinished run of --output and start afresh")
+                       help="start afresh: discard the checkpoint and parts of an unfinished run of --output, "
+                       "and replace a finished --output (atomically, once the new run is complete)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar or progress lines")
     p.set_defaults(func=run)
 

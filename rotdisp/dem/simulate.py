@@ -13,6 +13,9 @@ assembled. How a run starts, all decided before any work:
 
 - fresh: refused if ``<output>.ckpt.npz`` or ``<output>.parts/`` of an unfinished run exist,
   unless ``overwrite`` (they are deleted only once the new bed has been built);
+- in every mode, a finished ``output`` without a checkpoint is refused unless ``overwrite``
+  (hours of a finished run are not redone and replaced by a repeated command; with
+  ``overwrite`` it is replaced atomically when the new run is complete);
 - ``resume``: continue from the checkpoint, which must be readable, consistent, written with
   the same parameters, with every part it refers to present and readable; the result is the
   same file as an uninterrupted run's;
@@ -187,6 +190,9 @@ def _start(p: DEMParams, sched: Schedule, output: Path, pjson: dict, resume: boo
     cpath, pdir = ckpt.checkpoint_path(output), parts_dir(output)
     if cpath.is_dir() or (pdir.exists() and not pdir.is_dir()):
         raise ValueError(f"output = {str(output)!r}: {str(cpath)!r} is a directory or {str(pdir)!r} is not one")
+    if output.exists() and not cpath.exists() and not overwrite:
+        raise ValueError(f"output = {str(output)!r} exists (a finished run's trajectory): remove it, or add "
+                         "--overwrite to replace it once the new run is complete")
     if resume or (auto_resume and cpath.exists()):
         if not cpath.is_file():
             raise ValueError(f"resume: no checkpoint {str(cpath)!r} for output {str(output)!r}")
@@ -226,6 +232,8 @@ def simulate(p: DEMParams, output: str | Path, *, resume: bool = False, auto_res
     if start is None:
         pos, diam = insert_bed(p, np.random.default_rng(p.seed))  # may refuse the bed: before anything is removed
         state, frames, figs = make_state(pos, diam, p.rho), 0, [0.0, 0.0, 0.0, 0]
+        print(f"rotdisp dem: starting {str(output)!r} afresh: {state.n} particles, {sched.last} steps "
+              f"({time.strftime('%Y-%m-%d %H:%M:%S %Z')})", file=sys.stderr, flush=True)
         cpath.unlink(missing_ok=True)
         remove_parts(output)
     else:
