@@ -43,7 +43,6 @@ import math
 import warnings
 
 import numpy as np
-from scipy.optimize import brentq
 
 from rotdisp.validation import check_range
 
@@ -144,6 +143,8 @@ def depth_from_fill(fill: float, radius: float) -> float:
     check_range("radius", radius, 0.0, lo_open=True, unit="m")
     if fill == FILL_MAX:
         return float(radius)
+    from scipy.optimize import brentq  # here: scipy.optimize takes ~1 s to import
+
     phi = brentq(lambda p: fill_from_phi(p) - fill, 0.0, 0.5 * math.pi, xtol=1e-15, rtol=1e-15, maxiter=200)
     return 2.0 * radius * math.sin(0.5 * phi) ** 2  # = R (1 - cos phi), Eq. 5, without cancellation
 

@@ -44,7 +44,18 @@ processed in a fixed number of chunks in parallel, each with its own difference 
 particle draws from its own random stream (:mod:`rotdisp.montecarlo.rng`), so a seed gives the same numbers
 for any number of threads.
 """
-from rotdisp.montecarlo.model import simulate, summarise, to_dataset
 from rotdisp.montecarlo.params import MIXING, SIGMA_PAPER, MonteCarloParams
 
 __all__ = ["MIXING", "SIGMA_PAPER", "MonteCarloParams", "simulate", "summarise", "to_dataset"]
+
+#: the model's functions, imported on first use (xarray, scipy and the kernels are not needed to parse
+#: a command line: ``rotdisp --help`` stays fast)
+_MODEL = ("simulate", "summarise", "to_dataset")
+
+
+def __getattr__(name: str):
+    if name in _MODEL:
+        from rotdisp.montecarlo import model
+
+        return getattr(model, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
