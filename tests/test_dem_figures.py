@@ -8,7 +8,6 @@ distinct random numbers, so that a curve taken from the wrong point cannot match
 """
 import math
 import os
-import time
 
 import numpy as np
 import pytest
@@ -142,6 +141,22 @@ def test_rmsd_dem_vs_mc_draws_dem_paper_and_matched_per_fill(c):
         assert len(band) == 1  # the DEM's +-2 standard error band
     assert "Fig. 4" in fig.get_suptitle() and "beta = 7.5 deg" in fig.get_suptitle()
     check_scale(fig.get_suptitle())
+
+
+@pytest.mark.parametrize("figure", ["rmsd_dem_vs_mc", "rmsd_dem_vs_nomix"])
+def test_a_short_dem_record_is_shown_with_the_monte_carlo_up_to_twice_its_window(c, figure):
+    """The default run's DEM covers 20 s of the Monte Carlo's 120 s: the panels show t up to twice the
+    DEM's window, and RMSD over what is drawn there (every point inside, nothing beyond the view)."""
+    short = c.assign(rmsd_dem=c["rmsd_dem"].where(c["t"] <= 1.5), rmsd_dem_err=c["rmsd_dem_err"].where(c["t"] <= 1.5))
+    for ax in panels(getattr(F, figure)(short, beta=7.5)):
+        assert ax.get_xlim() == pytest.approx((0.0, 3.0 * RPS))
+        ys = np.concatenate([ln.get_ydata()[ln.get_xdata() <= 3.0 * RPS] for ln in ax.get_lines()])
+        ys = np.concatenate([ys] + [p.vertices[p.vertices[:, 0] <= 3.0 * RPS, 1] for b in ax.collections
+                                    for p in b.get_paths()])
+        lo, hi = ax.get_ylim()
+        assert lo <= ys.min() and hi >= ys.max() and hi - lo <= 1.2 * (ys.max() - min(0.0, ys.min()))
+    full = panels(getattr(F, figure)(c, beta=7.5))[0]  # the window (4 s) is more than half of t (6 s): all t
+    assert full.get_xlim() == pytest.approx((0.0, T[-1] * RPS))
 
 
 def test_rmsd_dem_vs_mc_notes_paper_values_off_the_grid(c):
@@ -424,23 +439,18 @@ def test_snapshot_refuses_bad_frames_and_attributes():
         F.snapshot(traj)
 
 
-def test_snapshot_of_30000_particles_is_fast_and_draw_writes_it(tmp_path):
+def test_snapshot_of_30000_particles_draws_them_all_and_draw_writes_it(tmp_path):
+    """A paper-scale bed (fill 0.5, L = 0.21 m); its time is measured by benchmarks/snapshot_timing.py."""
     traj = bed(30000, 0.5, seed=7, n_t=2, length=0.21)
-    t0 = time.perf_counter()
     fig = F.snapshot(traj)
-    built = time.perf_counter() - t0
-    assert built < 2.0  # projection and depth sort
     assert len(fig.axes[0].collections[0].get_offsets()) > 30000
     old = os.umask(0o027)
     try:
-        t0 = time.perf_counter()
         path = F.draw("snapshot", tmp_path / "figs" / "snapshot.png", trajectory=traj)
-        rendered = time.perf_counter() - t0
     finally:
         os.umask(old)
     assert path.read_bytes()[:8] == PNG_SIGNATURE and path.stat().st_size > 50_000
     assert path.stat().st_mode & 0o777 == 0o640
-    assert rendered < 15.0, rendered  # about 4 s on a loaded 2-core machine
 
 
 # ---------------------------------------------------------------------------- draw

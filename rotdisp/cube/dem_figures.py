@@ -8,6 +8,7 @@ and :func:`draw` saves one atomically (:func:`rotdisp.cube.figures.save`, the um
   ``rmsd_dem_err``), the Monte Carlo at the paper's gamma = 28 deg, sigma = 0.055 (``rmsd_mc``,
   perfect mixing; omitted, with a note, when not on the grid) and the matched Monte Carlo
   (``rmsd_mc_matched``, perfect mixing: the DEM's measured gamma and fill, calibrated sigma).
+  This figure and the next show t up to twice the DEM's window (``dem_panels.DEM_VIEW``).
 - :func:`rmsd_dem_vs_nomix`   at fill 0.5 (or the largest fill), the DEM against the matched Monte
   Carlo of both mixing hypotheses (Section 3: transverse mixing is weak at fill 0.5).
 - :func:`sigma_calibration`   per (fill, L): the horizontal drum's DEM RMSD (beta = 0) against the
@@ -40,8 +41,8 @@ from rotdisp import geometry
 from rotdisp.cube import figures
 from rotdisp.cube.dem_maps import MM_PER_M, displacement_map, snapshot
 from rotdisp.cube.dem_panels import (DEM_COLOUR, _at, _betas_with_data, _by_fill, _dem_band, _dem_points,
-                                     _length_label, _matched, _n_particles, _require, _rmsd_axes, _rmsd_curve,
-                                     _tn_of, scale_text)
+                                     _dem_view, _length_label, _matched, _n_particles, _require, _rmsd_axes,
+                                     _rmsd_curve, _tn_of, scale_text)
 from rotdisp.cube.figures import LINESTYLES, _new_figure, save
 from rotdisp.montecarlo.theory import bulk_velocity
 
@@ -75,6 +76,7 @@ def rmsd_dem_vs_mc(cube: xr.Dataset, *, beta: float, sigma_paper: float = PAPER_
             _matched(ax, cube, sel, "perfect", color=MATCHED_COLOUR, linestyle=ls)
         _paper_mc(ax, cube, fill, beta, gamma_paper, sigma_paper)
         _rmsd_axes(ax, cube, f"fill = {fill:g}")
+        _dem_view(ax, cube, [dict(fill=fill, beta=beta, length=L) for L in lengths])
     fig.suptitle(f"RMSD: DEM and Monte Carlo (MC), beta = {beta:g} deg (Fig. 4)\n{scale_text(cube, points)}",
                  fontsize="medium")
     return fig
@@ -110,6 +112,7 @@ def rmsd_dem_vs_nomix(cube: xr.Dataset, *, beta: float, fill: float = 0.5):
         _matched(ax, cube, sel, "none", color=NOMIX_COLOUR, linestyle=ls)
     note = "" if near else f" (no DEM at fill {fill:g}: the largest fill)"
     _rmsd_axes(ax, cube, f"fill = {chosen:g}{note}")
+    _dem_view(ax, cube, [dict(fill=chosen, beta=beta, length=L) for L in lengths])
     fig.suptitle(f"RMSD: DEM and the matched Monte Carlo (MC) of both mixing\nhypotheses, beta = {beta:g} deg; "
                  f"{scale_text(cube, [(chosen, L) for L in lengths])}", fontsize="medium")
     return fig

@@ -15,6 +15,10 @@ import xarray as xr
 from rotdisp.cube.figures import BAND_SE, MIXING_TEXT, MM2_PER_M2, _select
 
 DEM_COLOUR = "k"
+#: panels of the DEM against the Monte Carlo show t up to this many times the DEM's window
+DEM_VIEW = 2.0
+#: room above and below the curves in such a panel, as a fraction of their range
+VIEW_MARGIN = 0.05
 
 
 # ---------------------------------------------------------------------------- the cube's DEM
@@ -119,6 +123,25 @@ def _rmsd_axes(ax, cube: xr.Dataset, title: str) -> None:
         top.set_xlabel("t (s)")
     ax.set_title(title)
     ax.legend(loc="upper left", fontsize="x-small")
+
+
+def _dem_view(ax, cube: xr.Dataset, sels: Iterable[dict]) -> None:
+    """Show t up to ``DEM_VIEW`` times the longest DEM curve of the points ``sels`` (at most the
+    cube's last t), and RMSD over what is drawn there: a DEM record much shorter than the Monte
+    Carlo's t (the default run's 20 s of 120 s) is not squeezed against the axis."""
+    t_dem = max(float(cube["rmsd_dem"].sel(s).dropna("t")["t"].max()) for s in sels)
+    tn = _tn_of(cube)
+    hi = min(float(tn.values[-1]), DEM_VIEW * float(tn.sel(t=t_dem)))
+    if not hi > 0.0:
+        return
+    xy = [np.column_stack([line.get_xdata(), line.get_ydata()]) for line in ax.get_lines()]
+    xy += [path.vertices for band in ax.collections for path in band.get_paths()]
+    xy = np.concatenate([np.asarray(a, dtype=float).reshape(-1, 2) for a in xy])
+    y = xy[(xy[:, 0] <= hi) & np.isfinite(xy[:, 1]), 1]
+    ax.set_xlim(0.0, hi)
+    if y.size:
+        lo, top = min(0.0, float(y.min())), float(y.max())
+        ax.set_ylim(lo - VIEW_MARGIN * (top - lo), top + VIEW_MARGIN * (top - lo))
 
 
 def _dem_band(ax, cube, sel: dict, label: str = "DEM", **style):
