@@ -66,8 +66,8 @@ figures:
 # fill 0.5, 0.5 s settling + 3.6 s warm-up (paper 40 s) + a record of 2 x 20.16 s (paper 15 x 60 s):
 # 4.4e6 steps per run, 2.4e10 particle-steps for the four runs (two fills, beta 7.5 and the
 # horizontal drum): about 25 min as two 1-thread jobs at a time at the 8e6 particle-steps/s per job
-# this 2-core host gave in session 2, about 90 min at the 2.3e6 it gave on 2026-12-16 (README,
-# "How long it took"). Expect larger errors than the paper's:
+# this 2-core host gave in session 2; measured 108 min (39 + 69, fill by fill) at the 1.9e6-2.3e6 it
+# gave on 2026-12-16 (README, "How long it took"). Expect larger errors than the paper's:
 # two segments, few particles, a short cell (see README, "What the short cell costs").
 # The paper's own scale is config_paper.yaml (`snakemake --configfile config_paper.yaml`).
 dem:
