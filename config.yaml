@@ -68,7 +68,8 @@ figures:
 # horizontal drum): about 25 min as two 1-thread jobs at a time at the 8e6 particle-steps/s per job
 # this 2-core host gave in session 2; measured 108 min (39 + 69, fill by fill) at the 1.9e6-2.3e6 it
 # gave on 2026-12-16 (README, "How long it took"). Expect larger errors than the paper's:
-# two segments, few particles, a short cell (see README, "What the short cell costs").
+# two segments, few particles, a short cell (README, "What the short cell costs": at fill 0.26,
+# L = 0.021 m gave sigma, gamma and RMSD within the errors of L = 0.012 m).
 # The paper's own scale is config_paper.yaml (`snakemake --configfile config_paper.yaml`).
 dem:
   # the DEM's inputs; every combination is one run, and the horizontal drum (beta 0) is added for
