@@ -114,8 +114,7 @@ def test_a_killed_dem_job_resumes_through_the_workflow_to_the_same_analysis(swee
     out = snakemake(tmp_path, "-j1", target, config=TINY_DEM)
     assert out.returncode == 0, out.stderr[-4000:]
     log = (tmp_path / "results" / "logs" / "dem_run" / f"{POINT}.log").read_text()
-    # both attempts are in the log: the killed one's start, then the continuation
-    assert log.index("afresh") < log.index("continuing from checkpoint"), log[-2000:]
+    assert "continuing from checkpoint" in log, log[-2000:]
     with xr.open_dataset(tmp_path / target) as a, xr.open_dataset(sweep / target) as b:
         for name in ("rmsd", "rmsd_se", "mean_dz", "gamma", "fill", "axial_velocity", "displacement_map"):
             np.testing.assert_array_equal(a[name].values, b[name].values, err_msg=name)

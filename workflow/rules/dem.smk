@@ -7,7 +7,8 @@ rule dem_run:
     """DEM run of one point: insertion, settling, warm-up, the recorded trajectory. A killed or
     time-limited run continues from its checkpoint when the job runs again (--auto-resume), and
     stops at a checkpoint before its runtime (--max-wall), so a retry continues instead of restarting.
-    Each attempt appends to the log (a first line says whether it starts afresh or continues)."""
+    The log's first line says whether the attempt started afresh or continued (Snakemake removes
+    a job's log before each attempt, so only the last attempt's log is kept)."""
     output:
         traj=DEM_TRAJ,
     log:
@@ -31,7 +32,7 @@ rule dem_run:
         "../envs/rotdisp.yaml"
     shell:
         "rotdisp dem {params.options} --threads {threads} --checkpoint-interval {params.checkpoint_interval}"
-        " --max-wall $(( {resources.runtime} * 60 - 60 )) --auto-resume -o {output.traj} 2>> {log}"
+        " --max-wall $(( {resources.runtime} * 60 - 60 )) --auto-resume -o {output.traj} 2> {log}"
 
 
 rule dem_analyse:
