@@ -49,7 +49,11 @@ Force on i: F = -F_n n + F_t [N]; on j: -F. Torques [N m]: a_i n x F_t on i and
 a_j n x F_t on j.
 
 Parameters travel as a :class:`ContactLaw` record (a namedtuple of floats: numba passes
-it by value, so named fields cost nothing against positional scalars).
+it by value, so named fields cost nothing against positional scalars). The dashpots'
+common factor c = 2 sqrt(m_ij k_n,ij) [kg/s] (:func:`damping`) is an argument of the law,
+not computed inside it: it depends only on the pair, so the force loop computes it once per
+listed pair at each neighbour-list build (a division and a square root per contact and
+step fewer; the same expression, so the same bits).
 """
 from __future__ import annotations
 
@@ -77,20 +81,26 @@ def contact_law(k_n: float, k_t: float, eta_n: float, eta_t: float, mu: float, d
     return ContactLaw(float(k_n), float(k_t), float(eta_n), float(eta_t), float(mu), float(dt))
 
 
-@njit(cache=True, fastmath={"contract"})
-def contact_force(delta, nx, ny, nz, vx, vy, vz, hx, hy, hz, m_eff, law):
+@njit(cache=True, fastmath={"contract"}, error_model="numpy")
+def damping(m_eff, k_n):
+    """The dashpots' factor 2 sqrt(m_ij k_n,ij) [kg/s] of Eqs. 16-17 (m_eff [kg], k_n [N/m])."""
+    return 2.0 * math.sqrt(m_eff * k_n)
+
+
+@njit(cache=True, fastmath={"contract"}, error_model="numpy")
+def contact_force(delta, nx, ny, nz, vx, vy, vz, hx, hy, hz, damp, law):
     """The law of one contact, Eqs. 16-17.
 
     Parameters: overlap ``delta`` > 0 [m]; unit normal (nx, ny, nz) from i to j [1];
     relative contact velocity (vx, vy, vz) of i with respect to j [m/s]; stored tangential
-    history (hx, hy, hz) [m]; m_eff [kg]; ``law`` a :class:`ContactLaw`.
+    history (hx, hy, hz) [m]; ``damp`` = :func:`damping` (m_eff, k_n) [kg/s]; ``law`` a
+    :class:`ContactLaw`.
 
     Returns (fx, fy, fz, tx, ty, tz, hx, hy, hz): total force on i [N], its tangential part
     F_t [N] (for torques) and the updated history [m].
     """
     k_n = law.k_n
     k_t = law.k_t
-    damp = 2.0 * math.sqrt(m_eff * k_n)
     vn = vx * nx + vy * ny + vz * nz  # approach speed d(delta)/dt
     fn = k_n * delta + law.eta_n * damp * vn
     if fn < 0.0:
@@ -133,14 +143,15 @@ def contact_force(delta, nx, ny, nz, vx, vy, vz, hx, hy, hz, m_eff, law):
     return (-fn * nx + tx, -fn * ny + ty, -fn * nz + tz, tx, ty, tz, hx, hy, hz)
 
 
-@njit(cache=True, fastmath={"contract"})
-def contact(delta, nx, ny, nz, a_i, a_j, dvx, dvy, dvz, wix, wiy, wiz, wjx, wjy, wjz, hx, hy, hz, m_eff, law):
+@njit(cache=True, fastmath={"contract"}, error_model="numpy")
+def contact(delta, nx, ny, nz, a_i, a_j, dvx, dvy, dvz, wix, wiy, wiz, wjx, wjy, wjz, hx, hy, hz, damp, law):
     """Kinematics, law and torques of one contact (module docstring).
 
     Parameters: overlap ``delta`` [m]; unit normal n from i to j; lever arms a_i, a_j [m];
     (dvx, dvy, dvz) = v_i - v_j [m/s] (v_j: centre velocity of particle j, or the wall's
     velocity at the contact point with omega_j = 0, a_j = 0); omega_i, omega_j [rad/s];
-    spring history (hx, hy, hz) [m]; m_eff [kg]; ``law`` a :class:`ContactLaw`.
+    spring history (hx, hy, hz) [m]; ``damp`` = :func:`damping` (m_eff, k_n) [kg/s]; ``law`` a
+    :class:`ContactLaw`.
 
     Returns (fx, fy, fz, tix, tiy, tiz, tjx, tjy, tjz, hx, hy, hz): force on i [N] (on j:
     minus it), torques on i and on j [N m], the updated spring history [m].
@@ -151,7 +162,7 @@ def contact(delta, nx, ny, nz, a_i, a_j, dvx, dvy, dvz, wix, wiy, wiz, wjx, wjy,
     vx = dvx + (sy * nz - sz * ny)
     vy = dvy + (sz * nx - sx * nz)
     vz = dvz + (sx * ny - sy * nx)
-    fx, fy, fz, tx, ty, tz, hx, hy, hz = contact_force(delta, nx, ny, nz, vx, vy, vz, hx, hy, hz, m_eff, law)
+    fx, fy, fz, tx, ty, tz, hx, hy, hz = contact_force(delta, nx, ny, nz, vx, vy, vz, hx, hy, hz, damp, law)
     # n x F_t
     qx = ny * tz - nz * ty
     qy = nz * tx - nx * tz

@@ -9,8 +9,9 @@ module (the step loop); beside it :mod:`~rotdisp.dem.insert` (initial bed) and
 :mod:`~rotdisp.dem.observables`; the caller (:mod:`~rotdisp.dem.simulate`) owns phases,
 output, checkpoints and progress.
 
-One step n -> n+1 (time t_n = n dt, dt [s]): (1) rebuild the neighbour list if some
-particle moved more than skin/2 since the last build (spring histories carried over);
+One step n -> n+1 (time t_n = n dt, dt [s]): (1) rebuild the neighbour list if the two
+particles that moved most since the last build moved more than the skin together (no
+pair can then have closed in; spring histories carried over);
 before every :data:`SORT_EVERY`-th build, renumber the particles in spatial order (cache
 locality); (2) forces and torques at t_n with the wall at angle phase(t_n) and angular
 velocity Omega(t_n) (:func:`~rotdisp.dem.walls.wall_motion`); (3) AB3 update of x, v,
@@ -32,8 +33,8 @@ from numba import njit, prange
 
 from rotdisp import kernelcache  # noqa: F401  (cache invalidation across kernel files; before @njit)
 from rotdisp.dem.drum import Drum
-from rotdisp.dem.forces import SCRATCH, compute_forces, new_windows, windows
-from rotdisp.dem.integrate import integrate, max_displacement2
+from rotdisp.dem.forces import SCRATCH, compute_forces, new_windows, pair_damping, windows
+from rotdisp.dem.integrate import integrate, max_displacement
 from rotdisp.dem.neighbour import build, spatial_order, transfer_history
 from rotdisp.dem.state import DEMState, grow_capacity, renumber
 from rotdisp.dem.walls import line_angles, wall_motion
@@ -103,28 +104,30 @@ def run_block(s, drum, base_cos, base_sin, step0, builds0, nsteps):
     length = cyl.length
     skin = drum.skin
     dt = drum.dt
-    lim2 = (0.5 * skin) ** 2
     win = new_windows(s.pos.shape[0], drum.chunk)
     scratch = np.empty((win.lo.shape[0] - 1, SCRATCH))
     buf = np.zeros((_buffer_rows(windows(s.nbr, s.nn, win)), 6))
-    d2 = max_displacement2(s.pos, s.image, s.ref, length)
+    pdamp = np.empty(s.nbr.shape)
+    pair_damping(s.nbr, s.nn, s.mass, drum.pair.k_n, pdamp)
+    moved = max_displacement(s.pos, s.image, s.ref, length)
     builds = 0
     for q in range(nsteps):
         step = step0 + q
-        if d2 > lim2:
+        if moved > skin:
             if (builds0 + builds) % SORT_EVERY == 0:
                 renumber(spatial_order(s.pos, length, 2.0 * s.radius.max() + skin), s)
             need = _rebuild(s.pos, s.radius, s.image, skin, length, s.nbr, s.nn, s.phist, s.ref)
             if need > s.nbr.shape[1]:
                 return q, OVERFLOW, builds
             builds += 1
+            pair_damping(s.nbr, s.nn, s.mass, drum.pair.k_n, pdamp)
             rows = windows(s.nbr, s.nn, win)  # buf is all zero here
             if rows > buf.shape[0]:
                 buf = np.zeros((_buffer_rows(rows), 6))
         omega, phase = wall_motion(cyl, step, dt)
-        compute_forces(s.pos, s.vel, s.omg, s.radius, s.mass, s.nbr, s.nn, s.phist, s.whist, s.rid, s.rhist, win, buf,
+        compute_forces(s.pos, s.vel, s.omg, s.radius, s.mass, s.nbr, s.nn, pdamp, s.phist, s.whist, s.rid, s.rhist, win, buf,
                        scratch, cyl, omega, phase, base_cos, base_sin, drum.pair, drum.wall_law)
-        d2 = integrate(s.pos, s.vel, s.omg, s.hv, s.ha, s.hal, win, buf, s.inv_mass, s.inv_inertia, drum.gravity, dt,
+        moved = integrate(s.pos, s.vel, s.omg, s.hv, s.ha, s.hal, win, buf, s.inv_mass, s.inv_inertia, drum.gravity, dt,
                        min(step + 1, 3), length, s.image, s.ref)
     return nsteps, OK, builds
 

@@ -48,7 +48,7 @@ import numpy as np
 from numba import njit, prange
 
 from rotdisp import kernelcache  # noqa: F401  (cache invalidation across kernel files; before @njit)
-from rotdisp.dem.contact import contact
+from rotdisp.dem.contact import contact, damping
 from rotdisp.dem.walls import ROUGH_SLOTS, wall_forces
 
 #: default particles per work chunk (module docstring; a chunk is one task of a thread)
@@ -140,13 +140,28 @@ def windows(nbr, nn, w):
     return total
 
 
-@njit(cache=True, parallel=True, fastmath={"contract"})
-def compute_forces(pos, vel, omg, radius, mass, nbr, nn, phist, whist, rid, rhist, win, buf, scratch,
+@njit(cache=True, parallel=True, fastmath={"contract"}, error_model="numpy")
+def pair_damping(nbr, nn, mass, k_n, out):
+    """out[i, k] = :func:`~rotdisp.dem.contact.damping` (m_ij, k_n) [kg/s] of the listed pair (i, nbr[i, k]).
+
+    m_ij = m_i m_j / (m_i + m_j) [kg]; k_n the pair stiffness [N/m]. Computed at each
+    list build (a pair's factor never changes), read by :func:`compute_forces`.
+    """
+    for i in prange(nn.shape[0]):
+        mi = mass[i]
+        for k in range(nn[i]):
+            mj = mass[nbr[i, k]]
+            out[i, k] = damping(mi * mj / (mi + mj), k_n)
+
+
+@njit(cache=True, parallel=True, fastmath={"contract"}, error_model="numpy")
+def compute_forces(pos, vel, omg, radius, mass, nbr, nn, pdamp, phist, whist, rid, rhist, win, buf, scratch,
                    cyl, omega, phase, base_cos, base_sin, pair_law, wall_law):
     """Accumulate contact forces and torques of this step into the chunk windows of ``buf``.
 
     pos (N, 3) [m], z in [0, L); vel [m/s]; omg [rad/s]; radius [m], mass [kg] (N,);
-    nbr, nn half neighbour list; phist (N, cap, 3) pair spring histories [m]; whist (N, 3)
+    nbr, nn half neighbour list; pdamp (N, cap) the listed pairs' :func:`pair_damping`
+    [kg/s]; phist (N, cap, 3) pair spring histories [m]; whist (N, 3)
     wall histories; rid (N, ROUGH_SLOTS) roughener ids, rhist (N, ROUGH_SLOTS, 3) [m];
     ``win`` the :class:`Windows` of this list; buf (rows, 6) their force [N] and torque
     [N m] rows, zero on entry (the integrator clears them); scratch (chunks, SCRATCH);
@@ -164,6 +179,7 @@ def compute_forces(pos, vel, omg, radius, mass, nbr, nn, phist, whist, rid, rhis
     half_dr = 0.5 * d_r if n_r > 0 else 0.0
     cp = math.cos(phase)
     sp = math.sin(phase)
+    turn = phase % (2.0 * math.pi)  # the phase within one turn, for walls.wall_forces
     ccos = np.empty(max(n_r, 1))
     csin = np.empty(max(n_r, 1))
     for k in range(n_r):
@@ -191,7 +207,7 @@ def compute_forces(pos, vel, omg, radius, mass, nbr, nn, phist, whist, rid, rhis
             reach = wall_radius - ri - half_dr  # inside this radius nothing of the wall is touched
             if reach < 0.0 or r2w > reach * reach:
                 fx, fy, fz, tx, ty, tz = wall_forces(
-                    xi, yi, zi, vxi, vyi, vzi, wxi, wyi, wzi, ri, mi, i, whist, rid, rhist, cyl, omega, phase,
+                    xi, yi, zi, vxi, vyi, vzi, wxi, wyi, wzi, ri, mi, i, whist, rid, rhist, cyl, omega, turn,
                     ccos, csin, wall_law, sc)
             else:
                 fx = 0.0
@@ -235,11 +251,10 @@ def compute_forces(pos, vel, omg, radius, mass, nbr, nn, phist, whist, rid, rhis
                 ny = dy * inv
                 nz = dz * inv
                 dlt = rs - r
-                mj = mass[j]
                 cfx, cfy, cfz, tix, tiy, tiz, tjx, tjy, tjz, hx, hy, hz = contact(
                     dlt, nx, ny, nz, ri - 0.5 * dlt, rj - 0.5 * dlt, vxi - vel[j, 0], vyi - vel[j, 1],
                     vzi - vel[j, 2], wxi, wyi, wzi, omg[j, 0], omg[j, 1], omg[j, 2],
-                    phist[i, k, 0], phist[i, k, 1], phist[i, k, 2], mi * mj / (mi + mj), pair_law)
+                    phist[i, k, 0], phist[i, k, 1], phist[i, k, 2], pdamp[i, k], pair_law)
                 phist[i, k, 0] = hx
                 phist[i, k, 1] = hy
                 phist[i, k, 2] = hz

@@ -17,8 +17,11 @@ the history f_{n-1}, f_{n-2} and therefore continue at third order.
 Periodic axial boundary: after each step z is wrapped into [0, L) and the per-particle
 image counter is incremented (z >= L) or decremented (z < 0; a z above -ulp(L)/2, where
 z + L rounds to L, goes to 0.0 without an image), so the unwrapped position z + image L is
-the true axial displacement. The kernel also returns the largest squared
-displacement since the last neighbour-list build (for the Verlet skin criterion).
+the true axial displacement. The kernel also returns the sum of the two largest
+displacements since the last neighbour-list build, d_1 + d_2 [m]: no pair's distance has
+changed by more (|d(x_j - x_i)| <= |dx_i| + |dx_j| <= d_1 + d_2), so the Verlet list stays
+valid while d_1 + d_2 < skin (the classical criterion 2 d_1 < skin rebuilds about twice as
+often when one particle moves fastest, as in an avalanche's foot).
 
 Forces: the force and torque on particle i are the sums of the chunk windows of the
 force buffer that cover it (:mod:`rotdisp.dem.forces`), added in ascending chunk order
@@ -66,9 +69,28 @@ def _take(buf, row, fx, fy, fz, tx, ty, tz):
     return fx, fy, fz, tx, ty, tz
 
 
-@njit(cache=True, parallel=True, fastmath={"contract"})
+@njit(cache=True, inline="always")
+def _top2(m1, m2, d):
+    """The two largest of (m1 >= m2) and d."""
+    if d > m1:
+        return d, m1
+    return m1, max(m2, d)
+
+
+@njit(cache=True)
+def _bound(m1, m2):
+    """Sum of the two largest displacements d_1 + d_2 [m] from the per-chunk largest squares m1, m2 (chunks,)."""
+    d1 = 0.0
+    d2 = 0.0
+    for c in range(m1.shape[0]):
+        d1, d2 = _top2(d1, d2, m1[c])
+        d1, d2 = _top2(d1, d2, m2[c])
+    return np.sqrt(d1) + np.sqrt(d2)
+
+
+@njit(cache=True, parallel=True, fastmath={"contract"}, error_model="numpy")
 def integrate(pos, vel, omg, hv, ha, hal, win, buf, inv_mass, inv_inertia, gravity, dt, order, length, image, ref):
-    """Advance every particle by one step; returns the largest squared displacement since ``ref``.
+    """Advance every particle by one step; returns d_1 + d_2 [m], the two largest displacements since ``ref``.
 
     pos, vel, omg (N, 3) [m, m/s, rad/s] are advanced in place; hv, ha, hal (N, 2, 3) hold
     v, a, alpha of the two previous steps (index 0: n-1, 1: n-2) and are shifted; ``win``
@@ -83,10 +105,12 @@ def integrate(pos, vel, omg, hv, ha, hal, win, buf, inv_mass, inv_inertia, gravi
     h = dt
     lo = win.lo
     nch = lo.shape[0] - 1
-    dmax = np.zeros(nch)
+    m1 = np.zeros(nch)  # per chunk: the two largest squared displacements
+    m2 = np.zeros(nch)
     # chunk c integrates the rows whose forces it computed (they stay in its thread's cache)
     for c in prange(nch):
-        dm = 0.0
+        d1 = 0.0  # this chunk's two largest squared displacements
+        d2 = 0.0
         for i in range(lo[c], lo[c + 1]):
             fx = fy = fz = tx = ty = tz = 0.0
             for b in range(win.cfirst[c], c + 1):
@@ -126,15 +150,17 @@ def integrate(pos, vel, omg, hv, ha, hal, win, buf, inv_mass, inv_inertia, gravi
                     image[i] -= 1
                 else:  # -ulp(L)/2 < z < 0: z + L rounds to L, and 0.0 is z within rounding
                     pos[i, 2] = 0.0
-            dm = max(dm, _displacement2(pos, image, ref, length, i))
-        dmax[c] = dm
-    return dmax.max()
+            d1, d2 = _top2(d1, d2, _displacement2(pos, image, ref, length, i))
+        m1[c] = d1
+        m2[c] = d2
+    return _bound(m1, m2)
 
 
 @njit(cache=True)
-def max_displacement2(pos, image, ref, length):
-    """Largest squared displacement [m^2] of any particle since ``ref`` (z unwrapped)."""
-    dm = 0.0
+def max_displacement(pos, image, ref, length):
+    """d_1 + d_2 [m], the sum of the two largest displacements of particles since ``ref`` (z unwrapped)."""
+    d1 = 0.0
+    d2 = 0.0
     for i in range(pos.shape[0]):
-        dm = max(dm, _displacement2(pos, image, ref, length, i))
-    return dm
+        d1, d2 = _top2(d1, d2, _displacement2(pos, image, ref, length, i))
+    return np.sqrt(d1) + np.sqrt(d2)

@@ -2,8 +2,8 @@
 
 A pair (i, j) with i < j is listed in row i if |x_j - x_i| < r_i + r_j + skin, with the
 minimum image along the periodic axis z (period L). The list stays valid (no contact can
-be missed) as long as no particle has moved more than skin/2 since the build; the caller
-rebuilds when :func:`rotdisp.dem.integrate.integrate` reports a larger displacement.
+be missed) as long as the two largest displacements since the build add up to less than
+the skin; the caller rebuilds when :func:`rotdisp.dem.integrate.integrate` reports more.
 
 Cell list: cells of edge >= cut = d_max + skin over the particles' bounding box in x, y
 (no assumption about walls) and nz = floor(L / cut) >= 3 cells along the periodic z, so the

@@ -41,7 +41,7 @@ import numpy as np
 from numba import njit
 
 from rotdisp import kernelcache  # noqa: F401  (cache invalidation across kernel files; before @njit)
-from rotdisp.dem.contact import contact
+from rotdisp.dem.contact import contact, damping
 
 #: tangential-history slots per particle for roughener contacts (2 lines x 3 spheres)
 ROUGH_SLOTS = 6
@@ -68,13 +68,13 @@ def wall_motion(cyl, step, dt):
     return 0.0, cyl.phase0
 
 
-@njit(cache=True, fastmath={"contract"})
+@njit(cache=True, fastmath={"contract"}, error_model="numpy")
 def wall_velocity(omega, x, y):
     """Velocity (vx, vy, vz) [m/s] of the rigidly rotating wall at the point (x, y, .): Omega x r."""
     return -omega * y, omega * x, 0.0
 
 
-@njit(cache=True, fastmath={"contract"})
+@njit(cache=True, fastmath={"contract"}, error_model="numpy")
 def roughener_centre(k, m, n_r, d_r, radius, phase):
     """Centre (x, y, z) [m] of sphere m of roughener line k at wall phase ``phase`` [rad]."""
     th = phase + 2.0 * math.pi * k / n_r
@@ -85,7 +85,7 @@ def roughener_centre(k, m, n_r, d_r, radius, phase):
 ATAN_TOL = 1.0e-3
 
 
-@njit(cache=True, fastmath={"contract"})
+@njit(cache=True, fastmath={"contract"}, error_model="numpy")
 def fast_atan2(y, x):
     """atan2(y, x) [rad] to within 2.0e-4 rad (degree-7 odd polynomial on [0, 1], octant reduction).
 
@@ -110,17 +110,20 @@ def fast_atan2(y, x):
     return p
 
 
-@njit(cache=True, fastmath={"contract"})
+@njit(cache=True, fastmath={"contract"}, error_model="numpy")
 def _wall_contact(dlt, nx, ny, nz, a, x, y, vx, vy, vz, wx, wy, wz, omega, h0, h1, h2, m, law):
-    """One contact with the rotating wall or a roughener: body j moves with Omega x p at the contact point p."""
+    """One contact with the rotating wall or a roughener: body j moves with Omega x p at the contact point p.
+
+    The wall's mass is infinite, so m_ij is the particle's mass m [kg].
+    """
     lev = a - 0.5 * dlt
     ux, uy, uz = wall_velocity(omega, x + lev * nx, y + lev * ny)
-    fx, fy, fz, tx, ty, tz, _, _, _, hx, hy, hz = contact(
-        dlt, nx, ny, nz, lev, 0.0, vx - ux, vy - uy, vz - uz, wx, wy, wz, 0.0, 0.0, 0.0, h0, h1, h2, m, law)
+    fx, fy, fz, tx, ty, tz, _, _, _, hx, hy, hz = contact(dlt, nx, ny, nz, lev, 0.0, vx - ux, vy - uy, vz - uz, wx, wy,
+                                                          wz, 0.0, 0.0, 0.0, h0, h1, h2, damping(m, law.k_n), law)
     return fx, fy, fz, tx, ty, tz, hx, hy, hz
 
 
-@njit(cache=True, fastmath={"contract"})
+@njit(cache=True, fastmath={"contract"}, error_model="numpy")
 def wall_forces(x, y, z, vx, vy, vz, wx, wy, wz, a, m, i, whist, rid, rhist, cyl, omega, phase, ccos, csin,
                 law, scratch):
     """Force and torque (fx, fy, fz, tx, ty, tz) of wall and rougheners on one particle.
@@ -130,7 +133,8 @@ def wall_forces(x, y, z, vx, vy, vz, wx, wy, wz, a, m, i, whist, rid, rhist, cyl
     rid (N, ROUGH_SLOTS) int64 roughener ids (-1: free) and rhist (N, ROUGH_SLOTS, 3) their
     histories; row i is updated in place (whole arrays and an index: no per-particle array
     views). ``cyl`` a :class:`Cylinder`; the wall's current angular velocity omega [rad/s]
-    and phase [rad] (angle of roughener line 0), ccos, csin (n_r,) cos and sin of the
+    and phase [rad] (angle of roughener line 0, reduced to [0, 2 pi): the candidate lines are
+    the same for any phase + 2 pi m, only found faster), ccos, csin (n_r,) cos and sin of the
     current line angles; ``law`` the wall's :class:`~rotdisp.dem.contact.ContactLaw`;
     ``scratch`` (2 * ROUGH_SLOTS,) float64 work space.
     """
@@ -157,6 +161,8 @@ def wall_forces(x, y, z, vx, vy, vz, wx, wy, wz, a, m, i, whist, rid, rhist, cyl
     else:
         # candidate spheres: two nearest lines x three nearest spheres
         dth = 2.0 * math.pi / n_r
+        # with the phase in [0, 2 pi) (the caller reduces it) u is within a turn of 0 and
+        # the line numbers wrap by adding n_r once, without integer division
         u = (fast_atan2(y, x) - phase) / dth
         # lines k0 = floor(u) and k0 + 1 bracket the particle; with the approximate angle
         # (error < ATAN_TOL / dth in u) scan floor(u - tol) .. floor(u + tol) + 1 (2 or 3 lines)
@@ -166,7 +172,11 @@ def wall_forces(x, y, z, vx, vy, vz, wx, wy, wz, a, m, i, whist, rid, rhist, cyl
         mc = int(math.floor(z / d_r))
         ncont = 0
         for kk in range(k_lo, k_hi + 1):
-            k = kk % n_r
+            k = kk
+            while k < 0:
+                k += n_r
+            while k >= n_r:
+                k -= n_r
             cxk = radius * ccos[k]
             cyk = radius * csin[k]
             ddx = cxk - x
@@ -180,7 +190,7 @@ def wall_forces(x, y, z, vx, vy, vz, wx, wy, wz, a, m, i, whist, rid, rhist, cyl
                 dist2 = rxy2 + ddz * ddz
                 if dist2 >= (a + b) * (a + b):
                     continue
-                ident = k * n_line + (mm % n_line)
+                ident = k * n_line + (mm + n_line if mm < 0 else mm - n_line if mm >= n_line else mm)
                 scratch[ncont] = ident
                 ncont += 1
         # free slots whose contact ended
