@@ -427,7 +427,7 @@ else &
   "variable vout equal vy[1]"
 run ${nsteps}
 print "VOUT $(v_vout:%.17g)"
-"""
+"""  # noqa: E501 (a LAMMPS command in quotes cannot be split across lines)
 
 
 def check_contact(args: argparse.Namespace) -> int:

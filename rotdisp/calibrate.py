@@ -102,7 +102,8 @@ def _mc_fill(dem: xr.Dataset) -> tuple[float, bool]:
 
 def _check_beta0(dem: xr.Dataset, source: str) -> None:
     if float(dem.attrs["beta"]) != 0.0:
-        raise ValueError(f"{source}: beta = {dem.attrs['beta']!r}; sigma is calibrated on the horizontal drum (beta = 0)")
+        raise ValueError(f"{source}: beta = {dem.attrs['beta']!r}; "
+                         "sigma is calibrated on the horizontal drum (beta = 0)")
 
 
 def calibration(dem: xr.Dataset, *, particles: int, base_seed: int, radius: float, rps: float,
@@ -131,7 +132,8 @@ def calibration(dem: xr.Dataset, *, particles: int, base_seed: int, radius: floa
             "sigma_err": ((), fit["sigma_err"], {"units": "1", "long_name": "standard error of sigma from the "
                                                  f"spread of the fits to {fit['segments']} segments"}),
         },
-        coords={"t": ("t", unit["t"].values, dict(unit["t"].attrs)), "tn": ("t", unit["tn"].values, dict(unit["tn"].attrs))},
+        coords={"t": ("t", unit["t"].values, dict(unit["t"].attrs)),
+                "tn": ("t", unit["tn"].values, dict(unit["tn"].attrs))},
         attrs=provenance(None, model="calibration", fill=float(dem.attrs["fill"]), length=float(dem.attrs["length"]),
                          dt_out=dt_out, parameters=unit.attrs["parameters"], mc_fill=p.fill, mc_fill_capped=int(capped),
                          mc_seed=p.seed, particles=particles, fit_t_max=fit["t_max"], segments=fit["segments"],

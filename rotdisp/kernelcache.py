@@ -16,7 +16,7 @@ registry is not found, numba's default per-file invalidation applies.
 from __future__ import annotations
 
 import hashlib
-from functools import lru_cache
+from functools import cache
 from pathlib import Path
 
 _ROOT = Path(__file__).resolve().parent
@@ -37,7 +37,7 @@ def kernels_stamp(folder: Path) -> str:
     return h.hexdigest()
 
 
-@lru_cache(maxsize=None)
+@cache
 def _group_of(py_file: str) -> Path | None:
     try:
         folder = Path(py_file).resolve().parent

@@ -14,8 +14,7 @@ import xarray as xr
 from scipy.optimize import brentq
 
 from rotdisp import geometry
-from rotdisp.dem import analysis as A
-from rotdisp.dem import plots, rmsd
+from rotdisp.dem import analysis as A, plots, rmsd
 
 R = 0.05  # cylinder radius [m] (Table 1)
 BETA = 7.5  # inclination [degree] (Table 1)

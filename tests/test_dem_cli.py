@@ -10,7 +10,6 @@ import xarray as xr
 from rotdisp.cli import main
 from rotdisp.dem.params import DEMParams
 
-
 pytestmark = pytest.mark.usefixtures("one_thread")
 
 

@@ -16,7 +16,6 @@ from rotdisp.dem.observables import kinetic_energy
 from rotdisp.dem.params import DEMParams, collision_time_of, mix, restitution_of, sphere_mass
 from rotdisp.dem.state import make_state
 
-
 pytestmark = pytest.mark.usefixtures("one_thread")
 
 

@@ -9,7 +9,6 @@ from rotdisp.dem.observables import kinetic_energy
 from rotdisp.dem.params import DEMParams
 from rotdisp.dem.state import make_state
 
-
 pytestmark = pytest.mark.usefixtures("one_thread")
 
 

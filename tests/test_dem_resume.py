@@ -6,7 +6,6 @@ The drum: 316 spheres (R = 3 cm, L = 12 mm), 8000 steps (0.02 s settling, 0.02 s
 recorded, 5 frames); a checkpoint every 1000 steps. The reference file is written by one uninterrupted
 call, and a resumed run must give the same file byte for byte (NetCDF4 files carry no time stamps).
 """
-import os
 import shutil
 import subprocess
 import sys

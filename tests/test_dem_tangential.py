@@ -11,7 +11,6 @@ from rotdisp.dem.neighbour import transfer_history
 from rotdisp.dem.params import DEMParams, sphere_mass
 from rotdisp.dem.state import make_state
 
-
 pytestmark = pytest.mark.usefixtures("one_thread")
 
 

@@ -12,7 +12,6 @@ from rotdisp.dem.params import DEMParams
 from rotdisp.dem.state import make_state
 from rotdisp.dem.walls import ROUGH_SLOTS, Cylinder, line_angles, roughener_centre, wall_forces, wall_velocity
 
-
 pytestmark = pytest.mark.usefixtures("one_thread")
 
 

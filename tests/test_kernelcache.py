@@ -19,8 +19,8 @@ def test_monte_carlo_and_dem_kernels_use_the_group_locator():
     """Fails if a numba release drops the (private) locator registry: then cached kernels are only
     invalidated per file again, and this module needs a new hook."""
     assert kernelcache.INSTALLED
-    from rotdisp.montecarlo import kernel as montecarlo
     from rotdisp.dem import forces
+    from rotdisp.montecarlo import kernel as montecarlo
 
     for kernel in (montecarlo._power_sums, forces.compute_forces):
         assert type(kernel._cache._impl._locator).__name__.startswith("KernelGroup")

@@ -12,10 +12,8 @@ import numba
 import numpy as np
 import pytest
 
-from rotdisp import geometry
-from rotdisp.montecarlo import theory
-from rotdisp import montecarlo as mc
-from rotdisp.montecarlo import kernel, reference
+from rotdisp import geometry, montecarlo as mc
+from rotdisp.montecarlo import kernel, reference, theory
 
 Z = 5.0
 N = 100_000

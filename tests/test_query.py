@@ -7,8 +7,8 @@ import pytest
 import xarray as xr
 
 from rotdisp import cube
-from rotdisp.cube import query
 from rotdisp.cli import main
+from rotdisp.cube import query
 from rotdisp.io import write_netcdf
 from rotdisp.montecarlo import simulate
 

@@ -12,8 +12,16 @@ import pytest
 from rotdisp.dem.analysis import AnalysisParams
 from rotdisp.dem.params import DEMParams
 from rotdisp.montecarlo.params import MonteCarloParams
-from rotdisp.validation import (INT64_MAX, add_options, check_fields, json_schema, param, parse_integer,
-                                parse_number, specs)
+from rotdisp.validation import (
+    INT64_MAX,
+    add_options,
+    check_fields,
+    json_schema,
+    param,
+    parse_integer,
+    parse_number,
+    specs,
+)
 
 
 @pytest.mark.parametrize("text, value", [

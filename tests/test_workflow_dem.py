@@ -15,7 +15,6 @@ import numpy as np
 import pytest
 import xarray as xr
 import yaml
-
 from test_workflow import ENV, REPO, job_counts, load_cube, run_sweep, snakemake
 
 pytestmark = [pytest.mark.workflow, pytest.mark.slow]

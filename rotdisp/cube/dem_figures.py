@@ -40,9 +40,23 @@ import xarray as xr
 from rotdisp import geometry
 from rotdisp.cube import figures
 from rotdisp.cube.dem_maps import MM_PER_M, displacement_map, snapshot
-from rotdisp.cube.dem_panels import (DEM_COLOUR, _at, _betas_with_data, _by_fill, _dem_band, _dem_points,
-                                     _dem_view, _length_label, _matched, _n_particles, _require, _rmsd_axes,
-                                     _rmsd_curve, _tn_of, scale_text)
+from rotdisp.cube.dem_panels import (
+    DEM_COLOUR,
+    _at,
+    _betas_with_data,
+    _by_fill,
+    _dem_band,
+    _dem_points,
+    _dem_view,
+    _length_label,
+    _matched,
+    _n_particles,
+    _require,
+    _rmsd_axes,
+    _rmsd_curve,
+    _tn_of,
+    scale_text,
+)
 from rotdisp.cube.figures import LINESTYLES, _new_figure, save
 from rotdisp.montecarlo.theory import bulk_velocity
 

@@ -30,9 +30,22 @@ from dataclasses import dataclass
 import numpy as np
 import xarray as xr
 
-from rotdisp.dem.rmsd import (DEFAULT_MAX_BYTES, FRAME_ROUNDING_TOL, REQUIRED_VARIABLES, TIME_SPACING_RTOL, _attr,
-                              _da, _frames, _read, _slab_frames, check_segments, frame_interval, lag_stride,
-                              open_trajectory, segment_rmsd)
+from rotdisp.dem.rmsd import (
+    DEFAULT_MAX_BYTES,
+    FRAME_ROUNDING_TOL,
+    REQUIRED_VARIABLES,
+    TIME_SPACING_RTOL,
+    _attr,
+    _da,
+    _frames,
+    _read,
+    _slab_frames,
+    check_segments,
+    frame_interval,
+    lag_stride,
+    open_trajectory,
+    segment_rmsd,
+)
 from rotdisp.dem.surface import WALL_MARGIN_CELLS, _bin_index, _grid, bed_surface, solid_fraction_map
 from rotdisp.validation import INT64_MAX, check_fields, check_range, param
 

@@ -45,7 +45,8 @@ def insert_bed(p: DEMParams, rng: np.random.Generator) -> tuple[np.ndarray, np.n
         s = max(p.d_max, s / 1.02)
     if nsite < n:
         raise ValueError(f"n_particles = {n} is out of range: at most {nsite} spheres fit the drum at insertion "
-                         f"(radius {p.radius} m, length {p.length} m, d_max {p.d_max:.4g} m); lower fill or n_particles")
+                         f"(radius {p.radius} m, length {p.length} m, d_max {p.d_max:.4g} m); "
+                         "lower fill or n_particles")
     cx, cy = gx[inside], gy[inside]
     sites = np.stack([np.repeat(cx, nz), np.repeat(cy, nz), np.tile((np.arange(nz) + 0.5) * sz, cx.size)], axis=1)
     key = np.lexsort((rng.random(len(sites)), sites[:, 1]))

@@ -63,7 +63,8 @@ def open_trajectory(source: str | PathLike | xr.Dataset) -> xr.Dataset:
         ds = xr.open_dataset(path, decode_times=False, decode_timedelta=False)  # time is plain seconds
     missing = [v for v in REQUIRED_VARIABLES if v not in ds.variables]
     if missing:
-        raise ValueError(f"trajectory lacks variable(s) {missing}; the DEM contract requires {list(REQUIRED_VARIABLES)}")
+        raise ValueError(f"trajectory lacks variable(s) {missing}; "
+                         f"the DEM contract requires {list(REQUIRED_VARIABLES)}")
     for v in ("x", "y", "z"):
         if ds[v].dims != ("time", "particle"):
             raise ValueError(f"trajectory variable {v!r} has dims {ds[v].dims}, expected ('time', 'particle')")
@@ -213,7 +214,8 @@ def _rmsd_dataset(ds, rmsd, mean, blocks, origins, dt_out) -> xr.Dataset:
     with np.errstate(invalid="ignore", divide="ignore"):
         se = seg_r.std(axis=0, ddof=1) / math.sqrt(k_seg) if k_seg > 1 else np.full(t.size, np.nan)
         se_dz = seg_m.std(axis=0, ddof=1) / math.sqrt(k_seg) if k_seg > 1 else np.full(t.size, np.nan)
-    note = (f"mean over {origins.size} windows starting every {(origins[1] - origins[0]) * float(np.diff(frame_t[:2])[0]):g} s"
+    step = (origins[1] - origins[0]) * float(np.diff(frame_t[:2])[0]) if origins.size > 1 else 0.0
+    note = (f"mean over {origins.size} windows starting every {step:g} s"
             if origins.size > k_seg else f"mean over {k_seg} non-overlapping segments")
     block_note = (f"sample standard deviation (ddof=1) between the {k_seg} non-overlapping segments / sqrt({k_seg}); "
                   "independent blocks, an upper bound when windows overlap")

@@ -48,8 +48,7 @@ from rotdisp.dem.drum import drum_of
 from rotdisp.dem.engine import advance
 from rotdisp.dem.insert import insert_bed
 from rotdisp.dem.observables import bed_figures, kinetic_energy
-from rotdisp.dem.output import (FrameBuffer, assemble, check_parts, parts_dir, remove_part_temporaries,
-                                remove_parts)
+from rotdisp.dem.output import FrameBuffer, assemble, check_parts, parts_dir, remove_part_temporaries, remove_parts
 from rotdisp.dem.params import DEMParams, collision_time, restitution
 from rotdisp.dem.state import DEMState, make_state
 from rotdisp.io import check_output, provenance, remove_temporary_files

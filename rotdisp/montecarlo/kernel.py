@@ -10,8 +10,10 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from rotdisp import kernelcache  # noqa: F401  (cache invalidation across kernel files; before @njit)
-from rotdisp import geometry
+from rotdisp import (
+    geometry,
+    kernelcache,  # noqa: F401  (cache invalidation across kernel files; before @njit)
+)
 from rotdisp.montecarlo.params import MonteCarloParams
 from rotdisp.montecarlo.rng import normal, stream, uniform
 

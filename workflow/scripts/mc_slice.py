@@ -1,11 +1,11 @@
 # Job of rule mc_slice: the Monte Carlo runs of one (fill, mixing, sigma) slice of the grid.
 import sys
 
-sys.stderr = open(snakemake.log[0], "w", buffering=1)  # noqa: F821 (the object Snakemake injects)
+sys.stderr = open(snakemake.log[0], "w", buffering=1)
 
-import numba  # noqa: E402
+import numba
 
-from rotdisp.montecarlo.batch import run_points  # noqa: E402
+from rotdisp.montecarlo.batch import run_points
 
-numba.set_num_threads(max(1, min(snakemake.threads, numba.config.NUMBA_NUM_THREADS)))  # noqa: F821
-run_points(snakemake.params.runs, list(snakemake.output), code=snakemake.params.code)  # noqa: F821
+numba.set_num_threads(max(1, min(snakemake.threads, numba.config.NUMBA_NUM_THREADS)))
+run_points(snakemake.params.runs, list(snakemake.output), code=snakemake.params.code)
