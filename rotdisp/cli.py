@@ -31,10 +31,12 @@ class Parser(argparse.ArgumentParser):
     """argparse with one-line errors (exit status 2); sub-commands get the same class."""
 
     def error(self, message: str):
+        """Print ``message`` as one line and exit with status :data:`EXIT_USAGE` (no usage block)."""
         self.exit(EXIT_USAGE, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
 
 
 def build_parser() -> argparse.ArgumentParser:
+    """The ``rotdisp`` parser with every sub-command of :data:`COMMAND_MODULES` (also the docs' command-line page)."""
     import importlib
 
     parser = Parser(
@@ -50,6 +52,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    """Run ``rotdisp`` with ``argv`` (default: ``sys.argv[1:]``); returns the exit status (module docstring)."""
     parser = build_parser()
     args = parser.parse_args(argv)
     prog = f"rotdisp {args.command}"

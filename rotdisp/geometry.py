@@ -2,30 +2,34 @@ r"""Geometry of a uniform-depth bed in rolling mode (paper Section 2, Figs. 1-2)
 
 Symbols and units
 -----------------
-R      cylinder radius [m]
-h      bed depth, measured from the wall at the deepest point to the free surface [m]
-d      distance of the free surface (a chord of the cross-section) from the axis, d = R - h [m]
-W      half-chord of the free surface, W = sqrt(2 R h - h^2) = sqrt(R^2 - d^2) [m]
-phi    half-angle of the bed segment seen from the axis (Fig. 1) [rad]
-beta   inclination of the cylinder axis to the horizontal [degree]
-gamma  dynamic angle of repose, the steepest slope of the bed surface [degree]
-psi    angle of the free surface to the horizontal in a cross-section [degree]
-alpha  angle between the avalanche path and the transverse direction (Fig. 2) [rad]
-w      distance in the bed surface from its centre line (w1 at A, w2 at B) [m]
-n      rotation speed [rev/s]; Omega = 2 pi n [rad/s]
-fill   fraction of the cross-section occupied by the bed [1]
+::
+
+    R      cylinder radius [m]
+    h      bed depth, measured from the wall at the deepest point to the free surface [m]
+    d      distance of the free surface (a chord of the cross-section) from the axis, d = R - h [m]
+    W      half-chord of the free surface, W = sqrt(2 R h - h^2) = sqrt(R^2 - d^2) [m]
+    phi    half-angle of the bed segment seen from the axis (Fig. 1) [rad]
+    beta   inclination of the cylinder axis to the horizontal [degree]
+    gamma  dynamic angle of repose, the steepest slope of the bed surface [degree]
+    psi    angle of the free surface to the horizontal in a cross-section [degree]
+    alpha  angle between the avalanche path and the transverse direction (Fig. 2) [rad]
+    w      distance in the bed surface from its centre line (w1 at A, w2 at B) [m]
+    n      rotation speed [rev/s]; Omega = 2 pi n [rad/s]
+    fill   fraction of the cross-section occupied by the bed [1]
 
 Equations
 ---------
-(3)  cos psi   = cos gamma / cos beta
-(4)  fill      = (phi - sin phi cos phi) / pi
-(5)  phi       = arccos(1 - h / R)
-(6)  tan alpha = sin beta / sqrt(sin^2 gamma - sin^2 beta)
-(7)  Delta z   = tan alpha (w1 + w2)
-(9)  p(w2)     = 2 w2 / W^2            on [0, W]  (the paper prints R^2 - h^2; normalising the
-                                        flux density p(w) ~ n w of Eq. 8 on [0, W] gives W^2)
-(10) r         = sqrt((R - h)^2 + w2^2)
-(11) p(r)      = 2 r / (2 R h - h^2)    on [R - h, R]
+::
+
+    (3)  cos psi   = cos gamma / cos beta
+    (4)  fill      = (phi - sin phi cos phi) / pi
+    (5)  phi       = arccos(1 - h / R)
+    (6)  tan alpha = sin beta / sqrt(sin^2 gamma - sin^2 beta)
+    (7)  Delta z   = tan alpha (w1 + w2)
+    (9)  p(w2)     = 2 w2 / W^2            on [0, W]  (the paper prints R^2 - h^2; normalising the
+                                            flux density p(w) ~ n w of Eq. 8 on [0, W] gives W^2)
+    (10) r         = sqrt((R - h)^2 + w2^2)
+    (11) p(r)      = 2 r / (2 R h - h^2)    on [R - h, R]
 
 A particle on the circle of radius r (d < r <= R) spends, per passage through the
 bed, the time the rigid rotation needs to sweep the arc of that circle below the

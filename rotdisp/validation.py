@@ -274,6 +274,7 @@ def _arg_type(parse, name: str):
             raise argparse.ArgumentTypeError(str(err)) from None
 
     convert.__name__ = name
+    convert.__doc__ = f"argparse ``type``: the {name} that ``text`` writes, or ArgumentTypeError"
     return convert
 
 

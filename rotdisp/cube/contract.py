@@ -46,7 +46,7 @@ class PointContract:
     model: str  #: short name, the suffix of the model's cube variables (``rmsd_<model>``)
     model_attr: str  #: value of the file's ``model`` attribute
     title: str  #: the model's name in the cube's long names
-    dims: tuple[str, ...]  #: the grid axes its points span (inputs), from :data:`MODEL_DIMS`
+    dims: tuple[str, ...]  #: the grid axes its points span (inputs), from :data:`rotdisp.cube.grid.MODEL_DIMS`
     series: Mapping[str, str]  #: variables on t: name -> units
     scalars: Mapping[str, str] = field(default_factory=dict)  #: measured scalars: name -> units
     constants: tuple[str, ...] = ()  #: run-wide attributes that must agree between points
@@ -129,6 +129,7 @@ def time_grid(dt_out: float, n: int) -> np.ndarray:
     return np.arange(n) * dt_out
 
 
+#: the point contract of each model, by model name
 CONTRACTS = {
     "mc": PointContract(
         model="mc", model_attr="montecarlo", title="Monte Carlo model", dims=MODEL_DIMS["mc"],

@@ -279,7 +279,7 @@ def axial_velocity(cube: xr.Dataset):
     return fig
 
 
-#: the workflow's DEM figures: file stem -> function(**inputs)
+#: the workflow's DEM figures: file stem -> ``function(**inputs)``
 FIGURES = {
     "rmsd_dem_vs_mc": rmsd_dem_vs_mc,
     "rmsd_dem_vs_nomix": rmsd_dem_vs_nomix,

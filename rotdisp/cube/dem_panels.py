@@ -1,6 +1,6 @@
 r"""What the DEM figures of :mod:`rotdisp.cube.dem_figures` share: the cube's DEM and its RMSD curves.
 
-- the cube's DEM: a figure's required variables (:func:`_require`), the (fill, L) points and betas
+- the cube's DEM: a figure's required variables (``_require``), the (fill, L) points and betas
   with data, N per point and the scale line every figure states (:func:`scale_text`);
 - drawing: RMSD(t) [m^2, drawn in mm^2] against t n [revolutions] with t [s] on the top axis, the
   DEM with its band of +-``BAND_SE`` standard errors and the matched Monte Carlo.

@@ -155,7 +155,7 @@ def collapse(cube: xr.Dataset, *, sigma: float = 0.0, model: str = "mc") -> Figu
     return fig
 
 
-#: the workflow's figures: file stem -> function(cube, **conditions)
+#: the workflow's figures: file stem -> ``function(cube, **conditions)``
 FIGURES = {
     "rmsd_mc_perfect": rmsd_perfect,
     "rmsd_mc_collisional": rmsd_collisional,

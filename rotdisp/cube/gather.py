@@ -1,7 +1,7 @@
 r"""The cube: every model's point files stacked into one labelled Dataset (``results/rmsd.nc``).
 
 For each model (its :class:`~rotdisp.cube.contract.PointContract`) the points, which must form
-the complete cross product of their axis values, become
+the complete cross product of their axis values, become::
 
     <v>_<model>(<the model's axes>, t)     for every variable v on t (rmsd [m^2], Eq. 2; mean_dz [m];
                                            their standard errors; the Monte Carlo's avalanches)

@@ -25,6 +25,7 @@ RTOL = 1e-9
 
 
 def add_parser(sub) -> None:
+    """Register ``rotdisp query`` on the sub-parsers ``sub`` (:func:`rotdisp.cli.build_parser`)."""
     p = sub.add_parser(
         "query", help="print a selection of a results cube (results/rmsd.nc) as a table or CSV",
         description="Print a selection of a variable of a results cube as a table (or CSV): one row per "
@@ -43,6 +44,7 @@ def add_parser(sub) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    """Run ``rotdisp query`` with the parsed ``args``; returns the exit status."""
     from rotdisp.io import open_netcdf
 
     sel, at = parse_selection(args.sel), parse_at(args.at)  # the arguments first, then the file

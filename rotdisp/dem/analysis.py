@@ -210,6 +210,7 @@ def analyse(traj, params: AnalysisParams = AnalysisParams()) -> xr.Dataset:
 #: trajectory attributes a DEM point file must carry over (its axes and the drum), and those it
 #: carries when present (the run's seed, particle size, phases and time step)
 POINT_ATTRS = ("fill", "beta", "length", "radius", "rps")
+#: trajectory attributes a DEM point file carries over when the trajectory has them
 POINT_ATTRS_OPTIONAL = ("seed", "d", "warmup", "duration", "dt", "dt_out", "fill_measured")
 
 

@@ -32,6 +32,7 @@ def __getattr__(name: str):
 
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
+    """Register ``rotdisp dem-analyse`` on the sub-parsers ``subparsers`` (:func:`rotdisp.cli.build_parser`)."""
     from rotdisp.validation import INTEGER, add_options
 
     p = subparsers.add_parser(
@@ -52,6 +53,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
 
 
 def run(args: argparse.Namespace) -> int:
+    """Run ``rotdisp dem-analyse`` with the parsed ``args``; returns the exit status."""
     from dataclasses import fields
     from pathlib import Path
 

@@ -37,6 +37,7 @@ class RunOptions:
 
 
 def add_parser(sub) -> None:
+    """Register ``rotdisp dem`` on the sub-parsers ``sub`` (:func:`rotdisp.cli.build_parser`)."""
     from rotdisp.dem.params import DEMParams  # light module (no numba kernels)
     from rotdisp.validation import add_command, add_options
 
@@ -83,6 +84,7 @@ HINT = "run the same command with --resume (or --auto-resume) to continue"
 
 
 def run(args: argparse.Namespace) -> int:
+    """Run ``rotdisp dem`` with the parsed ``args``; returns the exit status."""
     from rotdisp.dem.params import DEMParams
 
     wall_start = process_start()

@@ -5,7 +5,7 @@ Symbols (SI unless noted): m, I mass [kg] and moment of inertia [kg m^2]; v, ome
 :mod:`rotdisp.dem.walls`); R, L cylinder radius and cell length [m]; fill [1];
 psi surface angle in a cross-section and gamma angle of repose [degree], related by
 Eq. 3 of the paper (evaluated by :func:`rotdisp.geometry.gamma_from_psi`, the one home
-of Eqs. 3-5); beta inclination of the axis [degree].
+of Eqs. 3-5); beta inclination of the axis [degree]. The kinetic energy::
 
     E_kin = sum_i (m_i |v_i|^2 + I_i |omega_i|^2) / 2                 [J]
 

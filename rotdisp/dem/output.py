@@ -86,6 +86,7 @@ class FrameBuffer:
         return self.first
 
     def add(self, time: float, x: np.ndarray, y: np.ndarray, z: np.ndarray) -> None:
+        """Buffer the frame at ``time`` [s] with positions ``x``, ``y``, ``z`` [m] (stored as float32)."""
         self.times.append(float(time))
         self.frames.append(np.stack([x, y, z]).astype(POSITION_DTYPE))
 

@@ -94,6 +94,7 @@ class Schedule:
         self.last = self.frame_step(self.n_frames - 1)
 
     def frame_step(self, k: int) -> int:
+        """Step count at which frame k is recorded."""
         return self.n_settle + self.n_warm + k * self.n_out
 
     def frame_time(self, k: int) -> float:
@@ -128,6 +129,7 @@ class Progress:
         return self.n * (steps - self.start_steps) / el if el > 0 else 0.0
 
     def update(self, steps: int) -> None:
+        """Report progress at ``steps`` steps: the bar on a terminal, else a log line every few seconds."""
         if not self.enabled:
             return
         t_sim = (steps - self.t_rot) * self.dt
@@ -145,6 +147,7 @@ class Progress:
                   f"t = {t_sim:.3f} s, {rate:.3g} particle-steps/s, ETA {left:.0f} s", file=sys.stderr, flush=True)
 
     def close(self) -> None:
+        """Close the progress bar, if any."""
         if self.bar is not None:
             self.bar.close()
 

@@ -13,6 +13,7 @@ DEFAULTS = dict(beta=7.5, gamma=28.0, mixing="perfect", sigma=0.0, particles=100
 
 
 def add_parser(sub) -> None:
+    """Register ``rotdisp mc`` on the sub-parsers ``sub`` (:func:`rotdisp.cli.build_parser`)."""
     from rotdisp.montecarlo.params import MonteCarloParams
     from rotdisp.validation import add_command
 
@@ -28,6 +29,7 @@ def add_parser(sub) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    """Run ``rotdisp mc`` with the parsed ``args``; returns the exit status."""
     from dataclasses import asdict
 
     from rotdisp.io import check_output, remove_temporary_files, write_netcdf

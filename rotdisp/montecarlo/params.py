@@ -33,17 +33,28 @@ class MonteCarloParams:
 
     Attributes
     ----------
-    fill : float        fraction of the cross-section occupied by the bed, (0, 0.5] [1]
-    beta : float        inclination of the axis, [0, 90) [degree]
-    gamma : float       dynamic angle of repose, (beta, 90) [degree]
-    mixing : str        "perfect" (Eq. 9) or "none" (w2 = w1)
-    sigma : float       collisional dispersion constant, >= 0 [1]
-    particles : int     number of particles N, >= 1
-    seed : int          random seed, [0, 2^63)
-    t_end : float       last output time, > 0 [s]
-    dt_out : float      output interval, (0, t_end] [s]
-    radius : float      cylinder radius R, > 0 [m]
-    rps : float         rotation speed n, > 0 [rev/s]
+    fill : float
+        fraction of the cross-section occupied by the bed, (0, 0.5] [1]
+    beta : float
+        inclination of the axis, [0, 90) [degree]
+    gamma : float
+        dynamic angle of repose, (beta, 90) [degree]
+    mixing : str
+        "perfect" (Eq. 9) or "none" (w2 = w1)
+    sigma : float
+        collisional dispersion constant, >= 0 [1]
+    particles : int
+        number of particles N, >= 1
+    seed : int
+        random seed, [0, 2^63)
+    t_end : float
+        last output time, > 0 [s]
+    dt_out : float
+        output interval, (0, t_end] [s]
+    radius : float
+        cylinder radius R, > 0 [m]
+    rps : float
+        rotation speed n, > 0 [rev/s]
     """
 
     fill: float = param(help="fraction of the cross-section filled by the bed", lo=0.0, lo_open=True,
@@ -84,12 +95,15 @@ class MonteCarloParams:
 
     @property
     def times(self) -> np.ndarray:
+        """The output times t_j = j dt_out [s]."""
         return np.arange(self.n_times) * self.dt_out
 
     @property
     def depth(self) -> float:
+        """Bed depth h [m] from the fill (Eqs. 4-5)."""
         return geometry.depth_from_fill(self.fill, self.radius)
 
     @property
     def tan_alpha(self) -> float:
+        """tan alpha of Eq. 6 [1]."""
         return geometry.tan_alpha(self.beta, self.gamma)

@@ -5,7 +5,8 @@ W = sqrt(2Rh - h^2), T(w) = atan2(w, d) / (pi n), and averages E_L[.] over the l
 p(w) = 2 w / W^2 on [0, W] (Eq. 9).
 
 Crude model (Eqs. 13-14)
-    All particles move by delta once in every period tau, at a time uniform within the period:
+    All particles move by delta once in every period tau, at a time uniform within the period::
+
         <z> = (t/tau) delta,   RMSD = (f - f^2) delta^2,   f = frac(t / tau).
 
 Bulk transport (after Saeman 1951)
@@ -13,7 +14,7 @@ Bulk transport (after Saeman 1951)
     length at w (Eq. 8): the volume flux through either half of the surface per unit axial length
     is Omega W^2 / 2. Weighting the step a (w1 + w2) of Eq. 7 with that flux at A and with Eq. 9
     at B (both have mean 2W/3) gives the axial volume flux (2/3) Omega a W^3, hence the mean
-    axial velocity of the bed of cross-section A_bed = fill pi R^2
+    axial velocity of the bed of cross-section A_bed = fill pi R^2 ::
 
         v = 2 Omega a W^3 / (3 A_bed) = 4 n a W^3 / (3 fill R^2)                 [m/s]
 
@@ -24,20 +25,28 @@ Bulk transport (after Saeman 1951)
 Fill 0.5 (d = 0, W = R, T(w) = tau = 1/(2n) for every w)
     The first avalanche comes at u tau, u ~ U(0, 1), independent of the initial w (density 2w/R^2,
     the same as Eq. 9). With t = (K + f) tau the number of avalanches m is K + 1 with probability
-    f and K otherwise, and the displacement after m avalanches is
+    f and K otherwise, and the displacement after m avalanches is ::
+
         S_m = sum_k (w_{k-1} + w_k)(a + sigma xi_k).
-    Using E w = 2R/3, E w^2 = R^2/2 and the one-step correlation of consecutive spans,
+
+    Using E w = 2R/3, E w^2 = R^2/2 and the one-step correlation of consecutive spans, ::
+
         perfect mixing:  Var S_m = R^2 [(2m - 1) a^2 + 17 m sigma^2] / 9   (m >= 1)
         no mixing:       Var S_m = R^2 [2 m^2 a^2 / 9 + 2 m sigma^2]      (w_k = w)
-    and Var S_0 = 0. Mixing over m (law of total variance), with c = E[S_1] = 4 a R / 3,
+
+    and Var S_0 = 0. Mixing over m (law of total variance), with c = E[S_1] = 4 a R / 3, ::
+
         RMSD(t) = (1 - f) Var S_K + f Var S_{K+1} + f (1 - f) c^2,   <z(t)> = c t / tau.
+
     The geometric (a^2) and collisional (sigma^2) parts are additive, and RMSD / (a^2 R^2) at
     sigma = 0 depends on t n only (Eq. 12).
 
 Long times, general fill
     Perfect mixing (Markov renewal-reward CLT): with cycle reward Y_k = Delta_k - v T(w_{k-1}),
-    a 1-dependent stationary sequence, RMSD(t) ~ D t with
+    a 1-dependent stationary sequence, RMSD(t) ~ D t with ::
+
         D = (E[Y_k^2] + 2 E[Y_k Y_{k+1}]) / E_L[T].
+
     No mixing: a particle at w moves at v(w) = 2 a w / T(w) forever, so RMSD(t) ~ t^2 Var[v(w)],
     the variance taken over the particles (density proportional to w T(w) on [0, W]).
 """
