@@ -8,6 +8,8 @@
 - napoleon reads the first line of a data, attribute or property docstring as ``type: description``, and
   the project's ``#:`` comments are prose with colons in them (``[degree], distance: ...``), so
   napoleon is applied to everything except data, attributes and properties.
+- The docstrings are plain text with ASCII mathematics, where ``|x_j - x_i|`` is a norm, never
+  an RST substitution: a ``|`` outside literal blocks and inline literals or roles is escaped.
 - A cross-reference to a name that a package re-exports (``rotdisp.montecarlo.simulate``) or that
   a module imports (``open_trajectory`` in :mod:`rotdisp.dem.analysis`) resolves to where the
   object is defined (``rotdisp.montecarlo.model.simulate``), the one place it is documented.
@@ -16,6 +18,7 @@
 from __future__ import annotations
 
 import importlib
+import re
 
 from sphinx.util import logging
 
@@ -44,6 +47,31 @@ def check_docstring(app, what: str, name: str, obj, options, lines: list[str]) -
         return
     if not any(line.strip() for line in lines):
         logger.warning("public %s %s has no docstring", what, name, type="rotdisp", subtype="docstring")
+
+
+_CODE = re.compile(r"(``.*?``|`[^`]*`)")  # inline literals, roles and interpreted text
+
+
+def _escape_bars(line: str) -> str:
+    """``line`` with every ``|`` outside inline literals and roles escaped."""
+    parts = _CODE.split(line)
+    return "".join(part if i % 2 else part.replace("|", "\\|") for i, part in enumerate(parts))
+
+
+def escape_bars(app, what: str, name: str, obj, options, lines: list[str]) -> None:
+    """Escape the ``|`` of plain-text mathematics in a rotdisp docstring (not in literal blocks)."""
+    if not name.startswith("rotdisp"):
+        return
+    literal_indent = None  # the indentation of the paragraph that opened a literal block with ::
+    for i, line in enumerate(lines):
+        indent = len(line) - len(line.lstrip())
+        if literal_indent is not None:
+            if not line.strip() or indent > literal_indent:
+                continue
+            literal_indent = None
+        lines[i] = _escape_bars(line)
+        if line.rstrip().endswith("::"):
+            literal_indent = indent
 
 
 def _import(dotted: str):
@@ -101,6 +129,7 @@ def setup(app):
             _process_docstring(app, what, name, obj, options, lines)
 
     app.add_config_value("docstring_check_exempt", {}, "env")
+    app.connect("autodoc-process-docstring", escape_bars, priority=400)  # before napoleon
     app.connect("autodoc-process-docstring", napoleon)
     app.connect("autodoc-process-docstring", check_docstring, priority=900)  # after napoleon
     app.connect("missing-reference", resolve_reexport)

@@ -2,26 +2,26 @@
 
 Table 1 of the paper, in SI units (``beta`` in degrees, as the paper quotes it):
 
-=====================  =========  ======================  ==========================
-quantity               symbol     value                   field
-=====================  =========  ======================  ==========================
-particle diameter      d          3.0e-3 m                ``d``
-size distribution      --         +-5 % (uniform)         ``size_spread`` = 0.05
-particle density       rho        2500 kg/m^3             ``rho``
-normal stiffness       k_n        2000 N/m (per particle) ``k_n``
-tangential stiffness   k_t        1000 N/m (per particle) ``k_t``
-normal damping         eta_n      0.22                    ``eta_n``
-tangential damping     eta_t      0.2                     ``eta_t``
-friction coefficient   mu         0.7                     ``mu``
-gravity                g          9.81 m/s^2              ``g``
-inclination            beta       7.5 degree              ``beta``
-cylinder radius        R          0.05 m                  ``radius``
-periodic cell length   L          0.21 m                  ``length``
-rotation speed         n          1/12 rev/s              ``rps``
-particle number        N_p        15360 (fill 0.26),      ``n_particles`` (None: from
-                                  31460 (fill 0.5)        ``fill``, see below)
-time step              dt         1.0e-5 s                ``dt``
-=====================  =========  ======================  ==========================
+=====================  =========  =======================  ==========================
+quantity               symbol     value                    field
+=====================  =========  =======================  ==========================
+particle diameter      d          3.0e-3 m                 ``d``
+size distribution      --         +-5 % (uniform)          ``size_spread`` = 0.05
+particle density       rho        2500 kg/m^3              ``rho``
+normal stiffness       k_n        2000 N/m (per particle)  ``k_n``
+tangential stiffness   k_t        1000 N/m (per particle)  ``k_t``
+normal damping         eta_n      0.22                     ``eta_n``
+tangential damping     eta_t      0.2                      ``eta_t``
+friction coefficient   mu         0.7                      ``mu``
+gravity                g          9.81 m/s^2               ``g``
+inclination            beta       7.5 degree               ``beta``
+cylinder radius        R          0.05 m                   ``radius``
+periodic cell length   L          0.21 m                   ``length``
+rotation speed         n          1/12 rev/s               ``rps``
+particle number        N_p        15360 (fill 0.26),       ``n_particles`` (None: from
+                                  31460 (fill 0.5)         ``fill``, see below)
+time step              dt         1.0e-5 s                 ``dt``
+=====================  =========  =======================  ==========================
 
 Pair constants follow the paper's mixing rules (Section 3): 1/k_ij = 1/k_i + 1/k_j
 for k_n and k_t, 1/m_ij = 1/m_i + 1/m_j. With k_n = 2000 N/m per particle the pair
@@ -35,7 +35,7 @@ head-on collision with approach speed v0 is
 delta(t) = v0/omega_d exp(-eta_n omega_0 t) sin(omega_d t), omega_d = omega_0 sqrt(1 - eta_n^2).
 Because Eq. 16 clips the force at zero (no attraction), contact ends when
 k delta + c d(delta)/dt reaches zero, before the overlap does (Schwager & Poeschel,
-Granular Matter 9, 465 (2007)):
+Granular Matter 9, 465 (2007))::
 
     t_col = (pi - arctan(2 eta sqrt(1 - eta^2) / (1 - 2 eta^2))) / omega_d   (eta < 1/sqrt 2)
     e     = -d(delta)/dt(t_col) / v0
