@@ -67,9 +67,9 @@ figures:
 # 4.4e6 steps per run, 2.4e10 particle-steps for the four runs (two fills, beta 7.5 and the
 # horizontal drum): about 25 min as two 1-thread jobs at a time at the 8e6 particle-steps/s per job
 # this 2-core host gave in session 2; measured 108 min (39 + 69, fill by fill) at the 1.9e6-2.3e6 it
-# gave on 2026-12-16 (README, "How long it took"). Expect larger errors than the paper's:
-# two segments, few particles, a short cell (README, "What the short cell costs": at fill 0.26,
-# L = 0.021 m gave sigma, gamma and RMSD within the errors of L = 0.012 m).
+# gave on 2026-12-16 (docs/performance.md, "How long it took"). Expect larger errors than the paper's:
+# two segments, few particles, a short cell (docs/validation.md, "What the default's short cell
+# costs": at fill 0.26, L = 0.021 m gave sigma, gamma and RMSD within the errors of L = 0.012 m).
 # The paper's own scale is config_paper.yaml (`snakemake --configfile config_paper.yaml`).
 dem:
   # the DEM's inputs; every combination is one run, and the horizontal drum (beta 0) is added for
@@ -100,7 +100,7 @@ dem:
   # not slow down badly when another process takes a core (OpenMP threads wait for each other)
   threads: 1
   # measured throughput of one DEM job [particle-steps/s]: the slowest measured on this 2-core host,
-  # one thread at L = 0.012 m on 2026-12-16 (8e6 in session 2; README, "How long it took"). Sets
+  # one thread at L = 0.012 m on 2026-12-16 (8e6 in session 2; docs/performance.md, "How long it took"). Sets
   # each job's runtime (twice the estimate, more on a retry) and so its --max-wall; too high only
   # means a --max-wall stop and a retry that continues from the checkpoint
   throughput: 2.3e6

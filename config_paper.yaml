@@ -1,5 +1,5 @@
 # The paper's scale (Table 1, Section 3), merged over config.yaml:
-#   snakemake -j2 --configfile config_paper.yaml            (or with a cluster profile, README)
+#   snakemake -j2 --configfile config_paper.yaml            (or with a cluster profile, docs/cluster.md)
 #
 # Two cell lengths, L = 0.21 m (the paper's) and 0.105 m (the paper's check of L-independence),
 # both fills with the paper's particle numbers (15360 and 31460 at L = 0.21 m; 7680 and 15730 at

@@ -13,7 +13,7 @@
 # CONTINUATION=1: the partition gets a 2-minute limit and one DEM run of about 3 minutes (a longer
 # warm-up) runs with runtime 2 (--max-wall 60 s): it must take several SLURM jobs, each continuing
 # from the last one's checkpoint, none killed by the limit. That needs the DEM rule to retry only in
-# the submitting Snakemake (README, "Running on a cluster"); with a retry inside the job, the job runs into the
+# the submitting Snakemake (docs/cluster.md, "Time limits and resuming"); with a retry inside the job, the job runs into the
 # limit (TIMEOUT) and the check fails.
 #
 # Prints the wall time and the SLURM jobs per rule or group; keeps the run folder on failure.

@@ -13,7 +13,7 @@ oscillation damping out at larger times).
 This is not a test and is not run in CI: at the defaults (L = 0.021 m, i.e. about
 1536 particles at fill 0.26, 20 s warm-up + 120 s record at dt = 1e-5 s, i.e.
 1.4e7 steps) it takes of the order of an hour or more on two cores; record what
-it prints (with the machine, the date and the commit) in the README.
+it prints (with the machine, the date and the commit) in validation/README.md.
 ``--trajectory FILE`` analyses an existing trajectory instead of running the engine.
 
     python validation/dem_validation.py --out validation/out            # run + analyse

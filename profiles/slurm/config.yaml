@@ -33,7 +33,7 @@ default-resources:
 # run checkpoints and exits (status 75) one minute before it (`rotdisp dem --max-wall <runtime - 60 s>`),
 # and the next attempt (`retries:` = dem.retries, 10 in config_paper.yaml) continues it from the
 # checkpoint (--auto-resume): 3 jobs of 24 h for the 56 h run. (The rule's `retries:` act only in
-# the submitting Snakemake, never inside a SLURM job; README, "Running on a cluster".)
+# the submitting Snakemake, never inside a SLURM job; docs/cluster.md, "Time limits and resuming".)
 set-resources:
   dem_run:
     runtime: 1440   # [min]: the partition's MaxTime (sinfo -o "%P %l")
