@@ -7,18 +7,18 @@ Importing this package does not import matplotlib (the figures module is importe
 from rotdisp.cube.contract import CONTRACTS, PointContract, contract_of, time_grid
 from rotdisp.cube.gather import build_cube, combine, cube_attrs, gather, open_run, scaled_rmsd, write_cube
 from rotdisp.cube.grid import (
-                               COORD_ATTRS,
-                               GRID_DIMS,
-                               MC_DIMS,
-                               MODEL_DIMS,
-                               STRING_DIMS,
-                               canonical_point,
-                               canonical_value,
-                               grid_points,
-                               point_from_name,
-                               point_label,
-                               point_name,
-                               point_seed,
+    COORD_ATTRS,
+    GRID_DIMS,
+    MC_DIMS,
+    MODEL_DIMS,
+    STRING_DIMS,
+    canonical_point,
+    canonical_value,
+    grid_points,
+    point_from_name,
+    point_label,
+    point_name,
+    point_seed,
 )
 
 __all__ = [

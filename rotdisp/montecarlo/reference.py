@@ -14,7 +14,7 @@ from rotdisp.montecarlo.params import MonteCarloParams
 
 
 def power_sums_numpy(p: MonteCarloParams) -> np.ndarray:
-    """The same event-driven model as :func:`~rotdisp.montecarlo.kernel.moments`, written as a plain vectorised numpy loop.
+    """The same event-driven model as :func:`~rotdisp.montecarlo.kernel.moments`, as a plain vectorised numpy loop.
 
     One iteration advances every particle still inside the time window by one avalanche. It uses
     numpy's PCG64 generator instead of the per-particle streams, so it is an independent
