@@ -13,7 +13,6 @@ release = version = _version("rotdisp")  # pyproject.toml is the version's one h
 
 extensions = [
     "sphinx.ext.autodoc",
-    "sphinx.ext.mathjax",
     "sphinxarg.ext",  # the command-line page, from rotdisp.cli.build_parser
     "myst_parser",  # the pages are Markdown
     "docstring_check",  # docs/_ext: docstrings required; napoleon (not on #: comments); re-exports resolved
@@ -21,8 +20,6 @@ extensions = [
 source_suffix = {".rst": "restructuredtext", ".md": "markdown"}
 exclude_patterns = ["_build"]
 myst_heading_anchors = 3
-myst_enable_extensions = ["dollarmath"]
-suppress_warnings = ["myst.header"]  # the moved README sections start at their own level
 
 # the API reference: one page per module of rotdisp, found by walking the package (api_pages below),
 # each with all its members, documented or not, so that docstring_check sees an undocumented one
