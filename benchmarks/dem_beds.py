@@ -2,8 +2,8 @@
 
 A benchmark bed is the drum of Table 1 (R = 0.05 m, beta = 7.5 degree, n = 1/12 rps) at a
 given fill and cell length L, inserted, settled for :data:`SETTLE` s with the wall at rest
-and rotated for :data:`SPIN` s (half a revolution: past the first avalanches of the
-flat settled bed, the bed rolls steadily at its angle of repose). Only
+and rotated for :data:`SPIN` s (a quarter turn: the flat settled bed reaches its angle of
+repose after ~1 s, then rolls for ~2 s; the first avalanches are over). Only
 the physical state is kept (positions, velocities, angular velocities, diameters; no
 neighbour list, springs or AB3 history), as ``benchmarks/.beds/<name>.npz``, so that two
 checkouts with different internal layouts start from the same bed
@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 
 #: settling with the wall at rest, then rotation before the bed is saved [s]
-SETTLE, SPIN = 0.4, 6.0
+SETTLE, SPIN = 0.4, 3.0
 #: where prepared beds are cached (ignored by git)
 CACHE = Path(os.environ.get("ROTDISP_BEDS", Path(__file__).with_name(".beds")))
 #: the benchmark beds: name -> (fill, L [m], tiles of a shorter bed or None)

@@ -37,7 +37,10 @@ Floating point: the kernels of contact, walls, forces and integrate are compiled
 ``fastmath={"contract"}`` only, which lets LLVM fuse a*b + c into one fused multiply-add
 (one rounding instead of two, ~4 % faster). Nothing is reassociated, so every result is
 still a fixed function of the inputs, the same for any thread count; a CPU without FMA
-gives different last bits.
+gives different last bits. They use numba's ``error_model="numpy"``: a division by zero
+gives inf or nan instead of a Python exception, which spares a test and branch at every
+division (no division in them can have a zero divisor: distances of touching spheres,
+masses, stiffnesses and the history's tangential length are checked first).
 """
 from __future__ import annotations
 
