@@ -39,7 +39,7 @@
 #
 # Rules live in workflow/rules/, the config schema in workflow/schemas/, report captions in
 # workflow/report/, the software environment in workflow/envs/ (`--sdm conda`), the jobs' thin
-# scripts in workflow/scripts/; the science is in the rotdisp package. Every job is its own process.
+# scripts in workflow/scripts/; the science is in the rotdisp package. Every job is its own process; one job draws every figure.
 
 from snakemake.utils import min_version
 

@@ -9,7 +9,7 @@
 
 # Models to run. "mc": the event-driven Monte Carlo model (rotdisp.montecarlo, paper Section 2);
 # "dem": the soft-sphere DEM (rotdisp.dem, Section 3) with its analysis, the calibration of sigma on
-# the horizontal drum and the Monte Carlo matched to every DEM point (rotdisp.calibrate).
+# the horizontal drum and the Monte Carlo matched to every DEM point (rotdisp.sweep.calibrate).
 models: [mc, dem]
 
 # The sweep: every combination of the values below is one run (one file under results/points/).

@@ -13,6 +13,7 @@ on. Tracebacks only for bugs.
 from __future__ import annotations
 
 import argparse
+import importlib
 import os
 import sys
 from collections.abc import Sequence
@@ -35,8 +36,6 @@ class Parser(argparse.ArgumentParser):
 
 
 def build_parser() -> argparse.ArgumentParser:
-    import importlib
-
     parser = Parser(
         prog="rotdisp",
         description="Axial dispersion in inclined rotating cylinders (rolling mode): "

@@ -44,10 +44,9 @@ import warnings
 
 import numpy as np
 
+from rotdisp.paper import G  # noqa: F401  (geometry.G: standard gravity, Table 1)
 from rotdisp.validation import check_range
 
-#: standard gravity [m s^-2] (Table 1)
-G = 9.81
 #: range of the Froude number where the rolling mode is expected (paper, after Eq. 12)
 FROUDE_ROLLING = (1e-4, 1e-2)
 #: fills this model covers: the bed segment must not contain the axis (d >= 0)

@@ -20,11 +20,17 @@ from functools import lru_cache
 from pathlib import Path
 
 _ROOT = Path(__file__).resolve().parent
-#: folder -> the modules whose compiled code ends up inside other modules' kernels
-KERNEL_GROUPS = {
-    _ROOT / "montecarlo": ("rng", "kernel"),
-    _ROOT / "dem": ("contact", "walls", "neighbour", "forces", "integrate", "state", "drum", "engine"),
+#: the one home of the modules' roles, by sub-package: ``kernel``, the modules whose compiled code ends
+#: up inside other modules' kernels (one cache group, :data:`KERNEL_GROUPS`); ``analysis``, the DEM's
+#: trajectory analysis and plots (an edit reruns the analyses, not the runs: every other module of
+#: ``dem`` is the run's code, :func:`rotdisp.sweep.dem.run_code`)
+MODULE_ROLES = {
+    "montecarlo": {"kernel": ("rng", "kernel")},
+    "dem": {"kernel": ("contact", "walls", "neighbour", "forces", "integrate", "state", "drum", "engine"),
+            "analysis": ("analysis", "analysis_cli", "rmsd", "surface", "plots")},
 }
+#: folder -> the modules whose compiled code ends up inside other modules' kernels
+KERNEL_GROUPS = {_ROOT / package: roles["kernel"] for package, roles in MODULE_ROLES.items()}
 
 
 def kernels_stamp(folder: Path) -> str:

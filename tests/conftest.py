@@ -6,9 +6,10 @@ Select a profile explicitly with ``HYPOTHESIS_PROFILE=ci|dev``.
 """
 import os
 
-import numba
 import pytest
 from hypothesis import settings
+
+from helpers import serial_numba
 
 settings.register_profile("ci", derandomize=True, print_blob=True)
 settings.register_profile("dev", derandomize=False)
@@ -19,7 +20,12 @@ settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci" if os.environ.ge
 def one_thread():
     """Small systems run serially: thread start-up would dominate on busy cores (results are
     bitwise independent of the thread count, see test_dem_periodic)."""
-    before = numba.get_num_threads()
-    numba.set_num_threads(1)
-    yield
-    numba.set_num_threads(before)
+    with serial_numba():
+        yield
+
+
+@pytest.fixture(scope="module")
+def one_thread_module():
+    """:func:`one_thread` for a whole module (its module-scoped fixtures run serially too)."""
+    with serial_numba():
+        yield

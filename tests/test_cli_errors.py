@@ -3,7 +3,6 @@ written: a table of bad values for every option of every subcommand (generated f
 declarations, plus the cross-field rules by hand), bad output paths and unreadable inputs."""
 import os
 
-import numba
 import numpy as np
 import pytest
 import xarray as xr
@@ -23,14 +22,11 @@ ANALYSIS = ["--segment", "0.02", "--segments", "2", "--observation", "0.02"]
 
 
 @pytest.fixture(scope="module")
-def inputs(tmp_path_factory):
+def inputs(tmp_path_factory, one_thread_module):
     """A real tiny trajectory (316 spheres, 5 frames) and a small cube-like file, in a directory of their own."""
     d = tmp_path_factory.mktemp("inputs")
-    before = numba.get_num_threads()
-    numba.set_num_threads(1)
     p = DEMParams(radius=0.03, length=0.012, settle=0.01, warmup=0.0, duration=0.04, dt_out=0.01)
     simulate(p, d / "traj.nc", progress=False)
-    numba.set_num_threads(before)
     t = np.arange(11) * 0.12
     cube = xr.Dataset({"rmsd_mc": (("fill", "t"), np.ones((2, 11)), {"units": "m2"})},
                       coords={"fill": [0.26, 0.5], "t": t, "tn": ("t", t / 12)})

@@ -1,7 +1,7 @@
 """The results cube (rotdisp.cube): grid points, per-point seeds, the point contract, gathering, merging, Eq. 12.
 
 Runs come from rotdisp.montecarlo.simulate with few particles and a short time grid (the cube
-code only moves numbers; the model's own accuracy is tested in test_montecarlo.py). Comparisons
+code only moves numbers; the model's own accuracy is tested in test_mc_model.py). Comparisons
 of gathered values with the runs they came from are exact: gathering copies numbers.
 """
 import hashlib

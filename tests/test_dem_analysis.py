@@ -157,8 +157,8 @@ def test_segment_rmsd_reads_in_bounded_slabs(tmp_path, monkeypatch):
     x, y, z = random_walk(500, 61, 1e-3, 0.0, 0.1, seed=3)
     path = write(make_traj(x, y, z, dtype=np.float32), tmp_path / "traj.nc")
     sizes = []
-    real = rmsd._read
-    monkeypatch.setattr(rmsd, "_read", lambda ds, name, index: sizes.append(real(ds, name, index).nbytes) or
+    real = rmsd.read_frames
+    monkeypatch.setattr(rmsd, "read_frames", lambda ds, name, index: sizes.append(real(ds, name, index).nbytes) or
                         real(ds, name, index))
     budget = 8 * 500 * 3 * 7  # room for 7 frames of 500 particles, three times
     A.segment_rmsd(path, segment=3.0, segments=2, max_bytes=budget)

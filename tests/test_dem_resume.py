@@ -11,7 +11,6 @@ import shutil
 import subprocess
 import sys
 
-import numba
 import numpy as np
 import pytest
 
@@ -28,11 +27,8 @@ TOTAL_STEPS = 8000
 
 
 @pytest.fixture(scope="module", autouse=True)
-def _one_thread():
-    before = numba.get_num_threads()
-    numba.set_num_threads(1)
-    yield
-    numba.set_num_threads(before)
+def _serial(one_thread_module):
+    """Every test and module fixture here on one thread (conftest.one_thread_module)."""
 
 
 @pytest.fixture(scope="module")

@@ -10,20 +10,17 @@ import os
 import re
 import subprocess
 import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
-
-pytestmark = pytest.mark.workflow
 import xarray as xr
 import yaml
 
+from helpers import REPO, job_counts, load_cube, run_sweep, snakemake
 from rotdisp import cube
 from rotdisp.montecarlo import simulate
 
-REPO = Path(__file__).resolve().parents[1]
-SNAKEFILE = REPO / "Snakefile"
+pytestmark = pytest.mark.workflow
 TINY = {
     "models": ["mc"],
     "grid": {"fill": [0.26, 0.5], "beta": [2.5, 5.0, 7.5, 10.0], "gamma": [24.0, 28.0, 32.0],
@@ -36,26 +33,6 @@ TINY = {
 N_POINTS = 2 * 4 * 3 * 2 * 2
 N_SLICES = 2 * 2 * 2  # fill x mixing x sigma
 FIGURES = ("rmsd_mc_perfect", "rmsd_mc_collisional", "rmsd_mc_nomix", "collapse")
-
-
-#: the jobs' `rotdisp` command is the one installed beside this interpreter
-ENV = {**os.environ, "PATH": f"{Path(sys.executable).parent}{os.pathsep}{os.environ.get('PATH', '')}"}
-
-
-def snakemake(workdir, *args, config=None):
-    """Run Snakemake on the repository's Snakefile in ``workdir``; returns the CompletedProcess."""
-    cmd = [sys.executable, "-m", "snakemake", "--snakefile", str(SNAKEFILE), *args]
-    if config is not None:
-        path = Path(workdir) / "config_test.yaml"
-        path.write_text(yaml.safe_dump(config))
-        cmd += ["--configfile", str(path)]
-    return subprocess.run(cmd, cwd=workdir, capture_output=True, text=True, timeout=600, env=ENV)
-
-
-def job_counts(text):
-    """The 'Job stats' table of a Snakemake run or dry-run, as {rule: count}."""
-    block = text.split("Job stats:", 1)[1]
-    return {m[1]: int(m[2]) for m in re.finditer(r"^(\w+)\s+(\d+)$", block, flags=re.M) if m[1] != "total"}
 
 
 def with_changes(**sections):
@@ -73,13 +50,23 @@ def test_dry_run_of_the_default_config_plans_every_grid_point(tmp_path):
     out = snakemake(tmp_path, "-n", "--configfile", str(REPO / "config.yaml"))
     assert out.returncode == 0, out.stderr
     counts = job_counts(out.stdout + out.stderr)
-    assert counts == {"mc_slice": 8, "cube": 1, "fig_perfect": 1, "fig_collisional": 1, "fig_nomix": 1,
-                      "fig_collapse": 1, "all": 1,
+    assert counts == {"mc_slice": 8, "cube": 1, "figures": 1, "all": 1,  # one job draws every figure
                       # the DEM: two fills x (beta 7.5 and the horizontal drum) x one L
-                      "dem_run": 4, "dem_analyse": 4, "dem_calibrate": 2, "mc_matched": 8, "fig_rmsd_dem_vs_mc": 1,
-                      "fig_rmsd_dem_vs_nomix": 1, "fig_sigma_calibration": 1, "fig_axial_velocity": 1,
-                      "fig_displacement_map": 1, "fig_snapshot": 1}
+                      "dem_run": 4, "dem_analyse": 4, "dem_calibrate": 2, "mc_matched": 8}
     assert not (tmp_path / "results").exists()
+
+
+def test_the_longest_dem_runs_of_the_default_have_the_highest_priority(tmp_path):
+    """With -j2 the two fill-0.5 runs (twice the particles of fill 0.26, the same steps) must start
+    first, one per core: Snakemake's DAG gives each dem_run job the priority of its stepping minutes
+    (rotdisp.sweep.dem.priority), which the dry-run prints per job."""
+    out = snakemake(tmp_path, "-n", "-j2", "--configfile", str(REPO / "config.yaml"))
+    assert out.returncode == 0, out.stderr
+    jobs = re.findall(r"^rule dem_run:\n(?:    .*\n)*?    wildcards: fill=([0-9.]+), beta=([0-9.]+).*\n"
+                      r"(?:    .*\n)*?    priority: (\d+)$", out.stdout + out.stderr, flags=re.M)
+    priority = {(float(f), float(b)): int(p) for f, b, p in jobs}
+    assert sorted(priority) == [(0.26, 0.0), (0.26, 7.5), (0.5, 0.0), (0.5, 7.5)]
+    assert min(priority[0.5, b] for b in (0.0, 7.5)) > max(priority[0.26, b] for b in (0.0, 7.5)) > 0
 
 
 def test_config_on_the_command_line_changes_the_grid(tmp_path):
@@ -135,18 +122,6 @@ def test_gamma_not_above_beta_is_an_error_listing_every_bad_point_and_nothing_is
 
 
 # ---------------------------------------------------------------- the tiny sweep, end to end
-def run_sweep(workdir, config):
-    """The workflow run to its end in ``workdir`` with ``config`` (asserted); returns ``workdir``."""
-    out = snakemake(workdir, "-j2", config=config)
-    assert out.returncode == 0, out.stderr[-4000:]
-    return workdir
-
-
-def load_cube(workdir):
-    with xr.open_dataset(workdir / "results" / "rmsd.nc") as ds:
-        return ds.load()
-
-
 @pytest.fixture(scope="module")
 def sweep(tmp_path_factory):
     return run_sweep(tmp_path_factory.mktemp("sweep"), TINY)
@@ -208,8 +183,8 @@ def test_results_layout_one_file_per_point_one_log_and_benchmark_per_slice(sweep
     assert log.count("same as: rotdisp mc") == N_POINTS // N_SLICES
     for name in FIGURES:
         assert (res / "figures" / f"{name}.png").read_bytes()[:4] == b"\x89PNG"
-        assert (res / "logs" / "figures" / f"{name}.log").exists()
-        assert (res / "benchmarks" / "figures" / f"{name}.tsv").exists()
+    assert (res / "logs" / "figures" / "figures.log").exists()  # one job draws every figure
+    assert (res / "benchmarks" / "figures" / "figures.tsv").exists()
     assert not [p for p in res.rglob("*.tmp")]  # atomic writes left no temporary file
     mask = os.umask(0)
     os.umask(mask)
@@ -265,8 +240,7 @@ outputs) and run only the new points."""
     out = snakemake(sweep, "-j2", config=bigger)
     assert out.returncode == 0, out.stderr[-3000:]
     counts = job_counts(out.stdout + out.stderr)
-    assert counts == {"mc_slice": N_SLICES, "cube": 1, "fig_perfect": 1, "fig_collisional": 1,
-                      "fig_nomix": 1, "fig_collapse": 1, "all": 1}
+    assert counts == {"mc_slice": N_SLICES, "cube": 1, "figures": 1, "all": 1}
     assert {p: state(p) for p in old} == old
     logs = "".join(p.read_text() for p in (sweep / "results" / "logs" / "mc_slice").iterdir())
     assert logs.count("same as: rotdisp mc") == N_POINTS // 4 and logs.count("kept") == N_POINTS

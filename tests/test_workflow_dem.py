@@ -16,7 +16,7 @@ import pytest
 import xarray as xr
 import yaml
 
-from test_workflow import ENV, REPO, job_counts, load_cube, run_sweep, snakemake
+from helpers import ENV, REPO, job_counts, load_cube, run_sweep, snakemake
 
 pytestmark = [pytest.mark.workflow, pytest.mark.slow]
 

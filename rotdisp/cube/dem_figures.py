@@ -1,8 +1,8 @@
 r"""Figures of the DEM in the cube (paper Section 3, Figs. 4, 6, 7) and of its DEM point files.
 
 Every function returns a ``matplotlib.figure.Figure`` drawn with the Agg canvas (no pyplot),
-and :func:`draw` saves one atomically (:func:`rotdisp.cube.figures.save`, the umask's mode).
-:data:`FIGURES` maps the file stem the workflow writes under ``results/figures/`` to the function.
+registered with the file stem the workflow writes under ``results/figures/`` in
+:data:`rotdisp.cube.registry.FIGURES`, which draws and saves them (:func:`rotdisp.cube.registry.draw`).
 
 - :func:`rmsd_dem_vs_mc`      Fig. 4 a, b: per fill, the DEM's RMSD(t) at beta (band +-2
   ``rmsd_dem_err``), the Monte Carlo at the paper's gamma = 28 deg, sigma = 0.055 (``rmsd_mc``,
@@ -31,24 +31,22 @@ figures share (the cube's DEM, the scale line, the RMSD curves) is :mod:`rotdisp
 from __future__ import annotations
 
 import math
-import os
-from pathlib import Path
 
 import numpy as np
 import xarray as xr
 
-from rotdisp import geometry
+from rotdisp import geometry, paper
 from rotdisp.cube import figures
-from rotdisp.cube.dem_maps import MM_PER_M, displacement_map, snapshot
-from rotdisp.cube.dem_panels import (DEM_COLOUR, _at, _betas_with_data, _by_fill, _dem_band, _dem_points,
-                                     _dem_view, _length_label, _matched, _n_particles, _require, _rmsd_axes,
-                                     _rmsd_curve, _tn_of, scale_text)
-from rotdisp.cube.figures import LINESTYLES, _new_figure, save
+from rotdisp.cube.dem_maps import MM_PER_M
+from rotdisp.cube.dem_panels import (DEM_COLOUR, betas_with_data, dem_band, dem_points_at, dem_view, length_label,
+                                     matched_curve, particle_numbers, points_by_fill, require, rmsd_axes, rmsd_curve,
+                                     scale_text, tn_of, value_at)
+from rotdisp.cube.figures import LINESTYLES, new_figure
 from rotdisp.montecarlo.theory import bulk_velocity
 
 #: the paper's collisional constant and DEM angle of repose (Section 3, Fig. 4) [1, degree]
-PAPER_SIGMA = 0.055
-PAPER_GAMMA = 28.0
+PAPER_SIGMA = paper.SIGMA
+PAPER_GAMMA = paper.GAMMA
 #: one marker per cell length L
 MARKERS = ("o", "s", "^", "D", "v", "P")
 #: DEM curves drawn as markers show about this many of them
@@ -64,19 +62,19 @@ def rmsd_dem_vs_mc(cube: xr.Dataset, *, beta: float, sigma_paper: float = PAPER_
                    gamma_paper: float = PAPER_GAMMA):
     """Fig. 4 a, b: per fill, the DEM at ``beta`` [degree], the Monte Carlo at the paper's values
     (``gamma_paper`` [degree], ``sigma_paper`` [1], perfect mixing) and the matched Monte Carlo."""
-    _require(cube, "rmsd_dem_vs_mc", ("rmsd_dem", "rmsd_dem_err", "rmsd_mc_matched", "gamma_dem", "fill_dem"))
-    points = _dem_points(cube, beta, "rmsd_dem_vs_mc")
-    by_fill = _by_fill(points)
-    fig, axes = _new_figure(1, len(by_fill))
+    require(cube, "rmsd_dem_vs_mc", ("rmsd_dem", "rmsd_dem_err", "rmsd_mc_matched", "gamma_dem", "fill_dem"))
+    points = dem_points_at(cube, beta, "rmsd_dem_vs_mc")
+    by_fill = points_by_fill(points)
+    fig, axes = new_figure(1, len(by_fill))
     for ax, (fill, lengths) in zip(axes[0], by_fill.items()):
         for j, L in enumerate(lengths):
             sel = dict(fill=fill, beta=beta, length=L)
             ls = LINESTYLES[j % len(LINESTYLES)]
-            _dem_band(ax, cube, sel, "DEM" + _length_label(lengths, L), linestyle=ls)
-            _matched(ax, cube, sel, "perfect", color=MATCHED_COLOUR, linestyle=ls)
+            dem_band(ax, cube, sel, "DEM" + length_label(lengths, L), linestyle=ls)
+            matched_curve(ax, cube, sel, "perfect", color=MATCHED_COLOUR, linestyle=ls)
         _paper_mc(ax, cube, fill, beta, gamma_paper, sigma_paper)
-        _rmsd_axes(ax, cube, f"fill = {fill:g}")
-        _dem_view(ax, cube, [dict(fill=fill, beta=beta, length=L) for L in lengths])
+        rmsd_axes(ax, cube, f"fill = {fill:g}")
+        dem_view(ax, cube, [dict(fill=fill, beta=beta, length=L) for L in lengths])
     fig.suptitle(f"RMSD: DEM and Monte Carlo (MC), beta = {beta:g} deg (Fig. 4)\n{scale_text(cube, points)}",
                  fontsize="medium")
     return fig
@@ -88,7 +86,7 @@ def _paper_mc(ax, cube: xr.Dataset, fill: float, beta: float, gamma: float, sigm
     sel = dict(fill=fill, beta=beta, gamma=gamma, sigma=sigma, mixing="perfect")
     if "rmsd_mc" in cube and all(v in cube[d].values for d, v in sel.items()):
         err = cube["rmsd_se_mc"].sel(sel) if "rmsd_se_mc" in cube else None
-        if _rmsd_curve(ax, cube, cube["rmsd_mc"].sel(sel), label, err, color=PAPER_COLOUR) is not None:
+        if rmsd_curve(ax, cube, cube["rmsd_mc"].sel(sel), label, err, color=PAPER_COLOUR) is not None:
             return
     ax.plot([], [], " ", label=f"({label}: not on the grid)")
 
@@ -96,23 +94,23 @@ def _paper_mc(ax, cube: xr.Dataset, fill: float, beta: float, gamma: float, sigm
 def rmsd_dem_vs_nomix(cube: xr.Dataset, *, beta: float, fill: float = 0.5):
     """The DEM at ``fill`` (else the largest fill it ran) and ``beta`` [degree] against the matched
     Monte Carlo with perfect mixing and without mixing (w2 = w1)."""
-    _require(cube, "rmsd_dem_vs_nomix", ("rmsd_dem", "rmsd_dem_err", "rmsd_mc_matched", "gamma_dem", "fill_dem"))
-    by_fill = _by_fill(_dem_points(cube, beta, "rmsd_dem_vs_nomix"))
+    require(cube, "rmsd_dem_vs_nomix", ("rmsd_dem", "rmsd_dem_err", "rmsd_mc_matched", "gamma_dem", "fill_dem"))
+    by_fill = points_by_fill(dem_points_at(cube, beta, "rmsd_dem_vs_nomix"))
     near = [f for f in by_fill if math.isclose(f, fill, rel_tol=1e-9)]
     chosen = near[0] if near else max(by_fill)
     lengths = by_fill[chosen]
-    fig, axes = _new_figure(1, 1)
+    fig, axes = new_figure(1, 1)
     fig.set_size_inches(WIDE_PANEL)
     ax = axes[0, 0]
     for j, L in enumerate(lengths):
         sel = dict(fill=chosen, beta=beta, length=L)
         ls = LINESTYLES[j % len(LINESTYLES)]
-        _dem_band(ax, cube, sel, "DEM" + _length_label(lengths, L), linestyle=ls)
-        _matched(ax, cube, sel, "perfect", color=MATCHED_COLOUR, linestyle=ls)
-        _matched(ax, cube, sel, "none", color=NOMIX_COLOUR, linestyle=ls)
+        dem_band(ax, cube, sel, "DEM" + length_label(lengths, L), linestyle=ls)
+        matched_curve(ax, cube, sel, "perfect", color=MATCHED_COLOUR, linestyle=ls)
+        matched_curve(ax, cube, sel, "none", color=NOMIX_COLOUR, linestyle=ls)
     note = "" if near else f" (no DEM at fill {fill:g}: the largest fill)"
-    _rmsd_axes(ax, cube, f"fill = {chosen:g}{note}")
-    _dem_view(ax, cube, [dict(fill=chosen, beta=beta, length=L) for L in lengths])
+    rmsd_axes(ax, cube, f"fill = {chosen:g}{note}")
+    dem_view(ax, cube, [dict(fill=chosen, beta=beta, length=L) for L in lengths])
     fig.suptitle(f"RMSD: DEM and the matched Monte Carlo (MC) of both mixing\nhypotheses, beta = {beta:g} deg; "
                  f"{scale_text(cube, [(chosen, L) for L in lengths])}", fontsize="medium")
     return fig
@@ -121,11 +119,11 @@ def rmsd_dem_vs_nomix(cube: xr.Dataset, *, beta: float, fill: float = 0.5):
 def sigma_calibration(cube: xr.Dataset):
     """Per (fill, L): the horizontal drum's DEM RMSD (beta = 0) against the fitted Monte Carlo
     sigma_cal^2 rmsd_cal_unit, and the curve at the paper's sigma = 0.055 dashed."""
-    _require(cube, "sigma_calibration", ("rmsd_dem", "rmsd_dem_err", "sigma_cal", "sigma_cal_err", "rmsd_cal_unit"))
-    points = _dem_points(cube, 0.0, "sigma_calibration")
+    require(cube, "sigma_calibration", ("rmsd_dem", "rmsd_dem_err", "sigma_cal", "sigma_cal_err", "rmsd_cal_unit"))
+    points = dem_points_at(cube, 0.0, "sigma_calibration")
     fills = sorted({f for f, _ in points})
     lengths = sorted({L for _, L in points})
-    fig, axes = _new_figure(len(lengths), len(fills))
+    fig, axes = new_figure(len(lengths), len(fills))
     for row, L in zip(axes, lengths):
         for ax, fill in zip(row, fills):
             if (fill, L) not in points:
@@ -134,14 +132,14 @@ def sigma_calibration(cube: xr.Dataset):
                 ax.set_axis_off()
                 continue
             sel = dict(fill=fill, length=L)
-            _dem_band(ax, cube, dict(sel, beta=0.0), "DEM, horizontal drum")
-            s, e = _at(cube, "sigma_cal", **sel), _at(cube, "sigma_cal_err", **sel)
+            dem_band(ax, cube, dict(sel, beta=0.0), "DEM, horizontal drum")
+            s, e = value_at(cube, "sigma_cal", **sel), value_at(cube, "sigma_cal_err", **sel)
             unit = cube["rmsd_cal_unit"].sel(sel)
-            _rmsd_curve(ax, cube, s**2 * unit, f"MC fit: sigma_cal = {s:.4f} +- {e:.4f}",
+            rmsd_curve(ax, cube, s**2 * unit, f"MC fit: sigma_cal = {s:.4f} +- {e:.4f}",
                         color=MATCHED_COLOUR)
-            _rmsd_curve(ax, cube, PAPER_SIGMA**2 * unit, f"MC at the paper's sigma = {PAPER_SIGMA:g}",
+            rmsd_curve(ax, cube, PAPER_SIGMA**2 * unit, f"MC at the paper's sigma = {PAPER_SIGMA:g}",
                         color=PAPER_COLOUR, linestyle="--")
-            _rmsd_axes(ax, cube, f"fill = {fill:g}, L = {L:g} m")
+            rmsd_axes(ax, cube, f"fill = {fill:g}, L = {L:g} m")
     fig.suptitle("sigma calibrated on the horizontal drum (beta = 0): Monte Carlo (MC)\nRMSD = sigma$^2$ x "
                  f"(RMSD at sigma = 1), paper: sigma = {PAPER_SIGMA:g}\n{scale_text(cube, points)}",
                  fontsize="medium")
@@ -152,18 +150,18 @@ def collapse_with_dem(cube: xr.Dataset, *, sigma: float = 0.0):
     """:func:`rotdisp.cube.figures.collapse` of the Monte Carlo (its betas with data) with the DEM's
     RMSD / (tan^2 alpha R^2) at every beta > 0, tan alpha from Eq. 6 at the measured gamma_dem;
     one marker per cell length, the colour of the Monte Carlo's beta where it has it."""
-    _require(cube, "collapse", ("rmsd_mc", "tan_alpha", "rmsd_dem", "gamma_dem"), ("radius_dem",))
-    mc_betas = _betas_with_data(cube, "rmsd_mc")
+    require(cube, "collapse", ("rmsd_mc", "tan_alpha", "rmsd_dem", "gamma_dem"), ("radius_dem",))
+    mc_betas = betas_with_data(cube, "rmsd_mc")
     if not mc_betas:
         raise ValueError("figure collapse: rmsd_mc has no data at any beta")
     fig = figures.collapse(cube.sel(beta=mc_betas), sigma=sigma)
-    dem_betas = [b for b in _betas_with_data(cube, "rmsd_dem") if b > 0]
+    dem_betas = [b for b in betas_with_data(cube, "rmsd_dem") if b > 0]
     if not dem_betas:
         raise ValueError("figure collapse: rmsd_dem has no data at any beta > 0")
     fills = cube["fill"].values
     axes = np.reshape(fig.axes, (-1, fills.size))
     radius = float(cube.attrs["radius_dem"])
-    tn = _tn_of(cube)
+    tn = tn_of(cube)
     shown = []
     for col, fill in enumerate(fills):
         for ax in axes[:, col]:
@@ -173,7 +171,7 @@ def collapse_with_dem(cube: xr.Dataset, *, sigma: float = 0.0):
                 for j, L in enumerate(cube["length"].values):
                     sel = dict(fill=fill, beta=beta, length=L)
                     s = cube["rmsd_dem"].sel(sel).dropna("t")
-                    gamma = _at(cube, "gamma_dem", **sel)
+                    gamma = value_at(cube, "gamma_dem", **sel)
                     if s.size == 0 or not np.isfinite(gamma):
                         continue
                     shown.append((float(fill), float(L)))
@@ -196,21 +194,21 @@ def collapse_with_dem(cube: xr.Dataset, *, sigma: float = 0.0):
 def length_independence(cube: xr.Dataset, *, beta: float):
     """The DEM's RMSD(t) at ``beta`` [degree] for every cell length L, one panel per fill;
     ``ValueError`` when the DEM has data at fewer than two lengths."""
-    _require(cube, "length_independence", ("rmsd_dem", "rmsd_dem_err", "gamma_dem"))
-    points = _dem_points(cube, beta, "length_independence")
+    require(cube, "length_independence", ("rmsd_dem", "rmsd_dem_err", "gamma_dem"))
+    points = dem_points_at(cube, beta, "length_independence")
     lengths = sorted({L for _, L in points})
     if len(lengths) < 2:
         raise ValueError(f"figure length_independence needs DEM data at two or more lengths at beta = {beta!r}; "
                          f"it has length = {lengths} m (the cube's length axis: {cube['length'].values.tolist()})")
-    by_fill = _by_fill(points)
-    fig, axes = _new_figure(1, len(by_fill))
+    by_fill = points_by_fill(points)
+    fig, axes = new_figure(1, len(by_fill))
     for ax, (fill, ls) in zip(axes[0], by_fill.items()):
         for L in ls:
             sel = dict(fill=fill, beta=beta, length=L)
-            n = "/".join(map(str, _n_particles(cube, fill, L)))
-            _dem_band(ax, cube, sel, f"L = {L:g} m, N = {n}, gamma_dem = {_at(cube, 'gamma_dem', **sel):.2f} deg",
+            n = "/".join(map(str, particle_numbers(cube, fill, L)))
+            dem_band(ax, cube, sel, f"L = {L:g} m, N = {n}, gamma_dem = {value_at(cube, 'gamma_dem', **sel):.2f} deg",
                       color=f"C{lengths.index(L) % 10}")
-        _rmsd_axes(ax, cube, f"fill = {fill:g}")
+        rmsd_axes(ax, cube, f"fill = {fill:g}")
     fig.suptitle(f"Independence of the periodic cell length L, DEM, beta = {beta:g} deg\n{scale_text(cube, points)}",
                  fontsize="medium")
     return fig
@@ -220,9 +218,9 @@ def axial_velocity(cube: xr.Dataset):
     """The DEM's bulk axial velocity against the closed form v = 4 n tan(alpha) W^3 / (3 fill R^2)
     at its measured gamma_dem and fill_dem: against beta (left), measured against predicted with
     the identity line (right); one colour per fill, one marker per cell length."""
-    _require(cube, "axial_velocity", ("axial_velocity_dem", "gamma_dem", "fill_dem"), ("radius_dem", "rps_dem"))
+    require(cube, "axial_velocity", ("axial_velocity_dem", "gamma_dem", "fill_dem"), ("radius_dem", "rps_dem"))
     radius, rps = float(cube.attrs["radius_dem"]), float(cube.attrs["rps_dem"])
-    fig, axes = _new_figure(1, 2)
+    fig, axes = new_figure(1, 2)
     by_beta, identity = axes[0]
     shown, extremes = [], [0.0]
     for i, fill in enumerate(cube["fill"].values):
@@ -265,26 +263,9 @@ def axial_velocity(cube: xr.Dataset):
     return fig
 
 
-#: the workflow's DEM figures: file stem -> function(**inputs)
-FIGURES = {
-    "rmsd_dem_vs_mc": rmsd_dem_vs_mc,
-    "rmsd_dem_vs_nomix": rmsd_dem_vs_nomix,
-    "sigma_calibration": sigma_calibration,
-    "displacement_map": displacement_map,
-    "snapshot": snapshot,
-    "collapse": collapse_with_dem,
-    "length_independence": length_independence,
-    "axial_velocity": axial_velocity,
-}
-
-
-def draw(name: str, output: str | os.PathLike, **inputs) -> Path:
-    """Draw figure ``name`` of :data:`FIGURES` from ``inputs`` (its keyword arguments; ``cube`` may
-    be a path, loaded here) and save it atomically to ``output`` with the umask's mode."""
-    if name not in FIGURES:
-        raise ValueError(f"figure = {name!r} is not one of {sorted(FIGURES)}")
-    cube = inputs.get("cube")
-    if cube is not None and not isinstance(cube, xr.Dataset):
-        with xr.open_dataset(cube) as ds:
-            inputs["cube"] = ds.load()
-    return save(FIGURES[name](**inputs), output)
+def collapse(cube: xr.Dataset, *, sigma: float = 0.0):
+    """The collapse of Eq. 12: :func:`collapse_with_dem` when the cube has the DEM (``rmsd_dem``),
+    else the Monte Carlo's alone (:func:`rotdisp.cube.figures.collapse`)."""
+    if "rmsd_dem" in cube:
+        return collapse_with_dem(cube, sigma=sigma)
+    return figures.collapse(cube, sigma=sigma)

@@ -1,7 +1,7 @@
 r"""DEM figures drawn from the DEM's own files rather than from the cube (paper Section 3, Figs. 6, 7).
 
-Part of the workflow's DEM figures (:data:`rotdisp.cube.dem_figures.FIGURES`, drawn and saved by
-:func:`rotdisp.cube.dem_figures.draw`); each function returns a ``matplotlib.figure.Figure``
+Part of the workflow's figures (:data:`rotdisp.cube.registry.FIGURES`, drawn and saved by
+:func:`rotdisp.cube.registry.draw`); each function returns a ``matplotlib.figure.Figure``
 drawn with the Agg canvas (no pyplot).
 
 - :func:`displacement_map`    Fig. 7 from DEM point files (:func:`rotdisp.dem.analysis.point_dataset`):
@@ -18,8 +18,9 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from rotdisp.cube.figures import _new_figure
+from rotdisp.cube.figures import new_figure
 from rotdisp.dem import plots
+from rotdisp.dem.rmsd import open_trajectory
 
 #: velocities and displacements are drawn in mm (the cube and the point files hold m)
 MM_PER_M = 1e3
@@ -68,7 +69,7 @@ def displacement_map(points, *, beta: float | None = None):
     if not chosen:
         raise ValueError(f"figure displacement_map: no DEM point file at beta = {beta!r}; they have beta = {betas}")
     chosen.sort(key=lambda ds: (float(ds.attrs["fill"]), float(ds.attrs["length"])))
-    fig, axes = _new_figure(1, len(chosen))
+    fig, axes = new_figure(1, len(chosen))
     for ax, ds in zip(axes[0], chosen):
         dmap = ds["displacement_map"]
         mesh = ax.pcolormesh(_edges(dmap["x_bin"].values), _edges(dmap["y_bin"].values),
@@ -100,8 +101,6 @@ def _point_record(ds: xr.Dataset) -> str:
 def snapshot(trajectory, *, frame: int = -1):
     """Fig. 6: perspective view of frame ``frame`` of a DEM trajectory (a path or Dataset), drawn
     by :func:`rotdisp.dem.plots.snapshot_figure` (the figure of ``plot_snapshot``)."""
-    from rotdisp.dem.analysis import open_trajectory
-
     if isinstance(trajectory, xr.Dataset):
         return plots.snapshot_figure(open_trajectory(trajectory), frame)
     with open_trajectory(trajectory) as ds:

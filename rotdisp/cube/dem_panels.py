@@ -1,6 +1,6 @@
 r"""What the DEM figures of :mod:`rotdisp.cube.dem_figures` share: the cube's DEM and its RMSD curves.
 
-- the cube's DEM: a figure's required variables (:func:`_require`), the (fill, L) points and betas
+- the cube's DEM: a figure's required variables (:func:`require`), the (fill, L) points and betas
   with data, N per point and the scale line every figure states (:func:`scale_text`);
 - drawing: RMSD(t) [m^2, drawn in mm^2] against t n [revolutions] with t [s] on the top axis, the
   DEM with its band of +-``BAND_SE`` standard errors and the matched Monte Carlo.
@@ -12,7 +12,7 @@ from collections.abc import Iterable
 import numpy as np
 import xarray as xr
 
-from rotdisp.cube.figures import BAND_SE, MIXING_TEXT, MM2_PER_M2, _select
+from rotdisp.cube.figures import BAND_SE, MIXING_TEXT, MM2_PER_M2, select
 
 DEM_COLOUR = "k"
 #: panels of the DEM against the Monte Carlo show t up to this many times the DEM's window
@@ -23,7 +23,7 @@ VIEW_MARGIN = 0.05
 
 # ---------------------------------------------------------------------------- the cube's DEM
 
-def _require(cube: xr.Dataset, figure: str, variables: Iterable[str] = (), attrs: Iterable[str] = ()) -> None:
+def require(cube: xr.Dataset, figure: str, variables: Iterable[str] = (), attrs: Iterable[str] = ()) -> None:
     """Raise ``ValueError`` naming every variable and attribute of the cube ``figure`` needs but lacks."""
     gone = [v for v in variables if v not in cube.variables]
     gone_attrs = [a for a in attrs if a not in cube.attrs]
@@ -32,23 +32,23 @@ def _require(cube: xr.Dataset, figure: str, variables: Iterable[str] = (), attrs
         raise ValueError(f"figure {figure}: the cube lacks {what}; it has variables {sorted(cube.data_vars)}")
 
 
-def _dem_points(cube: xr.Dataset, beta: float, figure: str) -> list[tuple[float, float]]:
+def dem_points_at(cube: xr.Dataset, beta: float, figure: str) -> list[tuple[float, float]]:
     """The (fill, length) pairs where ``rmsd_dem`` has data at ``beta`` (an error if none)."""
-    has = np.isfinite(_select(cube["rmsd_dem"], beta=beta)).any("t")
+    has = np.isfinite(select(cube["rmsd_dem"], beta=beta)).any("t")
     pts = [(float(f), float(L)) for f in has["fill"].values for L in has["length"].values
            if bool(has.sel(fill=f, length=L))]
     if not pts:
         raise ValueError(f"figure {figure}: rmsd_dem has no data at beta = {beta!r}; "
-                         f"the DEM ran at beta = {_betas_with_data(cube, 'rmsd_dem')}")
+                         f"the DEM ran at beta = {betas_with_data(cube, 'rmsd_dem')}")
     return pts
 
 
-def _betas_with_data(cube: xr.Dataset, var: str) -> list[float]:
+def betas_with_data(cube: xr.Dataset, var: str) -> list[float]:
     """The betas [degree] at which ``var`` is not NaN throughout (the cube's beta axis joins the models')."""
     return [float(b) for b in cube["beta"].values if bool(np.isfinite(cube[var].sel(beta=b)).any())]
 
 
-def _n_particles(cube: xr.Dataset, fill: float, length: float) -> list[int]:
+def particle_numbers(cube: xr.Dataset, fill: float, length: float) -> list[int]:
     """N of the DEM at (fill, length): the variable ``n_particles_dem(fill, beta, length)`` where the
     numbers differ between points, else the cube's attribute ``n_particles_dem``."""
     if "n_particles_dem" in cube.variables:
@@ -62,7 +62,7 @@ def _n_particles(cube: xr.Dataset, fill: float, length: float) -> list[int]:
 
 def _record(cube: xr.Dataset) -> str:
     """The DEM's record: segments x segment length (and the number of time origins, if the cube says)."""
-    _require(cube, "DEM scale", attrs=("segment_dem", "segments_dem"))
+    require(cube, "DEM scale", attrs=("segment_dem", "segments_dem"))
     seg, k = float(cube.attrs["segment_dem"]), int(cube.attrs["segments_dem"])
     text = f"record {k} x {seg:g} s segments = {k * seg:g} s"
     return text + (f", {int(cube.attrs['windows_dem'])} windows" if "windows_dem" in cube.attrs else "")
@@ -72,38 +72,38 @@ def scale_text(cube: xr.Dataset, points: Iterable[tuple[float, float]]) -> str:
     """The DEM's scale at the (fill, length) ``points`` drawn: N, L and the record length; where N
     differs between the points, a second line gives N per fill (and per L where a fill has several)."""
     points = sorted(set(points))
-    counts = {p: "/".join(map(str, _n_particles(cube, *p))) for p in points}
+    counts = {p: "/".join(map(str, particle_numbers(cube, *p))) for p in points}
     lengths = ", ".join(f"{L:g}" for L in sorted({L for _, L in points}))
     if len(set(counts.values())) == 1:
         return f"DEM: N = {next(iter(counts.values()))}, L = {lengths} m, {_record(cube)}"
     per_fill = []
-    for fill, ls in _by_fill(points).items():
+    for fill, ls in points_by_fill(points).items():
         n = [f"{counts[fill, L]} (L {L:g} m)" if len(ls) > 1 else counts[fill, L] for L in ls]
         per_fill.append(f"{', '.join(n)} at fill {fill:g}")
     return f"DEM: L = {lengths} m, {_record(cube)}\nN = {'; '.join(per_fill)}"
 
 
-def _at(cube: xr.Dataset, var: str, **sel) -> float:
+def value_at(cube: xr.Dataset, var: str, **sel) -> float:
     return float(cube[var].sel({d: v for d, v in sel.items() if d in cube[var].dims}))
 
 
 # ---------------------------------------------------------------------------- drawing
 
-def _tn_of(cube: xr.Dataset) -> xr.DataArray:
+def tn_of(cube: xr.Dataset) -> xr.DataArray:
     """Revolutions t n on t: the cube's coordinate tn, else t rps_dem."""
     if "tn" in cube.coords:
         return cube["tn"]
-    _require(cube, "tn", attrs=("rps_dem",))
+    require(cube, "tn", attrs=("rps_dem",))
     return cube["t"] * float(cube.attrs["rps_dem"])
 
 
-def _rmsd_curve(ax, cube: xr.Dataset, da: xr.DataArray, label: str, err: xr.DataArray | None = None, **style):
+def rmsd_curve(ax, cube: xr.Dataset, da: xr.DataArray, label: str, err: xr.DataArray | None = None, **style):
     """RMSD(t) of ``da`` [m^2] in mm^2 against t n where it has data, with a band of +-2 ``err``;
     None (nothing drawn) when ``da`` is NaN throughout."""
     s = da.dropna("t")
     if s.size == 0:
         return None
-    x = _tn_of(cube).sel(t=s["t"]).values
+    x = tn_of(cube).sel(t=s["t"]).values
     y = s.values * MM2_PER_M2
     line, = ax.plot(x, y, label=label, **style)
     if err is not None:
@@ -112,11 +112,11 @@ def _rmsd_curve(ax, cube: xr.Dataset, da: xr.DataArray, label: str, err: xr.Data
     return line
 
 
-def _rmsd_axes(ax, cube: xr.Dataset, title: str) -> None:
+def rmsd_axes(ax, cube: xr.Dataset, title: str) -> None:
     """Labels (t n in revolutions, RMSD in mm^2), the top axis in seconds, the legend, the title."""
     ax.set_xlabel("t n (revolutions)")
     ax.set_ylabel("RMSD (mm$^2$)")
-    tn = _tn_of(cube).values
+    tn = tn_of(cube).values
     if tn.size > 1 and tn[-1] > 0:
         rps = float(tn[-1] / cube["t"].values[-1])
         top = ax.secondary_xaxis("top", functions=(lambda x: x / rps, lambda t: t * rps))
@@ -125,12 +125,12 @@ def _rmsd_axes(ax, cube: xr.Dataset, title: str) -> None:
     ax.legend(loc="upper left", fontsize="x-small")
 
 
-def _dem_view(ax, cube: xr.Dataset, sels: Iterable[dict]) -> None:
+def dem_view(ax, cube: xr.Dataset, sels: Iterable[dict]) -> None:
     """Show t up to ``DEM_VIEW`` times the longest DEM curve of the points ``sels`` (at most the
     cube's last t), and RMSD over what is drawn there: a DEM record much shorter than the Monte
     Carlo's t (the default run's 20 s of 120 s) is not squeezed against the axis."""
     t_dem = max(float(cube["rmsd_dem"].sel(s).dropna("t")["t"].max()) for s in sels)
-    tn = _tn_of(cube)
+    tn = tn_of(cube)
     hi = min(float(tn.values[-1]), DEM_VIEW * float(tn.sel(t=t_dem)))
     if not hi > 0.0:
         return
@@ -144,28 +144,28 @@ def _dem_view(ax, cube: xr.Dataset, sels: Iterable[dict]) -> None:
         ax.set_ylim(lo - VIEW_MARGIN * (top - lo), top + VIEW_MARGIN * (top - lo))
 
 
-def _dem_band(ax, cube, sel: dict, label: str = "DEM", **style):
-    return _rmsd_curve(ax, cube, cube["rmsd_dem"].sel(sel), f"{label}, band +-{BAND_SE:g} s.e.",
+def dem_band(ax, cube, sel: dict, label: str = "DEM", **style):
+    return rmsd_curve(ax, cube, cube["rmsd_dem"].sel(sel), f"{label}, band +-{BAND_SE:g} s.e.",
                        cube["rmsd_dem_err"].sel(sel), **{"color": DEM_COLOUR, "zorder": 3, **style})
 
 
-def _matched(ax, cube, sel: dict, mixing: str, **style):
+def matched_curve(ax, cube, sel: dict, mixing: str, **style):
     """The matched Monte Carlo at the DEM point ``sel`` (fill, beta, length) and ``mixing``."""
     sel = dict(sel, mixing=mixing)
-    da = _select(cube["rmsd_mc_matched"], **sel)
+    da = select(cube["rmsd_mc_matched"], **sel)
     err = cube["rmsd_se_mc_matched"].sel(sel) if "rmsd_se_mc_matched" in cube else None
-    g, f = _at(cube, "gamma_dem", **sel), _at(cube, "fill_dem", **sel)
-    cal = f", sigma {_at(cube, 'sigma_cal', **sel):.3g}" if "sigma_cal" in cube else ""
+    g, f = value_at(cube, "gamma_dem", **sel), value_at(cube, "fill_dem", **sel)
+    cal = f", sigma {value_at(cube, 'sigma_cal', **sel):.3g}" if "sigma_cal" in cube else ""
     label = f"MC matched, {MIXING_TEXT.get(mixing, mixing)} (gamma {g:.1f} deg, fill {f:.3f}{cal})"
-    return _rmsd_curve(ax, cube, da, label, err, **style)
+    return rmsd_curve(ax, cube, da, label, err, **style)
 
 
-def _by_fill(points: list[tuple[float, float]]) -> dict[float, list[float]]:
+def points_by_fill(points: list[tuple[float, float]]) -> dict[float, list[float]]:
     out: dict[float, list[float]] = {}
     for f, L in sorted(points):
         out.setdefault(f, []).append(L)
     return out
 
 
-def _length_label(lengths: list[float], L: float) -> str:
+def length_label(lengths: list[float], L: float) -> str:
     return f", L = {L:g} m" if len(lengths) > 1 else ""

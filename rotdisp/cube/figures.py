@@ -24,6 +24,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from rotdisp.cube.gather import scaled_rmsd
+from rotdisp.io import save_figure
 
 #: width of the error band, in sampling standard errors
 BAND_SE = 2.0
@@ -35,14 +36,14 @@ LINESTYLES = ("-", "--", ":", "-.")
 MIXING_TEXT = {"perfect": "perfect mixing", "none": "no mixing (w2 = w1)"}
 
 
-def _new_figure(nrows: int, ncols: int) -> tuple[Figure, np.ndarray]:
+def new_figure(nrows: int, ncols: int) -> tuple[Figure, np.ndarray]:
     fig = Figure(figsize=(PANEL_SIZE[0] * ncols, PANEL_SIZE[1] * nrows), layout="constrained")
     FigureCanvasAgg(fig)
     axes = np.atleast_2d(fig.subplots(nrows, ncols, squeeze=False))
     return fig, axes
 
 
-def _select(da: xr.DataArray, **sel) -> xr.DataArray:
+def select(da: xr.DataArray, **sel) -> xr.DataArray:
     """``da.sel(**sel)`` with an error that names the missing value and lists the cube's values."""
     for dim, value in sel.items():
         values = da[dim].values
@@ -61,12 +62,12 @@ def _tn_axis(ax, cube: xr.Dataset) -> None:
 
 
 def _curve(ax, cube: xr.Dataset, var: str, sel: dict, label: str, **style) -> None:
-    y = _select(cube[var], **sel).values * MM2_PER_M2
+    y = select(cube[var], **sel).values * MM2_PER_M2
     t = cube["t"].values
     line, = ax.plot(t, y, label=label, **style)
     se_var = var.replace("rmsd_", "rmsd_se_", 1)
     if se_var in cube and se_var != var:
-        se = _select(cube[se_var], **sel).values * MM2_PER_M2
+        se = select(cube[se_var], **sel).values * MM2_PER_M2
         ax.fill_between(t, y - BAND_SE * se, y + BAND_SE * se, color=line.get_color(), alpha=0.25, linewidth=0)
 
 
@@ -94,7 +95,7 @@ def rmsd_panels(cube: xr.Dataset, *, mixing: str, sigma: float, beta: float, gam
     if var not in cube:
         raise ValueError(f"variable {var!r} is not in the cube; it has {sorted(cube.data_vars)}")
     fills = cube["fill"].values
-    fig, axes = _new_figure(1, len(fills))
+    fig, axes = new_figure(1, len(fills))
     sel = {"mixing": mixing, "beta": beta, "gamma": gamma}
     for ax, fill in zip(axes[0], fills):
         _curve(ax, cube, var, dict(sel, fill=fill, sigma=sigma),
@@ -130,11 +131,11 @@ def rmsd_nomix(cube: xr.Dataset, *, beta: float, gamma: float, model: str = "mc"
 
 def collapse(cube: xr.Dataset, *, sigma: float = 0.0, model: str = "mc") -> Figure:
     """RMSD / (tan^2 alpha R^2) against tn for every (beta, gamma): rows mixing, columns fill (Eq. 12)."""
-    scaled = _select(scaled_rmsd(cube, model), sigma=sigma)
+    scaled = select(scaled_rmsd(cube, model), sigma=sigma)
     order = list(MIXING_TEXT)  # perfect mixing first, as in the paper
     mixings = sorted(scaled["mixing"].values, key=lambda m: order.index(m) if m in order else len(order))
     fills = scaled["fill"].values
-    fig, axes = _new_figure(len(mixings), len(fills))
+    fig, axes = new_figure(len(mixings), len(fills))
     tn = cube["tn"].values if "tn" in cube.coords else cube["t"].values
     xlabel = "t n (revolutions)" if "tn" in cube.coords else "t (s)"
     for row, mixing in zip(axes, mixings):
@@ -155,28 +156,6 @@ def collapse(cube: xr.Dataset, *, sigma: float = 0.0, model: str = "mc") -> Figu
     return fig
 
 
-#: the workflow's figures: file stem -> function(cube, **conditions)
-FIGURES = {
-    "rmsd_mc_perfect": rmsd_perfect,
-    "rmsd_mc_collisional": rmsd_collisional,
-    "rmsd_mc_nomix": rmsd_nomix,
-    "collapse": collapse,
-}
-
-
-def draw(name: str, cube: str | os.PathLike | xr.Dataset, output: str | os.PathLike, **conditions) -> Path:
-    """Draw figure ``name`` (:data:`FIGURES`) of ``cube`` (a Dataset or a cube file) at
-    ``conditions`` (its keyword arguments, e.g. beta, gamma) and save it atomically to ``output``."""
-    if name not in FIGURES:
-        raise ValueError(f"figure = {name!r} is not one of {sorted(FIGURES)}")
-    if not isinstance(cube, xr.Dataset):
-        with xr.open_dataset(cube) as ds:
-            cube = ds.load()
-    return save(FIGURES[name](cube, **conditions), output)
-
-
 def save(fig: Figure, path: str | os.PathLike, dpi: int = DPI) -> Path:
     """Write ``fig`` as PNG to ``path`` atomically, with the umask's mode (:func:`rotdisp.io.save_figure`)."""
-    from rotdisp.io import save_figure
-
     return save_figure(fig, path, dpi)

@@ -1,6 +1,6 @@
 r"""The cube: every model's point files stacked into one labelled Dataset (``results/rmsd.nc``).
 
-For each model (its :class:`~rotdisp.cube.contract.PointContract`) the points, which must form
+For each model (its :class:`~rotdisp.points.contract.PointContract`) the points, which must form
 the complete cross product of their axis values, become
 
     <v>_<model>(<the model's axes>, t)     for every variable v on t (rmsd [m^2], Eq. 2; mean_dz [m];
@@ -28,26 +28,13 @@ import numpy as np
 import xarray as xr
 
 from rotdisp import geometry
-from rotdisp.cube.contract import CONTRACTS, PointContract, contract_of
-from rotdisp.cube.grid import COORD_ATTRS, GRID_DIMS, STRING_DIMS, canonical_point, point_label
+from rotdisp.io import provenance, write_netcdf
+from rotdisp.points.contract import CONTRACTS, PointContract, contract_of, open_run
+from rotdisp.points.grid import COORD_ATTRS, GRID_DIMS, STRING_DIMS, canonical_point, point_label
 
 #: relative tolerance for comparing a point's stored inputs with the values it was filed under
 _RTOL = 1e-12
 CUBE_TITLE = "rotdisp sweep: axial dispersion in inclined rotating cylinders"
-
-
-def open_run(path: str | PathLike) -> xr.Dataset:
-    """Load one point file fully into memory and close it (``ValueError`` naming it if unreadable)."""
-    path = Path(path)
-    if not path.is_file():
-        raise ValueError(f"point file {str(path)!r} does not exist or is not a file")
-    try:
-        with xr.open_dataset(path) as ds:
-            out = ds.load()
-    except (OSError, ValueError, RuntimeError) as err:
-        raise ValueError(f"point file {str(path)!r} cannot be read as NetCDF: {err}") from None
-    out.encoding["source"] = str(path)
-    return out
 
 
 def _same(dim: str, stored, want) -> bool:
@@ -176,8 +163,6 @@ def combine(parts: Mapping[str, xr.Dataset], attrs: Mapping | None = None) -> xr
 def cube_attrs(config: Mapping | None = None, **extra) -> dict:
     """Provenance of a cube: conventions, rotdisp version, title, the sweep's config as JSON and
     the cylinder (``radius``, ``rps``) and every model's scalar settings (``<key>_<model>``) from it."""
-    from rotdisp.io import provenance
-
     attrs = {"title": CUBE_TITLE}
     if config is not None:
         attrs["config"] = json.dumps(config, sort_keys=True)
@@ -205,8 +190,6 @@ def build_cube(paths: Iterable[str | PathLike], config: Mapping | None = None) -
 
 def write_cube(paths: Iterable[str | PathLike], output: str | PathLike, config: Mapping | None = None) -> Path:
     """:func:`build_cube` written atomically to ``output`` (the previous cube stays until then)."""
-    from rotdisp.io import write_netcdf
-
     return write_netcdf(build_cube(paths, config), output)
 
 

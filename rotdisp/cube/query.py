@@ -20,6 +20,9 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from rotdisp.io import open_netcdf
+from rotdisp.validation import parse_number
+
 #: relative tolerance for matching a typed number with a coordinate value
 RTOL = 1e-9
 
@@ -43,8 +46,6 @@ def add_parser(sub) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from rotdisp.io import open_netcdf
-
     sel, at = parse_selection(args.sel), parse_at(args.at)  # the arguments first, then the file
     with open_netcdf(args.cube, "cube") as ds:
         if args.variable is None:
@@ -86,8 +87,6 @@ def parse_at(text: str | None) -> tuple[str, float] | None:
     """``"tn=2.5"`` -> ``("tn", 2.5)``; the coordinate must be t or tn."""
     if text is None:
         return None
-    from rotdisp.validation import parse_number
-
     name, value = _split_pair(text, "--at")
     if name not in ("t", "tn"):
         raise ValueError(f"--at {text!r}: the time coordinate must be t [s] or tn [revolutions], got {name!r}")
@@ -105,8 +104,6 @@ def _listing(values: np.ndarray) -> str:
 
 def _match(coord, texts: list[str], dim: str) -> list:
     """The coordinate values of ``coord`` named by ``texts``, or ``ValueError`` listing the values."""
-    from rotdisp.validation import parse_number
-
     values = coord.values
     chosen = []
     for text in texts:

@@ -25,15 +25,20 @@ Measured quantities and their definitions (the paper does not spell them out):
 """
 from __future__ import annotations
 
+import json
 from dataclasses import dataclass
 
 import numpy as np
 import xarray as xr
 
-from rotdisp.dem.rmsd import (DEFAULT_MAX_BYTES, FRAME_ROUNDING_TOL, REQUIRED_VARIABLES, TIME_SPACING_RTOL, _attr,
-                              _da, _frames, _read, _slab_frames, check_segments, frame_interval, lag_stride,
-                              open_trajectory, segment_rmsd)
-from rotdisp.dem.surface import WALL_MARGIN_CELLS, _bin_index, _grid, bed_surface, solid_fraction_map
+from rotdisp.dem.rmsd import (DEFAULT_MAX_BYTES, FRAME_ROUNDING_TOL, REQUIRED_VARIABLES, TIME_SPACING_RTOL,
+                              check_segments, frame_interval, lag_stride, open_trajectory, segment_rmsd)
+# the shared helpers under this module's local names (the uses below are unchanged)
+from rotdisp.dem.rmsd import data_array as _da, read_frames as _read, slab_frames as _slab_frames  # noqa: I001
+from rotdisp.dem.rmsd import trajectory_attr as _attr, whole_frames as _frames
+from rotdisp.dem.surface import WALL_MARGIN_CELLS, bed_surface, solid_fraction_map
+from rotdisp.dem.surface import bin_index as _bin_index, cell_grid as _grid
+from rotdisp.io import provenance
 from rotdisp.validation import INT64_MAX, check_fields, check_range, param
 
 __all__ = [
@@ -210,10 +215,6 @@ def point_dataset(traj, params: AnalysisParams = AnalysisParams(), *, source: st
     lag interval) and the provenance of both (``source``, ``source_parameters``,
     ``source_rotdisp_version``).
     """
-    import json
-
-    from rotdisp.io import provenance
-
     ds = open_trajectory(traj)
     missing = [a for a in POINT_ATTRS if a not in ds.attrs]
     if missing:

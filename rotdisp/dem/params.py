@@ -71,15 +71,16 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from rotdisp import paper
 from rotdisp.validation import INT64_MAX, check_fields, param
 
-#: Table 1: particle numbers of the paper's runs, and the drum they were run in
-PAPER_RUNS = {0.26: 15360, 0.5: 31460}
-PAPER_RADIUS = 0.05  # m
-PAPER_LENGTH = 0.21  # m
-PAPER_DIAMETER = 3.0e-3  # m
+#: Table 1 (:mod:`rotdisp.paper`): particle numbers of the paper's runs, and the drum they were run in
+PAPER_RUNS = paper.PARTICLE_NUMBERS
+PAPER_RADIUS = paper.RADIUS  # m
+PAPER_LENGTH = paper.LENGTH  # m
+PAPER_DIAMETER = paper.DIAMETER  # m
 #: the paper's step criterion dt <= t_col / 30 (Section 3)
-STEPS_PER_COLLISION = 30
+STEPS_PER_COLLISION = paper.STEPS_PER_COLLISION
 #: most particles: neighbour indices are int32 (rotdisp.dem.state)
 MAX_PARTICLES = 2**31 - 1
 #: most steps of a run: the wall angle is computed from step * dt, exact up to 2^53
@@ -106,34 +107,34 @@ class DEMParams:
 
     fill: float = param(0.26, help="requested fraction of the cross-section filled by the bed", lo=0.0, hi=1.0,
                         lo_open=True, hi_open=True)
-    beta: float = param(7.5, help="inclination of the cylinder axis to the horizontal", unit="degree", lo=-90.0,
+    beta: float = param(paper.BETA, help="inclination of the cylinder axis to the horizontal", unit="degree", lo=-90.0,
                         hi=90.0, lo_open=True, hi_open=True)
-    rps: float = param(1.0 / 12.0, help="rotation speed n, e.g. 1/12", unit="rev/s", lo=0.0, default_text="1/12")
-    radius: float = _positive(0.05, "cylinder radius R, > 5 d", "m")
-    length: float = _positive(0.21, "periodic cell length L, a multiple of the roughener diameter", "m")
+    rps: float = param(paper.RPS, help="rotation speed n, e.g. 1/12", unit="rev/s", lo=0.0, default_text="1/12")
+    radius: float = _positive(paper.RADIUS, "cylinder radius R, > 5 d", "m")
+    length: float = _positive(paper.LENGTH, "periodic cell length L, a multiple of the roughener diameter", "m")
     n_particles: int | None = param(None, help="number of particles (paper: 15360 at fill 0.26, 31460 at fill 0.5, "
                                     "L = 0.21 m)", kind=int, lo=1, hi=MAX_PARTICLES, nullable=True,
                                     none_text="from fill and L")
-    d: float = _positive(3.0e-3, "nominal particle diameter", "m")
-    size_spread: float = param(0.05, help="half width of the uniform size distribution, relative", lo=0.0, hi=0.5,
+    d: float = _positive(paper.DIAMETER, "nominal particle diameter", "m")
+    size_spread: float = param(paper.SIZE_SPREAD, help="half width of the uniform size distribution, relative", lo=0.0, hi=0.5,
                                hi_open=True)
-    rho: float = _positive(2500.0, "particle density", "kg/m^3")
-    k_n: float = _positive(2000.0, "normal spring stiffness per particle (pair: half)", "N/m")
-    k_t: float = _positive(1000.0, "tangential spring stiffness per particle (pair: half)", "N/m")
-    eta_n: float = param(0.22, help="normal damping factor", lo=0.0, hi=ETA_MAX, hi_open=True, hi_text="1/sqrt(2)")
-    eta_t: float = param(0.2, help="tangential damping factor", lo=0.0, hi=ETA_MAX, hi_open=True,
+    rho: float = _positive(paper.DENSITY, "particle density", "kg/m^3")
+    k_n: float = _positive(paper.K_N, "normal spring stiffness per particle (pair: half)", "N/m")
+    k_t: float = _positive(paper.K_T, "tangential spring stiffness per particle (pair: half)", "N/m")
+    eta_n: float = param(paper.ETA_N, help="normal damping factor", lo=0.0, hi=ETA_MAX, hi_open=True, hi_text="1/sqrt(2)")
+    eta_t: float = param(paper.ETA_T, help="tangential damping factor", lo=0.0, hi=ETA_MAX, hi_open=True,
                          hi_text="1/sqrt(2)")
-    mu: float = _non_negative(0.7, "coefficient of friction", "1")
-    g: float = _non_negative(9.81, "gravitational acceleration", "m/s^2")
-    dt: float = _positive(1.0e-5, "time step, <= t_col/30", "s")
+    mu: float = _non_negative(paper.MU, "coefficient of friction", "1")
+    g: float = _non_negative(paper.G, "gravitational acceleration", "m/s^2")
+    dt: float = _positive(paper.DT, "time step, <= t_col/30", "s")
     settle: float = _non_negative(1.0, "settling time with the cylinder at rest, before rotation", "s")
-    warmup: float = _non_negative(40.0, "rotation before the first frame (paper 40), a multiple of dt_out", "s")
-    duration: float = _non_negative(900.0, "recorded time after the warm-up (paper 900), a multiple of dt_out", "s")
+    warmup: float = _non_negative(paper.WARMUP, "rotation before the first frame (paper 40), a multiple of dt_out", "s")
+    duration: float = _non_negative(paper.RECORD, "recorded time after the warm-up (paper 900), a multiple of dt_out", "s")
     dt_out: float = _positive(0.1, "output interval, a multiple of dt", "s")
     seed: int = param(0, help="random seed of sizes and insertion (same seed, same numbers)", kind=int, lo=0,
                       hi=INT64_MAX)
-    n_rougheners: int = param(52, help="number of roughener lines on the wall", kind=int, lo=0, hi=MAX_PARTICLES)
-    roughener_diameter: float = _positive(3.0e-3, "diameter of the roughener spheres", "m")
+    n_rougheners: int = param(paper.N_ROUGHENERS, help="number of roughener lines on the wall", kind=int, lo=0, hi=MAX_PARTICLES)
+    roughener_diameter: float = _positive(paper.ROUGHENER_DIAMETER, "diameter of the roughener spheres", "m")
     skin: float = _positive(3.0e-4, "Verlet skin of the neighbour list (numerics only), <= d", "m")
     roughener_phase0: float = param(0.0, help="angle of roughener line 0 at rotation start", unit="rad")
 

@@ -38,6 +38,7 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
+from rotdisp.points.grid import time_grid
 from rotdisp.validation import check_int, check_range
 
 #: memory budget for one slab of frames read from the file [bytes] (float64 copy)
@@ -87,7 +88,7 @@ def frame_interval(ds: xr.Dataset) -> float:
     return dt
 
 
-def _attr(ds: xr.Dataset, name: str, value: float | None, unit: str) -> float:
+def trajectory_attr(ds: xr.Dataset, name: str, value: float | None, unit: str) -> float:
     """An explicit ``value`` or the trajectory's global attribute ``name``."""
     if value is None:
         if name not in ds.attrs:
@@ -96,7 +97,7 @@ def _attr(ds: xr.Dataset, name: str, value: float | None, unit: str) -> float:
     return float(value)
 
 
-def _frames(name: str, span: float, dt: float) -> int:
+def whole_frames(name: str, span: float, dt: float) -> int:
     """Whole number of frame intervals in ``span`` [s]; ValueError unless it is a positive multiple of dt."""
     check_range(name, span, 0.0, lo_open=True, unit="s")
     k = span / dt
@@ -105,18 +106,18 @@ def _frames(name: str, span: float, dt: float) -> int:
     return int(round(k))
 
 
-def _slab_frames(n_particles: int, max_bytes: int, arrays: int = 1) -> int:
+def slab_frames(n_particles: int, max_bytes: int, arrays: int = 1) -> int:
     """Frames per read slab so that ``arrays`` float64 copies fit in ``max_bytes``."""
     check_int("max_bytes", max_bytes, 1)
     return max(1, int(max_bytes) // (8 * arrays * max(1, n_particles)))
 
 
-def _read(ds: xr.Dataset, name: str, index) -> np.ndarray:
+def read_frames(ds: xr.Dataset, name: str, index) -> np.ndarray:
     """Frames ``index`` (slice, int or int array) of variable ``name`` as float64 (only they are read)."""
     return np.asarray(ds[name].isel(time=index).values, dtype=np.float64)
 
 
-def _da(values, dims, coords=None, *, units: str, long_name: str, **attrs) -> xr.DataArray:
+def data_array(values, dims, coords=None, *, units: str, long_name: str, **attrs) -> xr.DataArray:
     return xr.DataArray(values, dims=dims, coords=coords, attrs={"units": units, "long_name": long_name, **attrs})
 
 
@@ -125,7 +126,7 @@ def _da(values, dims, coords=None, *, units: str, long_name: str, **attrs) -> xr
 def check_segments(ds: xr.Dataset, segment: float, segments: int) -> int:
     """Validate the segment layout against the record; return the frames per segment."""
     dt = frame_interval(ds)
-    n_seg = _frames("segment", segment, dt)
+    n_seg = whole_frames("segment", segment, dt)
     k = check_int("segments", segments, 1)
     n_frames = ds.sizes["time"]
     need = k * n_seg + 1
@@ -143,8 +144,8 @@ def lag_stride(ds: xr.Dataset, segment: float, dt_out: float | None) -> int:
     dt = frame_interval(ds)
     if dt_out is None:
         return 1
-    stride = _frames("dt_out", dt_out, dt)
-    if _frames("segment", segment, dt) % stride:
+    stride = whole_frames("dt_out", dt_out, dt)
+    if whole_frames("segment", segment, dt) % stride:
         raise ValueError(f"segment = {segment!r} s must be a whole multiple of dt_out = {dt_out!r} s")
     return stride
 
@@ -172,20 +173,20 @@ def segment_rmsd(traj: str | PathLike | xr.Dataset, segment: float = 60.0, segme
     n_seg = check_segments(ds, segment, segments)
     dt = frame_interval(ds)
     stride = lag_stride(ds, segment, dt_out)
-    n_o = n_seg if origin_step is None else _frames("origin_step", origin_step, dt)
+    n_o = n_seg if origin_step is None else whole_frames("origin_step", origin_step, dt)
     if n_seg % n_o:
         raise ValueError(f"segment = {segment!r} s must be a whole multiple of origin_step = {origin_step!r} s")
     k_seg = int(segments)
     origins = np.arange(0, (k_seg - 1) * n_seg + 1, n_o)
     lags = np.arange(0, n_seg + 1, stride)
-    slab = max(1, _slab_frames(ds.sizes["particle"], max_bytes, arrays=3))  # float64 dz, its squares, the read
+    slab = max(1, slab_frames(ds.sizes["particle"], max_bytes, arrays=3))  # float64 dz, its squares, the read
     rmsd = np.empty((origins.size, lags.size))
     mean = np.empty((origins.size, lags.size))
     for k, start in enumerate(origins):
-        z0 = _read(ds, "z", int(start))
+        z0 = read_frames(ds, "z", int(start))
         for i0 in range(0, lags.size, slab):
             i1 = min(i0 + slab, lags.size)
-            dz = _read(ds, "z", slice(int(start + lags[i0]), int(start + lags[i1 - 1]) + 1, stride)) - z0
+            dz = read_frames(ds, "z", slice(int(start + lags[i0]), int(start + lags[i1 - 1]) + 1, stride)) - z0
             m = dz.mean(axis=1)
             mean[k, i0:i1] = m
             # central second moment computed about the mean (no cancellation of <dz^2> - <dz>^2)
@@ -195,8 +196,6 @@ def segment_rmsd(traj: str | PathLike | xr.Dataset, segment: float = 60.0, segme
 
 
 def _rmsd_dataset(ds, rmsd, mean, blocks, origins, dt_out) -> xr.Dataset:
-    from rotdisp.cube import time_grid
-
     k_seg = blocks.size
     t = time_grid(dt_out, rmsd.shape[1])
     frame_t = np.asarray(ds["time"].values, dtype=np.float64)
@@ -219,16 +218,16 @@ def _rmsd_dataset(ds, rmsd, mean, blocks, origins, dt_out) -> xr.Dataset:
                   "independent blocks, an upper bound when windows overlap")
     out = xr.Dataset(
         {
-            "rmsd": _da(rmsd.mean(axis=0), "t", units="m2",
+            "rmsd": data_array(rmsd.mean(axis=0), "t", units="m2",
                         long_name="mean square axial displacement about the bed mean, RMSD (Eq. 2)", comment=note),
-            "rmsd_se": _da(se, "t", units="m2", long_name="standard error of RMSD from the segment spread",
+            "rmsd_se": data_array(se, "t", units="m2", long_name="standard error of RMSD from the segment spread",
                            comment=block_note),
-            "mean_dz": _da(mean.mean(axis=0), "t", units="m",
+            "mean_dz": data_array(mean.mean(axis=0), "t", units="m",
                            long_name="mean axial displacement of the bed since the start of the window", comment=note),
-            "mean_dz_se": _da(se_dz, "t", units="m", long_name="standard error of mean_dz from the segment spread",
+            "mean_dz_se": data_array(se_dz, "t", units="m", long_name="standard error of mean_dz from the segment spread",
                               comment=block_note),
-            "rmsd_segment": _da(seg_r, ("segment", "t"), units="m2", long_name="RMSD of each segment (Eq. 2)"),
-            "mean_dz_segment": _da(seg_m, ("segment", "t"), units="m",
+            "rmsd_segment": data_array(seg_r, ("segment", "t"), units="m2", long_name="RMSD of each segment (Eq. 2)"),
+            "mean_dz_segment": data_array(seg_m, ("segment", "t"), units="m",
                                    long_name="mean axial displacement of each segment"),
         },
         coords=coords,

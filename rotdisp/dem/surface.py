@@ -46,7 +46,8 @@ import numpy as np
 import xarray as xr
 
 from rotdisp import geometry
-from rotdisp.dem.rmsd import DEFAULT_MAX_BYTES, _attr, _da, _read, _slab_frames, open_trajectory
+from rotdisp.dem.rmsd import (DEFAULT_MAX_BYTES, data_array, open_trajectory, read_frames, slab_frames,
+                              trajectory_attr)
 from rotdisp.validation import check_int, check_range
 
 #: a surface cell column is used only if its crossing lies this many cells inside the wall
@@ -66,14 +67,14 @@ def _frame_selection(n_frames: int, frames: int) -> np.ndarray:
     return np.unique(np.round(np.linspace(0, n_frames - 1, min(f, n_frames))).astype(np.int64))
 
 
-def _grid(radius: float, cell: float) -> tuple[np.ndarray, np.ndarray]:
+def cell_grid(radius: float, cell: float) -> tuple[np.ndarray, np.ndarray]:
     """Edges and centres of square cells of side ``cell`` covering [-R, R], symmetric about the axis."""
     m = int(math.ceil(radius / cell - 1e-9))
     edges = cell * np.arange(-m, m + 1, dtype=np.float64)
     return edges, 0.5 * (edges[:-1] + edges[1:])
 
 
-def _bin_index(v: np.ndarray, edges: np.ndarray) -> np.ndarray:
+def bin_index(v: np.ndarray, edges: np.ndarray) -> np.ndarray:
     """Cell index of each value (-1 outside the grid)."""
     cell = edges[1] - edges[0]
     i = np.floor((v - edges[0]) / cell).astype(np.int64)
@@ -89,21 +90,21 @@ def solid_fraction_map(traj, *, frames: int = 200, cell: float | None = None, ra
     c = sum V_i / (frames * cell^2 * L), averaged over at most ``frames`` frames spread evenly.
     """
     ds = open_trajectory(traj)
-    radius = check_range("radius", _attr(ds, "radius", radius, "m"), 0.0, lo_open=True, unit="m")
-    length = check_range("length", _attr(ds, "length", length, "m"), 0.0, lo_open=True, unit="m")
+    radius = check_range("radius", trajectory_attr(ds, "radius", radius, "m"), 0.0, lo_open=True, unit="m")
+    length = check_range("length", trajectory_attr(ds, "length", length, "m"), 0.0, lo_open=True, unit="m")
     vol = _particle_volumes(ds)
     if cell is None:
         cell = float(np.median(np.asarray(ds["diameter"].values, dtype=np.float64)))
     cell = check_range("surface_bin", cell, 0.0, radius, lo_open=True, unit="m")
     idx = _frame_selection(ds.sizes["time"], frames)
-    edges, centres = _grid(radius, cell)
+    edges, centres = cell_grid(radius, cell)
     nb = centres.size
     acc = np.zeros(nb * nb)
-    slab = _slab_frames(ds.sizes["particle"], max_bytes, arrays=5)  # x, y reads, two indices, key
+    slab = slab_frames(ds.sizes["particle"], max_bytes, arrays=5)  # x, y reads, two indices, key
     for j0 in range(0, idx.size, slab):
         sel = idx[j0:j0 + slab]
-        ix = _bin_index(_read(ds, "x", sel), edges)
-        iy = _bin_index(_read(ds, "y", sel), edges)
+        ix = bin_index(read_frames(ds, "x", sel), edges)
+        iy = bin_index(read_frames(ds, "y", sel), edges)
         ok = (ix >= 0) & (iy >= 0)
         w = np.broadcast_to(vol, ix.shape)[ok]
         acc += np.bincount((iy * nb + ix)[ok], weights=w, minlength=nb * nb)
@@ -112,7 +113,7 @@ def solid_fraction_map(traj, *, frames: int = 200, cell: float | None = None, ra
         "y_cell": ("y_cell", centres, {"units": "m", "long_name": "transverse position y of the cell centre"}),
         "x_cell": ("x_cell", centres, {"units": "m", "long_name": "horizontal position x of the cell centre"}),
     }
-    return _da(c, ("y_cell", "x_cell"), coords, units="1",
+    return data_array(c, ("y_cell", "x_cell"), coords, units="1",
                long_name="time-averaged solid fraction in the cross-section",
                frames_averaged=int(idx.size), cell=cell, radius=radius, length=length)
 
@@ -161,7 +162,7 @@ def bed_surface(traj, *, frames: int = 200, cell: float | None = None, fraction:
     """
     ds = open_trajectory(traj)
     fraction = check_range("surface_fraction", fraction, 0.0, 1.0, lo_open=True)
-    beta = check_range("beta", _attr(ds, "beta", beta, "degree"), 0.0, 90.0, hi_open=True, unit="degree")
+    beta = check_range("beta", trajectory_attr(ds, "beta", beta, "degree"), 0.0, 90.0, hi_open=True, unit="degree")
     cmap = solid_fraction_map(ds, frames=frames, cell=cell, radius=radius, length=length, max_bytes=max_bytes)
     radius, length, cell = cmap.attrs["radius"], cmap.attrs["length"], cmap.attrs["cell"]
     c = cmap.values
@@ -191,23 +192,23 @@ def bed_surface(traj, *, frames: int = 200, cell: float | None = None, fraction:
     xcoord = {"x_cell": cmap["x_cell"]}
     out = xr.Dataset(
         {
-            "psi": _da(psi, (), units="degree", long_name="angle of the free surface to the horizontal in the "
+            "psi": data_array(psi, (), units="degree", long_name="angle of the free surface to the horizontal in the "
                        "cross-section, psi"),
-            "gamma": _da(gamma, (), units="degree", long_name="dynamic angle of repose from Eq. 3, gamma",
+            "gamma": data_array(gamma, (), units="degree", long_name="dynamic angle of repose from Eq. 3, gamma",
                          comment="gamma = arccos(cos psi cos beta)"),
-            "surface_slope": _da(s, (), units="1", long_name="slope dy/dx of the fitted free surface",
+            "surface_slope": data_array(s, (), units="1", long_name="slope dy/dx of the fitted free surface",
                                  comment="positive: the surface rises towards +x (rotation +z)"),
-            "surface_intercept": _da(a, (), units="m", long_name="height y of the fitted free surface at x = 0"),
-            "surface_rms_residual": _da(float(np.sqrt(np.mean(resid**2))), (), units="m",
+            "surface_intercept": data_array(a, (), units="m", long_name="height y of the fitted free surface at x = 0"),
+            "surface_rms_residual": data_array(float(np.sqrt(np.mean(resid**2))), (), units="m",
                                         long_name="rms distance of the surface points from the fitted line"),
-            "surface_y": _da(y, "x_cell", xcoord, units="m",
+            "surface_y": data_array(y, "x_cell", xcoord, units="m",
                              long_name="height of the free surface (half bulk solid fraction) per column"),
-            "surface_used": _da(used.astype(np.int8), "x_cell", xcoord, units="1",
+            "surface_used": data_array(used.astype(np.int8), "x_cell", xcoord, units="1",
                                 long_name="1 where the column entered the line fit (central part of the chord)"),
-            "packing_fraction": _da(c_bulk, (), units="1", long_name="bulk solid fraction of the bed interior"),
-            "fill_surface": _da(float(geometry.fill_from_chord(a, s, radius)), (), units="1",
+            "packing_fraction": data_array(c_bulk, (), units="1", long_name="bulk solid fraction of the bed interior"),
+            "fill_surface": data_array(float(geometry.fill_from_chord(a, s, radius)), (), units="1",
                                 long_name="fill from the fitted free surface (Eqs. 4-5)"),
-            "fill_packing": _da(fill_packing, (), units="1",
+            "fill_packing": data_array(fill_packing, (), units="1",
                                 long_name="fill from the particle volume at the bulk solid fraction"),
             "solid_fraction": cmap,
         }

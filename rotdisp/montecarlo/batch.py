@@ -10,12 +10,19 @@ a value to one axis of the grid runs only the new points.
 """
 from __future__ import annotations
 
+import json
 import sys
+import time
 from collections.abc import Mapping, Sequence
+from dataclasses import asdict
 from os import PathLike
 from pathlib import Path
 from typing import TextIO
 
+import xarray as xr
+
+from rotdisp.io import write_netcdf
+from rotdisp.montecarlo.model import run
 from rotdisp.montecarlo.params import MonteCarloParams
 
 
@@ -46,11 +53,6 @@ def check_runs(runs: Sequence[Mapping], outputs: Sequence[str | PathLike]) -> li
 
 def is_current(path: str | PathLike, p: MonteCarloParams, code: str) -> bool:
     """True if ``path`` is a readable Monte Carlo point file of exactly ``p`` written by ``code``."""
-    import json
-    from dataclasses import asdict
-
-    import xarray as xr
-
     try:
         with xr.open_dataset(path) as ds:
             attrs = dict(ds.attrs)
@@ -72,11 +74,6 @@ def run_points(runs: Sequence[Mapping], outputs: Sequence[str | PathLike], *, co
     that already holds the same run of the same code (:func:`is_current`) is kept. ``log``
     receives, per run, the equivalent ``rotdisp mc`` command and its wall time.
     """
-    import time
-
-    from rotdisp.io import write_netcdf
-    from rotdisp.montecarlo.model import run
-
     params = check_runs(runs, outputs)
     for p, spec, out in zip(params, runs, outputs):
         if code is not None and is_current(out, p, code):

@@ -4,7 +4,7 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
-from rotdisp import geometry
+from rotdisp import geometry, paper
 from rotdisp.io import provenance
 from rotdisp.montecarlo.kernel import moments
 from rotdisp.montecarlo.params import MonteCarloParams
@@ -35,8 +35,8 @@ VARIABLES = {
 
 
 def simulate(fill: float, beta: float, gamma: float, mixing: str, sigma: float, particles: int,
-             seed: int, t_end: float, dt_out: float, radius: float = 0.05,
-             rps: float = 1.0 / 12.0) -> xr.Dataset:
+             seed: int, t_end: float, dt_out: float, radius: float = paper.RADIUS,
+             rps: float = paper.RPS) -> xr.Dataset:
     """Run the Monte Carlo model and return RMSD(t) and the mean displacement as an xarray Dataset.
 
     Parameters are those of :class:`MonteCarloParams` (angles in degrees, SI otherwise). The

@@ -10,12 +10,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from rotdisp import geometry
+from rotdisp import geometry, paper
+from rotdisp.points.grid import time_grid
 from rotdisp.validation import INT64_MAX, check_fields, param
 
 MIXING = ("perfect", "none")
-#: the paper's collisional dispersion constant (Section 2, Fig. 4)
-SIGMA_PAPER = 0.055
+#: the paper's collisional dispersion constant (Section 2, Fig. 4): :data:`rotdisp.paper.SIGMA`
+SIGMA_PAPER = paper.SIGMA
 #: largest output grid accepted: the kernel keeps N_CHUNKS (64) x 5 float64 sums per output
 #: time, 2.56 kB, so 1e6 output times are 2.6 GB
 MAX_OUTPUT_TIMES = 1_000_000
@@ -59,8 +60,8 @@ class MonteCarloParams:
     seed: int = param(help="random seed (same seed, same numbers)", kind=int, lo=0, hi=INT64_MAX)
     t_end: float = param(help="last output time", unit="s", lo=0.0, lo_open=True)
     dt_out: float = param(help="output interval, <= t_end", unit="s", lo=0.0, lo_open=True)
-    radius: float = param(0.05, help="cylinder radius R", unit="m", lo=0.0, lo_open=True, hi=MAX_RADIUS)
-    rps: float = param(1.0 / 12.0, help="rotation speed n, e.g. 1/12", unit="rev/s", lo=0.0, lo_open=True,
+    radius: float = param(paper.RADIUS, help="cylinder radius R", unit="m", lo=0.0, lo_open=True, hi=MAX_RADIUS)
+    rps: float = param(paper.RPS, help="rotation speed n, e.g. 1/12", unit="rev/s", lo=0.0, lo_open=True,
                        default_text="1/12")
 
     def __post_init__(self):
@@ -84,7 +85,8 @@ class MonteCarloParams:
 
     @property
     def times(self) -> np.ndarray:
-        return np.arange(self.n_times) * self.dt_out
+        """The output times t_j = j dt_out [s] (:func:`rotdisp.points.grid.time_grid`)."""
+        return time_grid(self.dt_out, self.n_times)
 
     @property
     def depth(self) -> float:

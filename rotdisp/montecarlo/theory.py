@@ -48,7 +48,7 @@ import math
 import numpy as np
 from scipy.integrate import quad
 
-from rotdisp import geometry
+from rotdisp import geometry, paper
 from rotdisp.validation import check_choice, check_range
 
 
@@ -68,14 +68,14 @@ def crude_rmsd(t, tau: float, delta: float):
     return (f - f * f) * delta * delta
 
 
-def bulk_velocity(fill: float, beta: float, gamma: float, radius: float = 0.05, rps: float = 1 / 12) -> float:
+def bulk_velocity(fill: float, beta: float, gamma: float, radius: float = paper.RADIUS, rps: float = paper.RPS) -> float:
     """Long-time mean axial velocity of the bed [m/s]: v = 4 n a W^3 / (3 fill R^2)."""
     h = geometry.depth_from_fill(fill, radius)
     W = geometry.half_chord(h, radius)
     return 4.0 * rps * geometry.tan_alpha(beta, gamma) * W**3 / (3.0 * fill * radius**2)
 
 
-def avalanche_rate(fill: float, radius: float = 0.05, rps: float = 1 / 12) -> float:
+def avalanche_rate(fill: float, radius: float = paper.RADIUS, rps: float = paper.RPS) -> float:
     """Mean number of avalanches per particle per second [1/s]: n W^2 / (fill R^2).
 
     The surface flux Omega W^2 / 2 (per unit axial length) divided by the bed area fill pi R^2;
@@ -86,7 +86,7 @@ def avalanche_rate(fill: float, radius: float = 0.05, rps: float = 1 / 12) -> fl
 
 
 def half_fill_rmsd(t, beta: float, gamma: float, mixing: str, sigma: float = 0.0,
-                   radius: float = 0.05, rps: float = 1 / 12):
+                   radius: float = paper.RADIUS, rps: float = paper.RPS):
     """Exact expected RMSD(t) [m^2] of the Monte Carlo model at fill 0.5 (see the module docstring)."""
     check_choice("mixing", mixing, ("perfect", "none"))
     check_range("sigma", sigma, 0.0)
@@ -107,7 +107,7 @@ def half_fill_rmsd(t, beta: float, gamma: float, mixing: str, sigma: float = 0.0
     return (1.0 - f) * var(K) + f * var(K + 1.0) + f * (1.0 - f) * c * c
 
 
-def half_fill_mean(t, beta: float, gamma: float, radius: float = 0.05, rps: float = 1 / 12):
+def half_fill_mean(t, beta: float, gamma: float, radius: float = paper.RADIUS, rps: float = paper.RPS):
     """Exact expected mean displacement [m] at fill 0.5: (4 a R / 3) t / tau = bulk_velocity * t."""
     return bulk_velocity(0.5, beta, gamma, radius, rps) * np.asarray(t, dtype=float)
 
@@ -126,7 +126,7 @@ def _landing_moments(fill, radius, rps):
 
 
 def perfect_mixing_slope(fill: float, beta: float, gamma: float, sigma: float = 0.0,
-                         radius: float = 0.05, rps: float = 1 / 12) -> float:
+                         radius: float = paper.RADIUS, rps: float = paper.RPS) -> float:
     """Long-time growth rate D = lim RMSD(t) / t [m^2/s] for perfect mixing (renewal-reward CLT)."""
     check_range("sigma", sigma, 0.0)
     a = geometry.tan_alpha(beta, gamma)
@@ -139,8 +139,8 @@ def perfect_mixing_slope(fill: float, beta: float, gamma: float, sigma: float = 
     return (EY2 + 2.0 * EYY) / ET
 
 
-def no_mixing_curvature(fill: float, beta: float, gamma: float, radius: float = 0.05,
-                        rps: float = 1 / 12) -> float:
+def no_mixing_curvature(fill: float, beta: float, gamma: float, radius: float = paper.RADIUS,
+                        rps: float = paper.RPS) -> float:
     """Long-time coefficient c2 = lim RMSD(t) / t^2 [m^2/s^2] without mixing: Var of 2 a w / T(w)."""
     a = geometry.tan_alpha(beta, gamma)
     W, d, E = _landing_moments(fill, radius, rps)

@@ -1,6 +1,6 @@
 # The DEM (rotdisp.dem, paper Section 3) and the paper's method between DEM and Monte Carlo:
 # per DEM point a run and its analysis; per (fill, L) the horizontal drum's calibration of sigma;
-# per DEM point and mixing hypothesis the matched Monte Carlo (rotdisp.calibrate).
+# per DEM point and mixing hypothesis the matched Monte Carlo (rotdisp.sweep.calibrate).
 
 
 rule dem_run:
@@ -22,6 +22,9 @@ rule dem_run:
         rotdisp_version=ROTDISP_VERSION,
         code=DEM_RUN_CODE,
     threads: DEM["threads"]
+    # the longest runs first (their stepping minutes): two long runs do not end up one after the
+    # other on one core while the other idles
+    priority: dem_priority
     resources:
         mem_mb=dem_mem_mb,
         runtime=dem_runtime_min,
@@ -61,7 +64,7 @@ rule dem_calibrate:
     """sigma of one (fill, L) from its horizontal drum: least squares of sigma^2 against the Monte
     Carlo at sigma = 1 (exactly proportional to sigma^2 at beta = 0)."""
     input:
-        point=DEM_POINT_FILE.replace("{beta}", "0.0"),
+        point=DEM_POINT_FILE.replace("{beta}", repr(dem_sweep.HORIZONTAL)),
     output:
         cal=CAL_FILE,
     log:

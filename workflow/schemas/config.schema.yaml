@@ -82,7 +82,7 @@ properties:
       sigma_collisional: {description: "sigma of Fig. 4 [1], > 0; off the grid: Fig. 4 skipped", type: number}
 
   dem:
-    description: the DEM, its analysis and calibration (rotdisp.dem.sweep); ranges checked per point
+    description: the DEM, its analysis and calibration (rotdisp.sweep.dem); ranges checked per point
     type: object
     additionalProperties: false
     required: [grid, run, analysis, base_seed, threads, throughput, checkpoint_interval, retries, calibration]

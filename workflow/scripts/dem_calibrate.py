@@ -1,8 +1,8 @@
-# Job of rule dem_calibrate: sigma calibrated on one horizontal drum (rotdisp.calibrate).
+# Job of rule dem_calibrate: sigma calibrated on one horizontal drum (rotdisp.sweep.calibrate).
 import sys
 
 sys.stderr = open(snakemake.log[0], "w", buffering=1)  # noqa: F821 (the object Snakemake injects)
 
-from rotdisp.calibrate import write_calibration  # noqa: E402
+from rotdisp.sweep.calibrate import write_calibration  # noqa: E402
 
 write_calibration(snakemake.input.point, snakemake.output.cal, **snakemake.params.settings)  # noqa: F821

@@ -15,6 +15,7 @@ import xarray as xr
 
 from rotdisp import geometry
 from rotdisp.cube import dem_figures as F
+from rotdisp.cube import dem_maps, registry
 from rotdisp.dem import plots, walls
 from rotdisp.montecarlo.theory import bulk_velocity
 
@@ -303,7 +304,7 @@ def test_missing_inputs_are_errors_naming_them(c, name, kwargs, drop):
     broken = c.drop_vars(drop) if drop in c.variables else c.copy()
     broken.attrs.pop(drop, None)
     with pytest.raises(ValueError, match=drop):
-        F.FIGURES[name](broken, **kwargs)
+        registry.FIGURES[name].load()(broken, **kwargs)
 
 
 def test_particle_numbers_per_fill_from_the_variable():
@@ -350,7 +351,7 @@ def point_files(tmp_path_factory):
 
 def test_displacement_map_draws_each_fill_from_the_point_files(point_files):
     paths, horizontal = point_files
-    fig = F.displacement_map([*paths, horizontal])  # default: the largest beta, 7.5
+    fig = dem_maps.displacement_map([*paths, horizontal])  # default: the largest beta, 7.5
     maps = [ax for ax in fig.axes if ax.get_xlabel() == "x (m)"]
     assert len(maps) == 2
     for ax, path, n in zip(maps, paths, (600, 1200)):
@@ -371,18 +372,18 @@ def test_displacement_map_draws_each_fill_from_the_point_files(point_files):
 
 def test_displacement_map_selects_beta_and_refuses_what_is_missing(point_files, tmp_path):
     paths, horizontal = point_files
-    fig = F.displacement_map([*paths, horizontal], beta=0.0)
+    fig = dem_maps.displacement_map([*paths, horizontal], beta=0.0)
     assert len([ax for ax in fig.axes if ax.get_xlabel() == "x (m)"]) == 1
     with pytest.raises(ValueError, match=r"no DEM point file at beta = 5.0; they have beta = \[0.0, 7.5\]"):
-        F.displacement_map(paths + [horizontal], beta=5.0)
+        dem_maps.displacement_map(paths + [horizontal], beta=5.0)
     with pytest.raises(ValueError, match="'displacement_map'"):
-        F.displacement_map([horizontal.drop_vars("displacement_map")])
+        dem_maps.displacement_map([horizontal.drop_vars("displacement_map")])
     with pytest.raises(ValueError, match="'length'"):
         bad = horizontal.copy()
         bad.attrs = {k: v for k, v in horizontal.attrs.items() if k != "length"}
-        F.displacement_map(bad)
+        dem_maps.displacement_map(bad)
     with pytest.raises(ValueError, match="does not exist"):
-        F.displacement_map([tmp_path / "missing.nc"])
+        dem_maps.displacement_map([tmp_path / "missing.nc"])
 
 
 # ---------------------------------------------------------------------------- Fig. 6 snapshot
@@ -406,7 +407,7 @@ def test_rougheners_follow_the_engine_convention():
 
 def test_snapshot_draws_every_particle_and_roughener_once():
     traj = bed(700, 0.5, seed=5, n_t=3)
-    fig = F.snapshot(traj, frame=1)
+    fig = dem_maps.snapshot(traj, frame=1)
     ax = fig.axes[0]
     spheres, near_wall = ax.collections
     t = float(traj["time"][1])
@@ -433,20 +434,20 @@ def test_snapshot_draws_every_particle_and_roughener_once():
 def test_snapshot_refuses_bad_frames_and_attributes():
     traj = bed(50, 0.26, seed=6, n_t=2)
     with pytest.raises(ValueError, match="snapshot_frame = 2 is outside"):
-        F.snapshot(traj, frame=2)
+        dem_maps.snapshot(traj, frame=2)
     traj.attrs.pop("roughener_phase0")
     with pytest.raises(ValueError, match="roughener_phase0"):
-        F.snapshot(traj)
+        dem_maps.snapshot(traj)
 
 
 def test_snapshot_of_30000_particles_draws_them_all_and_draw_writes_it(tmp_path):
     """A paper-scale bed (fill 0.5, L = 0.21 m); its time is measured by benchmarks/snapshot_timing.py."""
     traj = bed(30000, 0.5, seed=7, n_t=2, length=0.21)
-    fig = F.snapshot(traj)
+    fig = dem_maps.snapshot(traj)
     assert len(fig.axes[0].collections[0].get_offsets()) > 30000
     old = os.umask(0o027)
     try:
-        path = F.draw("snapshot", tmp_path / "figs" / "snapshot.png", trajectory=traj)
+        path = registry.draw("snapshot", tmp_path / "figs" / "snapshot.png", trajectory=traj)
     finally:
         os.umask(old)
     assert path.read_bytes()[:8] == PNG_SIGNATURE and path.stat().st_size > 50_000
@@ -460,19 +461,14 @@ def test_draw_writes_a_png_of_a_cube_file_with_the_umask_mode(c, tmp_path):
     c.to_netcdf(cube_path)
     old = os.umask(0o022)
     try:
-        path = F.draw("rmsd_dem_vs_mc", tmp_path / "out" / "rmsd_dem_vs_mc.png", cube=cube_path, beta=7.5)
+        path = registry.draw("rmsd_dem_vs_mc", tmp_path / "out" / "rmsd_dem_vs_mc.png", cube=cube_path, beta=7.5)
     finally:
         os.umask(old)
     assert path.read_bytes()[:8] == PNG_SIGNATURE
     assert path.stat().st_mode & 0o777 == 0o644
     assert [p.name for p in path.parent.iterdir()] == ["rmsd_dem_vs_mc.png"]
     with pytest.raises(ValueError, match=r"figure = 'nope' is not one of \["):
-        F.draw("nope", tmp_path / "x.png", cube=c)
-
-
-def test_registry_names_the_workflow_files():
-    assert set(F.FIGURES) == {"rmsd_dem_vs_mc", "rmsd_dem_vs_nomix", "sigma_calibration", "displacement_map",
-                              "snapshot", "collapse", "length_independence", "axial_velocity"}
+        registry.draw("nope", tmp_path / "x.png", cube=c)
 
 
 def test_plot_snapshot_writes_the_perspective_view(tmp_path):

@@ -1,4 +1,4 @@
-"""The event-driven Monte Carlo model against exact results (rotdisp.theory) and its invariants.
+"""The event-driven Monte Carlo model against exact results (rotdisp.montecarlo.theory) and its invariants.
 
 Statistical tolerance: every comparison of a Monte Carlo estimate with an exact value uses the
 run's own sampling standard error (rmsd_se = sqrt((mu4 - rmsd^2) / N), mean_dz_se =
@@ -12,6 +12,7 @@ import numba
 import numpy as np
 import pytest
 
+from helpers import serial_numba
 from rotdisp import geometry
 from rotdisp.montecarlo import theory
 from rotdisp import montecarlo as mc
@@ -158,12 +159,8 @@ def test_numpy_reference_agrees():
 def test_reproducible_for_any_thread_count():
     p = mc.MonteCarloParams(0.26, 7.5, 28.0, "perfect", mc.SIGMA_PAPER, 5000, 3, 30.0, 0.5)
     ref = kernel.moments(p)
-    before = numba.get_num_threads()
-    try:
-        numba.set_num_threads(1)
+    with serial_numba():
         np.testing.assert_array_equal(kernel.moments(p), ref)
-    finally:
-        numba.set_num_threads(before)
     np.testing.assert_array_equal(kernel.moments(p), ref)
     other = kernel.moments(mc.MonteCarloParams(0.26, 7.5, 28.0, "perfect", mc.SIGMA_PAPER, 5000, 4, 30.0, 0.5))
     assert not np.array_equal(other, ref)

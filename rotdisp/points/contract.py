@@ -2,7 +2,7 @@ r"""The point contract: what the file of one grid point of any model must hold.
 
 Every model writes one NetCDF file per grid point (the Monte Carlo from
 :func:`rotdisp.montecarlo.simulate`, the DEM from :func:`rotdisp.dem.analysis.point_dataset`);
-the cube (:mod:`rotdisp.cube.gather`) accepts only files that satisfy the model's
+the cube (:mod:`rotdisp.cube.gather`) and the calibration (:mod:`rotdisp.sweep.calibrate`) accept only files that satisfy the model's
 :class:`PointContract` in :data:`CONTRACTS`:
 
 - global attributes: ``model`` (the contract's ``model_attr``), ``Conventions``,
@@ -25,11 +25,13 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
+from os import PathLike
+from pathlib import Path
 
 import numpy as np
 import xarray as xr
 
-from rotdisp.cube.grid import MODEL_DIMS, STRING_DIMS, canonical_point
+from rotdisp.points.grid import MODEL_DIMS, STRING_DIMS, canonical_point, time_grid
 
 #: a point file's t must equal j dt_out to this fraction of dt_out
 TIME_RTOL = 1e-9
@@ -124,11 +126,6 @@ def _time_problems(ds: xr.Dataset) -> list[str]:
     return []
 
 
-def time_grid(dt_out: float, n: int) -> np.ndarray:
-    """The shared time grid t_j = j dt_out [s], j = 0 .. n - 1 (every model computes it this way)."""
-    return np.arange(n) * dt_out
-
-
 CONTRACTS = {
     "mc": PointContract(
         model="mc", model_attr="montecarlo", title="Monte Carlo model", dims=MODEL_DIMS["mc"],
@@ -150,6 +147,20 @@ CONTRACTS = {
         dims=MODEL_DIMS["mc_matched"], series={**SERIES, "avalanches": "1"}, constants=("particles", "t_end", "radius", "rps"),
     ),
 }
+
+
+def open_run(path: str | PathLike) -> xr.Dataset:
+    """Load one point file fully into memory and close it (``ValueError`` naming it if unreadable)."""
+    path = Path(path)
+    if not path.is_file():
+        raise ValueError(f"point file {str(path)!r} does not exist or is not a file")
+    try:
+        with xr.open_dataset(path) as ds:
+            out = ds.load()
+    except (OSError, ValueError, RuntimeError) as err:
+        raise ValueError(f"point file {str(path)!r} cannot be read as NetCDF: {err}") from None
+    out.encoding["source"] = str(path)
+    return out
 
 
 def contract_of(ds: xr.Dataset, source: str = "dataset") -> PointContract:

@@ -1,4 +1,4 @@
-r"""The sweep's axes and grid points, their labels, file names and per-point seeds.
+r"""The sweep's axes and grid points, their labels, file names and per-point seeds; the shared time grid.
 
 Axes (all that a cube may have, in the cube's dimension order; time ``t`` comes last):
 
@@ -45,6 +45,11 @@ COORD_ATTRS = {
     "sigma": {"units": "1", "long_name": "collisional dispersion constant: std of the extra axial step per unit w1 + w2"},
     "length": {"units": "m", "long_name": "periodic cell length L of the DEM drum"},
 }
+
+
+def time_grid(dt_out: float, n: int) -> np.ndarray:
+    """The shared time grid t_j = j dt_out [s], j = 0 .. n - 1 (every model computes it this way)."""
+    return np.arange(n) * dt_out
 
 
 def canonical_value(dim: str, value) -> float | str:

@@ -1,11 +1,11 @@
-"""The DEM part of a sweep (rotdisp.dem.sweep): every check a run's analysis will make is made
+"""The DEM part of a sweep (rotdisp.sweep.dem): every check a run's analysis will make is made
 before the run, and the shipped configurations pass them."""
 from pathlib import Path
 
 import pytest
 import yaml
 
-from rotdisp.dem import sweep
+from rotdisp.sweep import dem as sweep
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -11,7 +11,7 @@ A sweep's ``dem`` settings (plain values, e.g. the ``dem:`` block of the workflo
   interval ``run.dt_out`` defaults to the sweep's output interval.
 - ``analysis``: fields of :class:`~rotdisp.dem.analysis.AnalysisParams`; the lag interval is the
   sweep's output interval ``dt_out``, so that the DEM and the Monte Carlo share t.
-- ``base_seed``: the seed of each point is :func:`rotdisp.cube.point_seed` of it.
+- ``base_seed``: the seed of each point is :func:`rotdisp.points.grid.point_seed` of it.
 
 :func:`check_points` validates every point and returns the messages of the bad ones, so that a
 sweep can stop before any job, listing them all.
@@ -21,17 +21,19 @@ from __future__ import annotations
 import dataclasses
 import math
 from collections.abc import Mapping
+from pathlib import Path
 
 import numpy as np
 import xarray as xr
 
-from rotdisp.cube.grid import MODEL_DIMS, grid_points, point_label, point_seed
 from rotdisp.dem.analysis import AnalysisParams, check_params
 from rotdisp.dem.params import DEMParams
+from rotdisp.kernelcache import MODULE_ROLES, sources_stamp
+from rotdisp.points.grid import MODEL_DIMS, grid_points, point_label, point_seed
 
 #: DEMParams fields that the sweep sets itself
 SET_BY_SWEEP = ("fill", "beta", "length", "seed")
-#: the horizontal drum, run for every (fill, L)
+#: the horizontal drum, run for every (fill, L): the calibration of sigma needs it [degree]
 HORIZONTAL = 0.0
 #: wall seconds per run on top of the stepping: start-up, a first compilation of the kernels (~2 min on a
 #: busy 2-core machine), checkpoints and the assembly [s]
@@ -115,6 +117,12 @@ def runtime_s(p: DEMParams, throughput: float) -> float:
     return particle_steps(p) / throughput + OVERHEAD_S
 
 
+def time_limit_min(p: DEMParams, throughput: float, attempt: int = 1) -> int:
+    """Time limit of the job of run ``p`` [min]: twice :func:`runtime_s`, longer on each retry
+    ``attempt`` = 1, 2, ... (a run stopped by it continues from its checkpoint on the next attempt)."""
+    return attempt * math.ceil(2.0 * runtime_s(p, throughput) / 60)
+
+
 def memory_mb(p: DEMParams, checkpoint_interval: float) -> int:
     """Memory of a run [MB]: interpreter and libraries, the state, and the frames buffered between
     checkpoints (x, y, z float32 per particle and frame)."""
@@ -137,3 +145,30 @@ def analysis_options(a: AnalysisParams) -> str:
     """``rotdisp dem-analyse`` options that give the analysis ``a``."""
     return " ".join(f"--{f.name.replace('_', '-')} {getattr(a, f.name)!r}" for f in dataclasses.fields(a)
                     if getattr(a, f.name) is not None)
+
+
+def priority(p: DEMParams, throughput: float) -> int:
+    """Scheduling priority of the run ``p``: its stepping time at ``throughput`` particle-steps per
+    second, in whole minutes (at least 1), so that Snakemake starts the longest runs first and two
+    long runs do not end up one after the other on one core while the other idles."""
+    return max(1, round(particle_steps(p) / throughput / 60.0))
+
+
+#: the sub-package whose modules are the DEM's code, and the roles of its modules
+#: (:data:`rotdisp.kernelcache.MODULE_ROLES`)
+_DEM = Path(__file__).resolve().parents[1] / "dem"
+
+
+def run_code() -> str:
+    """Stamp of the code a DEM run executes: every module of :mod:`rotdisp.dem` except its analysis
+    (editing the analysis, plots or the sweep's settings reruns only the analyses), with the files
+    of the base layer it uses (:func:`rotdisp.kernelcache.sources_stamp`)."""
+    analysis = set(MODULE_ROLES["dem"]["analysis"])
+    modules = [f"dem/{f.name}" for f in sorted(_DEM.glob("*.py")) if f.stem not in analysis]
+    return sources_stamp(*modules, "io.py", "validation.py", "paper.py")
+
+
+def analysis_code() -> str:
+    """Stamp of the code of a DEM point's analysis (its modules, the point contract, geometry, io)."""
+    return sources_stamp(*(f"dem/{m}.py" for m in MODULE_ROLES["dem"]["analysis"]), "points", "geometry.py",
+                         "io.py", "paper.py")

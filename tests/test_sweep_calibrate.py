@@ -1,11 +1,12 @@
-"""Calibration of sigma on the horizontal drum and the matched Monte Carlo (rotdisp.calibrate)."""
+"""Calibration of sigma on the horizontal drum and the matched Monte Carlo (rotdisp.sweep.calibrate)."""
 import math
 
 import numpy as np
 import pytest
 import xarray as xr
 
-from rotdisp import calibrate, cube
+from rotdisp import cube
+from rotdisp.sweep import calibrate
 from rotdisp.montecarlo import simulate
 
 MC = dict(particles=2000, base_seed=9, radius=0.05, rps=1 / 12)

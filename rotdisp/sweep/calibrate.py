@@ -36,11 +36,12 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from rotdisp.cube.gather import open_run
-from rotdisp.cube.grid import point_seed
 from rotdisp.geometry import FILL_MAX
+from rotdisp.io import provenance, write_netcdf
 from rotdisp.montecarlo import MonteCarloParams
 from rotdisp.montecarlo.model import run
+from rotdisp.points.contract import CONTRACTS, open_run
+from rotdisp.points.grid import point_seed
 
 #: calibration uses perfect mixing (as the paper's Fig. 4)
 CALIBRATION_MIXING = "perfect"
@@ -110,8 +111,6 @@ def calibration(dem: xr.Dataset, *, particles: int, base_seed: int, radius: floa
     """The calibration point file of a horizontal-drum DEM point file ``dem`` (module docstring):
     scalars ``sigma``, ``sigma_err`` [1] and the unit-sigma Monte Carlo ``rmsd_unit(t)`` [m^2]
     on the DEM's lags, with the axes fill (requested) and length as attributes."""
-    from rotdisp.io import provenance
-
     _check_beta0(dem, source)
     t = dem["t"].values
     dt_out = float(dem.attrs["dt_out"])
@@ -163,9 +162,6 @@ def matched(dem: xr.Dataset, cal: xr.Dataset, mixing: str, *, particles: int, ba
 
 def write_calibration(dem_point: str | PathLike, output: str | PathLike, **kw) -> Path:
     """:func:`calibration` of the DEM point file ``dem_point``, written atomically to ``output``."""
-    from rotdisp.cube.contract import CONTRACTS
-    from rotdisp.io import write_netcdf
-
     dem = open_run(dem_point)
     CONTRACTS["dem"].check(dem, str(dem_point))
     return write_netcdf(calibration(dem, source=str(dem_point), **kw), output)
@@ -174,9 +170,6 @@ def write_calibration(dem_point: str | PathLike, output: str | PathLike, **kw) -
 def write_matched(dem_point: str | PathLike, cal_file: str | PathLike, output: str | PathLike, mixing: str,
                   **kw) -> Path:
     """:func:`matched` of the DEM point file and calibration file, written atomically to ``output``."""
-    from rotdisp.cube.contract import CONTRACTS
-    from rotdisp.io import write_netcdf
-
     dem, cal = open_run(dem_point), open_run(cal_file)
     CONTRACTS["dem"].check(dem, str(dem_point))
     CONTRACTS["cal"].check(cal, str(cal_file))

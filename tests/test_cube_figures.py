@@ -4,7 +4,7 @@ import pytest
 import xarray as xr
 
 from rotdisp import cube
-from rotdisp.cube import figures
+from rotdisp.cube import figures, registry
 from rotdisp.montecarlo import simulate
 
 GRID = dict(fill=[0.26, 0.5], beta=[5.0, 7.5], gamma=[24.0, 28.0], mixing=["perfect", "none"], sigma=[0.0, 0.055])
@@ -36,7 +36,7 @@ def check_rmsd_axes(ax):
 ])
 def test_rmsd_figures_draw_the_cube_curve_in_mm2_one_panel_per_fill(c, name, mixing, sigma):
     kw = dict(CONDITIONS, sigma=sigma) if name == "rmsd_mc_collisional" else CONDITIONS
-    fig = figures.FIGURES[name](c, **kw)
+    fig = registry.FIGURES[name].load()(c, **kw)
     panels = [ax for ax in fig.axes if ax.get_xlabel() == "t (s)"]
     assert len(panels) == 2
     for ax, fill in zip(panels, [0.26, 0.5]):

@@ -1,4 +1,4 @@
-"""Closed forms of rotdisp.theory checked against each other and against direct computation."""
+"""Closed forms of rotdisp.montecarlo.theory checked against each other and against direct computation."""
 import math
 
 import numpy as np

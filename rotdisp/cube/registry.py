@@ -1,0 +1,181 @@
+"""The one registry of the sweep's figures: name -> function, the inputs it needs, its caption.
+
+:data:`FIGURES` maps the file stem the workflow writes under ``results/figures/`` to a
+:class:`FigureSpec`; :func:`draw` draws any of them, :func:`draw_all` a whole plan in one process
+(one job: the interpreter and matplotlib start once, the cube is read once); :func:`plan` says
+which figures a sweep draws, at which conditions, from which of its points.
+
+A figure's inputs are of three kinds (:data:`INPUT_KINDS`): ``cube``, the results cube (a path
+or a Dataset); ``points``, DEM point files; ``trajectory``, one DEM trajectory. :func:`plan`
+returns them as DEM grid points, which the workflow turns into its file names.
+
+The figure functions live in :mod:`rotdisp.cube.figures` (the Monte Carlo, Figs. 3-5 and Eq. 12),
+:mod:`rotdisp.cube.dem_figures` and :mod:`rotdisp.cube.dem_maps` (the DEM, Figs. 4, 6, 7); the
+registry names them by module and function and imports them when a figure is drawn, because
+importing matplotlib and the DEM analysis costs ~1 s that the workflow's parse (which only
+plans) should not pay.
+"""
+from __future__ import annotations
+
+import importlib
+import os
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import xarray as xr
+
+from rotdisp.points.grid import canonical_value
+
+#: the kinds of input a figure may need (module docstring)
+INPUT_KINDS = ("cube", "points", "trajectory")
+
+
+@dataclass(frozen=True)
+class FigureSpec:
+    """One figure: ``module.function(**inputs, **conditions)`` returns its matplotlib Figure."""
+
+    module: str  #: module of :mod:`rotdisp.cube` that defines it
+    function: str  #: its name there
+    inputs: tuple[str, ...]  #: the kinds of input it needs (:data:`INPUT_KINDS`)
+    caption: str  #: stem of its report caption, ``workflow/report/<caption>.rst``
+    category: str  #: report category
+    label: str  #: report label
+    #: the caption when the sweep has the DEM (the figure then draws it too)
+    caption_with_dem: str | None = None
+
+    def load(self) -> Callable:
+        """The figure function."""
+        return getattr(importlib.import_module(f"rotdisp.cube.{self.module}"), self.function)
+
+
+def _mc(function: str, caption: str, label: str, **kw) -> FigureSpec:
+    return FigureSpec("figures", function, ("cube",), caption, "Monte Carlo", label, **kw)
+
+
+def _dem(module: str, function: str, inputs: tuple[str, ...], label: str) -> FigureSpec:
+    return FigureSpec(module, function, inputs, function, "DEM", label)
+
+
+#: every figure of the workflow: file stem -> :class:`FigureSpec`
+FIGURES = {
+    "rmsd_mc_perfect": _mc("rmsd_perfect", "rmsd_mc_perfect", "Fig. 3: perfect mixing"),
+    "rmsd_mc_collisional": _mc("rmsd_collisional", "rmsd_mc_collisional", "Fig. 4: collisional dispersion"),
+    "rmsd_mc_nomix": _mc("rmsd_nomix", "rmsd_mc_nomix", "Fig. 5: no mixing"),
+    # the Monte Carlo's collapse, with the DEM when the cube has it (rotdisp.cube.dem_figures.collapse)
+    "collapse": FigureSpec("dem_figures", "collapse", ("cube",), "collapse", "Monte Carlo",
+                           "Eq. 12: scaling collapse", caption_with_dem="collapse_with_dem"),
+    "rmsd_dem_vs_mc": _dem("dem_figures", "rmsd_dem_vs_mc", ("cube",), "rmsd_dem_vs_mc"),
+    "rmsd_dem_vs_nomix": _dem("dem_figures", "rmsd_dem_vs_nomix", ("cube",), "rmsd_dem_vs_nomix"),
+    "sigma_calibration": _dem("dem_figures", "sigma_calibration", ("cube",), "sigma_calibration"),
+    "axial_velocity": _dem("dem_figures", "axial_velocity", ("cube",), "axial_velocity"),
+    "displacement_map": _dem("dem_maps", "displacement_map", ("points",), "displacement_map"),
+    "snapshot": _dem("dem_maps", "snapshot", ("trajectory",), "snapshot"),
+    "length_independence": _dem("dem_figures", "length_independence", ("cube",), "length_independence"),
+}
+
+
+@dataclass(frozen=True)
+class FigureJob:
+    """One figure of a sweep's plan: which, from what, at which conditions, with which caption."""
+
+    name: str  #: key of :data:`FIGURES`
+    inputs: Mapping[str, object]  #: kind -> None (the cube), a list of DEM points, or one DEM point
+    conditions: Mapping[str, object] = field(default_factory=dict)  #: the function's keyword arguments
+    caption: str = ""  #: stem of the report caption
+
+    @property
+    def spec(self) -> FigureSpec:
+        return FIGURES[self.name]
+
+
+def _on_grid(grid: Mapping[str, Sequence], needs: Mapping) -> bool:
+    values = {d: {canonical_value(d, v) for v in grid[d]} for d in needs}
+    return all(canonical_value(d, v) in values[d] for d, v in needs.items())
+
+
+def plan(models: Sequence[str], grid: Mapping[str, Sequence], figures: Mapping,
+         dem_points: Sequence[Mapping] = ()) -> tuple[list[FigureJob], list[str]]:
+    """The figures of a sweep, and a note for each one skipped.
+
+    ``models``: the sweep's models; ``grid``: its Monte Carlo grid (value lists); ``figures``: the
+    conditions ``beta``, ``gamma`` [degree], ``sigma_collisional`` [1]; ``dem_points``: the DEM's
+    grid points (fill, beta, length), the horizontal drum included. A Monte Carlo figure whose
+    values are not on the grid is skipped with a note; the DEM's figures are drawn at
+    ``figures.beta`` if the DEM ran it (else its largest beta), Fig. 6 for the fullest drum and the
+    longest cell, the comparison of both mixing hypotheses at fill 0.5 (else the largest fill).
+    """
+    with_dem = "dem" in models
+    jobs, notes = [], []
+    if "mc" in models:
+        paper = {"beta": figures["beta"], "gamma": figures["gamma"]}
+        mc = {
+            "rmsd_mc_perfect": (dict(paper, mixing="perfect", sigma=0.0), paper),
+            "rmsd_mc_collisional": (dict(paper, mixing="perfect", sigma=figures["sigma_collisional"]),
+                                    dict(paper, sigma=figures["sigma_collisional"])),
+            "rmsd_mc_nomix": (dict(paper, mixing="none", sigma=0.0), paper),
+            "collapse": ({"sigma": 0.0}, {"sigma": 0.0}),
+        }
+        for name, (needs, conditions) in mc.items():
+            spec = FIGURES[name]
+            if _on_grid(grid, needs):
+                caption = spec.caption_with_dem if with_dem and spec.caption_with_dem else spec.caption
+                jobs.append(FigureJob(name, {"cube": None}, conditions, caption))
+            else:
+                notes.append(f"figure {name} skipped: it needs {needs} on the grid (see figures: in the config)")
+    if with_dem and dem_points:
+        betas = sorted({float(p["beta"]) for p in dem_points if float(p["beta"]) != 0.0} or
+                       {float(p["beta"]) for p in dem_points})
+        beta = float(figures["beta"]) if float(figures["beta"]) in betas else betas[-1]
+        fills = sorted({float(p["fill"]) for p in dem_points})
+        lengths = sorted({float(p["length"]) for p in dem_points})
+        cube = {"cube": None}
+        dem = [
+            ("rmsd_dem_vs_mc", cube, {"beta": beta}),
+            ("rmsd_dem_vs_nomix", cube, {"beta": beta, "fill": 0.5 if 0.5 in fills else fills[-1]}),
+            ("sigma_calibration", cube, {}),
+            ("axial_velocity", cube, {}),
+            ("displacement_map", {"points": [p for p in dem_points if float(p["beta"]) == beta]}, {"beta": beta}),
+            ("snapshot", {"trajectory": {"fill": fills[-1], "beta": beta, "length": lengths[-1]}}, {}),
+        ]
+        if len(lengths) >= 2:
+            dem.append(("length_independence", cube, {"beta": beta}))
+        jobs += [FigureJob(name, inputs, conditions, FIGURES[name].caption) for name, inputs, conditions in dem]
+    return jobs, notes
+
+
+def draw(name: str, output: str | os.PathLike, **inputs) -> Path:
+    """Draw figure ``name`` of :data:`FIGURES` from ``inputs`` (its inputs by kind, and its
+    conditions; ``cube`` may be a path, loaded here) and save it atomically to ``output`` with the
+    umask's mode (:func:`rotdisp.io.save_figure`)."""
+    if name not in FIGURES:
+        raise ValueError(f"figure = {name!r} is not one of {sorted(FIGURES)}")
+    cube = inputs.get("cube")
+    if cube is not None and not isinstance(cube, xr.Dataset):
+        with xr.open_dataset(cube) as ds:
+            inputs["cube"] = ds.load()
+    from rotdisp.cube.figures import save  # with the figure functions: matplotlib (module docstring)
+
+    return save(FIGURES[name].load()(**inputs), output)
+
+
+def draw_all(jobs: Sequence[Mapping], inputs: Mapping[str, object], outputs: Mapping[str, str | os.PathLike]) -> None:
+    """Draw every figure of a plan in this process: ``jobs`` are ``{"name", "inputs", "conditions"}``
+    mappings (a :class:`FigureJob`'s fields, e.g. from JSON), ``inputs`` the files of each input
+    kind (``cube``: a path; ``points``/``trajectory`` of figure ``name``: under ``"<name>.<kind>"``),
+    ``outputs`` figure name -> PNG path. The cube is read once. Every figure is attempted; a
+    ``RuntimeError`` lists those that failed, with their errors, after the others are written."""
+    cube = inputs.get("cube")
+    if cube is not None and not isinstance(cube, xr.Dataset):
+        with xr.open_dataset(cube) as ds:
+            cube = ds.load()
+    failed = []
+    for job in jobs:
+        name = job["name"]
+        kinds = {k: cube if k == "cube" else inputs[f"{name}.{k}"] for k in FIGURES[name].inputs}
+        try:
+            draw(name, outputs[name], **kinds, **job.get("conditions", {}))
+        except (ValueError, KeyError, OSError) as err:
+            failed.append(f"{name}: {type(err).__name__}: {err}")
+    if failed:
+        raise RuntimeError(f"{len(failed)} of {len(jobs)} figures failed:\n" + "\n".join(failed))

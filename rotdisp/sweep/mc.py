@@ -1,0 +1,91 @@
+"""The Monte Carlo part of a sweep: each grid point's run, and what a job of one slice costs.
+
+A sweep's Monte Carlo settings (:class:`MonteCarloSweep`, plain values: the workflow's ``mc``,
+``time`` and ``cylinder`` blocks) are the same for every point; a point adds fill, beta, gamma,
+mixing and sigma (:data:`rotdisp.points.grid.MC_DIMS`) and gets its own seed
+(:func:`rotdisp.points.grid.point_seed`). A job runs one *slice*: the beta x gamma points of one
+(fill, mixing, sigma), in one process (a process start costs ~2 s, a run of the default sweep ~0.1 s).
+"""
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+
+from rotdisp.montecarlo.kernel import N_CHUNKS
+from rotdisp.montecarlo.params import MonteCarloParams
+from rotdisp.montecarlo.theory import avalanche_rate
+from rotdisp.points.grid import canonical_point, point_label, point_seed
+
+#: memory of a job's interpreter and libraries [MB]
+INTERPRETER_MB = 400
+#: float64 sums the kernel keeps per chunk and output time (power sums 1..4 and the count)
+SUMS_PER_TIME = 5
+#: bytes of state per particle in the kernel
+STATE_BYTES_PER_PARTICLE = 64
+#: measured cost of one avalanche (~30 ns on this 2-core machine) and the margin of a time limit
+AVALANCHE_S = 30e-9
+RUNTIME_MARGIN = 20
+#: start-up of a job within its time limit [min]
+STARTUP_MIN = 2
+
+
+@dataclass(frozen=True)
+class MonteCarloSweep:
+    """The settings every Monte Carlo point of a sweep shares.
+
+    particles : int     N per point
+    base_seed : int     seed of the sweep; each point's seed is :func:`point_seed` of it
+    t_end : float       last output time [s]
+    dt_out : float      output interval [s]
+    radius : float      cylinder radius R [m]
+    rps : float         rotation speed n [rev/s]
+    """
+
+    particles: int
+    base_seed: int
+    t_end: float
+    dt_out: float
+    radius: float
+    rps: float
+
+    def run_params(self, point: Mapping) -> dict:
+        """Keyword arguments of :func:`rotdisp.montecarlo.simulate` for one grid point."""
+        return dict(canonical_point(point), particles=int(self.particles),
+                    seed=point_seed(int(self.base_seed), point), t_end=float(self.t_end),
+                    dt_out=float(self.dt_out), radius=float(self.radius), rps=float(self.rps))
+
+    def check_points(self, points: Sequence[Mapping]) -> list[str]:
+        """One message per grid point the model rejects (empty: every point is valid)."""
+        bad = []
+        for point in points:
+            try:
+                MonteCarloParams(**self.run_params(point))
+            except ValueError as err:
+                bad.append(f"{point_label(point)}: {err}")
+        return bad
+
+    def n_times(self, point: Mapping) -> int:
+        """Output times of every run (they all share t_end and dt_out)."""
+        return MonteCarloParams(**self.run_params(point)).n_times
+
+    def slice_cost(self, axes: Mapping[str, Sequence]) -> float:
+        """Avalanches of one slice (beta x gamma points of ``axes``, N particles, t_end) at the
+        fullest fill of ``axes``: the work that sets a job's time limit."""
+        rate = max(avalanche_rate(f, self.radius, self.rps) for f in axes["fill"])
+        return len(axes["beta"]) * len(axes["gamma"]) * self.particles * (1.0 + rate * self.t_end)
+
+    def memory_mb(self, n_times: int) -> int:
+        """Memory of one Monte Carlo job [MB]: interpreter and libraries plus twice the kernel's
+        per-chunk sums (N_CHUNKS x output times x 5 float64) and the particles' state."""
+        sums = 2 * N_CHUNKS * n_times * SUMS_PER_TIME * 8
+        return INTERPRETER_MB + math.ceil((sums + STATE_BYTES_PER_PARTICLE * int(self.particles)) / 1e6)
+
+    def runtime_min(self, axes: Mapping[str, Sequence]) -> int:
+        """Time limit of one slice job [min]: 20x the avalanches at 30 ns each, plus 2 min of start-up."""
+        return STARTUP_MIN + math.ceil(RUNTIME_MARGIN * AVALANCHE_S * self.slice_cost(axes) / 60)
+
+
+def cube_memory_mb(n_files: int, n_times: int) -> int:
+    """Memory of the cube job [MB]: interpreter share plus three copies of 5 variables per point."""
+    return INTERPRETER_MB + math.ceil(3 * SUMS_PER_TIME * 8 * n_files * n_times / 1e6)

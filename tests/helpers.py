@@ -1,0 +1,60 @@
+"""Helpers shared by the test files (imported as ``helpers``: pytest puts tests/ on sys.path).
+
+The Snakemake calls of the workflow tests: every call runs ``python -m snakemake`` on this
+repository's Snakefile in a temporary directory (so results/ of the repository is never touched).
+"""
+import contextlib
+import os
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import numba
+import xarray as xr
+import yaml
+
+REPO = Path(__file__).resolve().parents[1]
+SNAKEFILE = REPO / "Snakefile"
+
+#: the jobs' `rotdisp` command is the one installed beside this interpreter
+ENV = {**os.environ, "PATH": f"{Path(sys.executable).parent}{os.pathsep}{os.environ.get('PATH', '')}"}
+
+
+def snakemake(workdir, *args, config=None):
+    """Run Snakemake on the repository's Snakefile in ``workdir``; returns the CompletedProcess."""
+    cmd = [sys.executable, "-m", "snakemake", "--snakefile", str(SNAKEFILE), *args]
+    if config is not None:
+        path = Path(workdir) / "config_test.yaml"
+        path.write_text(yaml.safe_dump(config))
+        cmd += ["--configfile", str(path)]
+    return subprocess.run(cmd, cwd=workdir, capture_output=True, text=True, timeout=600, env=ENV)
+
+
+def job_counts(text):
+    """The 'Job stats' table of a Snakemake run or dry-run, as {rule: count}."""
+    block = text.split("Job stats:", 1)[1]
+    return {m[1]: int(m[2]) for m in re.finditer(r"^(\w+)\s+(\d+)$", block, flags=re.M) if m[1] != "total"}
+
+
+def run_sweep(workdir, config):
+    """The workflow run to its end in ``workdir`` with ``config`` (asserted); returns ``workdir``."""
+    out = snakemake(workdir, "-j2", config=config)
+    assert out.returncode == 0, out.stderr[-4000:]
+    return workdir
+
+
+def load_cube(workdir):
+    with xr.open_dataset(workdir / "results" / "rmsd.nc") as ds:
+        return ds.load()
+
+
+@contextlib.contextmanager
+def serial_numba():
+    """Numba's parallel loops on one thread while inside (the thread count before is restored)."""
+    before = numba.get_num_threads()
+    numba.set_num_threads(1)
+    try:
+        yield
+    finally:
+        numba.set_num_threads(before)

@@ -1,0 +1,86 @@
+"""The one figure registry (rotdisp.cube.registry): every figure's function, inputs and caption; the
+plan a sweep draws; one job drawing a whole plan."""
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from rotdisp import cube
+from rotdisp.cube import dem_figures, registry
+from rotdisp.montecarlo import simulate
+from rotdisp.sweep import dem as dem_sweep
+
+REPO = Path(__file__).resolve().parents[1]
+PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
+
+
+def test_every_figure_has_a_function_known_inputs_and_a_caption_file():
+    for name, spec in registry.FIGURES.items():
+        assert callable(spec.load()), name
+        assert spec.inputs and set(spec.inputs) <= set(registry.INPUT_KINDS), name
+        for caption in filter(None, (spec.caption, spec.caption_with_dem)):
+            assert (REPO / "workflow" / "report" / f"{caption}.rst").is_file(), (name, caption)
+
+
+def default_plan():
+    config = yaml.safe_load((REPO / "config.yaml").read_text())
+    return registry.plan(config["models"], config["grid"], config["figures"], dem_sweep.points(config["dem"]))
+
+
+def test_the_default_plan_draws_every_figure_once_at_the_papers_conditions():
+    jobs, notes = default_plan()
+    assert notes == []
+    by_name = {j.name: j for j in jobs}
+    assert len(by_name) == len(jobs)
+    assert set(by_name) == set(registry.FIGURES) - {"length_independence"}  # one L in the default
+    assert by_name["rmsd_mc_collisional"].conditions == {"beta": 7.5, "gamma": 28.0, "sigma": 0.055}
+    assert by_name["rmsd_dem_vs_nomix"].conditions == {"beta": 7.5, "fill": 0.5}
+    assert by_name["collapse"].caption == "collapse_with_dem"  # the sweep has the DEM
+    assert by_name["snapshot"].inputs == {"trajectory": {"fill": 0.5, "beta": 7.5, "length": 0.012}}
+    assert [p["fill"] for p in by_name["displacement_map"].inputs["points"]] == [0.26, 0.5]
+    assert all(p["beta"] == 7.5 for p in by_name["displacement_map"].inputs["points"])
+
+
+def test_a_plan_skips_figures_off_the_grid_with_a_note_and_adds_length_independence_for_two_lengths():
+    grid = {"fill": [0.26], "beta": [5.0], "gamma": [28.0], "mixing": ["perfect"], "sigma": [0.0]}
+    figures = {"beta": 7.5, "gamma": 28.0, "sigma_collisional": 0.055}
+    jobs, notes = registry.plan(["mc"], grid, figures)
+    assert [j.name for j in jobs] == ["collapse"] and jobs[0].caption == "collapse"
+    assert len(notes) == 3 and all("skipped" in n for n in notes)
+    dem = [{"fill": 0.26, "beta": b, "length": L} for b in (0.0, 5.0) for L in (0.012, 0.021)]
+    jobs, _ = registry.plan(["mc", "dem"], grid, figures, dem)
+    by_name = {j.name: j for j in jobs}
+    assert by_name["length_independence"].conditions == {"beta": 5.0}  # 7.5 not run: the largest beta
+    assert by_name["snapshot"].inputs["trajectory"] == {"fill": 0.26, "beta": 5.0, "length": 0.021}
+
+
+@pytest.fixture(scope="module")
+def mc_cube():
+    grid = dict(fill=[0.26, 0.5], beta=[7.5], gamma=[28.0], mixing=["perfect", "none"], sigma=[0.0])
+    runs = [(p, simulate(**p, particles=200, seed=cube.point_seed(5, p), t_end=6.0, dt_out=0.5))
+            for p in cube.grid_points(grid)]
+    return cube.combine({"mc": cube.gather(runs, "mc")})
+
+
+def test_draw_all_draws_a_plan_from_one_cube_and_names_every_figure_that_failed(mc_cube, tmp_path):
+    jobs = [{"name": "rmsd_mc_perfect", "conditions": {"beta": 7.5, "gamma": 28.0}},
+            {"name": "rmsd_mc_nomix", "conditions": {"beta": 7.5, "gamma": 28.0}}]
+    outputs = {j["name"]: tmp_path / f"{j['name']}.png" for j in jobs}
+    registry.draw_all(jobs, {"cube": mc_cube}, outputs)
+    for path in outputs.values():
+        assert path.read_bytes()[:8] == PNG_SIGNATURE
+    bad = jobs + [{"name": "collapse", "conditions": {"sigma": 0.055}}]  # sigma 0.055 is not in this cube
+    outputs["collapse"] = tmp_path / "collapse.png"
+    with pytest.raises(RuntimeError, match=r"1 of 3 figures failed:\ncollapse: ValueError: sigma = 0.055"):
+        registry.draw_all(bad, {"cube": mc_cube}, outputs)
+    assert not outputs["collapse"].exists()
+
+
+def test_collapse_draws_the_dem_only_when_the_cube_has_it(mc_cube, monkeypatch):
+    calls = []
+    monkeypatch.setattr(dem_figures, "collapse_with_dem", lambda c, sigma: calls.append(sigma) or "with the DEM")
+    collapse = registry.FIGURES["collapse"].load()
+    assert collapse(mc_cube.assign(rmsd_dem=mc_cube["rmsd_mc"]), sigma=0.0) == "with the DEM" and calls == [0.0]
+    fig = collapse(mc_cube)
+    assert len(fig.axes) == 4 and calls == [0.0]  # the Monte Carlo's own: 2 mixing x 2 fill panels

@@ -1,0 +1,9 @@
+# Job of rule figures: every figure of the sweep's plan (rotdisp.cube.registry.draw_all).
+import sys
+
+sys.stderr = open(snakemake.log[0], "w", buffering=1)  # noqa: F821 (the object Snakemake injects)
+
+from rotdisp.cube.registry import draw_all  # noqa: E402
+
+inputs = {k: (v if isinstance(v, str) else list(v)) for k, v in snakemake.input.items()}  # noqa: F821
+draw_all(snakemake.params.jobs, inputs, dict(snakemake.output.items()))  # noqa: F821
