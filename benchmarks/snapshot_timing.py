@@ -31,10 +31,10 @@ def main(argv=None) -> None:
     with tempfile.TemporaryDirectory() as tmp:
         for _ in range(a.repeat):
             t0 = time.perf_counter()
-            dem_figures.snapshot(ds, frame=a.frame)
+            dem_maps.snapshot(ds, frame=a.frame)
             built.append(time.perf_counter() - t0)
             t0 = time.perf_counter()
-            dem_figures.draw("snapshot", Path(tmp) / "snapshot.png", trajectory=ds, frame=a.frame)
+            registry.draw("snapshot", Path(tmp) / "snapshot.png", trajectory=ds, frame=a.frame)
             rendered.append(time.perf_counter() - t0)
     print(f"snapshot of {ds.sizes['particle']} particles, {os.cpu_count()} cores: figure built in "
           f"{statistics.median(built):.2f} s, built and rendered to PNG in {statistics.median(rendered):.2f} s "

@@ -142,10 +142,53 @@ def depth_from_fill(fill: float, radius: float) -> float:
     check_range("radius", radius, 0.0, lo_open=True, unit="m")
     if fill == FILL_MAX:
         return float(radius)
-    from scipy.optimize import brentq  # here: scipy.optimize takes ~1 s to import
-
-    phi = brentq(lambda p: fill_from_phi(p) - fill, 0.0, 0.5 * math.pi, xtol=1e-15, rtol=1e-15, maxiter=200)
+    phi = brent_root(lambda p: fill_from_phi(p) - fill, 0.0, 0.5 * math.pi, xtol=1e-15, rtol=1e-15, maxiter=200)
     return 2.0 * radius * math.sin(0.5 * phi) ** 2  # = R (1 - cos phi), Eq. 5, without cancellation
+
+
+def brent_root(f, a: float, b: float, *, xtol: float, rtol: float, maxiter: int) -> float:
+    """A root of ``f`` in [a, b] (``f(a)``, ``f(b)`` of opposite signs) by Brent's method: inverse
+    quadratic interpolation, secant steps and bisection (R. P. Brent, Algorithms for Minimization
+    without Derivatives, 1973, ch. 4), the steps in the order of ``scipy.optimize.brentq``, so that it
+    returns the same float (tests/test_geometry.py checks it bit for bit) without importing
+    scipy.optimize, which costs ~0.4 s in every process that only needs a bed depth (a Monte Carlo
+    job, the workflow's planning). Converged when the bracket is below xtol + rtol |x|;
+    ``RuntimeError`` after ``maxiter`` steps, ``ValueError`` if f(a), f(b) have one sign."""
+    x_pre, x_cur = float(a), float(b)
+    f_pre, f_cur = float(f(x_pre)), float(f(x_cur))
+    if f_pre == 0.0:
+        return x_pre
+    if f_cur == 0.0:
+        return x_cur
+    if math.copysign(1.0, f_pre) == math.copysign(1.0, f_cur):
+        raise ValueError(f"brent_root: f({a!r}) and f({b!r}) have the same sign: no bracketed root")
+    x_blk = f_blk = s_pre = s_cur = 0.0
+    for _ in range(maxiter):
+        if f_pre != 0.0 and f_cur != 0.0 and math.copysign(1.0, f_pre) != math.copysign(1.0, f_cur):
+            x_blk, f_blk = x_pre, f_pre  # the bracket's other end
+            s_pre = s_cur = x_cur - x_pre
+        if abs(f_blk) < abs(f_cur):  # the best estimate is x_cur
+            x_pre, x_cur, x_blk = x_cur, x_blk, x_cur
+            f_pre, f_cur, f_blk = f_cur, f_blk, f_cur
+        delta = (xtol + rtol * abs(x_cur)) / 2
+        s_bis = (x_blk - x_cur) / 2
+        if f_cur == 0.0 or abs(s_bis) < delta:
+            return x_cur
+        if abs(s_pre) > delta and abs(f_cur) < abs(f_pre):
+            if x_pre == x_blk:  # secant (linear interpolation)
+                s_try = -f_cur * (x_cur - x_pre) / (f_cur - f_pre)
+            else:  # inverse quadratic interpolation
+                d_pre = (f_pre - f_cur) / (x_pre - x_cur)
+                d_blk = (f_blk - f_cur) / (x_blk - x_cur)
+                s_try = -f_cur * (f_blk * d_blk - f_pre * d_pre) / (d_blk * d_pre * (f_blk - f_pre))
+            bound = abs(s_pre) if abs(s_pre) < 3 * abs(s_bis) - delta else 3 * abs(s_bis) - delta
+            s_pre, s_cur = (s_cur, s_try) if 2 * abs(s_try) < bound else (s_bis, s_bis)
+        else:
+            s_pre = s_cur = s_bis  # bisection
+        x_pre, f_pre = x_cur, f_cur
+        x_cur += s_cur if abs(s_cur) > delta else (delta if s_bis > 0 else -delta)
+        f_cur = float(f(x_cur))
+    raise RuntimeError(f"brent_root: no convergence in maxiter = {maxiter} steps")
 
 
 def phi_from_depth(h: float, radius: float) -> float:

@@ -132,8 +132,8 @@ if started:  # a cluster of its own: the controller saw exactly these submission
     assert set(accepted) == submitted, (accepted, sorted(submitted))
 local = collections.Counter(re.findall(r"^localrule (\w+):", log, flags=re.M))
 # the cheap rules are local rules: they run on the submitting host, not through sbatch
-assert local["cube"] == 1 and local["fig_collapse"] == 1, f"cube and figures did not run locally: {dict(local)}"
-assert not any(k.startswith(("rule_cube", "rule_fig_")) for k in per_kind), dict(per_kind)
+assert local["cube"] == 1 and local["figures"] == 1, f"cube and figures did not run locally: {dict(local)}"
+assert not any(k.startswith(("rule_cube", "rule_figures")) for k in per_kind), dict(per_kind)
 stats = dict(re.findall(r"^(\w+)\s+(\d+)$", log.split("Job stats:", 1)[1], flags=re.M))
 print(f"test_slurm: results/rmsd.nc has rmsd_mc, rmsd_dem, sigma_cal = {sigma:.4f}, rmsd_mc_matched")
 print(f"test_slurm: {stats.get('total')} Snakemake jobs; {len(submitted)} SLURM jobs (sbatch): "

@@ -11,6 +11,7 @@ import sys
 from pathlib import Path
 
 import numba
+import pytest
 import xarray as xr
 import yaml
 
@@ -58,3 +59,17 @@ def serial_numba():
         yield
     finally:
         numba.set_num_threads(before)
+
+
+def sweep_fixtures(config, name):
+    """Module fixtures ``sweep`` (the workflow run to its end with ``config`` in a fresh directory)
+    and ``rmsd`` (its cube); a test module binds them: ``sweep, rmsd = sweep_fixtures(TINY, "sweep")``."""
+    @pytest.fixture(scope="module")
+    def sweep(tmp_path_factory):
+        return run_sweep(tmp_path_factory.mktemp(name), config)
+
+    @pytest.fixture(scope="module")
+    def rmsd(sweep):
+        return load_cube(sweep)
+
+    return sweep, rmsd

@@ -304,7 +304,7 @@ def test_missing_inputs_are_errors_naming_them(c, name, kwargs, drop):
     broken = c.drop_vars(drop) if drop in c.variables else c.copy()
     broken.attrs.pop(drop, None)
     with pytest.raises(ValueError, match=drop):
-        registry.FIGURES[name].load()(broken, **kwargs)
+        registry.FIGURES[name].load(with_dem=True)(broken, **kwargs)
 
 
 def test_particle_numbers_per_fill_from_the_variable():

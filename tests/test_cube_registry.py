@@ -7,7 +7,7 @@ import pytest
 import yaml
 
 from rotdisp import cube
-from rotdisp.cube import dem_figures, registry
+from rotdisp.cube import dem_figures, figures, registry
 from rotdisp.montecarlo import simulate
 from rotdisp.sweep import dem as dem_sweep
 
@@ -77,10 +77,15 @@ def test_draw_all_draws_a_plan_from_one_cube_and_names_every_figure_that_failed(
     assert not outputs["collapse"].exists()
 
 
-def test_collapse_draws_the_dem_only_when_the_cube_has_it(mc_cube, monkeypatch):
-    calls = []
-    monkeypatch.setattr(dem_figures, "collapse_with_dem", lambda c, sigma: calls.append(sigma) or "with the DEM")
-    collapse = registry.FIGURES["collapse"].load()
-    assert collapse(mc_cube.assign(rmsd_dem=mc_cube["rmsd_mc"]), sigma=0.0) == "with the DEM" and calls == [0.0]
-    fig = collapse(mc_cube)
-    assert len(fig.axes) == 4 and calls == [0.0]  # the Monte Carlo's own: 2 mixing x 2 fill panels
+def test_collapse_has_a_variant_with_the_dem_that_the_plan_picks_when_the_sweep_has_the_dem(mc_cube):
+    spec = registry.FIGURES["collapse"]
+    assert spec.load() is figures.collapse and spec.load(with_dem=True) is dem_figures.collapse_with_dem
+    assert spec.load(with_dem=True) is not spec.load()
+    grid = {"fill": [0.26], "beta": [7.5], "gamma": [28.0], "mixing": ["perfect"], "sigma": [0.0]}
+    figs = {"beta": 7.5, "gamma": 28.0, "sigma_collisional": 0.055}
+    jobs = {j.name: j for j in registry.plan(["mc"], grid, figs)[0]}
+    assert not jobs["collapse"].with_dem and not any(j.with_dem for j in jobs.values())
+    jobs = {j.name: j for j in registry.plan(["mc", "dem"], grid, figs, [dict(fill=0.26, beta=7.5, length=0.012)])[0]}
+    assert jobs["collapse"].with_dem and [n for n, j in jobs.items() if j.with_dem] == ["collapse"]
+    fig = spec.load()(mc_cube)
+    assert len(fig.axes) == 4  # the Monte Carlo's own: 2 mixing x 2 fill panels

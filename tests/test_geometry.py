@@ -1,5 +1,7 @@
 """Geometry of the rolling bed (paper Eqs. 3-11) and the Froude number."""
 import math
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -137,3 +139,39 @@ def test_froude_and_warning(recwarn):
 def test_bad_input_names_the_parameter(call, name):
     with pytest.raises(ValueError, match=rf"^{name}\b"):
         call()
+
+
+def test_brent_root_returns_scipys_brentq_float_bit_for_bit():
+    """depth_from_fill used scipy.optimize.brentq; brent_root takes the same steps, so every bed
+    depth (and with it every Monte Carlo result) is unchanged: the same float for 5000 random fills
+    and for a cubic with random coefficients (scipy itself is the reference)."""
+    from scipy.optimize import brentq
+
+    rng = np.random.default_rng(20261217)
+    for fill in [*rng.uniform(1e-9, 0.5, 5000), 0.26, 1e-6, 0.5 - 1e-12]:
+        fn = lambda p: g.fill_from_phi(p) - fill  # noqa: E731
+        kw = dict(xtol=1e-15, rtol=1e-15, maxiter=200)
+        assert g.brent_root(fn, 0.0, 0.5 * math.pi, **kw) == brentq(fn, 0.0, 0.5 * math.pi, **kw), fill
+    for c, e in rng.uniform((-3, 1), (3, 5), (500, 2)):
+        fn = lambda x: x**3 - c * x - e  # noqa: E731
+        kw = dict(xtol=1e-12, rtol=1e-15, maxiter=100)
+        assert g.brent_root(fn, -10, 10, **kw) == brentq(fn, -10, 10, **kw)
+
+
+def test_brent_root_refuses_an_unbracketed_root_and_reports_no_convergence():
+    with pytest.raises(ValueError, match="same sign"):
+        g.brent_root(lambda x: x * x + 1.0, -1.0, 1.0, xtol=1e-12, rtol=1e-15, maxiter=100)
+    with pytest.raises(RuntimeError, match="maxiter = 3"):
+        g.brent_root(lambda x: x**9 - 0.3, 0.0, 1.0, xtol=1e-15, rtol=1e-15, maxiter=3)
+    assert g.brent_root(lambda x: x, 0.0, 1.0, xtol=1e-12, rtol=1e-15, maxiter=5) == 0.0  # a root at an end
+
+
+def test_a_monte_carlo_job_and_the_workflows_planning_load_no_more_than_they_use():
+    """What a Monte Carlo job, the cube job and the workflow's parse import: not scipy.optimize or
+    scipy.integrate (~0.4 s each) and not matplotlib (the figures job's alone)."""
+    code = ("import sys; from rotdisp.montecarlo.batch import run_points; from rotdisp.geometry import depth_from_fill;"
+            "depth_from_fill(0.26, 0.05); from rotdisp.sweep import dem, mc; "
+            "from rotdisp.cube import registry, write_cube; "
+            "print(sorted(m for m in ('scipy.optimize', 'scipy.integrate', 'matplotlib') if m in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "[]"

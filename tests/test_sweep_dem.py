@@ -49,3 +49,36 @@ def test_the_record_outline_has_the_frames_and_attributes_of_the_run():
     ds = sweep.record_outline(p)
     assert ds.sizes["time"] == round(p.duration / p.dt_out) + 1 == 337  # the default run's trajectory: 337 frames
     assert ds["time"].values[0] == p.warmup and ds.attrs["radius"] == p.radius and ds.attrs["beta"] == p.beta
+
+
+def test_the_longest_runs_get_the_highest_priority_in_whole_minutes_of_stepping():
+    """Default drum, L = 0.012 m: fill 0.5 has about twice the particles of fill 0.26 (Table 1's
+    31460 / 15360 scaled to the cell) and the same steps, so its runs rank first; the horizontal drum
+    and the inclined one of a fill have the same N and steps, so the same priority."""
+    dem, dt_out = shipped("config.yaml")
+    runs = {(p["fill"], p["beta"]): sweep.run_params(dem, p, dt_out) for p in sweep.points(dem)}
+    prio = {k: sweep.priority(p, float(dem["throughput"])) for k, p in runs.items()}
+    assert prio[0.5, 0.0] == prio[0.5, 7.5] > prio[0.26, 0.0] == prio[0.26, 7.5] >= 1
+    p = runs[0.5, 7.5]
+    assert prio[0.5, 7.5] == round(p.particle_number() * sweep.steps(p) / float(dem["throughput"]) / 60)
+    tiny = sweep.run_params({**dem, "run": {**dem["run"], "n_particles": 10}}, sweep.points(dem)[0], dt_out)
+    assert sweep.priority(tiny, float(dem["throughput"])) == 1  # never 0: every DEM run outranks the light jobs
+
+
+def test_a_retry_gets_a_longer_time_limit():
+    dem, dt_out = shipped("config.yaml")
+    p = sweep.run_params(dem, sweep.points(dem)[0], dt_out)
+    first = sweep.time_limit_min(p, float(dem["throughput"]))
+    assert first * 60 >= 2 * sweep.runtime_s(p, float(dem["throughput"])) > (first - 1) * 60
+    assert sweep.time_limit_min(p, float(dem["throughput"]), attempt=3) == 3 * first
+
+
+def test_the_run_stamp_leaves_out_the_analysis_and_the_analysis_stamp_has_it(monkeypatch):
+    seen = {}
+    monkeypatch.setattr(sweep, "sources_stamp", lambda *names: seen.setdefault(len(seen), names) and str(len(seen)))
+    sweep.run_code()
+    sweep.analysis_code()
+    run, analysis = seen[0], seen[1]
+    assert "dem/simulate.py" in run and "dem/forces.py" in run and "dem/__init__.py" in run
+    assert not {"dem/analysis.py", "dem/rmsd.py", "dem/plots.py"} & set(run)
+    assert {"dem/analysis.py", "dem/rmsd.py", "dem/surface.py", "dem/plots.py", "points"} <= set(analysis)

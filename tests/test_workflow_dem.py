@@ -40,14 +40,7 @@ DEM_FIGURES = ("rmsd_dem_vs_mc", "rmsd_dem_vs_nomix", "sigma_calibration", "axia
 POINT = "fill~0.26_beta~7.5_length~0.012"
 
 
-@pytest.fixture(scope="module")
-def sweep(tmp_path_factory):
-    return run_sweep(tmp_path_factory.mktemp("dem_sweep"), TINY_DEM)
-
-
-@pytest.fixture(scope="module")
-def rmsd(sweep):
-    return load_cube(sweep)
+sweep, rmsd = sweep_fixtures(TINY_DEM, "dem_sweep")
 
 
 def test_the_cube_has_the_dem_variables_on_the_dem_axes(rmsd):

@@ -136,9 +136,9 @@ def sigma_calibration(cube: xr.Dataset):
             s, e = value_at(cube, "sigma_cal", **sel), value_at(cube, "sigma_cal_err", **sel)
             unit = cube["rmsd_cal_unit"].sel(sel)
             rmsd_curve(ax, cube, s**2 * unit, f"MC fit: sigma_cal = {s:.4f} +- {e:.4f}",
-                        color=MATCHED_COLOUR)
+                       color=MATCHED_COLOUR)
             rmsd_curve(ax, cube, PAPER_SIGMA**2 * unit, f"MC at the paper's sigma = {PAPER_SIGMA:g}",
-                        color=PAPER_COLOUR, linestyle="--")
+                       color=PAPER_COLOUR, linestyle="--")
             rmsd_axes(ax, cube, f"fill = {fill:g}, L = {L:g} m")
     fig.suptitle("sigma calibrated on the horizontal drum (beta = 0): Monte Carlo (MC)\nRMSD = sigma$^2$ x "
                  f"(RMSD at sigma = 1), paper: sigma = {PAPER_SIGMA:g}\n{scale_text(cube, points)}",
@@ -207,7 +207,7 @@ def length_independence(cube: xr.Dataset, *, beta: float):
             sel = dict(fill=fill, beta=beta, length=L)
             n = "/".join(map(str, particle_numbers(cube, fill, L)))
             dem_band(ax, cube, sel, f"L = {L:g} m, N = {n}, gamma_dem = {value_at(cube, 'gamma_dem', **sel):.2f} deg",
-                      color=f"C{lengths.index(L) % 10}")
+                     color=f"C{lengths.index(L) % 10}")
         rmsd_axes(ax, cube, f"fill = {fill:g}")
     fig.suptitle(f"Independence of the periodic cell length L, DEM, beta = {beta:g} deg\n{scale_text(cube, points)}",
                  fontsize="medium")
@@ -261,11 +261,3 @@ def axial_velocity(cube: xr.Dataset):
     fig.suptitle(f"Bulk axial velocity, DEM and the closed form (R = {radius:g} m, n = {rps:.4g} rev/s)\n"
                  f"{scale_text(cube, shown)}", fontsize="medium")
     return fig
-
-
-def collapse(cube: xr.Dataset, *, sigma: float = 0.0):
-    """The collapse of Eq. 12: :func:`collapse_with_dem` when the cube has the DEM (``rmsd_dem``),
-    else the Monte Carlo's alone (:func:`rotdisp.cube.figures.collapse`)."""
-    if "rmsd_dem" in cube:
-        return collapse_with_dem(cube, sigma=sigma)
-    return figures.collapse(cube, sigma=sigma)

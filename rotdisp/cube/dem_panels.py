@@ -146,7 +146,7 @@ def dem_view(ax, cube: xr.Dataset, sels: Iterable[dict]) -> None:
 
 def dem_band(ax, cube, sel: dict, label: str = "DEM", **style):
     return rmsd_curve(ax, cube, cube["rmsd_dem"].sel(sel), f"{label}, band +-{BAND_SE:g} s.e.",
-                       cube["rmsd_dem_err"].sel(sel), **{"color": DEM_COLOUR, "zorder": 3, **style})
+                      cube["rmsd_dem_err"].sel(sel), **{"color": DEM_COLOUR, "zorder": 3, **style})
 
 
 def matched_curve(ax, cube, sel: dict, mixing: str, **style):

@@ -41,12 +41,16 @@ class FigureSpec:
     caption: str  #: stem of its report caption, ``workflow/report/<caption>.rst``
     category: str  #: report category
     label: str  #: report label
-    #: the caption when the sweep has the DEM (the figure then draws it too)
+    #: the function (``module.function``) and caption when the sweep has the DEM, which the figure
+    #: then draws too
+    function_with_dem: str | None = None
     caption_with_dem: str | None = None
 
-    def load(self) -> Callable:
-        """The figure function."""
-        return getattr(importlib.import_module(f"rotdisp.cube.{self.module}"), self.function)
+    def load(self, with_dem: bool = False) -> Callable:
+        """The figure function (its variant with the DEM if ``with_dem`` and it has one)."""
+        module, function = (self.function_with_dem.split(".") if with_dem and self.function_with_dem
+                            else (self.module, self.function))
+        return getattr(importlib.import_module(f"rotdisp.cube.{module}"), function)
 
 
 def _mc(function: str, caption: str, label: str, **kw) -> FigureSpec:
@@ -62,9 +66,9 @@ FIGURES = {
     "rmsd_mc_perfect": _mc("rmsd_perfect", "rmsd_mc_perfect", "Fig. 3: perfect mixing"),
     "rmsd_mc_collisional": _mc("rmsd_collisional", "rmsd_mc_collisional", "Fig. 4: collisional dispersion"),
     "rmsd_mc_nomix": _mc("rmsd_nomix", "rmsd_mc_nomix", "Fig. 5: no mixing"),
-    # the Monte Carlo's collapse, with the DEM when the cube has it (rotdisp.cube.dem_figures.collapse)
-    "collapse": FigureSpec("dem_figures", "collapse", ("cube",), "collapse", "Monte Carlo",
-                           "Eq. 12: scaling collapse", caption_with_dem="collapse_with_dem"),
+    # the Monte Carlo's collapse, with the DEM at its measured gamma when the sweep has the DEM
+    "collapse": _mc("collapse", "collapse", "Eq. 12: scaling collapse",
+                    function_with_dem="dem_figures.collapse_with_dem", caption_with_dem="collapse_with_dem"),
     "rmsd_dem_vs_mc": _dem("dem_figures", "rmsd_dem_vs_mc", ("cube",), "rmsd_dem_vs_mc"),
     "rmsd_dem_vs_nomix": _dem("dem_figures", "rmsd_dem_vs_nomix", ("cube",), "rmsd_dem_vs_nomix"),
     "sigma_calibration": _dem("dem_figures", "sigma_calibration", ("cube",), "sigma_calibration"),
@@ -83,6 +87,7 @@ class FigureJob:
     inputs: Mapping[str, object]  #: kind -> None (the cube), a list of DEM points, or one DEM point
     conditions: Mapping[str, object] = field(default_factory=dict)  #: the function's keyword arguments
     caption: str = ""  #: stem of the report caption
+    with_dem: bool = False  #: draw the figure's variant with the DEM (:attr:`FigureSpec.function_with_dem`)
 
     @property
     def spec(self) -> FigureSpec:
@@ -119,8 +124,9 @@ def plan(models: Sequence[str], grid: Mapping[str, Sequence], figures: Mapping,
         for name, (needs, conditions) in mc.items():
             spec = FIGURES[name]
             if _on_grid(grid, needs):
-                caption = spec.caption_with_dem if with_dem and spec.caption_with_dem else spec.caption
-                jobs.append(FigureJob(name, {"cube": None}, conditions, caption))
+                dem = with_dem and spec.function_with_dem is not None
+                jobs.append(FigureJob(name, {"cube": None}, conditions, spec.caption_with_dem if dem else spec.caption,
+                                      with_dem=dem))
             else:
                 notes.append(f"figure {name} skipped: it needs {needs} on the grid (see figures: in the config)")
     if with_dem and dem_points:
@@ -144,10 +150,10 @@ def plan(models: Sequence[str], grid: Mapping[str, Sequence], figures: Mapping,
     return jobs, notes
 
 
-def draw(name: str, output: str | os.PathLike, **inputs) -> Path:
-    """Draw figure ``name`` of :data:`FIGURES` from ``inputs`` (its inputs by kind, and its
-    conditions; ``cube`` may be a path, loaded here) and save it atomically to ``output`` with the
-    umask's mode (:func:`rotdisp.io.save_figure`)."""
+def draw(name: str, output: str | os.PathLike, *, with_dem: bool = False, **inputs) -> Path:
+    """Draw figure ``name`` of :data:`FIGURES` (its variant with the DEM if ``with_dem``) from
+    ``inputs`` (its inputs by kind, and its conditions; ``cube`` may be a path, loaded here) and save
+    it atomically to ``output`` with the umask's mode (:func:`rotdisp.io.save_figure`)."""
     if name not in FIGURES:
         raise ValueError(f"figure = {name!r} is not one of {sorted(FIGURES)}")
     cube = inputs.get("cube")
@@ -156,11 +162,11 @@ def draw(name: str, output: str | os.PathLike, **inputs) -> Path:
             inputs["cube"] = ds.load()
     from rotdisp.cube.figures import save  # with the figure functions: matplotlib (module docstring)
 
-    return save(FIGURES[name].load()(**inputs), output)
+    return save(FIGURES[name].load(with_dem)(**inputs), output)
 
 
 def draw_all(jobs: Sequence[Mapping], inputs: Mapping[str, object], outputs: Mapping[str, str | os.PathLike]) -> None:
-    """Draw every figure of a plan in this process: ``jobs`` are ``{"name", "inputs", "conditions"}``
+    """Draw every figure of a plan in this process: ``jobs`` are ``{"name", "conditions", "with_dem"}``
     mappings (a :class:`FigureJob`'s fields, e.g. from JSON), ``inputs`` the files of each input
     kind (``cube``: a path; ``points``/``trajectory`` of figure ``name``: under ``"<name>.<kind>"``),
     ``outputs`` figure name -> PNG path. The cube is read once. Every figure is attempted; a
@@ -174,7 +180,7 @@ def draw_all(jobs: Sequence[Mapping], inputs: Mapping[str, object], outputs: Map
         name = job["name"]
         kinds = {k: cube if k == "cube" else inputs[f"{name}.{k}"] for k in FIGURES[name].inputs}
         try:
-            draw(name, outputs[name], **kinds, **job.get("conditions", {}))
+            draw(name, outputs[name], with_dem=job.get("with_dem", False), **kinds, **job.get("conditions", {}))
         except (ValueError, KeyError, OSError) as err:
             failed.append(f"{name}: {type(err).__name__}: {err}")
     if failed:

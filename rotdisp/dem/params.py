@@ -116,12 +116,13 @@ class DEMParams:
                                     "L = 0.21 m)", kind=int, lo=1, hi=MAX_PARTICLES, nullable=True,
                                     none_text="from fill and L")
     d: float = _positive(paper.DIAMETER, "nominal particle diameter", "m")
-    size_spread: float = param(paper.SIZE_SPREAD, help="half width of the uniform size distribution, relative", lo=0.0, hi=0.5,
-                               hi_open=True)
+    size_spread: float = param(paper.SIZE_SPREAD, help="half width of the uniform size distribution, relative", lo=0.0,
+                               hi=0.5, hi_open=True)
     rho: float = _positive(paper.DENSITY, "particle density", "kg/m^3")
     k_n: float = _positive(paper.K_N, "normal spring stiffness per particle (pair: half)", "N/m")
     k_t: float = _positive(paper.K_T, "tangential spring stiffness per particle (pair: half)", "N/m")
-    eta_n: float = param(paper.ETA_N, help="normal damping factor", lo=0.0, hi=ETA_MAX, hi_open=True, hi_text="1/sqrt(2)")
+    eta_n: float = param(paper.ETA_N, help="normal damping factor", lo=0.0, hi=ETA_MAX, hi_open=True,
+                         hi_text="1/sqrt(2)")
     eta_t: float = param(paper.ETA_T, help="tangential damping factor", lo=0.0, hi=ETA_MAX, hi_open=True,
                          hi_text="1/sqrt(2)")
     mu: float = _non_negative(paper.MU, "coefficient of friction", "1")
@@ -129,11 +130,13 @@ class DEMParams:
     dt: float = _positive(paper.DT, "time step, <= t_col/30", "s")
     settle: float = _non_negative(1.0, "settling time with the cylinder at rest, before rotation", "s")
     warmup: float = _non_negative(paper.WARMUP, "rotation before the first frame (paper 40), a multiple of dt_out", "s")
-    duration: float = _non_negative(paper.RECORD, "recorded time after the warm-up (paper 900), a multiple of dt_out", "s")
+    duration: float = _non_negative(paper.RECORD, "recorded time after the warm-up (paper 900), a multiple of dt_out",
+                                    "s")
     dt_out: float = _positive(0.1, "output interval, a multiple of dt", "s")
     seed: int = param(0, help="random seed of sizes and insertion (same seed, same numbers)", kind=int, lo=0,
                       hi=INT64_MAX)
-    n_rougheners: int = param(paper.N_ROUGHENERS, help="number of roughener lines on the wall", kind=int, lo=0, hi=MAX_PARTICLES)
+    n_rougheners: int = param(paper.N_ROUGHENERS, help="number of roughener lines on the wall", kind=int, lo=0,
+                              hi=MAX_PARTICLES)
     roughener_diameter: float = _positive(paper.ROUGHENER_DIAMETER, "diameter of the roughener spheres", "m")
     skin: float = _positive(3.0e-4, "Verlet skin of the neighbour list (numerics only), <= d", "m")
     roughener_phase0: float = param(0.0, help="angle of roughener line 0 at rotation start", unit="rad")

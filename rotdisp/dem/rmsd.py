@@ -8,6 +8,11 @@ unwrapped, plus ``diameter(particle)`` [m] and the run's parameters as global at
 memory stays O(particles x chunk) however long the record (the paper's 15360 particles x 9000
 frames are never held as float64 at once).
 
+Shared with the other analyses (public for that reason): :func:`open_trajectory`,
+:func:`trajectory_attr` (a value given or the trajectory's attribute), :func:`whole_frames` (a span
+in frame intervals), :func:`slab_frames` and :func:`read_frames` (bounded reads), :func:`data_array`
+(a variable with its units and long name).
+
 Frame (the engine's contract): origin on the cylinder axis, ``z`` along the axis
 positive downhill (direction of bulk flow), ``x`` horizontal, ``y`` such that
 gravity is g = (0, -g cos beta, +g sin beta); the cylinder turns with
@@ -118,6 +123,7 @@ def read_frames(ds: xr.Dataset, name: str, index) -> np.ndarray:
 
 
 def data_array(values, dims, coords=None, *, units: str, long_name: str, **attrs) -> xr.DataArray:
+    """A DataArray with its ``units`` and ``long_name`` (and further ``attrs``): every analysis variable has both."""
     return xr.DataArray(values, dims=dims, coords=coords, attrs={"units": units, "long_name": long_name, **attrs})
 
 
@@ -219,16 +225,18 @@ def _rmsd_dataset(ds, rmsd, mean, blocks, origins, dt_out) -> xr.Dataset:
     out = xr.Dataset(
         {
             "rmsd": data_array(rmsd.mean(axis=0), "t", units="m2",
-                        long_name="mean square axial displacement about the bed mean, RMSD (Eq. 2)", comment=note),
+                               long_name="mean square axial displacement about the bed mean, RMSD (Eq. 2)",
+                               comment=note),
             "rmsd_se": data_array(se, "t", units="m2", long_name="standard error of RMSD from the segment spread",
-                           comment=block_note),
+                                  comment=block_note),
             "mean_dz": data_array(mean.mean(axis=0), "t", units="m",
-                           long_name="mean axial displacement of the bed since the start of the window", comment=note),
-            "mean_dz_se": data_array(se_dz, "t", units="m", long_name="standard error of mean_dz from the segment spread",
-                              comment=block_note),
+                                  long_name="mean axial displacement of the bed since the start of the window",
+                                  comment=note),
+            "mean_dz_se": data_array(se_dz, "t", units="m",
+                                     long_name="standard error of mean_dz from the segment spread", comment=block_note),
             "rmsd_segment": data_array(seg_r, ("segment", "t"), units="m2", long_name="RMSD of each segment (Eq. 2)"),
             "mean_dz_segment": data_array(seg_m, ("segment", "t"), units="m",
-                                   long_name="mean axial displacement of each segment"),
+                                          long_name="mean axial displacement of each segment"),
         },
         coords=coords,
         attrs={"windows": int(origins.size)},

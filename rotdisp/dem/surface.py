@@ -114,8 +114,8 @@ def solid_fraction_map(traj, *, frames: int = 200, cell: float | None = None, ra
         "x_cell": ("x_cell", centres, {"units": "m", "long_name": "horizontal position x of the cell centre"}),
     }
     return data_array(c, ("y_cell", "x_cell"), coords, units="1",
-               long_name="time-averaged solid fraction in the cross-section",
-               frames_averaged=int(idx.size), cell=cell, radius=radius, length=length)
+                      long_name="time-averaged solid fraction in the cross-section",
+                      frames_averaged=int(idx.size), cell=cell, radius=radius, length=length)
 
 
 def _surface_points(c: np.ndarray, centres: np.ndarray, threshold: float, radius: float,
@@ -193,23 +193,23 @@ def bed_surface(traj, *, frames: int = 200, cell: float | None = None, fraction:
     out = xr.Dataset(
         {
             "psi": data_array(psi, (), units="degree", long_name="angle of the free surface to the horizontal in the "
-                       "cross-section, psi"),
+                              "cross-section, psi"),
             "gamma": data_array(gamma, (), units="degree", long_name="dynamic angle of repose from Eq. 3, gamma",
-                         comment="gamma = arccos(cos psi cos beta)"),
+                                comment="gamma = arccos(cos psi cos beta)"),
             "surface_slope": data_array(s, (), units="1", long_name="slope dy/dx of the fitted free surface",
-                                 comment="positive: the surface rises towards +x (rotation +z)"),
+                                        comment="positive: the surface rises towards +x (rotation +z)"),
             "surface_intercept": data_array(a, (), units="m", long_name="height y of the fitted free surface at x = 0"),
             "surface_rms_residual": data_array(float(np.sqrt(np.mean(resid**2))), (), units="m",
-                                        long_name="rms distance of the surface points from the fitted line"),
+                                               long_name="rms distance of the surface points from the fitted line"),
             "surface_y": data_array(y, "x_cell", xcoord, units="m",
-                             long_name="height of the free surface (half bulk solid fraction) per column"),
+                                    long_name="height of the free surface (half bulk solid fraction) per column"),
             "surface_used": data_array(used.astype(np.int8), "x_cell", xcoord, units="1",
-                                long_name="1 where the column entered the line fit (central part of the chord)"),
+                                       long_name="1 where the column entered the line fit (central part of the chord)"),
             "packing_fraction": data_array(c_bulk, (), units="1", long_name="bulk solid fraction of the bed interior"),
             "fill_surface": data_array(float(geometry.fill_from_chord(a, s, radius)), (), units="1",
-                                long_name="fill from the fitted free surface (Eqs. 4-5)"),
+                                       long_name="fill from the fitted free surface (Eqs. 4-5)"),
             "fill_packing": data_array(fill_packing, (), units="1",
-                                long_name="fill from the particle volume at the bulk solid fraction"),
+                                       long_name="fill from the particle volume at the bulk solid fraction"),
             "solid_fraction": cmap,
         }
     )

@@ -12,11 +12,9 @@ from numba import njit, prange
 
 from rotdisp import kernelcache  # noqa: F401  (cache invalidation across kernel files; before @njit)
 from rotdisp import geometry
-from rotdisp.montecarlo.params import MonteCarloParams
+from rotdisp.montecarlo.params import N_CHUNKS, MonteCarloParams
 from rotdisp.montecarlo.rng import normal, stream, uniform
 
-#: chunks the particles are split into; fixed so results do not depend on the thread count
-N_CHUNKS = 64
 _ATAN_GRID = np.array([math.atan(k / 8.0) for k in range(9)])  # atan(k/8), k = 0..8
 _HALF_PI = 0.5 * math.pi
 

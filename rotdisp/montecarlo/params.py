@@ -15,6 +15,8 @@ from rotdisp.points.grid import time_grid
 from rotdisp.validation import INT64_MAX, check_fields, param
 
 MIXING = ("perfect", "none")
+#: chunks the kernel splits the particles into; fixed so results do not depend on the thread count
+N_CHUNKS = 64
 #: the paper's collisional dispersion constant (Section 2, Fig. 4): :data:`rotdisp.paper.SIGMA`
 SIGMA_PAPER = paper.SIGMA
 #: largest output grid accepted: the kernel keeps N_CHUNKS (64) x 5 float64 sums per output

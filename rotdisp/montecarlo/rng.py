@@ -99,20 +99,24 @@ def normal(state):
 
 
 @njit(cache=True)
+def draws(seed, i, n, gaussian):
+    """``n`` consecutive draws of one stream: standard normals if ``gaussian``, else uniforms
+    (for tests and diagnostics)."""
+    out = np.empty(n)
+    s = stream(seed, i)
+    for k in range(n):
+        if gaussian:
+            s, out[k] = normal(s)
+        else:
+            s, out[k] = uniform(s)
+    return out
+
+
 def uniforms(seed, i, n):
-    """``n`` consecutive uniforms of one stream (for tests and diagnostics)."""
-    out = np.empty(n)
-    s = stream(seed, i)
-    for k in range(n):
-        s, out[k] = uniform(s)
-    return out
+    """``n`` consecutive uniforms of one stream (:func:`draws`)."""
+    return draws(seed, i, n, False)
 
 
-@njit(cache=True)
 def normals(seed, i, n):
-    """``n`` consecutive standard normals of one stream (for tests and diagnostics)."""
-    out = np.empty(n)
-    s = stream(seed, i)
-    for k in range(n):
-        s, out[k] = normal(s)
-    return out
+    """``n`` consecutive standard normals of one stream (:func:`draws`)."""
+    return draws(seed, i, n, True)

@@ -46,7 +46,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy.integrate import quad
 
 from rotdisp import geometry, paper
 from rotdisp.validation import check_choice, check_range
@@ -68,7 +67,8 @@ def crude_rmsd(t, tau: float, delta: float):
     return (f - f * f) * delta * delta
 
 
-def bulk_velocity(fill: float, beta: float, gamma: float, radius: float = paper.RADIUS, rps: float = paper.RPS) -> float:
+def bulk_velocity(fill: float, beta: float, gamma: float, radius: float = paper.RADIUS,
+                  rps: float = paper.RPS) -> float:
     """Long-time mean axial velocity of the bed [m/s]: v = 4 n a W^3 / (3 fill R^2)."""
     h = geometry.depth_from_fill(fill, radius)
     W = geometry.half_chord(h, radius)
@@ -117,6 +117,10 @@ def _landing_moments(fill, radius, rps):
     h = geometry.depth_from_fill(fill, radius)
     d = radius - h
     W = geometry.half_chord(h, radius)
+
+    # here, not at the top: scipy.integrate takes ~0.35 s to import (measured with -X importtime),
+    # and the workflow's planning imports this module for avalanche_rate at every parse
+    from scipy.integrate import quad
 
     def E(k, j):
         f = lambda w: w**k * (math.atan2(w, d) / (math.pi * rps)) ** j * 2.0 * w / W**2

@@ -2,8 +2,8 @@ r"""The point contract: what the file of one grid point of any model must hold.
 
 Every model writes one NetCDF file per grid point (the Monte Carlo from
 :func:`rotdisp.montecarlo.simulate`, the DEM from :func:`rotdisp.dem.analysis.point_dataset`);
-the cube (:mod:`rotdisp.cube.gather`) and the calibration (:mod:`rotdisp.sweep.calibrate`) accept only files that satisfy the model's
-:class:`PointContract` in :data:`CONTRACTS`:
+the cube (:mod:`rotdisp.cube.gather`) and the calibration (:mod:`rotdisp.sweep.calibrate`) accept
+only files that satisfy the model's :class:`PointContract` in :data:`CONTRACTS`:
 
 - global attributes: ``model`` (the contract's ``model_attr``), ``Conventions``,
   ``rotdisp_version``, ``parameters`` (JSON of every input), ``dt_out`` [s], one attribute per

@@ -3,8 +3,10 @@
 A sweep's Monte Carlo settings (:class:`MonteCarloSweep`, plain values: the workflow's ``mc``,
 ``time`` and ``cylinder`` blocks) are the same for every point; a point adds fill, beta, gamma,
 mixing and sigma (:data:`rotdisp.points.grid.MC_DIMS`) and gets its own seed
-(:func:`rotdisp.points.grid.point_seed`). A job runs one *slice*: the beta x gamma points of one
-(fill, mixing, sigma), in one process (a process start costs ~2 s, a run of the default sweep ~0.1 s).
+(:func:`rotdisp.points.grid.point_seed`). A job runs one *slice*: every point at one value of each
+of :data:`SLICE_DIMS`, in one process. A process start (interpreter, imports, loading the compiled
+kernel) costs ~2 s and a run of the default sweep ~0.1 s, so slices are large: the default's 96
+points are 4 jobs of 24 (two rounds on 2 cores), not 8 of 12 (measured: README, benchmarks/sweep_timing.py).
 """
 from __future__ import annotations
 
@@ -12,10 +14,15 @@ import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
-from rotdisp.montecarlo.kernel import N_CHUNKS
-from rotdisp.montecarlo.params import MonteCarloParams
+from rotdisp.kernelcache import sources_stamp
+from rotdisp.montecarlo.params import N_CHUNKS, MonteCarloParams
 from rotdisp.montecarlo.theory import avalanche_rate
-from rotdisp.points.grid import canonical_point, point_label, point_seed
+from rotdisp.points.grid import MC_DIMS, canonical_point, point_label, point_seed
+
+#: the axes of a slice: a job runs, at one value of each, every point of the other axes
+SLICE_DIMS = ("mixing", "sigma")
+#: the axes a slice spans
+SPAN_DIMS = tuple(d for d in MC_DIMS if d not in SLICE_DIMS)
 
 #: memory of a job's interpreter and libraries [MB]
 INTERPRETER_MB = 400
@@ -70,10 +77,12 @@ class MonteCarloSweep:
         return MonteCarloParams(**self.run_params(point)).n_times
 
     def slice_cost(self, axes: Mapping[str, Sequence]) -> float:
-        """Avalanches of one slice (beta x gamma points of ``axes``, N particles, t_end) at the
-        fullest fill of ``axes``: the work that sets a job's time limit."""
-        rate = max(avalanche_rate(f, self.radius, self.rps) for f in axes["fill"])
-        return len(axes["beta"]) * len(axes["gamma"]) * self.particles * (1.0 + rate * self.t_end)
+        """Avalanches of one slice (its points on the grid ``axes``, N particles, t_end; at the
+        fullest fill if fill is a slice axis): the work that sets a job's time limit."""
+        rates = [avalanche_rate(f, self.radius, self.rps) for f in axes["fill"]]
+        fills = rates if "fill" in SPAN_DIMS else [max(rates)]
+        others = math.prod(len(axes[d]) for d in SPAN_DIMS if d != "fill")
+        return others * self.particles * sum(1.0 + rate * self.t_end for rate in fills)
 
     def memory_mb(self, n_times: int) -> int:
         """Memory of one Monte Carlo job [MB]: interpreter and libraries plus twice the kernel's
@@ -84,6 +93,20 @@ class MonteCarloSweep:
     def runtime_min(self, axes: Mapping[str, Sequence]) -> int:
         """Time limit of one slice job [min]: 20x the avalanches at 30 ns each, plus 2 min of start-up."""
         return STARTUP_MIN + math.ceil(RUNTIME_MARGIN * AVALANCHE_S * self.slice_cost(axes) / 60)
+
+
+#: the parts of the package a Monte Carlo job runs (:func:`rotdisp.kernelcache.sources_stamp`)
+RUN_SOURCES = ("montecarlo", "points", "geometry.py", "io.py", "validation.py", "paper.py")
+
+
+def run_code() -> str:
+    """Stamp of the code a Monte Carlo job runs: the workflow reruns the jobs when it changes."""
+    return sources_stamp(*RUN_SOURCES)
+
+
+def calibration_code() -> str:
+    """Stamp of the code of the calibration and of the matched Monte Carlo (:mod:`rotdisp.sweep.calibrate`)."""
+    return sources_stamp("sweep/calibrate.py", *RUN_SOURCES)
 
 
 def cube_memory_mb(n_files: int, n_times: int) -> int:

@@ -57,7 +57,7 @@ if _bad:
 
 # ---------------------------------------------------------------- the grid as paths
 # One file per grid point and model, named by its values as Snakemake's Paramspace names them:
-# fill~0.26_beta~7.5_gamma~28.0_mixing~perfect_sigma~0.0 (rotdisp.cube.point_name).
+# fill~0.26_beta~7.5_gamma~28.0_mixing~perfect_sigma~0.0 (rotdisp.points.grid.point_name).
 PARAMSPACE = Paramspace(pd.DataFrame(POINTS, columns=list(rgrid.MC_DIMS)), filename_params="*")
 assert [rgrid.point_name(p) for p in POINTS] == list(PARAMSPACE.instance_patterns)
 
@@ -70,22 +70,27 @@ wildcard_constraints:
     mixing=r"perfect|none",
 
 
-# Monte Carlo jobs: one per (fill, mixing, sigma) slice, writing the point files of its beta x gamma
-# values (rotdisp.sweep.mc).
+# Monte Carlo jobs: one per slice (one value of each of mc_sweep.SLICE_DIMS), writing the point files
+# of the other axes' values (rotdisp.sweep.mc).
 AXIS = {d: sorted({p[d] for p in POINTS}) for d in rgrid.MC_DIMS}
+SLICE_NAME = "_".join(f"{d}~{{{d}}}" for d in mc_sweep.SLICE_DIMS)  # a slice job's log and benchmark
 MC_POINT_FILE = "results/points/mc/fill~{fill}_beta~{beta}_gamma~{gamma}_mixing~{mixing}_sigma~{sigma}.nc"
 DEM_TRAJ = "results/dem/fill~{fill}_beta~{beta}_length~{length}.nc"
 DEM_POINT_FILE = "results/points/dem/fill~{fill}_beta~{beta}_length~{length}.nc"
 CAL_FILE = "results/points/cal/fill~{fill}_length~{length}.nc"
 MATCHED_FILE = "results/points/mc_matched/fill~{fill}_beta~{beta}_mixing~{mixing}_length~{length}.nc"
-# a change to the code a Monte Carlo job runs reruns it (params trigger), not only a version bump
-MC_CODE = sources_stamp("montecarlo", "geometry.py", "io.py", "validation.py")
+# a change to the code a Monte Carlo job runs reruns it (params trigger), not only a version bump;
+# the same for the calibration and the matched Monte Carlo
+MC_CODE = mc_sweep.run_code()
+CALIBRATE_CODE = mc_sweep.calibration_code()
 
 
 def slice_files():
     """The Monte Carlo point files of one slice, as an output pattern with the slice's wildcards."""
-    return expand(MC_POINT_FILE.replace("{fill}", "{{fill}}").replace("{mixing}", "{{mixing}}")
-                  .replace("{sigma}", "{{sigma}}"), beta=AXIS["beta"], gamma=AXIS["gamma"])
+    pattern = MC_POINT_FILE
+    for d in mc_sweep.SLICE_DIMS:
+        pattern = pattern.replace(f"{{{d}}}", f"{{{{{d}}}}}")
+    return expand(pattern, **{d: AXIS[d] for d in mc_sweep.SPAN_DIMS})
 
 
 def point_files(model):

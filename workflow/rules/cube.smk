@@ -16,7 +16,7 @@ rule cube:
     params:
         # the whole config is stored in the cube, so a change to it rewrites the cube
         config=json.dumps(config, sort_keys=True),
-        code=sources_stamp("cube", "io.py"),
+        code=sources_stamp("cube", "points", "io.py"),
     resources:
         mem_mb=cube_mem_mb,
         runtime=10,

@@ -73,7 +73,7 @@ rule dem_calibrate:
         "results/benchmarks/dem_calibrate/fill~{fill}_length~{length}.tsv"
     params:
         settings=lambda wildcards: dict(MATCHED_SETTINGS, t_max=DEM["calibration"]["t_max"]),
-        code=MC_CODE,
+        code=CALIBRATE_CODE,
     resources:
         mem_mb=mc_mem_mb,
         runtime=10,
@@ -96,7 +96,7 @@ rule mc_matched:
         "results/benchmarks/mc_matched/fill~{fill}_beta~{beta}_mixing~{mixing}_length~{length}.tsv"
     params:
         settings=dict(MATCHED_SETTINGS, t_end=float(config["time"]["t_end"])),
-        code=MC_CODE,
+        code=CALIBRATE_CODE,
     resources:
         mem_mb=mc_mem_mb,
         runtime=10,

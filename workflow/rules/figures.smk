@@ -17,7 +17,7 @@ if FIGURE_JOBS:
         benchmark:
             "results/benchmarks/figures/figures.tsv"
         params:
-            jobs=[{"name": j.name, "conditions": dict(j.conditions)} for j in FIGURE_JOBS],
+            jobs=[{"name": j.name, "conditions": dict(j.conditions), "with_dem": j.with_dem} for j in FIGURE_JOBS],
             code=FIGURE_CODE,
         resources:
             runtime=10 + 2 * len(FIGURE_JOBS),

@@ -1,18 +1,18 @@
 # The Monte Carlo model (rotdisp.montecarlo, paper Section 2): one point file per grid point,
-# written by one job per (fill, mixing, sigma) slice.
+# written by one job per slice (rotdisp.sweep.mc.SLICE_DIMS: one (mixing, sigma)).
 
 
 rule mc_slice:
-    """Monte Carlo runs of one (fill, mixing, sigma) slice: RMSD(t) and mean displacement at each
-    of its beta x gamma points, N particles, each point with its own seed."""
+    """Monte Carlo runs of one slice: RMSD(t) and mean displacement at each of its points (every
+    fill x beta x gamma at one mixing and sigma), N particles, each point with its own seed."""
     output:
         # update(): the files stay while the job runs; it keeps those that hold the same run of the
         # same code (rotdisp.montecarlo.batch), so a new grid value runs only the new points
         update(slice_files()),
     log:
-        "results/logs/mc_slice/fill~{fill}_mixing~{mixing}_sigma~{sigma}.log",
+        f"results/logs/mc_slice/{SLICE_NAME}.log",
     benchmark:
-        "results/benchmarks/mc_slice/fill~{fill}_mixing~{mixing}_sigma~{sigma}.tsv"
+        f"results/benchmarks/mc_slice/{SLICE_NAME}.tsv"
     params:
         runs=mc_slice_runs,
         # a new rotdisp version or an edit of the Monte Carlo's code reruns the slices (params trigger)

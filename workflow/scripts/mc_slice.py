@@ -1,4 +1,4 @@
-# Job of rule mc_slice: the Monte Carlo runs of one (fill, mixing, sigma) slice of the grid.
+# Job of rule mc_slice: the Monte Carlo runs of one slice of the grid (rotdisp.sweep.mc.SLICE_DIMS).
 import sys
 
 sys.stderr = open(snakemake.log[0], "w", buffering=1)  # noqa: F821 (the object Snakemake injects)
