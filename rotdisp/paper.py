@@ -63,4 +63,6 @@ SEGMENT = 60.0  #: length of one RMSD segment [s]
 
 # ---------------------------------------------------------------- Section 2
 SIGMA = 0.055  #: collisional dispersion constant sigma (Fig. 4) [1]
+#: the inclination of the horizontal cylinder, on whose DEM sigma is calibrated (Section 2) [degree]
+BETA_HORIZONTAL = 0.0
 MC_PARTICLES = 100_000  #: particles of the Monte Carlo runs of Figs. 3-5 [1]

@@ -120,7 +120,7 @@ def sigma_calibration(cube: xr.Dataset):
     """Per (fill, L): the horizontal drum's DEM RMSD (beta = 0) against the fitted Monte Carlo
     sigma_cal^2 rmsd_cal_unit, and the curve at the paper's sigma = 0.055 dashed."""
     require(cube, "sigma_calibration", ("rmsd_dem", "rmsd_dem_err", "sigma_cal", "sigma_cal_err", "rmsd_cal_unit"))
-    points = dem_points_at(cube, 0.0, "sigma_calibration")
+    points = dem_points_at(cube, paper.BETA_HORIZONTAL, "sigma_calibration")
     fills = sorted({f for f, _ in points})
     lengths = sorted({L for _, L in points})
     fig, axes = new_figure(len(lengths), len(fills))
@@ -132,7 +132,7 @@ def sigma_calibration(cube: xr.Dataset):
                 ax.set_axis_off()
                 continue
             sel = dict(fill=fill, length=L)
-            dem_band(ax, cube, dict(sel, beta=0.0), "DEM, horizontal drum")
+            dem_band(ax, cube, dict(sel, beta=paper.BETA_HORIZONTAL), "DEM, horizontal drum")
             s, e = value_at(cube, "sigma_cal", **sel), value_at(cube, "sigma_cal_err", **sel)
             unit = cube["rmsd_cal_unit"].sel(sel)
             rmsd_curve(ax, cube, s**2 * unit, f"MC fit: sigma_cal = {s:.4f} +- {e:.4f}",
@@ -155,7 +155,7 @@ def collapse_with_dem(cube: xr.Dataset, *, sigma: float = 0.0):
     if not mc_betas:
         raise ValueError("figure collapse: rmsd_mc has no data at any beta")
     fig = figures.collapse(cube.sel(beta=mc_betas), sigma=sigma)
-    dem_betas = [b for b in betas_with_data(cube, "rmsd_dem") if b > 0]
+    dem_betas = [b for b in betas_with_data(cube, "rmsd_dem") if b != paper.BETA_HORIZONTAL]
     if not dem_betas:
         raise ValueError("figure collapse: rmsd_dem has no data at any beta > 0")
     fills = cube["fill"].values

@@ -84,6 +84,7 @@ def scale_text(cube: xr.Dataset, points: Iterable[tuple[float, float]]) -> str:
 
 
 def value_at(cube: xr.Dataset, var: str, **sel) -> float:
+    """The scalar ``var`` at ``sel`` (the selectors on its own dims only)."""
     return float(cube[var].sel({d: v for d, v in sel.items() if d in cube[var].dims}))
 
 
@@ -145,6 +146,7 @@ def dem_view(ax, cube: xr.Dataset, sels: Iterable[dict]) -> None:
 
 
 def dem_band(ax, cube, sel: dict, label: str = "DEM", **style):
+    """The DEM's RMSD at ``sel`` with its band of +-``BAND_SE`` standard errors (``rmsd_dem_err``)."""
     return rmsd_curve(ax, cube, cube["rmsd_dem"].sel(sel), f"{label}, band +-{BAND_SE:g} s.e.",
                       cube["rmsd_dem_err"].sel(sel), **{"color": DEM_COLOUR, "zorder": 3, **style})
 
@@ -161,6 +163,7 @@ def matched_curve(ax, cube, sel: dict, mixing: str, **style):
 
 
 def points_by_fill(points: list[tuple[float, float]]) -> dict[float, list[float]]:
+    """The (fill, L) ``points`` as fill -> its lengths, both ascending."""
     out: dict[float, list[float]] = {}
     for f, L in sorted(points):
         out.setdefault(f, []).append(L)
@@ -168,4 +171,5 @@ def points_by_fill(points: list[tuple[float, float]]) -> dict[float, list[float]
 
 
 def length_label(lengths: list[float], L: float) -> str:
+    """``", L = ... m"`` when a figure shows more than one length, else nothing."""
     return f", L = {L:g} m" if len(lengths) > 1 else ""

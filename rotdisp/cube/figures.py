@@ -37,6 +37,7 @@ MIXING_TEXT = {"perfect": "perfect mixing", "none": "no mixing (w2 = w1)"}
 
 
 def new_figure(nrows: int, ncols: int) -> tuple[Figure, np.ndarray]:
+    """A figure of ``nrows`` x ``ncols`` panels of :data:`PANEL_SIZE` on the Agg canvas, and its axes (2-d)."""
     fig = Figure(figsize=(PANEL_SIZE[0] * ncols, PANEL_SIZE[1] * nrows), layout="constrained")
     FigureCanvasAgg(fig)
     axes = np.atleast_2d(fig.subplots(nrows, ncols, squeeze=False))

@@ -25,6 +25,7 @@ from pathlib import Path
 
 import xarray as xr
 
+from rotdisp import paper
 from rotdisp.points.grid import canonical_value
 
 #: the kinds of input a figure may need (module docstring)
@@ -130,7 +131,7 @@ def plan(models: Sequence[str], grid: Mapping[str, Sequence], figures: Mapping,
             else:
                 notes.append(f"figure {name} skipped: it needs {needs} on the grid (see figures: in the config)")
     if with_dem and dem_points:
-        betas = sorted({float(p["beta"]) for p in dem_points if float(p["beta"]) != 0.0} or
+        betas = sorted({float(p["beta"]) for p in dem_points if float(p["beta"]) != paper.BETA_HORIZONTAL} or
                        {float(p["beta"]) for p in dem_points})
         beta = float(figures["beta"]) if float(figures["beta"]) in betas else betas[-1]
         fills = sorted({float(p["fill"]) for p in dem_points})

@@ -36,6 +36,7 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
+from rotdisp import paper
 from rotdisp.geometry import FILL_MAX
 from rotdisp.io import provenance, write_netcdf
 from rotdisp.montecarlo import MonteCarloParams
@@ -89,7 +90,8 @@ def unit_params(dem: xr.Dataset, *, particles: int, base_seed: int, t_end: float
     beta = 0, at the DEM's measured fill and angle of repose."""
     fill_mc, _ = _mc_fill(dem)
     point = {"fill": float(dem.attrs["fill"]), "length": float(dem.attrs["length"])}
-    return MonteCarloParams(fill=fill_mc, beta=0.0, gamma=float(dem["gamma"]), mixing=CALIBRATION_MIXING, sigma=1.0,
+    return MonteCarloParams(fill=fill_mc, beta=paper.BETA_HORIZONTAL, gamma=float(dem["gamma"]),
+                            mixing=CALIBRATION_MIXING, sigma=1.0,
                             particles=particles, seed=point_seed(base_seed, point), t_end=t_end, dt_out=dt_out,
                             radius=radius, rps=rps)
 
@@ -102,7 +104,7 @@ def _mc_fill(dem: xr.Dataset) -> tuple[float, bool]:
 
 
 def _check_beta0(dem: xr.Dataset, source: str) -> None:
-    if float(dem.attrs["beta"]) != 0.0:
+    if float(dem.attrs["beta"]) != paper.BETA_HORIZONTAL:
         raise ValueError(f"{source}: beta = {dem.attrs['beta']!r}; sigma is calibrated on the horizontal drum (beta = 0)")
 
 

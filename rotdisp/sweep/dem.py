@@ -28,13 +28,14 @@ import xarray as xr
 
 from rotdisp.dem.analysis import AnalysisParams, check_params
 from rotdisp.dem.params import DEMParams
+from rotdisp import paper
 from rotdisp.kernelcache import MODULE_ROLES, sources_stamp
 from rotdisp.points.grid import MODEL_DIMS, grid_points, point_label, point_seed
 
 #: DEMParams fields that the sweep sets itself
 SET_BY_SWEEP = ("fill", "beta", "length", "seed")
 #: the horizontal drum, run for every (fill, L): the calibration of sigma needs it [degree]
-HORIZONTAL = 0.0
+HORIZONTAL = paper.BETA_HORIZONTAL
 #: wall seconds per run on top of the stepping: start-up, a first compilation of the kernels (~2 min on a
 #: busy 2-core machine), checkpoints and the assembly [s]
 OVERHEAD_S = 180.0
