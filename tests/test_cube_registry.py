@@ -77,6 +77,21 @@ def test_draw_all_draws_a_plan_from_one_cube_and_names_every_figure_that_failed(
     assert not outputs["collapse"].exists()
 
 
+def test_draw_all_with_two_workers_writes_the_same_figures_and_the_same_failures(mc_cube, tmp_path):
+    """Forked workers draw the plan side by side: the same PNG bytes as one process, the same error."""
+    jobs = [{"name": "rmsd_mc_perfect", "conditions": {"beta": 7.5, "gamma": 28.0}},
+            {"name": "rmsd_mc_nomix", "conditions": {"beta": 7.5, "gamma": 28.0}},
+            {"name": "collapse", "conditions": {"sigma": 0.055}}]  # not in this cube: fails
+    out = {}
+    for workers in (1, 2):
+        outputs = {j["name"]: tmp_path / f"{workers}" / f"{j['name']}.png" for j in jobs}
+        (tmp_path / f"{workers}").mkdir()
+        with pytest.raises(RuntimeError, match=r"1 of 3 figures failed:\ncollapse: ValueError: sigma = 0.055"):
+            registry.draw_all(jobs, {"cube": mc_cube}, outputs, workers=workers)
+        out[workers] = {p.name: p.read_bytes() for p in (tmp_path / f"{workers}").iterdir()}
+    assert sorted(out[2]) == ["rmsd_mc_nomix.png", "rmsd_mc_perfect.png"] and out[2] == out[1]
+
+
 def test_collapse_has_a_variant_with_the_dem_that_the_plan_picks_when_the_sweep_has_the_dem(mc_cube):
     spec = registry.FIGURES["collapse"]
     assert spec.load() is figures.collapse and spec.load(with_dem=True) is dem_figures.collapse_with_dem

@@ -16,7 +16,7 @@ import pytest
 import xarray as xr
 import yaml
 
-from helpers import REPO, job_counts, load_cube, run_sweep, snakemake
+from helpers import REPO, job_counts, snakemake, sweep_fixtures
 from rotdisp import cube
 from rotdisp.montecarlo import simulate
 

@@ -16,7 +16,7 @@ import pytest
 import xarray as xr
 import yaml
 
-from helpers import ENV, REPO, job_counts, load_cube, run_sweep, snakemake
+from helpers import ENV, REPO, job_counts, snakemake, sweep_fixtures
 
 pytestmark = [pytest.mark.workflow, pytest.mark.slow]
 

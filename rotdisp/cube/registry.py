@@ -18,6 +18,7 @@ plans) should not pay.
 from __future__ import annotations
 
 import importlib
+import multiprocessing
 import os
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
@@ -114,12 +115,12 @@ def plan(models: Sequence[str], grid: Mapping[str, Sequence], figures: Mapping,
     with_dem = "dem" in models
     jobs, notes = [], []
     if "mc" in models:
-        paper = {"beta": figures["beta"], "gamma": figures["gamma"]}
+        conditions_paper = {"beta": figures["beta"], "gamma": figures["gamma"]}
         mc = {
-            "rmsd_mc_perfect": (dict(paper, mixing="perfect", sigma=0.0), paper),
-            "rmsd_mc_collisional": (dict(paper, mixing="perfect", sigma=figures["sigma_collisional"]),
-                                    dict(paper, sigma=figures["sigma_collisional"])),
-            "rmsd_mc_nomix": (dict(paper, mixing="none", sigma=0.0), paper),
+            "rmsd_mc_perfect": (dict(conditions_paper, mixing="perfect", sigma=0.0), conditions_paper),
+            "rmsd_mc_collisional": (dict(conditions_paper, mixing="perfect", sigma=figures["sigma_collisional"]),
+                                    dict(conditions_paper, sigma=figures["sigma_collisional"])),
+            "rmsd_mc_nomix": (dict(conditions_paper, mixing="none", sigma=0.0), conditions_paper),
             "collapse": ({"sigma": 0.0}, {"sigma": 0.0}),
         }
         for name, (needs, conditions) in mc.items():
@@ -166,23 +167,44 @@ def draw(name: str, output: str | os.PathLike, *, with_dem: bool = False, **inpu
     return save(FIGURES[name].load(with_dem)(**inputs), output)
 
 
-def draw_all(jobs: Sequence[Mapping], inputs: Mapping[str, object], outputs: Mapping[str, str | os.PathLike]) -> None:
-    """Draw every figure of a plan in this process: ``jobs`` are ``{"name", "conditions", "with_dem"}``
+#: the figures of the :func:`draw_all` in progress, read by its forked workers (:func:`_draw_task`)
+_TASKS: list[tuple] = []
+
+
+def _draw_task(index: int) -> str | None:
+    """Draw task ``index`` of :data:`_TASKS`; its error as one line, or None."""
+    name, output, with_dem, kwargs = _TASKS[index]
+    try:
+        draw(name, output, with_dem=with_dem, **kwargs)
+    except (ValueError, KeyError, OSError) as err:
+        return f"{name}: {type(err).__name__}: {err}"
+    return None
+
+
+def draw_all(jobs: Sequence[Mapping], inputs: Mapping[str, object], outputs: Mapping[str, str | os.PathLike],
+             workers: int = 1) -> None:
+    """Draw every figure of a plan in one job: ``jobs`` are ``{"name", "conditions", "with_dem"}``
     mappings (a :class:`FigureJob`'s fields, e.g. from JSON), ``inputs`` the files of each input
     kind (``cube``: a path; ``points``/``trajectory`` of figure ``name``: under ``"<name>.<kind>"``),
-    ``outputs`` figure name -> PNG path. The cube is read once. Every figure is attempted; a
-    ``RuntimeError`` lists those that failed, with their errors, after the others are written."""
+    ``outputs`` figure name -> PNG path. The cube is read once, before ``workers`` > 1 processes are
+    forked to draw the figures side by side (the imports and the cube are then paid once, not per
+    figure). Every figure is attempted; a ``RuntimeError`` lists those that failed, with their
+    errors, after the others are written."""
     cube = inputs.get("cube")
     if cube is not None and not isinstance(cube, xr.Dataset):
         with xr.open_dataset(cube) as ds:
             cube = ds.load()
-    failed = []
-    for job in jobs:
-        name = job["name"]
-        kinds = {k: cube if k == "cube" else inputs[f"{name}.{k}"] for k in FIGURES[name].inputs}
-        try:
-            draw(name, outputs[name], with_dem=job.get("with_dem", False), **kinds, **job.get("conditions", {}))
-        except (ValueError, KeyError, OSError) as err:
-            failed.append(f"{name}: {type(err).__name__}: {err}")
+    _TASKS[:] = [(job["name"], outputs[job["name"]], job.get("with_dem", False),
+                  {**{k: cube if k == "cube" else inputs[f"{job['name']}.{k}"] for k in FIGURES[job["name"]].inputs},
+                   **job.get("conditions", {})}) for job in jobs]
+    try:
+        if workers > 1 and len(_TASKS) > 1 and "fork" in multiprocessing.get_all_start_methods():
+            with multiprocessing.get_context("fork").Pool(min(workers, len(_TASKS))) as pool:
+                errors = pool.map(_draw_task, range(len(_TASKS)), chunksize=1)
+        else:
+            errors = [_draw_task(i) for i in range(len(_TASKS))]
+    finally:
+        _TASKS.clear()
+    failed = [e for e in errors if e]
     if failed:
         raise RuntimeError(f"{len(failed)} of {len(jobs)} figures failed:\n" + "\n".join(failed))

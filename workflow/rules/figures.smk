@@ -19,6 +19,8 @@ if FIGURE_JOBS:
         params:
             jobs=[{"name": j.name, "conditions": dict(j.conditions), "with_dem": j.with_dem} for j in FIGURE_JOBS],
             code=FIGURE_CODE,
+        # its figures are drawn side by side by forked workers (registry.draw_all)
+        threads: 2
         resources:
             runtime=10 + 2 * len(FIGURE_JOBS),
         localrule: True  # cheap: on a cluster it runs on the submitting host

@@ -6,4 +6,4 @@ sys.stderr = open(snakemake.log[0], "w", buffering=1)  # noqa: F821 (the object 
 from rotdisp.cube.registry import draw_all  # noqa: E402
 
 inputs = {k: (v if isinstance(v, str) else list(v)) for k, v in snakemake.input.items()}  # noqa: F821
-draw_all(snakemake.params.jobs, inputs, dict(snakemake.output.items()))  # noqa: F821
+draw_all(snakemake.params.jobs, inputs, dict(snakemake.output.items()), workers=snakemake.threads)  # noqa: F821
