@@ -98,7 +98,6 @@ sys.exit(args.func(args))
 """
 
 
-@pytest.mark.slow  # two fresh interpreters: about 8-12 s on 2 busy cores
 def test_sigkill_inside_checkpoint_and_part_writes_then_resume_gives_the_same_bytes(tmp_path, reference, capsys):
     """Real kills (SIGKILL) of `rotdisp dem --auto-resume` inside a write: at an fsync chosen by a
     fixed-seed generator, either before a rename (a whole temporary file stays behind) or after it.

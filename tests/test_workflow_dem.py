@@ -18,7 +18,7 @@ import yaml
 
 from helpers import ENV, REPO, job_counts, snakemake, sweep_fixtures
 
-pytestmark = [pytest.mark.workflow, pytest.mark.slow]
+pytestmark = pytest.mark.workflow  # and slow: tests/conftest.py SLOW
 
 TINY_DEM = {
     "models": ["mc", "dem"],
