@@ -39,12 +39,12 @@ def test_memory_is_the_interpreter_plus_twice_the_kernels_sums_and_the_particles
 
 
 def test_a_slice_job_is_timed_by_its_avalanches():
-    """A slice spans fill x beta x gamma (one mixing, one sigma): N (1 + rate(fill) t_end) avalanches
+    """A slice spans fill x beta x gamma x mixing (one sigma): N (1 + rate(fill) t_end) avalanches
     per point, the rate n W^2 / (fill R^2) of each fill (rotdisp.montecarlo.theory.avalanche_rate)."""
-    assert mc.SPAN_DIMS == ("fill", "beta", "gamma") and mc.SLICE_DIMS == ("mixing", "sigma")
+    assert mc.SPAN_DIMS == ("fill", "beta", "gamma", "mixing") and mc.SLICE_DIMS == ("sigma",)
     cost = SWEEP.slice_cost(AXES)
     per_fill = [100_000 * (1 + avalanche_rate(f) * 120.0) for f in AXES["fill"]]
-    assert cost == pytest.approx(4 * 3 * sum(per_fill))
+    assert cost == pytest.approx(4 * 3 * 2 * sum(per_fill))
     assert SWEEP.slice_cost({**AXES, "beta": [7.5]}) == pytest.approx(cost / 4)
     doubled = mc.MonteCarloSweep(**{**SWEEP.__dict__, "particles": 200_000})
     assert doubled.slice_cost(AXES) == pytest.approx(2 * cost)

@@ -2,7 +2,7 @@
 
 Every Snakemake call runs ``python -m snakemake`` on this repository's Snakefile in a temporary
 directory (so results/ of the repository is never touched), with the tests' own tiny config: the
-default grid (96 points in 4 slice jobs of (mixing, sigma)) with N = 2000 particles and 12 s
+default grid (96 points in 2 slice jobs, one per sigma) with N = 2000 particles and 12 s
 of output every 0.12 s. Every job is its own process.
 """
 import hashlib
@@ -31,7 +31,7 @@ TINY = {
     "figures": {"beta": 7.5, "gamma": 28.0, "sigma_collisional": 0.055},
 }
 N_POINTS = 2 * 4 * 3 * 2 * 2
-N_SLICES = 2 * 2  # mixing x sigma (rotdisp.sweep.mc.SLICE_DIMS)
+N_SLICES = 2  # one per sigma (rotdisp.sweep.mc.SLICE_DIMS)
 FIGURES = ("rmsd_mc_perfect", "rmsd_mc_collisional", "rmsd_mc_nomix", "collapse")
 
 
@@ -50,7 +50,7 @@ def test_dry_run_of_the_default_config_plans_every_grid_point(tmp_path):
     out = snakemake(tmp_path, "-n", "--configfile", str(REPO / "config.yaml"))
     assert out.returncode == 0, out.stderr
     counts = job_counts(out.stdout + out.stderr)
-    assert counts == {"mc_slice": 4, "cube": 1, "figures": 1, "all": 1,  # one job draws every figure
+    assert counts == {"mc_slice": N_SLICES, "cube": 1, "figures": 1, "all": 1,  # one job draws every figure
                       # the DEM: two fills x (beta 7.5 and the horizontal drum) x one L
                       "dem_run": 4, "dem_analyse": 4, "dem_calibrate": 2, "mc_matched": 8}
     assert not (tmp_path / "results").exists()
@@ -168,10 +168,10 @@ def test_results_layout_one_file_per_point_one_log_and_benchmark_per_slice(sweep
     points = sorted(p.name for p in (res / "points" / "mc").iterdir())
     assert len(points) == N_POINTS
     assert "fill~0.26_beta~7.5_gamma~28.0_mixing~perfect_sigma~0.055.nc" in points
-    slices = {f"mixing~{m}_sigma~{s}" for m in ("perfect", "none") for s in (0.0, 0.055)}
+    slices = {f"sigma~{s}" for s in (0.0, 0.055)}
     assert {p.stem for p in (res / "logs" / "mc_slice").iterdir()} == slices
     assert {p.stem for p in (res / "benchmarks" / "mc_slice").iterdir()} == slices
-    log = (res / "logs" / "mc_slice" / "mixing~perfect_sigma~0.055.log").read_text()
+    log = (res / "logs" / "mc_slice" / "sigma~0.055.log").read_text()
     assert "rotdisp mc --fill 0.26 --beta 7.5 --gamma 28.0 --mixing perfect --sigma 0.055" in log
     assert log.count("same as: rotdisp mc") == N_POINTS // N_SLICES
     for name in FIGURES:

@@ -5,8 +5,11 @@ A sweep's Monte Carlo settings (:class:`MonteCarloSweep`, plain values: the work
 mixing and sigma (:data:`rotdisp.points.grid.MC_DIMS`) and gets its own seed
 (:func:`rotdisp.points.grid.point_seed`). A job runs one *slice*: every point at one value of each
 of :data:`SLICE_DIMS`, in one process. A process start (interpreter, imports, loading the compiled
-kernel) costs ~2 s and a run of the default sweep ~0.1 s, so slices are large: the default's 96
-points are 4 jobs of 24 (two rounds on 2 cores), not 8 of 12 (measured: README, benchmarks/sweep_timing.py).
+kernel) costs ~2 s and a run of the default sweep 0.06-0.2 s, so slices are large: the default's 96
+points are 2 jobs of 48, one per sigma, each with both mixing hypotheses (perfect mixing costs about
+twice as much as none, so the two jobs take the same time). Measured interleaved with
+benchmarks/sweep_timing.py's runs on 2 cores: 15.4 s against 18.1 s for 4 jobs of (mixing, sigma)
+and 25.2 s for the 8 jobs of (fill, mixing, sigma) before. A grid of one sigma is one job.
 """
 from __future__ import annotations
 
@@ -20,7 +23,7 @@ from rotdisp.montecarlo.theory import avalanche_rate
 from rotdisp.points.grid import MC_DIMS, canonical_point, point_label, point_seed
 
 #: the axes of a slice: a job runs, at one value of each, every point of the other axes
-SLICE_DIMS = ("mixing", "sigma")
+SLICE_DIMS = ("sigma",)
 #: the axes a slice spans
 SPAN_DIMS = tuple(d for d in MC_DIMS if d not in SLICE_DIMS)
 

@@ -1,10 +1,10 @@
 # The Monte Carlo model (rotdisp.montecarlo, paper Section 2): one point file per grid point,
-# written by one job per slice (rotdisp.sweep.mc.SLICE_DIMS: one (mixing, sigma)).
+# written by one job per slice (rotdisp.sweep.mc.SLICE_DIMS: one sigma).
 
 
 rule mc_slice:
     """Monte Carlo runs of one slice: RMSD(t) and mean displacement at each of its points (every
-    fill x beta x gamma at one mixing and sigma), N particles, each point with its own seed."""
+    fill x beta x gamma x mixing at one sigma), N particles, each point with its own seed."""
     output:
         # update(): the files stay while the job runs; it keeps those that hold the same run of the
         # same code (rotdisp.montecarlo.batch), so a new grid value runs only the new points
