@@ -13,6 +13,7 @@ on. Tracebacks only for bugs.
 from __future__ import annotations
 
 import argparse
+import importlib
 import os
 import sys
 from collections.abc import Sequence
@@ -37,8 +38,6 @@ class Parser(argparse.ArgumentParser):
 
 def build_parser() -> argparse.ArgumentParser:
     """The ``rotdisp`` parser with every sub-command of :data:`COMMAND_MODULES` (also the docs' command-line page)."""
-    import importlib
-
     parser = Parser(
         prog="rotdisp",
         description="Axial dispersion in inclined rotating cylinders (rolling mode): "

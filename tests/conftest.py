@@ -1,14 +1,19 @@
-"""Shared pytest fixtures and the Hypothesis profiles.
+"""Shared pytest fixtures, the Hypothesis profiles and the test tiers.
 
 Under CI (``CI=true``) property-based tests replay a fixed, derandomised set of examples, so a run
 is deterministic; locally they draw new random examples each run (to find what CI would not).
 Select a profile explicitly with ``HYPOTHESIS_PROFILE=ci|dev``.
+
+Tiers: the tests in :data:`SLOW` are marked ``slow``, from their measured durations, so that
+``pytest -m "not slow"`` is a fast loop (under 2 minutes on this 2-core machine) and ``pytest`` the
+whole suite. Shared helpers live in ``tests/helpers.py``.
 """
 import os
 
-import numba
 import pytest
 from hypothesis import settings
+
+from helpers import serial_numba
 
 settings.register_profile("ci", derandomize=True, print_blob=True)
 settings.register_profile("dev", derandomize=False)
@@ -19,7 +24,41 @@ settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci" if os.environ.ge
 def one_thread():
     """Small systems run serially: thread start-up would dominate on busy cores (results are
     bitwise independent of the thread count, see test_dem_periodic)."""
-    before = numba.get_num_threads()
-    numba.set_num_threads(1)
-    yield
-    numba.set_num_threads(before)
+    with serial_numba():
+        yield
+
+
+@pytest.fixture(scope="module")
+def one_thread_module():
+    """:func:`one_thread` for a whole module (its module-scoped fixtures run serially too)."""
+    with serial_numba():
+        yield
+
+
+#: tests (file::function, every parameter of it; or a whole file) that take more than SLOW_S seconds:
+#: setup + call + teardown from ``CI=true pytest --durations=0`` of the whole suite (804 tests, 212 s,
+#: 2026-12-17, this 2-core machine under the heavy lock, kernels cached). A test that shares a module
+#: fixture with a slow one is slow too (deselecting one moves the fixture's cost to the next): it is
+#: listed with the fixture's cost.
+SLOW_S = 3.0
+SWEEP_FIXTURE_S = 12.2  # tests/test_workflow.py's tiny sweep, end to end (its first test's setup)
+SLOW: dict[str, float] = {
+    "tests/test_workflow_dem.py": 61.2,  # the tiny DEM grid end to end, a killed DEM job resumed, bad blocks
+    "tests/test_cli_errors.py::test_every_option_refuses_bad_values": 39.0,  # every option of every command
+    "tests/test_workflow.py::test_adding_one_grid_value_runs_only_its_points_then_the_cube_and_the_figures": 12.8,
+    "tests/test_workflow.py::test_a_failed_cube_job_keeps_the_last_good_cube": 10.1,
+    "tests/test_workflow.py::test_cube_dimensions_coordinates_and_units": SWEEP_FIXTURE_S,
+    "tests/test_workflow.py::test_cube_values_are_finite_and_provenance_is_complete": SWEEP_FIXTURE_S,
+    "tests/test_workflow.py::test_one_grid_point_equals_a_direct_simulate_call_with_its_seed": SWEEP_FIXTURE_S,
+    "tests/test_workflow.py::test_results_layout_one_file_per_point_one_log_and_benchmark_per_slice": SWEEP_FIXTURE_S,
+    "tests/test_workflow.py::test_second_run_does_nothing": SWEEP_FIXTURE_S,
+    "tests/test_workflow.py::test_report_has_the_figures_and_their_captions": SWEEP_FIXTURE_S,
+    "tests/test_dem_threads.py::test_state_is_bitwise_independent_of_the_thread_count": 3.3,
+}
+
+
+def pytest_collection_modifyitems(config, items):
+    for item in items:
+        path, _, name = item.nodeid.partition("::")
+        if path in SLOW or f"{path}::{name.split('[')[0]}" in SLOW:
+            item.add_marker(pytest.mark.slow)

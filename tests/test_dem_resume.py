@@ -10,7 +10,6 @@ import shutil
 import subprocess
 import sys
 
-import numba
 import numpy as np
 import pytest
 
@@ -27,11 +26,8 @@ TOTAL_STEPS = 8000
 
 
 @pytest.fixture(scope="module", autouse=True)
-def _one_thread():
-    before = numba.get_num_threads()
-    numba.set_num_threads(1)
-    yield
-    numba.set_num_threads(before)
+def _serial(one_thread_module):
+    """Every test and module fixture here on one thread (conftest.one_thread_module)."""
 
 
 @pytest.fixture(scope="module")
@@ -101,7 +97,6 @@ sys.exit(args.func(args))
 """
 
 
-@pytest.mark.slow  # two fresh interpreters: about 8-12 s on 2 busy cores
 def test_sigkill_inside_checkpoint_and_part_writes_then_resume_gives_the_same_bytes(tmp_path, reference, capsys):
     """Real kills (SIGKILL) of `rotdisp dem --auto-resume` inside a write: at an fsync chosen by a
     fixed-seed generator, either before a rename (a whole temporary file stays behind) or after it.

@@ -2,7 +2,7 @@
 
 Every Snakemake call runs ``python -m snakemake`` on this repository's Snakefile in a temporary
 directory (so results/ of the repository is never touched), with the tests' own tiny config: the
-default grid (96 points in 8 slice jobs of (fill, mixing, sigma)) with N = 2000 particles and 12 s
+default grid (96 points in 2 slice jobs, one per sigma) with N = 2000 particles and 12 s
 of output every 0.12 s. Every job is its own process.
 """
 import hashlib
@@ -10,20 +10,17 @@ import os
 import re
 import subprocess
 import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
-
-pytestmark = pytest.mark.workflow
 import xarray as xr
 import yaml
 
+from helpers import REPO, job_counts, snakemake, sweep_fixtures
 from rotdisp import cube
 from rotdisp.montecarlo import simulate
 
-REPO = Path(__file__).resolve().parents[1]
-SNAKEFILE = REPO / "Snakefile"
+pytestmark = pytest.mark.workflow
 TINY = {
     "models": ["mc"],
     "grid": {"fill": [0.26, 0.5], "beta": [2.5, 5.0, 7.5, 10.0], "gamma": [24.0, 28.0, 32.0],
@@ -34,28 +31,8 @@ TINY = {
     "figures": {"beta": 7.5, "gamma": 28.0, "sigma_collisional": 0.055},
 }
 N_POINTS = 2 * 4 * 3 * 2 * 2
-N_SLICES = 2 * 2 * 2  # fill x mixing x sigma
+N_SLICES = 2  # one per sigma (rotdisp.sweep.mc.SLICE_DIMS)
 FIGURES = ("rmsd_mc_perfect", "rmsd_mc_collisional", "rmsd_mc_nomix", "collapse")
-
-
-#: the jobs' `rotdisp` command is the one installed beside this interpreter
-ENV = {**os.environ, "PATH": f"{Path(sys.executable).parent}{os.pathsep}{os.environ.get('PATH', '')}"}
-
-
-def snakemake(workdir, *args, config=None):
-    """Run Snakemake on the repository's Snakefile in ``workdir``; returns the CompletedProcess."""
-    cmd = [sys.executable, "-m", "snakemake", "--snakefile", str(SNAKEFILE), *args]
-    if config is not None:
-        path = Path(workdir) / "config_test.yaml"
-        path.write_text(yaml.safe_dump(config))
-        cmd += ["--configfile", str(path)]
-    return subprocess.run(cmd, cwd=workdir, capture_output=True, text=True, timeout=600, env=ENV)
-
-
-def job_counts(text):
-    """The 'Job stats' table of a Snakemake run or dry-run, as {rule: count}."""
-    block = text.split("Job stats:", 1)[1]
-    return {m[1]: int(m[2]) for m in re.finditer(r"^(\w+)\s+(\d+)$", block, flags=re.M) if m[1] != "total"}
 
 
 def with_changes(**sections):
@@ -73,13 +50,23 @@ def test_dry_run_of_the_default_config_plans_every_grid_point(tmp_path):
     out = snakemake(tmp_path, "-n", "--configfile", str(REPO / "config.yaml"))
     assert out.returncode == 0, out.stderr
     counts = job_counts(out.stdout + out.stderr)
-    assert counts == {"mc_slice": 8, "cube": 1, "fig_perfect": 1, "fig_collisional": 1, "fig_nomix": 1,
-                      "fig_collapse": 1, "all": 1,
+    assert counts == {"mc_slice": N_SLICES, "cube": 1, "figures": 1, "all": 1,  # one job draws every figure
                       # the DEM: two fills x (beta 7.5 and the horizontal drum) x one L
-                      "dem_run": 4, "dem_analyse": 4, "dem_calibrate": 2, "mc_matched": 8, "fig_rmsd_dem_vs_mc": 1,
-                      "fig_rmsd_dem_vs_nomix": 1, "fig_sigma_calibration": 1, "fig_axial_velocity": 1,
-                      "fig_displacement_map": 1, "fig_snapshot": 1}
+                      "dem_run": 4, "dem_analyse": 4, "dem_calibrate": 2, "mc_matched": 8}
     assert not (tmp_path / "results").exists()
+
+
+def test_the_longest_dem_runs_of_the_default_have_the_highest_priority(tmp_path):
+    """With -j2 the two fill-0.5 runs (twice the particles of fill 0.26, the same steps) must start
+    first, one per core: Snakemake's DAG gives each dem_run job the priority of its stepping minutes
+    (rotdisp.sweep.dem.priority), which the dry-run prints per job."""
+    out = snakemake(tmp_path, "-n", "-j2", "--configfile", str(REPO / "config.yaml"))
+    assert out.returncode == 0, out.stderr
+    jobs = re.findall(r"^rule dem_run:\n(?:    .*\n)*?    wildcards: fill=([0-9.]+), beta=([0-9.]+).*\n"
+                      r"(?:    .*\n)*?    priority: (\d+)$", out.stdout + out.stderr, flags=re.M)
+    priority = {(float(f), float(b)): int(p) for f, b, p in jobs}
+    assert sorted(priority) == [(0.26, 0.0), (0.26, 7.5), (0.5, 0.0), (0.5, 7.5)]
+    assert min(priority[0.5, b] for b in (0.0, 7.5)) > max(priority[0.26, b] for b in (0.0, 7.5)) > 0
 
 
 def test_config_on_the_command_line_changes_the_grid(tmp_path):
@@ -88,7 +75,7 @@ def test_config_on_the_command_line_changes_the_grid(tmp_path):
     out = snakemake(tmp_path, "-n", "--configfile", str(REPO / "config.yaml"),
                     "--config", "grid={beta: [7.5], gamma: [28]}", "mc={particles: 500}")
     assert out.returncode == 0, out.stdout + out.stderr
-    assert job_counts(out.stdout + out.stderr)["mc_slice"] == 2 * 2 * 2
+    assert job_counts(out.stdout + out.stderr)["mc_slice"] == N_SLICES
     assert re.search(r"results/points/mc/fill~0.26_beta~7.5_gamma~28.0_mixing~none_sigma~0.0.nc", out.stdout)
 
 
@@ -135,26 +122,7 @@ def test_gamma_not_above_beta_is_an_error_listing_every_bad_point_and_nothing_is
 
 
 # ---------------------------------------------------------------- the tiny sweep, end to end
-def run_sweep(workdir, config):
-    """The workflow run to its end in ``workdir`` with ``config`` (asserted); returns ``workdir``."""
-    out = snakemake(workdir, "-j2", config=config)
-    assert out.returncode == 0, out.stderr[-4000:]
-    return workdir
-
-
-def load_cube(workdir):
-    with xr.open_dataset(workdir / "results" / "rmsd.nc") as ds:
-        return ds.load()
-
-
-@pytest.fixture(scope="module")
-def sweep(tmp_path_factory):
-    return run_sweep(tmp_path_factory.mktemp("sweep"), TINY)
-
-
-@pytest.fixture(scope="module")
-def rmsd(sweep):
-    return load_cube(sweep)
+sweep, rmsd = sweep_fixtures(TINY, "sweep")
 
 
 def test_cube_dimensions_coordinates_and_units(rmsd):
@@ -200,16 +168,16 @@ def test_results_layout_one_file_per_point_one_log_and_benchmark_per_slice(sweep
     points = sorted(p.name for p in (res / "points" / "mc").iterdir())
     assert len(points) == N_POINTS
     assert "fill~0.26_beta~7.5_gamma~28.0_mixing~perfect_sigma~0.055.nc" in points
-    slices = {f"fill~{f}_mixing~{m}_sigma~{s}" for f in (0.26, 0.5) for m in ("perfect", "none") for s in (0.0, 0.055)}
+    slices = {f"sigma~{s}" for s in (0.0, 0.055)}
     assert {p.stem for p in (res / "logs" / "mc_slice").iterdir()} == slices
     assert {p.stem for p in (res / "benchmarks" / "mc_slice").iterdir()} == slices
-    log = (res / "logs" / "mc_slice" / "fill~0.26_mixing~perfect_sigma~0.055.log").read_text()
+    log = (res / "logs" / "mc_slice" / "sigma~0.055.log").read_text()
     assert "rotdisp mc --fill 0.26 --beta 7.5 --gamma 28.0 --mixing perfect --sigma 0.055" in log
     assert log.count("same as: rotdisp mc") == N_POINTS // N_SLICES
     for name in FIGURES:
         assert (res / "figures" / f"{name}.png").read_bytes()[:4] == b"\x89PNG"
-        assert (res / "logs" / "figures" / f"{name}.log").exists()
-        assert (res / "benchmarks" / "figures" / f"{name}.tsv").exists()
+    assert (res / "logs" / "figures" / "figures.log").exists()  # one job draws every figure
+    assert (res / "benchmarks" / "figures" / "figures.tsv").exists()
     assert not [p for p in res.rglob("*.tmp")]  # atomic writes left no temporary file
     mask = os.umask(0)
     os.umask(mask)
@@ -265,8 +233,7 @@ outputs) and run only the new points."""
     out = snakemake(sweep, "-j2", config=bigger)
     assert out.returncode == 0, out.stderr[-3000:]
     counts = job_counts(out.stdout + out.stderr)
-    assert counts == {"mc_slice": N_SLICES, "cube": 1, "fig_perfect": 1, "fig_collisional": 1,
-                      "fig_nomix": 1, "fig_collapse": 1, "all": 1}
+    assert counts == {"mc_slice": N_SLICES, "cube": 1, "figures": 1, "all": 1}
     assert {p: state(p) for p in old} == old
     logs = "".join(p.read_text() for p in (sweep / "results" / "logs" / "mc_slice").iterdir())
     assert logs.count("same as: rotdisp mc") == N_POINTS // 4 and logs.count("kept") == N_POINTS

@@ -1,6 +1,6 @@
 # The DEM (rotdisp.dem, paper Section 3) and the paper's method between DEM and Monte Carlo:
 # per DEM point a run and its analysis; per (fill, L) the horizontal drum's calibration of sigma;
-# per DEM point and mixing hypothesis the matched Monte Carlo (rotdisp.calibrate).
+# per DEM point and mixing hypothesis the matched Monte Carlo (rotdisp.sweep.calibrate).
 
 
 rule dem_run:
@@ -22,6 +22,9 @@ rule dem_run:
         rotdisp_version=ROTDISP_VERSION,
         code=DEM_RUN_CODE,
     threads: DEM["threads"]
+    # the longest runs first (their stepping minutes): two long runs do not end up one after the
+    # other on one core while the other idles
+    priority: dem_priority
     resources:
         mem_mb=dem_mem_mb,
         runtime=dem_runtime_min,
@@ -61,7 +64,7 @@ rule dem_calibrate:
     """sigma of one (fill, L) from its horizontal drum: least squares of sigma^2 against the Monte
     Carlo at sigma = 1 (exactly proportional to sigma^2 at beta = 0)."""
     input:
-        point=DEM_POINT_FILE.replace("{beta}", "0.0"),
+        point=DEM_POINT_FILE.replace("{beta}", repr(dem_sweep.HORIZONTAL)),
     output:
         cal=CAL_FILE,
     log:
@@ -70,7 +73,7 @@ rule dem_calibrate:
         "results/benchmarks/dem_calibrate/fill~{fill}_length~{length}.tsv"
     params:
         settings=lambda wildcards: dict(MATCHED_SETTINGS, t_max=DEM["calibration"]["t_max"]),
-        code=MC_CODE,
+        code=CALIBRATE_CODE,
     resources:
         mem_mb=mc_mem_mb,
         runtime=10,
@@ -93,7 +96,7 @@ rule mc_matched:
         "results/benchmarks/mc_matched/fill~{fill}_beta~{beta}_mixing~{mixing}_length~{length}.tsv"
     params:
         settings=dict(MATCHED_SETTINGS, t_end=float(config["time"]["t_end"])),
-        code=MC_CODE,
+        code=CALIBRATE_CODE,
     resources:
         mem_mb=mc_mem_mb,
         runtime=10,
