@@ -431,3 +431,29 @@ def test_cli_bad_input_writes_nothing(tmp_path, capsys):
     assert "segments = 5" in capsys.readouterr().err
     assert not out.exists() and not figs.exists()
     assert sorted(p.name for p in tmp_path.iterdir()) == ["traj.nc"]
+
+
+@pytest.mark.parametrize("max_bytes", [1, 8 * 800 * 7, 10**6])
+def test_every_output_variable_is_independent_of_the_memory_budget(tmp_path, capsys, max_bytes):
+    """--max-bytes only sets how many frames are read at a time: every variable, coordinate and
+    attribute of the analysis file is bit for bit the same for one frame per slab, a few frames
+    and the default budget (one slab). It was not: solid_fraction summed its histograms per slab."""
+    from rotdisp.cli import main
+
+    traj = cli_traj(tmp_path)
+    opts = ["--segment", "1", "--segments", "4", "--origin-step", "0.5", "--observation", "2", "--surface-frames", "30"]
+    files = {}
+    for budget in (None, max_bytes):
+        out = tmp_path / f"analysis_{budget}.nc"
+        assert main(["dem-analyse", traj, "-o", str(out), *opts] + ([] if budget is None else
+                                                                    ["--max-bytes", str(budget)])) == 0
+        files[budget] = xr.load_dataset(out)
+    capsys.readouterr()
+    ref, other = files[None], files[max_bytes]
+    assert set(ref.variables) == set(other.variables) and len(ref.data_vars) >= 20
+    for name in ref.variables:
+        np.testing.assert_array_equal(other[name].values, ref[name].values, err_msg=name)
+        assert other[name].attrs == ref[name].attrs, name
+    ignore = {"max_bytes", "parameters", "source"}
+    assert {k: v for k, v in other.attrs.items() if k not in ignore} == \
+        {k: v for k, v in ref.attrs.items() if k not in ignore}

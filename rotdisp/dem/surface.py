@@ -100,13 +100,19 @@ def solid_fraction_map(traj, *, frames: int = 200, cell: float | None = None, ra
     nb = centres.size
     acc = np.zeros(nb * nb)
     slab = _slab_frames(ds.sizes["particle"], max_bytes, arrays=5)  # x, y reads, two indices, key
+    slab = max(1, min(slab, int(max_bytes) // (8 * nb * nb)))  # and the per-frame histograms
     for j0 in range(0, idx.size, slab):
         sel = idx[j0:j0 + slab]
         ix = _bin_index(_read(ds, "x", sel), edges)
         iy = _bin_index(_read(ds, "y", sel), edges)
         ok = (ix >= 0) & (iy >= 0)
+        # one histogram per frame, added to acc frame by frame: the same sums in the same order for any
+        # slab size, so the result does not depend on max_bytes
+        frame = np.broadcast_to(np.arange(sel.size)[:, None], ix.shape)[ok]
         w = np.broadcast_to(vol, ix.shape)[ok]
-        acc += np.bincount((iy * nb + ix)[ok], weights=w, minlength=nb * nb)
+        per_frame = np.bincount(frame * (nb * nb) + (iy * nb + ix)[ok], weights=w, minlength=sel.size * nb * nb)
+        for h in per_frame.reshape(sel.size, nb * nb):
+            acc += h
     c = acc.reshape(nb, nb) / (idx.size * cell * cell * length)
     coords = {
         "y_cell": ("y_cell", centres, {"units": "m", "long_name": "transverse position y of the cell centre"}),
