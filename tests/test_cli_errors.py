@@ -2,6 +2,7 @@
 written: a table of bad values for every option of every subcommand (generated from the parameter
 declarations, plus the cross-field rules by hand), bad output paths and unreadable inputs."""
 import os
+import warnings
 
 import numba
 import numpy as np
@@ -238,3 +239,52 @@ def test_unreadable_inputs_are_one_line_errors(tmp_path, inputs, capsys, cmd, ca
     rc, err, text = call(argv, capsys)
     assert rc == 2 and name in err and err.count("\n") == 1 and "Traceback" not in err, err
     assert text == "" and sorted(p.name for p in tmp_path.iterdir()) == ["in"]
+
+
+def _edit_trajectory(ds, case):
+    """``ds`` (the real tiny trajectory, loaded) damaged as ``case`` says."""
+    if case in ("nan-z", "inf-x", "nan-y-last-frame"):
+        name, value, frame = {"nan-z": ("z", np.nan, 2), "inf-x": ("x", np.inf, 0),
+                              "nan-y-last-frame": ("y", np.nan, -1)}[case]
+        a = ds[name].values.copy()
+        a[frame, 7] = value
+        ds[name] = (ds[name].dims, a, ds[name].attrs)
+    elif case in ("nan-diameter", "negative-diameter"):
+        a = ds["diameter"].values.copy()
+        a[3] = np.nan if case == "nan-diameter" else -1e-3
+        ds["diameter"] = (("particle",), a, ds["diameter"].attrs)
+    elif case == "zero-particles":
+        ds = ds.isel(particle=slice(0, 0))
+        for v in ds.variables.values():
+            v.encoding = {}  # the original chunk sizes do not fit an empty dimension
+    elif case == "transposed":
+        ds["x"] = ds["x"].transpose("particle", "time")
+    elif case == "diameter-per-frame":
+        ds["diameter"] = ds["x"]
+    return ds
+
+
+#: damaged trajectory -> the variable the error names
+BAD_DATA = {"nan-z": "'z'", "inf-x": "'x'", "nan-y-last-frame": "'y'", "nan-diameter": "'diameter'",
+            "negative-diameter": "'diameter'", "zero-particles": "0 particles", "transposed": "'x'",
+            "diameter-per-frame": "'diameter'"}
+
+
+@pytest.mark.parametrize("case", sorted(BAD_DATA))
+def test_a_trajectory_with_bad_data_is_refused_naming_the_file_and_variable(tmp_path, inputs, capsys, case):
+    """NaN or inf in a position, a bad diameter, no particles, a wrong shape: one line naming the file and
+    the variable, exit 2, no numpy warning, nothing written (also no figures: the snapshot's frame, the
+    last, is checked though the analysis does not read its x and y)."""
+    bad = tmp_path / "in" / "bad.nc"
+    bad.parent.mkdir()
+    with xr.open_dataset(inputs / "traj.nc") as ds:
+        write_netcdf(_edit_trajectory(ds.load(), case), bad)
+    argv = command("dem-analyse", inputs, tmp_path / "out.nc") + ["--figures", str(tmp_path / "figs")]
+    argv[1] = str(bad)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # a numpy RuntimeWarning would fail the test
+        rc, err, text = call(argv, capsys)
+    assert rc == 2 and err.count("\n") == 1 and "Traceback" not in err and "Warning" not in err, err
+    assert BAD_DATA[case] in err and "bad.nc" in err, err
+    assert text == "" and sorted(p.name for p in tmp_path.iterdir()) == ["in"]
+

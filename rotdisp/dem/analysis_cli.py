@@ -57,6 +57,7 @@ def run(args: argparse.Namespace) -> int:
 
     from rotdisp import io
     from rotdisp.dem import analysis, plots
+    from rotdisp.dem.rmsd import read_frames
 
     params = analysis.AnalysisParams(**{f.name: getattr(args, f.name) for f in fields(analysis.AnalysisParams)})
     output = io.check_output(args.output, "output", inputs=[args.trajectory])
@@ -75,6 +76,8 @@ def run(args: argparse.Namespace) -> int:
         analysis.check_params(traj, params)  # everything validated before any work
         if fig_dir is not None:
             plots.check_snapshot(traj, args.snapshot_frame)
+            for name in ("x", "y", "z"):  # the snapshot's frame, which the analysis may not read
+                read_frames(traj, name, args.snapshot_frame)
         io.remove_temporary_files(output)
         try:
             res = analysis.point_dataset(traj, params, source=str(Path(args.trajectory).resolve()))

@@ -69,8 +69,22 @@ def open_trajectory(source: str | PathLike | xr.Dataset) -> xr.Dataset:
             raise ValueError(f"trajectory variable {v!r} has dims {ds[v].dims}, expected ('time', 'particle')")
     if ds.sizes["time"] < 2:
         raise ValueError(f"trajectory has {ds.sizes['time']} frame(s); at least 2 are needed")
+    if ds.sizes["particle"] < 1:
+        raise ValueError("trajectory has 0 particles; at least 1 is needed")
+    if ds["diameter"].dims != ("particle",):
+        raise ValueError(f"trajectory variable 'diameter' has dims {ds['diameter'].dims}, expected ('particle',)")
+    d = np.asarray(ds["diameter"].values, dtype=np.float64)
+    if not (np.isfinite(d).all() and (d > 0.0).all()):
+        raise ValueError(f"{_source(ds)} variable 'diameter' [m] has a value that is not finite and > 0 "
+                         f"(particle {int(np.flatnonzero(~(np.isfinite(d) & (d > 0.0)))[0])})")
     frame_interval(ds)  # evenly spaced frames
     return ds
+
+
+def _source(ds: xr.Dataset) -> str:
+    """How messages name the trajectory: its file, where it was read from one."""
+    src = ds.encoding.get("source")
+    return f"trajectory {str(src)!r}" if src else "trajectory"
 
 
 def frame_interval(ds: xr.Dataset) -> float:
@@ -111,9 +125,19 @@ def _slab_frames(n_particles: int, max_bytes: int, arrays: int = 1) -> int:
     return max(1, int(max_bytes) // (8 * arrays * max(1, n_particles)))
 
 
-def _read(ds: xr.Dataset, name: str, index) -> np.ndarray:
-    """Frames ``index`` (slice, int or int array) of variable ``name`` as float64 (only they are read)."""
-    return np.asarray(ds[name].isel(time=index).values, dtype=np.float64)
+def read_frames(ds: xr.Dataset, name: str, index) -> np.ndarray:
+    """Frames ``index`` (slice, int or int array) of variable ``name`` as float64 (only they are read);
+    ``ValueError`` naming the file, the variable and the frame if a value is NaN or infinite."""
+    a = np.asarray(ds[name].isel(time=index).values, dtype=np.float64)
+    if not np.isfinite(a).all():
+        frames = np.arange(ds.sizes["time"])[index]
+        bad = np.flatnonzero(~np.isfinite(a).reshape(np.size(frames), -1).all(axis=1))[0]
+        raise ValueError(f"{_source(ds)} variable {name!r} [m] has a NaN or infinite value at frame "
+                         f"{int(np.ravel(frames)[bad])} (time index); positions must be finite")
+    return a
+
+
+_read = read_frames  # the name the analysis modules import
 
 
 def _da(values, dims, coords=None, *, units: str, long_name: str, **attrs) -> xr.DataArray:
