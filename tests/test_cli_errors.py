@@ -133,6 +133,12 @@ CROSS_FIELD_CASES = {
         ("--n-rougheners 1", "n_rougheners"),
         ("--n-particles 100000", "n_particles"),
         ("--threads 100000", "threads"),
+        # finite inputs whose derived quantities (rotdisp.dem.params.derived_quantities) overflow
+        ("--k-t 1e300", "k_t = 1e+300 gives k_t_pair = inf"),  # was a segmentation fault
+        ("--k-t 1e-300", "k_t_pair = 0"),
+        ("--mu 1e300", "mu = 1e+300"),
+        ("--g 1e300", "g = 1e+300"),
+        ("--rps 1e200", "rps = 1e+200"),
         ("--resume", "checkpoint"),
         ("--resume --overwrite", "--overwrite"),
     ],

@@ -43,3 +43,28 @@ def test_bad_parameters_raise_with_name_and_range(field, value, words):
     with pytest.raises(ValueError) as err:
         DEMParams(**{field: value})
     assert str(err.value).startswith(f"{field} = {value!r}") and words in str(err.value)
+
+
+def test_derived_quantities_of_table1_are_the_hand_values_and_in_range():
+    """The quantities the kernels get beyond the fields, by hand for Table 1: k_n,ij = 1000 N/m,
+    smallest mass rho pi (2.85 mm)^3 / 6 = 3.030e-5 kg, force at d_max = 3.15 mm: 3.15 N."""
+    from rotdisp.dem.params import REPRESENTABLE, derived_quantities
+
+    q = derived_quantities(DEMParams())
+    assert q["k_n_pair"][0] == 1000.0 and q["k_t_pair"][0] == 500.0
+    assert q["smallest particle mass"][0] == pytest.approx(2500 * math.pi * 2.85e-3**3 / 6, rel=1e-12)
+    assert q["k_n force at the largest overlap d_max"][0] == pytest.approx(3.15, rel=1e-12)
+    assert q["collision time t_col of the smallest pair"][0] == min_collision_time(DEMParams())
+    assert all(1 / REPRESENTABLE <= v <= REPRESENTABLE for v, _, _ in q.values())
+
+
+@pytest.mark.parametrize("kw, named", [
+    ({"k_t": 1e300}, "k_t = 1e+300"), ({"k_t": 1e-300}, "k_t = 1e-300"), ({"mu": 1e300}, "mu = 1e+300"),
+    ({"g": 1e300}, "g = 1e+300"), ({"rps": 1e200}, "rps = 1e+200"),
+    # pair 5e148 N/m and force 1.6e146 N are usable, but not the acceleration 5.2e150 m/s^2 it gives
+    ({"k_t": 1e149}, "k_t acceleration of the smallest particle"),
+])
+def test_a_derived_quantity_outside_the_float_range_is_refused_naming_its_inputs(kw, named):
+    with pytest.raises(ValueError) as err:
+        DEMParams(**kw)
+    assert named in str(err.value) and "outside the range the kernels compute with" in str(err.value)

@@ -69,6 +69,7 @@ What the paper leaves open (our choices)
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 from rotdisp.validation import INT64_MAX, check_fields, param
@@ -86,6 +87,11 @@ MAX_PARTICLES = 2**31 - 1
 MAX_STEPS = 2**53
 #: the eta range where the clipped dashpot's closed forms hold (module docstring)
 ETA_MAX = 1.0 / math.sqrt(2.0)
+#: bound on the magnitude of every derived quantity that reaches a kernel, and 1 / the bound on the
+#: smallest: the kernels square forces, overlaps and springs (|F_t|^2, |delta_t|^2) and sum them over
+#: contacts, so a quantity q must keep q^2 (and sums of many) finite and normal: sqrt(float max) is
+#: 1.3e154, sqrt(smallest normal float) 1.5e-154; 1e150 leaves room for 10^4 terms
+REPRESENTABLE = 1e150
 
 
 def _positive(default: float, help: str, unit: str) -> float:
@@ -190,6 +196,7 @@ class DEMParams:
                 raise ValueError(f"radius = {self.radius!r} m with length = {self.length!r} m, d = {self.d!r} m and "
                                  f"fill = {self.fill!r} gives {n:.3g} particles, more than the allowed "
                                  f"{MAX_PARTICLES}")
+        check_derived(self)
 
     # ---- derived quantities -------------------------------------------------------------
     @property
@@ -269,6 +276,60 @@ def min_collision_time(p: DEMParams) -> float:
     """t_col [s] of the shortest collision: two particles of the smallest diameter d (1 - spread)."""
     m = sphere_mass(p.d * (1.0 - p.size_spread), p.rho)
     return collision_time_of(mix(m, m), p.k_n_pair, p.eta_n)
+
+
+def derived_quantities(p: DEMParams) -> dict[str, tuple[float, str, tuple[str, ...]]]:
+    """Every quantity the kernels get from ``p`` beyond its fields, at the extremes of the size
+    distribution: name -> (value, unit, the fields it comes from). All must be positive and within
+    [1/REPRESENTABLE, REPRESENTABLE] (:func:`check_derived`); those of mu, g and rps only when these
+    are not zero."""
+    d_min, d_max = p.d * (1.0 - p.size_spread), p.d_max
+    m_min, m_max = sphere_mass(d_min, p.rho), sphere_mass(d_max, p.rho)
+    mass = ("d", "size_spread", "rho")
+    out: dict[str, tuple[float, str, tuple[str, ...]]] = {}
+
+    def add(name: str, f: Callable[[], float], unit: str, fields: tuple[str, ...]) -> None:
+        try:
+            value = float(f())
+        except (OverflowError, ZeroDivisionError, ValueError):
+            value = math.inf
+        out[name] = (value, unit, fields)
+
+    add("k_n_pair", lambda: p.k_n_pair, "N/m", ("k_n",))
+    add("k_t_pair", lambda: p.k_t_pair, "N/m", ("k_t",))
+    add("smallest particle mass", lambda: m_min, "kg", mass)
+    add("largest particle mass", lambda: m_max, "kg", mass)
+    add("smallest moment of inertia m d^2/10", lambda: m_min * d_min * d_min / 10.0, "kg m^2", mass)
+    add("largest moment of inertia m d^2/10", lambda: m_max * d_max * d_max / 10.0, "kg m^2", mass)
+    for what, m in (("smallest", mix(m_min, m_min)), ("largest", m_max)):  # pair, and particle-wall (m_j = inf)
+        add(f"damping coefficient 2 sqrt(m k_n,ij) of the {what} contact mass",
+            lambda m=m: 2.0 * math.sqrt(m * p.k_n_pair), "kg/s", mass + ("k_n",))
+    add("collision time t_col of the smallest pair", lambda: min_collision_time(p), "s", mass + ("k_n", "eta_n"))
+    add("collision time t_col of the largest particle at the wall",
+        lambda: collision_time_of(m_max, p.k_n_pair, p.eta_n), "s", mass + ("k_n", "eta_n"))
+    for k, name in ((p.k_n_pair, "k_n"), (p.k_t_pair, "k_t")):  # the springs at an overlap of d_max
+        add(f"{name} force at the largest overlap d_max", lambda k=k: k * d_max, "N", (name, "d", "size_spread"))
+        add(f"{name} acceleration of the smallest particle at the largest overlap",
+            lambda k=k: k * d_max / m_min, "m/s^2", (name,) + mass)
+    # quantities that may be zero (no friction, no gravity, a drum at rest) are checked when they are not
+    if p.mu:
+        add("Coulomb limit mu k_n,ij d_max", lambda: p.mu * p.k_n_pair * d_max, "N", ("mu", "k_n", "d"))
+    if p.g:
+        add("weight of the largest particle", lambda: m_max * p.g, "N", mass + ("g",))
+    if p.rps:
+        add("wall speed Omega R", lambda: p.omega * p.radius, "m/s", ("rps", "radius"))
+    return out
+
+
+def check_derived(p: DEMParams) -> None:
+    """``ValueError`` naming the fields and the first derived quantity (:func:`derived_quantities`) that
+    is not a positive float within [1/REPRESENTABLE, REPRESENTABLE] (the kernels could not compute with it)."""
+    for name, (value, unit, fields) in derived_quantities(p).items():
+        if not 1.0 / REPRESENTABLE <= value <= REPRESENTABLE:
+            given = ", ".join(f"{f} = {getattr(p, f)!r}" for f in fields)
+            raise ValueError(f"{given} give{'s' if len(fields) == 1 else ''} {name} = {value:.4g} {unit}, outside the range the kernels compute "
+                             f"with: allowed values whose derived quantities lie in [{1 / REPRESENTABLE:g}, "
+                             f"{REPRESENTABLE:g}]")
 
 
 def restitution(p: DEMParams) -> float:
