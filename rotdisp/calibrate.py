@@ -41,9 +41,18 @@ from rotdisp.cube.grid import point_seed
 from rotdisp.geometry import FILL_MAX
 from rotdisp.montecarlo import MonteCarloParams
 from rotdisp.montecarlo.model import run
+from rotdisp.validation import check_range
 
 #: calibration uses perfect mixing (as the paper's Fig. 4)
 CALIBRATION_MIXING = "perfect"
+
+
+def check_t_max(t_max: float | None, first_lag: float, name: str = "t_max") -> float | None:
+    """``t_max`` [s] of the fit window if it leaves at least one lag in (0, t_max] (lags every
+    ``first_lag`` seconds), or None (the whole window); else ``ValueError`` naming ``name``."""
+    if t_max is None:
+        return None
+    return check_range(name, t_max, first_lag, unit="s")
 
 
 def fit_sigma2(g: np.ndarray, u: np.ndarray) -> float:
@@ -64,9 +73,10 @@ def fit_sigma(dem: xr.Dataset, unit: xr.Dataset, t_max: float | None = None) -> 
     sigma2_err, t_max [s] and the number of segments.
     """
     t_dem = dem["t"].values
-    t_end = float(t_dem[-1]) if t_max is None else min(float(t_max), float(t_dem[-1]))
-    if not t_end > 0.0:
-        raise ValueError(f"t_max = {t_max!r} s leaves no lag in the fit window (0, {float(t_dem[-1]):g}] s")
+    if t_dem.size < 2:
+        raise ValueError(f"the DEM point has {t_dem.size} lag(s): no lag in the fit window")
+    t_max = check_t_max(t_max, float(t_dem[1]))
+    t_end = float(t_dem[-1]) if t_max is None else min(t_max, float(t_dem[-1]))
     n = int(np.searchsorted(t_dem, t_end * (1 + 1e-12), side="right"))
     u = unit["rmsd"].values[:n]
     if unit.sizes["t"] < n or not np.allclose(unit["t"].values[:n], t_dem[:n], rtol=0, atol=1e-9 * t_end):

@@ -1,6 +1,7 @@
 """Table 1 parameters, derived figures, particle numbers and validation."""
 import math
 
+import numpy as np
 import pytest
 
 from rotdisp.dem.params import DEMParams, collision_time, min_collision_time, particle_number, restitution
@@ -68,3 +69,34 @@ def test_a_derived_quantity_outside_the_float_range_is_refused_naming_its_inputs
     with pytest.raises(ValueError) as err:
         DEMParams(**kw)
     assert named in str(err.value) and "outside the range the kernels compute with" in str(err.value)
+
+
+def _capacity_by_building_the_lattice(p):
+    """insert_bed's own site count, lattice built, at every spacing it tries (an independent count)."""
+    from rotdisp.dem.insert import _spacings, _wall
+
+    best = 0
+    for s in _spacings(p):
+        r = _wall(p) - s / math.sqrt(2.0)
+        m = int(r / s) + 1
+        g = np.arange(-m, m + 1) * s
+        gx, gy = np.meshgrid(g, g, indexing="ij")
+        best = max(best, int((gx**2 + gy**2 <= r**2).sum()) * int(p.length / s))
+    return best
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_insertion_capacity_is_the_count_of_the_built_lattice_and_insertion_refuses_one_more(seed):
+    from rotdisp.dem.insert import insert_bed, insertion_capacity
+
+    rng = np.random.default_rng(seed)
+    radius = float(rng.uniform(0.016, 0.06))
+    p = DEMParams(radius=radius, length=0.015, n_particles=1, size_spread=float(rng.uniform(0, 0.2)),
+                  dt=1e-6, n_rougheners=int(rng.choice([0, 52])))
+    cap = insertion_capacity(p)
+    assert cap == _capacity_by_building_the_lattice(p) > 0
+    full = DEMParams(**{**p.__dict__, "n_particles": cap})
+    pos, _ = insert_bed(full, np.random.default_rng(1))
+    assert pos.shape == (cap, 3)
+    with pytest.raises(ValueError, match=f"n_particles = {cap + 1} is out of range: at most {cap} spheres"):
+        insert_bed(DEMParams(**{**p.__dict__, "n_particles": cap + 1}), np.random.default_rng(1))

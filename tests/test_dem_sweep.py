@@ -49,3 +49,29 @@ def test_the_record_outline_has_the_frames_and_attributes_of_the_run():
     ds = sweep.record_outline(p)
     assert ds.sizes["time"] == round(p.duration / p.dt_out) + 1 == 337  # the default run's trajectory: 337 frames
     assert ds["time"].values[0] == p.warmup and ds.attrs["radius"] == p.radius and ds.attrs["beta"] == p.beta
+
+
+@pytest.mark.parametrize("change, message", [
+    ({"calibration": {"t_max": -1}}, "dem.calibration.t_max = -1 s is outside the allowed range [0.12, inf) s"),
+    ({"calibration": {"t_max": 0.05}}, "dem.calibration.t_max = 0.05 s is outside the allowed range"),
+    ({"run": {"n_particles": 10**6}}, "run.n_particles = 1000000 is out of range: at most 2019 spheres fit"),
+    ({"run": {"n_particles": 300}, "grid": {"fill": [0.7]}}, "grid.fill = 0.7 is outside the allowed range [0.01, 0.6]"),
+])
+def test_what_only_a_job_found_is_found_by_the_config_check(change, message):
+    """calibration.t_max -1 and an n_particles that cannot fit the drum passed `snakemake -n` and failed in
+    their jobs; a grid fill of 0.7 passed when n_particles was set (issue 20). Now each is a problem the
+    config check lists before any job; 2019 is insertion_capacity of the default drum (tested against
+    the built lattice in test_dem_params)."""
+    dem, dt_out = shipped("config.yaml")
+    dem = {**dem, **{k: {**dem[k], **v} for k, v in change.items()}}
+    bad = sweep.check_points(dem, dt_out)
+    assert bad and all(message in b for b in bad), bad
+
+
+def test_a_good_t_max_and_the_largest_bed_that_fits_pass():
+    from rotdisp.dem.insert import insertion_capacity
+
+    dem, dt_out = shipped("config.yaml")
+    p = sweep.run_params(dem, sweep.points(dem)[0], dt_out)
+    dem = {**dem, "calibration": {"t_max": 0.12}, "run": {**dem["run"], "n_particles": insertion_capacity(p)}}
+    assert sweep.check_points(dem, dt_out) == []

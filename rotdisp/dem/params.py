@@ -85,6 +85,9 @@ STEPS_PER_COLLISION = 30
 MAX_PARTICLES = 2**31 - 1
 #: most steps of a run: the wall angle is computed from step * dt, exact up to 2^53
 MAX_STEPS = 2**53
+#: fills for which the particle number follows from the fill (module docstring), and the fills of a sweep's
+#: DEM grid (rotdisp.dem.sweep), where the fill is the point's axis [1]
+FILL_RANGE = (0.01, 0.6)
 #: the eta range where the clipped dashpot's closed forms hold (module docstring)
 ETA_MAX = 1.0 / math.sqrt(2.0)
 #: bound on the magnitude of every derived quantity that reaches a kernel, and 1 / the bound on the
@@ -188,9 +191,9 @@ class DEMParams:
                              f"{self.warmup!r} s and dt = {self.dt!r} s is {steps:.3g} steps, more than the allowed "
                              "2^53")
         if self.n_particles is None:
-            if not 0.01 <= self.fill <= 0.6:
-                raise ValueError(f"fill = {self.fill!r} is out of range: allowed 0.01 <= fill <= 0.6 when "
-                                 "n_particles is not given")
+            if not FILL_RANGE[0] <= self.fill <= FILL_RANGE[1]:
+                raise ValueError(f"fill = {self.fill!r} is out of range: allowed {FILL_RANGE[0]} <= fill <= "
+                                 f"{FILL_RANGE[1]} when n_particles is not given")
             n = _bed_count(self.fill, self.radius, self.length, self.d)
             if not n <= MAX_PARTICLES:
                 raise ValueError(f"radius = {self.radius!r} m with length = {self.length!r} m, d = {self.d!r} m and "

@@ -27,7 +27,10 @@ import xarray as xr
 
 from rotdisp.cube.grid import MODEL_DIMS, grid_points, point_label, point_seed
 from rotdisp.dem.analysis import AnalysisParams, check_params
-from rotdisp.dem.params import DEMParams
+from rotdisp.calibrate import check_t_max
+from rotdisp.dem.insert import insertion_capacity
+from rotdisp.dem.params import FILL_RANGE, DEMParams
+from rotdisp.validation import check_range
 
 #: DEMParams fields that the sweep sets itself
 SET_BY_SWEEP = ("fill", "beta", "length", "seed")
@@ -74,6 +77,10 @@ def run_params(dem: Mapping, point: Mapping, dt_out: float) -> DEMParams:
     except ValueError as err:
         raise ValueError(f"analysis: {err} (the record of the run: run.duration = {p.duration:g} s, "
                          f"frames every run.dt_out = {p.dt_out:g} s)") from None
+    check_range("grid.fill", p.fill, *FILL_RANGE)  # the axis, also where run.n_particles sets the bed
+    if p.particle_number() > insertion_capacity(p):  # what the run's insertion would refuse, found now
+        raise ValueError(f"run.n_particles = {p.particle_number()} is out of range: at most "
+                         f"{insertion_capacity(p)} spheres fit this drum at insertion")
     return p
 
 
@@ -92,6 +99,10 @@ def check_points(dem: Mapping, dt_out: float) -> list[str]:
            for k in unknown_keys(dem)]
     if bad:
         return bad
+    try:  # the calibration job's fit window, checked now (lags every dt_out)
+        check_t_max(dem.get("calibration", {}).get("t_max"), float(dt_out), "dem.calibration.t_max")
+    except ValueError as err:
+        bad.append(str(err))
     for point in points(dem):
         try:
             run_params(dem, point, dt_out)
