@@ -18,11 +18,14 @@ import sys
 from collections.abc import Sequence
 
 import rotdisp
+from rotdisp.io import WriteFailed, memory_note
 
 #: modules that contribute a sub-command, in the order ``--help`` lists them
 COMMAND_MODULES = ("rotdisp.montecarlo.cli", "rotdisp.dem.cli", "rotdisp.dem.analysis_cli", "rotdisp.cube.query")
 #: exit status of bad input (argparse's own)
 EXIT_USAGE = 2
+#: exit status of a failure during the work (a file that could not be written, memory)
+EXIT_FAILURE = 1
 #: exit status after an interrupt (128 + SIGINT)
 EXIT_INTERRUPTED = 130
 
@@ -63,6 +66,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print(f"{prog}: interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED
+    except WriteFailed as err:  # a full disk, a quota: one line naming the file; the old file is kept
+        print(f"{prog}: error: {err}", file=sys.stderr)
+        return EXIT_FAILURE
+    except MemoryError as err:  # numpy's message says how much it asked for
+        reason = " ".join(str(err).split())[:200] or "an allocation failed"
+        print(f"{prog}: error: out of memory ({reason}){memory_note()}", file=sys.stderr)
+        return EXIT_FAILURE
     except BrokenPipeError:  # the reader of stdout went away (``| head``): stop quietly
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 1

@@ -110,29 +110,57 @@ def _fsync_path(path: Path, directory: bool = False) -> None:
         os.close(fd)
 
 
+class WriteFailed(OSError):
+    """A file could not be written (full disk, quota, I/O error, a read-only file system); its
+    previous version, if any, is intact. The message is one line naming the file and the cause."""
+
+
+def _free_bytes(directory: Path) -> int | None:
+    try:
+        st = os.statvfs(directory)
+    except OSError:
+        return None
+    return st.f_bavail * st.f_frsize
+
+
+def _write_failed(path: Path, err: BaseException, free: int | None) -> WriteFailed:
+    reason = " ".join(str(err).split())[:200] or type(err).__name__
+    room = "" if free is None else f"; {free} bytes free on its file system when it failed"
+    kept = "its previous version is kept" if path.exists() else "nothing was written"
+    return WriteFailed(f"could not write {str(path)!r} ({reason}{room}): {kept}")
+
+
 def atomic_write(path: str | os.PathLike, write: Callable[[Path], Any]) -> Path:
     """Write ``path`` atomically: ``write(tmp)`` fills the temporary file ``tmp`` (which exists, empty),
     then it gets the umask's mode, is fsynced and renamed over ``path``. On any exception the
-    temporary file is removed and ``path`` is untouched. The parent directory is created if
-    missing; temporary files that killed writes of ``path`` left are removed first (one writer
-    per path at a time, as in a workflow)."""
+    temporary file is removed and ``path`` is untouched; an ``OSError`` or ``RuntimeError`` (what
+    netCDF/HDF5 raise on a full disk: "NetCDF: HDF error") becomes :class:`WriteFailed`, one line
+    naming the file, the cause and the free space. The parent directory is created if missing;
+    temporary files that killed writes of ``path`` left are removed first (one writer per path at
+    a time, as in a workflow)."""
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    remove_temporary_files(path)
-    while True:
-        tmp = temporary_name(path)
-        try:
-            os.close(os.open(tmp, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o600))
-            break
-        except FileExistsError:  # pragma: no cover (2^-32 chance)
-            continue
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        remove_temporary_files(path)
+        while True:
+            tmp = temporary_name(path)
+            try:
+                os.close(os.open(tmp, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o600))
+                break
+            except FileExistsError:  # pragma: no cover (2^-32 chance)
+                continue
+    except OSError as err:
+        raise _write_failed(path, err, None) from err
     try:
         write(tmp)
         os.chmod(tmp, file_mode())
         _fsync_path(tmp)
         os.replace(tmp, path)
-    except BaseException:
+    except BaseException as err:
+        free = _free_bytes(path.parent) if isinstance(err, (OSError, RuntimeError)) else None
         tmp.unlink(missing_ok=True)
+        if isinstance(err, (OSError, RuntimeError)) and not isinstance(err, WriteFailed):
+            raise _write_failed(path, err, free) from err
         raise
     _fsync_path(path.parent, directory=True)
     return path
@@ -157,6 +185,56 @@ def save_npz(path: str | os.PathLike, **arrays) -> Path:
             np.savez(fh, **arrays)
 
     return atomic_write(path, write)
+
+
+# ---------------------------------------------------------------- memory
+def memory_limit() -> tuple[int, str] | None:
+    """The most memory this process may use [bytes] and what sets it: the physical memory, the
+    address-space limit (ulimit -v) or the cgroup's memory.max (a container, a Slurm job), whichever
+    is least; None where none is known."""
+    found = []
+    try:
+        found.append((os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES"), "physical memory"))
+    except (ValueError, OSError, AttributeError):
+        pass
+    try:
+        import resource
+
+        soft = resource.getrlimit(resource.RLIMIT_AS)[0]
+        if soft != resource.RLIM_INFINITY:
+            found.append((soft, "ulimit -v"))
+    except (ImportError, OSError, ValueError):
+        pass
+    try:
+        with open("/proc/self/cgroup") as fh:
+            lines = [line.strip().split(":", 2) for line in fh if line.count(":") >= 2]
+    except OSError:
+        lines = []
+    for _, controllers, rel in lines:  # cgroup v2 ("0::/path") and v1's memory controller
+        if controllers == "":
+            candidate = Path("/sys/fs/cgroup", rel.lstrip("/"), "memory.max")
+        elif "memory" in controllers.split(","):
+            candidate = Path("/sys/fs/cgroup/memory", rel.lstrip("/"), "memory.limit_in_bytes")
+        else:
+            continue
+        try:
+            text = candidate.read_text().strip()
+            if text != "max":
+                found.append((int(text), "the cgroup's memory limit"))
+        except (OSError, ValueError):
+            pass
+    return min(found) if found else None
+
+
+def gib(n: float) -> str:
+    """``n`` bytes as GiB, for messages."""
+    return f"{n / 2**30:.3g} GiB"
+
+
+def memory_note() -> str:
+    """What a message about running out of memory adds: the limit, where one is known."""
+    limit = memory_limit()
+    return "" if limit is None else f"; this process may use at most {gib(limit[0])} ({limit[1]})"
 
 
 # ---------------------------------------------------------------- paths checked before work

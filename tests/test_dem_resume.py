@@ -230,17 +230,36 @@ def test_a_damaged_checkpoint_or_part_is_refused_before_any_work(tmp_path, unfin
         assert snapshot(tmp_path) == before  # nothing written, nothing removed
 
 
-def test_resume_needs_a_checkpoint_with_the_same_parameters(tmp_path, unfinished, capsys):
+def test_resume_needs_a_checkpoint_with_the_same_parameters(tmp_path, unfinished, reference, capsys):
     out = copy_unfinished(unfinished, tmp_path)
     before = snapshot(tmp_path)
     rc, err = run_cli(capsys, out, "--resume", "--mu", "0.5")
     assert rc == 2 and "other parameters (mu)" in err and snapshot(tmp_path) == before
     rc, err = run_cli(capsys, tmp_path / "other.nc", "--resume")
     assert rc == 2 and "no checkpoint" in err and snapshot(tmp_path) == before
-    # auto-resume starts afresh when the parameters differ, and says so
+    # auto-resume starts afresh when the parameters differ, and keeps the old checkpoint aside, saying where
     rc, err = run_cli(capsys, out, "--auto-resume", "--duration", "0.01")
-    assert rc == 0 and "other parameters (duration" in err and "starting afresh" in err
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["out.nc"]
+    assert rc == 0 and "other parameters (duration)" in err and "starting afresh" in err
+    assert "kept aside as '" + str(tmp_path / "out.kept1.nc.ckpt.npz") + "'" in err and err.count("\n") == 2
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["out.kept1.nc.ckpt.npz", "out.kept1.nc.parts", "out.nc"]
+    kept = {k.replace("out.kept1.nc", "out.nc"): v for k, v in snapshot(tmp_path).items() if "kept1" in k}
+    assert kept == {k: v for k, v in before.items()}  # renamed, not changed
+    # ... and it goes on under its new name to the uninterrupted run's bytes, as the note says
+    rc, err = run_cli(capsys, tmp_path / "out.kept1.nc", "--resume")
+    assert rc == 0, err
+    assert (tmp_path / "out.kept1.nc").read_bytes() == reference
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["out.kept1.nc", "out.nc"]
+
+
+def test_a_second_checkpoint_of_other_parameters_is_kept_aside_under_the_next_free_name(tmp_path, unfinished,
+                                                                                         capsys):
+    out = copy_unfinished(unfinished, tmp_path)
+    (tmp_path / "out.kept1.nc").write_bytes(b"a finished run of that name")
+    rc, err = run_cli(capsys, out, "--auto-resume", "--duration", "0.01", "--checkpoint-interval", "1")
+    assert rc == 0 and "out.kept2.nc.ckpt.npz" in err
+    assert (tmp_path / "out.kept1.nc").read_bytes() == b"a finished run of that name"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["out.kept1.nc", "out.kept2.nc.ckpt.npz",
+                                                          "out.kept2.nc.parts", "out.nc"]
 
 
 def test_a_finished_run_whose_assembly_fails_keeps_everything_and_resume_writes_it(tmp_path, reference, capsys,
@@ -296,3 +315,82 @@ def test_a_format_1_checkpoint_resumes_and_one_with_force_sums_left_in_it_is_ref
     rc, err = run_cli(capsys, out, "--resume")
     assert rc == 0, err
     assert out.read_bytes() == reference
+
+
+def full_disk(monkeypatch, fails):
+    """Every .npz write for which ``fails(arrays, k)`` is true (k counts the checkpoint writes) writes some
+    bytes and then fails as a full disk does (ENOSPC), inside the one atomic writer."""
+    import errno
+
+    real, calls = np.savez, [0]
+
+    def savez(fh, **arrays):
+        if "_head" in arrays:
+            calls[0] += 1
+        if fails(arrays, calls[0]):
+            fh.write(b"\0" * 100)
+            raise OSError(errno.ENOSPC, "No space left on device")
+        real(fh, **arrays)
+
+    monkeypatch.setattr(np, "savez", savez)
+
+
+def test_a_checkpoint_write_on_a_full_disk_keeps_the_previous_one_and_resume_continues(tmp_path, reference, capsys,
+                                                                                    monkeypatch):
+    out = tmp_path / "out.nc"
+    full_disk(monkeypatch, lambda arrays, k: "_head" in arrays and k == 6)  # the 6th checkpoint, step 6000
+    rc, err = run_cli(capsys, out)
+    assert rc == 1 and err.count("\n") == 2 and "No space left on device" in err, err
+    assert "out.nc.ckpt.npz" in err and "--resume" in err and "Traceback" not in err
+    kept = snapshot(tmp_path)
+    # no temporary left; part 2 was flushed before the failed write and is beyond the kept checkpoint's frames
+    assert sorted(kept) == ["out.nc.ckpt.npz"] + [f"out.nc.parts/part_0000000{k}.npz" for k in range(3)]
+    monkeypatch.undo()
+    rc, err = run_cli(capsys, out, "--resume")
+    assert rc == 0 and "at step 5000" in err, err
+    assert out.read_bytes() == reference
+
+
+@pytest.mark.parametrize("interval", [CI, 1.0])  # the first of many checkpoints; the final one, the only one
+def test_a_run_whose_only_checkpoint_fails_never_advises_a_resume_that_cannot_work(tmp_path, reference, capsys,
+                                                                                   monkeypatch, interval):
+    """The final checkpoint's write failed with nothing before it (issue 20): parts were left and the advised
+    --resume failed with 'no checkpoint'. Now the message says what works, and that works."""
+    out = tmp_path / "out.nc"
+    full_disk(monkeypatch, lambda arrays, k: "_head" in arrays)
+    rc, err = run_cli(capsys, out, "--checkpoint-interval", str(interval))
+    assert rc == 1 and "No space left on device" in err and "--resume" not in err, err
+    assert not (tmp_path / "out.nc.ckpt.npz").exists()
+    advice = "--overwrite" if (tmp_path / "out.nc.parts").exists() else "run the same command again"
+    assert advice in err and err.count("\n") == 2, err
+    assert (tmp_path / "out.nc.parts").exists() == (interval == 1.0)  # frames flushed before the checkpoint
+    monkeypatch.undo()
+    rc, err = run_cli(capsys, out, "--resume")
+    assert rc == 2 and "no checkpoint" in err and ("--overwrite" in err) == (interval == 1.0)
+    rc, err = run_cli(capsys, out, *(["--overwrite"] if interval == 1.0 else []))
+    assert rc == 0, err
+    assert out.read_bytes() == reference
+
+
+def test_a_checkpoint_with_the_bed_sums_by_position_resumes_to_the_same_bytes(tmp_path, unfinished, reference,
+                                                                               capsys):
+    """Checkpoints written before the sums were named kept them as the list [fill, psi, gamma, frames]."""
+    import json
+
+    from rotdisp.io import save_npz
+
+    out = copy_unfinished(unfinished, tmp_path)
+    cpath = out.with_name(out.name + ".ckpt.npz")
+    with np.load(cpath) as z:
+        arrays = {k: z[k] for k in z.files}
+    head = json.loads(bytes(arrays.pop("_head")).decode())
+    named = head["meta"]["figures"]
+    assert sorted(named) == ["fill", "frames", "repose_angle", "surface_angle"] and named["frames"] == 2
+    head["meta"]["figures"] = [named["fill"], named["surface_angle"], named["repose_angle"], named["frames"]]
+    save_npz(cpath, _head=np.frombuffer(json.dumps(head).encode(), np.uint8), **arrays)
+    rc, err = run_cli(capsys, out, "--resume")
+    assert rc == 0, err
+    assert out.read_bytes() == reference
+    for bad in ([1.0, 2.0, 3.0], [1.0, 2.0, 3.0, -1], {"fill": 1.0}):  # and what is neither form is refused
+        from rotdisp.dem.checkpoint import BedSums
+        assert BedSums.from_meta(bad) is None

@@ -8,6 +8,9 @@ atomically (:func:`rotdisp.io.save_npz`: temporary name, fsync, rename); a run k
 writing keeps the previous checkpoint. :func:`load` refuses, with one line naming the file,
 a checkpoint that is truncated, corrupt (every array's CRC is checked) or inconsistent.
 
+The bookkeeping holds the running sums of the bed figures by name (:class:`BedSums`); checkpoints
+written before kept them as a positional list ``[fill, psi, gamma, frames]``, which is read too.
+
 Format 2 holds no force buffers (the step loop's work space, :mod:`rotdisp.dem.forces`).
 Format 1 (rotdisp before the thread-scalable force loop) also held ``fbuf``, the
 per-chunk force sums, which are zero between steps; it is read by dropping them, so a
@@ -34,6 +37,46 @@ FORMAT = 2  #: checkpoint format version (1: with the force buffers ``fbuf``, re
 META_KEYS = ("params", "frames", "figures")
 
 
+@dataclasses.dataclass(frozen=True)
+class BedSums:
+    """Running sums of the per-frame bed figures (:func:`rotdisp.dem.observables.bed_figures`) over the
+    frames recorded so far, kept in the checkpoint so that a resumed run reports the same means."""
+
+    fill: float = 0.0  #: sum of the per-frame fill [1]
+    surface_angle: float = 0.0  #: sum of psi [degree]
+    repose_angle: float = 0.0  #: sum of gamma [degree]
+    frames: int = 0  #: frames summed [1]
+
+    def add(self, fill: float, surface_angle: float, repose_angle: float) -> BedSums:
+        """The sums with one more frame's figures."""
+        return BedSums(self.fill + fill, self.surface_angle + surface_angle, self.repose_angle + repose_angle,
+                       self.frames + 1)
+
+    def means(self) -> dict[str, float]:
+        """The averages as the trajectory's attributes ``fill_measured``, ``surface_angle``, ``repose_angle``."""
+        k = max(self.frames, 1)
+        return {"fill_measured": self.fill / k, "surface_angle": self.surface_angle / k,
+                "repose_angle": self.repose_angle / k}
+
+    def to_meta(self) -> dict[str, float | int]:
+        return dataclasses.asdict(self)
+
+    @classmethod
+    def from_meta(cls, value: Any) -> BedSums | None:
+        """From the checkpoint's ``figures``: the named form, or the positional list [fill, psi, gamma,
+        frames] of checkpoints written before it; None if it is neither."""
+        names = [f.name for f in dataclasses.fields(cls)]
+        if isinstance(value, list) and len(value) == len(names):
+            value = dict(zip(names, value))
+        if not isinstance(value, dict) or sorted(value) != sorted(names):
+            return None
+        if not all(isinstance(value[k], (int, float)) and not isinstance(value[k], bool) for k in names):
+            return None
+        if not isinstance(value["frames"], int) or value["frames"] < 0:
+            return None
+        return cls(**value)
+
+
 def checkpoint_path(output: str | os.PathLike) -> Path:
     """Checkpoint file of the run writing ``output``."""
     output = Path(output)
@@ -41,7 +84,9 @@ def checkpoint_path(output: str | os.PathLike) -> Path:
 
 
 def save(path: str | os.PathLike, state: DEMState, meta: dict[str, Any]) -> None:
-    """Write ``state`` and the JSON-serialisable ``meta`` atomically to ``path``."""
+    """Write ``state`` and the JSON-serialisable ``meta`` atomically to ``path`` (``meta["figures"]``
+    a :class:`BedSums`, stored by name)."""
+    meta = dict(meta, figures=meta["figures"].to_meta())
     head = {"format": FORMAT, "step": state.step, "n_builds": state.n_builds, "meta": meta}
     save_npz(Path(path), _head=np.frombuffer(json.dumps(head).encode(), np.uint8), **state.arrays())
 
@@ -62,10 +107,8 @@ def _consistent(head: Any, arrays: dict[str, np.ndarray]) -> str:
     meta = head.get("meta")
     if not isinstance(meta, dict) or any(k not in meta for k in META_KEYS):
         return f"bookkeeping lacks {list(META_KEYS)}"
-    figures = meta["figures"]
     if (not isinstance(meta["params"], dict) or not isinstance(meta["frames"], int) or meta["frames"] < 0
-            or not isinstance(figures, list) or len(figures) != 4
-            or not all(isinstance(f, (int, float)) for f in figures)):
+            or BedSums.from_meta(meta["figures"]) is None):
         return "bookkeeping (params, frames, figures) has the wrong types"
     for key in ("step", "n_builds"):
         if not isinstance(head.get(key), int) or head[key] < 0:
@@ -83,8 +126,8 @@ def _consistent(head: Any, arrays: dict[str, np.ndarray]) -> str:
 
 
 def load(path: str | os.PathLike) -> tuple[DEMState, dict[str, Any]]:
-    """Read a checkpoint written by :func:`save`: (state, meta). ``ValueError`` naming the file if it
-    cannot be read to its end or is inconsistent."""
+    """Read a checkpoint written by :func:`save`: (state, meta with ``figures`` a :class:`BedSums`).
+    ``ValueError`` naming the file if it cannot be read to its end or is inconsistent."""
     try:
         if not zipfile.is_zipfile(path):  # np.load would try a pickle and talk about it
             raise ValueError("not an .npz archive")
@@ -98,4 +141,5 @@ def load(path: str | os.PathLike) -> tuple[DEMState, dict[str, Any]]:
     if problem:
         raise ValueError(f"checkpoint {str(path)!r} is inconsistent: {problem}")
     state = DEMState(**arrays, step=head["step"], n_builds=head["n_builds"])
-    return state, head["meta"]
+    meta = dict(head["meta"], figures=BedSums.from_meta(head["meta"]["figures"]))
+    return state, meta

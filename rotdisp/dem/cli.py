@@ -78,10 +78,6 @@ def process_start() -> float:
     return now - age if 0.0 <= age else now
 
 
-#: how to go on after a stop that kept the checkpoint
-HINT = "run the same command with --resume (or --auto-resume) to continue"
-
-
 def run(args: argparse.Namespace) -> int:
     from rotdisp.dem.params import DEMParams
 
@@ -94,7 +90,8 @@ def run(args: argparse.Namespace) -> int:
             raise ValueError(f"threads = {opts.threads} is out of range: allowed an integer in "
                              f"[1, {numba.config.NUMBA_NUM_THREADS}] (the cores numba sees)")
         numba.set_num_threads(opts.threads)
-    from rotdisp.dem.simulate import Stopped, Unfinished, simulate
+    from rotdisp.dem.simulate import Stopped, Unfinished, how_to_go_on, simulate
+    from rotdisp.io import memory_note
 
     try:
         result = simulate(params, args.output, resume=args.resume, auto_resume=args.auto_resume,
@@ -103,13 +100,18 @@ def run(args: argparse.Namespace) -> int:
     except Unfinished as err:
         print(f"rotdisp dem: error: {err}", file=sys.stderr)
         return 1
-    except KeyboardInterrupt:
-        print(f"rotdisp dem: interrupted; the last checkpoint and its parts are kept: {HINT}",
+    except MemoryError as err:  # numpy's message says how much it asked for
+        reason = " ".join(str(err).split())[:200] or "an allocation failed"
+        print(f"rotdisp dem: error: out of memory ({reason}){memory_note()}; {how_to_go_on(args.output)}",
               file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print(f"rotdisp dem: interrupted; {how_to_go_on(args.output)}", file=sys.stderr)
         return 130
     if isinstance(result, Stopped):
         print(f"rotdisp dem: stopped before --max-wall {opts.max_wall:g} s, after {result.wall:.1f} s: checkpointed at "
               f"simulated time t = {result.time:.6g} s since the rotation started (step {result.step} of "
-              f"{result.total_steps}) in {str(result.checkpoint)!r}; {HINT}", file=sys.stderr)
+              f"{result.total_steps}) in {str(result.checkpoint)!r}; run the same command with --resume (or "
+              "--auto-resume) to continue", file=sys.stderr)
         return EX_TEMPFAIL
     return 0

@@ -335,6 +335,24 @@ def check_derived(p: DEMParams) -> None:
                              f"{REPRESENTABLE:g}]")
 
 
+#: memory of a run beside its particles: interpreter, numpy, numba and the compiled kernels [bytes]
+RUN_BASE_BYTES = 500e6
+#: bytes of state per particle (positions, velocities, AB3 histories, neighbour rows, spring histories,
+#: the force loop's work space; rotdisp.dem.state: about 1 kB at the initial row capacity, grown on need)
+STATE_BYTES_PER_PARTICLE = 4096
+#: bytes per site of the insertion lattice (its x, y grids, the inside mask, the sites and their sort)
+INSERTION_BYTES_PER_SITE = 64
+
+
+def run_memory_bytes(p: DEMParams, checkpoint_interval: float) -> float:
+    """Memory of a run [bytes]: :data:`RUN_BASE_BYTES`, the state, the frames buffered between checkpoints
+    (x, y, z float32 per particle and frame) and the insertion's lattice (at its finest spacing, d_max)."""
+    n = p.particle_number()
+    frames = math.ceil(checkpoint_interval / p.dt_out) + 1
+    lattice = (2.0 * (p.radius / p.d_max + 1.0) + 1.0) ** 2 * max(1.0, p.length / p.d_max)
+    return RUN_BASE_BYTES + n * (STATE_BYTES_PER_PARTICLE + 12.0 * frames) + INSERTION_BYTES_PER_SITE * lattice
+
+
 def restitution(p: DEMParams) -> float:
     """Normal coefficient of restitution of a binary collision [1] (independent of mass, Eq. 16)."""
     return restitution_of(p.eta_n)

@@ -20,12 +20,24 @@ assembled. How a run starts, all decided before any work:
   the same parameters, with every part it refers to present and readable; the result is the
   same file as an uninterrupted run's;
 - ``auto_resume``: as ``resume`` if a checkpoint exists; fresh if there is none or it was
-  written with other parameters (a notice says so).
+  written with other parameters: then that checkpoint and its parts are not deleted but kept
+  aside under the names of the output ``<stem>.kept<k><suffix>`` (:func:`keep_aside`, one line
+  says where), so that ``resume`` with their parameters and that output continues them.
+
+The run loop (:func:`_run_loop`) steps in blocks and runs its actions at each block's end:
+recording a frame (:class:`Recorder`) and checkpointing (:class:`Checkpointer`), each on a
+:class:`Periodic` trigger (HOOMD style); blocks end where a trigger fires and every
+``BLOCK_STEPS`` steps. It stops when every frame is recorded, or at ``max_wall``
+(:class:`WallLimit`), or after ``stop_after`` steps. The bed figures' running sums are a
+named record, :class:`~rotdisp.dem.checkpoint.BedSums`, saved in the checkpoint.
 
 ``max_wall`` [s]: checkpoint and return :class:`Stopped` when the next block of steps (plus
 a checkpoint write) would pass that many wall seconds since ``wall_start``. If the trajectory
 cannot be written at the end, :class:`Unfinished` is raised and the final checkpoint and
-parts stay, so that ``resume`` writes it without stepping again. Temporary files that killed
+parts stay, so that ``resume`` writes it without stepping again; a checkpoint write that fails
+keeps the previous checkpoint, and the message advises ``--resume`` only when there is one
+(:func:`how_to_go_on`). A run that needs more memory than the process may use is refused before
+any work (:func:`check_memory`). Temporary files that killed
 runs left for this output are removed once the checks have passed. The bed figures
 ``fill_measured``, ``surface_angle`` and ``repose_angle``
 (:func:`~rotdisp.dem.observables.bed_figures`) are averaged over the recorded frames and
@@ -34,6 +46,7 @@ stored as attributes with t_col and restitution.
 from __future__ import annotations
 
 import json
+import os
 import sys
 import time
 from collections.abc import Callable
@@ -43,14 +56,16 @@ from typing import NamedTuple
 
 import numpy as np
 
+from rotdisp import io
 from rotdisp.dem import checkpoint as ckpt
+from rotdisp.dem.checkpoint import BedSums
 from rotdisp.dem.drum import drum_of
 from rotdisp.dem.engine import advance
 from rotdisp.dem.insert import insert_bed
 from rotdisp.dem.observables import bed_figures, kinetic_energy
 from rotdisp.dem.output import (FrameBuffer, assemble, check_parts, parts_dir, remove_part_temporaries,
                                 remove_parts)
-from rotdisp.dem.params import DEMParams, collision_time, restitution
+from rotdisp.dem.params import MAX_STEPS, DEMParams, collision_time, restitution, run_memory_bytes
 from rotdisp.dem.state import DEMState, make_state
 from rotdisp.io import check_output, provenance, remove_temporary_files
 from rotdisp.validation import check_range
@@ -154,10 +169,56 @@ def _param_diff(a: dict, b: dict) -> list[str]:
     return sorted(k for k in set(a) | set(b) if a.get(k) != b.get(k))
 
 
-def _from_checkpoint(p: DEMParams, sched: Schedule, output: Path, cpath: Path, pjson: dict,
-                     strict: bool) -> tuple[DEMState, int, list] | None:
-    """(state, frames on disk, figure sums) of ``cpath`` after every check; None if its parameters
-    differ and not ``strict`` (auto-resume starts afresh). ``ValueError`` for anything else wrong."""
+# ---------------------------------------------------------------- where a run starts
+def how_to_go_on(output: str | os.PathLike) -> str:
+    """What to do after a run of ``output`` stopped early: resume if it left a checkpoint, else start again
+    (never advise a ``--resume`` that cannot work)."""
+    cpath = ckpt.checkpoint_path(output)
+    if cpath.is_file():
+        return (f"its checkpoint {str(cpath)!r} and parts are kept: run the same command with --resume (or "
+                "--auto-resume) to continue")
+    if parts_dir(output).exists():
+        return (f"it wrote no checkpoint to continue from: run the same command with --overwrite to discard "
+                f"{str(parts_dir(output))!r} and start again")
+    return "it wrote no checkpoint to continue from: run the same command again to start afresh"
+
+
+def kept_aside_name(output: Path) -> Path:
+    """The first free ``<stem>.kept<k><suffix>`` beside ``output`` (k = 1, 2, ...): neither its
+    checkpoint nor its parts exist."""
+    k = 1
+    while True:
+        aside = output.with_name(f"{output.stem}.kept{k}{output.suffix}")
+        if not (ckpt.checkpoint_path(aside).exists() or parts_dir(aside).exists() or aside.exists()):
+            return aside
+        k += 1
+
+
+def keep_aside(output: Path, diff: list[str]) -> Path:
+    """Rename the checkpoint and parts of ``output`` (written with other parameters) to those of
+    :func:`kept_aside_name`, where ``--resume`` with their parameters continues them; one line says where."""
+    aside = kept_aside_name(output)
+    if parts_dir(output).exists():
+        os.rename(parts_dir(output), parts_dir(aside))
+    os.rename(ckpt.checkpoint_path(output), ckpt.checkpoint_path(aside))
+    print(f"rotdisp dem: the checkpoint of {str(output)!r} was written with other parameters ({', '.join(diff)}): "
+          f"kept aside as {str(ckpt.checkpoint_path(aside))!r} (continue it with its parameters, -o {str(aside)!r} "
+          "and --resume); starting afresh", file=sys.stderr, flush=True)
+    return aside
+
+
+class Start(NamedTuple):
+    """How a run starts (module docstring): from a checked checkpoint, or afresh."""
+
+    state: DEMState | None  #: the checkpoint's state; None: afresh
+    frames: int = 0  #: frames on disk [1]
+    sums: BedSums = BedSums()  #: running sums of the bed figures
+    aside: list[str] | None = None  #: afresh over a checkpoint of other parameters (these): keep it aside
+
+
+def _from_checkpoint(p: DEMParams, sched: Schedule, output: Path, cpath: Path, pjson: dict, strict: bool) -> Start:
+    """The checkpoint ``cpath`` after every check; afresh (its other parameters in ``aside``) if its
+    parameters differ and not ``strict``. ``ValueError`` for anything else wrong."""
     hint = "fix or remove it, or add --overwrite to start the run again"
     try:
         state, meta = ckpt.load(cpath)
@@ -168,9 +229,7 @@ def _from_checkpoint(p: DEMParams, sched: Schedule, output: Path, cpath: Path, p
         if strict:
             raise ValueError(f"resume: checkpoint {str(cpath)!r} was written with other parameters "
                              f"({', '.join(diff)}): give the same ones, or add --overwrite to start afresh")
-        print(f"rotdisp dem: checkpoint {str(cpath)!r} was written with other parameters ({', '.join(diff)}): "
-              "starting afresh", file=sys.stderr)
-        return None
+        return Start(None, aside=diff)
     frames = meta["frames"]
     if state.n != p.particle_number() or state.step > sched.last or frames != sched.frames_by(state.step):
         raise ValueError(f"resume: checkpoint {str(cpath)!r} is inconsistent with its parameters ({state.n} "
@@ -179,14 +238,12 @@ def _from_checkpoint(p: DEMParams, sched: Schedule, output: Path, cpath: Path, p
         check_parts(output, frames, state.n, sched.frame_time)
     except ValueError as err:
         raise ValueError(f"resume: {err}; {hint}") from None
-    print(f"rotdisp dem: continuing from checkpoint {str(cpath)!r} at step {state.step} of {sched.last} "
-          f"({frames} frames on disk)", file=sys.stderr, flush=True)
-    return state, frames, meta["figures"]
+    return Start(state, frames, meta["figures"])
 
 
 def _start(p: DEMParams, sched: Schedule, output: Path, pjson: dict, resume: bool, auto_resume: bool,
-           overwrite: bool) -> tuple[DEMState, int, list] | None:
-    """Where the run starts: a checked checkpoint, or None for a fresh start (see the module docstring)."""
+           overwrite: bool) -> Start:
+    """Where the run starts, decided before any work (see the module docstring)."""
     cpath, pdir = ckpt.checkpoint_path(output), parts_dir(output)
     if cpath.is_dir() or (pdir.exists() and not pdir.is_dir()):
         raise ValueError(f"output = {str(output)!r}: {str(cpath)!r} is a directory or {str(pdir)!r} is not one")
@@ -195,13 +252,148 @@ def _start(p: DEMParams, sched: Schedule, output: Path, pjson: dict, resume: boo
                          "--overwrite to replace it once the new run is complete")
     if resume or (auto_resume and cpath.exists()):
         if not cpath.is_file():
-            raise ValueError(f"resume: no checkpoint {str(cpath)!r} for output {str(output)!r}")
+            raise ValueError(f"resume: no checkpoint {str(cpath)!r} for output {str(output)!r}"
+                             + (f" ({str(pdir)!r} holds parts of a run that wrote none: add --overwrite to start "
+                                "again)" if pdir.exists() else ""))
         return _from_checkpoint(p, sched, output, cpath, pjson, strict=resume)
-    if (cpath.exists() or pdir.exists()) and not (overwrite or auto_resume):
-        found = " and ".join(repr(str(q)) for q in (cpath, pdir) if q.exists())
-        raise ValueError(f"output = {str(output)!r} has {found} of an unfinished run: add --resume to continue it "
-                         "or --overwrite to discard it")
-    return None
+    if cpath.exists() and not overwrite:
+        raise ValueError(f"output = {str(output)!r} has {str(cpath)!r} of an unfinished run: add --resume to "
+                         "continue it or --overwrite to discard it")
+    if pdir.exists() and not (overwrite or auto_resume):  # parts without a checkpoint: nothing to resume
+        raise ValueError(f"output = {str(output)!r} has {str(pdir)!r} of an unfinished run that wrote no "
+                         "checkpoint: add --overwrite to discard it and start again")
+    return Start(None)
+
+
+# ---------------------------------------------------------------- the run loop and its actions
+class Periodic(NamedTuple):
+    """A trigger (HOOMD's ``trigger.Periodic``): fires at steps ``phase + k period``, k = 0, 1, ...,
+    up to ``last`` (inclusive)."""
+
+    period: int
+    phase: int = 0
+    last: int = MAX_STEPS
+
+    def __call__(self, step: int) -> bool:
+        return self.phase <= step <= self.last and (step - self.phase) % self.period == 0
+
+    def next(self, step: int) -> int:
+        """The first step after ``step`` at which it fires (``MAX_STEPS`` + 1 if none)."""
+        k = 0 if step < self.phase else (step - self.phase) // self.period + 1
+        nxt = self.phase + k * self.period
+        return nxt if nxt <= self.last else MAX_STEPS + 1
+
+
+class Recorder:
+    """The frame action: buffers x, y, unwrapped z by particle identity and adds the frame's bed figures
+    to the running sums, at the trigger's steps it has not recorded yet (a resumed run has)."""
+
+    def __init__(self, p: DEMParams, sched: Schedule, buffer: FrameBuffer, sums: BedSums) -> None:
+        self.p, self.sched, self.buffer, self.sums = p, sched, buffer, sums
+        self.trigger = Periodic(sched.n_out, sched.frame_step(0), sched.last)
+        self.recorded = buffer.n_written  #: frames recorded [1]
+
+    @property
+    def complete(self) -> bool:
+        return self.recorded == self.sched.n_frames
+
+    def __call__(self, state: DEMState) -> None:
+        if self.complete or state.step != self.sched.frame_step(self.recorded):
+            return
+        p = self.p
+        zu = state.by_id(state.z_unwrapped(p.length))
+        self.buffer.add(self.sched.frame_time(self.recorded), state.by_id(state.pos[:, 0]),
+                        state.by_id(state.pos[:, 1]), zu)
+        self.sums = self.sums.add(*bed_figures(state.pos[:, 0], state.pos[:, 1], state.n, p.radius, p.length,
+                                               p.beta, FIGURE_BIN))
+        self.recorded += 1
+
+
+class Checkpointer:
+    """The checkpoint action: the buffered frames as a part, then the state and bookkeeping (atomic),
+    at its trigger's steps and on demand; it times itself for ``max_wall``."""
+
+    def __init__(self, path: Path, pjson: dict, recorder: Recorder, trigger: Periodic, state: DEMState,
+                 clock: Callable[[], float]) -> None:
+        self.path, self.pjson, self.recorder, self.trigger, self.clock = path, pjson, recorder, trigger, clock
+        self.last = state.step  #: step of the checkpoint on disk (or of the start)
+        self.cost = sum(a.nbytes for a in state.arrays().values()) / ASSUMED_WRITE_RATE  #: seconds per write
+
+    def pending(self, state: DEMState) -> bool:
+        """The state has moved on since the last checkpoint."""
+        return state.step != self.last
+
+    def __call__(self, state: DEMState) -> None:
+        if self.trigger(state.step) and self.pending(state):
+            self.save(state)
+
+    def save(self, state: DEMState) -> None:
+        t0 = self.clock()
+        try:
+            frames = self.recorder.buffer.flush()
+            ckpt.save(self.path, state, {"params": self.pjson, "frames": frames, "figures": self.recorder.sums})
+        except OSError as err:
+            reason = " ".join(str(err).split())[:300]
+            raise Unfinished(f"writing the checkpoint failed ({reason}); {how_to_go_on(self.recorder.buffer.output)}"
+                             ) from err
+        self.cost = self.clock() - t0
+        self.last = state.step
+
+
+class WallLimit:
+    """``max_wall``: stop before the next block of steps (plus a checkpoint write) would pass it."""
+
+    def __init__(self, max_wall: float, t_begin: float, clock: Callable[[], float]) -> None:
+        self.max_wall, self.t_begin, self.clock = max_wall, t_begin, clock
+        self.per_step = 0.0  #: slowest wall seconds per step seen in this call
+
+    def observe(self, steps: int, seconds: float) -> None:
+        self.per_step = max(self.per_step, seconds / max(steps, 1))
+
+    def reached(self, steps: int, checkpoint_cost: float) -> bool:
+        need = WALL_SAFETY * self.per_step * steps + checkpoint_cost
+        return self.clock() - self.t_begin + need > self.max_wall
+
+
+def _run_loop(state: DEMState, drum, sched: Schedule, recorder: Recorder, saver: Checkpointer, bar: Progress,
+              stop_after: int | None, wall: WallLimit | None, clock: Callable[[], float]) -> bool | Stopped:
+    """Step until every frame is recorded (True); or stop as if killed after ``stop_after`` steps (False),
+    or at a checkpoint before ``wall``'s limit (:class:`Stopped`). Actions run at every block's end, in
+    order: record a frame, checkpoint; blocks end where a trigger fires and every BLOCK_STEPS steps."""
+    done = 0  # steps of this call
+    while True:
+        recorder(state)
+        if recorder.complete:
+            return True
+        saver(state)
+        target = min(recorder.trigger.next(state.step), saver.trigger.next(state.step), state.step + BLOCK_STEPS)
+        if stop_after is not None:
+            if done >= stop_after:
+                return False
+            target = min(target, state.step + stop_after - done)
+        if wall is not None and done > 0 and wall.reached(target - state.step,
+                                                          saver.cost if saver.pending(state) else 0.0):
+            if saver.pending(state):
+                saver.save(state)
+            return Stopped(saver.path, state.step, sched.last, (state.step - sched.n_settle) * sched.dt,
+                           clock() - wall.t_begin)
+        n0, t0 = state.step, clock()
+        advance(state, drum, target - state.step)
+        done += state.step - n0
+        if wall is not None:
+            wall.observe(state.step - n0, clock() - t0)
+        bar.update(state.step)
+
+
+def check_memory(p: DEMParams, checkpoint_interval: float) -> None:
+    """``ValueError`` before any work if the run needs more memory than this process may use
+    (:func:`~rotdisp.dem.params.run_memory_bytes` against :func:`rotdisp.io.memory_limit`)."""
+    limit = io.memory_limit()
+    need = run_memory_bytes(p, checkpoint_interval)
+    if limit is not None and need > limit[0]:
+        raise ValueError(f"n_particles = {p.particle_number()} (radius {p.radius:g} m, length {p.length:g} m) needs "
+                         f"about {io.gib(need)} of memory, more than the {io.gib(limit[0])} this process may use "
+                         f"({limit[1]}): lower n_particles, fill or the drum's size")
 
 
 def simulate(p: DEMParams, output: str | Path, *, resume: bool = False, auto_resume: bool = False,
@@ -227,83 +419,52 @@ def simulate(p: DEMParams, output: str | Path, *, resume: bool = False, auto_res
     output = check_output(output)
     cpath = ckpt.checkpoint_path(output)
     sched = Schedule(p, checkpoint_interval)
+    check_memory(p, checkpoint_interval)
     pjson = json.loads(json.dumps(asdict(p)))
     start = _start(p, sched, output, pjson, resume, auto_resume, overwrite)
-    if start is None:
-        pos, diam = insert_bed(p, np.random.default_rng(p.seed))  # may refuse the bed: before anything is removed
-        state, frames, figs = make_state(pos, diam, p.rho), 0, [0.0, 0.0, 0.0, 0]
+    if start.state is None:
+        pos, diam = insert_bed(p, np.random.default_rng(p.seed))  # may refuse the bed: before anything is moved
+        state = make_state(pos, diam, p.rho)
+        if start.aside is not None:
+            keep_aside(output, start.aside)
         print(f"rotdisp dem: starting {str(output)!r} afresh: {state.n} particles, {sched.last} steps "
               f"({time.strftime('%Y-%m-%d %H:%M:%S %Z')})", file=sys.stderr, flush=True)
-        cpath.unlink(missing_ok=True)
+        cpath.unlink(missing_ok=True)  # --overwrite (an aside checkpoint was moved)
         remove_parts(output)
     else:
-        state, frames, figs = start
-    buffer = FrameBuffer(output, first_frame=frames)
-    buffer.discard_after(frames)
+        state = start.state
+        print(f"rotdisp dem: continuing from checkpoint {str(cpath)!r} at step {state.step} of {sched.last} "
+              f"({start.frames} frames on disk)", file=sys.stderr, flush=True)
+    buffer = FrameBuffer(output, first_frame=start.frames)
+    buffer.discard_after(start.frames)
     for path in (output, cpath):
         remove_temporary_files(path)
     remove_part_temporaries(output)
 
-    drum = drum_of(p, step_rot=sched.n_settle)
+    recorder = Recorder(p, sched, buffer, start.sums)
+    saver = Checkpointer(cpath, pjson, recorder, Periodic(sched.ckpt_steps), state, clock)
+    wall = None if max_wall is None else WallLimit(max_wall, t_begin, clock)
     bar = Progress(sched.last, state.step, state.n, p.dt, sched.n_settle, sched.n_settle + sched.n_warm,
                    enabled=progress)
-    nf = buffer.n_written
-    done_here = 0
-    last_ckpt = state.step
-    per_step = 0.0  # slowest wall seconds per step seen in this call
-    ckpt_cost = sum(a.nbytes for a in state.arrays().values()) / ASSUMED_WRITE_RATE
-
-    def checkpoint() -> None:
-        nonlocal last_ckpt, ckpt_cost
-        t0 = clock()
-        try:
-            buffer.flush()
-            ckpt.save(cpath, state, {"params": pjson, "frames": buffer.n_written, "figures": figs})
-        except OSError as err:
-            raise Unfinished(f"writing the checkpoint {str(cpath)!r} failed ({err}); the previous checkpoint and "
-                             "its parts are kept: fix the cause and continue with --resume") from err
-        ckpt_cost = clock() - t0
-        last_ckpt = state.step
-
     try:
-        while True:
-            if nf < sched.n_frames and state.step == sched.frame_step(nf):
-                zu = state.by_id(state.z_unwrapped(p.length))
-                buffer.add((state.step - sched.n_settle) * p.dt, state.by_id(state.pos[:, 0]),
-                           state.by_id(state.pos[:, 1]), zu)
-                f = bed_figures(state.pos[:, 0], state.pos[:, 1], state.n, p.radius, p.length, p.beta, FIGURE_BIN)
-                figs = [figs[0] + f[0], figs[1] + f[1], figs[2] + f[2], figs[3] + 1]
-                nf += 1
-            if nf == sched.n_frames:
-                break
-            if state.step % sched.ckpt_steps == 0 and state.step != last_ckpt:
-                checkpoint()
-            nxt_ckpt = (state.step // sched.ckpt_steps + 1) * sched.ckpt_steps
-            target = min(sched.frame_step(nf), nxt_ckpt, state.step + BLOCK_STEPS)
-            if stop_after is not None:
-                if done_here >= stop_after:
-                    return None
-                target = min(target, state.step + stop_after - done_here)
-            if max_wall is not None and done_here > 0:
-                need = WALL_SAFETY * per_step * (target - state.step) + (ckpt_cost if state.step != last_ckpt else 0)
-                if clock() - t_begin + need > max_wall:
-                    if state.step != last_ckpt:
-                        checkpoint()
-                    return Stopped(cpath, state.step, sched.last, (state.step - sched.n_settle) * p.dt,
-                                   clock() - t_begin)
-            n0, t0 = state.step, clock()
-            advance(state, drum, target - state.step)
-            done_here += state.step - n0
-            per_step = max(per_step, (clock() - t0) / max(state.step - n0, 1))
-            bar.update(state.step)
+        ended = _run_loop(state, drum_of(p, step_rot=sched.n_settle), sched, recorder, saver, bar, stop_after, wall,
+                          clock)
     finally:
         bar.close()
-    if state.step != last_ckpt:
-        checkpoint()  # the final state: a failed assembly below is finished by a resume without stepping
-    k = max(figs[3], 1)
+    if isinstance(ended, Stopped):
+        return ended
+    if not ended:  # stop_after: as if killed
+        return None
+    if saver.pending(state):
+        saver.save(state)  # the final state: a failed assembly below is finished by a resume without stepping
+    return _write_trajectory(p, output, sched, state, recorder.sums)
+
+
+def _write_trajectory(p: DEMParams, output: Path, sched: Schedule, state: DEMState, sums: BedSums) -> Path:
+    """Assemble the parts into ``output`` with the run's attributes; then remove checkpoint and parts."""
+    cpath = ckpt.checkpoint_path(output)
     attrs = provenance(
-        p, n_particles=state.n, t_col=collision_time(p), restitution=restitution(p),
-        fill_measured=figs[0] / k, surface_angle=figs[1] / k, repose_angle=figs[2] / k,
+        p, n_particles=state.n, t_col=collision_time(p), restitution=restitution(p), **sums.means(),
         k_n_pair=p.k_n_pair, k_t_pair=p.k_t_pair, n_frames=sched.n_frames, neighbour_builds=state.n_builds,
         kinetic_energy_final=kinetic_energy(state),
         comment="rotdisp DEM (paper Section 3). surface_angle psi and repose_angle gamma (Eq. 3) [degree] and "
@@ -315,7 +476,7 @@ def simulate(p: DEMParams, output: str | Path, *, resume: bool = False, auto_res
     try:
         path = assemble(output, sched.n_frames, state.by_id(state.diameter), attrs)
     except Exception as err:  # keep the finished run whatever went wrong
-        reason = " ".join(str(err).split())[:200]
+        reason = " ".join(str(err).split())[:300]
         raise Unfinished(f"the run is complete but writing {str(output)!r} failed ({type(err).__name__}: {reason}); "
                          f"its checkpoint {str(cpath)!r} and parts {str(parts_dir(output))!r} are kept: fix the "
                          "cause and run the same command with --resume to write the file") from err

@@ -29,7 +29,7 @@ from rotdisp.cube.grid import MODEL_DIMS, grid_points, point_label, point_seed
 from rotdisp.dem.analysis import AnalysisParams, check_params
 from rotdisp.calibrate import check_t_max
 from rotdisp.dem.insert import insertion_capacity
-from rotdisp.dem.params import FILL_RANGE, DEMParams
+from rotdisp.dem.params import FILL_RANGE, DEMParams, run_memory_bytes
 from rotdisp.validation import check_range
 
 #: DEMParams fields that the sweep sets itself
@@ -39,8 +39,6 @@ HORIZONTAL = 0.0
 #: wall seconds per run on top of the stepping: start-up, a first compilation of the kernels (~2 min on a
 #: busy 2-core machine), checkpoints and the assembly [s]
 OVERHEAD_S = 180.0
-#: bytes of state per particle (positions, velocities, AB3 histories, neighbour rows, spring histories)
-STATE_BYTES_PER_PARTICLE = 4096
 
 
 def points(dem: Mapping) -> list[dict[str, float]]:
@@ -127,11 +125,8 @@ def runtime_s(p: DEMParams, throughput: float) -> float:
 
 
 def memory_mb(p: DEMParams, checkpoint_interval: float) -> int:
-    """Memory of a run [MB]: interpreter and libraries, the state, and the frames buffered between
-    checkpoints (x, y, z float32 per particle and frame)."""
-    n = p.particle_number()
-    frames = math.ceil(checkpoint_interval / p.dt_out) + 1
-    return 500 + math.ceil(n * (STATE_BYTES_PER_PARTICLE + 12 * frames) / 1e6)
+    """Memory of a run [MB] (:func:`rotdisp.dem.params.run_memory_bytes`)."""
+    return math.ceil(run_memory_bytes(p, checkpoint_interval) / 1e6)
 
 
 def options(p: DEMParams) -> str:
