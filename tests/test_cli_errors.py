@@ -294,3 +294,53 @@ def test_a_trajectory_with_bad_data_is_refused_naming_the_file_and_variable(tmp_
     assert BAD_DATA[case] in err and "bad.nc" in err, err
     assert text == "" and sorted(p.name for p in tmp_path.iterdir()) == ["in"]
 
+
+
+def _failing_to_netcdf(monkeypatch, error):
+    """Dataset.to_netcdf writes some bytes of its temporary file, then fails as a full disk makes it fail."""
+    def to_netcdf(self, path=None, *args, **kwargs):
+        with open(path, "wb") as fh:
+            fh.write(b"\x89HDF\r\n" + b"\0" * 100)
+        raise error
+
+    monkeypatch.setattr(xr.Dataset, "to_netcdf", to_netcdf)
+
+
+@pytest.mark.parametrize("cmd", ["dem-analyse", "mc"])
+@pytest.mark.parametrize("error", [OSError(28, "No space left on device"), RuntimeError("NetCDF: HDF error")],
+                         ids=["ENOSPC", "HDF-error"])
+def test_a_full_disk_keeps_the_old_output_and_is_one_line_naming_the_file(tmp_path, inputs, capsys, monkeypatch,
+                                                                          cmd, error):
+    """What netCDF raises when the disk is full while it replaces an old output: one line naming the file and
+    the cause, exit 1 (a failure during the work, rotdisp --help), the old file byte for byte, no temporary."""
+    out = tmp_path / "out.nc"
+    out.write_bytes(b"the old output")
+    _failing_to_netcdf(monkeypatch, error)
+    rc, err, _ = call(command(cmd, inputs, out), capsys)
+    assert rc == 1 and err.count("\n") == 1 and "Traceback" not in err, err
+    assert f"could not write '{out}'" in err and str(error) in err and "its previous version is kept" in err
+    assert out.read_bytes() == b"the old output" and sorted(p.name for p in tmp_path.iterdir()) == ["out.nc"]
+
+
+def test_a_run_that_needs_more_memory_than_the_process_may_use_is_refused_before_any_work(tmp_path, inputs, capsys,
+                                                                                        monkeypatch):
+    import rotdisp.io
+
+    monkeypatch.setattr(rotdisp.io, "memory_limit", lambda: (100 * 2**20, "ulimit -v"))
+    rc, err, out = call(command("dem", inputs, tmp_path / "out.nc"), capsys)
+    assert_refused(rc, err, out, "n_particles = 316", tmp_path, inputs)
+    # 500 MB base + 316 x (4096 + 12 x 1001 buffered frames) bytes + 0.1 MB of insertion lattice = 0.471 GiB
+    assert "needs about 0.471 GiB of memory" in err and "more than the 0.0977 GiB this process may use (ulimit -v)" in err
+
+
+def test_running_out_of_memory_during_a_run_is_one_line_with_advice_that_works(tmp_path, inputs, capsys, monkeypatch):
+    from rotdisp.dem import simulate as sim
+
+    def no_memory(*args, **kwargs):
+        raise MemoryError("Unable to allocate 7.45 TiB for an array with shape (1000000000000,) and data type float64")
+
+    monkeypatch.setattr(sim, "advance", no_memory)
+    rc, err, _ = call(command("dem", inputs, tmp_path / "out.nc"), capsys)
+    assert rc == 1 and err.count("\n") == 2 and "Traceback" not in err, err  # 'starting afresh', then the error
+    assert "out of memory (Unable to allocate 7.45 TiB" in err and "this process may use at most" in err
+    assert "--resume" not in err and "run the same command again" in err  # nothing to resume from yet

@@ -164,3 +164,25 @@ def test_inputs_that_are_not_readable_netcdf_are_one_line_errors(tmp_path):
         assert "\n" not in str(err.value)
     with open_netcdf(good, "cube") as ds:
         assert ds.a.size == 1000
+
+
+@pytest.mark.parametrize("error", [OSError(28, "No space left on device"), RuntimeError("NetCDF: HDF error")])
+def test_a_write_failing_like_a_full_disk_is_one_line_naming_the_file_and_keeps_the_old_one(tmp_path, error):
+    from rotdisp.io import WriteFailed, atomic_write
+
+    out = tmp_path / "x.nc"
+    out.write_bytes(b"old")
+
+    def write(tmp):
+        tmp.write_bytes(b"half")
+        raise error
+
+    with pytest.raises(WriteFailed) as info:
+        atomic_write(out, write)
+    message = str(info.value)
+    assert "\n" not in message and f"could not write '{out}'" in message and str(error) in message
+    assert "bytes free on its file system" in message and "its previous version is kept" in message
+    assert isinstance(info.value.__cause__, type(error))
+    assert list(tmp_path.iterdir()) == [out] and out.read_bytes() == b"old"
+    with pytest.raises(WriteFailed, match="nothing was written"):
+        atomic_write(tmp_path / "new.nc", write)
