@@ -116,6 +116,19 @@ def test_a_bad_config_is_an_error_naming_it_and_nothing_is_written(tmp_path, con
     assert not (tmp_path / "results").exists()
 
 
+def test_a_second_snakemake_while_another_holds_the_lock_is_told_about_the_lock(tmp_path):
+    """Snakemake's own message (LockException) names the directory only; the workflow adds when the lock was
+    taken and the two ways on. The lock file is the one a running Snakemake writes (.snakemake/locks/)."""
+    locks = tmp_path / ".snakemake" / "locks"
+    locks.mkdir(parents=True)
+    (locks / "0.output.lock").write_text(f"{tmp_path / 'results' / 'rmsd.nc'}\nresults/rmsd.nc\n")
+    out = snakemake(tmp_path, "-j1", config=with_changes())
+    text = out.stdout + out.stderr
+    assert out.returncode != 0 and "Directory cannot be locked" in text, text[-2000:]
+    assert "note: .snakemake/locks/ holds locks taken at" in text and "--unlock" in text
+    assert not (tmp_path / "results").exists()
+
+
 def test_figures_whose_conditions_are_off_the_grid_are_skipped_with_a_note(tmp_path):
     out = snakemake(tmp_path, "-n", config=with_changes(figures={"beta": 20.0}, grid={"sigma": [0.055]}))
     text = out.stdout + out.stderr

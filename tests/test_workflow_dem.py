@@ -154,3 +154,22 @@ def test_the_dry_run_plans_the_dem_jobs(tmp_path):
     out = snakemake(tmp_path, "-n", config=TINY_DEM)
     counts = job_counts(out.stdout + out.stderr)
     assert (counts["dem_run"], counts["dem_analyse"], counts["dem_calibrate"], counts["mc_matched"]) == (2, 2, 1, 4)
+
+
+def test_what_only_the_jobs_found_stops_the_dry_run(tmp_path):
+    """calibration.t_max -1, an n_particles the drum cannot hold and a grid fill of 0.7 with n_particles set
+    passed `snakemake -n` and failed only in their jobs (issue 20); now the config check lists them all."""
+    bad = yaml.safe_load(yaml.safe_dump(TINY_DEM))
+    bad["dem"]["calibration"]["t_max"] = -1
+    bad["dem"]["run"]["n_particles"] = 100000
+    bad["dem"]["grid"]["fill"] = [0.7]
+    out = snakemake(tmp_path, "-n", config=bad)
+    text = out.stdout + out.stderr
+    assert out.returncode != 0 and "3 problem(s) in the dem block" in text, text[-3000:]
+    assert "dem.calibration.t_max = -1 s is outside the allowed range [0.12, inf) s" in text
+    assert "grid.fill = 0.7 is outside the allowed range [0.01, 0.6]" in text
+    bad["dem"]["grid"]["fill"] = [0.26]
+    bad["dem"]["calibration"]["t_max"] = None
+    out = snakemake(tmp_path, "-n", config=bad)
+    assert out.returncode != 0 and "run.n_particles = 100000 is out of range: at most" in out.stdout + out.stderr
+    assert not (tmp_path / "results").exists()

@@ -6,6 +6,7 @@
 import json
 import math
 import sys
+import time
 from pathlib import Path
 
 import pandas as pd
@@ -38,6 +39,14 @@ def numbers_from_text(value):
                 return number
     return value
 
+
+# A second Snakemake in this directory is refused by Snakemake ("Directory cannot be locked"), which does
+# not say whose lock it is: say when it was taken (not in the jobs of a cluster run, which run beside it).
+LOCK_FILES = sorted(Path(".snakemake", "locks").glob("*.lock"))
+if LOCK_FILES and not workflow.remote_exec:
+    print(f"note: .snakemake/locks/ holds locks taken at {time.ctime(min(f.stat().st_mtime for f in LOCK_FILES))}: "
+          "another Snakemake is running in this directory (wait for it to end), or one was killed (then run "
+          "`snakemake --unlock` once)", file=sys.stderr)
 
 config.update(numbers_from_text(config))
 validate(config, "../schemas/config.schema.yaml")
