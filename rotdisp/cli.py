@@ -18,7 +18,7 @@ import sys
 from collections.abc import Sequence
 
 import rotdisp
-from rotdisp.io import WriteFailed, memory_note
+from rotdisp.io import WriteFailed, out_of_memory
 
 #: modules that contribute a sub-command, in the order ``--help`` lists them
 COMMAND_MODULES = ("rotdisp.montecarlo.cli", "rotdisp.dem.cli", "rotdisp.dem.analysis_cli", "rotdisp.cube.query")
@@ -69,9 +69,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     except WriteFailed as err:  # a full disk, a quota: one line naming the file; the old file is kept
         print(f"{prog}: error: {err}", file=sys.stderr)
         return EXIT_FAILURE
-    except MemoryError as err:  # numpy's message says how much it asked for
-        reason = " ".join(str(err).split())[:200] or "an allocation failed"
-        print(f"{prog}: error: out of memory ({reason}){memory_note()}", file=sys.stderr)
+    except MemoryError as err:
+        print(f"{prog}: error: {out_of_memory(err)}", file=sys.stderr)
         return EXIT_FAILURE
     except BrokenPipeError:  # the reader of stdout went away (``| head``): stop quietly
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())

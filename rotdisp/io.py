@@ -231,10 +231,12 @@ def gib(n: float) -> str:
     return f"{n / 2**30:.3g} GiB"
 
 
-def memory_note() -> str:
-    """What a message about running out of memory adds: the limit, where one is known."""
+def out_of_memory(err: MemoryError) -> str:
+    """One line for a ``MemoryError``: numpy's own message (how much it asked for) and the limit, where known."""
+    reason = " ".join(str(err).split())[:200] or "an allocation failed"
     limit = memory_limit()
-    return "" if limit is None else f"; this process may use at most {gib(limit[0])} ({limit[1]})"
+    return f"out of memory ({reason})" + ("" if limit is None else
+                                          f"; this process may use at most {gib(limit[0])} ({limit[1]})")
 
 
 # ---------------------------------------------------------------- paths checked before work

@@ -330,7 +330,8 @@ def test_a_run_that_needs_more_memory_than_the_process_may_use_is_refused_before
     rc, err, out = call(command("dem", inputs, tmp_path / "out.nc"), capsys)
     assert_refused(rc, err, out, "n_particles = 316", tmp_path, inputs)
     # 500 MB base + 316 x (4096 + 12 x 1001 buffered frames) bytes + 0.1 MB of insertion lattice = 0.471 GiB
-    assert "needs about 0.471 GiB of memory" in err and "more than the 0.0977 GiB this process may use (ulimit -v)" in err
+    assert "needs about 0.471 GiB of memory" in err
+    assert "more than the 0.0977 GiB this process may use (ulimit -v)" in err
 
 
 def test_running_out_of_memory_during_a_run_is_one_line_with_advice_that_works(tmp_path, inputs, capsys, monkeypatch):

@@ -54,8 +54,9 @@ def test_the_record_outline_has_the_frames_and_attributes_of_the_run():
 @pytest.mark.parametrize("change, message", [
     ({"calibration": {"t_max": -1}}, "dem.calibration.t_max = -1 s is outside the allowed range [0.12, inf) s"),
     ({"calibration": {"t_max": 0.05}}, "dem.calibration.t_max = 0.05 s is outside the allowed range"),
-    ({"run": {"n_particles": 10**6}}, "run.n_particles = 1000000 is out of range: at most 2019 spheres fit"),
-    ({"run": {"n_particles": 300}, "grid": {"fill": [0.7]}}, "grid.fill = 0.7 is outside the allowed range [0.01, 0.6]"),
+    ({"run": {"n_particles": 10**6}}, "n_particles = 1000000 is out of range: at most 2019 spheres fit the drum"),
+    ({"run": {"n_particles": 300}, "grid": {"fill": [0.7]}},
+     "grid.fill = 0.7 is outside the allowed range [0.01, 0.6]"),
 ])
 def test_what_only_a_job_found_is_found_by_the_config_check(change, message):
     """calibration.t_max -1 and an n_particles that cannot fit the drum passed `snakemake -n` and failed in

@@ -171,5 +171,5 @@ def test_what_only_the_jobs_found_stops_the_dry_run(tmp_path):
     bad["dem"]["grid"]["fill"] = [0.26]
     bad["dem"]["calibration"]["t_max"] = None
     out = snakemake(tmp_path, "-n", config=bad)
-    assert out.returncode != 0 and "run.n_particles = 100000 is out of range: at most" in out.stdout + out.stderr
+    assert out.returncode != 0 and "n_particles = 100000 is out of range: at most" in out.stdout + out.stderr
     assert not (tmp_path / "results").exists()

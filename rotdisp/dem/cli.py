@@ -3,8 +3,9 @@
 The model options are the fields of :class:`~rotdisp.dem.params.DEMParams` (unit, range,
 help and the Table 1 default declared there once); the run options those of
 :class:`RunOptions`. Exit status: 0 done, 2 bad input (nothing written), 75 (EX_TEMPFAIL)
-stopped at a checkpoint by ``--max-wall``, 1 a file could not be written during the run
-(what was done is kept; the message says how to go on), 130 interrupted.
+stopped at a checkpoint by ``--max-wall``, 1 a file could not be written during the run or memory
+ran out (what was done is kept; the message says how to go on, --resume only where a checkpoint
+is), 130 interrupted.
 """
 from __future__ import annotations
 
@@ -47,7 +48,7 @@ def add_parser(sub) -> None:
         "chunked NetCDF trajectory. z is along the axis, downhill positive; x horizontal; gravity "
         "(0, -g cos beta, g sin beta); the cylinder turns about +z. Numbers may be written as fractions (1/12). "
         "Exit status: 0 done, 2 bad input, 75 stopped by --max-wall (continue with --resume or --auto-resume), "
-        "1 a file could not be written (the checkpoint is kept).",
+        "1 a file could not be written or memory ran out (the last checkpoint is kept; the message says how to go on).",
         output="output NetCDF trajectory (written atomically; its directory must exist); the run keeps "
         "<output>.ckpt.npz and <output>.parts/ until it is complete",
     )
@@ -91,7 +92,7 @@ def run(args: argparse.Namespace) -> int:
                              f"[1, {numba.config.NUMBA_NUM_THREADS}] (the cores numba sees)")
         numba.set_num_threads(opts.threads)
     from rotdisp.dem.simulate import Stopped, Unfinished, how_to_go_on, simulate
-    from rotdisp.io import memory_note
+    from rotdisp.io import out_of_memory
 
     try:
         result = simulate(params, args.output, resume=args.resume, auto_resume=args.auto_resume,
@@ -100,10 +101,8 @@ def run(args: argparse.Namespace) -> int:
     except Unfinished as err:
         print(f"rotdisp dem: error: {err}", file=sys.stderr)
         return 1
-    except MemoryError as err:  # numpy's message says how much it asked for
-        reason = " ".join(str(err).split())[:200] or "an allocation failed"
-        print(f"rotdisp dem: error: out of memory ({reason}){memory_note()}; {how_to_go_on(args.output)}",
-              file=sys.stderr)
+    except MemoryError as err:
+        print(f"rotdisp dem: error: {out_of_memory(err)}; {how_to_go_on(args.output)}", file=sys.stderr)
         return 1
     except KeyboardInterrupt:
         print(f"rotdisp dem: interrupted; {how_to_go_on(args.output)}", file=sys.stderr)
@@ -111,7 +110,6 @@ def run(args: argparse.Namespace) -> int:
     if isinstance(result, Stopped):
         print(f"rotdisp dem: stopped before --max-wall {opts.max_wall:g} s, after {result.wall:.1f} s: checkpointed at "
               f"simulated time t = {result.time:.6g} s since the rotation started (step {result.step} of "
-              f"{result.total_steps}) in {str(result.checkpoint)!r}; run the same command with --resume (or "
-              "--auto-resume) to continue", file=sys.stderr)
+              f"{result.total_steps}); {how_to_go_on(args.output)}", file=sys.stderr)
         return EX_TEMPFAIL
     return 0

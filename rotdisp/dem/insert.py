@@ -62,6 +62,16 @@ def insertion_capacity(p: DEMParams) -> int:
     return best
 
 
+def check_capacity(p: DEMParams) -> int:
+    """The particle number of ``p`` if :func:`insert_bed` can place it, else ``ValueError`` naming it."""
+    n, capacity = p.particle_number(), insertion_capacity(p)
+    if capacity < n:
+        raise ValueError(f"n_particles = {n} is out of range: at most {capacity} spheres fit the drum at insertion "
+                         f"(radius {p.radius} m, length {p.length} m, d_max {p.d_max:.4g} m); lower fill or "
+                         "n_particles")
+    return n
+
+
 def insert_bed(p: DEMParams, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
     """Random non-overlapping insertion: positions (N, 3) [m] and diameters (N,) [m].
 
@@ -73,11 +83,7 @@ def insert_bed(p: DEMParams, rng: np.random.Generator) -> tuple[np.ndarray, np.n
     ValueError (before any lattice is built: :func:`insertion_capacity`). Particle indices are
     shuffled (load balance of the index chunks).
     """
-    n = p.particle_number()
-    capacity = insertion_capacity(p)
-    if capacity < n:
-        raise ValueError(f"n_particles = {n} is out of range: at most {capacity} spheres fit the drum at insertion "
-                         f"(radius {p.radius} m, length {p.length} m, d_max {p.d_max:.4g} m); lower fill or n_particles")
+    n = check_capacity(p)
     diam = p.d * (1.0 + p.size_spread * rng.uniform(-1.0, 1.0, n))
     wall = _wall(p)
     for s in _spacings(p):

@@ -330,7 +330,8 @@ def check_derived(p: DEMParams) -> None:
     for name, (value, unit, fields) in derived_quantities(p).items():
         if not 1.0 / REPRESENTABLE <= value <= REPRESENTABLE:
             given = ", ".join(f"{f} = {getattr(p, f)!r}" for f in fields)
-            raise ValueError(f"{given} give{'s' if len(fields) == 1 else ''} {name} = {value:.4g} {unit}, outside the range the kernels compute "
+            verb = "gives" if len(fields) == 1 else "give"
+            raise ValueError(f"{given} {verb} {name} = {value:.4g} {unit}, outside the range the kernels compute "
                              f"with: allowed values whose derived quantities lie in [{1 / REPRESENTABLE:g}, "
                              f"{REPRESENTABLE:g}]")
 

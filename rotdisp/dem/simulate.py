@@ -198,9 +198,14 @@ def keep_aside(output: Path, diff: list[str]) -> Path:
     """Rename the checkpoint and parts of ``output`` (written with other parameters) to those of
     :func:`kept_aside_name`, where ``--resume`` with their parameters continues them; one line says where."""
     aside = kept_aside_name(output)
-    if parts_dir(output).exists():
-        os.rename(parts_dir(output), parts_dir(aside))
-    os.rename(ckpt.checkpoint_path(output), ckpt.checkpoint_path(aside))
+    try:  # the parts first: a kill between the two renames leaves the checkpoint where a rerun finds it
+        if parts_dir(output).exists():
+            os.rename(parts_dir(output), parts_dir(aside))
+        os.rename(ckpt.checkpoint_path(output), ckpt.checkpoint_path(aside))
+    except OSError as err:
+        raise ValueError(f"output = {str(output)!r}: its checkpoint of other parameters ({', '.join(diff)}) could "
+                         f"not be kept aside as {str(aside)!r} ({err.strerror}); move it yourself, or add "
+                         "--overwrite to discard it") from None
     print(f"rotdisp dem: the checkpoint of {str(output)!r} was written with other parameters ({', '.join(diff)}): "
           f"kept aside as {str(ckpt.checkpoint_path(aside))!r} (continue it with its parameters, -o {str(aside)!r} "
           "and --resume); starting afresh", file=sys.stderr, flush=True)

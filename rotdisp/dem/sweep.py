@@ -28,7 +28,7 @@ import xarray as xr
 from rotdisp.cube.grid import MODEL_DIMS, grid_points, point_label, point_seed
 from rotdisp.dem.analysis import AnalysisParams, check_params
 from rotdisp.calibrate import check_t_max
-from rotdisp.dem.insert import insertion_capacity
+from rotdisp.dem.insert import check_capacity
 from rotdisp.dem.params import FILL_RANGE, DEMParams, run_memory_bytes
 from rotdisp.validation import check_range
 
@@ -76,9 +76,7 @@ def run_params(dem: Mapping, point: Mapping, dt_out: float) -> DEMParams:
         raise ValueError(f"analysis: {err} (the record of the run: run.duration = {p.duration:g} s, "
                          f"frames every run.dt_out = {p.dt_out:g} s)") from None
     check_range("grid.fill", p.fill, *FILL_RANGE)  # the axis, also where run.n_particles sets the bed
-    if p.particle_number() > insertion_capacity(p):  # what the run's insertion would refuse, found now
-        raise ValueError(f"run.n_particles = {p.particle_number()} is out of range: at most "
-                         f"{insertion_capacity(p)} spheres fit this drum at insertion")
+    check_capacity(p)  # what the run's insertion would refuse, found now
     return p
 
 
