@@ -7,7 +7,12 @@ the destination directory, given the mode a new file gets under the user's umask
 renamed over the destination (atomic on POSIX) and the directory fsynced. A run killed at
 any moment leaves either the old file or the new one under the final name, never a
 truncated one; its temporary file is removed (:func:`remove_temporary_files`) by the next
-write of the same path, and commands remove them as soon as their checks have passed.
+write of the same path, and commands remove them as soon as their checks have passed. A write
+that fails (a full disk: ``ENOSPC``, or netCDF's "HDF error"; a quota; an I/O error) is one
+:class:`WriteFailed` line naming the file, the cause and the free space, and the old file stays;
+``rotdisp`` exits with status 1 on it. :func:`memory_limit` is the most memory the process may
+use (physical memory, ``ulimit -v``, the cgroup's limit), for checks before work and for
+:func:`out_of_memory`, the one line of a ``MemoryError``.
 
 Commands check their paths before any work: :func:`check_output` (the directory exists and
 takes new files, the path is no directory and none of the inputs), :func:`check_output_dir`,
