@@ -267,13 +267,16 @@ def _edit_trajectory(ds, case):
         ds["x"] = ds["x"].transpose("particle", "time")
     elif case == "diameter-per-frame":
         ds["diameter"] = ds["x"]
+    elif case == "z-in-mm":  # a foreign file: the same layout in other units
+        ds["z"] = ds["z"] * 1e3
+        ds["z"].attrs["units"] = "mm"
     return ds
 
 
 #: damaged trajectory -> the variable the error names
 BAD_DATA = {"nan-z": "'z'", "inf-x": "'x'", "nan-y-last-frame": "'y'", "nan-diameter": "'diameter'",
             "negative-diameter": "'diameter'", "zero-particles": "0 particles", "transposed": "'x'",
-            "diameter-per-frame": "'diameter'"}
+            "diameter-per-frame": "'diameter'", "z-in-mm": "'z' has units 'mm'"}
 
 
 @pytest.mark.parametrize("case", sorted(BAD_DATA))

@@ -48,6 +48,8 @@ TIME_SPACING_RTOL = 1e-6
 FRAME_ROUNDING_TOL = 1e-6
 
 REQUIRED_VARIABLES = ("x", "y", "z", "diameter")
+#: how a trajectory may spell the contract's units (UDUNITS names)
+UNIT_SPELLINGS = {"m": ("m", "meter", "metre", "meters", "metres"), "s": ("s", "second", "seconds")}
 
 
 # ---------------------------------------------------------------------------- input
@@ -69,6 +71,10 @@ def open_trajectory(source: str | PathLike | xr.Dataset) -> xr.Dataset:
             raise ValueError(f"trajectory variable {v!r} has dims {ds[v].dims}, expected ('time', 'particle')")
     if ds.sizes["time"] < 2:
         raise ValueError(f"trajectory has {ds.sizes['time']} frame(s); at least 2 are needed")
+    for v, unit in (("x", "m"), ("y", "m"), ("z", "m"), ("diameter", "m"), ("time", "s")):
+        given = ds[v].attrs.get("units", unit)  # an unlabelled variable is taken to be in SI units
+        if str(given).strip() not in UNIT_SPELLINGS[unit]:
+            raise ValueError(f"{_source(ds)} variable {v!r} has units {given!r}; the DEM contract's are {unit!r}")
     if ds.sizes["particle"] < 1:
         raise ValueError("trajectory has 0 particles; at least 1 is needed")
     if ds["diameter"].dims != ("particle",):
