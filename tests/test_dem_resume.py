@@ -394,3 +394,22 @@ def test_a_checkpoint_with_the_bed_sums_by_position_resumes_to_the_same_bytes(tm
     for bad in ([1.0, 2.0, 3.0], [1.0, 2.0, 3.0, -1], {"fill": 1.0}):  # and what is neither form is refused
         from rotdisp.dem.checkpoint import BedSums
         assert BedSums.from_meta(bad) is None
+
+
+@pytest.mark.slow  # a fresh interpreter: about 5 s on 2 busy cores
+def test_sigkill_after_a_checkpoint_was_kept_aside_loses_neither_run(tmp_path, unfinished, reference, capsys):
+    """`--auto-resume` with other parameters keeps the old checkpoint aside, starts afresh and is killed
+    (SIGKILL) inside its own first checkpoint write: the kept checkpoint still continues to the reference
+    bytes under its new name, and the new run goes on from where it was killed."""
+    out = copy_unfinished(unfinished, tmp_path)
+    other = ["--duration", "0.01"]
+    proc = subprocess.run([sys.executable, "-c", KILLER, "2", *ARGS, *other, "-o", str(out), "--auto-resume"],
+                          capture_output=True, text=True, timeout=300)
+    assert proc.returncode == -9 and "kept aside as" in proc.stderr, proc.stderr
+    rc, err = run_cli(capsys, tmp_path / "out.kept1.nc", "--resume")
+    assert rc == 0, err
+    assert (tmp_path / "out.kept1.nc").read_bytes() == reference
+    rc, err = run_cli(capsys, out, *other, "--auto-resume")
+    # killed at its 2nd fsync, that of the directory after its first checkpoint's rename: it continues
+    assert rc == 0 and "continuing from checkpoint" in err and "kept aside" not in err, err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["out.kept1.nc", "out.nc"]
