@@ -55,6 +55,15 @@ constant outside [0.26, 0.5], scaled by (d0/d)^3 for other diameters:
 N = round(nu(f) (d0/d)^3 f pi R^2 L). For fill 0.26 this is round(15360 L/0.21).
 ``n_particles`` overrides it.
 
+Representable derived quantities
+--------------------------------
+Finite inputs can give quantities the kernels cannot compute with (k_t = 1e300 N/m gives the pair
+stiffness k_t k_t / (2 k_t) = inf, and the run crashed). :func:`derived_quantities` lists every
+one that reaches a kernel -- pair stiffnesses, masses and moments of inertia, damping
+coefficients, collision times, spring forces and accelerations at the largest overlap d_max, the
+Coulomb limit, the weight, the wall speed -- and :func:`check_derived` refuses, on construction,
+any outside [1/REPRESENTABLE, REPRESENTABLE], naming the fields it comes from.
+
 What the paper leaves open (our choices)
 ----------------------------------------
 - Smooth wall: the same contact law as particle pairs, the wall acting as a body of
