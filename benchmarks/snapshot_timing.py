@@ -15,7 +15,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from rotdisp.cube import dem_figures
+from rotdisp.cube import dem_maps, registry
 from rotdisp.dem.analysis import open_trajectory
 
 

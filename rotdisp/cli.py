@@ -19,11 +19,14 @@ import sys
 from collections.abc import Sequence
 
 import rotdisp
+from rotdisp.io import WriteFailed, out_of_memory
 
 #: modules that contribute a sub-command, in the order ``--help`` lists them
 COMMAND_MODULES = ("rotdisp.montecarlo.cli", "rotdisp.dem.cli", "rotdisp.dem.analysis_cli", "rotdisp.cube.query")
 #: exit status of bad input (argparse's own)
 EXIT_USAGE = 2
+#: exit status of a failure during the work (a file that could not be written, memory)
+EXIT_FAILURE = 1
 #: exit status after an interrupt (128 + SIGINT)
 EXIT_INTERRUPTED = 130
 
@@ -65,6 +68,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print(f"{prog}: interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED
+    except WriteFailed as err:  # a full disk, a quota: one line naming the file; the old file is kept
+        print(f"{prog}: error: {err}", file=sys.stderr)
+        return EXIT_FAILURE
+    except MemoryError as err:
+        print(f"{prog}: error: {out_of_memory(err)}", file=sys.stderr)
+        return EXIT_FAILURE
     except BrokenPipeError:  # the reader of stdout went away (``| head``): stop quietly
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 1

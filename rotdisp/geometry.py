@@ -48,7 +48,7 @@ import warnings
 
 import numpy as np
 
-from rotdisp.paper import G  # noqa: F401  (geometry.G: standard gravity, Table 1)
+from rotdisp.paper import G
 from rotdisp.validation import check_range
 
 #: range of the Froude number where the rolling mode is expected (paper, after Eq. 12)

@@ -11,9 +11,8 @@ whole suite. Shared helpers live in ``tests/helpers.py``.
 import os
 
 import pytest
-from hypothesis import settings
-
 from helpers import serial_numba
+from hypothesis import settings
 
 settings.register_profile("ci", derandomize=True, print_blob=True)
 settings.register_profile("dev", derandomize=False)

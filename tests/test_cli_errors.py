@@ -2,6 +2,7 @@
 written: a table of bad values for every option of every subcommand (generated from the parameter
 declarations, plus the cross-field rules by hand), bad output paths and unreadable inputs."""
 import os
+import warnings
 
 import numpy as np
 import pytest
@@ -128,6 +129,12 @@ CROSS_FIELD_CASES = {
         ("--n-rougheners 1", "n_rougheners"),
         ("--n-particles 100000", "n_particles"),
         ("--threads 100000", "threads"),
+        # finite inputs whose derived quantities (rotdisp.dem.params.derived_quantities) overflow
+        ("--k-t 1e300", "k_t = 1e+300 gives k_t_pair = inf"),  # was a segmentation fault
+        ("--k-t 1e-300", "k_t_pair = 0"),
+        ("--mu 1e300", "mu = 1e+300"),
+        ("--g 1e300", "g = 1e+300"),
+        ("--rps 1e200", "rps = 1e+200"),
         ("--resume", "checkpoint"),
         ("--resume --overwrite", "--overwrite"),
     ],
@@ -234,3 +241,106 @@ def test_unreadable_inputs_are_one_line_errors(tmp_path, inputs, capsys, cmd, ca
     rc, err, text = call(argv, capsys)
     assert rc == 2 and name in err and err.count("\n") == 1 and "Traceback" not in err, err
     assert text == "" and sorted(p.name for p in tmp_path.iterdir()) == ["in"]
+
+
+def _edit_trajectory(ds, case):
+    """``ds`` (the real tiny trajectory, loaded) damaged as ``case`` says."""
+    if case in ("nan-z", "inf-x", "nan-y-last-frame"):
+        name, value, frame = {"nan-z": ("z", np.nan, 2), "inf-x": ("x", np.inf, 0),
+                              "nan-y-last-frame": ("y", np.nan, -1)}[case]
+        a = ds[name].values.copy()
+        a[frame, 7] = value
+        ds[name] = (ds[name].dims, a, ds[name].attrs)
+    elif case in ("nan-diameter", "negative-diameter"):
+        a = ds["diameter"].values.copy()
+        a[3] = np.nan if case == "nan-diameter" else -1e-3
+        ds["diameter"] = (("particle",), a, ds["diameter"].attrs)
+    elif case == "zero-particles":
+        ds = ds.isel(particle=slice(0, 0))
+        for v in ds.variables.values():
+            v.encoding = {}  # the original chunk sizes do not fit an empty dimension
+    elif case == "transposed":
+        ds["x"] = ds["x"].transpose("particle", "time")
+    elif case == "diameter-per-frame":
+        ds["diameter"] = ds["x"]
+    elif case == "z-in-mm":  # a foreign file: the same layout in other units
+        ds["z"] = ds["z"] * 1e3
+        ds["z"].attrs["units"] = "mm"
+    return ds
+
+
+#: damaged trajectory -> the variable the error names
+BAD_DATA = {"nan-z": "'z'", "inf-x": "'x'", "nan-y-last-frame": "'y'", "nan-diameter": "'diameter'",
+            "negative-diameter": "'diameter'", "zero-particles": "0 particles", "transposed": "'x'",
+            "diameter-per-frame": "'diameter'", "z-in-mm": "'z' has units 'mm'"}
+
+
+@pytest.mark.parametrize("case", sorted(BAD_DATA))
+def test_a_trajectory_with_bad_data_is_refused_naming_the_file_and_variable(tmp_path, inputs, capsys, case):
+    """NaN or inf in a position, a bad diameter, no particles, a wrong shape: one line naming the file and
+    the variable, exit 2, no numpy warning, nothing written (also no figures: the snapshot's frame, the
+    last, is checked though the analysis does not read its x and y)."""
+    bad = tmp_path / "in" / "bad.nc"
+    bad.parent.mkdir()
+    with xr.open_dataset(inputs / "traj.nc") as ds:
+        write_netcdf(_edit_trajectory(ds.load(), case), bad)
+    argv = command("dem-analyse", inputs, tmp_path / "out.nc") + ["--figures", str(tmp_path / "figs")]
+    argv[1] = str(bad)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # a numpy RuntimeWarning would fail the test
+        rc, err, text = call(argv, capsys)
+    assert rc == 2 and err.count("\n") == 1 and "Traceback" not in err and "Warning" not in err, err
+    assert BAD_DATA[case] in err and "bad.nc" in err, err
+    assert text == "" and sorted(p.name for p in tmp_path.iterdir()) == ["in"]
+
+
+
+def _failing_to_netcdf(monkeypatch, error):
+    """Dataset.to_netcdf writes some bytes of its temporary file, then fails as a full disk makes it fail."""
+    def to_netcdf(self, path=None, *args, **kwargs):
+        with open(path, "wb") as fh:
+            fh.write(b"\x89HDF\r\n" + b"\0" * 100)
+        raise error
+
+    monkeypatch.setattr(xr.Dataset, "to_netcdf", to_netcdf)
+
+
+@pytest.mark.parametrize("cmd", ["dem-analyse", "mc"])
+@pytest.mark.parametrize("error", [OSError(28, "No space left on device"), RuntimeError("NetCDF: HDF error")],
+                         ids=["ENOSPC", "HDF-error"])
+def test_a_full_disk_keeps_the_old_output_and_is_one_line_naming_the_file(tmp_path, inputs, capsys, monkeypatch,
+                                                                          cmd, error):
+    """What netCDF raises when the disk is full while it replaces an old output: one line naming the file and
+    the cause, exit 1 (a failure during the work, rotdisp --help), the old file byte for byte, no temporary."""
+    out = tmp_path / "out.nc"
+    out.write_bytes(b"the old output")
+    _failing_to_netcdf(monkeypatch, error)
+    rc, err, _ = call(command(cmd, inputs, out), capsys)
+    assert rc == 1 and err.count("\n") == 1 and "Traceback" not in err, err
+    assert f"could not write '{out}'" in err and str(error) in err and "its previous version is kept" in err
+    assert out.read_bytes() == b"the old output" and sorted(p.name for p in tmp_path.iterdir()) == ["out.nc"]
+
+
+def test_a_run_that_needs_more_memory_than_the_process_may_use_is_refused_before_any_work(tmp_path, inputs, capsys,
+                                                                                        monkeypatch):
+    import rotdisp.io
+
+    monkeypatch.setattr(rotdisp.io, "memory_limit", lambda: (100 * 2**20, "ulimit -v"))
+    rc, err, out = call(command("dem", inputs, tmp_path / "out.nc"), capsys)
+    assert_refused(rc, err, out, "n_particles = 316", tmp_path, inputs)
+    # 500 MB base + 316 x (4096 + 12 x 1001 buffered frames) bytes + 0.1 MB of insertion lattice = 0.471 GiB
+    assert "needs about 0.471 GiB of memory" in err
+    assert "more than the 0.0977 GiB this process may use (ulimit -v)" in err
+
+
+def test_running_out_of_memory_during_a_run_is_one_line_with_advice_that_works(tmp_path, inputs, capsys, monkeypatch):
+    from rotdisp.dem import simulate as sim
+
+    def no_memory(*args, **kwargs):
+        raise MemoryError("Unable to allocate 7.45 TiB for an array with shape (1000000000000,) and data type float64")
+
+    monkeypatch.setattr(sim, "advance", no_memory)
+    rc, err, _ = call(command("dem", inputs, tmp_path / "out.nc"), capsys)
+    assert rc == 1 and err.count("\n") == 2 and "Traceback" not in err, err  # 'starting afresh', then the error
+    assert "out of memory (Unable to allocate 7.45 TiB" in err and "this process may use at most" in err
+    assert "--resume" not in err and "run the same command again" in err  # nothing to resume from yet

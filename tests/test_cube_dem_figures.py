@@ -14,8 +14,7 @@ import pytest
 import xarray as xr
 
 from rotdisp import geometry
-from rotdisp.cube import dem_figures as F
-from rotdisp.cube import dem_maps, registry
+from rotdisp.cube import dem_figures as F, dem_maps, registry
 from rotdisp.dem import plots, walls
 from rotdisp.montecarlo.theory import bulk_velocity
 

@@ -2,7 +2,6 @@
 plan a sweep draws; one job drawing a whole plan."""
 from pathlib import Path
 
-import numpy as np
 import pytest
 import yaml
 

@@ -6,8 +6,8 @@ import pytest
 import xarray as xr
 
 from rotdisp import cube
-from rotdisp.sweep import calibrate
 from rotdisp.montecarlo import simulate
+from rotdisp.sweep import calibrate
 
 MC = dict(particles=2000, base_seed=9, radius=0.05, rps=1 / 12)
 DT = 0.5

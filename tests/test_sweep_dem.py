@@ -82,3 +82,30 @@ def test_the_run_stamp_leaves_out_the_analysis_and_the_analysis_stamp_has_it(mon
     assert "dem/simulate.py" in run and "dem/forces.py" in run and "dem/__init__.py" in run
     assert not {"dem/analysis.py", "dem/rmsd.py", "dem/plots.py"} & set(run)
     assert {"dem/analysis.py", "dem/rmsd.py", "dem/surface.py", "dem/plots.py", "points"} <= set(analysis)
+
+
+@pytest.mark.parametrize("change, message", [
+    ({"calibration": {"t_max": -1}}, "dem.calibration.t_max = -1 s is outside the allowed range [0.12, inf) s"),
+    ({"calibration": {"t_max": 0.05}}, "dem.calibration.t_max = 0.05 s is outside the allowed range"),
+    ({"run": {"n_particles": 10**6}}, "n_particles = 1000000 is out of range: at most 2019 spheres fit the drum"),
+    ({"run": {"n_particles": 300}, "grid": {"fill": [0.7]}},
+     "grid.fill = 0.7 is outside the allowed range [0.01, 0.6]"),
+])
+def test_what_only_a_job_found_is_found_by_the_config_check(change, message):
+    """calibration.t_max -1 and an n_particles that cannot fit the drum passed `snakemake -n` and failed in
+    their jobs; a grid fill of 0.7 passed when n_particles was set (issue 20). Now each is a problem the
+    config check lists before any job; 2019 is insertion_capacity of the default drum (tested against
+    the built lattice in test_dem_params)."""
+    dem, dt_out = shipped("config.yaml")
+    dem = {**dem, **{k: {**dem[k], **v} for k, v in change.items()}}
+    bad = sweep.check_points(dem, dt_out)
+    assert bad and all(message in b for b in bad), bad
+
+
+def test_a_good_t_max_and_the_largest_bed_that_fits_pass():
+    from rotdisp.dem.insert import insertion_capacity
+
+    dem, dt_out = shipped("config.yaml")
+    p = sweep.run_params(dem, sweep.points(dem)[0], dt_out)
+    dem = {**dem, "calibration": {"t_max": 0.12}, "run": {**dem["run"], "n_particles": insertion_capacity(p)}}
+    assert sweep.check_points(dem, dt_out) == []

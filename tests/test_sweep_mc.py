@@ -5,8 +5,8 @@ import math
 import pytest
 
 from rotdisp.montecarlo import MonteCarloParams
-from rotdisp.montecarlo.theory import avalanche_rate
 from rotdisp.montecarlo.params import N_CHUNKS
+from rotdisp.montecarlo.theory import avalanche_rate
 from rotdisp.points.grid import point_seed
 from rotdisp.sweep import mc
 

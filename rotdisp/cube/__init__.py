@@ -8,9 +8,21 @@ Importing this package does not import matplotlib (the figure modules are import
 """
 from rotdisp.cube.gather import build_cube, combine, cube_attrs, gather, scaled_rmsd, write_cube
 from rotdisp.points.contract import CONTRACTS, PointContract, contract_of, open_run
-from rotdisp.points.grid import (COORD_ATTRS, GRID_DIMS, MC_DIMS, MODEL_DIMS, STRING_DIMS, canonical_point,
-                                 canonical_value, grid_points, point_from_name, point_label, point_name, point_seed,
-                                 time_grid)
+from rotdisp.points.grid import (
+                                 COORD_ATTRS,
+                                 GRID_DIMS,
+                                 MC_DIMS,
+                                 MODEL_DIMS,
+                                 STRING_DIMS,
+                                 canonical_point,
+                                 canonical_value,
+                                 grid_points,
+                                 point_from_name,
+                                 point_label,
+                                 point_name,
+                                 point_seed,
+                                 time_grid,
+)
 
 __all__ = [
     "CONTRACTS", "COORD_ATTRS", "GRID_DIMS", "MC_DIMS", "MODEL_DIMS", "PointContract", "STRING_DIMS", "build_cube",

@@ -38,9 +38,23 @@ import xarray as xr
 from rotdisp import geometry, paper
 from rotdisp.cube import figures
 from rotdisp.cube.dem_maps import MM_PER_M
-from rotdisp.cube.dem_panels import (DEM_COLOUR, betas_with_data, dem_band, dem_points_at, dem_view, length_label,
-                                     matched_curve, particle_numbers, points_by_fill, require, rmsd_axes, rmsd_curve,
-                                     scale_text, tn_of, value_at)
+from rotdisp.cube.dem_panels import (
+    DEM_COLOUR,
+    betas_with_data,
+    dem_band,
+    dem_points_at,
+    dem_view,
+    length_label,
+    matched_curve,
+    particle_numbers,
+    points_by_fill,
+    require,
+    rmsd_axes,
+    rmsd_curve,
+    scale_text,
+    tn_of,
+    value_at,
+)
 from rotdisp.cube.figures import LINESTYLES, new_figure
 from rotdisp.montecarlo.theory import bulk_velocity
 

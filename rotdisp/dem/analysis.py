@@ -31,13 +31,30 @@ from dataclasses import dataclass
 import numpy as np
 import xarray as xr
 
-from rotdisp.dem.rmsd import (DEFAULT_MAX_BYTES, FRAME_ROUNDING_TOL, REQUIRED_VARIABLES, TIME_SPACING_RTOL,
-                              check_segments, frame_interval, lag_stride, open_trajectory, segment_rmsd)
 # the shared helpers under this module's local names (the uses below are unchanged)
-from rotdisp.dem.rmsd import data_array as _da, read_frames as _read, slab_frames as _slab_frames  # noqa: I001
-from rotdisp.dem.rmsd import trajectory_attr as _attr, whole_frames as _frames
-from rotdisp.dem.surface import WALL_MARGIN_CELLS, bed_surface, solid_fraction_map
-from rotdisp.dem.surface import bin_index as _bin_index, cell_grid as _grid
+from rotdisp.dem.rmsd import (
+    DEFAULT_MAX_BYTES,
+    FRAME_ROUNDING_TOL,
+    REQUIRED_VARIABLES,
+    TIME_SPACING_RTOL,
+    check_segments,
+    data_array as _da,
+    frame_interval,
+    lag_stride,
+    open_trajectory,
+    read_frames as _read,
+    segment_rmsd,
+    slab_frames as _slab_frames,
+    trajectory_attr as _attr,
+    whole_frames as _frames,
+)
+from rotdisp.dem.surface import (
+    WALL_MARGIN_CELLS,
+    bed_surface,
+    bin_index as _bin_index,
+    cell_grid as _grid,
+    solid_fraction_map,
+)
 from rotdisp.io import provenance
 from rotdisp.validation import INT64_MAX, check_fields, check_range, param
 

@@ -3,8 +3,9 @@
 The model options are the fields of :class:`~rotdisp.dem.params.DEMParams` (unit, range,
 help and the Table 1 default declared there once); the run options those of
 :class:`RunOptions`. Exit status: 0 done, 2 bad input (nothing written), 75 (EX_TEMPFAIL)
-stopped at a checkpoint by ``--max-wall``, 1 a file could not be written during the run
-(what was done is kept; the message says how to go on), 130 interrupted.
+stopped at a checkpoint by ``--max-wall``, 1 a file could not be written during the run or memory
+ran out (what was done is kept; the message says how to go on, --resume only where a checkpoint
+is), 130 interrupted.
 """
 from __future__ import annotations
 
@@ -48,7 +49,7 @@ def add_parser(sub) -> None:
         "chunked NetCDF trajectory. z is along the axis, downhill positive; x horizontal; gravity "
         "(0, -g cos beta, g sin beta); the cylinder turns about +z. Numbers may be written as fractions (1/12). "
         "Exit status: 0 done, 2 bad input, 75 stopped by --max-wall (continue with --resume or --auto-resume), "
-        "1 a file could not be written (the checkpoint is kept).",
+        "1 a file could not be written or memory ran out (the last checkpoint is kept; the message says how to go on).",
         output="output NetCDF trajectory (written atomically; its directory must exist); the run keeps "
         "<output>.ckpt.npz and <output>.parts/ until it is complete",
     )
@@ -79,10 +80,6 @@ def process_start() -> float:
     return now - age if 0.0 <= age else now
 
 
-#: how to go on after a stop that kept the checkpoint
-HINT = "run the same command with --resume (or --auto-resume) to continue"
-
-
 def run(args: argparse.Namespace) -> int:
     """Run ``rotdisp dem`` with the parsed ``args``; returns the exit status."""
     from rotdisp.dem.params import DEMParams
@@ -96,7 +93,8 @@ def run(args: argparse.Namespace) -> int:
             raise ValueError(f"threads = {opts.threads} is out of range: allowed an integer in "
                              f"[1, {numba.config.NUMBA_NUM_THREADS}] (the cores numba sees)")
         numba.set_num_threads(opts.threads)
-    from rotdisp.dem.simulate import Stopped, Unfinished, simulate
+    from rotdisp.dem.simulate import Stopped, Unfinished, how_to_go_on, simulate
+    from rotdisp.io import out_of_memory
 
     try:
         result = simulate(params, args.output, resume=args.resume, auto_resume=args.auto_resume,
@@ -105,13 +103,15 @@ def run(args: argparse.Namespace) -> int:
     except Unfinished as err:
         print(f"rotdisp dem: error: {err}", file=sys.stderr)
         return 1
+    except MemoryError as err:
+        print(f"rotdisp dem: error: {out_of_memory(err)}; {how_to_go_on(args.output)}", file=sys.stderr)
+        return 1
     except KeyboardInterrupt:
-        print(f"rotdisp dem: interrupted; the last checkpoint and its parts are kept: {HINT}",
-              file=sys.stderr)
+        print(f"rotdisp dem: interrupted; {how_to_go_on(args.output)}", file=sys.stderr)
         return 130
     if isinstance(result, Stopped):
         print(f"rotdisp dem: stopped before --max-wall {opts.max_wall:g} s, after {result.wall:.1f} s: checkpointed at "
               f"simulated time t = {result.time:.6g} s since the rotation started (step {result.step} of "
-              f"{result.total_steps}) in {str(result.checkpoint)!r}; {HINT}", file=sys.stderr)
+              f"{result.total_steps}); {how_to_go_on(args.output)}", file=sys.stderr)
         return EX_TEMPFAIL
     return 0

@@ -40,9 +40,9 @@ def check_runs(runs: Sequence[Mapping], outputs: Sequence[str | PathLike]) -> li
     if len({str(Path(o).resolve()) for o in outputs}) != len(outputs):
         raise ValueError("two runs write the same output file")
     params = []
-    for run, out in zip(runs, outputs):
+    for kwargs, out in zip(runs, outputs):
         try:
-            params.append(MonteCarloParams(**run))
+            params.append(MonteCarloParams(**kwargs))
         except (TypeError, ValueError) as err:
             raise ValueError(f"run for {str(out)!r}: {err}") from None
         parent = Path(out).parent

@@ -26,11 +26,14 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from rotdisp.dem.analysis import AnalysisParams, check_params
-from rotdisp.dem.params import DEMParams
 from rotdisp import paper
+from rotdisp.dem.analysis import AnalysisParams, check_params
+from rotdisp.dem.insert import check_capacity
+from rotdisp.dem.params import FILL_RANGE, DEMParams, run_memory_bytes
 from rotdisp.kernelcache import MODULE_ROLES, sources_stamp
 from rotdisp.points.grid import MODEL_DIMS, grid_points, point_label, point_seed
+from rotdisp.sweep.calibrate import check_t_max
+from rotdisp.validation import check_range
 
 #: DEMParams fields that the sweep sets itself
 SET_BY_SWEEP = ("fill", "beta", "length", "seed")
@@ -39,8 +42,6 @@ HORIZONTAL = paper.BETA_HORIZONTAL
 #: wall seconds per run on top of the stepping: start-up, a first compilation of the kernels (~2 min on a
 #: busy 2-core machine), checkpoints and the assembly [s]
 OVERHEAD_S = 180.0
-#: bytes of state per particle (positions, velocities, AB3 histories, neighbour rows, spring histories)
-STATE_BYTES_PER_PARTICLE = 4096
 
 
 def points(dem: Mapping) -> list[dict[str, float]]:
@@ -77,6 +78,8 @@ def run_params(dem: Mapping, point: Mapping, dt_out: float) -> DEMParams:
     except ValueError as err:
         raise ValueError(f"analysis: {err} (the record of the run: run.duration = {p.duration:g} s, "
                          f"frames every run.dt_out = {p.dt_out:g} s)") from None
+    check_range("grid.fill", p.fill, *FILL_RANGE)  # the axis, also where run.n_particles sets the bed
+    check_capacity(p)  # what the run's insertion would refuse, found now
     return p
 
 
@@ -95,6 +98,10 @@ def check_points(dem: Mapping, dt_out: float) -> list[str]:
            for k in unknown_keys(dem)]
     if bad:
         return bad
+    try:  # the calibration job's fit window, checked now (lags every dt_out)
+        check_t_max(dem.get("calibration", {}).get("t_max"), float(dt_out), "dem.calibration.t_max")
+    except ValueError as err:
+        bad.append(str(err))
     for point in points(dem):
         try:
             run_params(dem, point, dt_out)
@@ -125,11 +132,8 @@ def time_limit_min(p: DEMParams, throughput: float, attempt: int = 1) -> int:
 
 
 def memory_mb(p: DEMParams, checkpoint_interval: float) -> int:
-    """Memory of a run [MB]: interpreter and libraries, the state, and the frames buffered between
-    checkpoints (x, y, z float32 per particle and frame)."""
-    n = p.particle_number()
-    frames = math.ceil(checkpoint_interval / p.dt_out) + 1
-    return 500 + math.ceil(n * (STATE_BYTES_PER_PARTICLE + 12 * frames) / 1e6)
+    """Memory of a run [MB] (:func:`rotdisp.dem.params.run_memory_bytes`)."""
+    return math.ceil(run_memory_bytes(p, checkpoint_interval) / 1e6)
 
 
 def options(p: DEMParams) -> str:
