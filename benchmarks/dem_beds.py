@@ -13,6 +13,7 @@ divides 0.21 m), which saves its ~20 min of settling; its first steps re-form sp
 
     python benchmarks/dem_beds.py          # prepare every bed of BEDS (minutes, once)
 """
+
 from __future__ import annotations
 
 import os
@@ -45,8 +46,14 @@ def _prepare(fill: float, length: float) -> dict[str, np.ndarray]:
     st = make_state(pos, diam, p.rho)
     n_settle = int(round(SETTLE / p.dt))
     advance(st, drum_of(p, step_rot=n_settle), n_settle + int(round(SPIN / p.dt)))
-    return {"pos": st.pos, "vel": st.vel, "omg": st.omg, "diameter": st.diameter,
-            "fill": np.float64(fill), "length": np.float64(length)}
+    return {
+        "pos": st.pos,
+        "vel": st.vel,
+        "omg": st.omg,
+        "diameter": st.diameter,
+        "fill": np.float64(fill),
+        "length": np.float64(length),
+    }
 
 
 def _tile(bed: dict[str, np.ndarray], times: int) -> dict[str, np.ndarray]:

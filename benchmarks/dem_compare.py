@@ -12,6 +12,7 @@ each run's particle-steps/s, the medians and the ratio of medians new / base, an
 median of the per-pair ratios (robust to drifts in the machine's load). The physics is
 the one of the beds' parameters (Table 1) in both: same dt, contact law and AB3.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -48,8 +49,13 @@ def rate(checkout: Path, bed: str, warm: int, steps: int) -> float:
     """Particle-steps/s of ``checkout`` on ``bed`` (one process, one thread)."""
     here = str(Path(__file__).resolve().parent)
     env = dict(os.environ, NUMBA_NUM_THREADS="1", OMP_WAIT_POLICY="PASSIVE", PYTHONPATH="")
-    out = subprocess.run([sys.executable, "-c", CHILD, str(checkout), bed, str(warm), str(steps), here],
-                         capture_output=True, text=True, env=env, cwd=checkout)
+    out = subprocess.run(
+        [sys.executable, "-c", CHILD, str(checkout), bed, str(warm), str(steps), here],
+        capture_output=True,
+        text=True,
+        env=env,
+        cwd=checkout,
+    )
     if out.returncode:
         raise SystemExit(f"{checkout} on {bed} failed:\n{out.stderr[-2000:]}")
     return float(out.stdout.split()[-1])
@@ -67,8 +73,10 @@ def main() -> None:
     for c in (args.base, args.new):
         if not (c / "rotdisp" / "dem" / "engine.py").is_file():
             raise SystemExit(f"checkout = {c} has no rotdisp/dem/engine.py: give a rotdisp checkout")
-    print(f"base {args.base}, new {args.new}; {args.pairs} pairs per bed, {args.steps} steps, 1 thread, "
-          f"{os.cpu_count()} cores; particle-steps/s")
+    print(
+        f"base {args.base}, new {args.new}; {args.pairs} pairs per bed, {args.steps} steps, 1 thread, "
+        f"{os.cpu_count()} cores; particle-steps/s"
+    )
     for bed in args.beds:
         base, new = [], []
         for _ in range(args.pairs):
@@ -76,9 +84,12 @@ def main() -> None:
             new.append(rate(args.new, bed, args.warm, args.steps))
         ratios = [n / b for b, n in zip(base, new)]
         print(f"{bed}: base {' '.join(f'{r:.3g}' for r in base)} | new {' '.join(f'{r:.3g}' for r in new)}")
-        print(f"{bed}: median base {statistics.median(base):.4g}, new {statistics.median(new):.4g}, "
-              f"ratio {statistics.median(new) / statistics.median(base):.3f} "
-              f"(median of pair ratios {statistics.median(ratios):.3f})", flush=True)
+        print(
+            f"{bed}: median base {statistics.median(base):.4g}, new {statistics.median(new):.4g}, "
+            f"ratio {statistics.median(new) / statistics.median(base):.3f} "
+            f"(median of pair ratios {statistics.median(ratios):.3f})",
+            flush=True,
+        )
 
 
 if __name__ == "__main__":

@@ -23,6 +23,7 @@ Also printed: steps per list build, the mean half-list row, contacts per particl
 Threads: ``--threads`` (default 1: the goal is throughput per core). On a shared machine
 compare only figures of one run.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -76,11 +77,49 @@ def _phases(st, drum, nsteps):
             t["rebuild"] += clock() - a
         omega, phase = wall_motion(cyl, step, drum.dt)
         a = clock()
-        compute_forces(s.pos, s.vel, s.omg, s.radius, s.mass, s.nbr, s.nn, pdamp, s.phist, s.whist, s.rid, s.rhist,
-                       win, buf, scratch, cyl, omega, phase, bc, bs, drum.pair, drum.wall_law)
+        compute_forces(
+            s.pos,
+            s.vel,
+            s.omg,
+            s.radius,
+            s.mass,
+            s.nbr,
+            s.nn,
+            pdamp,
+            s.phist,
+            s.whist,
+            s.rid,
+            s.rhist,
+            win,
+            buf,
+            scratch,
+            cyl,
+            omega,
+            phase,
+            bc,
+            bs,
+            drum.pair,
+            drum.wall_law,
+        )
         b = clock()
-        moved = integrate(s.pos, s.vel, s.omg, s.hv, s.ha, s.hal, win, buf, s.inv_mass, s.inv_inertia, drum.gravity,
-                       drum.dt, min(step + 1, 3), cyl.length, s.image, s.ref)
+        moved = integrate(
+            s.pos,
+            s.vel,
+            s.omg,
+            s.hv,
+            s.ha,
+            s.hal,
+            win,
+            buf,
+            s.inv_mass,
+            s.inv_inertia,
+            drum.gravity,
+            drum.dt,
+            min(step + 1, 3),
+            cyl.length,
+            s.image,
+            s.ref,
+        )
         c = clock()
         t["forces"] += b - a
         t["integrate"] += c - b
@@ -105,8 +144,30 @@ def _split_forces(st, drum, work, calls):
         for _ in range(calls):
             buf[:] = 0.0
             a = time.perf_counter()
-            compute_forces(s.pos, s.vel, s.omg, s.radius, s.mass, s.nbr, nn, pdamp, s.phist, s.whist, s.rid, s.rhist,
-                           win, buf, scratch, cyl, omega, phase, bc, bs, drum.pair, drum.wall_law)
+            compute_forces(
+                s.pos,
+                s.vel,
+                s.omg,
+                s.radius,
+                s.mass,
+                s.nbr,
+                nn,
+                pdamp,
+                s.phist,
+                s.whist,
+                s.rid,
+                s.rhist,
+                win,
+                buf,
+                scratch,
+                cyl,
+                omega,
+                phase,
+                bc,
+                bs,
+                drum.pair,
+                drum.wall_law,
+            )
             total += time.perf_counter() - a
         out[name] = total
     buf[:] = 0.0
@@ -144,9 +205,20 @@ def profile(name, steps, warm, calls):
     cp, cw, cr, per = contact_counts(st, p.length, p.radius)
     ns = 1e9 / (st.n * steps)
     cns = 1e9 / (st.n * calls)
-    return dict(name=name, n=st.n, loop=loop * ns, **{k: v * ns for k, v in t.items()},
-                pairs=split["pairs"] * cns, walls=split["walls"] * cns, interval=steps / max(builds, 1),
-                row=float(st.nn.mean()), cp=cp, cw=cw, cr=cr, per=per)
+    return dict(
+        name=name,
+        n=st.n,
+        loop=loop * ns,
+        **{k: v * ns for k, v in t.items()},
+        pairs=split["pairs"] * cns,
+        walls=split["walls"] * cns,
+        interval=steps / max(builds, 1),
+        row=float(st.nn.mean()),
+        cp=cp,
+        cw=cw,
+        cr=cr,
+        per=per,
+    )
 
 
 def main() -> None:
@@ -161,16 +233,25 @@ def main() -> None:
     import numba
 
     numba.set_num_threads(args.threads)
-    print(f"cores: {os.cpu_count()}, numba threads: {numba.get_num_threads()}, {args.steps} steps per bed; "
-          "times in ns per particle-step")
+    print(
+        f"cores: {os.cpu_count()}, numba threads: {numba.get_num_threads()}, {args.steps} steps per bed; "
+        "times in ns per particle-step"
+    )
     cols = ("loop", "forces", "pairs", "walls", "integrate", "rebuild", "python")
-    print(f"{'bed':<14}{'N':>6} " + "".join(f"{c:>10}" for c in cols)
-          + f"{'steps/build':>12}{'row':>6}{'c_pair':>7}{'c_wall':>7}{'c_rough':>8}{'listed/c':>9}")
+    print(
+        f"{'bed':<14}{'N':>6} "
+        + "".join(f"{c:>10}" for c in cols)
+        + f"{'steps/build':>12}{'row':>6}{'c_pair':>7}{'c_wall':>7}{'c_rough':>8}{'listed/c':>9}"
+    )
     for name in args.beds:
         r = profile(name, args.steps, args.warm, args.calls)
-        print(f"{name:<14}{r['n']:>6} " + "".join(f"{r[c]:>10.1f}" for c in cols)
-              + f"{r['interval']:>12.1f}{r['row']:>6.2f}{r['cp']:>7.2f}{r['cw']:>7.3f}{r['cr']:>8.3f}"
-              + f"{r['per']:>9.2f}", flush=True)
+        print(
+            f"{name:<14}{r['n']:>6} "
+            + "".join(f"{r[c]:>10.1f}" for c in cols)
+            + f"{r['interval']:>12.1f}{r['row']:>6.2f}{r['cp']:>7.2f}{r['cw']:>7.3f}{r['cr']:>8.3f}"
+            + f"{r['per']:>9.2f}",
+            flush=True,
+        )
 
 
 if __name__ == "__main__":

@@ -18,6 +18,7 @@ Needs NUMBA_NUM_THREADS >= the largest thread count (numba's default is the core
 A run uses at most as many threads as it has work chunks (:mod:`rotdisp.dem.forces`:
 N / 256, at most 64), which is printed.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -63,8 +64,9 @@ def main() -> None:
     ap.add_argument("--steps", type=int, default=5000, help="timed steps per thread count [1]")
     ap.add_argument("--settle", type=float, default=0.3, help="settling time before rotation [s]")
     ap.add_argument("--spin", type=float, default=0.3, help="rotation before timing [s]")
-    ap.add_argument("--threads", type=int, nargs="+", default=None,
-                    help="thread counts (default 1, 2, 4, ... and cpu_count) [1]")
+    ap.add_argument(
+        "--threads", type=int, nargs="+", default=None, help="thread counts (default 1, 2, 4, ... and cpu_count) [1]"
+    )
     ap.add_argument("--large", action="store_true", help="also a 1.13e6-particle bed (R = 0.3 m, fill 0.5)")
     ap.add_argument("--large-steps", type=int, default=200, help="timed steps of the --large bed [1]")
     args = ap.parse_args()
@@ -84,17 +86,19 @@ def main() -> None:
     else:
         threads = sorted({t for t in (1, 2, 4, 8, 16, 32, 64) if t <= cores} | {cores})
     if max(threads) > numba.config.NUMBA_NUM_THREADS:
-        raise SystemExit(f"threads {max(threads)} > NUMBA_NUM_THREADS = {numba.config.NUMBA_NUM_THREADS}: "
-                         "set NUMBA_NUM_THREADS")
+        raise SystemExit(
+            f"threads {max(threads)} > NUMBA_NUM_THREADS = {numba.config.NUMBA_NUM_THREADS}: set NUMBA_NUM_THREADS"
+        )
     # compile once on a tiny bed, so that the memory figures below hold no compiler memory
     tiny = DEMParams(radius=0.03, length=0.012, settle=0.0, warmup=0.0, duration=0.0)
     pos, diam = insert_bed(tiny, np.random.default_rng(0))
     advance(make_state(pos, diam, tiny.rho), drum_of(tiny), 10)
-    print(f"cores: {cores}, numba threading layer: {numba.threading_layer()}, NUMBA_NUM_THREADS "
-          f"{numba.config.NUMBA_NUM_THREADS}")
+    print(
+        f"cores: {cores}, numba threading layer: {numba.threading_layer()}, NUMBA_NUM_THREADS "
+        f"{numba.config.NUMBA_NUM_THREADS}"
+    )
 
-    cases = [(DEMParams(fill=args.fill, length=length), args.settle, args.spin, args.steps)
-             for length in args.lengths]
+    cases = [(DEMParams(fill=args.fill, length=length), args.settle, args.spin, args.steps) for length in args.lengths]
     if args.large:
         cases.append((DEMParams(fill=0.5, radius=0.3, length=0.21), LARGE_PREP, 0.0, args.large_steps))
     for p, settle, spin, steps in cases:
@@ -108,10 +112,12 @@ def main() -> None:
         advance(st, drum, n_settle + int(round(spin / p.dt)))
         prep = time.perf_counter() - t0
         growth = _status("VmHWM") - rss0  # state, work space and rebuilds; before the copies below
-        print(f"\nN = {st.n} particles, R = {p.radius} m, L = {p.length} m, fill {p.fill}: "
-              f"{settle} s settled + {spin} s rotated in {prep:.0f} s wall; {steps} timed steps per thread count; "
-              f"{len(chunk_bounds(st.n, drum.chunk)) - 1} work chunks of ~{drum.chunk} particles (the most threads "
-              f"it can use) (cores: {cores})")
+        print(
+            f"\nN = {st.n} particles, R = {p.radius} m, L = {p.length} m, fill {p.fill}: "
+            f"{settle} s settled + {spin} s rotated in {prep:.0f} s wall; {steps} timed steps per thread count; "
+            f"{len(chunk_bounds(st.n, drum.chunk)) - 1} work chunks of ~{drum.chunk} particles (the most threads "
+            f"it can use) (cores: {cores})"
+        )
         rates, final = {}, None
         for t in threads:
             numba.set_num_threads(t)
@@ -126,11 +132,15 @@ def main() -> None:
             elif snap != final:
                 raise SystemExit(f"threads {t}: state differs bitwise from threads {threads[0]}")
             s = rates[t] / rates[threads[0]] * threads[0]
-            print(f"  threads {t:3d} (cores: {cores}): {rates[t]:.4g} particle-steps/s, speed-up {s:.2f}, "
-                  f"parallel efficiency {s / t:.2f}")
-        print(f"  memory (cores: {cores}): state arrays {state_bytes(st) / st.n:.0f} B/particle "
-              f"(neighbour-row capacity {st.nbr.shape[1]}, mean half-list row {st.nn.mean():.2f}); peak RSS growth "
-              f"{growth / st.n:.0f} B/particle ({growth / 2**20:.0f} MiB)")
+            print(
+                f"  threads {t:3d} (cores: {cores}): {rates[t]:.4g} particle-steps/s, speed-up {s:.2f}, "
+                f"parallel efficiency {s / t:.2f}"
+            )
+        print(
+            f"  memory (cores: {cores}): state arrays {state_bytes(st) / st.n:.0f} B/particle "
+            f"(neighbour-row capacity {st.nbr.shape[1]}, mean half-list row {st.nn.mean():.2f}); peak RSS growth "
+            f"{growth / st.n:.0f} B/particle ({growth / 2**20:.0f} MiB)"
+        )
         print(f"  final states of all thread counts bitwise equal (cores: {cores})")
         del st, run
 

@@ -14,6 +14,7 @@ On a machine shared with other jobs, set ``OMP_WAIT_POLICY=PASSIVE``: with the d
 every barrier, and 2 threads ran 4-30 times slower than 1 on 2 busy cores. Compare
 codes by interleaved runs (a, b, a, b, ...) and medians.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -29,8 +30,12 @@ def main() -> None:
     ap.add_argument("--length", type=float, default=0.042, help="periodic cell length, multiple of 3 mm [m]")
     ap.add_argument("--steps", type=int, default=40000, help="timed steps [1]")
     ap.add_argument("--settle", type=float, default=0.4, help="settling time before rotation [s]")
-    ap.add_argument("--spin", type=float, default=2.0,
-                    help="rotation before timing [s]; the bed needs ~1 s to reach its angle of repose")
+    ap.add_argument(
+        "--spin",
+        type=float,
+        default=2.0,
+        help="rotation before timing [s]; the bed needs ~1 s to reach its angle of repose",
+    )
     ap.add_argument("--threads", type=int, default=None, help="numba threads (default: all) [1]")
     ap.add_argument("--seed", type=int, default=0, help="random seed [1]")
     args = ap.parse_args()
@@ -60,10 +65,14 @@ def main() -> None:
     wall = time.perf_counter() - t0
     rate = st.n * args.steps / wall
     print(f"cores: {os.cpu_count()}, numba threads: {numba.get_num_threads()} ({numba.threading_layer()})")
-    print(f"particles: {st.n}, fill {p.fill}, L = {p.length} m, settle {args.settle} s + spin {args.spin} s "
-          f"({t_prep:.1f} s wall incl. compilation)")
-    print(f"timed: {args.steps} steps in {wall:.2f} s, {st.n_builds - builds0} neighbour-list builds, "
-          f"mean half-list row {st.nn.mean():.2f}, kinetic energy {kinetic_energy(st):.3g} J")
+    print(
+        f"particles: {st.n}, fill {p.fill}, L = {p.length} m, settle {args.settle} s + spin {args.spin} s "
+        f"({t_prep:.1f} s wall incl. compilation)"
+    )
+    print(
+        f"timed: {args.steps} steps in {wall:.2f} s, {st.n_builds - builds0} neighbour-list builds, "
+        f"mean half-list row {st.nn.mean():.2f}, kinetic energy {kinetic_energy(st):.3g} J"
+    )
     print(f"particle-steps/s: {rate:.4g}")
 
 

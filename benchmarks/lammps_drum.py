@@ -83,6 +83,7 @@ The paper leaves the wall open; the defaults treat wall and rougheners as sphere
 grains' material: the same pair values (k_n 1000 N/m, k_t 500 N/m, eta_n, eta_t, mu) with
 m_eff = m_grain. rotdisp's engine must make the same choice for a like-for-like timing.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -99,39 +100,39 @@ from pathlib import Path
 TEMPLATE = Path(__file__).resolve().parent / "lammps" / "in.drum"
 
 # ---- Table 1 ----
-D_NOMINAL = 3.0e-3        # nominal grain diameter [m]
-SIZE_SPREAD = 0.05        # uniform +-5 % on the diameter [1]
-RHO = 2500.0              # grain density [kg m^-3]
-K_N_PARTICLE = 2000.0     # normal stiffness per particle [N m^-1]
-K_T_PARTICLE = 1000.0     # tangential stiffness per particle [N m^-1]
-ETA_N = 0.22              # normal damping factor [1]
-ETA_T = 0.2               # tangential damping factor [1]
-MU = 0.7                  # friction coefficient [1]
-G = 9.81                  # gravity [m s^-2]
-BETA_DEG = 7.5            # axis inclination [degree]
-RADIUS = 0.05             # cylinder radius [m]
-RPS = 1.0 / 12.0          # rotation speed [rev s^-1]
-DT = 1.0e-5               # timestep [s]
-L_PAPER = 0.21            # periodic cell length of Table 1 [m]
-N_AT_L_PAPER = {0.26: 15360, 0.5: 31460}   # grains at L_PAPER for each fill (Table 1)
+D_NOMINAL = 3.0e-3  # nominal grain diameter [m]
+SIZE_SPREAD = 0.05  # uniform +-5 % on the diameter [1]
+RHO = 2500.0  # grain density [kg m^-3]
+K_N_PARTICLE = 2000.0  # normal stiffness per particle [N m^-1]
+K_T_PARTICLE = 1000.0  # tangential stiffness per particle [N m^-1]
+ETA_N = 0.22  # normal damping factor [1]
+ETA_T = 0.2  # tangential damping factor [1]
+MU = 0.7  # friction coefficient [1]
+G = 9.81  # gravity [m s^-2]
+BETA_DEG = 7.5  # axis inclination [degree]
+RADIUS = 0.05  # cylinder radius [m]
+RPS = 1.0 / 12.0  # rotation speed [rev s^-1]
+DT = 1.0e-5  # timestep [s]
+L_PAPER = 0.21  # periodic cell length of Table 1 [m]
+N_AT_L_PAPER = {0.26: 15360, 0.5: 31460}  # grains at L_PAPER for each fill (Table 1)
 
 # ---- Section 3: wall rougheners ----
-N_ROUGHENERS = 52         # lines of spheres around the circumference
-D_ROUGHENER = 3.0e-3      # their diameter and axial pitch [m]
+N_ROUGHENERS = 52  # lines of spheres around the circumference
+D_ROUGHENER = 3.0e-3  # their diameter and axial pitch [m]
 
 # ---- numerical choices of this benchmark ----
-SKIN = 0.5e-3             # neighbour skin [m]: 1/6 d, grains move < 0.1 mm per 100 steps
-LATTICE_GAP = 0.25e-3     # insertion lattice spacing = largest diameter + gap [m]
-WALL_GAP = 0.1e-3         # insertion cylinder keeps this clear of the rougheners [m]
-SETTLE_CHUNK_S = 0.05     # settling runs in chunks of this simulated time [s]
+SKIN = 0.5e-3  # neighbour skin [m]: 1/6 d, grains move < 0.1 mm per 100 steps
+LATTICE_GAP = 0.25e-3  # insertion lattice spacing = largest diameter + gap [m]
+WALL_GAP = 0.1e-3  # insertion cylinder keeps this clear of the rougheners [m]
+SETTLE_CHUNK_S = 0.05  # settling runs in chunks of this simulated time [s]
 # settled: KE per grain below this multiple of 1/2 m (Omega R)^2, the kinetic energy of a
 # grain riding on the wall. A rolling bed keeps a few times that (flowing layer) while the
 # falling bed starts ~1e3 times above it.
 KE_SETTLED_FACTOR = 10.0
-THERMO_STEPS = 5000       # thermo output interval [steps]
-TSUJI_TOL = 1e-15         # bisection tolerance on Tsuji's coefficient [1]
+THERMO_STEPS = 5000  # thermo output interval [steps]
+TSUJI_TOL = 1e-15  # bisection tolerance on Tsuji's coefficient [1]
 
-LENGTH_RANGE = (0.003, 1.0)   # accepted --length [m]
+LENGTH_RANGE = (0.003, 1.0)  # accepted --length [m]
 STEPS_RANGE = (1, 10**9)
 NP_RANGE = (1, 256)
 SEED_RANGE = (1, 900_000_000)  # LAMMPS seeds: positive ints
@@ -148,8 +149,7 @@ def tsuji_alpha(e: float) -> float:
 
     The normal damping force is alpha(e) sqrt(m_eff k_n) v_n for Hooke contacts.
     """
-    return (1.2728 - 4.2783 * e + 11.087 * e**2 - 22.348 * e**3 + 27.467 * e**4
-            - 18.022 * e**5 + 4.8218 * e**6)
+    return 1.2728 - 4.2783 * e + 11.087 * e**2 - 22.348 * e**3 + 27.467 * e**4 - 18.022 * e**5 + 4.8218 * e**6
 
 
 def tsuji_coefficient(eta: float) -> float:
@@ -160,8 +160,10 @@ def tsuji_coefficient(eta: float) -> float:
     target = 2.0 * eta
     lo, hi = 0.0, 1.0
     if not tsuji_alpha(hi) < target < tsuji_alpha(lo):
-        raise ValueError(f"eta = {eta!r}: 2 eta must lie in ({tsuji_alpha(hi):.4g}, "
-                         f"{tsuji_alpha(lo):.4g}) to map onto LAMMPS's damping tsuji")
+        raise ValueError(
+            f"eta = {eta!r}: 2 eta must lie in ({tsuji_alpha(hi):.4g}, "
+            f"{tsuji_alpha(lo):.4g}) to map onto LAMMPS's damping tsuji"
+        )
     while hi - lo > TSUJI_TOL:
         mid = 0.5 * (lo + hi)
         if tsuji_alpha(mid) > target:
@@ -205,8 +207,7 @@ def roughener_positions(length: float) -> list[tuple[float, float, float]]:
     for k in range(N_ROUGHENERS):
         phi = 2.0 * math.pi * k / N_ROUGHENERS
         for j in range(n_line):
-            out.append((RADIUS * math.cos(phi), RADIUS * math.sin(phi),
-                        (j + 0.5) * D_ROUGHENER))
+            out.append((RADIUS * math.cos(phi), RADIUS * math.sin(phi), (j + 0.5) * D_ROUGHENER))
     return out
 
 
@@ -220,8 +221,12 @@ def insertion_lattice(length: float) -> tuple[float, float, float, int]:
     az = length / nz
     rins = RADIUS - 0.5 * D_ROUGHENER - 0.5 * d_max - WALL_GAP
     m = int(rins / ax) + 1
-    per_layer = sum(1 for i in range(-m - 1, m + 1) for j in range(-m - 1, m + 1)
-                    if ((i + 0.5) * ax) ** 2 + ((j + 0.5) * ax) ** 2 <= rins**2)
+    per_layer = sum(
+        1
+        for i in range(-m - 1, m + 1)
+        for j in range(-m - 1, m + 1)
+        if ((i + 0.5) * ax) ** 2 + ((j + 0.5) * ax) ** 2 <= rins**2
+    )
     return ax, az, rins, per_layer * nz
 
 
@@ -237,9 +242,11 @@ def find_lmp(path: str | None) -> str:
         found = shutil.which(name)
         if found:
             return found
-    sys.exit("error: no LAMMPS binary (lmp) on PATH. This benchmark needs LAMMPS with "
-             "the GRANULAR package: install Debian's package (apt-get install lammps) "
-             "or pass --lmp PATH.")
+    sys.exit(
+        "error: no LAMMPS binary (lmp) on PATH. This benchmark needs LAMMPS with "
+        "the GRANULAR package: install Debian's package (apt-get install lammps) "
+        "or pass --lmp PATH."
+    )
 
 
 def check_lmp(lmp: str) -> str:
@@ -249,15 +256,14 @@ def check_lmp(lmp: str) -> str:
     except (OSError, subprocess.TimeoutExpired) as exc:
         sys.exit(f"error: cannot run {lmp} -h: {exc}")
     text = res.stdout
-    sections = {m.group(1).lower(): m.end()
-                for m in re.finditer(r"^\* (\w+) styles:?[ \t]*$", text, flags=re.M)}
+    sections = {m.group(1).lower(): m.end() for m in re.finditer(r"^\* (\w+) styles:?[ \t]*$", text, flags=re.M)}
 
     def styles(kind: str) -> set[str]:
         start = sections.get(kind)
         if start is None:
             return set()
         end = text.find("\n* ", start)
-        return set(text[start:end if end > 0 else None].split())
+        return set(text[start : end if end > 0 else None].split())
 
     missing = []
     if "granular" not in styles("pair"):
@@ -266,11 +272,9 @@ def check_lmp(lmp: str) -> str:
         if fix not in styles("fix"):
             missing.append(f"fix {fix}")
     if missing:
-        sys.exit(f"error: {lmp} lacks {', '.join(missing)} (needs the GRANULAR package, "
-                 "as in Debian's lammps)")
+        sys.exit(f"error: {lmp} lacks {', '.join(missing)} (needs the GRANULAR package, as in Debian's lammps)")
     version = next((ln.strip() for ln in text.splitlines() if "Simulator" in ln), "")
-    return version.replace("Large-scale Atomic/Molecular Massively Parallel Simulator - ",
-                           "LAMMPS ")
+    return version.replace("Large-scale Atomic/Molecular Massively Parallel Simulator - ", "LAMMPS ")
 
 
 def launcher(n_ranks: int) -> list[str]:
@@ -285,16 +289,13 @@ def launcher(n_ranks: int) -> list[str]:
 
 def run_lammps(cmd: list[str], workdir: Path, log: Path) -> str:
     """Run LAMMPS in workdir, return its log; SystemExit with the log's tail on failure."""
-    env = dict(os.environ, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1",
-               OMP_NUM_THREADS="1")
+    env = dict(os.environ, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1", OMP_NUM_THREADS="1")
     with open(log.with_suffix(".screen"), "w") as screen:
-        res = subprocess.run(cmd, cwd=workdir, stdout=screen, stderr=subprocess.STDOUT,
-                             env=env)
+        res = subprocess.run(cmd, cwd=workdir, stdout=screen, stderr=subprocess.STDOUT, env=env)
     text = log.read_text() if log.exists() else ""
     if res.returncode != 0:
         tail = "\n".join((text or log.with_suffix(".screen").read_text()).splitlines()[-25:])
-        sys.exit(f"error: LAMMPS exited with status {res.returncode}; end of its log "
-                 f"({log}):\n{tail}")
+        sys.exit(f"error: LAMMPS exited with status {res.returncode}; end of its log ({log}):\n{tail}")
     return text
 
 
@@ -306,18 +307,30 @@ def lammps_vars(values: dict[str, object]) -> list[str]:
     return out
 
 
-LOOP_RE = re.compile(r"^Loop time of ([0-9.eE+-]+) on (\d+) procs for (\d+) steps "
-                     r"with (\d+) atoms", re.M)
+LOOP_RE = re.compile(
+    r"^Loop time of ([0-9.eE+-]+) on (\d+) procs for (\d+) steps "
+    r"with (\d+) atoms",
+    re.M,
+)
 
 
 def write_roughener_data(path: Path, length: float) -> int:
     """LAMMPS data file: box, 2 atom types, the roughener spheres (type 2)."""
     pos = roughener_positions(length)
     half = RADIUS + D_ROUGHENER
-    lines = ["rotdisp LAMMPS drum: wall rougheners (benchmarks/lammps_drum.py)", "",
-             f"{len(pos)} atoms", "2 atom types", "",
-             f"{-half!r} {half!r} xlo xhi", f"{-half!r} {half!r} ylo yhi",
-             f"0.0 {length!r} zlo zhi", "", "Atoms # sphere", ""]
+    lines = [
+        "rotdisp LAMMPS drum: wall rougheners (benchmarks/lammps_drum.py)",
+        "",
+        f"{len(pos)} atoms",
+        "2 atom types",
+        "",
+        f"{-half!r} {half!r} xlo xhi",
+        f"{-half!r} {half!r} ylo yhi",
+        f"0.0 {length!r} zlo zhi",
+        "",
+        "Atoms # sphere",
+        "",
+    ]
     for i, (x, y, z) in enumerate(pos, start=1):
         lines.append(f"{i} 2 {D_ROUGHENER!r} {RHO!r} {x!r} {y!r} {z!r}")
     path.write_text("\n".join(lines) + "\n")
@@ -336,19 +349,41 @@ def drum_variables(args: argparse.Namespace, rough_data: str) -> dict[str, objec
     ke_thr = KE_SETTLED_FACTOR * 0.5 * grain_mass() * (omega * RADIUS) ** 2
     chunk = round(SETTLE_CHUNK_S / DT)
     return {
-        "rough_data": rough_data, "R": RADIUS, "L": args.length,
+        "rough_data": rough_data,
+        "R": RADIUS,
+        "L": args.length,
         "ngrain": n_grains(args.fill, args.length),
-        "d": D_NOMINAL, "spread": SIZE_SPREAD, "rho": RHO,
-        "ax": ax, "az": az, "rins": rins, "seed": args.seed,
-        "kn": kn, "edamp": e_tsuji, "kt": kt, "xgt": ETA_T / ETA_N, "mu": MU,
+        "d": D_NOMINAL,
+        "spread": SIZE_SPREAD,
+        "rho": RHO,
+        "ax": ax,
+        "az": az,
+        "rins": rins,
+        "seed": args.seed,
+        "kn": kn,
+        "edamp": e_tsuji,
+        "kt": kt,
+        "xgt": ETA_T / ETA_N,
+        "mu": MU,
         # wall: same material as the grains (see module docstring)
-        "knw": kn, "edampw": e_tsuji, "ktw": kt, "xgtw": ETA_T / ETA_N, "muw": MU,
-        "g": G, "gx": 0.0, "gy": -math.cos(beta), "gz": math.sin(beta),
-        "rps": RPS, "dt": DT, "skin": SKIN,
+        "knw": kn,
+        "edampw": e_tsuji,
+        "ktw": kt,
+        "xgtw": ETA_T / ETA_N,
+        "muw": MU,
+        "g": G,
+        "gx": 0.0,
+        "gy": -math.cos(beta),
+        "gz": math.sin(beta),
+        "rps": RPS,
+        "dt": DT,
+        "skin": SKIN,
         "settle_chunk": chunk,
         "settle_min": max(1, math.ceil(args.settle_min / SETTLE_CHUNK_S)),
         "settle_max": max(1, math.ceil(args.settle_max / SETTLE_CHUNK_S)),
-        "ke_thr": ke_thr, "steps": args.steps, "thermo": THERMO_STEPS,
+        "ke_thr": ke_thr,
+        "steps": args.steps,
+        "thermo": THERMO_STEPS,
     }
 
 
@@ -359,18 +394,25 @@ def benchmark(args: argparse.Namespace) -> int:
     n = n_grains(args.fill, args.length)
     _, _, _, sites = insertion_lattice(args.length)
     if n > sites:
-        sys.exit(f"error: {n} grains do not fit the insertion lattice ({sites} sites) "
-                 f"for --fill {args.fill} --length {args.length}")
+        sys.exit(
+            f"error: {n} grains do not fit the insertion lattice ({sites} sites) "
+            f"for --fill {args.fill} --length {args.length}"
+        )
     workdir = Path(args.workdir) if args.workdir else Path(tempfile.mkdtemp(prefix="lmpdrum"))
     workdir.mkdir(parents=True, exist_ok=True)
     n_rough = write_roughener_data(workdir / "rougheners.data", args.length)
     log = workdir / "log.lammps"
     values = drum_variables(args, "rougheners.data")
-    cmd = prefix + [lmp, "-nocite", "-echo", "none", "-screen", "none", "-log", str(log),
-                    "-in", str(TEMPLATE)] + lammps_vars(values)
+    cmd = (
+        prefix
+        + [lmp, "-nocite", "-echo", "none", "-screen", "none", "-log", str(log), "-in", str(TEMPLATE)]
+        + lammps_vars(values)
+    )
     print(f"{version} ({lmp}), {args.np} MPI rank(s), {os.cpu_count()} cores here")
-    print(f"drum: R={RADIUS} m, L={args.length} m, beta={BETA_DEG} deg, n={RPS:.4f} rev/s, "
-          f"fill {args.fill}: {n} grains + {n_rough} roughener spheres; work dir {workdir}")
+    print(
+        f"drum: R={RADIUS} m, L={args.length} m, beta={BETA_DEG} deg, n={RPS:.4f} rev/s, "
+        f"fill {args.fill}: {n} grains + {n_rough} roughener spheres; work dir {workdir}"
+    )
     t0 = time.perf_counter()
     text = run_lammps(cmd, workdir, log)
     wall_total = time.perf_counter() - t0
@@ -383,15 +425,21 @@ def benchmark(args: argparse.Namespace) -> int:
     loop_s, steps = float(loop_s), int(steps)
     grains = int(done.group(1))
     if steps != args.steps or grains != n or int(atoms) != n + n_rough:
-        sys.exit(f"error: timed run has {steps} steps, {grains} grains, {atoms} atoms; "
-                 f"expected {args.steps}, {n}, {n + n_rough}")
+        sys.exit(
+            f"error: timed run has {steps} steps, {grains} grains, {atoms} atoms; "
+            f"expected {args.steps}, {n}, {n + n_rough}"
+        )
     settle_wall = sum(float(t) for t, *_ in loops[:-1])
-    print(f"settled after {float(settled.group(1)):.2f} s simulated (KE per grain "
-          f"{float(settled.group(2)):.3g} J, threshold {values['ke_thr']:.3g} J) in "
-          f"{settle_wall:.1f} s wall")
-    print(f"timed run: {steps} steps of {grains} grains on {procs} procs in {loop_s:.2f} s "
-          f"(LAMMPS loop time; KE per grain at the end {float(done.group(2)):.3g} J); "
-          f"whole LAMMPS job {wall_total:.1f} s")
+    print(
+        f"settled after {float(settled.group(1)):.2f} s simulated (KE per grain "
+        f"{float(settled.group(2)):.3g} J, threshold {values['ke_thr']:.3g} J) in "
+        f"{settle_wall:.1f} s wall"
+    )
+    print(
+        f"timed run: {steps} steps of {grains} grains on {procs} procs in {loop_s:.2f} s "
+        f"(LAMMPS loop time; KE per grain at the end {float(done.group(2)):.3g} J); "
+        f"whole LAMMPS job {wall_total:.1f} s"
+    )
     if not args.workdir:
         shutil.rmtree(workdir, ignore_errors=True)
     print(f"particle-steps/s: {grains * steps / loop_s:.4g}")
@@ -447,15 +495,28 @@ def check_contact(args: argparse.Namespace) -> int:
         for case, name, m_eff in ((1, "pair", grain_mass() / 2), (2, "wall", grain_mass())):
             t_col = math.pi / math.sqrt(kn / m_eff * (1.0 - ETA_N**2))
             for dt, tol in ((1e-7, 1e-3), (DT, None)):
-                values = {"kn": kn, "edamp": tsuji_coefficient(ETA_N),
-                          "kt": pair_stiffness(K_T_PARTICLE, K_T_PARTICLE),
-                          "xgt": ETA_T / ETA_N, "mu": MU, "skin": SKIN, "dt": dt,
-                          "case": case, "d": D_NOMINAL, "rho": RHO, "v0": v0, "R": RADIUS,
-                          "nsteps": round(3.0 * t_col / dt)}
+                values = {
+                    "kn": kn,
+                    "edamp": tsuji_coefficient(ETA_N),
+                    "kt": pair_stiffness(K_T_PARTICLE, K_T_PARTICLE),
+                    "xgt": ETA_T / ETA_N,
+                    "mu": MU,
+                    "skin": SKIN,
+                    "dt": dt,
+                    "case": case,
+                    "d": D_NOMINAL,
+                    "rho": RHO,
+                    "v0": v0,
+                    "R": RADIUS,
+                    "nsteps": round(3.0 * t_col / dt),
+                }
                 log = Path(tmp) / f"log.{case}.{dt:g}"
-                text = run_lammps([lmp, "-nocite", "-echo", "none", "-screen", "none",
-                                   "-log", str(log), "-in", str(path)] + lammps_vars(values),
-                                  Path(tmp), log)
+                text = run_lammps(
+                    [lmp, "-nocite", "-echo", "none", "-screen", "none", "-log", str(log), "-in", str(path)]
+                    + lammps_vars(values),
+                    Path(tmp),
+                    log,
+                )
                 e = float(re.search(r"^VOUT (\S+)", text, re.M).group(1)) / v0
                 rel = e / e_exact - 1.0
                 verdict = ""
@@ -463,8 +524,10 @@ def check_contact(args: argparse.Namespace) -> int:
                     good = abs(rel) < tol
                     ok &= good
                     verdict = f"  {'ok' if good else 'FAIL'} (|rel| < {tol:g})"
-                print(f"{name}: dt = {dt:g} s (t_col/dt = {t_col / dt:.0f}): e = {e:.6f}, "
-                      f"rel. deviation {rel:+.2e}{verdict}")
+                print(
+                    f"{name}: dt = {dt:g} s (t_col/dt = {t_col / dt:.0f}): e = {e:.6f}, "
+                    f"rel. deviation {rel:+.2e}{verdict}"
+                )
     print("contact mapping " + ("verified" if ok else "NOT verified"))
     return 0 if ok else 1
 
@@ -477,9 +540,9 @@ def _bounded(kind, lo, hi, name, unit=""):
         except ValueError:
             raise argparse.ArgumentTypeError(f"{name} = {text!r} is not a {kind.__name__}") from None
         if not lo <= value <= hi:
-            raise argparse.ArgumentTypeError(
-                f"{name} = {value!r}{unit} outside the allowed range [{lo}, {hi}]{unit}")
+            raise argparse.ArgumentTypeError(f"{name} = {value!r}{unit} outside the allowed range [{lo}, {hi}]{unit}")
         return value
+
     return parse
 
 
@@ -489,38 +552,69 @@ def _length(text: str) -> float:
     if abs(pitch - round(pitch)) > 1e-9:
         raise argparse.ArgumentTypeError(
             f"length = {value!r} m is not a multiple of the roughener pitch "
-            f"{D_ROUGHENER} m (allowed: 0.003, 0.006, ... up to {LENGTH_RANGE[1]} m)")
+            f"{D_ROUGHENER} m (allowed: 0.003, 0.006, ... up to {LENGTH_RANGE[1]} m)"
+        )
     return value
 
 
 def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
-                                formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--fill", type=float, default=0.26, choices=sorted(N_AT_L_PAPER),
-                   help="fill fraction of the cross-section [1]; sets the grain number "
-                        "(Table 1: 15360 or 31460 at L = 0.21 m, scaled with L)")
-    p.add_argument("--length", type=_length, default=0.042,
-                   help="periodic cell length L [m], a multiple of 0.003 m (default 0.042)")
-    p.add_argument("--steps", type=_bounded(int, *STEPS_RANGE, "steps"), default=40000,
-                   help="timesteps of the timed run [1] (dt = 1e-5 s; default 40000)")
-    p.add_argument("--np", type=_bounded(int, *NP_RANGE, "np"), default=1,
-                   help="MPI ranks [1]; > 1 runs mpirun -np N (default 1)")
-    p.add_argument("--lmp", default=None,
-                   help="LAMMPS binary [path]; default: lmp on PATH (Debian's lammps)")
-    p.add_argument("--seed", type=_bounded(int, *SEED_RANGE, "seed"), default=20240607,
-                   help="random seed for insertion sites and diameters [1]")
-    p.add_argument("--settle-min", type=_bounded(float, 0.0, 100.0, "settle-min", " s"),
-                   default=2.0, help="settle at least this simulated time [s] (default 2.0: the "
-                        "bed avalanches steadily from about 1.8 s of wall rotation)")
-    p.add_argument("--settle-max", type=_bounded(float, 0.05, 100.0, "settle-max", " s"),
-                   default=5.0, help="give up settling after this simulated time [s] "
-                                     "(default 5)")
-    p.add_argument("--workdir", default=None,
-                   help="keep LAMMPS input data and logs in this directory [path] "
-                        "(default: a temporary directory, removed)")
-    p.add_argument("--check-contact", action="store_true",
-                   help="instead of the benchmark, verify the Eq. 16 damping mapping with "
-                        "head-on pair and wall collisions in LAMMPS")
+    p = argparse.ArgumentParser(
+        description=__doc__.split("\n\n")[0], formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    p.add_argument(
+        "--fill",
+        type=float,
+        default=0.26,
+        choices=sorted(N_AT_L_PAPER),
+        help="fill fraction of the cross-section [1]; sets the grain number "
+        "(Table 1: 15360 or 31460 at L = 0.21 m, scaled with L)",
+    )
+    p.add_argument(
+        "--length",
+        type=_length,
+        default=0.042,
+        help="periodic cell length L [m], a multiple of 0.003 m (default 0.042)",
+    )
+    p.add_argument(
+        "--steps",
+        type=_bounded(int, *STEPS_RANGE, "steps"),
+        default=40000,
+        help="timesteps of the timed run [1] (dt = 1e-5 s; default 40000)",
+    )
+    p.add_argument(
+        "--np", type=_bounded(int, *NP_RANGE, "np"), default=1, help="MPI ranks [1]; > 1 runs mpirun -np N (default 1)"
+    )
+    p.add_argument("--lmp", default=None, help="LAMMPS binary [path]; default: lmp on PATH (Debian's lammps)")
+    p.add_argument(
+        "--seed",
+        type=_bounded(int, *SEED_RANGE, "seed"),
+        default=20240607,
+        help="random seed for insertion sites and diameters [1]",
+    )
+    p.add_argument(
+        "--settle-min",
+        type=_bounded(float, 0.0, 100.0, "settle-min", " s"),
+        default=2.0,
+        help="settle at least this simulated time [s] (default 2.0: the "
+        "bed avalanches steadily from about 1.8 s of wall rotation)",
+    )
+    p.add_argument(
+        "--settle-max",
+        type=_bounded(float, 0.05, 100.0, "settle-max", " s"),
+        default=5.0,
+        help="give up settling after this simulated time [s] (default 5)",
+    )
+    p.add_argument(
+        "--workdir",
+        default=None,
+        help="keep LAMMPS input data and logs in this directory [path] (default: a temporary directory, removed)",
+    )
+    p.add_argument(
+        "--check-contact",
+        action="store_true",
+        help="instead of the benchmark, verify the Eq. 16 damping mapping with "
+        "head-on pair and wall collisions in LAMMPS",
+    )
     return p
 
 
@@ -529,8 +623,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.check_contact:
         return check_contact(args)
     if args.settle_min > args.settle_max:
-        build_parser().error(f"settle-min = {args.settle_min} s exceeds settle-max = "
-                             f"{args.settle_max} s")
+        build_parser().error(f"settle-min = {args.settle_min} s exceeds settle-max = {args.settle_max} s")
     return benchmark(args)
 
 

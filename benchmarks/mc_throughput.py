@@ -8,6 +8,7 @@ compile, after the first run on a machine).
 
     python benchmarks/mc_throughput.py [--repeats 7] [--threads 2]
 """
+
 from __future__ import annotations
 
 import argparse
@@ -22,12 +23,23 @@ import numba
 from rotdisp import montecarlo as mc
 from rotdisp.montecarlo import kernel, reference
 
-CASE = mc.MonteCarloParams(fill=0.26, beta=7.5, gamma=28.0, mixing="perfect", sigma=mc.SIGMA_PAPER,
-                           particles=100_000, seed=1, t_end=120.0, dt_out=0.12)
+CASE = mc.MonteCarloParams(
+    fill=0.26,
+    beta=7.5,
+    gamma=28.0,
+    mixing="perfect",
+    sigma=mc.SIGMA_PAPER,
+    particles=100_000,
+    seed=1,
+    t_end=120.0,
+    dt_out=0.12,
+)
 
-FIRST_CALL = ("import time; t = time.perf_counter(); from rotdisp import montecarlo as mc; "
-              "mc.simulate(0.26, 7.5, 28.0, 'perfect', 0.055, 1000, 1, 12.0, 0.12); "
-              "print(time.perf_counter() - t)")
+FIRST_CALL = (
+    "import time; t = time.perf_counter(); from rotdisp import montecarlo as mc; "
+    "mc.simulate(0.26, 7.5, 28.0, 'perfect', 0.055, 1000, 1, 12.0, 0.12); "
+    "print(time.perf_counter() - t)"
+)
 
 
 def median_time(fn, repeats: int) -> float:
@@ -45,20 +57,23 @@ def main() -> None:
     ap.add_argument("--threads", type=int, default=numba.config.NUMBA_NUM_THREADS)
     args = ap.parse_args()
     numba.set_num_threads(args.threads)
-    first = float(subprocess.run([sys.executable, "-c", FIRST_CALL], capture_output=True, text=True,
-                                 check=True).stdout)
+    first = float(subprocess.run([sys.executable, "-c", FIRST_CALL], capture_output=True, text=True, check=True).stdout)
     sums = kernel.moments(CASE)  # warm-up (JIT compile or cache load)
     avalanches = sums[-1, 4]
     t_numba = median_time(lambda: kernel.moments(CASE), args.repeats)
     t_numpy = median_time(lambda: reference.power_sums_numpy(CASE), max(3, args.repeats // 2))
     print(f"machine: {os.cpu_count()} cores, numba threads: {numba.get_num_threads()}")
-    print(f"case: N = {CASE.particles}, t_end = {CASE.t_end} s ({CASE.t_end * CASE.rps:g} rev), "
-          f"{CASE.n_times} output times, fill {CASE.fill}, sigma {CASE.sigma}, {CASE.mixing} mixing")
+    print(
+        f"case: N = {CASE.particles}, t_end = {CASE.t_end} s ({CASE.t_end * CASE.rps:g} rev), "
+        f"{CASE.n_times} output times, fill {CASE.fill}, sigma {CASE.sigma}, {CASE.mixing} mixing"
+    )
     print(f"avalanches: {avalanches:.4g}")
     print(f"first call in a fresh interpreter (import + cached JIT load + tiny run): {first:.2f} s")
-    print(f"numba kernel: {t_numba * 1e3:.1f} ms median of {args.repeats}  "
-          f"({avalanches / t_numba:.3g} avalanches/s, {t_numba / avalanches * 1e9 * numba.get_num_threads():.1f} "
-          f"ns per avalanche per thread)")
+    print(
+        f"numba kernel: {t_numba * 1e3:.1f} ms median of {args.repeats}  "
+        f"({avalanches / t_numba:.3g} avalanches/s, {t_numba / avalanches * 1e9 * numba.get_num_threads():.1f} "
+        f"ns per avalanche per thread)"
+    )
     print(f"numpy event loop: {t_numpy * 1e3:.1f} ms  ({avalanches / t_numpy:.3g} avalanches/s)")
     print(f"speed-up over numpy: {t_numpy / t_numba:.1f}x")
 

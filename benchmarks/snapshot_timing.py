@@ -6,6 +6,7 @@
 
 Prints the particle number, the core count and both times [s].
 """
+
 from __future__ import annotations
 
 import argparse
@@ -36,9 +37,11 @@ def main(argv=None) -> None:
             t0 = time.perf_counter()
             registry.draw("snapshot", Path(tmp) / "snapshot.png", trajectory=ds, frame=a.frame)
             rendered.append(time.perf_counter() - t0)
-    print(f"snapshot of {ds.sizes['particle']} particles, {os.cpu_count()} cores: figure built in "
-          f"{statistics.median(built):.2f} s, built and rendered to PNG in {statistics.median(rendered):.2f} s "
-          f"(medians of {a.repeat})")
+    print(
+        f"snapshot of {ds.sizes['particle']} particles, {os.cpu_count()} cores: figure built in "
+        f"{statistics.median(built):.2f} s, built and rendered to PNG in {statistics.median(rendered):.2f} s "
+        f"(medians of {a.repeat})"
+    )
 
 
 if __name__ == "__main__":

@@ -9,6 +9,7 @@ the full run, then reads results/benchmarks/<rule>/*.tsv and prints, per rule, t
 sum of their own wall times next to the sweep's wall time. The difference is Snakemake's
 scheduling and the per-process start-up that the jobs' benchmarks do not see.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -46,8 +47,9 @@ def job_seconds(folder: Path) -> list[float]:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--jobs", type=int, default=2, help="snakemake -j (cores)")
-    ap.add_argument("--points", type=int, choices=(16, 96), default=96,
-                    help="96: the default grid; 16: beta {5, 7.5}, gamma {28}")
+    ap.add_argument(
+        "--points", type=int, choices=(16, 96), default=96, help="96: the default grid; 16: beta {5, 7.5}, gamma {28}"
+    )
     ap.add_argument("--particles", type=int, default=None, help="override mc.particles")
     ap.add_argument("--with-dem", action="store_true", help="keep the config's DEM (default: models [mc])")
     args = ap.parse_args()
@@ -70,11 +72,15 @@ def main() -> None:
     print(f"  dry-run (snakemake -n)         {dry:7.2f} s")
     print(f"  full run wall time             {wall:7.2f} s  ({sum(map(len, per_rule.values()))} jobs)")
     for rule, times in per_rule.items():
-        print(f"  {rule:14s} {len(times):3d} jobs: sum {sum(times):8.2f} s, mean {statistics.mean(times):7.2f} s, "
-              f"max {max(times):7.2f} s")
+        print(
+            f"  {rule:14s} {len(times):3d} jobs: sum {sum(times):8.2f} s, mean {statistics.mean(times):7.2f} s, "
+            f"max {max(times):7.2f} s"
+        )
     busy = sum(sum(t) for t in per_rule.values())
-    print(f"  job time / ({args.jobs} x wall) = {busy / (args.jobs * wall):.2f} "
-          "(1 = the cores spend all wall time inside jobs)")
+    print(
+        f"  job time / ({args.jobs} x wall) = {busy / (args.jobs * wall):.2f} "
+        "(1 = the cores spend all wall time inside jobs)"
+    )
 
 
 if __name__ == "__main__":

@@ -14,6 +14,7 @@ Layers, each importing only those below it (checked by tests/test_layers.py):
 - the results: :mod:`rotdisp.cube` (the NetCDF cube, its figures, ``rotdisp query``);
 - the command line: :mod:`rotdisp.cli`.
 """
+
 from importlib.metadata import PackageNotFoundError, version as _version
 
 try:

@@ -10,6 +10,7 @@ what is allowed; nothing written); 75 (EX_TEMPFAIL) ``rotdisp dem --max-wall`` s
 checkpoint; 130 interrupted; 1 a failure during the work, with what was kept and how to go
 on. Tracebacks only for bugs.
 """
+
 from __future__ import annotations
 
 import argparse

@@ -41,6 +41,7 @@ which equals 1 / (2 n) (half a revolution) for every w when fill = 0.5 (d = 0).
 The Froude number Fr = Omega^2 R / g; rolling mode is expected for 1e-4 < Fr < 1e-2
 (Mellmann 2001, quoted by the paper).
 """
+
 from __future__ import annotations
 
 import math
@@ -134,8 +135,11 @@ def fill_from_chord(a, s, radius: float):
     (clipped to [0, 2R]); ``a`` [m] and the slope ``s`` [1] may be arrays (broadcast).
     """
     check_range("radius", radius, 0.0, lo_open=True, unit="m")
-    h = np.clip(radius + np.asarray(a, dtype=np.float64) / np.sqrt(1.0 + np.asarray(s, dtype=np.float64) ** 2),
-                0.0, 2.0 * radius)
+    h = np.clip(
+        radius + np.asarray(a, dtype=np.float64) / np.sqrt(1.0 + np.asarray(s, dtype=np.float64) ** 2),
+        0.0,
+        2.0 * radius,
+    )
     out = np.array([fill_from_depth(float(x), radius) for x in h.ravel()]).reshape(h.shape)
     return float(out) if out.ndim == 0 else out
 
@@ -235,8 +239,12 @@ def froude(rps: float, radius: float, g: float = G, *, warn: bool = True) -> flo
     fr = (2.0 * math.pi * rps) ** 2 * radius / g
     lo, hi = FROUDE_ROLLING
     if warn and not lo < fr < hi:
-        warnings.warn(f"Froude number {fr:.3g} is outside {lo:g} < Fr < {hi:g}: the rolling mode "
-                      "(flat bed surface) assumed by the model is not expected", RuntimeWarning, stacklevel=2)
+        warnings.warn(
+            f"Froude number {fr:.3g} is outside {lo:g} < Fr < {hi:g}: the rolling mode "
+            "(flat bed surface) assumed by the model is not expected",
+            RuntimeWarning,
+            stacklevel=2,
+        )
     return fr
 
 
@@ -251,6 +259,8 @@ def _angles(beta: float, gamma: float) -> tuple[float, float]:
     check_range("gamma", gamma, 0.0, 90.0, lo_open=True, hi_open=True, unit="degree")
     b, g = math.radians(beta), math.radians(gamma)
     if math.sin(g) ** 2 - math.sin(b) ** 2 <= 0.0:
-        raise ValueError(f"gamma = {gamma!r} degree must exceed beta = {beta!r} degree: with "
-                         "sin^2 gamma - sin^2 beta <= 0 the bed surface has no line of steepest descent (Eq. 6)")
+        raise ValueError(
+            f"gamma = {gamma!r} degree must exceed beta = {beta!r} degree: with "
+            "sin^2 gamma - sin^2 beta <= 0 the bed surface has no line of steepest descent (Eq. 6)"
+        )
     return b, g

@@ -19,6 +19,7 @@ takes new files, the path is no directory and none of the inputs), :func:`check_
 :func:`check_input_file`; :func:`open_netcdf` turns an unreadable file into a one-line
 ``ValueError``.
 """
+
 from __future__ import annotations
 
 import json
@@ -240,8 +241,9 @@ def out_of_memory(err: MemoryError) -> str:
     """One line for a ``MemoryError``: numpy's own message (how much it asked for) and the limit, where known."""
     reason = " ".join(str(err).split())[:200] or "an allocation failed"
     limit = memory_limit()
-    return f"out of memory ({reason})" + ("" if limit is None else
-                                          f"; this process may use at most {gib(limit[0])} ({limit[1]})")
+    return f"out of memory ({reason})" + (
+        "" if limit is None else f"; this process may use at most {gib(limit[0])} ({limit[1]})"
+    )
 
 
 # ---------------------------------------------------------------- paths checked before work
@@ -289,8 +291,9 @@ def check_output(path: str | os.PathLike, name: str = "output", inputs: Iterable
     return p
 
 
-def check_output_dir(path: str | os.PathLike, name: str, files: Iterable[str] = (),
-                     inputs: Iterable[str | os.PathLike] = ()) -> Path:
+def check_output_dir(
+    path: str | os.PathLike, name: str, files: Iterable[str] = (), inputs: Iterable[str | os.PathLike] = ()
+) -> Path:
     """A directory that will receive ``files``: it exists as a directory or can be made in an existing
     writable one, and none of ``path/file`` is a directory or one of ``inputs``; else ``ValueError``."""
     text = os.fspath(path)

@@ -13,6 +13,7 @@ Every kernel module imports this module before defining its ``@njit(cache=True)`
 functions (locators are chosen when the decorator runs). If numba's (private) locator
 registry is not found, numba's default per-file invalidation applies.
 """
+
 from __future__ import annotations
 
 import hashlib
@@ -26,8 +27,10 @@ _ROOT = Path(__file__).resolve().parent
 #: ``dem`` is the run's code, :func:`rotdisp.sweep.dem.run_code`)
 MODULE_ROLES = {
     "montecarlo": {"kernel": ("rng", "kernel")},
-    "dem": {"kernel": ("contact", "walls", "neighbour", "forces", "integrate", "state", "drum", "engine"),
-            "analysis": ("analysis", "analysis_cli", "rmsd", "surface", "plots")},
+    "dem": {
+        "kernel": ("contact", "walls", "neighbour", "forces", "integrate", "state", "drum", "engine"),
+        "analysis": ("analysis", "analysis_cli", "rmsd", "surface", "plots"),
+    },
 }
 #: folder -> the modules whose compiled code ends up inside other modules' kernels
 KERNEL_GROUPS = {_ROOT / package: roles["kernel"] for package, roles in MODULE_ROLES.items()}

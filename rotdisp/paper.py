@@ -33,6 +33,7 @@ Section 2 (Figs. 3-5) runs the Monte Carlo at R, n, gamma = 28 degree and beta =
 above, with N = 1e5 particles (:data:`MC_PARTICLES`) and, for Fig. 4, the collisional dispersion
 constant sigma = 0.055 (:data:`SIGMA`, fitted to the DEM's horizontal drum).
 """
+
 from __future__ import annotations
 
 # ---------------------------------------------------------------- Table 1

@@ -15,6 +15,7 @@ so the range in ``--help``, the error message and the config schema cannot disag
 Command-line numbers go through :func:`parse_number` (decimals and fractions such as
 ``1/12``) and :func:`parse_integer`.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -115,8 +116,16 @@ def _interval(lo: float, hi: float, lo_open: bool, hi_open: bool, lo_text: str =
     return f"{left}{lo_s}, {hi_s}{right}"
 
 
-def check_range(name: str, value: float, lo: float = -math.inf, hi: float = math.inf,
-                *, lo_open: bool = False, hi_open: bool = False, unit: str = "") -> float:
+def check_range(
+    name: str,
+    value: float,
+    lo: float = -math.inf,
+    hi: float = math.inf,
+    *,
+    lo_open: bool = False,
+    hi_open: bool = False,
+    unit: str = "",
+) -> float:
     """Return ``float(value)`` if it is finite and inside the interval, else raise ``ValueError``.
 
     The interval is ``[lo, hi]``, with either end open when ``lo_open``/``hi_open``.
@@ -227,18 +236,43 @@ class Spec:
         return x
 
 
-def param(default: Any = dataclasses.MISSING, *, help: str, unit: str = "1", kind: type = float,
-          lo: float | None = None, hi: float | None = None, lo_open: bool = False, hi_open: bool = False,
-          choices: Iterable[str] | None = None, nullable: bool = False, none_text: str = "",
-          default_text: str = "", lo_text: str = "", hi_text: str = "") -> Any:
+def param(
+    default: Any = dataclasses.MISSING,
+    *,
+    help: str,
+    unit: str = "1",
+    kind: type = float,
+    lo: float | None = None,
+    hi: float | None = None,
+    lo_open: bool = False,
+    hi_open: bool = False,
+    choices: Iterable[str] | None = None,
+    nullable: bool = False,
+    none_text: str = "",
+    default_text: str = "",
+    lo_text: str = "",
+    hi_text: str = "",
+) -> Any:
     """A dataclass field with its :class:`Spec` in the metadata (see the module docstring).
 
     ``param(0.05, unit="m", lo=0, lo_open=True, help="cylinder radius R")`` is a float field
     with default 0.05 m that must be > 0; without ``default`` the field is required.
     """
-    spec = Spec(help=help, unit="" if kind is str else unit, kind=kind, lo=lo, hi=hi, lo_open=lo_open,
-                hi_open=hi_open, choices=None if choices is None else tuple(choices), nullable=nullable,
-                none_text=none_text, default_text=default_text, lo_text=lo_text, hi_text=hi_text)
+    spec = Spec(
+        help=help,
+        unit="" if kind is str else unit,
+        kind=kind,
+        lo=lo,
+        hi=hi,
+        lo_open=lo_open,
+        hi_open=hi_open,
+        choices=None if choices is None else tuple(choices),
+        nullable=nullable,
+        none_text=none_text,
+        default_text=default_text,
+        lo_text=lo_text,
+        hi_text=hi_text,
+    )
     return dataclasses.field(default=default, metadata={META_KEY: spec})
 
 
@@ -291,8 +325,12 @@ def _default_text(field: dataclasses.Field, spec: Spec, default: Any) -> str:
     return _fmt(default) if isinstance(default, (int, float)) else str(default)
 
 
-def add_options(parser: argparse.ArgumentParser, cls: Any, names: Iterable[str] | None = None,
-                defaults: Mapping[str, Any] | None = None) -> list[str]:
+def add_options(
+    parser: argparse.ArgumentParser,
+    cls: Any,
+    names: Iterable[str] | None = None,
+    defaults: Mapping[str, Any] | None = None,
+) -> list[str]:
     """Add one ``--option`` per :func:`param` field of ``cls`` (or ``names``, in that order) to ``parser``.
 
     The option is the field name with ``-`` for ``_`` (dest: the field name); its help is the
@@ -326,8 +364,9 @@ def add_options(parser: argparse.ArgumentParser, cls: Any, names: Iterable[str] 
     return added
 
 
-def add_command(sub, name: str, cls: Any, *, help: str, description: str, output: str,
-                defaults: Mapping[str, Any] | None = None) -> argparse.ArgumentParser:
+def add_command(
+    sub, name: str, cls: Any, *, help: str, description: str, output: str, defaults: Mapping[str, Any] | None = None
+) -> argparse.ArgumentParser:
     """Subcommand ``name`` of the ``sub`` parsers: the :func:`add_options` of ``cls`` (with
     ``defaults``), then a required ``-o/--output`` whose help is ``output``; returns its parser."""
     parser = sub.add_parser(name, help=help, description=description)

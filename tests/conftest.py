@@ -8,6 +8,7 @@ Tiers: the tests in :data:`SLOW` are marked ``slow``, from their measured durati
 ``pytest -m "not slow"`` is a fast loop (under 2 minutes on this 2-core machine) and ``pytest`` the
 whole suite. Shared helpers live in ``tests/helpers.py``.
 """
+
 import os
 
 import pytest

@@ -3,6 +3,7 @@
 The Snakemake calls of the workflow tests: every call runs ``python -m snakemake`` on this
 repository's Snakefile in a temporary directory (so results/ of the repository is never touched).
 """
+
 import contextlib
 import os
 import re
@@ -64,6 +65,7 @@ def serial_numba():
 def sweep_fixtures(config, name):
     """Module fixtures ``sweep`` (the workflow run to its end with ``config`` in a fresh directory)
     and ``rmsd`` (its cube); a test module binds them: ``sweep, rmsd = sweep_fixtures(TINY, "sweep")``."""
+
     @pytest.fixture(scope="module")
     def sweep(tmp_path_factory):
         return run_sweep(tmp_path_factory.mktemp(name), config)

@@ -1,6 +1,7 @@
 """Bad input to every command is one line naming the parameter or file, exit status 2, and nothing
 written: a table of bad values for every option of every subcommand (generated from the parameter
 declarations, plus the cross-field rules by hand), bad output paths and unreadable inputs."""
+
 import os
 import warnings
 
@@ -17,8 +18,23 @@ from rotdisp.io import write_netcdf
 from rotdisp.montecarlo.params import MonteCarloParams
 from rotdisp.validation import specs
 
-DEM_TINY = ["--radius", "0.03", "--length", "0.012", "--settle", "0.01", "--warmup", "0", "--duration", "0.04",
-            "--dt-out", "0.01", "--no-progress", "--threads", "1"]
+DEM_TINY = [
+    "--radius",
+    "0.03",
+    "--length",
+    "0.012",
+    "--settle",
+    "0.01",
+    "--warmup",
+    "0",
+    "--duration",
+    "0.04",
+    "--dt-out",
+    "0.01",
+    "--no-progress",
+    "--threads",
+    "1",
+]
 ANALYSIS = ["--segment", "0.02", "--segments", "2", "--observation", "0.02"]
 
 
@@ -29,8 +45,10 @@ def inputs(tmp_path_factory, one_thread_module):
     p = DEMParams(radius=0.03, length=0.012, settle=0.01, warmup=0.0, duration=0.04, dt_out=0.01)
     simulate(p, d / "traj.nc", progress=False)
     t = np.arange(11) * 0.12
-    cube = xr.Dataset({"rmsd_mc": (("fill", "t"), np.ones((2, 11)), {"units": "m2"})},
-                      coords={"fill": [0.26, 0.5], "t": t, "tn": ("t", t / 12)})
+    cube = xr.Dataset(
+        {"rmsd_mc": (("fill", "t"), np.ones((2, 11)), {"units": "m2"})},
+        coords={"fill": [0.26, 0.5], "t": t, "tn": ("t", t / 12)},
+    )
     write_netcdf(cube, d / "cube.nc")
     return d
 
@@ -80,9 +98,17 @@ def bad_values(spec):
     return values
 
 
-GENERATED = [(cmd, name, v) for cmd, classes in [("mc", [MonteCarloParams]), ("dem", [DEMParams, RunOptions]),
-                                                  ("dem-analyse", [AnalysisParams])]
-             for cls in classes for name, (_, spec) in specs(cls).items() for v in bad_values(spec)]
+GENERATED = [
+    (cmd, name, v)
+    for cmd, classes in [
+        ("mc", [MonteCarloParams]),
+        ("dem", [DEMParams, RunOptions]),
+        ("dem-analyse", [AnalysisParams]),
+    ]
+    for cls in classes
+    for name, (_, spec) in specs(cls).items()
+    for v in bad_values(spec)
+]
 
 
 def assert_refused(rc, err, out_text, name, tmp_path, inputs):
@@ -177,7 +203,7 @@ def test_cross_field_rules_and_selections_are_refused(tmp_path, inputs, capsys, 
 def test_the_base_commands_work(tmp_path, inputs, capsys):
     """The table's command lines are valid: each refusal above is due to its bad value."""
     for cmd in ("mc", "dem-analyse", "query"):
-        rc, err, out = call(command(cmd, inputs, tmp_path / f"{cmd}.nc"), capsys)
+        rc, err, _out = call(command(cmd, inputs, tmp_path / f"{cmd}.nc"), capsys)
         assert rc == 0, (cmd, err)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["dem-analyse.nc", "mc.nc"]
 
@@ -188,14 +214,25 @@ def _unwritable():
     return "/sys"  # root ignores permission bits; sysfs takes no new files
 
 
-@pytest.mark.parametrize("cmd, case", [(c, k) for c in ("mc", "dem", "dem-analyse")
-                                       for k in ("directory", "empty", "no-parent", "parent-is-file", "unwritable")]
-                         + [("dem-analyse", "input")])
+@pytest.mark.parametrize(
+    "cmd, case",
+    [
+        (c, k)
+        for c in ("mc", "dem", "dem-analyse")
+        for k in ("directory", "empty", "no-parent", "parent-is-file", "unwritable")
+    ]
+    + [("dem-analyse", "input")],
+)
 def test_bad_output_paths_are_refused_before_any_work(tmp_path, inputs, capsys, cmd, case):
     traj = str(inputs / "traj.nc")
-    out = {"directory": str(tmp_path), "empty": "", "no-parent": str(tmp_path / "nodir" / "x.nc"),
-           "parent-is-file": traj + "/x.nc", "unwritable": os.path.join(_unwritable(), "rotdisp-x.nc"),
-           "input": traj}[case]
+    out = {
+        "directory": str(tmp_path),
+        "empty": "",
+        "no-parent": str(tmp_path / "nodir" / "x.nc"),
+        "parent-is-file": traj + "/x.nc",
+        "unwritable": os.path.join(_unwritable(), "rotdisp-x.nc"),
+        "input": traj,
+    }[case]
     rc, err, text = call(command(cmd, inputs, out), capsys)
     assert_refused(rc, err, text, "output", tmp_path, inputs)
 
@@ -203,16 +240,27 @@ def test_bad_output_paths_are_refused_before_any_work(tmp_path, inputs, capsys, 
 @pytest.mark.parametrize("case", ["file", "no-parent", "output-as-figure", "input-as-figure"])
 def test_bad_figure_directories_are_refused_before_any_work(tmp_path, inputs, capsys, case):
     out = tmp_path / "analysis.nc"
-    figs = {"file": inputs / "traj.nc", "no-parent": tmp_path / "a" / "b", "output-as-figure": tmp_path,
-            "input-as-figure": inputs}[case]
+    figs = {
+        "file": inputs / "traj.nc",
+        "no-parent": tmp_path / "a" / "b",
+        "output-as-figure": tmp_path,
+        "input-as-figure": inputs,
+    }[case]
     if case == "output-as-figure":
         out = tmp_path / "rmsd.png"
     if case == "input-as-figure":
         (inputs / "snapshot.png").symlink_to(inputs / "traj.nc")
     try:
-        argv = ["dem-analyse", str(inputs / ("snapshot.png" if case == "input-as-figure" else "traj.nc")),
-                "-o", str(out), *ANALYSIS, "--figures", str(figs)]
-        rc, err, text = call(argv, capsys)
+        argv = [
+            "dem-analyse",
+            str(inputs / ("snapshot.png" if case == "input-as-figure" else "traj.nc")),
+            "-o",
+            str(out),
+            *ANALYSIS,
+            "--figures",
+            str(figs),
+        ]
+        rc, err, _text = call(argv, capsys)
         assert rc == 2 and ("figures" in err or "output" in err) and err.count("\n") == 1, err
         assert list(tmp_path.iterdir()) == []
     finally:
@@ -246,8 +294,11 @@ def test_unreadable_inputs_are_one_line_errors(tmp_path, inputs, capsys, cmd, ca
 def _edit_trajectory(ds, case):
     """``ds`` (the real tiny trajectory, loaded) damaged as ``case`` says."""
     if case in ("nan-z", "inf-x", "nan-y-last-frame"):
-        name, value, frame = {"nan-z": ("z", np.nan, 2), "inf-x": ("x", np.inf, 0),
-                              "nan-y-last-frame": ("y", np.nan, -1)}[case]
+        name, value, frame = {
+            "nan-z": ("z", np.nan, 2),
+            "inf-x": ("x", np.inf, 0),
+            "nan-y-last-frame": ("y", np.nan, -1),
+        }[case]
         a = ds[name].values.copy()
         a[frame, 7] = value
         ds[name] = (ds[name].dims, a, ds[name].attrs)
@@ -270,9 +321,17 @@ def _edit_trajectory(ds, case):
 
 
 #: damaged trajectory -> the variable the error names
-BAD_DATA = {"nan-z": "'z'", "inf-x": "'x'", "nan-y-last-frame": "'y'", "nan-diameter": "'diameter'",
-            "negative-diameter": "'diameter'", "zero-particles": "0 particles", "transposed": "'x'",
-            "diameter-per-frame": "'diameter'", "z-in-mm": "'z' has units 'mm'"}
+BAD_DATA = {
+    "nan-z": "'z'",
+    "inf-x": "'x'",
+    "nan-y-last-frame": "'y'",
+    "nan-diameter": "'diameter'",
+    "negative-diameter": "'diameter'",
+    "zero-particles": "0 particles",
+    "transposed": "'x'",
+    "diameter-per-frame": "'diameter'",
+    "z-in-mm": "'z' has units 'mm'",
+}
 
 
 @pytest.mark.parametrize("case", sorted(BAD_DATA))
@@ -294,9 +353,9 @@ def test_a_trajectory_with_bad_data_is_refused_naming_the_file_and_variable(tmp_
     assert text == "" and sorted(p.name for p in tmp_path.iterdir()) == ["in"]
 
 
-
 def _failing_to_netcdf(monkeypatch, error):
     """Dataset.to_netcdf writes some bytes of its temporary file, then fails as a full disk makes it fail."""
+
     def to_netcdf(self, path=None, *args, **kwargs):
         with open(path, "wb") as fh:
             fh.write(b"\x89HDF\r\n" + b"\0" * 100)
@@ -306,10 +365,12 @@ def _failing_to_netcdf(monkeypatch, error):
 
 
 @pytest.mark.parametrize("cmd", ["dem-analyse", "mc"])
-@pytest.mark.parametrize("error", [OSError(28, "No space left on device"), RuntimeError("NetCDF: HDF error")],
-                         ids=["ENOSPC", "HDF-error"])
-def test_a_full_disk_keeps_the_old_output_and_is_one_line_naming_the_file(tmp_path, inputs, capsys, monkeypatch,
-                                                                          cmd, error):
+@pytest.mark.parametrize(
+    "error", [OSError(28, "No space left on device"), RuntimeError("NetCDF: HDF error")], ids=["ENOSPC", "HDF-error"]
+)
+def test_a_full_disk_keeps_the_old_output_and_is_one_line_naming_the_file(
+    tmp_path, inputs, capsys, monkeypatch, cmd, error
+):
     """What netCDF raises when the disk is full while it replaces an old output: one line naming the file and
     the cause, exit 1 (a failure during the work, rotdisp --help), the old file byte for byte, no temporary."""
     out = tmp_path / "out.nc"
@@ -321,8 +382,9 @@ def test_a_full_disk_keeps_the_old_output_and_is_one_line_naming_the_file(tmp_pa
     assert out.read_bytes() == b"the old output" and sorted(p.name for p in tmp_path.iterdir()) == ["out.nc"]
 
 
-def test_a_run_that_needs_more_memory_than_the_process_may_use_is_refused_before_any_work(tmp_path, inputs, capsys,
-                                                                                        monkeypatch):
+def test_a_run_that_needs_more_memory_than_the_process_may_use_is_refused_before_any_work(
+    tmp_path, inputs, capsys, monkeypatch
+):
     import rotdisp.io
 
     monkeypatch.setattr(rotdisp.io, "memory_limit", lambda: (100 * 2**20, "ulimit -v"))

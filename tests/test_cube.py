@@ -4,6 +4,7 @@ Runs come from rotdisp.montecarlo.simulate with few particles and a short time g
 code only moves numbers; the model's own accuracy is tested in test_mc_model.py). Comparisons
 of gathered values with the runs they came from are exact: gathering copies numbers.
 """
+
 import hashlib
 import itertools
 import math
@@ -47,14 +48,17 @@ def test_grid_points_is_the_sorted_cross_product_with_canonical_values():
     assert [tuple(p[d] for d in cube.MC_DIMS) for p in points] == expected
 
 
-@pytest.mark.parametrize("grid, word", [
-    ({**GRID, "beta": []}, "grid.beta"),
-    ({**GRID, "beta": [5, 5.0]}, "repeats"),
-    ({k: v for k, v in GRID.items() if k != "sigma"}, "grid.sigma"),
-    ({**GRID, "omega": [1]}, "omega"),
-    ({**GRID, "mixing": [1]}, "mixing"),
-    ({**GRID, "fill": ["a"]}, "fill"),
-])
+@pytest.mark.parametrize(
+    "grid, word",
+    [
+        ({**GRID, "beta": []}, "grid.beta"),
+        ({**GRID, "beta": [5, 5.0]}, "repeats"),
+        ({k: v for k, v in GRID.items() if k != "sigma"}, "grid.sigma"),
+        ({**GRID, "omega": [1]}, "omega"),
+        ({**GRID, "mixing": [1]}, "mixing"),
+        ({**GRID, "fill": ["a"]}, "fill"),
+    ],
+)
 def test_grid_points_rejects_bad_grids_naming_the_axis(grid, word):
     with pytest.raises(ValueError, match=word):
         cube.grid_points(grid)
@@ -74,7 +78,7 @@ def test_point_seed_follows_its_documented_recipe():
     point = dict(fill=0.26, beta=7.5, gamma=28.0, mixing="perfect", sigma=0.055)
     label = "fill=0.26,beta=7.5,gamma=28.0,mixing=perfect,sigma=0.055"
     digest = hashlib.sha256(label.encode()).digest()
-    words = [int.from_bytes(digest[k:k + 4], "little") for k in range(0, 32, 4)]
+    words = [int.from_bytes(digest[k : k + 4], "little") for k in range(0, 32, 4)]
     hi, lo = np.random.SeedSequence([42, *words]).generate_state(2, dtype=np.uint32)
     assert cube.point_seed(42, point) == ((int(hi) << 31) ^ int(lo)) & (2**63 - 1)
 
@@ -92,10 +96,17 @@ def test_point_seeds_are_distinct_in_range_and_independent_of_the_rest_of_the_gr
 
 def test_point_seed_is_the_same_in_a_fresh_interpreter_with_another_hash_seed():
     p = dict(fill=0.5, beta=10.0, gamma=32.0, mixing="none", sigma=0.0)
-    code = ("from rotdisp.cube import point_seed; "
-            "print(point_seed(3, dict(fill=0.5, beta=10.0, gamma=32.0, mixing='none', sigma=0.0)))")
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
-                         env={"PYTHONHASHSEED": "12345", "PATH": ""})
+    code = (
+        "from rotdisp.cube import point_seed; "
+        "print(point_seed(3, dict(fill=0.5, beta=10.0, gamma=32.0, mixing='none', sigma=0.0)))"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", code],
+        capture_output=True,
+        text=True,
+        check=True,
+        env={"PYTHONHASHSEED": "12345", "PATH": ""},
+    )
     assert int(out.stdout) == cube.point_seed(3, p)
 
 
@@ -116,8 +127,18 @@ def test_gather_layout_units_and_values(runs, gathered):
         assert c[f"{v}_mc"].dims == cube.MC_DIMS + ("t",)
     assert c["tan_alpha"].dims == ("beta", "gamma")
     assert c["tn"].dims == ("t",)
-    units = {"rmsd_mc": "m2", "mean_dz_mc": "m", "tan_alpha": "1", "seed_mc": "1", "fill": "1",
-             "beta": "degree", "gamma": "degree", "sigma": "1", "t": "s", "tn": "1"}
+    units = {
+        "rmsd_mc": "m2",
+        "mean_dz_mc": "m",
+        "tan_alpha": "1",
+        "seed_mc": "1",
+        "fill": "1",
+        "beta": "degree",
+        "gamma": "degree",
+        "sigma": "1",
+        "t": "s",
+        "tn": "1",
+    }
     for name, unit in units.items():
         assert c[name].attrs["units"] == unit, name
     for name in list(c.variables):
@@ -177,14 +198,31 @@ def dem_point(fill, beta, length, n_t=4, dt_out=0.5, **attrs):
     value would show)."""
     t = cube.time_grid(dt_out, n_t)
     series = {"rmsd": "m2", "mean_dz": "m", "rmsd_se": "m2", "mean_dz_se": "m"}
-    data = {v: ("t", (fill + beta + 10 * length + k) * (1.0 + t), {"units": u, "long_name": v})
-            for k, (v, u) in enumerate(series.items())}
-    data.update(gamma=((), 28.0 + fill + beta, {"units": "degree", "long_name": "angle of repose"}),
-                fill=((), 0.9 * fill, {"units": "1", "long_name": "fill the bed has"}),
-                axial_velocity=((), 1e-3 * beta, {"units": "m s-1", "long_name": "axial velocity"}))
-    base = dict(model="dem", Conventions="CF-1.8", rotdisp_version="x", parameters="{}", dt_out=dt_out,
-                fill=fill, beta=beta, length=length, n_particles=100, radius=0.05, rps=1 / 12, segment=1.5,
-                segments=2, seed=3)
+    data = {
+        v: ("t", (fill + beta + 10 * length + k) * (1.0 + t), {"units": u, "long_name": v})
+        for k, (v, u) in enumerate(series.items())
+    }
+    data.update(
+        gamma=((), 28.0 + fill + beta, {"units": "degree", "long_name": "angle of repose"}),
+        fill=((), 0.9 * fill, {"units": "1", "long_name": "fill the bed has"}),
+        axial_velocity=((), 1e-3 * beta, {"units": "m s-1", "long_name": "axial velocity"}),
+    )
+    base = dict(
+        model="dem",
+        Conventions="CF-1.8",
+        rotdisp_version="x",
+        parameters="{}",
+        dt_out=dt_out,
+        fill=fill,
+        beta=beta,
+        length=length,
+        n_particles=100,
+        radius=0.05,
+        rps=1 / 12,
+        segment=1.5,
+        segments=2,
+        seed=3,
+    )
     coords = {"t": ("t", t, {"units": "s", "long_name": "lag"}), "tn": ("t", t / 12, {"units": "1", "long_name": "tn"})}
     return xr.Dataset(data, coords=coords, attrs={**base, **attrs})
 
@@ -204,10 +242,14 @@ def test_a_dem_like_point_file_gathers_on_fill_beta_length_beside_the_monte_carl
     for p, ds in dem_runs:
         paths.append(write_netcdf(ds, tmp_path / f"{cube.point_name(p)}.nc"))
     mc_files = [write_netcdf(ds, tmp_path / f"mc_{k}.nc") for k, (_, ds) in enumerate(gathered_runs())]
-    both = cube.build_cube(paths + mc_files, config={"models": ["mc", "dem"], "cylinder": {"radius": 0.05, "rps": 1 / 12},
-                                                     "mc": {"particles": 500}})
+    both = cube.build_cube(
+        paths + mc_files,
+        config={"models": ["mc", "dem"], "cylinder": {"radius": 0.05, "rps": 1 / 12}, "mc": {"particles": 500}},
+    )
     assert both["rmsd_dem"].dims == ("fill", "beta", "length", "t")
-    assert both["gamma_dem"].dims == both["fill_dem"].dims == both["axial_velocity_dem"].dims == ("fill", "beta", "length")
+    assert (
+        both["gamma_dem"].dims == both["fill_dem"].dims == both["axial_velocity_dem"].dims == ("fill", "beta", "length")
+    )
     assert both["rmsd_mc"].dims == cube.MC_DIMS + ("t",)
     assert both.sizes["t"] == gathered.sizes["t"] == 7  # the longer (Monte Carlo) record
     for p, ds in dem_runs:
@@ -241,11 +283,14 @@ def test_the_contract_names_the_file_and_everything_wrong_with_it(dem_runs, tmp_
         assert word in msg, word
 
 
-@pytest.mark.parametrize("change, word", [
-    (lambda ds: ds.assign_coords(t=ds["t"] * 1.01), "t is not the grid"),
-    (lambda ds: ds.assign_attrs(model="lammps"), "not one of"),
-    (lambda ds: ds.assign_attrs(beta="steep"), "beta"),
-])
+@pytest.mark.parametrize(
+    "change, word",
+    [
+        (lambda ds: ds.assign_coords(t=ds["t"] * 1.01), "t is not the grid"),
+        (lambda ds: ds.assign_attrs(model="lammps"), "not one of"),
+        (lambda ds: ds.assign_attrs(beta="steep"), "beta"),
+    ],
+)
 def test_the_contract_refuses_a_wrong_time_grid_model_or_axis_value(dem_runs, tmp_path, change, word):
     path = write_netcdf(change(dem_runs[0][1]), tmp_path / "x.nc")
     with pytest.raises(ValueError, match=word):
@@ -286,5 +331,6 @@ def test_same_seed_runs_collapse_exactly_under_eq12_scaling():
     assert np.ptp(s[:, 1:], axis=0).max() <= 1e-12 * s[:, 1:].max()
     raw = c["rmsd_mc"].isel(fill=0, mixing=0, sigma=0).values.reshape(4, -1)
     assert raw[:, -1].max() > 4 * raw[:, -1].min()  # tan^2 alpha varies by more than 4x on this grid
-    assert math.isclose(raw[1, -1] / raw[0, -1],
-                        (geometry.tan_alpha(2.5, 32.0) / geometry.tan_alpha(2.5, 24.0)) ** 2, rel_tol=1e-9)
+    assert math.isclose(
+        raw[1, -1] / raw[0, -1], (geometry.tan_alpha(2.5, 32.0) / geometry.tan_alpha(2.5, 24.0)) ** 2, rel_tol=1e-9
+    )

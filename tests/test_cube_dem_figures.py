@@ -6,8 +6,10 @@ gamma, mixing, sigma, t), the DEM on (fill, beta, length, t) NaN after its windo
 it did not run, and the union beta axis (the Monte Carlo NaN at beta = 0). Every array holds
 distinct random numbers, so that a curve taken from the wrong point cannot match.
 """
+
 import math
 import os
+import re
 
 import numpy as np
 import pytest
@@ -30,49 +32,71 @@ N_PER_FILL = {0.26: 800, 0.5: 1600}
 def synthetic_cube(lengths=(0.021,), n_as_variable=False, seed=0) -> xr.Dataset:
     rng = np.random.default_rng(seed)
     dims_mc = ("fill", "beta", "gamma", "mixing", "sigma", "t")
-    coords = dict(fill=FILLS, beta=BETAS, gamma=GAMMAS, mixing=["none", "perfect"], sigma=[0.0, 0.055],
-                  length=list(lengths), t=("t", T, {"units": "s"}))
+    coords = dict(
+        fill=FILLS,
+        beta=BETAS,
+        gamma=GAMMAS,
+        mixing=["none", "perfect"],
+        sigma=[0.0, 0.055],
+        length=list(lengths),
+        t=("t", T, {"units": "s"}),
+    )
     mc_shape = (2, 3, 2, 2, 2, T.size)
     mc_ok = xr.DataArray(np.isin(BETAS, MC_BETAS), dims="beta", coords={"beta": BETAS})
 
     def mc():
         return xr.DataArray(rng.uniform(1e-6, 1e-4, mc_shape), dims=dims_mc).where(mc_ok)
 
-    dem_ok = (xr.DataArray(np.isin(BETAS, DEM_BETAS), dims="beta", coords={"beta": BETAS})
-              & xr.DataArray(DEM_T, dims="t", coords={"t": T}))
+    dem_ok = xr.DataArray(np.isin(BETAS, DEM_BETAS), dims="beta", coords={"beta": BETAS}) & xr.DataArray(
+        DEM_T, dims="t", coords={"t": T}
+    )
 
     def dem(*extra_dims, lo=1e-6, hi=1e-4):
         shape = (2, 3, len(lengths)) + tuple(2 for _ in extra_dims) + (T.size,)
-        return xr.DataArray(rng.uniform(lo, hi, shape), dims=("fill", "beta", "length", *extra_dims, "t"),
-                            coords={"beta": BETAS, "t": T}).where(dem_ok)
+        return xr.DataArray(
+            rng.uniform(lo, hi, shape),
+            dims=("fill", "beta", "length", *extra_dims, "t"),
+            coords={"beta": BETAS, "t": T},
+        ).where(dem_ok)
 
     def measured(lo, hi):
-        v = xr.DataArray(rng.uniform(lo, hi, (2, 3, len(lengths))), dims=("fill", "beta", "length"),
-                         coords={"beta": BETAS})
+        v = xr.DataArray(
+            rng.uniform(lo, hi, (2, 3, len(lengths))), dims=("fill", "beta", "length"), coords={"beta": BETAS}
+        )
         return v.where(xr.DataArray(np.isin(BETAS, DEM_BETAS), dims="beta", coords={"beta": BETAS}))
 
     velocity = measured(1e-4, 2e-3)
     velocity.loc[dict(beta=0.0)] = rng.normal(0.0, 1e-5, (2, len(lengths)))
     cube = xr.Dataset(
         {
-            "rmsd_mc": mc(), "rmsd_se_mc": mc() * 0.01, "mean_dz_mc": mc(),
+            "rmsd_mc": mc(),
+            "rmsd_se_mc": mc() * 0.01,
+            "mean_dz_mc": mc(),
             "tan_alpha": (("beta", "gamma"), [[geometry.tan_alpha(b, g) for g in GAMMAS] for b in BETAS]),
-            "rmsd_dem": dem(), "rmsd_dem_err": dem(lo=1e-8, hi=1e-6), "mean_dz_dem": dem(),
+            "rmsd_dem": dem(),
+            "rmsd_dem_err": dem(lo=1e-8, hi=1e-6),
+            "mean_dz_dem": dem(),
             "mean_dz_se_dem": dem(),
-            "gamma_dem": measured(27.0, 29.5), "fill_dem": measured(0.22, 0.25),
+            "gamma_dem": measured(27.0, 29.5),
+            "fill_dem": measured(0.22, 0.25),
             "axial_velocity_dem": velocity,
             "sigma_cal": (("fill", "length"), rng.uniform(0.04, 0.06, (2, len(lengths)))),
             "sigma_cal_err": (("fill", "length"), rng.uniform(0.001, 0.005, (2, len(lengths)))),
-            "rmsd_cal_unit": (("fill", "length", "t"),
-                              np.where(DEM_T, rng.uniform(1e-3, 1e-2, (2, len(lengths), T.size)), np.nan)),
-            "rmsd_mc_matched": dem("mixing"), "rmsd_se_mc_matched": dem("mixing", lo=1e-9, hi=1e-8),
+            "rmsd_cal_unit": (
+                ("fill", "length", "t"),
+                np.where(DEM_T, rng.uniform(1e-3, 1e-2, (2, len(lengths), T.size)), np.nan),
+            ),
+            "rmsd_mc_matched": dem("mixing"),
+            "rmsd_se_mc_matched": dem("mixing", lo=1e-9, hi=1e-8),
         },
         coords={**coords, "tn": ("t", T * RPS, {"units": "1"})},
-        attrs=dict(radius_mc=R, rps_mc=RPS, particles_mc=300, radius_dem=R, rps_dem=RPS,
-                   segment_dem=4.0, segments_dem=2),
+        attrs=dict(
+            radius_mc=R, rps_mc=RPS, particles_mc=300, radius_dem=R, rps_dem=RPS, segment_dem=4.0, segments_dem=2
+        ),
     )
-    n = xr.DataArray([[[N_PER_FILL[f] * L / lengths[0] for L in lengths]] * 3 for f in FILLS],
-                     dims=("fill", "beta", "length"))
+    n = xr.DataArray(
+        [[[N_PER_FILL[f] * L / lengths[0] for L in lengths]] * 3 for f in FILLS], dims=("fill", "beta", "length")
+    )
     if n_as_variable:
         cube["n_particles_dem"] = n
     else:
@@ -107,7 +131,7 @@ def check_rmsd_panel(ax, title):
     assert ax.get_title() == title
     assert ax.get_xlabel() == "t n (revolutions)" and ax.get_ylabel() == "RMSD (mm$^2$)"
     assert ax.get_legend() is not None
-    top, = ax.child_axes  # the secondary axis in seconds
+    (top,) = ax.child_axes  # the secondary axis in seconds
     assert top.get_xlabel() == "t (s)"
 
 
@@ -121,6 +145,7 @@ def check_scale(text, n="N = 1000", lengths="L = 0.021 m"):
 
 # ---------------------------------------------------------------------------- Fig. 4
 
+
 def test_rmsd_dem_vs_mc_draws_dem_paper_and_matched_per_fill(c):
     fig = F.rmsd_dem_vs_mc(c, beta=7.5)
     axes = panels(fig)
@@ -130,8 +155,16 @@ def test_rmsd_dem_vs_mc_draws_dem_paper_and_matched_per_fill(c):
         dem = line(ax, "DEM")
         assert_curve(dem, c, "rmsd_dem", fill=fill, beta=7.5, length=0.021)
         assert dem.get_xdata()[-1] == pytest.approx(4.0 * RPS)  # NaN after the window end: dropped
-        assert_curve(line(ax, "paper's values (gamma 28 deg, sigma 0.055)"), c, "rmsd_mc", fill=fill, beta=7.5,
-                     gamma=28.0, sigma=0.055, mixing="perfect")
+        assert_curve(
+            line(ax, "paper's values (gamma 28 deg, sigma 0.055)"),
+            c,
+            "rmsd_mc",
+            fill=fill,
+            beta=7.5,
+            gamma=28.0,
+            sigma=0.055,
+            mixing="perfect",
+        )
         matched = line(ax, "MC matched, perfect mixing")
         assert_curve(matched, c, "rmsd_mc_matched", fill=fill, beta=7.5, length=0.021, mixing="perfect")
         g = float(c["gamma_dem"].sel(fill=fill, beta=7.5, length=0.021))
@@ -151,8 +184,9 @@ def test_a_short_dem_record_is_shown_with_the_monte_carlo_up_to_twice_its_window
     for ax in panels(getattr(F, figure)(short, beta=7.5)):
         assert ax.get_xlim() == pytest.approx((0.0, 3.0 * RPS))
         ys = np.concatenate([ln.get_ydata()[ln.get_xdata() <= 3.0 * RPS] for ln in ax.get_lines()])
-        ys = np.concatenate([ys] + [p.vertices[p.vertices[:, 0] <= 3.0 * RPS, 1] for b in ax.collections
-                                    for p in b.get_paths()])
+        ys = np.concatenate(
+            [ys] + [p.vertices[p.vertices[:, 0] <= 3.0 * RPS, 1] for b in ax.collections for p in b.get_paths()]
+        )
         lo, hi = ax.get_ylim()
         assert lo <= ys.min() and hi >= ys.max() and hi - lo <= 1.2 * (ys.max() - min(0.0, ys.min()))
     full = panels(getattr(F, figure)(c, beta=7.5))[0]  # the window (4 s) is more than half of t (6 s): all t
@@ -175,7 +209,7 @@ def test_dem_figures_refuse_betas_without_dem_data(c):
 
 def test_rmsd_dem_vs_nomix_draws_both_matched_hypotheses(c):
     fig = F.rmsd_dem_vs_nomix(c, beta=7.5)
-    ax, = panels(fig)
+    (ax,) = panels(fig)
     check_rmsd_panel(ax, "fill = 0.5")
     sel = dict(fill=0.5, beta=7.5, length=0.021)
     assert_curve(line(ax, "DEM"), c, "rmsd_dem", **sel)
@@ -192,6 +226,7 @@ def test_rmsd_dem_vs_nomix_falls_back_to_the_largest_fill(c):
 
 
 # ---------------------------------------------------------------------------- calibration
+
 
 def test_sigma_calibration_draws_dem_and_fit_per_fill_and_length(c):
     fig = F.sigma_calibration(c)
@@ -218,6 +253,7 @@ def test_sigma_calibration_needs_the_horizontal_drum(c):
 
 # ---------------------------------------------------------------------------- collapse
 
+
 def test_collapse_adds_the_dem_scaled_at_its_measured_gamma(c):
     fig = F.collapse_with_dem(c)
     assert len(fig.axes) == 4  # 2 mixing x 2 fill, as rotdisp.cube.figures.collapse
@@ -238,6 +274,7 @@ def test_collapse_adds_the_dem_scaled_at_its_measured_gamma(c):
 
 
 # ---------------------------------------------------------------------------- length, velocity
+
 
 def test_length_independence_draws_every_length_per_fill():
     two = synthetic_cube(lengths=(0.021, 0.042), n_as_variable=True, seed=3)
@@ -271,8 +308,10 @@ def test_axial_velocity_against_the_closed_form_at_measured_gamma_and_fill(c):
         measured = line(by_beta, f"DEM, fill {fill:g}, L = 0.021 m")
         np.testing.assert_array_equal(measured.get_xdata(), DEM_BETAS)
         np.testing.assert_array_equal(measured.get_ydata(), pt["axial_velocity_dem"].values * 1e3)
-        want = [bulk_velocity(float(f), b, float(g), R, RPS) * 1e3
-                for f, b, g in zip(pt["fill_dem"].values, DEM_BETAS, pt["gamma_dem"].values)]
+        want = [
+            bulk_velocity(float(f), b, float(g), R, RPS) * 1e3
+            for f, b, g in zip(pt["fill_dem"].values, DEM_BETAS, pt["gamma_dem"].values)
+        ]
         predicted = line(by_beta, f"closed form, fill {fill:g}, L = 0.021 m")
         np.testing.assert_allclose(predicted.get_ydata(), want, rtol=1e-14)
         assert want[0] == 0.0  # the horizontal drum has no bulk flow
@@ -286,19 +325,23 @@ def test_axial_velocity_against_the_closed_form_at_measured_gamma_and_fill(c):
 
 # ---------------------------------------------------------------------------- inputs refused
 
-@pytest.mark.parametrize("name, kwargs, drop", [
-    ("rmsd_dem_vs_mc", dict(beta=7.5), "rmsd_mc_matched"),
-    ("rmsd_dem_vs_mc", dict(beta=7.5), "rmsd_dem_err"),
-    ("rmsd_dem_vs_nomix", dict(beta=7.5), "gamma_dem"),
-    ("sigma_calibration", {}, "sigma_cal_err"),
-    ("sigma_calibration", {}, "rmsd_cal_unit"),
-    ("collapse", {}, "gamma_dem"),
-    ("length_independence", dict(beta=7.5), "rmsd_dem"),
-    ("axial_velocity", {}, "fill_dem"),
-    ("axial_velocity", {}, "rps_dem"),
-    ("rmsd_dem_vs_mc", dict(beta=7.5), "segments_dem"),
-    ("sigma_calibration", {}, "n_particles_dem"),
-])
+
+@pytest.mark.parametrize(
+    "name, kwargs, drop",
+    [
+        ("rmsd_dem_vs_mc", dict(beta=7.5), "rmsd_mc_matched"),
+        ("rmsd_dem_vs_mc", dict(beta=7.5), "rmsd_dem_err"),
+        ("rmsd_dem_vs_nomix", dict(beta=7.5), "gamma_dem"),
+        ("sigma_calibration", {}, "sigma_cal_err"),
+        ("sigma_calibration", {}, "rmsd_cal_unit"),
+        ("collapse", {}, "gamma_dem"),
+        ("length_independence", dict(beta=7.5), "rmsd_dem"),
+        ("axial_velocity", {}, "fill_dem"),
+        ("axial_velocity", {}, "rps_dem"),
+        ("rmsd_dem_vs_mc", dict(beta=7.5), "segments_dem"),
+        ("sigma_calibration", {}, "n_particles_dem"),
+    ],
+)
 def test_missing_inputs_are_errors_naming_them(c, name, kwargs, drop):
     broken = c.drop_vars(drop) if drop in c.variables else c.copy()
     broken.attrs.pop(drop, None)
@@ -313,6 +356,7 @@ def test_particle_numbers_per_fill_from_the_variable():
 
 # ---------------------------------------------------------------------------- Fig. 7 from point files
 
+
 def bed(n_p, fill, seed, n_t=21, dt=0.1, length=0.021, psi=27.0):
     """A trajectory of ``n_p`` particles uniform below a plane surface holding ``fill``, with drift."""
     rng = np.random.default_rng(seed)
@@ -324,11 +368,25 @@ def bed(n_p, fill, seed, n_t=21, dt=0.1, length=0.021, psi=27.0):
     z = rng.uniform(0, length, n_p) + np.cumsum(rng.normal(1e-4, 1e-3, (n_t, n_p)), axis=0)
     m = {"units": "m"}
     return xr.Dataset(
-        {"x": (("time", "particle"), x, m), "y": (("time", "particle"), y, m), "z": (("time", "particle"), z, m),
-         "diameter": ("particle", D * rng.uniform(0.95, 1.05, n_p), m)},
+        {
+            "x": (("time", "particle"), x, m),
+            "y": (("time", "particle"), y, m),
+            "z": (("time", "particle"), z, m),
+            "diameter": ("particle", D * rng.uniform(0.95, 1.05, n_p), m),
+        },
         coords={"time": ("time", 40.0 + dt * np.arange(n_t), {"units": "s"})},
-        attrs=dict(radius=R, length=length, beta=7.5, rps=RPS, fill=fill, n_rougheners=52, roughener_diameter=D,
-                   roughener_phase0=0.1, d=D, duration=dt * (n_t - 1)),
+        attrs=dict(
+            radius=R,
+            length=length,
+            beta=7.5,
+            rps=RPS,
+            fill=fill,
+            n_rougheners=52,
+            roughener_diameter=D,
+            roughener_phase0=0.1,
+            d=D,
+            duration=dt * (n_t - 1),
+        ),
     )
 
 
@@ -358,9 +416,9 @@ def test_displacement_map_draws_each_fill_from_the_point_files(point_files):
             want = ds["displacement_map"].values * 1e3
             assert ax.get_title().startswith(f"fill = {ds.attrs['fill']:g} (bed {float(ds['fill']):.3f}), N = {n}")
         assert ax.get_ylabel() == "y (m)" and "L = 0.021 m" in ax.get_title()
-        mesh, = ax.collections
+        (mesh,) = ax.collections
         np.testing.assert_array_equal(mesh.get_array().filled(np.nan).ravel(), want.ravel())
-        outline, = ax.patches
+        (outline,) = ax.patches
         assert outline.get_radius() == R
     bars = [ax for ax in fig.axes if ax.get_ylabel() == "mean axial displacement (mm)"]
     assert len(bars) == 2
@@ -387,6 +445,7 @@ def test_displacement_map_selects_beta_and_refuses_what_is_missing(point_files, 
 
 # ---------------------------------------------------------------------------- Fig. 6 snapshot
 
+
 def test_rougheners_follow_the_engine_convention():
     """Sphere m of line k: walls.roughener_centre (the engine's own function, pure Python here)."""
     attrs = bed(10, 0.26, 0).attrs
@@ -398,7 +457,7 @@ def test_rougheners_follow_the_engine_convention():
     for k, m in [(0, 0), (3, 6), (51, 2)]:
         want = walls.roughener_centre.py_func(k, m, 52, D, R, phase)
         np.testing.assert_allclose(centres[k * m_line + m], want, rtol=1e-12, atol=1e-15)
-    with pytest.raises(ValueError, match="length = 0.02 m is not a whole multiple of roughener_diameter"):
+    with pytest.raises(ValueError, match=re.escape("length = 0.02 m is not a whole multiple of roughener_diameter")):
         plots.roughener_centres({**attrs, "length": 0.02}, 0.0)
     with pytest.raises(ValueError, match=r"\['length'\]"):
         plots.roughener_centres({k: v for k, v in attrs.items() if k != "length"}, 0.0)
@@ -454,6 +513,7 @@ def test_snapshot_of_30000_particles_draws_them_all_and_draw_writes_it(tmp_path)
 
 
 # ---------------------------------------------------------------------------- draw
+
 
 def test_draw_writes_a_png_of_a_cube_file_with_the_umask_mode(c, tmp_path):
     cube_path = tmp_path / "rmsd.nc"

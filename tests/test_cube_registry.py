@@ -1,5 +1,6 @@
 """The one figure registry (rotdisp.cube.registry): every figure's function, inputs and caption; the
 plan a sweep draws; one job drawing a whole plan."""
+
 from pathlib import Path
 
 import pytest
@@ -57,14 +58,18 @@ def test_a_plan_skips_figures_off_the_grid_with_a_note_and_adds_length_independe
 @pytest.fixture(scope="module")
 def mc_cube():
     grid = dict(fill=[0.26, 0.5], beta=[7.5], gamma=[28.0], mixing=["perfect", "none"], sigma=[0.0])
-    runs = [(p, simulate(**p, particles=200, seed=cube.point_seed(5, p), t_end=6.0, dt_out=0.5))
-            for p in cube.grid_points(grid)]
+    runs = [
+        (p, simulate(**p, particles=200, seed=cube.point_seed(5, p), t_end=6.0, dt_out=0.5))
+        for p in cube.grid_points(grid)
+    ]
     return cube.combine({"mc": cube.gather(runs, "mc")})
 
 
 def test_draw_all_draws_a_plan_from_one_cube_and_names_every_figure_that_failed(mc_cube, tmp_path):
-    jobs = [{"name": "rmsd_mc_perfect", "conditions": {"beta": 7.5, "gamma": 28.0}},
-            {"name": "rmsd_mc_nomix", "conditions": {"beta": 7.5, "gamma": 28.0}}]
+    jobs = [
+        {"name": "rmsd_mc_perfect", "conditions": {"beta": 7.5, "gamma": 28.0}},
+        {"name": "rmsd_mc_nomix", "conditions": {"beta": 7.5, "gamma": 28.0}},
+    ]
     outputs = {j["name"]: tmp_path / f"{j['name']}.png" for j in jobs}
     registry.draw_all(jobs, {"cube": mc_cube}, outputs)
     for path in outputs.values():
@@ -78,9 +83,11 @@ def test_draw_all_draws_a_plan_from_one_cube_and_names_every_figure_that_failed(
 
 def test_draw_all_with_two_workers_writes_the_same_figures_and_the_same_failures(mc_cube, tmp_path):
     """Forked workers draw the plan side by side: the same PNG bytes as one process, the same error."""
-    jobs = [{"name": "rmsd_mc_perfect", "conditions": {"beta": 7.5, "gamma": 28.0}},
-            {"name": "rmsd_mc_nomix", "conditions": {"beta": 7.5, "gamma": 28.0}},
-            {"name": "collapse", "conditions": {"sigma": 0.055}}]  # not in this cube: fails
+    jobs = [
+        {"name": "rmsd_mc_perfect", "conditions": {"beta": 7.5, "gamma": 28.0}},
+        {"name": "rmsd_mc_nomix", "conditions": {"beta": 7.5, "gamma": 28.0}},
+        {"name": "collapse", "conditions": {"sigma": 0.055}},
+    ]  # not in this cube: fails
     out = {}
     for workers in (1, 2):
         outputs = {j["name"]: tmp_path / f"{workers}" / f"{j['name']}.png" for j in jobs}

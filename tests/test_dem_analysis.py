@@ -4,6 +4,7 @@ Every test builds a synthetic trajectory in the DEM contract's format whose
 answer is known in closed form (or by an independent numpy computation), so the
 analysis is tested without running the engine.
 """
+
 from __future__ import annotations
 
 import math
@@ -24,8 +25,18 @@ PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 
 
 def contract_attrs(**over) -> dict:
-    attrs = dict(radius=R, length=0.021, beta=BETA, rps=RPS, fill=0.26, n_rougheners=52,
-                 roughener_diameter=D, roughener_phase0=0.1, d=D, fill_measured=0.26)
+    attrs = dict(
+        radius=R,
+        length=0.021,
+        beta=BETA,
+        rps=RPS,
+        fill=0.26,
+        n_rougheners=52,
+        roughener_diameter=D,
+        roughener_phase0=0.1,
+        d=D,
+        fill_measured=0.26,
+    )
     attrs.update(over)
     return attrs
 
@@ -43,8 +54,10 @@ def make_traj(x, y, z, dt=0.1, t0=40.0, diameter=None, dtype=np.float64, **attrs
             "z": (("time", "particle"), np.asarray(z, dtype), {**v, "long_name": "z unwrapped"}),
             "diameter": ("particle", np.asarray(diameter, np.float64), {**v, "long_name": "diameter"}),
         },
-        coords={"time": ("time", t0 + dt * np.arange(n_t), {"units": "s"}),
-                "particle": ("particle", np.arange(n_p), {"units": "1"})},
+        coords={
+            "time": ("time", t0 + dt * np.arange(n_t), {"units": "s"}),
+            "particle": ("particle", np.arange(n_p), {"units": "1"}),
+        },
         attrs=contract_attrs(**attrs),
     )
 
@@ -65,6 +78,7 @@ def write(ds: xr.Dataset, path) -> str:
 
 # ---------------------------------------------------------------------------- RMSD
 
+
 def test_segment_rmsd_equals_direct_computation(tmp_path):
     """Independent numpy evaluation of Eq. 2 per segment, on the whole array at once, from a float32 file."""
     x, y, z = random_walk(37, 40, 1e-3, 5e-3, 0.1, seed=1)
@@ -72,8 +86,8 @@ def test_segment_rmsd_equals_direct_computation(tmp_path):
     path = write(ds, tmp_path / "traj.nc")
     zz = ds["z"].values.astype(np.float64)
     n, k = 12, 3  # segment 1.2 s at dt 0.1 s
-    ref = np.array([np.var(zz[s * n:s * n + n + 1] - zz[s * n], axis=1) for s in range(k)])
-    ref_dz = np.array([np.mean(zz[s * n:s * n + n + 1] - zz[s * n], axis=1) for s in range(k)])
+    ref = np.array([np.var(zz[s * n : s * n + n + 1] - zz[s * n], axis=1) for s in range(k)])
+    ref_dz = np.array([np.mean(zz[s * n : s * n + n + 1] - zz[s * n], axis=1) for s in range(k)])
     for max_bytes in (A.DEFAULT_MAX_BYTES, 1):  # one slab, and one frame per slab
         res = A.segment_rmsd(path, segment=1.2, segments=k, max_bytes=max_bytes)
         np.testing.assert_allclose(res["rmsd_segment"].values, ref, rtol=1e-12, atol=1e-20)
@@ -122,7 +136,11 @@ def test_point_dataset_satisfies_the_dem_point_contract(tmp_path):
     c = cube.build_cube([path])
     assert c["rmsd_dem"].dims == ("fill", "beta", "length", "t") and c.sizes["t"] == 11
     assert float(c["fill_dem"].squeeze()) == float(point["fill_surface"])
-    assert c.attrs["segment_dem"] == 2.0 and int(c["n_particles_dem"].squeeze()) == 800 and int(c["seed_dem"].squeeze()) == 5
+    assert (
+        c.attrs["segment_dem"] == 2.0
+        and int(c["n_particles_dem"].squeeze()) == 800
+        and int(c["seed_dem"].squeeze()) == 5
+    )
     assert abs(float(c["gamma_dem"].squeeze()) - geometry.gamma_from_psi(BETA, 27.0)) < 1.5
 
 
@@ -157,8 +175,9 @@ def test_segment_rmsd_reads_in_bounded_slabs(tmp_path, monkeypatch):
     path = write(make_traj(x, y, z, dtype=np.float32), tmp_path / "traj.nc")
     sizes = []
     real = rmsd.read_frames
-    monkeypatch.setattr(rmsd, "read_frames", lambda ds, name, index: sizes.append(real(ds, name, index).nbytes) or
-                        real(ds, name, index))
+    monkeypatch.setattr(
+        rmsd, "read_frames", lambda ds, name, index: sizes.append(real(ds, name, index).nbytes) or real(ds, name, index)
+    )
     budget = 8 * 500 * 3 * 7  # room for 7 frames of 500 particles, three times
     A.segment_rmsd(path, segment=3.0, segments=2, max_bytes=budget)
     assert max(sizes) <= budget // 3
@@ -166,6 +185,7 @@ def test_segment_rmsd_reads_in_bounded_slabs(tmp_path, monkeypatch):
 
 
 # ---------------------------------------------------------------------------- surface, gamma, fill
+
 
 def plane_bed(n_p, n_t, psi_deg, fill, seed, wall_climbers=0.0, length=0.021):
     """Particles uniform in the part of the disc below the line y = a + tan(psi) x that holds ``fill``.
@@ -248,11 +268,14 @@ def test_fill_from_chord_limits():
     """Eqs. 4-5: chord through the axis -> 1/2; chord at y = -R/2 (h = R/2) -> (pi/3 - sin cos)/pi."""
     assert float(geometry.fill_from_chord(0.0, 0.7, R)) == pytest.approx(0.5, abs=1e-14)
     phi = math.acos(0.5)
-    assert float(geometry.fill_from_chord(-R / 2, 0.0, R)) == pytest.approx((phi - math.sin(phi) * math.cos(phi)) / math.pi)
+    assert float(geometry.fill_from_chord(-R / 2, 0.0, R)) == pytest.approx(
+        (phi - math.sin(phi) * math.cos(phi)) / math.pi
+    )
     assert float(geometry.fill_from_chord(R, 0.0, R)) == pytest.approx(1.0)
 
 
 # ---------------------------------------------------------------------------- axial velocity
+
 
 def test_axial_velocity_of_uniform_drift_is_exact(tmp_path):
     """z = z0 + v t for every particle: the least-squares slope of mean z is v to rounding."""
@@ -270,6 +293,7 @@ def test_axial_velocity_of_uniform_drift_is_exact(tmp_path):
 
 # ---------------------------------------------------------------------------- Fig. 7 map
 
+
 def rotating_bed(n_p, n_t, dt, c, seed):
     """Rigid rotation at 2 pi n about +z with z(t) = z0 + c r^2 t: the displacement after T is c r^2 T."""
     rng = np.random.default_rng(seed)
@@ -284,7 +308,7 @@ def rotating_bed(n_p, n_t, dt, c, seed):
 def test_displacement_map_reproduces_radial_field(tmp_path):
     """Binned mean of c r^2 T equals an independent per-bin average, and c r_bin^2 T within the bin width."""
     n_p, n_t, dt, c, obs, b = 3000, 15, 0.5, 0.8, 2.0, 0.004
-    x, y, z, r = rotating_bed(n_p, n_t, dt, c, seed=6)
+    x, y, z, _r = rotating_bed(n_p, n_t, dt, c, seed=6)
     path = write(make_traj(x, y, z, dt=dt), tmp_path / "traj.nc")
     dmap = A.displacement_map(path, observation=obs, bin=b)
     n_obs = 4
@@ -315,23 +339,27 @@ def test_displacement_map_reproduces_radial_field(tmp_path):
 
 # ---------------------------------------------------------------------------- bad input
 
-@pytest.mark.parametrize("kwargs, name", [
-    (dict(segments=5), "segments"),  # 5 x 1 s > 4 s record
-    (dict(segments=0), "segments"),
-    (dict(segment=0.0), "segment"),
-    (dict(segment=-1.0), "segment"),
-    (dict(segment=0.15), "segment"),  # not a multiple of dt = 0.1 s
-    (dict(bin=0.0), "bin"),
-    (dict(bin=-0.004), "bin"),
-    (dict(observation=5.0), "observation"),
-    (dict(observation=0.0), "observation"),
-    (dict(surface_fraction=0.0), "surface_fraction"),
-    (dict(surface_frames=0), "surface_frames"),
-    (dict(origin_step=0.3), "segment"),  # 1 s is not a multiple of 0.3 s
-    (dict(origin_step=0.15), "origin_step"),  # not a multiple of the frame interval
-    (dict(dt_out=0.0), "dt_out"),
-    (dict(dt_out=0.3), "segment"),
-])
+
+@pytest.mark.parametrize(
+    "kwargs, name",
+    [
+        (dict(segments=5), "segments"),  # 5 x 1 s > 4 s record
+        (dict(segments=0), "segments"),
+        (dict(segment=0.0), "segment"),
+        (dict(segment=-1.0), "segment"),
+        (dict(segment=0.15), "segment"),  # not a multiple of dt = 0.1 s
+        (dict(bin=0.0), "bin"),
+        (dict(bin=-0.004), "bin"),
+        (dict(observation=5.0), "observation"),
+        (dict(observation=0.0), "observation"),
+        (dict(surface_fraction=0.0), "surface_fraction"),
+        (dict(surface_frames=0), "surface_frames"),
+        (dict(origin_step=0.3), "segment"),  # 1 s is not a multiple of 0.3 s
+        (dict(origin_step=0.15), "origin_step"),  # not a multiple of the frame interval
+        (dict(dt_out=0.0), "dt_out"),
+        (dict(dt_out=0.3), "segment"),
+    ],
+)
 def test_bad_parameters_raise_naming_the_parameter(kwargs, name):
     """Either when the parameters are made (their own ranges) or against the record, before any work."""
     x, y, z = random_walk(20, 41, 1e-3, 0.0, 0.1, seed=7)
@@ -353,6 +381,7 @@ def test_bad_trajectory_layout_raises():
 
 
 # ---------------------------------------------------------------------------- figures
+
 
 def test_roughener_positions_rotate_rigidly():
     """After 1/(n_r n) s the lines have advanced by one spacing: line k sits where line k+1 was."""
@@ -378,6 +407,7 @@ def test_figures_are_written(tmp_path):
 
 # ---------------------------------------------------------------------------- CLI
 
+
 def cli_traj(tmp_path) -> str:
     """Small file with a plane surface, drift and diffusion, 4.1 s at dt = 0.1 s."""
     ds, _ = plane_bed(800, 41, 27.0, 0.26, seed=10)
@@ -395,8 +425,24 @@ def test_cli_end_to_end(tmp_path, capsys):
     assert "rotdisp.dem.analysis_cli" in COMMAND_MODULES
     traj = cli_traj(tmp_path)
     out, figs = tmp_path / "analysis.nc", tmp_path / "figs"
-    rc = main(["dem-analyse", traj, "-o", str(out), "--segment", "1", "--segments", "4", "--observation", "2",
-               "--bin", "0.004", "--figures", str(figs)])
+    rc = main(
+        [
+            "dem-analyse",
+            traj,
+            "-o",
+            str(out),
+            "--segment",
+            "1",
+            "--segments",
+            "4",
+            "--observation",
+            "2",
+            "--bin",
+            "0.004",
+            "--figures",
+            str(figs),
+        ]
+    )
     assert rc == 0
     assert "angle of repose gamma" in capsys.readouterr().out
     with xr.open_dataset(out) as res:
@@ -444,8 +490,12 @@ def test_every_output_variable_is_independent_of_the_memory_budget(tmp_path, cap
     files = {}
     for budget in (None, max_bytes):
         out = tmp_path / f"analysis_{budget}.nc"
-        assert main(["dem-analyse", traj, "-o", str(out), *opts] + ([] if budget is None else
-                                                                    ["--max-bytes", str(budget)])) == 0
+        assert (
+            main(
+                ["dem-analyse", traj, "-o", str(out), *opts] + ([] if budget is None else ["--max-bytes", str(budget)])
+            )
+            == 0
+        )
         files[budget] = xr.load_dataset(out)
     capsys.readouterr()
     ref, other = files[None], files[max_bytes]
@@ -454,5 +504,6 @@ def test_every_output_variable_is_independent_of_the_memory_budget(tmp_path, cap
         np.testing.assert_array_equal(other[name].values, ref[name].values, err_msg=name)
         assert other[name].attrs == ref[name].attrs, name
     ignore = {"max_bytes", "parameters", "source"}
-    assert {k: v for k, v in other.attrs.items() if k not in ignore} == \
-        {k: v for k, v in ref.attrs.items() if k not in ignore}
+    assert {k: v for k, v in other.attrs.items() if k not in ignore} == {
+        k: v for k, v in ref.attrs.items() if k not in ignore
+    }

@@ -4,6 +4,7 @@ This checks the contract between the engine and the analysis on a real (if tiny 
 far from steady) trajectory; the science (gamma near 28 degrees, RMSD shape) needs
 long runs and lives in validation/dem_validation.py.
 """
+
 import math
 
 import numpy as np
@@ -13,15 +14,48 @@ import xarray as xr
 from rotdisp.cli import main
 
 #: a few hundred spheres (R = 3 cm, L = 12 mm: 316 of them), a quarter of a second in all
-TINY = ["--radius", "0.03", "--length", "0.012", "--settle", "0.1", "--warmup", "0.04", "--duration", "0.1",
-        "--dt-out", "0.02", "--seed", "5"]
+TINY = [
+    "--radius",
+    "0.03",
+    "--length",
+    "0.012",
+    "--settle",
+    "0.1",
+    "--warmup",
+    "0.04",
+    "--duration",
+    "0.1",
+    "--dt-out",
+    "0.02",
+    "--seed",
+    "5",
+]
 
 
 def test_tiny_drum_through_engine_and_analysis(tmp_path, capsys):
     traj, out, figs = tmp_path / "traj.nc", tmp_path / "analysis.nc", tmp_path / "figs"
     assert main(["dem", *TINY, "-o", str(traj), "--no-progress"]) == 0
-    assert main(["dem-analyse", str(traj), "-o", str(out), "--segment", "0.04", "--segments", "2",
-                 "--observation", "0.06", "--bin", "0.004", "--figures", str(figs)]) == 0
+    assert (
+        main(
+            [
+                "dem-analyse",
+                str(traj),
+                "-o",
+                str(out),
+                "--segment",
+                "0.04",
+                "--segments",
+                "2",
+                "--observation",
+                "0.06",
+                "--bin",
+                "0.004",
+                "--figures",
+                str(figs),
+            ]
+        )
+        == 0
+    )
     assert "angle of repose" in capsys.readouterr().out
     with xr.open_dataset(traj) as t, xr.open_dataset(out) as res:
         assert res.sizes["t"] == 3 and res.sizes["segment"] == 2
@@ -32,7 +66,8 @@ def test_tiny_drum_through_engine_and_analysis(tmp_path, capsys):
         # a bed at the bottom of a barely turned drum: a surface is found, the angles are angles
         assert 0.0 <= float(res["psi"]) < 45.0
         assert float(res["gamma"]) == pytest.approx(
-            math.degrees(math.acos(math.cos(math.radians(float(res["psi"]))) * math.cos(math.radians(7.5)))))
+            math.degrees(math.acos(math.cos(math.radians(float(res["psi"]))) * math.cos(math.radians(7.5))))
+        )
         assert 0.05 < float(res["fill_surface"]) < 0.5 and 0.05 < float(res["fill_packing"]) < 0.5
         assert 0.3 < float(res["packing_fraction"]) < 0.74  # a granular bed, below close packing
         assert int(res["displacement_count"].sum()) == t.sizes["particle"]  # one window of 0.06 s in 0.1 s

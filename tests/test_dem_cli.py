@@ -1,6 +1,7 @@
 """A tiny drum end to end through ``rotdisp dem``; its --help; bad input; the --max-wall clock.
 
 Kills, stops and resumes: tests/test_dem_resume.py."""
+
 import time
 
 import numpy as np
@@ -14,8 +15,20 @@ pytestmark = pytest.mark.usefixtures("one_thread")
 
 
 #: a few hundred spheres (R = 3 cm, L = 12 mm: 316), a fraction of a second
-TINY = ["--radius", "0.03", "--length", "0.012", "--settle", "0.1", "--warmup", "0.04", "--duration", "0.1",
-        "--dt-out", "0.02"]
+TINY = [
+    "--radius",
+    "0.03",
+    "--length",
+    "0.012",
+    "--settle",
+    "0.1",
+    "--warmup",
+    "0.04",
+    "--duration",
+    "0.1",
+    "--dt-out",
+    "0.02",
+]
 
 
 def test_tiny_drum_through_the_command_line(tmp_path):
@@ -27,8 +40,21 @@ def test_tiny_drum_through_the_command_line(tmp_path):
     for name in ("x", "y", "z", "diameter", "time", "particle"):
         assert "units" in ds[name].attrs and "long_name" in ds[name].attrs
     assert ds.x.dims == ("time", "particle") and ds.diameter.dims == ("particle",)
-    for key in ("t_col", "restitution", "fill_measured", "roughener_phase0", "n_particles", "k_n", "beta",
-                "n_rougheners", "roughener_diameter", "dt", "seed", "parameters", "rotdisp_version"):
+    for key in (
+        "t_col",
+        "restitution",
+        "fill_measured",
+        "roughener_phase0",
+        "n_particles",
+        "k_n",
+        "beta",
+        "n_rougheners",
+        "roughener_diameter",
+        "dt",
+        "seed",
+        "parameters",
+        "rotdisp_version",
+    ):
         assert key in ds.attrs
     assert ds.attrs["n_particles"] == 316 and ds.attrs["t_col"] == pytest.approx(3.677e-4, rel=1e-3)
     r = np.hypot(ds.x, ds.y)
@@ -46,11 +72,19 @@ def test_help_lists_every_parameter_with_unit_range_and_table1_default(capsys):
         main(["dem", "--help"])
     assert exc.value.code == 0
     text = " ".join(capsys.readouterr().out.split("options:", 1)[1].split())
-    for flag, unit, default in [("--fill", "[1]", "0.26"), ("--beta", "[degree]", "7.5"), ("--rps", "[rev/s]", "1/12"),
-                                ("--k-n", "[N/m]", "2000"), ("--eta-n", "[1]", "0.22"), ("--dt", "[s]", "1e-05"),
-                                ("--n-particles", "[1]", "from fill and L"), ("--rho", "[kg/m^3]", "2500"),
-                                ("--roughener-phase0", "[rad]", "0"), ("--checkpoint-interval", "[s]", "10"),
-                                ("--max-wall", "[s]", "no limit")]:
+    for flag, unit, default in [
+        ("--fill", "[1]", "0.26"),
+        ("--beta", "[degree]", "7.5"),
+        ("--rps", "[rev/s]", "1/12"),
+        ("--k-n", "[N/m]", "2000"),
+        ("--eta-n", "[1]", "0.22"),
+        ("--dt", "[s]", "1e-05"),
+        ("--n-particles", "[1]", "from fill and L"),
+        ("--rho", "[kg/m^3]", "2500"),
+        ("--roughener-phase0", "[rad]", "0"),
+        ("--checkpoint-interval", "[s]", "10"),
+        ("--max-wall", "[s]", "no limit"),
+    ]:
         help_text = text.split(flag + " ", 1)[1].split(" --", 1)[0]
         assert unit in help_text and f"default {default}" in help_text, (flag, help_text)
     assert "allowed [0, 1/sqrt(2))" in text.split("--eta-n ", 1)[1]

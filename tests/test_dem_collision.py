@@ -4,6 +4,7 @@ Golden values are the closed forms of rotdisp.dem.params (linear spring-dashpot 
 force clipped at zero, Schwager & Poeschel 2007), checked there against an independent
 scipy integration of the same ODE.
 """
+
 import math
 
 import numpy as np
@@ -24,8 +25,9 @@ D = 3.0e-3
 
 def free_params(**kw) -> DEMParams:
     """A drum whose wall is far away (R = 1 m) and at rest, no rougheners, no gravity."""
-    base = dict(radius=1.0, length=0.012, n_rougheners=0, g=0.0, rps=0.0, dt_out=kw.get("dt", 1e-5), warmup=0.0,
-                duration=0.0)
+    base = dict(
+        radius=1.0, length=0.012, n_rougheners=0, g=0.0, rps=0.0, dt_out=kw.get("dt", 1e-5), warmup=0.0, duration=0.0
+    )
     base.update(kw)
     return DEMParams(**base)
 
@@ -61,6 +63,7 @@ def test_closed_forms_match_independent_integration():
 
     def ended(t, y):
         return k * y[0] + c * y[1]
+
     ended.terminal, ended.direction = True, -1
     sol = solve_ivp(rhs, (0, 1e-2), [0.0, 1.0], events=ended, rtol=1e-11, atol=1e-14, max_step=1e-6)
     t_end = sol.t_events[0][0]

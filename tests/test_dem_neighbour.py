@@ -1,4 +1,5 @@
 """Neighbour list: identical to brute force (periodic z), overflow reported, O(N) build."""
+
 import numpy as np
 
 from rotdisp.dem.neighbour import brute_force_pairs, build, pairs_of
@@ -11,7 +12,7 @@ def random_spheres(n: int, seed: int, length: float = 0.012):
     pos[:, 1] = rng.uniform(-0.02, 0.005, n)
     pos[:, 2] = rng.uniform(0.0, length, n)
     pos[: n // 10, 2] = rng.uniform(0.0, 3e-4, n // 10)  # crowd both sides of the boundary
-    pos[n // 10: n // 5, 2] = rng.uniform(length - 3e-4, length, n // 10)
+    pos[n // 10 : n // 5, 2] = rng.uniform(length - 3e-4, length, n // 10)
     radius = rng.uniform(1.425e-3, 1.575e-3, n)
     return pos, radius, length
 

@@ -1,4 +1,5 @@
 """Table 1 parameters, derived figures, particle numbers and validation."""
+
 import math
 
 import numpy as np
@@ -32,14 +33,26 @@ def test_particle_numbers_of_the_paper():
     assert DEMParams(n_particles=100).particle_number() == 100
 
 
-@pytest.mark.parametrize("field,value,words", [
-    ("dt", 1.5e-5, "t_col/30"), ("length", 0.1, "multiple of roughener_diameter"), ("fill", 1.2, "(0, 1) [1]"),
-    ("mu", -0.1, "[0, inf) [1]"), ("eta_n", 0.8, "[0, 1/sqrt(2)) [1]"), ("warmup", 0.05, "multiple of dt_out"),
-    ("n_particles", 0, "an integer in [1, 2^31 - 1]"), ("size_spread", 0.6, "[0, 0.5) [1]"),
-    ("seed", 2**63, "[0, 2^63 - 1]"), ("beta", float("nan"), "(-90, 90) [degree]"), ("rho", "2500", "not a number"),
-    ("n_rougheners", 2.5, "not an integer"), ("radius", 1e300, "more than the allowed 2147483647"),
-    ("d", 1e-300, "no finite collision time"), ("duration", 1e300, "more than the allowed 2^53"),
-])
+@pytest.mark.parametrize(
+    "field,value,words",
+    [
+        ("dt", 1.5e-5, "t_col/30"),
+        ("length", 0.1, "multiple of roughener_diameter"),
+        ("fill", 1.2, "(0, 1) [1]"),
+        ("mu", -0.1, "[0, inf) [1]"),
+        ("eta_n", 0.8, "[0, 1/sqrt(2)) [1]"),
+        ("warmup", 0.05, "multiple of dt_out"),
+        ("n_particles", 0, "an integer in [1, 2^31 - 1]"),
+        ("size_spread", 0.6, "[0, 0.5) [1]"),
+        ("seed", 2**63, "[0, 2^63 - 1]"),
+        ("beta", float("nan"), "(-90, 90) [degree]"),
+        ("rho", "2500", "not a number"),
+        ("n_rougheners", 2.5, "not an integer"),
+        ("radius", 1e300, "more than the allowed 2147483647"),
+        ("d", 1e-300, "no finite collision time"),
+        ("duration", 1e300, "more than the allowed 2^53"),
+    ],
+)
 def test_bad_parameters_raise_with_name_and_range(field, value, words):
     with pytest.raises(ValueError) as err:
         DEMParams(**{field: value})
@@ -59,12 +72,18 @@ def test_derived_quantities_of_table1_are_the_hand_values_and_in_range():
     assert all(1 / REPRESENTABLE <= v <= REPRESENTABLE for v, _, _ in q.values())
 
 
-@pytest.mark.parametrize("kw, named", [
-    ({"k_t": 1e300}, "k_t = 1e+300"), ({"k_t": 1e-300}, "k_t = 1e-300"), ({"mu": 1e300}, "mu = 1e+300"),
-    ({"g": 1e300}, "g = 1e+300"), ({"rps": 1e200}, "rps = 1e+200"),
-    # pair 5e148 N/m and force 1.6e146 N are usable, but not the acceleration 5.2e150 m/s^2 it gives
-    ({"k_t": 1e149}, "k_t acceleration of the smallest particle"),
-])
+@pytest.mark.parametrize(
+    "kw, named",
+    [
+        ({"k_t": 1e300}, "k_t = 1e+300"),
+        ({"k_t": 1e-300}, "k_t = 1e-300"),
+        ({"mu": 1e300}, "mu = 1e+300"),
+        ({"g": 1e300}, "g = 1e+300"),
+        ({"rps": 1e200}, "rps = 1e+200"),
+        # pair 5e148 N/m and force 1.6e146 N are usable, but not the acceleration 5.2e150 m/s^2 it gives
+        ({"k_t": 1e149}, "k_t acceleration of the smallest particle"),
+    ],
+)
 def test_a_derived_quantity_outside_the_float_range_is_refused_naming_its_inputs(kw, named):
     with pytest.raises(ValueError) as err:
         DEMParams(**kw)
@@ -91,8 +110,14 @@ def test_insertion_capacity_is_the_count_of_the_built_lattice_and_insertion_refu
 
     rng = np.random.default_rng(seed)
     radius = float(rng.uniform(0.016, 0.06))
-    p = DEMParams(radius=radius, length=0.015, n_particles=1, size_spread=float(rng.uniform(0, 0.2)),
-                  dt=1e-6, n_rougheners=int(rng.choice([0, 52])))
+    p = DEMParams(
+        radius=radius,
+        length=0.015,
+        n_particles=1,
+        size_spread=float(rng.uniform(0, 0.2)),
+        dt=1e-6,
+        n_rougheners=int(rng.choice([0, 52])),
+    )
     cap = insertion_capacity(p)
     assert cap == _capacity_by_building_the_lattice(p) > 0
     full = DEMParams(**{**p.__dict__, "n_particles": cap})

@@ -1,4 +1,5 @@
 """Periodic axial boundary (wrap, image counts, unwrapped z) and momentum conservation."""
+
 import numpy as np
 import pytest
 
@@ -24,8 +25,7 @@ def test_wrap_and_unwrap():
     p = box()
     vz = np.array([0.37, -0.52, 0.0])
     z0 = np.array([0.011, 0.0005, 0.006])
-    st = make_state(np.c_[[-0.1, 0.0, 0.1], [0, 0, 0], z0], [3e-3] * 3, p.rho,
-                           vel=np.c_[[0, 0, 0], [0, 0, 0], vz])
+    st = make_state(np.c_[[-0.1, 0.0, 0.1], [0, 0, 0], z0], [3e-3] * 3, p.rho, vel=np.c_[[0, 0, 0], [0, 0, 0], vz])
     drum = drum_of(p)
     for _ in range(10):
         advance(st, drum, 1000)

@@ -6,6 +6,7 @@ The drum: 316 spheres (R = 3 cm, L = 12 mm), 8000 steps (0.02 s settling, 0.02 s
 recorded, 5 frames); a checkpoint every 1000 steps. The reference file is written by one uninterrupted
 call, and a resumed run must give the same file byte for byte (NetCDF4 files carry no time stamps).
 """
+
 import shutil
 import subprocess
 import sys
@@ -20,8 +21,28 @@ from rotdisp.dem.simulate import Stopped, simulate
 
 P = DEMParams(radius=0.03, length=0.012, settle=0.02, warmup=0.02, duration=0.04, dt_out=0.01, seed=3)
 CI = 0.01  #: checkpoint interval [s]: 1000 steps
-ARGS = ["dem", "--radius", "0.03", "--length", "0.012", "--settle", "0.02", "--warmup", "0.02", "--duration", "0.04",
-        "--dt-out", "0.01", "--seed", "3", "--checkpoint-interval", str(CI), "--no-progress", "--threads", "1"]
+ARGS = [
+    "dem",
+    "--radius",
+    "0.03",
+    "--length",
+    "0.012",
+    "--settle",
+    "0.02",
+    "--warmup",
+    "0.02",
+    "--duration",
+    "0.04",
+    "--dt-out",
+    "0.01",
+    "--seed",
+    "3",
+    "--checkpoint-interval",
+    str(CI),
+    "--no-progress",
+    "--threads",
+    "1",
+]
 TOTAL_STEPS = 8000
 
 
@@ -105,8 +126,12 @@ def test_sigkill_inside_checkpoint_and_part_writes_then_resume_gives_the_same_by
     out = tmp_path / "out.nc"
     left_behind = 0
     for n in (int(rng.integers(3, 8)), int(rng.integers(2, 10))):  # 3 and 9 with this seed
-        proc = subprocess.run([sys.executable, "-c", KILLER, str(n), *ARGS, "-o", str(out), "--auto-resume"],
-                              capture_output=True, text=True, timeout=300)
+        proc = subprocess.run(
+            [sys.executable, "-c", KILLER, str(n), *ARGS, "-o", str(out), "--auto-resume"],
+            capture_output=True,
+            text=True,
+            timeout=300,
+        )
         assert proc.returncode == -9, (n, proc.stderr)
         left_behind += len(list(tmp_path.glob(".out.nc.ckpt.npz.*.tmp")) + list(tmp_path.glob("out.nc.parts/.*.tmp")))
         assert not out.exists()
@@ -207,11 +232,22 @@ def _damage(out, how, rng):
     return "part" if how.startswith("part") else "checkpoint"
 
 
-@pytest.mark.parametrize("how", [
-    "checkpoint truncated", "checkpoint empty", "checkpoint random bytes", "checkpoint byte flipped 1",
-    "checkpoint byte flipped 2", "checkpoint byte flipped 3", "checkpoint is a directory", "part missing",
-    "part truncated", "part byte flipped", "parts directory missing",
-])
+@pytest.mark.parametrize(
+    "how",
+    [
+        "checkpoint truncated",
+        "checkpoint empty",
+        "checkpoint random bytes",
+        "checkpoint byte flipped 1",
+        "checkpoint byte flipped 2",
+        "checkpoint byte flipped 3",
+        "checkpoint is a directory",
+        "part missing",
+        "part truncated",
+        "part byte flipped",
+        "parts directory missing",
+    ],
+)
 def test_a_damaged_checkpoint_or_part_is_refused_before_any_work(tmp_path, unfinished, capsys, how):
     out = copy_unfinished(unfinished, tmp_path)
     what = _damage(out, how, np.random.default_rng(list(how.encode())))  # a fixed generator per case
@@ -220,7 +256,7 @@ def test_a_damaged_checkpoint_or_part_is_refused_before_any_work(tmp_path, unfin
         rc, err = run_cli(capsys, out, flag)
         assert rc == 2, (flag, err)
         assert err.count("\n") == 1 and "Traceback" not in err
-        assert ("part" in err if what == "part" else "out.nc.ckpt.npz" in err), err
+        assert "part" in err if what == "part" else "out.nc.ckpt.npz" in err, err
         assert snapshot(tmp_path) == before  # nothing written, nothing removed
 
 
@@ -245,19 +281,23 @@ def test_resume_needs_a_checkpoint_with_the_same_parameters(tmp_path, unfinished
     assert sorted(p.name for p in tmp_path.iterdir()) == ["out.kept1.nc", "out.nc"]
 
 
-def test_a_second_checkpoint_of_other_parameters_is_kept_aside_under_the_next_free_name(tmp_path, unfinished,
-                                                                                         capsys):
+def test_a_second_checkpoint_of_other_parameters_is_kept_aside_under_the_next_free_name(tmp_path, unfinished, capsys):
     out = copy_unfinished(unfinished, tmp_path)
     (tmp_path / "out.kept1.nc").write_bytes(b"a finished run of that name")
     rc, err = run_cli(capsys, out, "--auto-resume", "--duration", "0.01", "--checkpoint-interval", "1")
     assert rc == 0 and "out.kept2.nc.ckpt.npz" in err
     assert (tmp_path / "out.kept1.nc").read_bytes() == b"a finished run of that name"
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["out.kept1.nc", "out.kept2.nc.ckpt.npz",
-                                                          "out.kept2.nc.parts", "out.nc"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == [
+        "out.kept1.nc",
+        "out.kept2.nc.ckpt.npz",
+        "out.kept2.nc.parts",
+        "out.nc",
+    ]
 
 
-def test_a_finished_run_whose_assembly_fails_keeps_everything_and_resume_writes_it(tmp_path, reference, capsys,
-                                                                                monkeypatch):
+def test_a_finished_run_whose_assembly_fails_keeps_everything_and_resume_writes_it(
+    tmp_path, reference, capsys, monkeypatch
+):
     out = tmp_path / "out.nc"
 
     def disk_full(*args, **kwargs):
@@ -286,17 +326,20 @@ def _as_format_1(ckpt, fbuf_value):
     import json
 
     from rotdisp.io import save_npz
+
     with np.load(ckpt) as z:
         arrays = {k: z[k] for k in z.files if k != "fbuf"}
     head = json.loads(bytes(arrays.pop("_head")).decode())
     head["format"] = 1
     n = arrays["pos"].shape[0]
-    save_npz(ckpt, _head=np.frombuffer(json.dumps(head).encode(), np.uint8),
-             fbuf=np.full((2, n, 6), fbuf_value), **arrays)
+    save_npz(
+        ckpt, _head=np.frombuffer(json.dumps(head).encode(), np.uint8), fbuf=np.full((2, n, 6), fbuf_value), **arrays
+    )
 
 
-def test_a_format_1_checkpoint_resumes_and_one_with_force_sums_left_in_it_is_refused(tmp_path, unfinished,
-                                                                                        reference, capsys):
+def test_a_format_1_checkpoint_resumes_and_one_with_force_sums_left_in_it_is_refused(
+    tmp_path, unfinished, reference, capsys
+):
     """Format 1 held the force buffers, zero between steps: dropped on reading, the run goes on to the
     same bytes (the state is the same). Non-zero buffers mean a damaged file: refused, nothing written."""
     out = copy_unfinished(unfinished, tmp_path)
@@ -329,8 +372,9 @@ def full_disk(monkeypatch, fails):
     monkeypatch.setattr(np, "savez", savez)
 
 
-def test_a_checkpoint_write_on_a_full_disk_keeps_the_previous_one_and_resume_continues(tmp_path, reference, capsys,
-                                                                                    monkeypatch):
+def test_a_checkpoint_write_on_a_full_disk_keeps_the_previous_one_and_resume_continues(
+    tmp_path, reference, capsys, monkeypatch
+):
     out = tmp_path / "out.nc"
     full_disk(monkeypatch, lambda arrays, k: "_head" in arrays and k == 6)  # the 6th checkpoint, step 6000
     rc, err = run_cli(capsys, out)
@@ -346,8 +390,9 @@ def test_a_checkpoint_write_on_a_full_disk_keeps_the_previous_one_and_resume_con
 
 
 @pytest.mark.parametrize("interval", [CI, 1.0])  # the first of many checkpoints; the final one, the only one
-def test_a_run_whose_only_checkpoint_fails_never_advises_a_resume_that_cannot_work(tmp_path, reference, capsys,
-                                                                                   monkeypatch, interval):
+def test_a_run_whose_only_checkpoint_fails_never_advises_a_resume_that_cannot_work(
+    tmp_path, reference, capsys, monkeypatch, interval
+):
     """The final checkpoint's write failed with nothing before it (issue 20): parts were left and the advised
     --resume failed with 'no checkpoint'. Now the message says what works, and that works."""
     out = tmp_path / "out.nc"
@@ -366,8 +411,7 @@ def test_a_run_whose_only_checkpoint_fails_never_advises_a_resume_that_cannot_wo
     assert out.read_bytes() == reference
 
 
-def test_a_checkpoint_with_the_bed_sums_by_position_resumes_to_the_same_bytes(tmp_path, unfinished, reference,
-                                                                               capsys):
+def test_a_checkpoint_with_the_bed_sums_by_position_resumes_to_the_same_bytes(tmp_path, unfinished, reference, capsys):
     """Checkpoints written before the sums were named kept them as the list [fill, psi, gamma, frames]."""
     import json
 
@@ -387,6 +431,7 @@ def test_a_checkpoint_with_the_bed_sums_by_position_resumes_to_the_same_bytes(tm
     assert out.read_bytes() == reference
     for bad in ([1.0, 2.0, 3.0], [1.0, 2.0, 3.0, -1], {"fill": 1.0}):  # and what is neither form is refused
         from rotdisp.dem.checkpoint import BedSums
+
         assert BedSums.from_meta(bad) is None
 
 
@@ -397,8 +442,12 @@ def test_sigkill_after_a_checkpoint_was_kept_aside_loses_neither_run(tmp_path, u
     bytes under its new name, and the new run goes on from where it was killed."""
     out = copy_unfinished(unfinished, tmp_path)
     other = ["--duration", "0.01"]
-    proc = subprocess.run([sys.executable, "-c", KILLER, "2", *ARGS, *other, "-o", str(out), "--auto-resume"],
-                          capture_output=True, text=True, timeout=300)
+    proc = subprocess.run(
+        [sys.executable, "-c", KILLER, "2", *ARGS, *other, "-o", str(out), "--auto-resume"],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert proc.returncode == -9 and "kept aside as" in proc.stderr, proc.stderr
     rc, err = run_cli(capsys, tmp_path / "out.kept1.nc", "--resume")
     assert rc == 0, err

@@ -1,4 +1,5 @@
 """Tangential law (Eq. 17): stick and slide on a plane; spring history across list rebuilds."""
+
 import math
 
 import numpy as np
@@ -83,7 +84,9 @@ def _pile(steps: int, mode: str) -> np.ndarray:
     mode 'normal': list rebuilt only when the skin requires it; 'rebuild': rebuilt after
     every step; 'reset': rebuilt every step and the pair springs zeroed (history lost).
     """
-    p = DEMParams(radius=0.02, length=0.012, n_rougheners=24, rps=0.0, beta=20.0, settle=0.1, warmup=0.0, duration=0.0, seed=4)
+    p = DEMParams(
+        radius=0.02, length=0.012, n_rougheners=24, rps=0.0, beta=20.0, settle=0.1, warmup=0.0, duration=0.0, seed=4
+    )
     pos, diam = insert_bed(p, np.random.default_rng(p.seed))
     st = make_state(pos, diam, p.rho)
     drum = drum_of(p)

@@ -12,6 +12,7 @@ chunks, enough to keep 8 threads busy. For each thread count the child prints a 
 agree. The child waits passively at OpenMP barriers (OMP_WAIT_POLICY=PASSIVE): spinning
 threads on busy cores would take minutes, and the policy cannot change results.
 """
+
 import os
 import subprocess
 import sys
@@ -52,11 +53,12 @@ THREADS = (1, 2, 3, 8)
 
 def test_state_is_bitwise_independent_of_the_thread_count():
     env = dict(os.environ, NUMBA_NUM_THREADS=str(max(THREADS)), OMP_WAIT_POLICY="PASSIVE")
-    res = subprocess.run([sys.executable, "-c", RUN, *map(str, THREADS)], env=env, check=True,
-                         capture_output=True, text=True)
+    res = subprocess.run(
+        [sys.executable, "-c", RUN, *map(str, THREADS)], env=env, check=True, capture_output=True, text=True
+    )
     lines = [line.split() for line in res.stdout.splitlines()]
     assert [int(line[0]) for line in lines] == list(THREADS)  # each run really used that many threads
-    for t, n, step, builds, rough, _ in lines:
+    for _t, n, step, builds, rough, _ in lines:
         assert int(n) == 553 and int(step) == 4000
         assert int(builds) > 20 and int(rough) > 0  # renumbered at least once; roughener contacts present
     digests = {int(line[0]): line[-1] for line in lines}
@@ -79,10 +81,12 @@ def _check_windows(nbr, nn, w, rows):
         slots.update({w.toff[c] + k: j for k, j in enumerate(tail)})
         for i in range(lo[c], lo[c + 1]):
             assert i in near
-            for j in nbr[i, :nn[i]]:
+            for j in nbr[i, : nn[i]]:
                 assert (j in near) != (j in tail)  # one window holds it
         listed = [b for b in w.tails if b >= 0]
-        assert listed == [b for b in range(nch) if w.tlo[b] < n] and list(w.tails[len(listed):]) == [-1] * (nch - len(listed))
+        assert listed == [b for b in range(nch) if w.tlo[b] < n] and list(w.tails[len(listed) :]) == [-1] * (
+            nch - len(listed)
+        )
     assert rows == len(slots)
     read = []
     for c in range(nch):

@@ -1,4 +1,5 @@
 """Wall and rougheners: geometry against brute force, velocities equal rigid rotation."""
+
 import math
 
 import numpy as np
@@ -23,9 +24,30 @@ K = 1000.0
 def forces_on(x, v, w, a, omega, phase, mu=0.7):
     ccos, csin = line_angles(NR, phase)
     cyl = Cylinder(radius=R, length=L, omega=omega, phase0=0.0, step_rot=0, n_r=NR, n_line=M, d_r=DR)
-    out = wall_forces(x[0], x[1], x[2], v[0], v[1], v[2], w[0], w[1], w[2], a, 3.5e-5, 0, np.zeros((1, 3)),
-                      np.full((1, ROUGH_SLOTS), -1, np.int64), np.zeros((1, ROUGH_SLOTS, 3)), cyl, omega, phase,
-                      ccos, csin, contact_law(K, 500.0, 0.22, 0.2, mu, 1e-5), np.empty(2 * ROUGH_SLOTS))
+    out = wall_forces(
+        x[0],
+        x[1],
+        x[2],
+        v[0],
+        v[1],
+        v[2],
+        w[0],
+        w[1],
+        w[2],
+        a,
+        3.5e-5,
+        0,
+        np.zeros((1, 3)),
+        np.full((1, ROUGH_SLOTS), -1, np.int64),
+        np.zeros((1, ROUGH_SLOTS, 3)),
+        cyl,
+        omega,
+        phase,
+        ccos,
+        csin,
+        contact_law(K, 500.0, 0.22, 0.2, mu, 1e-5),
+        np.empty(2 * ROUGH_SLOTS),
+    )
     return np.array(out)
 
 
@@ -76,8 +98,10 @@ def test_wall_and_roughener_velocities_are_rigid_rotation():
     a = 1.5e-3
     phase = 0.0
     # touching roughener line 0, sphere 2, from inside, and the wall beside it
-    for x in (np.array([R - a - DR / 2 + 1e-5, 0.0, 2.5 * DR]), np.array([(R - a + 1e-5) * math.cos(0.06),
-                                                                         (R - a + 1e-5) * math.sin(0.06), 0.01])):
+    for x in (
+        np.array([R - a - DR / 2 + 1e-5, 0.0, 2.5 * DR]),
+        np.array([(R - a + 1e-5) * math.cos(0.06), (R - a + 1e-5) * math.sin(0.06), 0.01]),
+    ):
         v = np.array(wall_velocity(omega, x[0], x[1]))
         f_co = forces_on(x, v, np.array([0, 0, omega]), a, omega, phase)
         n = -np.array([x[0], x[1], 0.0]) / math.hypot(x[0], x[1])  # radial: both contacts are

@@ -1,4 +1,5 @@
 """Geometry of the rolling bed (paper Eqs. 3-11) and the Froude number."""
+
 import math
 import subprocess
 import sys
@@ -57,15 +58,15 @@ def test_eq3_eq6_against_vector_geometry(bg):
     transverse direction (must be alpha)."""
     beta, gamma = bg
     b, p = math.radians(beta), math.radians(g.psi(beta, gamma))
-    axis = np.array([math.cos(b), 0.0, -math.sin(b)])        # downhill along the axis, z_world up
-    normal_xs = np.array([math.sin(b), 0.0, math.cos(b)])    # "up" within the cross-section plane
-    horiz = np.array([0.0, 1.0, 0.0])                        # horizontal in the cross-section
+    axis = np.array([math.cos(b), 0.0, -math.sin(b)])  # downhill along the axis, z_world up
+    normal_xs = np.array([math.sin(b), 0.0, math.cos(b)])  # "up" within the cross-section plane
+    horiz = np.array([0.0, 1.0, 0.0])  # horizontal in the cross-section
     transverse = math.cos(p) * horiz - math.sin(p) * normal_xs  # surface line in the cross-section
     nrm = np.cross(axis, transverse)
     slope = math.degrees(math.atan2(math.hypot(nrm[0], nrm[1]), abs(nrm[2])))  # not acos: digits near 1
     assert slope == pytest.approx(gamma, abs=1e-9)
     down = np.array([0.0, 0.0, -1.0])
-    steepest = down - nrm * (down @ nrm) / (nrm @ nrm)      # gravity projected on the plane
+    steepest = down - nrm * (down @ nrm) / (nrm @ nrm)  # gravity projected on the plane
     tan_a = abs(steepest @ axis) / abs(steepest @ transverse)
     assert tan_a == pytest.approx(g.tan_alpha(beta, gamma), rel=1e-9, abs=1e-12)
 
@@ -121,20 +122,23 @@ def test_froude_and_warning(recwarn):
         g.froude(1e-3, 0.05)
 
 
-@pytest.mark.parametrize("call, name", [
-    (lambda: g.depth_from_fill(0.0, 0.05), "fill"),
-    (lambda: g.depth_from_fill(-0.1, 0.05), "fill"),
-    (lambda: g.depth_from_fill(0.51, 0.05), "fill"),
-    (lambda: g.depth_from_fill(float("nan"), 0.05), "fill"),
-    (lambda: g.depth_from_fill(0.26, 0.0), "radius"),
-    (lambda: g.depth_from_fill(0.26, -1.0), "radius"),
-    (lambda: g.tan_alpha(28.0, 28.0), "gamma"),
-    (lambda: g.tan_alpha(30.0, 28.0), "gamma"),
-    (lambda: g.tan_alpha(-1.0, 28.0), "beta"),
-    (lambda: g.psi(7.5, 90.0), "gamma"),
-    (lambda: g.froude(0.0, 0.05), "rps"),
-    (lambda: g.froude(-1.0, 0.05), "rps"),
-])
+@pytest.mark.parametrize(
+    "call, name",
+    [
+        (lambda: g.depth_from_fill(0.0, 0.05), "fill"),
+        (lambda: g.depth_from_fill(-0.1, 0.05), "fill"),
+        (lambda: g.depth_from_fill(0.51, 0.05), "fill"),
+        (lambda: g.depth_from_fill(float("nan"), 0.05), "fill"),
+        (lambda: g.depth_from_fill(0.26, 0.0), "radius"),
+        (lambda: g.depth_from_fill(0.26, -1.0), "radius"),
+        (lambda: g.tan_alpha(28.0, 28.0), "gamma"),
+        (lambda: g.tan_alpha(30.0, 28.0), "gamma"),
+        (lambda: g.tan_alpha(-1.0, 28.0), "beta"),
+        (lambda: g.psi(7.5, 90.0), "gamma"),
+        (lambda: g.froude(0.0, 0.05), "rps"),
+        (lambda: g.froude(-1.0, 0.05), "rps"),
+    ],
+)
 def test_bad_input_names_the_parameter(call, name):
     with pytest.raises(ValueError, match=rf"^{name}\b"):
         call()
@@ -148,11 +152,11 @@ def test_brent_root_returns_scipys_brentq_float_bit_for_bit():
 
     rng = np.random.default_rng(20261217)
     for fill in [*rng.uniform(1e-9, 0.5, 5000), 0.26, 1e-6, 0.5 - 1e-12]:
-        fn = lambda p: g.fill_from_phi(p) - fill  # noqa: E731
+        fn = lambda p, fill=fill: g.fill_from_phi(p) - fill  # noqa: E731  (a one-line oracle)
         kw = dict(xtol=1e-15, rtol=1e-15, maxiter=200)
         assert g.brent_root(fn, 0.0, 0.5 * math.pi, **kw) == brentq(fn, 0.0, 0.5 * math.pi, **kw), fill
     for c, e in rng.uniform((-3, 1), (3, 5), (500, 2)):
-        fn = lambda x: x**3 - c * x - e  # noqa: E731
+        fn = lambda x, c=c, e=e: x**3 - c * x - e  # noqa: E731  (a one-line oracle)
         kw = dict(xtol=1e-12, rtol=1e-15, maxiter=100)
         assert g.brent_root(fn, -10, 10, **kw) == brentq(fn, -10, 10, **kw)
 
@@ -168,9 +172,11 @@ def test_brent_root_refuses_an_unbracketed_root_and_reports_no_convergence():
 def test_a_monte_carlo_job_and_the_workflows_planning_load_no_more_than_they_use():
     """What a Monte Carlo job, the cube job and the workflow's parse import: not scipy.optimize or
     scipy.integrate (~0.4 s each) and not matplotlib (the figures job's alone)."""
-    code = ("import sys; from rotdisp.montecarlo.batch import run_points; from rotdisp.geometry import depth_from_fill;"
-            "depth_from_fill(0.26, 0.05); from rotdisp.sweep import dem, mc; "
-            "from rotdisp.cube import registry, write_cube; "
-            "print(sorted(m for m in ('scipy.optimize', 'scipy.integrate', 'matplotlib') if m in sys.modules))")
+    code = (
+        "import sys; from rotdisp.montecarlo.batch import run_points; from rotdisp.geometry import depth_from_fill;"
+        "depth_from_fill(0.26, 0.05); from rotdisp.sweep import dem, mc; "
+        "from rotdisp.cube import registry, write_cube; "
+        "print(sorted(m for m in ('scipy.optimize', 'scipy.integrate', 'matplotlib') if m in sys.modules))"
+    )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "[]"

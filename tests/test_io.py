@@ -1,4 +1,5 @@
 """Atomic NetCDF writes and provenance attributes."""
+
 import os
 import stat
 
@@ -65,8 +66,15 @@ def test_temporary_files_match_only_our_own_names_for_that_path(tmp_path):
     from rotdisp.io import remove_temporary_files, temporary_files, temporary_name
 
     ours = [tmp_path / ".x.nc.abcd1234.tmp", tmp_path / ".x.nc.k_9zq0ab.tmp", temporary_name(tmp_path / "x.nc")]
-    others = [".x.nc.ABCD1234.tmp", ".x.nc.abc.tmp", ".x.nc.ckpt.npz.abcd1234.tmp", "x.nc.abcd1234.tmp",
-              ".y.nc.abcd1234.tmp", ".x.nc.abcd1234.tmp.png", "x.nc"]
+    others = [
+        ".x.nc.ABCD1234.tmp",
+        ".x.nc.abc.tmp",
+        ".x.nc.ckpt.npz.abcd1234.tmp",
+        "x.nc.abcd1234.tmp",
+        ".y.nc.abcd1234.tmp",
+        ".x.nc.abcd1234.tmp.png",
+        "x.nc",
+    ]
     for p in ours + [tmp_path / o for o in others]:
         p.write_bytes(b"")
     (tmp_path / ".x.nc.dddd1234.tmp").mkdir()  # not a file: left alone
@@ -83,9 +91,11 @@ def test_a_write_killed_before_its_rename_keeps_the_old_file_and_leaves_a_tempor
 
     out = tmp_path / "x.nc"
     write_netcdf(xr.Dataset({"a": ("t", [1.0])}), out)
-    script = ("import os, signal, sys, xarray as xr; from rotdisp import io\n"
-              "io._sync = lambda fd: os.kill(os.getpid(), signal.SIGKILL)\n"
-              "io.write_netcdf(xr.Dataset({'a': ('t', [2.0, 3.0])}), sys.argv[1])\n")
+    script = (
+        "import os, signal, sys, xarray as xr; from rotdisp import io\n"
+        "io._sync = lambda fd: os.kill(os.getpid(), signal.SIGKILL)\n"
+        "io.write_netcdf(xr.Dataset({'a': ('t', [2.0, 3.0])}), sys.argv[1])\n"
+    )
     proc = subprocess.run([sys.executable, "-c", script, str(out)], capture_output=True)
     assert proc.returncode == -9
     from rotdisp.io import remove_temporary_files, temporary_files
@@ -117,12 +127,20 @@ def _cannot_create(d):
     return False
 
 
-@pytest.mark.parametrize("case, words", [
-    ("empty", "an empty path is no file name"), ("dir", "is a directory"), ("no-parent", "does not exist"),
-    ("parent-is-file", "is not a directory"), ("unwritable", "cannot create files in directory"),
-    ("same-as-input", "is also an input"), ("input-via-symlink", "is also an input"),
-    ("input-relative", "is also an input"), ("fifo", "is not a regular file"),
-])
+@pytest.mark.parametrize(
+    "case, words",
+    [
+        ("empty", "an empty path is no file name"),
+        ("dir", "is a directory"),
+        ("no-parent", "does not exist"),
+        ("parent-is-file", "is not a directory"),
+        ("unwritable", "cannot create files in directory"),
+        ("same-as-input", "is also an input"),
+        ("input-via-symlink", "is also an input"),
+        ("input-relative", "is also an input"),
+        ("fifo", "is not a regular file"),
+    ],
+)
 def test_check_output_refuses_and_leaves_nothing(tmp_path, monkeypatch, case, words):
     from rotdisp.io import check_output
 
@@ -131,10 +149,15 @@ def test_check_output_refuses_and_leaves_nothing(tmp_path, monkeypatch, case, wo
     os.symlink(tmp_path / "in.nc", tmp_path / "link.nc")
     os.mkfifo(tmp_path / "fifo")
     path, inputs = {
-        "empty": ("", ()), "dir": (str(tmp_path), ()), "no-parent": ("nodir/x.nc", ()),
-        "parent-is-file": ("in.nc/x.nc", ()), "unwritable": (os.path.join(str(_unwritable_dir(tmp_path)), "x.nc"), ()),
-        "same-as-input": ("in.nc", ["in.nc"]), "input-via-symlink": ("in.nc", ["link.nc"]),
-        "input-relative": (str(tmp_path / "in.nc"), ["./in.nc"]), "fifo": ("fifo", ()),
+        "empty": ("", ()),
+        "dir": (str(tmp_path), ()),
+        "no-parent": ("nodir/x.nc", ()),
+        "parent-is-file": ("in.nc/x.nc", ()),
+        "unwritable": (os.path.join(str(_unwritable_dir(tmp_path)), "x.nc"), ()),
+        "same-as-input": ("in.nc", ["in.nc"]),
+        "input-via-symlink": ("in.nc", ["link.nc"]),
+        "input-relative": (str(tmp_path / "in.nc"), ["./in.nc"]),
+        "fifo": ("fifo", ()),
     }[case]
     before = sorted(os.listdir(tmp_path))
     with pytest.raises(ValueError) as err:
@@ -154,9 +177,15 @@ def test_inputs_that_are_not_readable_netcdf_are_one_line_errors(tmp_path):
     (tmp_path / "trunc.nc").write_bytes(data[: len(data) // 2])
     (tmp_path / "random.nc").write_bytes(np.random.default_rng(1).bytes(4000))
     (tmp_path / "text.nc").write_text("not a NetCDF file\n")
-    for name, words in [("missing.nc", "is not an existing file"), ("empty.nc", "is empty"),
-                        ("trunc.nc", "is not a readable NetCDF file"), ("random.nc", "is not a readable NetCDF file"),
-                        ("text.nc", "is not a readable NetCDF file"), ("", "an empty path"), (".", "is a directory")]:
+    for name, words in [
+        ("missing.nc", "is not an existing file"),
+        ("empty.nc", "is empty"),
+        ("trunc.nc", "is not a readable NetCDF file"),
+        ("random.nc", "is not a readable NetCDF file"),
+        ("text.nc", "is not a readable NetCDF file"),
+        ("", "an empty path"),
+        (".", "is a directory"),
+    ]:
         path = str(tmp_path / name) if name not in ("", ".") else name
         with pytest.raises(ValueError) as err:
             open_netcdf(path, "cube")

@@ -1,4 +1,5 @@
 """Cache invalidation across kernel files (rotdisp.kernelcache)."""
+
 from rotdisp import kernelcache
 
 

@@ -1,6 +1,8 @@
 """benchmarks/lammps_drum.py without LAMMPS: the Table 1 -> pair granular mapping and the
 drum's geometry (the LAMMPS run itself is a benchmark, run by hand)."""
+
 import math
+import re
 
 import numpy as np
 import pytest
@@ -24,7 +26,7 @@ def test_tsuji_coefficient_inverts_lammps_polynomial(eta):
 
 
 def test_tsuji_coefficient_refuses_unmappable_damping():
-    with pytest.raises(ValueError, match="eta = 0.7"):
+    with pytest.raises(ValueError, match=re.escape("eta = 0.7")):
         ld.tsuji_coefficient(0.7)  # 2 eta = 1.4 > alpha(0) = 1.2728
 
 
@@ -43,8 +45,7 @@ def test_restitution_closed_form_matches_ode(eta):
         return k * s[0] + c * s[1]
 
     force_zero.terminal, force_zero.direction = True, -1
-    sol = solve_ivp(rhs, (0.0, 10.0), [0.0, 1.0], events=force_zero, rtol=1e-11, atol=1e-13,
-                    first_step=1e-6)
+    sol = solve_ivp(rhs, (0.0, 10.0), [0.0, 1.0], events=force_zero, rtol=1e-11, atol=1e-13, first_step=1e-6)
     # the force starts at c v0 > 0; the event must be its first zero crossing
     assert sol.t_events[0].size == 1
     e_ode = -sol.y_events[0][0][1]

@@ -1,6 +1,7 @@
 """The package's layers, checked from the source (rotdisp.points explains them): no import cycle
 between sub-packages, every import goes down (or stays within its own sub-package), and no module
 imports another module's private (underscore) names."""
+
 import ast
 from pathlib import Path
 
@@ -11,11 +12,19 @@ from rotdisp.kernelcache import MODULE_ROLES
 ROOT = Path(__file__).resolve().parents[1] / "rotdisp"
 #: each unit of the package (a sub-package, or a module at the top) and its layer, lowest first
 LAYERS = {
-    "paper": 0, "validation": 0, "io": 0, "geometry": 0, "kernelcache": 0, "points": 0, "__init__": 0,
-    "montecarlo": 1, "dem": 1,
+    "paper": 0,
+    "validation": 0,
+    "io": 0,
+    "geometry": 0,
+    "kernelcache": 0,
+    "points": 0,
+    "__init__": 0,
+    "montecarlo": 1,
+    "dem": 1,
     "sweep": 2,
     "cube": 3,
-    "cli": 4, "__main__": 4,
+    "cli": 4,
+    "__main__": 4,
 }
 #: the layer of the models: neither imports the other
 MODELS = LAYERS["montecarlo"]
@@ -72,7 +81,7 @@ def test_no_import_cycle_between_sub_packages():
         state[node] = "open"
         for nxt in sorted(graph.get(node, ())):
             if state.get(nxt) == "open":
-                cycle.append(path[path.index(nxt):] + [nxt] if nxt in path else path + [nxt])
+                cycle.append(path[path.index(nxt) :] + [nxt] if nxt in path else path + [nxt])
             elif nxt not in state:
                 visit(nxt, path + [nxt])
         state[node] = "done"
@@ -84,16 +93,26 @@ def test_no_import_cycle_between_sub_packages():
 
 
 def test_every_import_goes_down_a_layer_and_the_models_do_not_import_each_other():
-    up = [f"{s}:{line} imports {t}" for s, line, t, _ in EDGES
-          if unit_of(s) != unit_of(t) and LAYERS[unit_of(t)] > LAYERS[unit_of(s)]]
-    sideways = [f"{s}:{line} imports {t}" for s, line, t, _ in EDGES
-                if unit_of(s) != unit_of(t) and LAYERS[unit_of(t)] == LAYERS[unit_of(s)] == MODELS]
+    up = [
+        f"{s}:{line} imports {t}"
+        for s, line, t, _ in EDGES
+        if unit_of(s) != unit_of(t) and LAYERS[unit_of(t)] > LAYERS[unit_of(s)]
+    ]
+    sideways = [
+        f"{s}:{line} imports {t}"
+        for s, line, t, _ in EDGES
+        if unit_of(s) != unit_of(t) and LAYERS[unit_of(t)] == LAYERS[unit_of(s)] == MODELS
+    ]
     assert up == [] and sideways == []
 
 
 def test_no_private_name_is_imported_from_another_module():
-    private = [f"{s}:{line} imports {n} from {t}" for s, line, t, names in EDGES for n in names
-               if n.startswith("_") and not n.startswith("__") and t != s]
+    private = [
+        f"{s}:{line} imports {n} from {t}"
+        for s, line, t, names in EDGES
+        for n in names
+        if n.startswith("_") and not n.startswith("__") and t != s
+    ]
     assert private == []
 
 

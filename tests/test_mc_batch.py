@@ -1,6 +1,8 @@
 """Several Monte Carlo runs in one process (rotdisp.montecarlo.batch), and the source stamp that
 makes the workflow rerun them when their code changes (rotdisp.kernelcache.sources_stamp)."""
+
 import io
+import re
 
 import numpy as np
 import pytest
@@ -10,8 +12,7 @@ from rotdisp import kernelcache
 from rotdisp.montecarlo import simulate
 from rotdisp.montecarlo.batch import command_line, run_points
 
-RUN = dict(fill=0.26, beta=7.5, gamma=28.0, mixing="perfect", sigma=0.055, particles=300, seed=3, t_end=2.0,
-           dt_out=0.5)
+RUN = dict(fill=0.26, beta=7.5, gamma=28.0, mixing="perfect", sigma=0.055, particles=300, seed=3, t_end=2.0, dt_out=0.5)
 
 
 def test_each_run_is_written_as_simulate_returns_it_and_logged_as_a_command(tmp_path):
@@ -26,13 +27,16 @@ def test_each_run_is_written_as_simulate_returns_it_and_logged_as_a_command(tmp_
     assert "rotdisp mc --fill 0.26 --beta 5.0 --gamma 28.0 --mixing perfect" in log.getvalue()
 
 
-@pytest.mark.parametrize("runs, outs, word", [
-    ([RUN, dict(RUN, gamma=5.0)], ["a.nc", "b.nc"], "gamma"),
-    ([RUN, RUN], ["a.nc", "a.nc"], "same output"),
-    ([RUN], ["a.nc", "b.nc"], "one output per run"),
-    ([RUN, RUN], ["a.nc", "missing_dir/b.nc"], "existing directory"),
-    ([RUN, dict(RUN, colour=1)], ["a.nc", "b.nc"], "colour"),
-])
+@pytest.mark.parametrize(
+    "runs, outs, word",
+    [
+        ([RUN, dict(RUN, gamma=5.0)], ["a.nc", "b.nc"], "gamma"),
+        ([RUN, RUN], ["a.nc", "a.nc"], "same output"),
+        ([RUN], ["a.nc", "b.nc"], "one output per run"),
+        ([RUN, RUN], ["a.nc", "missing_dir/b.nc"], "existing directory"),
+        ([RUN, dict(RUN, colour=1)], ["a.nc", "b.nc"], "colour"),
+    ],
+)
 def test_bad_runs_or_paths_are_refused_before_any_run(tmp_path, runs, outs, word):
     with pytest.raises(ValueError, match=word):
         run_points(runs, [tmp_path / o for o in outs])
@@ -70,5 +74,5 @@ def test_sources_stamp_follows_every_source_file_of_the_named_parts(tmp_path, mo
     (tmp_path / "pkg" / "a.py").write_text("x = 1\n")
     (tmp_path / "pkg" / "c.py").write_text("")  # a new module counts too
     assert kernelcache.sources_stamp("pkg", "b.py") != before
-    with pytest.raises(ValueError, match="nothing.py"):
+    with pytest.raises(ValueError, match=re.escape("nothing.py")):
         kernelcache.sources_stamp("nothing.py")

@@ -1,4 +1,5 @@
 """``rotdisp mc`` and ``python -m rotdisp``: options, output file, errors."""
+
 import subprocess
 import sys
 
@@ -9,8 +10,27 @@ import xarray as xr
 from rotdisp import montecarlo as mc
 from rotdisp.cli import main
 
-ARGS = ["mc", "--fill", "0.26", "--beta", "7.5", "--gamma", "28", "--mixing", "perfect", "--sigma", "0.055",
-        "--particles", "2000", "--seed", "5", "--t-end", "12", "--dt-out", "0.12"]
+ARGS = [
+    "mc",
+    "--fill",
+    "0.26",
+    "--beta",
+    "7.5",
+    "--gamma",
+    "28",
+    "--mixing",
+    "perfect",
+    "--sigma",
+    "0.055",
+    "--particles",
+    "2000",
+    "--seed",
+    "5",
+    "--t-end",
+    "12",
+    "--dt-out",
+    "0.12",
+]
 
 
 def test_mc_writes_the_same_numbers_as_the_api(tmp_path):
@@ -41,9 +61,18 @@ def test_help_lists_every_option_with_its_unit(capsys):
         main(["mc", "--help"])
     assert exc.value.code == 0
     options = " ".join(capsys.readouterr().out.split("options:", 1)[1].split())
-    for option, unit in [("--fill", "1"), ("--beta", "degree"), ("--gamma", "degree"), ("--sigma", "1"),
-                         ("--t-end", "s"), ("--dt-out", "s"), ("--radius", "m"), ("--rps", "rev/s"),
-                         ("--particles", "1"), ("--seed", "1")]:
+    for option, unit in [
+        ("--fill", "1"),
+        ("--beta", "degree"),
+        ("--gamma", "degree"),
+        ("--sigma", "1"),
+        ("--t-end", "s"),
+        ("--dt-out", "s"),
+        ("--radius", "m"),
+        ("--rps", "rev/s"),
+        ("--particles", "1"),
+        ("--seed", "1"),
+    ]:
         help_text = options.split(option + " ", 1)[1].split(" --", 1)[0]
         assert f"[{unit}]" in help_text, (option, help_text)
     assert "--mixing {perfect,none}" in options

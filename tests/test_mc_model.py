@@ -6,6 +6,7 @@ sqrt(rmsd / N), estimated from the N particles) and a bound of Z = 5 standard er
 compared value. For a Gaussian estimator one value fails by chance with probability 5.7e-7, so
 a test comparing M values fails by chance with probability below M * 5.7e-7 (< 2e-4 here).
 """
+
 import math
 
 import numba
@@ -46,8 +47,9 @@ def test_half_fill_closed_form(mixing, sigma):
     # the avalanche count m is K or K + 1 (Bernoulli with p = f), mean t / tau
     f = np.mod(t / TAU, 1.0)
     inside = (f > 0.01) & (f < 0.99)
-    assert_within(ds.avalanches.values[1:][inside], np.sqrt(f * (1 - f) / N)[inside],
-                  t[inside] * theory.avalanche_rate(0.5))
+    assert_within(
+        ds.avalanches.values[1:][inside], np.sqrt(f * (1 - f) / N)[inside], t[inside] * theory.avalanche_rate(0.5)
+    )
 
 
 @pytest.mark.parametrize("fill", [0.26, 0.5])
@@ -126,8 +128,9 @@ def test_scaling_eq12_same_seed_is_exact():
     numbers are the same, so the scaled curves agree to round-off (rtol 1e-8)."""
     curves = []
     for beta, gamma, R, n in [(7.5, 28.0, 0.05, 1 / 12), (2.5, 32.0, 0.1, 1 / 8), (10.0, 24.0, 0.02, 1 / 24)]:
-        ds = run(fill=0.26, seed=51, beta=beta, gamma=gamma, radius=R, rps=n, t_end=10 / n, dt_out=0.05 / n,
-                 particles=20_000)
+        ds = run(
+            fill=0.26, seed=51, beta=beta, gamma=gamma, radius=R, rps=n, t_end=10 / n, dt_out=0.05 / n, particles=20_000
+        )
         np.testing.assert_allclose(ds.tn.values, np.arange(201) * 0.05, rtol=1e-12)
         curves.append(ds.rmsd.values / (geometry.tan_alpha(beta, gamma) * R) ** 2)
     np.testing.assert_allclose(curves[1], curves[0], rtol=1e-8, atol=1e-14)
@@ -173,22 +176,48 @@ def test_dataset_layout_units_and_provenance():
     assert ds.rmsd.attrs["units"] == "m2" and ds.mean_dz.attrs["units"] == "m" and ds.t.attrs["units"] == "s"
     assert ds.rmsd.values[0] == 0.0 and ds.mean_dz.values[0] == 0.0
     assert np.all(np.isfinite(ds.rmsd.values)) and np.all(ds.rmsd.values[1:] > 0)
-    for key, value in dict(fill=0.26, beta=7.5, gamma=28.0, mixing="perfect", sigma=0.0, particles=1000,
-                           seed=1, t_end=120.0, dt_out=0.12, radius=0.05).items():
+    for key, value in dict(
+        fill=0.26,
+        beta=7.5,
+        gamma=28.0,
+        mixing="perfect",
+        sigma=0.0,
+        particles=1000,
+        seed=1,
+        t_end=120.0,
+        dt_out=0.12,
+        radius=0.05,
+    ).items():
         assert ds.attrs[key] == value, key
     assert ds.attrs["tan_alpha"] == pytest.approx(geometry.tan_alpha(7.5, 28.0))
     assert ds.attrs["rotdisp_version"] and ds.attrs["Conventions"].startswith("CF")
 
 
-GOOD = dict(fill=0.26, beta=7.5, gamma=28.0, mixing="perfect", sigma=0.0, particles=10, seed=1,
-            t_end=1.0, dt_out=0.1)
+GOOD = dict(fill=0.26, beta=7.5, gamma=28.0, mixing="perfect", sigma=0.0, particles=10, seed=1, t_end=1.0, dt_out=0.1)
 
 
-@pytest.mark.parametrize("key, value", [
-    ("fill", 0.0), ("fill", 0.6), ("fill", -0.2), ("gamma", 7.5), ("gamma", 5.0), ("beta", -1.0),
-    ("mixing", "partial"), ("sigma", -0.01), ("sigma", float("inf")), ("particles", 0), ("particles", 2.5),
-    ("seed", -1), ("t_end", 0.0), ("dt_out", 0.0), ("dt_out", 2.0), ("radius", 0.0), ("rps", -1 / 12),
-])
+@pytest.mark.parametrize(
+    "key, value",
+    [
+        ("fill", 0.0),
+        ("fill", 0.6),
+        ("fill", -0.2),
+        ("gamma", 7.5),
+        ("gamma", 5.0),
+        ("beta", -1.0),
+        ("mixing", "partial"),
+        ("sigma", -0.01),
+        ("sigma", float("inf")),
+        ("particles", 0),
+        ("particles", 2.5),
+        ("seed", -1),
+        ("t_end", 0.0),
+        ("dt_out", 0.0),
+        ("dt_out", 2.0),
+        ("radius", 0.0),
+        ("rps", -1 / 12),
+    ],
+)
 def test_bad_input_is_refused_with_its_name(key, value):
     with pytest.raises(ValueError, match=rf"^{key}\b"):
         mc.MonteCarloParams(**{**GOOD, key: value})

@@ -3,6 +3,7 @@
 Statistical checks use fixed seeds and bounds at the 1e-4 level or stricter, so they are
 deterministic and fail only if the generator is wrong.
 """
+
 import math
 
 import numpy as np

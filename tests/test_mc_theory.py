@@ -1,4 +1,5 @@
 """Closed forms of rotdisp.montecarlo.theory checked against each other and against direct computation."""
+
 import math
 
 import numpy as np
@@ -36,7 +37,10 @@ def test_bulk_velocity_half_fill_and_no_mixing_average():
     assert theory.bulk_velocity(0.5, **PAPER) == pytest.approx(8 * N_RPS * a * R / 3, rel=1e-14)
     h = geometry.depth_from_fill(0.26, R)
     W = geometry.half_chord(h, R)
-    T = lambda w: geometry.residence_time(w, h, R, N_RPS)
+
+    def T(w):
+        return geometry.residence_time(w, h, R, N_RPS)
+
     num = quad(lambda w: 2 * a * w / T(w) * w * T(w), 0, W)[0]
     den = quad(lambda w: w * T(w), 0, W)[0]
     assert theory.bulk_velocity(0.26, **PAPER) == pytest.approx(num / den, rel=1e-10)
@@ -83,11 +87,11 @@ def test_half_fill_closed_form_properties(mixing):
 
 
 def test_theory_bad_input():
-    with pytest.raises(ValueError, match="^mixing"):
+    with pytest.raises(ValueError, match=r"^mixing"):
         theory.half_fill_rmsd(1.0, **PAPER, mixing="some")
-    with pytest.raises(ValueError, match="^sigma"):
+    with pytest.raises(ValueError, match=r"^sigma"):
         theory.perfect_mixing_slope(0.26, **PAPER, sigma=-1.0)
-    with pytest.raises(ValueError, match="^tau"):
+    with pytest.raises(ValueError, match=r"^tau"):
         theory.crude_rmsd(1.0, 0.0, 0.01)
-    with pytest.raises(ValueError, match="^fill"):
+    with pytest.raises(ValueError, match=r"^fill"):
         theory.bulk_velocity(0.7, **PAPER)

@@ -1,4 +1,5 @@
 """Calibration of sigma on the horizontal drum and the matched Monte Carlo (rotdisp.sweep.calibrate)."""
+
 import math
 
 import numpy as np
@@ -19,24 +20,41 @@ def dem_point(rmsd, segments, *, beta=0.0, fill_measured=0.24, gamma=27.5, fill=
     t = cube.time_grid(DT, N_T)
     z = np.zeros(N_T)
     ds = xr.Dataset(
-        {"rmsd": ("t", rmsd, {"units": "m2", "long_name": "RMSD"}),
-         "rmsd_se": ("t", z, {"units": "m2", "long_name": "se"}),
-         "mean_dz": ("t", z, {"units": "m", "long_name": "mean"}),
-         "mean_dz_se": ("t", z, {"units": "m", "long_name": "se"}),
-         "rmsd_segment": (("segment", "t"), np.asarray(segments), {"units": "m2", "long_name": "per segment"}),
-         "gamma": ((), gamma, {"units": "degree", "long_name": "gamma"}),
-         "fill": ((), fill_measured, {"units": "1", "long_name": "fill"}),
-         "axial_velocity": ((), 0.0, {"units": "m s-1", "long_name": "v"})},
+        {
+            "rmsd": ("t", rmsd, {"units": "m2", "long_name": "RMSD"}),
+            "rmsd_se": ("t", z, {"units": "m2", "long_name": "se"}),
+            "mean_dz": ("t", z, {"units": "m", "long_name": "mean"}),
+            "mean_dz_se": ("t", z, {"units": "m", "long_name": "se"}),
+            "rmsd_segment": (("segment", "t"), np.asarray(segments), {"units": "m2", "long_name": "per segment"}),
+            "gamma": ((), gamma, {"units": "degree", "long_name": "gamma"}),
+            "fill": ((), fill_measured, {"units": "1", "long_name": "fill"}),
+            "axial_velocity": ((), 0.0, {"units": "m s-1", "long_name": "v"}),
+        },
         coords={"t": ("t", t, {"units": "s", "long_name": "lag"})},
-        attrs=dict(model="dem", Conventions="CF-1.8", rotdisp_version="x", parameters="{}", dt_out=DT, fill=fill,
-                   beta=beta, length=length, radius=0.05, rps=1 / 12, segment=6.0, segments=len(segments),
-                   n_particles=878))
+        attrs=dict(
+            model="dem",
+            Conventions="CF-1.8",
+            rotdisp_version="x",
+            parameters="{}",
+            dt_out=DT,
+            fill=fill,
+            beta=beta,
+            length=length,
+            radius=0.05,
+            rps=1 / 12,
+            segment=6.0,
+            segments=len(segments),
+            n_particles=878,
+        ),
+    )
     assert cube.CONTRACTS["dem"].problems(ds) == []
     return ds
 
 
 def unit_curve(**kw):
-    p = calibrate.unit_params(dem_point(np.zeros(N_T), [np.zeros(N_T)] * 2, **kw), t_end=(N_T - 1) * DT, dt_out=DT, **MC)
+    p = calibrate.unit_params(
+        dem_point(np.zeros(N_T), [np.zeros(N_T)] * 2, **kw), t_end=(N_T - 1) * DT, dt_out=DT, **MC
+    )
     return p, simulate(**{**p.__dict__})
 
 
@@ -87,8 +105,17 @@ def test_the_matched_monte_carlo_runs_at_the_measured_gamma_and_fill_and_the_cal
     assert (out.attrs["mc_fill"], out.attrs["mc_gamma"], out.attrs["mixing"]) == (0.23, 29.0, "none")
     assert out.attrs["mc_sigma"] == pytest.approx(0.04, rel=1e-12)
     seed = cube.point_seed(9, dict(fill=0.26, beta=7.5, length=0.012, mixing="none"))
-    direct = simulate(fill=0.23, beta=7.5, gamma=29.0, mixing="none", sigma=float(cal["sigma"]), particles=2000,
-                      seed=seed, t_end=6.0, dt_out=DT)
+    direct = simulate(
+        fill=0.23,
+        beta=7.5,
+        gamma=29.0,
+        mixing="none",
+        sigma=float(cal["sigma"]),
+        particles=2000,
+        seed=seed,
+        t_end=6.0,
+        dt_out=DT,
+    )
     np.testing.assert_array_equal(out["rmsd"].values, direct["rmsd"].values)
     with pytest.raises(ValueError, match="length"):
         calibrate.matched(dem_point(u, [u, u], beta=7.5, length=0.021), cal, "none", t_end=6.0, **MC)

@@ -1,5 +1,6 @@
 """The DEM part of a sweep (rotdisp.sweep.dem): every check a run's analysis will make is made
 before the run, and the shipped configurations pass them."""
+
 from pathlib import Path
 
 import pytest
@@ -17,8 +18,13 @@ def shipped(name):
         over = yaml.safe_load((ROOT / name).read_text())
 
         def merge(a, b):
-            return {**a, **{k: merge(a[k], v) if isinstance(v, dict) and isinstance(a.get(k), dict) else v
-                            for k, v in b.items()}}
+            return {
+                **a,
+                **{
+                    k: merge(a[k], v) if isinstance(v, dict) and isinstance(a.get(k), dict) else v for k, v in b.items()
+                },
+            }
+
         cfg = merge(cfg, over)
     return cfg["dem"], cfg["time"]["dt_out"]
 
@@ -84,13 +90,18 @@ def test_the_run_stamp_leaves_out_the_analysis_and_the_analysis_stamp_has_it(mon
     assert {"dem/analysis.py", "dem/rmsd.py", "dem/surface.py", "dem/plots.py", "points"} <= set(analysis)
 
 
-@pytest.mark.parametrize("change, message", [
-    ({"calibration": {"t_max": -1}}, "dem.calibration.t_max = -1 s is outside the allowed range [0.12, inf) s"),
-    ({"calibration": {"t_max": 0.05}}, "dem.calibration.t_max = 0.05 s is outside the allowed range"),
-    ({"run": {"n_particles": 10**6}}, "n_particles = 1000000 is out of range: at most 2019 spheres fit the drum"),
-    ({"run": {"n_particles": 300}, "grid": {"fill": [0.7]}},
-     "grid.fill = 0.7 is outside the allowed range [0.01, 0.6]"),
-])
+@pytest.mark.parametrize(
+    "change, message",
+    [
+        ({"calibration": {"t_max": -1}}, "dem.calibration.t_max = -1 s is outside the allowed range [0.12, inf) s"),
+        ({"calibration": {"t_max": 0.05}}, "dem.calibration.t_max = 0.05 s is outside the allowed range"),
+        ({"run": {"n_particles": 10**6}}, "n_particles = 1000000 is out of range: at most 2019 spheres fit the drum"),
+        (
+            {"run": {"n_particles": 300}, "grid": {"fill": [0.7]}},
+            "grid.fill = 0.7 is outside the allowed range [0.01, 0.6]",
+        ),
+    ],
+)
 def test_what_only_a_job_found_is_found_by_the_config_check(change, message):
     """calibration.t_max -1 and an n_particles that cannot fit the drum passed `snakemake -n` and failed in
     their jobs; a grid fill of 0.7 passed when n_particles was set (issue 20). Now each is a problem the

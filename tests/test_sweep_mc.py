@@ -1,5 +1,6 @@
 """The Monte Carlo part of a sweep (rotdisp.sweep.mc): each point's run and seed, and the sizing of a
 slice job."""
+
 import math
 
 import pytest
@@ -11,17 +12,28 @@ from rotdisp.points.grid import point_seed
 from rotdisp.sweep import mc
 
 #: the default config's settings
-SWEEP = mc.MonteCarloSweep(particles=100_000, base_seed=20140101, t_end=120.0, dt_out=0.12, radius=0.05,
-                           rps=1.0 / 12.0)
+SWEEP = mc.MonteCarloSweep(particles=100_000, base_seed=20140101, t_end=120.0, dt_out=0.12, radius=0.05, rps=1.0 / 12.0)
 POINT = dict(fill=0.26, beta=7.5, gamma=28.0, mixing="perfect", sigma=0.055)
-AXES = {"fill": [0.26, 0.5], "beta": [2.5, 5.0, 7.5, 10.0], "gamma": [24.0, 28.0, 32.0], "mixing": ["none", "perfect"],
-        "sigma": [0.0, 0.055]}
+AXES = {
+    "fill": [0.26, 0.5],
+    "beta": [2.5, 5.0, 7.5, 10.0],
+    "gamma": [24.0, 28.0, 32.0],
+    "mixing": ["none", "perfect"],
+    "sigma": [0.0, 0.055],
+}
 
 
 def test_a_points_run_has_the_sweeps_settings_and_its_own_seed():
     run = SWEEP.run_params(POINT)
-    assert run == dict(POINT, particles=100_000, seed=point_seed(20140101, POINT), t_end=120.0, dt_out=0.12,
-                       radius=0.05, rps=1.0 / 12.0)
+    assert run == dict(
+        POINT,
+        particles=100_000,
+        seed=point_seed(20140101, POINT),
+        t_end=120.0,
+        dt_out=0.12,
+        radius=0.05,
+        rps=1.0 / 12.0,
+    )
     assert MonteCarloParams(**run).n_times == SWEEP.n_times(POINT) == 1001  # t = 0, 0.12, ..., 120 s
 
 

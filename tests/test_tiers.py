@@ -1,5 +1,6 @@
 """The test tiers (tests/conftest.py): every entry of the measured slow table names a test that exists,
 and the table's tests are the ones marked slow."""
+
 import ast
 from pathlib import Path
 
@@ -27,6 +28,8 @@ def test_the_table_marks_every_parameter_of_a_function_and_every_test_of_a_file(
             self.marks.append(mark.name)
 
     monkeypatch.setattr(conftest, "SLOW", {"tests/a.py::f": 9.0, "tests/b.py": 9.0})
-    items = [Item(n) for n in ("tests/a.py::f[1-x]", "tests/a.py::f", "tests/a.py::fg", "tests/b.py::h", "tests/c.py::f")]
+    items = [
+        Item(n) for n in ("tests/a.py::f[1-x]", "tests/a.py::f", "tests/a.py::fg", "tests/b.py::h", "tests/c.py::f")
+    ]
     conftest.pytest_collection_modifyitems(None, items)
     assert [i.marks for i in items] == [["slow"], ["slow"], [], ["slow"], []]

@@ -1,5 +1,6 @@
 """Every file and directory the commands write gets the user's umask (0666 / 0777 & ~umask), like any
 other program's output; mkstemp's private 0600 once leaked into the figures."""
+
 import os
 import stat
 
@@ -46,12 +47,30 @@ def test_every_command_writes_with_the_umask(tmp_path, umask, capsys):
     assert mode(traj) == file_mode
 
     out, figs = tmp_path / "analysis.nc", tmp_path / "figs"
-    assert main(["dem-analyse", str(traj), "-o", str(out), "--segment", "0.02", "--segments", "2",
-                 "--observation", "0.02", "--figures", str(figs)]) == 0
+    assert (
+        main(
+            [
+                "dem-analyse",
+                str(traj),
+                "-o",
+                str(out),
+                "--segment",
+                "0.02",
+                "--segments",
+                "2",
+                "--observation",
+                "0.02",
+                "--figures",
+                str(figs),
+            ]
+        )
+        == 0
+    )
     capsys.readouterr()
     assert mode(out) == file_mode and mode(figs) == dir_mode
-    assert sorted(q.name for q in figs.iterdir()) == sorted(["rmsd.png", "surface.png", "snapshot.png",
-                                                             "displacement_map.png"])
+    assert sorted(q.name for q in figs.iterdir()) == sorted(
+        ["rmsd.png", "surface.png", "snapshot.png", "displacement_map.png"]
+    )
     assert {mode(q) for q in figs.iterdir()} == {file_mode}
 
     fig = Figure()

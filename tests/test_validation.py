@@ -1,5 +1,6 @@
 """Parameter metadata (rotdisp.validation): the number parser, field checks, argparse options and the
 JSON Schema all come from one declaration and agree with one another."""
+
 import argparse
 import dataclasses
 import math
@@ -24,22 +25,48 @@ from rotdisp.validation import (
 )
 
 
-@pytest.mark.parametrize("text, value", [
-    ("1/12", 1 / 12), ("0.26", 0.26), (" 2.5e-3 ", 2.5e-3), ("-3", -3.0), (".5", 0.5), ("5.", 5.0),
-    ("1e5", 1e5), ("0e99999", 0.0), ("1e400/1e399", 10.0), ("-1/3", -1 / 3), ("2.5/0.5", 5.0),
-    ("1.7976931348623157e308", sys.float_info.max), ("5e-324", 5e-324),
-])
+@pytest.mark.parametrize(
+    "text, value",
+    [
+        ("1/12", 1 / 12),
+        ("0.26", 0.26),
+        (" 2.5e-3 ", 2.5e-3),
+        ("-3", -3.0),
+        (".5", 0.5),
+        ("5.", 5.0),
+        ("1e5", 1e5),
+        ("0e99999", 0.0),
+        ("1e400/1e399", 10.0),
+        ("-1/3", -1 / 3),
+        ("2.5/0.5", 5.0),
+        ("1.7976931348623157e308", sys.float_info.max),
+        ("5e-324", 5e-324),
+    ],
+)
 def test_parse_number_accepts_decimals_and_fractions(text, value):
     assert parse_number(text) == value  # nearest float, exactly (1/12 as the float division gives it)
 
 
-@pytest.mark.parametrize("text, words", [
-    ("1e400", "outside the float range"), ("-1e400", "outside the float range"), ("1e999999999", "float range"),
-    ("1" + "0" * 190 + "/1e-200", "float range"), ("1e-400", "too small"), ("inf", "not a number"),
-    ("nan", "not a number"), ("-Infinity", "not a number"), ("1/0", "divides by zero"), ("abc", "not a number"),
-    ("", "not a number"), ("1_000", "not a number"), ("1/3/4", "not a number"), ("0x10", "not a number"),
-    ("1" * 300, "too long"),
-])
+@pytest.mark.parametrize(
+    "text, words",
+    [
+        ("1e400", "outside the float range"),
+        ("-1e400", "outside the float range"),
+        ("1e999999999", "float range"),
+        ("1" + "0" * 190 + "/1e-200", "float range"),
+        ("1e-400", "too small"),
+        ("inf", "not a number"),
+        ("nan", "not a number"),
+        ("-Infinity", "not a number"),
+        ("1/0", "divides by zero"),
+        ("abc", "not a number"),
+        ("", "not a number"),
+        ("1_000", "not a number"),
+        ("1/3/4", "not a number"),
+        ("0x10", "not a number"),
+        ("1" * 300, "too long"),
+    ],
+)
 def test_parse_number_refuses_naming_the_text(text, words):
     with pytest.raises(ValueError) as err:
         parse_number(text)
@@ -68,18 +95,21 @@ class Toy:
         check_fields(self)
 
 
-@pytest.mark.parametrize("kwargs, message", [
-    (dict(x=0.0), "x = 0.0 is out of range: allowed (0, 2] [m]"),
-    (dict(x=2.0000001), "x = 2.0000001 is out of range: allowed (0, 2] [m]"),
-    (dict(x=math.nan), "x = nan is not finite: allowed (0, 2] [m]"),
-    (dict(x=math.inf), "x = inf is not finite"),
-    (dict(x="1"), "x = '1' is not a number"),
-    (dict(x=True), "x = True is not a number"),
-    (dict(k=10), "k = 10 is out of range: allowed an integer in [1, 10) [1]"),
-    (dict(k=2.5), "k = 2.5 is not an integer"),
-    (dict(mode="c"), "mode = 'c' is not a choice: allowed one of a, b"),
-    (dict(w=-1.0), "w = -1.0 is out of range: allowed None (from x) or [0, inf) [m]"),
-])
+@pytest.mark.parametrize(
+    "kwargs, message",
+    [
+        (dict(x=0.0), "x = 0.0 is out of range: allowed (0, 2] [m]"),
+        (dict(x=2.0000001), "x = 2.0000001 is out of range: allowed (0, 2] [m]"),
+        (dict(x=math.nan), "x = nan is not finite: allowed (0, 2] [m]"),
+        (dict(x=math.inf), "x = inf is not finite"),
+        (dict(x="1"), "x = '1' is not a number"),
+        (dict(x=True), "x = True is not a number"),
+        (dict(k=10), "k = 10 is out of range: allowed an integer in [1, 10) [1]"),
+        (dict(k=2.5), "k = 2.5 is not an integer"),
+        (dict(mode="c"), "mode = 'c' is not a choice: allowed one of a, b"),
+        (dict(w=-1.0), "w = -1.0 is out of range: allowed None (from x) or [0, inf) [m]"),
+    ],
+)
 def test_fields_are_checked_from_their_declaration(kwargs, message):
     with pytest.raises(ValueError) as err:
         Toy(**{"x": 1.0, **kwargs})
@@ -109,10 +139,19 @@ def test_options_are_generated_with_unit_range_and_default():
 def test_json_schema_fragment():
     schema = json_schema(Toy)
     assert schema["type"] == "object"
-    assert schema["properties"]["x"] == {"type": "number", "exclusiveMinimum": 0.0, "maximum": 2.0,
-                                         "description": "a length [m]"}
-    assert schema["properties"]["k"] == {"type": "integer", "minimum": 1, "exclusiveMaximum": 10,
-                                         "description": "a count [1]", "default": 3}
+    assert schema["properties"]["x"] == {
+        "type": "number",
+        "exclusiveMinimum": 0.0,
+        "maximum": 2.0,
+        "description": "a length [m]",
+    }
+    assert schema["properties"]["k"] == {
+        "type": "integer",
+        "minimum": 1,
+        "exclusiveMaximum": 10,
+        "description": "a count [1]",
+        "default": 3,
+    }
     assert schema["properties"]["mode"]["enum"] == ["a", "b"]
     assert schema["properties"]["w"]["type"] == ["number", "null"]
     assert list(json_schema(Toy, {"width": "w"})["properties"]) == ["width"]

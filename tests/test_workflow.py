@@ -5,6 +5,7 @@ directory (so results/ of the repository is never touched), with the tests' own 
 default grid (96 points in 2 slice jobs, one per sigma) with N = 2000 particles and 12 s
 of output every 0.12 s. Every job is its own process.
 """
+
 import hashlib
 import os
 import re
@@ -23,8 +24,13 @@ from rotdisp.montecarlo import simulate
 pytestmark = pytest.mark.workflow
 TINY = {
     "models": ["mc"],
-    "grid": {"fill": [0.26, 0.5], "beta": [2.5, 5.0, 7.5, 10.0], "gamma": [24.0, 28.0, 32.0],
-             "mixing": ["perfect", "none"], "sigma": [0.0, 0.055]},
+    "grid": {
+        "fill": [0.26, 0.5],
+        "beta": [2.5, 5.0, 7.5, 10.0],
+        "gamma": [24.0, 28.0, 32.0],
+        "mixing": ["perfect", "none"],
+        "sigma": [0.0, 0.055],
+    },
     "cylinder": {"radius": 0.05, "rps": 1.0 / 12.0},
     "time": {"t_end": 12.0, "dt_out": 0.12},
     "mc": {"particles": 2000, "base_seed": 11},
@@ -50,9 +56,17 @@ def test_dry_run_of_the_default_config_plans_every_grid_point(tmp_path):
     out = snakemake(tmp_path, "-n", "--configfile", str(REPO / "config.yaml"))
     assert out.returncode == 0, out.stderr
     counts = job_counts(out.stdout + out.stderr)
-    assert counts == {"mc_slice": N_SLICES, "cube": 1, "figures": 1, "all": 1,  # one job draws every figure
-                      # the DEM: two fills x (beta 7.5 and the horizontal drum) x one L
-                      "dem_run": 4, "dem_analyse": 4, "dem_calibrate": 2, "mc_matched": 8}
+    assert counts == {
+        "mc_slice": N_SLICES,
+        "cube": 1,
+        "figures": 1,
+        "all": 1,  # one job draws every figure
+        # the DEM: two fills x (beta 7.5 and the horizontal drum) x one L
+        "dem_run": 4,
+        "dem_analyse": 4,
+        "dem_calibrate": 2,
+        "mc_matched": 8,
+    }
     assert not (tmp_path / "results").exists()
 
 
@@ -62,8 +76,12 @@ def test_the_longest_dem_runs_of_the_default_have_the_highest_priority(tmp_path)
     (rotdisp.sweep.dem.priority), which the dry-run prints per job."""
     out = snakemake(tmp_path, "-n", "-j2", "--configfile", str(REPO / "config.yaml"))
     assert out.returncode == 0, out.stderr
-    jobs = re.findall(r"^rule dem_run:\n(?:    .*\n)*?    wildcards: fill=([0-9.]+), beta=([0-9.]+).*\n"
-                      r"(?:    .*\n)*?    priority: (\d+)$", out.stdout + out.stderr, flags=re.M)
+    jobs = re.findall(
+        r"^rule dem_run:\n(?:    .*\n)*?    wildcards: fill=([0-9.]+), beta=([0-9.]+).*\n"
+        r"(?:    .*\n)*?    priority: (\d+)$",
+        out.stdout + out.stderr,
+        flags=re.M,
+    )
     priority = {(float(f), float(b)): int(p) for f, b, p in jobs}
     assert sorted(priority) == [(0.26, 0.0), (0.26, 7.5), (0.5, 0.0), (0.5, 7.5)]
     assert min(priority[0.5, b] for b in (0.0, 7.5)) > max(priority[0.26, b] for b in (0.0, 7.5)) > 0
@@ -72,16 +90,24 @@ def test_the_longest_dem_runs_of_the_default_have_the_highest_priority(tmp_path)
 def test_config_on_the_command_line_changes_the_grid(tmp_path):
     """Nested --config values reach the workflow as text; the workflow reads numbers back from it
     (else the schema would reject particles '500' and beta '7.5' as not numbers)."""
-    out = snakemake(tmp_path, "-n", "--configfile", str(REPO / "config.yaml"),
-                    "--config", "grid={beta: [7.5], gamma: [28]}", "mc={particles: 500}")
+    out = snakemake(
+        tmp_path,
+        "-n",
+        "--configfile",
+        str(REPO / "config.yaml"),
+        "--config",
+        "grid={beta: [7.5], gamma: [28]}",
+        "mc={particles: 500}",
+    )
     assert out.returncode == 0, out.stdout + out.stderr
     assert job_counts(out.stdout + out.stderr)["mc_slice"] == N_SLICES
     assert re.search(r"results/points/mc/fill~0.26_beta~7.5_gamma~28.0_mixing~none_sigma~0.0.nc", out.stdout)
 
 
 def test_lint_prints_no_warnings():
-    out = subprocess.run([sys.executable, "-m", "snakemake", "--lint"], cwd=REPO, capture_output=True,
-                         text=True, timeout=300)
+    out = subprocess.run(
+        [sys.executable, "-m", "snakemake", "--lint"], cwd=REPO, capture_output=True, text=True, timeout=300
+    )
     text = out.stdout + out.stderr
     assert out.returncode == 0, text
     assert "Lints for" not in text
@@ -89,13 +115,16 @@ def test_lint_prints_no_warnings():
 
 
 # ---------------------------------------------------------------- config validation
-@pytest.mark.parametrize("config, needle", [
-    (with_changes(grid={"omega": [1.0]}), "'omega' was unexpected"),
-    (with_changes(colour="red"), "'colour' was unexpected"),
-    (with_changes(grid={"fill": [0.26, 0.7]}), "fill = 0.7 is out of range"),
-    (with_changes(mc={"particles": 0}), "particles = 0 is out of range"),
-    (with_changes(time={"t_end": 1e300, "dt_out": 1e-10}), "output times"),
-])
+@pytest.mark.parametrize(
+    "config, needle",
+    [
+        (with_changes(grid={"omega": [1.0]}), "'omega' was unexpected"),
+        (with_changes(colour="red"), "'colour' was unexpected"),
+        (with_changes(grid={"fill": [0.26, 0.7]}), "fill = 0.7 is out of range"),
+        (with_changes(mc={"particles": 0}), "particles = 0 is out of range"),
+        (with_changes(time={"t_end": 1e300, "dt_out": 1e-10}), "output times"),
+    ],
+)
 def test_a_bad_config_is_an_error_naming_it_and_nothing_is_written(tmp_path, config, needle):
     out = snakemake(tmp_path, "-j1", config=config)
     assert out.returncode != 0
@@ -148,8 +177,20 @@ def test_cube_dimensions_coordinates_and_units(rmsd):
     np.testing.assert_allclose(rmsd["t"].values, np.arange(101) * 0.12, rtol=0, atol=1e-12)
     np.testing.assert_allclose(rmsd["tn"].values, rmsd["t"].values / 12.0, rtol=1e-12)
     assert rmsd["tn"].dims == ("t",)
-    units = {"rmsd_mc": "m2", "mean_dz_mc": "m", "rmsd_se_mc": "m2", "mean_dz_se_mc": "m", "tan_alpha": "1",
-             "fill": "1", "beta": "degree", "gamma": "degree", "mixing": "1", "sigma": "1", "t": "s", "tn": "1"}
+    units = {
+        "rmsd_mc": "m2",
+        "mean_dz_mc": "m",
+        "rmsd_se_mc": "m2",
+        "mean_dz_se_mc": "m",
+        "tan_alpha": "1",
+        "fill": "1",
+        "beta": "degree",
+        "gamma": "degree",
+        "mixing": "1",
+        "sigma": "1",
+        "t": "s",
+        "tn": "1",
+    }
     for name, unit in units.items():
         assert rmsd[name].attrs["units"] == unit, name
     for name in rmsd.variables:
@@ -236,9 +277,10 @@ def test_report_has_the_figures_and_their_captions(sweep):
 # last: it changes the sweep's grid
 def test_adding_one_grid_value_runs_only_its_points_then_the_cube_and_the_figures(sweep):
     """The slices of the new beta rerun, but keep every point file that holds the same run of the
-    same code (not rewritten: same inode and bytes; Snakemake itself touches the mtime of update()
-outputs) and run only the new points."""
+        same code (not rewritten: same inode and bytes; Snakemake itself touches the mtime of update()
+    outputs) and run only the new points."""
     bigger = with_changes(grid={"beta": [2.5, 5.0, 7.5, 10.0, 12.5]})
+
     def state(p):
         return p.stat().st_ino, hashlib.sha256(p.read_bytes()).hexdigest()
 

@@ -5,6 +5,7 @@ DEM job killed mid-way that the workflow resumes to the same analysis.
 The drum is tiny (300 particles in a 12 mm cell, 0.36 s of settling and warm-up and a record of
 2 x 0.48 s): the numbers mean nothing physically, the test checks that they flow through the DAG.
 """
+
 import os
 import signal
 import subprocess
@@ -30,12 +31,23 @@ TINY_DEM = {
         "grid": {"fill": [0.26], "beta": [7.5], "length": [0.012]},
         "run": {"n_particles": 300, "settle": 0.12, "warmup": 0.24},
         "analysis": {"segment": 0.48, "segments": 2, "origin_step": 0.24, "observation": 0.48, "surface_frames": 9},
-        "base_seed": 3, "threads": 1, "throughput": 1.0e6, "checkpoint_interval": 0.12, "retries": 1,
+        "base_seed": 3,
+        "threads": 1,
+        "throughput": 1.0e6,
+        "checkpoint_interval": 0.12,
+        "retries": 1,
         "calibration": {"t_max": None},
     },
 }
-DEM_FIGURES = ("rmsd_dem_vs_mc", "rmsd_dem_vs_nomix", "sigma_calibration", "axial_velocity", "displacement_map",
-               "snapshot", "collapse")
+DEM_FIGURES = (
+    "rmsd_dem_vs_mc",
+    "rmsd_dem_vs_nomix",
+    "sigma_calibration",
+    "axial_velocity",
+    "displacement_map",
+    "snapshot",
+    "collapse",
+)
 POINT = "fill~0.26_beta~7.5_length~0.012"
 
 
@@ -51,8 +63,16 @@ def test_the_cube_has_the_dem_variables_on_the_dem_axes(rmsd):
     assert rmsd["sigma_cal"].dims == rmsd["sigma_cal_err"].dims == ("fill", "length")
     assert rmsd["rmsd_mc_matched"].dims == ("fill", "beta", "mixing", "length", "t")
     assert rmsd["beta"].values.tolist() == [0.0, 7.5]  # the horizontal drum joined the grid
-    units = {"rmsd_dem": "m2", "rmsd_dem_err": "m2", "gamma_dem": "degree", "fill_dem": "1",
-             "axial_velocity_dem": "m s-1", "sigma_cal": "1", "rmsd_mc_matched": "m2", "length": "m"}
+    units = {
+        "rmsd_dem": "m2",
+        "rmsd_dem_err": "m2",
+        "gamma_dem": "degree",
+        "fill_dem": "1",
+        "axial_velocity_dem": "m s-1",
+        "sigma_cal": "1",
+        "rmsd_mc_matched": "m2",
+        "length": "m",
+    }
     for name, unit in units.items():
         assert rmsd[name].attrs["units"] == unit and rmsd[name].attrs["long_name"], name
     dem = rmsd["rmsd_dem"].sel(fill=0.26, length=0.012)
@@ -92,10 +112,20 @@ def test_a_killed_dem_job_resumes_through_the_workflow_to_the_same_analysis(swee
     target = f"results/points/dem/{POINT}.nc"
     traj = tmp_path / "results" / "dem" / f"{POINT}.nc"
     ckpt = traj.with_name(traj.name + ".ckpt.npz")
-    cmd = [sys.executable, "-m", "snakemake", "--snakefile", str(REPO / "Snakefile"), "-j1", target,
-           "--configfile", str(cfg)]
-    proc = subprocess.Popen(cmd, cwd=tmp_path, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-                            start_new_session=True, env=ENV)
+    cmd = [
+        sys.executable,
+        "-m",
+        "snakemake",
+        "--snakefile",
+        str(REPO / "Snakefile"),
+        "-j1",
+        target,
+        "--configfile",
+        str(cfg),
+    ]
+    proc = subprocess.Popen(
+        cmd, cwd=tmp_path, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True, env=ENV
+    )
     deadline = time.monotonic() + 240
     while not ckpt.exists() and proc.poll() is None and time.monotonic() < deadline:
         time.sleep(0.01)

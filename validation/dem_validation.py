@@ -19,6 +19,7 @@ it prints (with the machine, the date and the commit) in validation/README.md.
     python validation/dem_validation.py --out validation/out            # run + analyse
     python validation/dem_validation.py --trajectory traj.nc --segment 60 --segments 15
 """
+
 from __future__ import annotations
 
 import argparse
@@ -41,8 +42,9 @@ def parse_args(argv=None) -> argparse.Namespace:
     p.add_argument("--out", default="validation/out", help="directory for traj.nc, analysis.nc, figures")
     p.add_argument("--fill", type=float, default=0.26, help="requested fill [1] (paper: 0.26, 0.5)")
     p.add_argument("--beta", type=float, default=7.5, help="inclination [degree] (Table 1: 7.5)")
-    p.add_argument("--length", type=float, default=0.021,
-                   help="periodic cell length [m] (paper 0.21; a multiple of 3 mm)")
+    p.add_argument(
+        "--length", type=float, default=0.021, help="periodic cell length [m] (paper 0.21; a multiple of 3 mm)"
+    )
     p.add_argument("--warmup", type=float, default=20.0, help="rotation before the first frame [s] (paper 40)")
     p.add_argument("--duration", type=float, default=120.0, help="recorded time [s] (paper 900)")
     p.add_argument("--dt-out", type=float, default=0.1, help="frame interval [s]")
@@ -56,12 +58,32 @@ def parse_args(argv=None) -> argparse.Namespace:
 
 def run_engine(a: argparse.Namespace, traj: Path) -> float:
     """Run ``rotdisp dem`` with the issue's options; returns the wall time [s]."""
-    cmd = [sys.executable, "-m", "rotdisp", "dem", "--fill", str(a.fill), "--beta", str(a.beta),
-           "--length", str(a.length), "--warmup", str(a.warmup), "--duration", str(a.duration),
-           "--dt-out", str(a.dt_out), "-o", str(traj), *a.engine_args.split()]
+    cmd = [
+        sys.executable,
+        "-m",
+        "rotdisp",
+        "dem",
+        "--fill",
+        str(a.fill),
+        "--beta",
+        str(a.beta),
+        "--length",
+        str(a.length),
+        "--warmup",
+        str(a.warmup),
+        "--duration",
+        str(a.duration),
+        "--dt-out",
+        str(a.dt_out),
+        "-o",
+        str(traj),
+        *a.engine_args.split(),
+    ]
     if subprocess.run([sys.executable, "-m", "rotdisp", "dem", "--help"], capture_output=True).returncode != 0:
-        raise SystemExit("`rotdisp dem` is not available (the DEM engine's command); "
-                         "pass --trajectory FILE to analyse an existing trajectory")
+        raise SystemExit(
+            "`rotdisp dem` is not available (the DEM engine's command); "
+            "pass --trajectory FILE to analyse an existing trajectory"
+        )
     print("running:", " ".join(cmd), flush=True)
     t0 = time.perf_counter()
     subprocess.run(cmd, check=True)
@@ -118,13 +140,19 @@ def main(argv=None) -> int:
     plots.plot_snapshot(ds, out / "snapshot.png")
     plots.plot_displacement_map(res["displacement_map"], out / "displacement_map.png", radius=float(ds.attrs["radius"]))
     summary = {
-        "trajectory": str(traj), "particles": int(ds.sizes["particle"]), "frames": int(ds.sizes["time"]),
-        "engine_wall_s": wall, "analysis_wall_s": t_analysis,
+        "trajectory": str(traj),
+        "particles": int(ds.sizes["particle"]),
+        "frames": int(ds.sizes["time"]),
+        "engine_wall_s": wall,
+        "analysis_wall_s": t_analysis,
         "fill_requested": float(ds.attrs.get("fill", math.nan)),
         "fill_measured_engine": float(ds.attrs.get("fill_measured", math.nan)),
-        "fill_surface": float(res["fill_surface"]), "fill_packing": float(res["fill_packing"]),
+        "fill_surface": float(res["fill_surface"]),
+        "fill_packing": float(res["fill_packing"]),
         "packing_fraction": float(res["packing_fraction"]),
-        "psi_deg": float(res["psi"]), "gamma_deg": float(res["gamma"]), "gamma_paper_deg": PAPER_GAMMA,
+        "psi_deg": float(res["psi"]),
+        "gamma_deg": float(res["gamma"]),
+        "gamma_paper_deg": PAPER_GAMMA,
         "surface_rms_residual_m": float(res["surface_rms_residual"]),
         "axial_velocity_m_per_s": float(res["axial_velocity"]),
         **rmsd_shape(res),

@@ -28,6 +28,7 @@ m and velocities in mm/s. Every figure states the DEM's scale: N, L and the reco
 DEM's, so each model is NaN where it did not run: only curves with data are drawn. What the
 figures share (the cube's DEM, the scale line, the RMSD curves) is :mod:`rotdisp.cube.dem_panels`.
 """
+
 from __future__ import annotations
 
 import math
@@ -72,8 +73,10 @@ PAPER_COLOUR, MATCHED_COLOUR, NOMIX_COLOUR = "C0", "C1", "C2"
 
 # ---------------------------------------------------------------------------- the figures
 
-def rmsd_dem_vs_mc(cube: xr.Dataset, *, beta: float, sigma_paper: float = PAPER_SIGMA,
-                   gamma_paper: float = PAPER_GAMMA):
+
+def rmsd_dem_vs_mc(
+    cube: xr.Dataset, *, beta: float, sigma_paper: float = PAPER_SIGMA, gamma_paper: float = PAPER_GAMMA
+):
     """Fig. 4 a, b: per fill, the DEM at ``beta`` [degree], the Monte Carlo at the paper's values
     (``gamma_paper`` [degree], ``sigma_paper`` [1], perfect mixing) and the matched Monte Carlo."""
     require(cube, "rmsd_dem_vs_mc", ("rmsd_dem", "rmsd_dem_err", "rmsd_mc_matched", "gamma_dem", "fill_dem"))
@@ -89,8 +92,9 @@ def rmsd_dem_vs_mc(cube: xr.Dataset, *, beta: float, sigma_paper: float = PAPER_
         _paper_mc(ax, cube, fill, beta, gamma_paper, sigma_paper)
         rmsd_axes(ax, cube, f"fill = {fill:g}")
         dem_view(ax, cube, [dict(fill=fill, beta=beta, length=L) for L in lengths])
-    fig.suptitle(f"RMSD: DEM and Monte Carlo (MC), beta = {beta:g} deg (Fig. 4)\n{scale_text(cube, points)}",
-                 fontsize="medium")
+    fig.suptitle(
+        f"RMSD: DEM and Monte Carlo (MC), beta = {beta:g} deg (Fig. 4)\n{scale_text(cube, points)}", fontsize="medium"
+    )
     return fig
 
 
@@ -125,8 +129,11 @@ def rmsd_dem_vs_nomix(cube: xr.Dataset, *, beta: float, fill: float = 0.5):
     note = "" if near else f" (no DEM at fill {fill:g}: the largest fill)"
     rmsd_axes(ax, cube, f"fill = {chosen:g}{note}")
     dem_view(ax, cube, [dict(fill=chosen, beta=beta, length=L) for L in lengths])
-    fig.suptitle(f"RMSD: DEM and the matched Monte Carlo (MC) of both mixing\nhypotheses, beta = {beta:g} deg; "
-                 f"{scale_text(cube, [(chosen, L) for L in lengths])}", fontsize="medium")
+    fig.suptitle(
+        f"RMSD: DEM and the matched Monte Carlo (MC) of both mixing\nhypotheses, beta = {beta:g} deg; "
+        f"{scale_text(cube, [(chosen, L) for L in lengths])}",
+        fontsize="medium",
+    )
     return fig
 
 
@@ -141,22 +148,35 @@ def sigma_calibration(cube: xr.Dataset):
     for row, L in zip(axes, lengths):
         for ax, fill in zip(row, fills):
             if (fill, L) not in points:
-                ax.text(0.5, 0.5, f"no horizontal-drum run\nat fill {fill:g}, L {L:g} m", ha="center",
-                        va="center", transform=ax.transAxes)
+                ax.text(
+                    0.5,
+                    0.5,
+                    f"no horizontal-drum run\nat fill {fill:g}, L {L:g} m",
+                    ha="center",
+                    va="center",
+                    transform=ax.transAxes,
+                )
                 ax.set_axis_off()
                 continue
             sel = dict(fill=fill, length=L)
             dem_band(ax, cube, dict(sel, beta=paper.BETA_HORIZONTAL), "DEM, horizontal drum")
             s, e = value_at(cube, "sigma_cal", **sel), value_at(cube, "sigma_cal_err", **sel)
             unit = cube["rmsd_cal_unit"].sel(sel)
-            rmsd_curve(ax, cube, s**2 * unit, f"MC fit: sigma_cal = {s:.4f} +- {e:.4f}",
-                       color=MATCHED_COLOUR)
-            rmsd_curve(ax, cube, PAPER_SIGMA**2 * unit, f"MC at the paper's sigma = {PAPER_SIGMA:g}",
-                       color=PAPER_COLOUR, linestyle="--")
+            rmsd_curve(ax, cube, s**2 * unit, f"MC fit: sigma_cal = {s:.4f} +- {e:.4f}", color=MATCHED_COLOUR)
+            rmsd_curve(
+                ax,
+                cube,
+                PAPER_SIGMA**2 * unit,
+                f"MC at the paper's sigma = {PAPER_SIGMA:g}",
+                color=PAPER_COLOUR,
+                linestyle="--",
+            )
             rmsd_axes(ax, cube, f"fill = {fill:g}, L = {L:g} m")
-    fig.suptitle("sigma calibrated on the horizontal drum (beta = 0): Monte Carlo (MC)\nRMSD = sigma$^2$ x "
-                 f"(RMSD at sigma = 1), paper: sigma = {PAPER_SIGMA:g}\n{scale_text(cube, points)}",
-                 fontsize="medium")
+    fig.suptitle(
+        "sigma calibrated on the horizontal drum (beta = 0): Monte Carlo (MC)\nRMSD = sigma$^2$ x "
+        f"(RMSD at sigma = 1), paper: sigma = {PAPER_SIGMA:g}\n{scale_text(cube, points)}",
+        fontsize="medium",
+    )
     return fig
 
 
@@ -191,17 +211,27 @@ def collapse_with_dem(cube: xr.Dataset, *, sigma: float = 0.0):
                     shown.append((float(fill), float(L)))
                     scale = geometry.tan_alpha(beta, gamma) ** 2 * radius**2
                     colour = f"C{mc_betas.index(beta) % 10}" if beta in mc_betas else DEM_COLOUR
-                    line, = ax.plot(tn.sel(t=s["t"]).values, s.values / scale, linestyle="none",
-                                    marker=MARKERS[j % len(MARKERS)], markersize=3.5, markerfacecolor="none",
-                                    color=colour, markevery=max(1, s.size // MARKS_PER_CURVE),
-                                    label=f"DEM beta {beta:g} deg, L = {L:g} m, gamma_dem = {gamma:.1f} deg")
+                    (line,) = ax.plot(
+                        tn.sel(t=s["t"]).values,
+                        s.values / scale,
+                        linestyle="none",
+                        marker=MARKERS[j % len(MARKERS)],
+                        markersize=3.5,
+                        markerfacecolor="none",
+                        color=colour,
+                        markevery=max(1, s.size // MARKS_PER_CURVE),
+                        label=f"DEM beta {beta:g} deg, L = {L:g} m, gamma_dem = {gamma:.1f} deg",
+                    )
                     handles.append(line)
             if handles:
                 ax.legend(handles=handles, loc="upper left", fontsize="x-small")
     if not shown:
         raise ValueError("figure collapse: rmsd_dem has no data with a measured gamma_dem at any beta > 0")
-    fig.suptitle(f"{fig.get_suptitle()}\nDEM (markers) scaled by tan$^2\\alpha$(beta, gamma_dem) R$^2$, "
-                 f"R = {radius:g} m\n{scale_text(cube, shown)}", fontsize="medium")
+    fig.suptitle(
+        f"{fig.get_suptitle()}\nDEM (markers) scaled by tan$^2\\alpha$(beta, gamma_dem) R$^2$, "
+        f"R = {radius:g} m\n{scale_text(cube, shown)}",
+        fontsize="medium",
+    )
     return fig
 
 
@@ -212,19 +242,28 @@ def length_independence(cube: xr.Dataset, *, beta: float):
     points = dem_points_at(cube, beta, "length_independence")
     lengths = sorted({L for _, L in points})
     if len(lengths) < 2:
-        raise ValueError(f"figure length_independence needs DEM data at two or more lengths at beta = {beta!r}; "
-                         f"it has length = {lengths} m (the cube's length axis: {cube['length'].values.tolist()})")
+        raise ValueError(
+            f"figure length_independence needs DEM data at two or more lengths at beta = {beta!r}; "
+            f"it has length = {lengths} m (the cube's length axis: {cube['length'].values.tolist()})"
+        )
     by_fill = points_by_fill(points)
     fig, axes = new_figure(1, len(by_fill))
     for ax, (fill, ls) in zip(axes[0], by_fill.items()):
         for L in ls:
             sel = dict(fill=fill, beta=beta, length=L)
             n = "/".join(map(str, particle_numbers(cube, fill, L)))
-            dem_band(ax, cube, sel, f"L = {L:g} m, N = {n}, gamma_dem = {value_at(cube, 'gamma_dem', **sel):.2f} deg",
-                     color=f"C{lengths.index(L) % 10}")
+            dem_band(
+                ax,
+                cube,
+                sel,
+                f"L = {L:g} m, N = {n}, gamma_dem = {value_at(cube, 'gamma_dem', **sel):.2f} deg",
+                color=f"C{lengths.index(L) % 10}",
+            )
         rmsd_axes(ax, cube, f"fill = {fill:g}")
-    fig.suptitle(f"Independence of the periodic cell length L, DEM, beta = {beta:g} deg\n{scale_text(cube, points)}",
-                 fontsize="medium")
+    fig.suptitle(
+        f"Independence of the periodic cell length L, DEM, beta = {beta:g} deg\n{scale_text(cube, points)}",
+        fontsize="medium",
+    )
     return fig
 
 
@@ -246,18 +285,27 @@ def axial_velocity(cube: xr.Dataset):
             shown.append((float(fill), float(L)))
             betas = cube["beta"].values[ok]
             measured = pt["axial_velocity_dem"].values[ok] * MM_PER_M
-            predicted = np.array([bulk_velocity(f, b, g, radius, rps) for f, b, g in
-                                  zip(pt["fill_dem"].values[ok], betas, pt["gamma_dem"].values[ok])]) * MM_PER_M
+            predicted = (
+                np.array(
+                    [
+                        bulk_velocity(f, b, g, radius, rps)
+                        for f, b, g in zip(pt["fill_dem"].values[ok], betas, pt["gamma_dem"].values[ok])
+                    ]
+                )
+                * MM_PER_M
+            )
             style = dict(color=f"C{i % 10}", marker=MARKERS[j % len(MARKERS)])
             what = f"fill {fill:g}, L = {L:g} m"
             by_beta.plot(betas, measured, linestyle="none", label=f"DEM, {what}", **style)
-            by_beta.plot(betas, predicted, linestyle="--", markerfacecolor="none", label=f"closed form, {what}",
-                         **style)
+            by_beta.plot(
+                betas, predicted, linestyle="--", markerfacecolor="none", label=f"closed form, {what}", **style
+            )
             identity.plot(predicted, measured, linestyle="none", label=what, **style)
             extremes += [*measured, *predicted]
     if not shown:
-        raise ValueError("figure axial_velocity: axial_velocity_dem has no point with a measured gamma_dem "
-                         "and fill_dem")
+        raise ValueError(
+            "figure axial_velocity: axial_velocity_dem has no point with a measured gamma_dem and fill_dem"
+        )
     lo, hi = min(extremes), max(extremes)
     pad = 0.05 * (hi - lo or 1.0)
     identity.plot([lo - pad, hi + pad], [lo - pad, hi + pad], color="0.5", linewidth=0.8, label="1:1")
@@ -272,6 +320,9 @@ def axial_velocity(cube: xr.Dataset):
     identity.set_aspect("equal", adjustable="box")
     for ax in (by_beta, identity):
         ax.legend(loc="upper left", fontsize="x-small")
-    fig.suptitle(f"Bulk axial velocity, DEM and the closed form (R = {radius:g} m, n = {rps:.4g} rev/s)\n"
-                 f"{scale_text(cube, shown)}", fontsize="medium")
+    fig.suptitle(
+        f"Bulk axial velocity, DEM and the closed form (R = {radius:g} m, n = {rps:.4g} rev/s)\n"
+        f"{scale_text(cube, shown)}",
+        fontsize="medium",
+    )
     return fig

@@ -9,6 +9,7 @@ drawn with the Agg canvas (no pyplot).
 - :func:`snapshot`            Fig. 6, a perspective view of a trajectory frame
   (:func:`rotdisp.dem.plots.snapshot_figure`).
 """
+
 from __future__ import annotations
 
 import math
@@ -44,11 +45,14 @@ def _open_points(points) -> list[tuple[str, xr.Dataset]]:
                 raise ValueError(f"figure displacement_map: DEM point file {name!r} does not exist")
             with xr.open_dataset(name) as f:
                 ds = f.load()
-        gone = ([] if "displacement_map" in ds.variables else ["variable 'displacement_map'"]) + \
-               [f"attribute {a!r}" for a in POINT_ATTRS if a not in ds.attrs]
+        gone = ([] if "displacement_map" in ds.variables else ["variable 'displacement_map'"]) + [
+            f"attribute {a!r}" for a in POINT_ATTRS if a not in ds.attrs
+        ]
         if gone:
-            raise ValueError(f"figure displacement_map: {name} lacks {', '.join(gone)}; "
-                             "not a DEM point file of rotdisp.dem.analysis.point_dataset")
+            raise ValueError(
+                f"figure displacement_map: {name} lacks {', '.join(gone)}; "
+                "not a DEM point file of rotdisp.dem.analysis.point_dataset"
+            )
         out.append((name, ds))
     return out
 
@@ -72,20 +76,30 @@ def displacement_map(points, *, beta: float | None = None):
     fig, axes = new_figure(1, len(chosen))
     for ax, ds in zip(axes[0], chosen):
         dmap = ds["displacement_map"]
-        mesh = ax.pcolormesh(_edges(dmap["x_bin"].values), _edges(dmap["y_bin"].values),
-                             np.ma.masked_invalid(dmap.values * MM_PER_M), cmap="viridis", shading="flat")
+        mesh = ax.pcolormesh(
+            _edges(dmap["x_bin"].values),
+            _edges(dmap["y_bin"].values),
+            np.ma.masked_invalid(dmap.values * MM_PER_M),
+            cmap="viridis",
+            shading="flat",
+        )
         fig.colorbar(mesh, ax=ax, label="mean axial displacement (mm)")
         plots._cylinder(ax, float(ds.attrs["radius"]))
         measured = f" (bed {float(ds['fill']):.3f})" if "fill" in ds.variables else ""
         n = ds.attrs.get("n_particles", "?")
-        ax.set_title(f"fill = {float(ds.attrs['fill']):g}{measured}, N = {n}, L = {float(ds.attrs['length']):g} m",
-                     fontsize="small")
+        ax.set_title(
+            f"fill = {float(ds.attrs['fill']):g}{measured}, N = {n}, L = {float(ds.attrs['length']):g} m",
+            fontsize="small",
+        )
     a = chosen[0]["displacement_map"].attrs
     windows = sorted({int(ds["displacement_map"].attrs.get("windows", -1)) for ds in chosen})
     record = ", ".join(sorted({_point_record(ds) for ds in chosen}))
-    fig.suptitle(f"Mean axial displacement after {float(a.get('observation', math.nan)):g} s by position at the "
-                 f"window start (Fig. 7), beta = {beta:g} deg\n{float(a.get('bin', math.nan)) * MM_PER_M:g} mm bins, "
-                 f"{'/'.join(map(str, windows))} windows; {record}", fontsize="medium")
+    fig.suptitle(
+        f"Mean axial displacement after {float(a.get('observation', math.nan)):g} s by position at the "
+        f"window start (Fig. 7), beta = {beta:g} deg\n{float(a.get('bin', math.nan)) * MM_PER_M:g} mm bins, "
+        f"{'/'.join(map(str, windows))} windows; {record}",
+        fontsize="medium",
+    )
     return fig
 
 

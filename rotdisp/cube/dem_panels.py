@@ -5,6 +5,7 @@ r"""What the DEM figures of :mod:`rotdisp.cube.dem_figures` share: the cube's DE
 - drawing: RMSD(t) [m^2, drawn in mm^2] against t n [revolutions] with t [s] on the top axis, the
   DEM with its band of +-``BAND_SE`` standard errors and the matched Monte Carlo.
 """
+
 from __future__ import annotations
 
 from collections.abc import Iterable
@@ -23,6 +24,7 @@ VIEW_MARGIN = 0.05
 
 # ---------------------------------------------------------------------------- the cube's DEM
 
+
 def require(cube: xr.Dataset, figure: str, variables: Iterable[str] = (), attrs: Iterable[str] = ()) -> None:
     """Raise ``ValueError`` naming every variable and attribute of the cube ``figure`` needs but lacks."""
     gone = [v for v in variables if v not in cube.variables]
@@ -35,11 +37,17 @@ def require(cube: xr.Dataset, figure: str, variables: Iterable[str] = (), attrs:
 def dem_points_at(cube: xr.Dataset, beta: float, figure: str) -> list[tuple[float, float]]:
     """The (fill, length) pairs where ``rmsd_dem`` has data at ``beta`` (an error if none)."""
     has = np.isfinite(select(cube["rmsd_dem"], beta=beta)).any("t")
-    pts = [(float(f), float(L)) for f in has["fill"].values for L in has["length"].values
-           if bool(has.sel(fill=f, length=L))]
+    pts = [
+        (float(f), float(L))
+        for f in has["fill"].values
+        for L in has["length"].values
+        if bool(has.sel(fill=f, length=L))
+    ]
     if not pts:
-        raise ValueError(f"figure {figure}: rmsd_dem has no data at beta = {beta!r}; "
-                         f"the DEM ran at beta = {betas_with_data(cube, 'rmsd_dem')}")
+        raise ValueError(
+            f"figure {figure}: rmsd_dem has no data at beta = {beta!r}; "
+            f"the DEM ran at beta = {betas_with_data(cube, 'rmsd_dem')}"
+        )
     return pts
 
 
@@ -90,6 +98,7 @@ def value_at(cube: xr.Dataset, var: str, **sel) -> float:
 
 # ---------------------------------------------------------------------------- drawing
 
+
 def tn_of(cube: xr.Dataset) -> xr.DataArray:
     """Revolutions t n on t: the cube's coordinate tn, else t rps_dem."""
     if "tn" in cube.coords:
@@ -106,7 +115,7 @@ def rmsd_curve(ax, cube: xr.Dataset, da: xr.DataArray, label: str, err: xr.DataA
         return None
     x = tn_of(cube).sel(t=s["t"]).values
     y = s.values * MM2_PER_M2
-    line, = ax.plot(x, y, label=label, **style)
+    (line,) = ax.plot(x, y, label=label, **style)
     if err is not None:
         e = np.nan_to_num(err.sel(t=s["t"]).values) * MM2_PER_M2
         ax.fill_between(x, y - BAND_SE * e, y + BAND_SE * e, color=line.get_color(), alpha=0.25, linewidth=0)
@@ -147,8 +156,14 @@ def dem_view(ax, cube: xr.Dataset, sels: Iterable[dict]) -> None:
 
 def dem_band(ax, cube, sel: dict, label: str = "DEM", **style):
     """The DEM's RMSD at ``sel`` with its band of +-``BAND_SE`` standard errors (``rmsd_dem_err``)."""
-    return rmsd_curve(ax, cube, cube["rmsd_dem"].sel(sel), f"{label}, band +-{BAND_SE:g} s.e.",
-                      cube["rmsd_dem_err"].sel(sel), **{"color": DEM_COLOUR, "zorder": 3, **style})
+    return rmsd_curve(
+        ax,
+        cube,
+        cube["rmsd_dem"].sel(sel),
+        f"{label}, band +-{BAND_SE:g} s.e.",
+        cube["rmsd_dem_err"].sel(sel),
+        **{"color": DEM_COLOUR, "zorder": 3, **style},
+    )
 
 
 def matched_curve(ax, cube, sel: dict, mixing: str, **style):

@@ -13,6 +13,7 @@ Every function takes the cube (an ``xarray.Dataset``) and the conditions to draw
 - :func:`collapse`         RMSD / (tan^2 alpha R^2) against tn for every (beta, gamma), one panel
   per fill and mixing hypothesis, sigma = 0: by Eq. 12 the curves of one panel coincide.
 """
+
 from __future__ import annotations
 
 import os
@@ -65,7 +66,7 @@ def _tn_axis(ax, cube: xr.Dataset) -> None:
 def _curve(ax, cube: xr.Dataset, var: str, sel: dict, label: str, **style) -> None:
     y = select(cube[var], **sel).values * MM2_PER_M2
     t = cube["t"].values
-    line, = ax.plot(t, y, label=label, **style)
+    (line,) = ax.plot(t, y, label=label, **style)
     se_var = var.replace("rmsd_", "rmsd_se_", 1)
     if se_var in cube and se_var != var:
         se = select(cube[se_var], **sel).values * MM2_PER_M2
@@ -85,8 +86,17 @@ def _conditions(cube: xr.Dataset, beta: float, gamma: float, model: str) -> str:
     return f"{text}, N = {int(n)}" if n is not None else text
 
 
-def rmsd_panels(cube: xr.Dataset, *, mixing: str, sigma: float, beta: float, gamma: float,
-                model: str = "mc", reference_sigma: float | None = None, title: str = "") -> Figure:
+def rmsd_panels(
+    cube: xr.Dataset,
+    *,
+    mixing: str,
+    sigma: float,
+    beta: float,
+    gamma: float,
+    model: str = "mc",
+    reference_sigma: float | None = None,
+    title: str = "",
+) -> Figure:
     """RMSD(t) of ``rmsd_<model>`` at one (mixing, sigma, beta, gamma), one panel per fill.
 
     With ``reference_sigma`` the curve at that sigma is drawn dashed in each panel as well. (The
@@ -99,11 +109,23 @@ def rmsd_panels(cube: xr.Dataset, *, mixing: str, sigma: float, beta: float, gam
     fig, axes = new_figure(1, len(fills))
     sel = {"mixing": mixing, "beta": beta, "gamma": gamma}
     for ax, fill in zip(axes[0], fills):
-        _curve(ax, cube, var, dict(sel, fill=fill, sigma=sigma),
-               f"Monte Carlo, {MIXING_TEXT.get(mixing, mixing)}, sigma = {sigma:g}")
+        _curve(
+            ax,
+            cube,
+            var,
+            dict(sel, fill=fill, sigma=sigma),
+            f"Monte Carlo, {MIXING_TEXT.get(mixing, mixing)}, sigma = {sigma:g}",
+        )
         if reference_sigma is not None:
-            _curve(ax, cube, var, dict(sel, fill=fill, sigma=reference_sigma),
-                   f"Monte Carlo, sigma = {reference_sigma:g} (geometric only)", color="0.45", linestyle="--")
+            _curve(
+                ax,
+                cube,
+                var,
+                dict(sel, fill=fill, sigma=reference_sigma),
+                f"Monte Carlo, sigma = {reference_sigma:g} (geometric only)",
+                color="0.45",
+                linestyle="--",
+            )
         _label_rmsd(ax, f"fill = {fill:g}")
         _tn_axis(ax, cube)
     fig.suptitle(f"{title}{': ' if title else ''}{_conditions(cube, beta, gamma, model)}")
@@ -112,22 +134,43 @@ def rmsd_panels(cube: xr.Dataset, *, mixing: str, sigma: float, beta: float, gam
 
 def rmsd_perfect(cube: xr.Dataset, *, beta: float, gamma: float, model: str = "mc") -> Figure:
     """Fig. 3: perfect mixing, geometric dispersion only (sigma = 0)."""
-    return rmsd_panels(cube, mixing="perfect", sigma=0.0, beta=beta, gamma=gamma, model=model,
-                       title="RMSD, perfect mixing, no collisional dispersion (Fig. 3)")
+    return rmsd_panels(
+        cube,
+        mixing="perfect",
+        sigma=0.0,
+        beta=beta,
+        gamma=gamma,
+        model=model,
+        title="RMSD, perfect mixing, no collisional dispersion (Fig. 3)",
+    )
 
 
-def rmsd_collisional(cube: xr.Dataset, *, beta: float, gamma: float, sigma: float,
-                     model: str = "mc") -> Figure:
+def rmsd_collisional(cube: xr.Dataset, *, beta: float, gamma: float, sigma: float, model: str = "mc") -> Figure:
     """Fig. 4 (Monte Carlo part): perfect mixing with collisional dispersion ``sigma``; sigma = 0 dashed."""
     ref = 0.0 if 0.0 in cube["sigma"].values and sigma != 0.0 else None
-    return rmsd_panels(cube, mixing="perfect", sigma=sigma, beta=beta, gamma=gamma, model=model,
-                       reference_sigma=ref, title="RMSD, perfect mixing with collisional dispersion (Fig. 4)")
+    return rmsd_panels(
+        cube,
+        mixing="perfect",
+        sigma=sigma,
+        beta=beta,
+        gamma=gamma,
+        model=model,
+        reference_sigma=ref,
+        title="RMSD, perfect mixing with collisional dispersion (Fig. 4)",
+    )
 
 
 def rmsd_nomix(cube: xr.Dataset, *, beta: float, gamma: float, model: str = "mc") -> Figure:
     """Fig. 5: no mixing in avalanches (w2 = w1), sigma = 0."""
-    return rmsd_panels(cube, mixing="none", sigma=0.0, beta=beta, gamma=gamma, model=model,
-                       title="RMSD, no mixing, no collisional dispersion (Fig. 5)")
+    return rmsd_panels(
+        cube,
+        mixing="none",
+        sigma=0.0,
+        beta=beta,
+        gamma=gamma,
+        model=model,
+        title="RMSD, no mixing, no collisional dispersion (Fig. 5)",
+    )
 
 
 def collapse(cube: xr.Dataset, *, sigma: float = 0.0, model: str = "mc") -> Figure:
@@ -146,8 +189,14 @@ def collapse(cube: xr.Dataset, *, sigma: float = 0.0, model: str = "mc") -> Figu
             for i, beta in enumerate(betas):
                 for j, gamma in enumerate(scaled["gamma"].values):  # colour: beta, line style: gamma
                     y = scaled.sel(mixing=mixing, fill=fill, beta=beta, gamma=gamma).values
-                    ax.plot(tn, y, linewidth=1.0, color=f"C{i % 10}", linestyle=LINESTYLES[j % len(LINESTYLES)],
-                            label=f"beta {beta:g}, gamma {gamma:g} deg")
+                    ax.plot(
+                        tn,
+                        y,
+                        linewidth=1.0,
+                        color=f"C{i % 10}",
+                        linestyle=LINESTYLES[j % len(LINESTYLES)],
+                        label=f"beta {beta:g}, gamma {gamma:g} deg",
+                    )
             ax.set_xlabel(xlabel)
             ax.set_ylabel("RMSD / (tan$^2\\alpha$ R$^2$) (1)")
             ax.set_title(f"fill = {fill:g}, {MIXING_TEXT.get(mixing, mixing)}")

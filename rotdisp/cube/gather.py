@@ -15,6 +15,7 @@ fill only when sigma = 0. Every variable and coordinate carries ``units`` and ``
 global attributes are the models' run-wide constants (``<c>_<model>``) and the provenance
 (:func:`cube_attrs`).
 """
+
 from __future__ import annotations
 
 import itertools
@@ -41,8 +42,9 @@ def _same(dim: str, stored, want) -> bool:
     return stored == want if dim in STRING_DIMS else math.isclose(float(stored), want, rel_tol=_RTOL)
 
 
-def gather(runs: Iterable[tuple[Mapping | None, xr.Dataset]], model: str = "mc",
-           dims: Sequence[str] | None = None) -> xr.Dataset:
+def gather(
+    runs: Iterable[tuple[Mapping | None, xr.Dataset]], model: str = "mc", dims: Sequence[str] | None = None
+) -> xr.Dataset:
     """Stack the point files of one model into its part of the cube (module docstring).
 
     ``runs`` yields ``(point, dataset)`` pairs: ``dataset`` a point file's Dataset (from
@@ -83,15 +85,18 @@ def _stack(contract: PointContract, entries: list[tuple[dict, xr.Dataset]]) -> x
     if len(entries) != expected or len(seen) != expected:
         labels = (point_label(dict(zip(dims, c))) for c in itertools.product(*axes.values()))
         absent = [lab for lab in labels if lab not in seen]
-        raise ValueError(f"{len(entries)} {contract.title} point files do not form the complete grid of {expected} "
-                         f"points (each point once); missing: {absent[:5]}{' ...' if len(absent) > 5 else ''}")
+        raise ValueError(
+            f"{len(entries)} {contract.title} point files do not form the complete grid of {expected} "
+            f"points (each point once); missing: {absent[:5]}{' ...' if len(absent) > 5 else ''}"
+        )
 
     first_p, first = entries[0]
     t = first["t"].values
     shared = ("dt_out",) + contract.constants
     constants = {c: first.attrs[c] for c in shared}
-    series = list(contract.series) + [v for v in first.data_vars if v not in contract.series
-                                      and v not in contract.scalars and first[v].dims == ("t",)]
+    series = list(contract.series) + [
+        v for v in first.data_vars if v not in contract.series and v not in contract.scalars and first[v].dims == ("t",)
+    ]
     names = series + list(contract.scalars)
     data = {v: np.full(shape + ((t.size,) if v in series else ()), np.nan) for v in names}
     has_seed = all("seed" in ds.attrs for _, ds in entries)
@@ -103,8 +108,10 @@ def _stack(contract: PointContract, entries: list[tuple[dict, xr.Dataset]]) -> x
             raise ValueError(f"{where} has a different time grid from the point {point_label(first_p)}")
         for c in shared:
             if ds.attrs[c] != constants[c]:
-                raise ValueError(f"{where} has {c} = {ds.attrs[c]!r}, the point {point_label(first_p)} has "
-                                 f"{constants[c]!r}; {c} must be the same for every point")
+                raise ValueError(
+                    f"{where} has {c} = {ds.attrs[c]!r}, the point {point_label(first_p)} has "
+                    f"{constants[c]!r}; {c} must be the same for every point"
+                )
         k = tuple(index[d][p[d]] for d in dims)
         for v in names:
             if v not in ds.data_vars:
@@ -121,15 +128,21 @@ def _stack(contract: PointContract, entries: list[tuple[dict, xr.Dataset]]) -> x
         attrs["long_name"] = f"{attrs.get('long_name', v)}, {contract.title}"
         out[contract.cube_name(v)] = (dims + (("t",) if v in series else ()), data[v], attrs)
     if has_seed:
-        out[f"seed_{model}"] = (dims, seeds, {"units": "1",
-                                              "long_name": f"random seed of the run at each grid point, {contract.title}"})
+        out[f"seed_{model}"] = (
+            dims,
+            seeds,
+            {"units": "1", "long_name": f"random seed of the run at each grid point, {contract.title}"},
+        )
     for a, (units, long_name) in contract.stacked.items():
         values = stacked[a].astype(np.int64) if np.all(stacked[a] == np.round(stacked[a])) else stacked[a]
         out[f"{a}_{model}"] = (dims, values, {"units": units, "long_name": f"{long_name}, {contract.title}"})
     if "beta" in dims and "gamma" in dims:
         tan_a = np.array([[geometry.tan_alpha(b, g) for g in axes["gamma"]] for b in axes["beta"]])
-        out["tan_alpha"] = (("beta", "gamma"), tan_a,
-                            {"units": "1", "long_name": "tangent of the avalanche path angle alpha (Eq. 6)"})
+        out["tan_alpha"] = (
+            ("beta", "gamma"),
+            tan_a,
+            {"units": "1", "long_name": "tangent of the avalanche path angle alpha (Eq. 6)"},
+        )
     coords = {d: (d, np.array(axes[d], dtype=object if d in STRING_DIMS else float), COORD_ATTRS[d]) for d in dims}
     coords["t"] = ("t", t, dict(first["t"].attrs))
     if "tn" in first.coords:
@@ -170,8 +183,13 @@ def cube_attrs(config: Mapping | None = None, **extra) -> dict:
             if key in config.get("cylinder", {}):
                 attrs[key] = float(config["cylinder"][key])
         for m in config.get("models", []):
-            attrs.update({f"{k}_{m}": v for k, v in config.get(m, {}).items()
-                          if isinstance(v, (int, float, str)) and not isinstance(v, bool)})
+            attrs.update(
+                {
+                    f"{k}_{m}": v
+                    for k, v in config.get(m, {}).items()
+                    if isinstance(v, (int, float, str)) and not isinstance(v, bool)
+                }
+            )
     return provenance(None, **attrs, **extra)
 
 

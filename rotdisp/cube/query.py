@@ -10,6 +10,7 @@ the nearest output time, which must lie within half an output interval. Every di
 unselected becomes a column; one row per remaining combination. A name or value not in the cube
 is a ``ValueError`` listing what is there.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -30,18 +31,29 @@ RTOL = 1e-9
 def add_parser(sub) -> None:
     """Register ``rotdisp query`` on the sub-parsers ``sub`` (:func:`rotdisp.cli.build_parser`)."""
     p = sub.add_parser(
-        "query", help="print a selection of a results cube (results/rmsd.nc) as a table or CSV",
+        "query",
+        help="print a selection of a results cube (results/rmsd.nc) as a table or CSV",
         description="Print a selection of a variable of a results cube as a table (or CSV): one row per "
         "combination of the dimensions left unselected. Without VARIABLE, list the cube's variables, "
         "dimensions and coordinate values.",
     )
     p.add_argument("cube", help="results cube NetCDF file, e.g. results/rmsd.nc")
-    p.add_argument("variable", nargs="?", help="data variable to print, e.g. rmsd_mc [its units]; omit to list the cube")
-    p.add_argument("--sel", nargs="+", default=[], metavar="DIM=VALUE[,VALUE...]",
-                   help="keep only these coordinate values, in the coordinate's units "
-                   "(fill [1], beta and gamma [degree], mixing, sigma [1], t [s])")
-    p.add_argument("--at", metavar="t=SECONDS|tn=REVOLUTIONS",
-                   help="read at the output time nearest to t [s] or to tn [revolutions]")
+    p.add_argument(
+        "variable", nargs="?", help="data variable to print, e.g. rmsd_mc [its units]; omit to list the cube"
+    )
+    p.add_argument(
+        "--sel",
+        nargs="+",
+        default=[],
+        metavar="DIM=VALUE[,VALUE...]",
+        help="keep only these coordinate values, in the coordinate's units "
+        "(fill [1], beta and gamma [degree], mixing, sigma [1], t [s])",
+    )
+    p.add_argument(
+        "--at",
+        metavar="t=SECONDS|tn=REVOLUTIONS",
+        help="read at the output time nearest to t [s] or to tn [revolutions]",
+    )
     p.add_argument("--csv", action="store_true", help="write CSV instead of an aligned table")
     p.set_defaults(func=run)
 
@@ -119,8 +131,10 @@ def _match(coord, texts: list[str], dim: str) -> list:
             hit = np.flatnonzero(values.astype(str) == text)
         if hit.size == 0:
             units = coord.attrs.get("units", "")
-            raise ValueError(f"{dim} = {text} is not in the cube; {dim} has values {_listing(values)}"
-                             + (f" [{units}]" if units else ""))
+            raise ValueError(
+                f"{dim} = {text} is not in the cube; {dim} has values {_listing(values)}"
+                + (f" [{units}]" if units else "")
+            )
         chosen.append(values[hit[0]])
     return chosen
 
@@ -144,8 +158,10 @@ def select(ds, variable: str, sel: dict[str, list[str]], at: tuple[str, float] |
         k = int(np.argmin(np.abs(axis - x)))
         half_step = 0.5 * float(np.min(np.diff(axis))) if axis.size > 1 else 0.0
         if abs(axis[k] - x) > half_step * (1 + 1e-9):
-            raise ValueError(f"--at {name}={x:g} is outside the output times: {name} runs from "
-                             f"{axis[0]:g} to {axis[-1]:g} in steps of {2 * half_step:g}")
+            raise ValueError(
+                f"--at {name}={x:g} is outside the output times: {name} runs from "
+                f"{axis[0]:g} to {axis[-1]:g} in steps of {2 * half_step:g}"
+            )
         da = da.isel(t=[k])
     return da
 
@@ -198,7 +214,9 @@ def describe(ds) -> str:
     """A listing of the cube: variables with dimensions and units, coordinate values."""
     lines = ["variables:"]
     for name, var in ds.data_vars.items():
-        lines.append(f"  {name}({', '.join(var.dims)}) [{var.attrs.get('units', '?')}]  {var.attrs.get('long_name', '')}")
+        lines.append(
+            f"  {name}({', '.join(var.dims)}) [{var.attrs.get('units', '?')}]  {var.attrs.get('long_name', '')}"
+        )
     lines.append("coordinates:")
     for name, coord in ds.coords.items():
         lines.append(f"  {name}({', '.join(coord.dims)}) [{coord.attrs.get('units', '?')}]: {_listing(coord.values)}")

@@ -15,6 +15,7 @@ registry names them by module and function and imports them when a figure is dra
 importing matplotlib and the DEM analysis costs ~1 s that the workflow's parse (which only
 plans) should not pay.
 """
+
 from __future__ import annotations
 
 import importlib
@@ -50,8 +51,9 @@ class FigureSpec:
 
     def load(self, with_dem: bool = False) -> Callable:
         """The figure function (its variant with the DEM if ``with_dem`` and it has one)."""
-        module, function = (self.function_with_dem.split(".") if with_dem and self.function_with_dem
-                            else (self.module, self.function))
+        module, function = (
+            self.function_with_dem.split(".") if with_dem and self.function_with_dem else (self.module, self.function)
+        )
         return getattr(importlib.import_module(f"rotdisp.cube.{module}"), function)
 
 
@@ -69,8 +71,13 @@ FIGURES = {
     "rmsd_mc_collisional": _mc("rmsd_collisional", "rmsd_mc_collisional", "Fig. 4: collisional dispersion"),
     "rmsd_mc_nomix": _mc("rmsd_nomix", "rmsd_mc_nomix", "Fig. 5: no mixing"),
     # the Monte Carlo's collapse, with the DEM at its measured gamma when the sweep has the DEM
-    "collapse": _mc("collapse", "collapse", "Eq. 12: scaling collapse",
-                    function_with_dem="dem_figures.collapse_with_dem", caption_with_dem="collapse_with_dem"),
+    "collapse": _mc(
+        "collapse",
+        "collapse",
+        "Eq. 12: scaling collapse",
+        function_with_dem="dem_figures.collapse_with_dem",
+        caption_with_dem="collapse_with_dem",
+    ),
     "rmsd_dem_vs_mc": _dem("dem_figures", "rmsd_dem_vs_mc", ("cube",), "rmsd_dem_vs_mc"),
     "rmsd_dem_vs_nomix": _dem("dem_figures", "rmsd_dem_vs_nomix", ("cube",), "rmsd_dem_vs_nomix"),
     "sigma_calibration": _dem("dem_figures", "sigma_calibration", ("cube",), "sigma_calibration"),
@@ -101,8 +108,9 @@ def _on_grid(grid: Mapping[str, Sequence], needs: Mapping) -> bool:
     return all(canonical_value(d, v) in values[d] for d, v in needs.items())
 
 
-def plan(models: Sequence[str], grid: Mapping[str, Sequence], figures: Mapping,
-         dem_points: Sequence[Mapping] = ()) -> tuple[list[FigureJob], list[str]]:
+def plan(
+    models: Sequence[str], grid: Mapping[str, Sequence], figures: Mapping, dem_points: Sequence[Mapping] = ()
+) -> tuple[list[FigureJob], list[str]]:
     """The figures of a sweep, and a note for each one skipped.
 
     ``models``: the sweep's models; ``grid``: its Monte Carlo grid (value lists); ``figures``: the
@@ -118,8 +126,10 @@ def plan(models: Sequence[str], grid: Mapping[str, Sequence], figures: Mapping,
         conditions_paper = {"beta": figures["beta"], "gamma": figures["gamma"]}
         mc = {
             "rmsd_mc_perfect": (dict(conditions_paper, mixing="perfect", sigma=0.0), conditions_paper),
-            "rmsd_mc_collisional": (dict(conditions_paper, mixing="perfect", sigma=figures["sigma_collisional"]),
-                                    dict(conditions_paper, sigma=figures["sigma_collisional"])),
+            "rmsd_mc_collisional": (
+                dict(conditions_paper, mixing="perfect", sigma=figures["sigma_collisional"]),
+                dict(conditions_paper, sigma=figures["sigma_collisional"]),
+            ),
             "rmsd_mc_nomix": (dict(conditions_paper, mixing="none", sigma=0.0), conditions_paper),
             "collapse": ({"sigma": 0.0}, {"sigma": 0.0}),
         }
@@ -127,13 +137,18 @@ def plan(models: Sequence[str], grid: Mapping[str, Sequence], figures: Mapping,
             spec = FIGURES[name]
             if _on_grid(grid, needs):
                 dem = with_dem and spec.function_with_dem is not None
-                jobs.append(FigureJob(name, {"cube": None}, conditions, spec.caption_with_dem if dem else spec.caption,
-                                      with_dem=dem))
+                jobs.append(
+                    FigureJob(
+                        name, {"cube": None}, conditions, spec.caption_with_dem if dem else spec.caption, with_dem=dem
+                    )
+                )
             else:
                 notes.append(f"figure {name} skipped: it needs {needs} on the grid (see figures: in the config)")
     if with_dem and dem_points:
-        betas = sorted({float(p["beta"]) for p in dem_points if float(p["beta"]) != paper.BETA_HORIZONTAL} or
-                       {float(p["beta"]) for p in dem_points})
+        betas = sorted(
+            {float(p["beta"]) for p in dem_points if float(p["beta"]) != paper.BETA_HORIZONTAL}
+            or {float(p["beta"]) for p in dem_points}
+        )
         beta = float(figures["beta"]) if float(figures["beta"]) in betas else betas[-1]
         fills = sorted({float(p["fill"]) for p in dem_points})
         lengths = sorted({float(p["length"]) for p in dem_points})
@@ -181,8 +196,9 @@ def _draw_task(index: int) -> str | None:
     return None
 
 
-def draw_all(jobs: Sequence[Mapping], inputs: Mapping[str, object], outputs: Mapping[str, str | os.PathLike],
-             workers: int = 1) -> None:
+def draw_all(
+    jobs: Sequence[Mapping], inputs: Mapping[str, object], outputs: Mapping[str, str | os.PathLike], workers: int = 1
+) -> None:
     """Draw every figure of a plan in one job: ``jobs`` are ``{"name", "conditions", "with_dem"}``
     mappings (a :class:`FigureJob`'s fields, e.g. from JSON), ``inputs`` the files of each input
     kind (``cube``: a path; ``points``/``trajectory`` of figure ``name``: under ``"<name>.<kind>"``),
@@ -194,9 +210,18 @@ def draw_all(jobs: Sequence[Mapping], inputs: Mapping[str, object], outputs: Map
     if cube is not None and not isinstance(cube, xr.Dataset):
         with xr.open_dataset(cube) as ds:
             cube = ds.load()
-    _TASKS[:] = [(job["name"], outputs[job["name"]], job.get("with_dem", False),
-                  {**{k: cube if k == "cube" else inputs[f"{job['name']}.{k}"] for k in FIGURES[job["name"]].inputs},
-                   **job.get("conditions", {})}) for job in jobs]
+    _TASKS[:] = [
+        (
+            job["name"],
+            outputs[job["name"]],
+            job.get("with_dem", False),
+            {
+                **{k: cube if k == "cube" else inputs[f"{job['name']}.{k}"] for k in FIGURES[job["name"]].inputs},
+                **job.get("conditions", {}),
+            },
+        )
+        for job in jobs
+    ]
     try:
         if workers > 1 and len(_TASKS) > 1 and "fork" in multiprocessing.get_all_start_methods():
             with multiprocessing.get_context("fork").Pool(min(workers, len(_TASKS))) as pool:

@@ -16,6 +16,7 @@ Modules, in layers (each depends only on those above it):
 The trajectory analysis lives in :mod:`rotdisp.dem.analysis` (imported directly).
 Importing this package compiles nothing.
 """
+
 from rotdisp.dem.params import DEMParams, collision_time, particle_number, restitution
 
 __all__ = ["DEMParams", "collision_time", "particle_number", "restitution"]

@@ -23,6 +23,7 @@ Measured quantities and their definitions (the paper does not spell them out):
   square bins of side ``bin``; the map is the mean over all particles and windows
   that fell in a bin (NaN where none did).
 """
+
 from __future__ import annotations
 
 import json
@@ -60,12 +61,28 @@ from rotdisp.validation import INT64_MAX, check_fields, check_range, param
 
 __all__ = [
     # this module
-    "AnalysisParams", "check_params", "analyse", "axial_velocity", "check_observation", "displacement_map",
-    "point_dataset", "POINT_ATTRS", "POINT_ATTRS_OPTIONAL",
+    "AnalysisParams",
+    "check_params",
+    "analyse",
+    "axial_velocity",
+    "check_observation",
+    "displacement_map",
+    "point_dataset",
+    "POINT_ATTRS",
+    "POINT_ATTRS_OPTIONAL",
     # re-exported from rotdisp.dem.rmsd and rotdisp.dem.surface
-    "DEFAULT_MAX_BYTES", "FRAME_ROUNDING_TOL", "REQUIRED_VARIABLES", "TIME_SPACING_RTOL", "WALL_MARGIN_CELLS",
-    "open_trajectory", "frame_interval", "check_segments", "lag_stride", "segment_rmsd",
-    "solid_fraction_map", "bed_surface",
+    "DEFAULT_MAX_BYTES",
+    "FRAME_ROUNDING_TOL",
+    "REQUIRED_VARIABLES",
+    "TIME_SPACING_RTOL",
+    "WALL_MARGIN_CELLS",
+    "open_trajectory",
+    "frame_interval",
+    "check_segments",
+    "lag_stride",
+    "segment_rmsd",
+    "solid_fraction_map",
+    "bed_surface",
 ]
 
 
@@ -76,33 +93,76 @@ class AnalysisParams:
 
     segment: float = param(60.0, help="length of one RMSD segment (paper 60)", unit="s", lo=0.0, lo_open=True)
     segments: int = param(15, help="number of RMSD segments (paper 15, i.e. 900 s)", kind=int, lo=1, hi=INT64_MAX)
-    origin_step: float | None = param(None, help="spacing of the RMSD windows' time origins; a divisor of segment "
-                                      "(overlapping windows use the record better; the uncertainty stays that of "
-                                      "the non-overlapping segments)", unit="s", lo=0.0, lo_open=True, nullable=True,
-                                      none_text="segment: the paper's non-overlapping segments")
-    dt_out: float | None = param(None, help="interval of the output lags, a multiple of the frame interval dividing "
-                                 "segment (the sweep's time.dt_out, so that DEM and Monte Carlo share t)", unit="s",
-                                 lo=0.0, lo_open=True, nullable=True, none_text="the frame interval")
-    observation: float = param(200.0, help="observation time of the Fig. 7 displacement map (paper 200)", unit="s",
-                               lo=0.0, lo_open=True)
-    bin: float = param(0.004, help="side of the square bins of the Fig. 7 map (paper 4 mm), <= 2 R", unit="m",
-                       lo=0.0, lo_open=True)
-    window_step: float | None = param(None, help="spacing of the displacement-map windows", unit="s", lo=0.0,
-                                      lo_open=True, nullable=True, none_text="the observation time")
-    surface_frames: int = param(200, help="frames (evenly spread over the record) averaged to find the free surface",
-                                kind=int, lo=1, hi=INT64_MAX)
-    surface_fraction: float = param(0.6, help="central fraction of the surface chord used in the line fit", lo=0.0,
-                                    hi=1.0, lo_open=True)
-    surface_bin: float | None = param(None, help="cell side for the surface detection, <= R", unit="m", lo=0.0,
-                                      lo_open=True, nullable=True, none_text="the median particle diameter")
-    max_bytes: int = param(DEFAULT_MAX_BYTES, help="memory budget of one slab of frames read at a time",
-                           unit="bytes", kind=int, lo=1, hi=INT64_MAX)
+    origin_step: float | None = param(
+        None,
+        help="spacing of the RMSD windows' time origins; a divisor of segment "
+        "(overlapping windows use the record better; the uncertainty stays that of "
+        "the non-overlapping segments)",
+        unit="s",
+        lo=0.0,
+        lo_open=True,
+        nullable=True,
+        none_text="segment: the paper's non-overlapping segments",
+    )
+    dt_out: float | None = param(
+        None,
+        help="interval of the output lags, a multiple of the frame interval dividing "
+        "segment (the sweep's time.dt_out, so that DEM and Monte Carlo share t)",
+        unit="s",
+        lo=0.0,
+        lo_open=True,
+        nullable=True,
+        none_text="the frame interval",
+    )
+    observation: float = param(
+        200.0, help="observation time of the Fig. 7 displacement map (paper 200)", unit="s", lo=0.0, lo_open=True
+    )
+    bin: float = param(
+        0.004, help="side of the square bins of the Fig. 7 map (paper 4 mm), <= 2 R", unit="m", lo=0.0, lo_open=True
+    )
+    window_step: float | None = param(
+        None,
+        help="spacing of the displacement-map windows",
+        unit="s",
+        lo=0.0,
+        lo_open=True,
+        nullable=True,
+        none_text="the observation time",
+    )
+    surface_frames: int = param(
+        200,
+        help="frames (evenly spread over the record) averaged to find the free surface",
+        kind=int,
+        lo=1,
+        hi=INT64_MAX,
+    )
+    surface_fraction: float = param(
+        0.6, help="central fraction of the surface chord used in the line fit", lo=0.0, hi=1.0, lo_open=True
+    )
+    surface_bin: float | None = param(
+        None,
+        help="cell side for the surface detection, <= R",
+        unit="m",
+        lo=0.0,
+        lo_open=True,
+        nullable=True,
+        none_text="the median particle diameter",
+    )
+    max_bytes: int = param(
+        DEFAULT_MAX_BYTES,
+        help="memory budget of one slab of frames read at a time",
+        unit="bytes",
+        kind=int,
+        lo=1,
+        hi=INT64_MAX,
+    )
 
     def __post_init__(self) -> None:
         check_fields(self)
 
 
 # ---------------------------------------------------------------------------- mean axial velocity
+
 
 def axial_velocity(traj, *, max_bytes: int = DEFAULT_MAX_BYTES) -> xr.Dataset:
     """Particle-mean axial position per frame and its least-squares slope, the bed's axial velocity [m/s]."""
@@ -116,16 +176,28 @@ def axial_velocity(traj, *, max_bytes: int = DEFAULT_MAX_BYTES) -> xr.Dataset:
     t = np.asarray(ds["time"].values, dtype=np.float64)
     tc = t - t.mean()
     v = float(np.dot(tc, mz - mz.mean()) / np.dot(tc, tc))
-    return xr.Dataset({
-        "mean_z": _da(mz, "time", {"time": ("time", t, {"units": "s", "long_name": "simulated time since "
-                                                    "rotation started"})},
-                      units="m", long_name="particle-mean axial position"),
-        "axial_velocity": _da(v, (), units="m s-1", long_name="mean axial velocity of the bed",
-                              comment="least-squares slope of mean_z over the whole record"),
-    })
+    return xr.Dataset(
+        {
+            "mean_z": _da(
+                mz,
+                "time",
+                {"time": ("time", t, {"units": "s", "long_name": "simulated time since rotation started"})},
+                units="m",
+                long_name="particle-mean axial position",
+            ),
+            "axial_velocity": _da(
+                v,
+                (),
+                units="m s-1",
+                long_name="mean axial velocity of the bed",
+                comment="least-squares slope of mean_z over the whole record",
+            ),
+        }
+    )
 
 
 # ---------------------------------------------------------------------------- Fig. 7
+
 
 def check_observation(ds: xr.Dataset, observation: float, window_step: float | None) -> tuple[int, int]:
     """Validate the observation window against the record; return (frames per window, frames per step)."""
@@ -133,14 +205,21 @@ def check_observation(ds: xr.Dataset, observation: float, window_step: float | N
     n_obs = _frames("observation", observation, dt)
     n_frames = ds.sizes["time"]
     if n_obs + 1 > n_frames:
-        raise ValueError(f"observation = {observation!r} s exceeds the record, {(n_frames - 1) * dt:g} s "
-                         f"({n_frames} frames)")
+        raise ValueError(
+            f"observation = {observation!r} s exceeds the record, {(n_frames - 1) * dt:g} s ({n_frames} frames)"
+        )
     n_step = n_obs if window_step is None else _frames("window_step", window_step, dt)
     return n_obs, n_step
 
 
-def displacement_map(traj, observation: float = 200.0, bin: float = 0.004, *,
-                     window_step: float | None = None, radius: float | None = None) -> xr.DataArray:
+def displacement_map(
+    traj,
+    observation: float = 200.0,
+    bin: float = 0.004,
+    *,
+    window_step: float | None = None,
+    radius: float | None = None,
+) -> xr.DataArray:
     """Fig. 7: mean axial displacement [m] after ``observation`` seconds, binned on (x, y) at the window start.
 
     Windows start at the record's first frame and then every ``window_step`` seconds
@@ -172,15 +251,28 @@ def displacement_map(traj, observation: float = 200.0, bin: float = 0.004, *,
     coords = {
         "y_bin": ("y_bin", centres, {"units": "m", "long_name": "transverse position y of the bin centre"}),
         "x_bin": ("x_bin", centres, {"units": "m", "long_name": "horizontal position x of the bin centre"}),
-        "count": (("y_bin", "x_bin"), count.reshape(nb, nb),
-                  {"units": "1", "long_name": "particle-windows that started in the bin"}),
+        "count": (
+            ("y_bin", "x_bin"),
+            count.reshape(nb, nb),
+            {"units": "1", "long_name": "particle-windows that started in the bin"},
+        ),
     }
-    return _da(mean.reshape(nb, nb), ("y_bin", "x_bin"), coords, units="m",
-               long_name=f"mean axial displacement after {n_obs * dt:g} s by position at the window start",
-               observation=n_obs * dt, bin=b, windows=int(starts.size), window_step=n_step * dt, radius=radius)
+    return _da(
+        mean.reshape(nb, nb),
+        ("y_bin", "x_bin"),
+        coords,
+        units="m",
+        long_name=f"mean axial displacement after {n_obs * dt:g} s by position at the window start",
+        observation=n_obs * dt,
+        bin=b,
+        windows=int(starts.size),
+        window_step=n_step * dt,
+        radius=radius,
+    )
 
 
 # ---------------------------------------------------------------------------- everything at once
+
 
 def check_params(ds: xr.Dataset, p: AnalysisParams) -> None:
     """Validate the parameters of :func:`analyse` against the record before any work is done
@@ -202,10 +294,21 @@ def analyse(traj, params: AnalysisParams = AnalysisParams()) -> xr.Dataset:
     """RMSD by segments, bed surface / angle of repose / fill, axial velocity and the Fig. 7 map in one Dataset."""
     ds = open_trajectory(traj)
     check_params(ds, params)
-    rmsd = segment_rmsd(ds, params.segment, params.segments, origin_step=params.origin_step, dt_out=params.dt_out,
-                        max_bytes=params.max_bytes)
-    surface = bed_surface(ds, frames=params.surface_frames, cell=params.surface_bin,
-                          fraction=params.surface_fraction, max_bytes=params.max_bytes)
+    rmsd = segment_rmsd(
+        ds,
+        params.segment,
+        params.segments,
+        origin_step=params.origin_step,
+        dt_out=params.dt_out,
+        max_bytes=params.max_bytes,
+    )
+    surface = bed_surface(
+        ds,
+        frames=params.surface_frames,
+        cell=params.surface_bin,
+        fraction=params.surface_fraction,
+        max_bytes=params.max_bytes,
+    )
     vel = axial_velocity(ds, max_bytes=params.max_bytes)
     dmap = displacement_map(ds, params.observation, params.bin, window_step=params.window_step)
     out = xr.merge([rmsd, surface, vel], combine_attrs="override")
@@ -239,14 +342,22 @@ def point_dataset(traj, params: AnalysisParams = AnalysisParams(), *, source: st
         raise ValueError(f"trajectory lacks attribute(s) {missing}; it was not written by rotdisp dem")
     check_params(ds, params)
     res = analyse(ds, params)
-    res["fill"] = _da(float(res["fill_surface"]), (), units="1",
-                      long_name="fill the bed has: below the fitted free surface (Eqs. 4-5)",
-                      comment="the requested fill is the global attribute fill")
+    res["fill"] = _da(
+        float(res["fill_surface"]),
+        (),
+        units="1",
+        long_name="fill the bed has: below the fitted free surface (Eqs. 4-5)",
+        comment="the requested fill is the global attribute fill",
+    )
     carried = {a: ds.attrs[a] for a in POINT_ATTRS + POINT_ATTRS_OPTIONAL if a in ds.attrs}
     carried["frame_interval"] = carried.pop("dt_out", frame_interval(ds))
     res.attrs = provenance(
-        params, model="dem", title="rotdisp DEM analysis: RMSD(t), angle of repose, fill, axial velocity",
-        windows=res.attrs["windows"], **carried, n_particles=int(ds.sizes["particle"]),
+        params,
+        model="dem",
+        title="rotdisp DEM analysis: RMSD(t), angle of repose, fill, axial velocity",
+        windows=res.attrs["windows"],
+        **carried,
+        n_particles=int(ds.sizes["particle"]),
         dt_out=float(params.dt_out or frame_interval(ds)),
         source=source or str(ds.encoding.get("source", "dataset")),
         source_parameters=str(ds.attrs.get("parameters", json.dumps({}))),

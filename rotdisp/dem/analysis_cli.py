@@ -6,6 +6,7 @@ fill, the bed's mean axial velocity and the Fig. 7 displacement map; with
 ``--figures DIR`` also the PNG figures rmsd.png, surface.png, snapshot.png (Fig. 6)
 and displacement_map.png (Fig. 7).
 """
+
 from __future__ import annotations
 
 import argparse
@@ -41,13 +42,26 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         description=__doc__.split("\n\n")[1].replace("\n", " "),
     )
     p.add_argument("trajectory", help="trajectory NetCDF file written by `rotdisp dem`")
-    p.add_argument("-o", "--output", required=True,
-                   help="analysis NetCDF file to write (atomically; its directory must exist; not the trajectory)")
+    p.add_argument(
+        "-o",
+        "--output",
+        required=True,
+        help="analysis NetCDF file to write (atomically; its directory must exist; not the trajectory)",
+    )
     add_options(p, _analysis_params())
-    p.add_argument("--figures", default=None, metavar="DIR",
-                   help="directory for the PNG figures (" + ", ".join(FIGURES) + "); created if its parent exists")
-    p.add_argument("--snapshot-frame", type=INTEGER, default=-1, metavar="N",
-                   help="frame index of the Fig. 6 snapshot [1], negative from the end; default -1 (the last frame)")
+    p.add_argument(
+        "--figures",
+        default=None,
+        metavar="DIR",
+        help="directory for the PNG figures (" + ", ".join(FIGURES) + "); created if its parent exists",
+    )
+    p.add_argument(
+        "--snapshot-frame",
+        type=INTEGER,
+        default=-1,
+        metavar="N",
+        help="frame index of the Fig. 6 snapshot [1], negative from the end; default -1 (the last frame)",
+    )
     p.set_defaults(func=run)
     return p
 
@@ -93,8 +107,9 @@ def run(args: argparse.Namespace) -> int:
             plots.plot_rmsd(res, fig_dir / "rmsd.png")
             plots.plot_surface(res, fig_dir / "surface.png")
             plots.plot_snapshot(traj, fig_dir / "snapshot.png", frame=args.snapshot_frame)
-            plots.plot_displacement_map(res["displacement_map"], fig_dir / "displacement_map.png",
-                                        radius=float(traj.attrs["radius"]))
+            plots.plot_displacement_map(
+                res["displacement_map"], fig_dir / "displacement_map.png", radius=float(traj.attrs["radius"])
+            )
     finally:
         traj.close()
     print(summary(res))
@@ -104,11 +119,14 @@ def run(args: argparse.Namespace) -> int:
 def summary(res) -> str:
     """A few lines with the headline numbers of an analysis Dataset."""
     t_end = float(res["t"].values[-1])
-    return "\n".join([
-        f"angle of repose gamma = {float(res['gamma']):.2f} degree (surface angle psi = {float(res['psi']):.2f} degree)",
-        f"fill: {float(res['fill_surface']):.3f} from the surface, {float(res['fill_packing']):.3f} from the "
-        f"particle volume at packing fraction {float(res['packing_fraction']):.3f}",
-        f"mean axial velocity = {float(res['axial_velocity']):.4g} m/s",
-        f"RMSD({t_end:g} s) = {float(res['rmsd'].values[-1]):.4g} +- {float(res['rmsd_se'].values[-1]):.2g} m^2 "
-        f"({res.sizes['segment']} segments)",
-    ])
+    return "\n".join(
+        [
+            f"angle of repose gamma = {float(res['gamma']):.2f} degree "
+            f"(surface angle psi = {float(res['psi']):.2f} degree)",
+            f"fill: {float(res['fill_surface']):.3f} from the surface, {float(res['fill_packing']):.3f} from the "
+            f"particle volume at packing fraction {float(res['packing_fraction']):.3f}",
+            f"mean axial velocity = {float(res['axial_velocity']):.4g} m/s",
+            f"RMSD({t_end:g} s) = {float(res['rmsd'].values[-1]):.4g} +- {float(res['rmsd_se'].values[-1]):.2g} m^2 "
+            f"({res.sizes['segment']} segments)",
+        ]
+    )

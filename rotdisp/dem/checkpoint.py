@@ -17,6 +17,7 @@ per-chunk force sums, which are zero between steps; it is read by dropping them,
 run checkpointed by the older code goes on (in the new summation order: the same
 physics, not bitwise the trajectory the older code would have written).
 """
+
 from __future__ import annotations
 
 import dataclasses
@@ -49,14 +50,18 @@ class BedSums:
 
     def add(self, fill: float, surface_angle: float, repose_angle: float) -> BedSums:
         """The sums with one more frame's figures."""
-        return BedSums(self.fill + fill, self.surface_angle + surface_angle, self.repose_angle + repose_angle,
-                       self.frames + 1)
+        return BedSums(
+            self.fill + fill, self.surface_angle + surface_angle, self.repose_angle + repose_angle, self.frames + 1
+        )
 
     def means(self) -> dict[str, float]:
         """The averages as the trajectory's attributes ``fill_measured``, ``surface_angle``, ``repose_angle``."""
         k = max(self.frames, 1)
-        return {"fill_measured": self.fill / k, "surface_angle": self.surface_angle / k,
-                "repose_angle": self.repose_angle / k}
+        return {
+            "fill_measured": self.fill / k,
+            "surface_angle": self.surface_angle / k,
+            "repose_angle": self.repose_angle / k,
+        }
 
     def to_meta(self) -> dict[str, float | int]:
         return dataclasses.asdict(self)
@@ -107,8 +112,12 @@ def _consistent(head: Any, arrays: dict[str, np.ndarray]) -> str:
     meta = head.get("meta")
     if not isinstance(meta, dict) or any(k not in meta for k in META_KEYS):
         return f"bookkeeping lacks {list(META_KEYS)}"
-    if (not isinstance(meta["params"], dict) or not isinstance(meta["frames"], int) or meta["frames"] < 0
-            or BedSums.from_meta(meta["figures"]) is None):
+    if (
+        not isinstance(meta["params"], dict)
+        or not isinstance(meta["frames"], int)
+        or meta["frames"] < 0
+        or BedSums.from_meta(meta["figures"]) is None
+    ):
         return "bookkeeping (params, frames, figures) has the wrong types"
     for key in ("step", "n_builds"):
         if not isinstance(head.get(key), int) or head[key] < 0:

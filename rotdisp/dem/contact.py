@@ -55,6 +55,7 @@ not computed inside it: it depends only on the pair, so the force loop computes 
 listed pair at each neighbour-list build (a division and a square root per contact and
 step fewer; the same expression, so the same bits).
 """
+
 from __future__ import annotations
 
 import math

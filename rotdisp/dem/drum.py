@@ -15,6 +15,7 @@
   parallel decomposition, a function of N and this number only, never of the thread count.
   Results depend on it bitwise (summation order), so a run keeps it fixed.
 """
+
 from __future__ import annotations
 
 from typing import NamedTuple
@@ -39,11 +40,25 @@ class Drum(NamedTuple):
 
 def drum_of(p: DEMParams, step_rot: int = 0, chunk: int = CHUNK) -> Drum:
     """Kernel records from parameters; the wall rotates from global step ``step_rot`` on."""
-    wall = Cylinder(radius=float(p.radius), length=float(p.length), omega=float(p.omega),
-                    phase0=float(p.roughener_phase0), step_rot=int(step_rot), n_r=int(p.n_rougheners),
-                    n_line=int(p.rougheners_per_line), d_r=float(p.roughener_diameter))
+    wall = Cylinder(
+        radius=float(p.radius),
+        length=float(p.length),
+        omega=float(p.omega),
+        phase0=float(p.roughener_phase0),
+        step_rot=int(step_rot),
+        n_r=int(p.n_rougheners),
+        n_line=int(p.rougheners_per_line),
+        d_r=float(p.roughener_diameter),
+    )
     law = contact_law(p.k_n_pair, p.k_t_pair, p.eta_n, p.eta_t, p.mu, p.dt)
     if not (isinstance(chunk, int) and chunk >= 1):
         raise ValueError(f"chunk = {chunk!r} is out of range: allowed an integer >= 1 [particles]")
-    return Drum(wall=wall, pair=law, wall_law=law, gravity=tuple(float(g) for g in p.gravity), dt=float(p.dt),
-                skin=float(p.skin), chunk=chunk)
+    return Drum(
+        wall=wall,
+        pair=law,
+        wall_law=law,
+        gravity=tuple(float(g) for g in p.gravity),
+        dt=float(p.dt),
+        skin=float(p.skin),
+        chunk=chunk,
+    )

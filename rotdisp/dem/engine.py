@@ -26,6 +26,7 @@ Capacity: neighbour rows have a fixed length; :func:`run_block` stops with statu
 :data:`OVERFLOW` when a row needs more, and :func:`advance` enlarges the rows and goes on
 (explicit flag, as jax-md's ``did_buffer_overflow``), so results never depend on it.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -125,10 +126,48 @@ def run_block(s, drum, base_cos, base_sin, step0, builds0, nsteps):
             if rows > buf.shape[0]:
                 buf = np.zeros((_buffer_rows(rows), 6))
         omega, phase = wall_motion(cyl, step, dt)
-        compute_forces(s.pos, s.vel, s.omg, s.radius, s.mass, s.nbr, s.nn, pdamp, s.phist, s.whist, s.rid, s.rhist, win, buf,
-                       scratch, cyl, omega, phase, base_cos, base_sin, drum.pair, drum.wall_law)
-        moved = integrate(s.pos, s.vel, s.omg, s.hv, s.ha, s.hal, win, buf, s.inv_mass, s.inv_inertia, drum.gravity, dt,
-                       min(step + 1, 3), length, s.image, s.ref)
+        compute_forces(
+            s.pos,
+            s.vel,
+            s.omg,
+            s.radius,
+            s.mass,
+            s.nbr,
+            s.nn,
+            pdamp,
+            s.phist,
+            s.whist,
+            s.rid,
+            s.rhist,
+            win,
+            buf,
+            scratch,
+            cyl,
+            omega,
+            phase,
+            base_cos,
+            base_sin,
+            drum.pair,
+            drum.wall_law,
+        )
+        moved = integrate(
+            s.pos,
+            s.vel,
+            s.omg,
+            s.hv,
+            s.ha,
+            s.hal,
+            win,
+            buf,
+            s.inv_mass,
+            s.inv_inertia,
+            drum.gravity,
+            dt,
+            min(step + 1, 3),
+            length,
+            s.image,
+            s.ref,
+        )
     return nsteps, OK, builds
 
 
@@ -137,8 +176,9 @@ def advance(state: DEMState, drum: Drum, nsteps: int) -> None:
     base_cos, base_sin = line_angles(drum.wall.n_r, 0.0)
     left = int(nsteps)
     while left > 0:
-        done, status, builds = run_block(state.kernel_arrays(), drum, base_cos, base_sin, state.step,
-                                         state.n_builds, left)
+        done, status, builds = run_block(
+            state.kernel_arrays(), drum, base_cos, base_sin, state.step, state.n_builds, left
+        )
         state.step += int(done)
         state.n_builds += int(builds)
         left -= int(done)
@@ -149,8 +189,17 @@ def advance(state: DEMState, drum: Drum, nsteps: int) -> None:
 def rebuild_now(state: DEMState, drum: Drum) -> None:
     """Rebuild the neighbour list at once (histories carried over), e.g. to test the transfer."""
     while True:
-        need = _rebuild(state.pos, 0.5 * state.diameter, state.image, drum.skin, drum.wall.length, state.nbr,
-                        state.nn, state.phist, state.ref)
+        need = _rebuild(
+            state.pos,
+            0.5 * state.diameter,
+            state.image,
+            drum.skin,
+            drum.wall.length,
+            state.nbr,
+            state.nn,
+            state.phist,
+            state.ref,
+        )
         if need <= state.nbr.shape[1]:
             state.n_builds += 1
             return

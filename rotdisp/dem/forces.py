@@ -42,6 +42,7 @@ gives inf or nan instead of a Python exception, which spares a test and branch a
 division (no division in them can have a zero divisor: distances of touching spheres,
 masses, stiffnesses and the history's tangential length are checked first).
 """
+
 from __future__ import annotations
 
 import math
@@ -97,8 +98,15 @@ def new_windows(n, chunk):
     """:class:`Windows` of the max(1, min(MAX_CHUNKS, n // chunk)) chunks of n particles (filled by :func:`windows`)."""
     lo = chunk_bounds(n, chunk)
     nch = lo.shape[0] - 1
-    return Windows(lo, np.empty(nch, np.int64), np.empty(nch, np.int64), np.empty(nch, np.int64),
-                   np.full(nch, n, np.int64), np.empty(nch, np.int64), np.full(nch, -1, np.int64))
+    return Windows(
+        lo,
+        np.empty(nch, np.int64),
+        np.empty(nch, np.int64),
+        np.empty(nch, np.int64),
+        np.full(nch, n, np.int64),
+        np.empty(nch, np.int64),
+        np.full(nch, -1, np.int64),
+    )
 
 
 @njit(cache=True)
@@ -158,8 +166,30 @@ def pair_damping(nbr, nn, mass, k_n, out):
 
 
 @njit(cache=True, parallel=True, fastmath={"contract"}, error_model="numpy")
-def compute_forces(pos, vel, omg, radius, mass, nbr, nn, pdamp, phist, whist, rid, rhist, win, buf, scratch,
-                   cyl, omega, phase, base_cos, base_sin, pair_law, wall_law):
+def compute_forces(
+    pos,
+    vel,
+    omg,
+    radius,
+    mass,
+    nbr,
+    nn,
+    pdamp,
+    phist,
+    whist,
+    rid,
+    rhist,
+    win,
+    buf,
+    scratch,
+    cyl,
+    omega,
+    phase,
+    base_cos,
+    base_sin,
+    pair_law,
+    wall_law,
+):
     """Accumulate contact forces and torques of this step into the chunk windows of ``buf``.
 
     pos (N, 3) [m], z in [0, L); vel [m/s]; omg [rad/s]; radius [m], mass [kg] (N,);
@@ -210,8 +240,29 @@ def compute_forces(pos, vel, omg, radius, mass, nbr, nn, pdamp, phist, whist, ri
             reach = wall_radius - ri - half_dr  # inside this radius nothing of the wall is touched
             if reach < 0.0 or r2w > reach * reach:
                 fx, fy, fz, tx, ty, tz = wall_forces(
-                    xi, yi, zi, vxi, vyi, vzi, wxi, wyi, wzi, ri, mi, i, whist, rid, rhist, cyl, omega, turn,
-                    ccos, csin, wall_law, sc)
+                    xi,
+                    yi,
+                    zi,
+                    vxi,
+                    vyi,
+                    vzi,
+                    wxi,
+                    wyi,
+                    wzi,
+                    ri,
+                    mi,
+                    i,
+                    whist,
+                    rid,
+                    rhist,
+                    cyl,
+                    omega,
+                    turn,
+                    ccos,
+                    csin,
+                    wall_law,
+                    sc,
+                )
             else:
                 fx = 0.0
                 fy = 0.0
@@ -255,9 +306,27 @@ def compute_forces(pos, vel, omg, radius, mass, nbr, nn, pdamp, phist, whist, ri
                 nz = dz * inv
                 dlt = rs - r
                 cfx, cfy, cfz, tix, tiy, tiz, tjx, tjy, tjz, hx, hy, hz = contact(
-                    dlt, nx, ny, nz, ri - 0.5 * dlt, rj - 0.5 * dlt, vxi - vel[j, 0], vyi - vel[j, 1],
-                    vzi - vel[j, 2], wxi, wyi, wzi, omg[j, 0], omg[j, 1], omg[j, 2],
-                    phist[i, k, 0], phist[i, k, 1], phist[i, k, 2], pdamp[i, k], pair_law)
+                    dlt,
+                    nx,
+                    ny,
+                    nz,
+                    ri - 0.5 * dlt,
+                    rj - 0.5 * dlt,
+                    vxi - vel[j, 0],
+                    vyi - vel[j, 1],
+                    vzi - vel[j, 2],
+                    wxi,
+                    wyi,
+                    wzi,
+                    omg[j, 0],
+                    omg[j, 1],
+                    omg[j, 2],
+                    phist[i, k, 0],
+                    phist[i, k, 1],
+                    phist[i, k, 2],
+                    pdamp[i, k],
+                    pair_law,
+                )
                 phist[i, k, 0] = hx
                 phist[i, k, 1] = hy
                 phist[i, k, 2] = hz

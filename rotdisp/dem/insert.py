@@ -6,6 +6,7 @@ L cell length [m]; d_r roughener diameter [m]; s lattice spacing of the candidat
 [m]; N_p particle number (:meth:`~rotdisp.dem.params.DEMParams.particle_number`).
 Numpy only (no kernels).
 """
+
 from __future__ import annotations
 
 import math
@@ -66,9 +67,11 @@ def check_capacity(p: DEMParams) -> int:
     """The particle number of ``p`` if :func:`insert_bed` can place it, else ``ValueError`` naming it."""
     n, capacity = p.particle_number(), insertion_capacity(p)
     if capacity < n:
-        raise ValueError(f"n_particles = {n} is out of range: at most {capacity} spheres fit the drum at insertion "
-                         f"(radius {p.radius} m, length {p.length} m, d_max {p.d_max:.4g} m); lower fill or "
-                         "n_particles")
+        raise ValueError(
+            f"n_particles = {n} is out of range: at most {capacity} spheres fit the drum at insertion "
+            f"(radius {p.radius} m, length {p.length} m, d_max {p.d_max:.4g} m); lower fill or "
+            "n_particles"
+        )
     return n
 
 

@@ -28,6 +28,7 @@ force buffer that cover it (:mod:`rotdisp.dem.forces`), added in ascending chunk
 and cleared, so results are bitwise the same for any thread count; the particle loop
 runs over the same chunks, in parallel.
 """
+
 from __future__ import annotations
 
 import numpy as np

@@ -21,6 +21,7 @@ Tangential spring histories live alongside the rows (``hist[i, k]`` belongs to t
 (i, nbr[i, k])); :func:`transfer_history` carries them over to a new list, so contacts keep
 their springs across rebuilds.
 """
+
 from __future__ import annotations
 
 import numpy as np

@@ -11,6 +11,7 @@ of Eqs. 3-5); beta inclination of the axis [degree]. The kinetic energy::
 
 Numpy only (no kernels).
 """
+
 from __future__ import annotations
 
 import math
@@ -26,8 +27,9 @@ def kinetic_energy(state: DEMState) -> float:
     return float(0.5 * (state.mass * (state.vel**2).sum(1)).sum() + 0.5 * (state.inertia * (state.omg**2).sum(1)).sum())
 
 
-def bed_figures(x: np.ndarray, y: np.ndarray, n_particles: int, radius: float, length: float,
-                beta_deg: float, bin_size: float) -> tuple[float, float, float]:
+def bed_figures(
+    x: np.ndarray, y: np.ndarray, n_particles: int, radius: float, length: float, beta_deg: float, bin_size: float
+) -> tuple[float, float, float]:
     """Rough bed figures of one frame: (fill, psi [degree], gamma [degree]).
 
     fill = N / (nu pi R^2 L): nu, the number density in the bed interior, is the median count
@@ -46,7 +48,7 @@ def bed_figures(x: np.ndarray, y: np.ndarray, n_particles: int, radius: float, l
     interior = np.ones_like(occ)
     for a in range(3):
         for b in range(3):
-            interior &= pad[a:a + nb, b:b + nb]
+            interior &= pad[a : a + nb, b : b + nb]
     if interior.sum() == 0:
         fill = float("nan")
     else:

@@ -17,6 +17,7 @@ File layout (the DEM trajectory contract):
 - global attributes: every input parameter, n_particles, t_col, restitution,
   fill_measured, roughener_phase0, ... (:func:`rotdisp.io.provenance`).
 """
+
 from __future__ import annotations
 
 import os
@@ -93,8 +94,9 @@ class FrameBuffer:
     def flush(self) -> int:
         """Write buffered frames as ``part_<first frame>.npz``; returns frames on disk."""
         if self.frames:
-            save_npz(self.dir / f"part_{self.first:08d}.npz", time=np.asarray(self.times),
-                     xyz=np.stack(self.frames, axis=1))
+            save_npz(
+                self.dir / f"part_{self.first:08d}.npz", time=np.asarray(self.times), xyz=np.stack(self.frames, axis=1)
+            )
             self.first += len(self.frames)
             self.times, self.frames = [], []
         return self.first
@@ -118,8 +120,7 @@ def _read_part(part: Path) -> tuple[np.ndarray, np.ndarray]:
         raise ValueError(f"trajectory part {str(part)!r} is unreadable ({reason})") from None
 
 
-def check_parts(output: str | os.PathLike, n_frames: int, n_particles: int,
-                frame_time: Callable[[int], float]) -> None:
+def check_parts(output: str | os.PathLike, n_frames: int, n_particles: int, frame_time: Callable[[int], float]) -> None:
     """Check that the parts of ``output`` hold exactly frames 0 .. n_frames - 1 of ``n_particles``
     particles at the times ``frame_time(k)``, every part readable to its end (CRC checked);
     parts starting at or after ``n_frames`` are not looked at. ``ValueError`` naming the part."""
@@ -128,19 +129,29 @@ def check_parts(output: str | os.PathLike, n_frames: int, n_particles: int,
         if first >= n_frames:
             continue
         if first != pos:
-            raise ValueError(f"trajectory parts in {str(parts_dir(output))!r}: frames {pos} to {first - 1} "
-                             f"are missing (expected part_{pos:08d}.npz)")
+            raise ValueError(
+                f"trajectory parts in {str(parts_dir(output))!r}: frames {pos} to {first - 1} "
+                f"are missing (expected part_{pos:08d}.npz)"
+            )
         times, xyz = _read_part(part)
         k = times.shape[0] if times.ndim == 1 else -1
         want = np.array([frame_time(j) for j in range(first, first + max(k, 0))])
-        if (k < 1 or first + k > n_frames or xyz.shape != (3, k, n_particles) or xyz.dtype != POSITION_DTYPE
-                or not np.array_equal(times, want)):
-            raise ValueError(f"trajectory part {str(part)!r} does not hold frames {first}.. of {n_particles} "
-                             f"particles at the run's frame times (time {times.shape}, xyz {xyz.shape} {xyz.dtype})")
+        if (
+            k < 1
+            or first + k > n_frames
+            or xyz.shape != (3, k, n_particles)
+            or xyz.dtype != POSITION_DTYPE
+            or not np.array_equal(times, want)
+        ):
+            raise ValueError(
+                f"trajectory part {str(part)!r} does not hold frames {first}.. of {n_particles} "
+                f"particles at the run's frame times (time {times.shape}, xyz {xyz.shape} {xyz.dtype})"
+            )
         pos = first + k
     if pos != n_frames:
-        raise ValueError(f"trajectory parts in {str(parts_dir(output))!r} hold {pos} frames, the checkpoint "
-                         f"refers to {n_frames}")
+        raise ValueError(
+            f"trajectory parts in {str(parts_dir(output))!r} hold {pos} frames, the checkpoint refers to {n_frames}"
+        )
 
 
 def assemble(output: str | os.PathLike, n_frames: int, diameter: np.ndarray, attrs: dict[str, Any]) -> Path:
@@ -184,9 +195,9 @@ def assemble(output: str | os.PathLike, n_frames: int, diameter: np.ndarray, att
                 k = len(times)
                 if first != pos or pos + k > n_frames:
                     raise RuntimeError(f"trajectory parts in {pdir} are not contiguous at frame {pos}")
-                t[pos:pos + k] = times
+                t[pos : pos + k] = times
                 for q, name in enumerate(VARIABLES):
-                    vs[name][pos:pos + k, :] = xyz[q]
+                    vs[name][pos : pos + k, :] = xyz[q]
                 pos += k
             if pos != n_frames:
                 raise RuntimeError(f"trajectory parts in {pdir} hold {pos} frames, expected {n_frames}")

@@ -75,6 +75,7 @@ What the paper leaves open (our choices)
 - Initial bed: random non-overlapping insertion, settling for ``settle`` seconds with the
   cylinder at rest, then ``warmup`` seconds of rotation before the first frame.
 """
+
 from __future__ import annotations
 
 import math
@@ -123,38 +124,63 @@ class DEMParams:
     (ranges: the field declarations; cross-field rules: ``__post_init__``).
     """
 
-    fill: float = param(0.26, help="requested fraction of the cross-section filled by the bed", lo=0.0, hi=1.0,
-                        lo_open=True, hi_open=True)
-    beta: float = param(paper.BETA, help="inclination of the cylinder axis to the horizontal", unit="degree", lo=-90.0,
-                        hi=90.0, lo_open=True, hi_open=True)
+    fill: float = param(
+        0.26,
+        help="requested fraction of the cross-section filled by the bed",
+        lo=0.0,
+        hi=1.0,
+        lo_open=True,
+        hi_open=True,
+    )
+    beta: float = param(
+        paper.BETA,
+        help="inclination of the cylinder axis to the horizontal",
+        unit="degree",
+        lo=-90.0,
+        hi=90.0,
+        lo_open=True,
+        hi_open=True,
+    )
     rps: float = param(paper.RPS, help="rotation speed n, e.g. 1/12", unit="rev/s", lo=0.0, default_text="1/12")
     radius: float = _positive(paper.RADIUS, "cylinder radius R, > 5 d", "m")
     length: float = _positive(paper.LENGTH, "periodic cell length L, a multiple of the roughener diameter", "m")
-    n_particles: int | None = param(None, help="number of particles (paper: 15360 at fill 0.26, 31460 at fill 0.5, "
-                                    "L = 0.21 m)", kind=int, lo=1, hi=MAX_PARTICLES, nullable=True,
-                                    none_text="from fill and L")
+    n_particles: int | None = param(
+        None,
+        help="number of particles (paper: 15360 at fill 0.26, 31460 at fill 0.5, L = 0.21 m)",
+        kind=int,
+        lo=1,
+        hi=MAX_PARTICLES,
+        nullable=True,
+        none_text="from fill and L",
+    )
     d: float = _positive(paper.DIAMETER, "nominal particle diameter", "m")
-    size_spread: float = param(paper.SIZE_SPREAD, help="half width of the uniform size distribution, relative", lo=0.0,
-                               hi=0.5, hi_open=True)
+    size_spread: float = param(
+        paper.SIZE_SPREAD, help="half width of the uniform size distribution, relative", lo=0.0, hi=0.5, hi_open=True
+    )
     rho: float = _positive(paper.DENSITY, "particle density", "kg/m^3")
     k_n: float = _positive(paper.K_N, "normal spring stiffness per particle (pair: half)", "N/m")
     k_t: float = _positive(paper.K_T, "tangential spring stiffness per particle (pair: half)", "N/m")
-    eta_n: float = param(paper.ETA_N, help="normal damping factor", lo=0.0, hi=ETA_MAX, hi_open=True,
-                         hi_text="1/sqrt(2)")
-    eta_t: float = param(paper.ETA_T, help="tangential damping factor", lo=0.0, hi=ETA_MAX, hi_open=True,
-                         hi_text="1/sqrt(2)")
+    eta_n: float = param(
+        paper.ETA_N, help="normal damping factor", lo=0.0, hi=ETA_MAX, hi_open=True, hi_text="1/sqrt(2)"
+    )
+    eta_t: float = param(
+        paper.ETA_T, help="tangential damping factor", lo=0.0, hi=ETA_MAX, hi_open=True, hi_text="1/sqrt(2)"
+    )
     mu: float = _non_negative(paper.MU, "coefficient of friction", "1")
     g: float = _non_negative(paper.G, "gravitational acceleration", "m/s^2")
     dt: float = _positive(paper.DT, "time step, <= t_col/30", "s")
     settle: float = _non_negative(1.0, "settling time with the cylinder at rest, before rotation", "s")
     warmup: float = _non_negative(paper.WARMUP, "rotation before the first frame (paper 40), a multiple of dt_out", "s")
-    duration: float = _non_negative(paper.RECORD, "recorded time after the warm-up (paper 900), a multiple of dt_out",
-                                    "s")
+    duration: float = _non_negative(
+        paper.RECORD, "recorded time after the warm-up (paper 900), a multiple of dt_out", "s"
+    )
     dt_out: float = _positive(0.1, "output interval, a multiple of dt", "s")
-    seed: int = param(0, help="random seed of sizes and insertion (same seed, same numbers)", kind=int, lo=0,
-                      hi=INT64_MAX)
-    n_rougheners: int = param(paper.N_ROUGHENERS, help="number of roughener lines on the wall", kind=int, lo=0,
-                              hi=MAX_PARTICLES)
+    seed: int = param(
+        0, help="random seed of sizes and insertion (same seed, same numbers)", kind=int, lo=0, hi=INT64_MAX
+    )
+    n_rougheners: int = param(
+        paper.N_ROUGHENERS, help="number of roughener lines on the wall", kind=int, lo=0, hi=MAX_PARTICLES
+    )
     roughener_diameter: float = _positive(paper.ROUGHENER_DIAMETER, "diameter of the roughener spheres", "m")
     skin: float = _positive(3.0e-4, "Verlet skin of the neighbour list (numerics only), <= d", "m")
     roughener_phase0: float = param(0.0, help="angle of roughener line 0 at rotation start", unit="rad")
@@ -172,27 +198,42 @@ class DEMParams:
         except (OverflowError, ZeroDivisionError):
             limit = math.nan
         if not 0.0 < limit < math.inf:
-            raise ValueError(f"d = {self.d!r} m, size_spread = {self.size_spread!r}, rho = {self.rho!r} kg/m^3 and "
-                             f"k_n = {self.k_n!r} N/m give no finite collision time t_col (outside the float range)")
+            raise ValueError(
+                f"d = {self.d!r} m, size_spread = {self.size_spread!r}, rho = {self.rho!r} kg/m^3 and "
+                f"k_n = {self.k_n!r} N/m give no finite collision time t_col (outside the float range)"
+            )
         if self.dt > limit:
-            raise ValueError(f"dt = {self.dt!r} is out of range: allowed dt <= t_col/{STEPS_PER_COLLISION} = "
-                             f"{limit:.4g} s (t_col of the smallest particle pair, paper Section 3)")
+            raise ValueError(
+                f"dt = {self.dt!r} is out of range: allowed dt <= t_col/{STEPS_PER_COLLISION} = "
+                f"{limit:.4g} s (t_col of the smallest particle pair, paper Section 3)"
+            )
         check("skin", self.skin <= self.d, f"0 < skin <= d = {self.d:g} m")
         ratio = self.length / self.roughener_diameter
-        check("length", abs(ratio - round(ratio)) < 1e-9 * max(1.0, ratio) and round(ratio) >= 1,
-              f"a multiple of roughener_diameter = {self.roughener_diameter:g} m "
-              "(the roughener lines are L / d_r touching spheres)")
-        check("length", self.length >= 3.0 * self.cutoff,
-              f"length >= 3 (d_max + skin) = {3.0 * self.cutoff:g} m (three neighbour cells along the axis)")
+        check(
+            "length",
+            abs(ratio - round(ratio)) < 1e-9 * max(1.0, ratio) and round(ratio) >= 1,
+            f"a multiple of roughener_diameter = {self.roughener_diameter:g} m "
+            "(the roughener lines are L / d_r touching spheres)",
+        )
+        check(
+            "length",
+            self.length >= 3.0 * self.cutoff,
+            f"length >= 3 (d_max + skin) = {3.0 * self.cutoff:g} m (three neighbour cells along the axis)",
+        )
         if self.n_rougheners:
             a_b = 0.5 * (self.d_max + self.roughener_diameter)  # particle + roughener radius
-            check("n_rougheners", self.n_rougheners >= 2
-                  and self.radius * math.sin(min(2.0 * math.pi / self.n_rougheners, 0.5 * math.pi)) >= a_b,
-                  f"0, or >= 2 with R sin(2 pi / n_rougheners) >= (d_max + d_r)/2 = {a_b:g} m "
-                  "(a particle touches at most the two nearest lines)")
-            check("roughener_diameter", 1.5 * self.roughener_diameter >= a_b
-                  and self.rougheners_per_line >= 3,
-                  "1.5 d_r >= (d_max + d_r)/2 and L/d_r >= 3 (a particle touches at most three spheres of a line)")
+            check(
+                "n_rougheners",
+                self.n_rougheners >= 2
+                and self.radius * math.sin(min(2.0 * math.pi / self.n_rougheners, 0.5 * math.pi)) >= a_b,
+                f"0, or >= 2 with R sin(2 pi / n_rougheners) >= (d_max + d_r)/2 = {a_b:g} m "
+                "(a particle touches at most the two nearest lines)",
+            )
+            check(
+                "roughener_diameter",
+                1.5 * self.roughener_diameter >= a_b and self.rougheners_per_line >= 3,
+                "1.5 d_r >= (d_max + d_r)/2 and L/d_r >= 3 (a particle touches at most three spheres of a line)",
+            )
         q = self.dt_out / self.dt
         check("dt_out", abs(q - round(q)) < 1e-6 and round(q) >= 1, f"a multiple of dt = {self.dt:g} s")
         for name in ("warmup", "duration"):
@@ -200,18 +241,24 @@ class DEMParams:
             check(name, abs(q - round(q)) < 1e-6, f"a multiple of dt_out = {self.dt_out:g} s")
         steps = (self.settle + self.warmup + self.duration) / self.dt
         if not steps <= MAX_STEPS:
-            raise ValueError(f"duration = {self.duration!r} s with settle = {self.settle!r} s, warmup = "
-                             f"{self.warmup!r} s and dt = {self.dt!r} s is {steps:.3g} steps, more than the allowed "
-                             "2^53")
+            raise ValueError(
+                f"duration = {self.duration!r} s with settle = {self.settle!r} s, warmup = "
+                f"{self.warmup!r} s and dt = {self.dt!r} s is {steps:.3g} steps, more than the allowed "
+                "2^53"
+            )
         if self.n_particles is None:
             if not FILL_RANGE[0] <= self.fill <= FILL_RANGE[1]:
-                raise ValueError(f"fill = {self.fill!r} is out of range: allowed {FILL_RANGE[0]} <= fill <= "
-                                 f"{FILL_RANGE[1]} when n_particles is not given")
+                raise ValueError(
+                    f"fill = {self.fill!r} is out of range: allowed {FILL_RANGE[0]} <= fill <= "
+                    f"{FILL_RANGE[1]} when n_particles is not given"
+                )
             n = _bed_count(self.fill, self.radius, self.length, self.d)
             if not n <= MAX_PARTICLES:
-                raise ValueError(f"radius = {self.radius!r} m with length = {self.length!r} m, d = {self.d!r} m and "
-                                 f"fill = {self.fill!r} gives {n:.3g} particles, more than the allowed "
-                                 f"{MAX_PARTICLES}")
+                raise ValueError(
+                    f"radius = {self.radius!r} m with length = {self.length!r} m, d = {self.d!r} m and "
+                    f"fill = {self.fill!r} gives {n:.3g} particles, more than the allowed "
+                    f"{MAX_PARTICLES}"
+                )
         check_derived(self)
 
     # ---- derived quantities -------------------------------------------------------------
@@ -318,15 +365,27 @@ def derived_quantities(p: DEMParams) -> dict[str, tuple[float, str, tuple[str, .
     add("smallest moment of inertia m d^2/10", lambda: m_min * d_min * d_min / 10.0, "kg m^2", mass)
     add("largest moment of inertia m d^2/10", lambda: m_max * d_max * d_max / 10.0, "kg m^2", mass)
     for what, m in (("smallest", mix(m_min, m_min)), ("largest", m_max)):  # pair, and particle-wall (m_j = inf)
-        add(f"damping coefficient 2 sqrt(m k_n,ij) of the {what} contact mass",
-            lambda m=m: 2.0 * math.sqrt(m * p.k_n_pair), "kg/s", mass + ("k_n",))
+        add(
+            f"damping coefficient 2 sqrt(m k_n,ij) of the {what} contact mass",
+            lambda m=m: 2.0 * math.sqrt(m * p.k_n_pair),
+            "kg/s",
+            mass + ("k_n",),
+        )
     add("collision time t_col of the smallest pair", lambda: min_collision_time(p), "s", mass + ("k_n", "eta_n"))
-    add("collision time t_col of the largest particle at the wall",
-        lambda: collision_time_of(m_max, p.k_n_pair, p.eta_n), "s", mass + ("k_n", "eta_n"))
+    add(
+        "collision time t_col of the largest particle at the wall",
+        lambda: collision_time_of(m_max, p.k_n_pair, p.eta_n),
+        "s",
+        mass + ("k_n", "eta_n"),
+    )
     for k, name in ((p.k_n_pair, "k_n"), (p.k_t_pair, "k_t")):  # the springs at an overlap of d_max
         add(f"{name} force at the largest overlap d_max", lambda k=k: k * d_max, "N", (name, "d", "size_spread"))
-        add(f"{name} acceleration of the smallest particle at the largest overlap",
-            lambda k=k: k * d_max / m_min, "m/s^2", (name,) + mass)
+        add(
+            f"{name} acceleration of the smallest particle at the largest overlap",
+            lambda k=k: k * d_max / m_min,
+            "m/s^2",
+            (name,) + mass,
+        )
     # quantities that may be zero (no friction, no gravity, a drum at rest) are checked when they are not
     if p.mu:
         add("Coulomb limit mu k_n,ij d_max", lambda: p.mu * p.k_n_pair * d_max, "N", ("mu", "k_n", "d"))
@@ -344,9 +403,11 @@ def check_derived(p: DEMParams) -> None:
         if not 1.0 / REPRESENTABLE <= value <= REPRESENTABLE:
             given = ", ".join(f"{f} = {getattr(p, f)!r}" for f in fields)
             verb = "gives" if len(fields) == 1 else "give"
-            raise ValueError(f"{given} {verb} {name} = {value:.4g} {unit}, outside the range the kernels compute "
-                             f"with: allowed values whose derived quantities lie in [{1 / REPRESENTABLE:g}, "
-                             f"{REPRESENTABLE:g}]")
+            raise ValueError(
+                f"{given} {verb} {name} = {value:.4g} {unit}, outside the range the kernels compute "
+                f"with: allowed values whose derived quantities lie in [{1 / REPRESENTABLE:g}, "
+                f"{REPRESENTABLE:g}]"
+            )
 
 
 #: memory of a run beside its particles: interpreter, numpy, numba and the compiled kernels [bytes]

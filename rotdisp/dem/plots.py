@@ -9,6 +9,7 @@ from above its downhill end, drawn by our own pinhole projection (:class:`Camera
 painter's algorithm: one disc per sphere, far to near (mplot3d sizes markers in points, not
 by distance, and is slow for 30000 spheres).
 """
+
 from __future__ import annotations
 
 import math
@@ -62,8 +63,11 @@ def roughener_positions(attrs: dict, time: float) -> tuple[np.ndarray, np.ndarra
     if missing:
         raise ValueError(f"trajectory lacks the attribute(s) {missing} needed to draw the rougheners")
     n_r = check_int("n_rougheners", attrs["n_rougheners"], 0)
-    theta = (float(attrs["roughener_phase0"]) + 2.0 * math.pi * np.arange(n_r) / max(n_r, 1)
-             + 2.0 * math.pi * float(attrs["rps"]) * time)
+    theta = (
+        float(attrs["roughener_phase0"])
+        + 2.0 * math.pi * np.arange(n_r) / max(n_r, 1)
+        + 2.0 * math.pi * float(attrs["rps"]) * time
+    )
     radius = float(attrs["radius"])
     return radius * np.cos(theta), radius * np.sin(theta)
 
@@ -115,8 +119,13 @@ class Camera(NamedTuple):
         return rel @ self.right / depth, rel @ self.up / depth, np.linalg.norm(rel, axis=1)
 
 
-def camera(radius: float, length: float, azimuth: float = SNAPSHOT_AZIMUTH, elevation: float = SNAPSHOT_ELEVATION,
-           distance: float = SNAPSHOT_DISTANCE) -> Camera:
+def camera(
+    radius: float,
+    length: float,
+    azimuth: float = SNAPSHOT_AZIMUTH,
+    elevation: float = SNAPSHOT_ELEVATION,
+    distance: float = SNAPSHOT_DISTANCE,
+) -> Camera:
     """Camera aimed at the cell centre (0, 0, L/2) from ``azimuth`` [degree] (from +z towards +x,
     the downhill end seen), ``elevation`` [degree] (above the x-z plane) and ``distance``
     (in units of the cell's extent max(L, 2R))."""
@@ -155,8 +164,14 @@ def _outline(ax, cam: Camera, radius: float, length: float, focal: float) -> Non
             ax.plot(focal * u, focal * v, color="k", lw=0.6, alpha=0.7, zorder=4)
 
 
-def snapshot_figure(ds: xr.Dataset, frame: int = -1, *, azimuth: float = SNAPSHOT_AZIMUTH,
-                    elevation: float = SNAPSHOT_ELEVATION, distance: float = SNAPSHOT_DISTANCE) -> Figure:
+def snapshot_figure(
+    ds: xr.Dataset,
+    frame: int = -1,
+    *,
+    azimuth: float = SNAPSHOT_AZIMUTH,
+    elevation: float = SNAPSHOT_ELEVATION,
+    distance: float = SNAPSHOT_DISTANCE,
+) -> Figure:
     """Fig. 6: perspective view of one frame of the periodic cell, the bed and the rougheners.
 
     Every particle (at z mod L) and every roughener sphere is drawn once as a disc of its
@@ -189,13 +204,27 @@ def snapshot_figure(ds: xr.Dataset, frame: int = -1, *, azimuth: float = SNAPSHO
     order = np.argsort(-dist, kind="stable")  # far to near
     fig = Figure(figsize=(7.0, 5.6), layout="constrained")
     ax = fig.add_subplot()
-    ax.add_collection(EllipseCollection(**_discs(u[order], v[order], dist[order], diam[order], focal),
-                                        offset_transform=ax.transData, facecolors=colours[order],
-                                        edgecolors=(0.0, 0.0, 0.0, 0.35), linewidths=0.15, zorder=2))
+    ax.add_collection(
+        EllipseCollection(
+            **_discs(u[order], v[order], dist[order], diam[order], focal),
+            offset_transform=ax.transData,
+            facecolors=colours[order],
+            edgecolors=(0.0, 0.0, 0.0, 0.35),
+            linewidths=0.15,
+            zorder=2,
+        )
+    )
     uf, vf, df = cam.project(rough[facing])
-    ax.add_collection(EllipseCollection(**_discs(uf, vf, df, np.full(len(uf), d_r), focal),
-                                        offset_transform=ax.transData, facecolors="none",
-                                        edgecolors=(*ROUGHENER_GREY, 0.6), linewidths=0.3, zorder=3))
+    ax.add_collection(
+        EllipseCollection(
+            **_discs(uf, vf, df, np.full(len(uf), d_r), focal),
+            offset_transform=ax.transData,
+            facecolors="none",
+            edgecolors=(*ROUGHENER_GREY, 0.6),
+            linewidths=0.3,
+            zorder=3,
+        )
+    )
     _outline(ax, cam, radius, length, focal)
     ax.set_aspect("equal")
     ax.autoscale_view()
@@ -203,10 +232,13 @@ def snapshot_figure(ds: xr.Dataset, frame: int = -1, *, azimuth: float = SNAPSHO
     fig.colorbar(ScalarMappable(norm, cmap), ax=ax, shrink=0.7, label="particle distance from the eye (m)")
     t_rec = ds["time"].values
     m = len(rough) // max(int(ds.attrs["n_rougheners"]), 1)
-    ax.set_title(f"Fig. 6: N = {n} particles, L = {length:g} m, R = {radius:g} m, t = {t:.2f} s\n"
-                 f"(frame {f} of {t_rec.size}, record {t_rec[0]:g} to {t_rec[-1]:g} s); {ds.attrs['n_rougheners']} "
-                 f"roughener lines x {m} spheres, grey (near wall: outlines)\nview from azimuth {azimuth:g} deg off "
-                 f"the downhill axis +z, elevation {elevation:g} deg", fontsize=8)
+    ax.set_title(
+        f"Fig. 6: N = {n} particles, L = {length:g} m, R = {radius:g} m, t = {t:.2f} s\n"
+        f"(frame {f} of {t_rec.size}, record {t_rec[0]:g} to {t_rec[-1]:g} s); {ds.attrs['n_rougheners']} "
+        f"roughener lines x {m} spheres, grey (near wall: outlines)\nview from azimuth {azimuth:g} deg off "
+        f"the downhill axis +z, elevation {elevation:g} deg",
+        fontsize=8,
+    )
     return fig
 
 
@@ -272,8 +304,14 @@ def plot_surface(surface: xr.Dataset, path: str | PathLike) -> Path:
     ax.plot(xc[used], ys[used], "o", color="C0", ms=3, label="surface points (fitted)")
     a, s = float(surface["surface_intercept"]), float(surface["surface_slope"])
     xl = np.linspace(-radius, radius, 2)
-    ax.plot(xl, a + s * xl, "-", color="C3", lw=1,
-            label=f"psi = {float(surface['psi']):.2f} deg, gamma = {float(surface['gamma']):.2f} deg")
+    ax.plot(
+        xl,
+        a + s * xl,
+        "-",
+        color="C3",
+        lw=1,
+        label=f"psi = {float(surface['psi']):.2f} deg, gamma = {float(surface['gamma']):.2f} deg",
+    )
     _cylinder(ax, radius)
     ax.legend(loc="lower left", fontsize=7)
     return save_figure(fig, path)

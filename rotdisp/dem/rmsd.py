@@ -34,6 +34,7 @@ Equations
      segment mean, s_K / sqrt(K) with s_K the sample standard deviation (ddof=1) of
      RMSD_k(t) between segments (segments treated as independent).
 """
+
 from __future__ import annotations
 
 import math
@@ -60,6 +61,7 @@ UNIT_SPELLINGS = {"m": ("m", "meter", "metre", "meters", "metres"), "s": ("s", "
 
 # ---------------------------------------------------------------------------- input
 
+
 def open_trajectory(source: str | PathLike | xr.Dataset) -> xr.Dataset:
     """Open a trajectory lazily (nothing but coordinates is read) and check its layout."""
     if isinstance(source, xr.Dataset):
@@ -71,8 +73,9 @@ def open_trajectory(source: str | PathLike | xr.Dataset) -> xr.Dataset:
         ds = xr.open_dataset(path, decode_times=False, decode_timedelta=False)  # time is plain seconds
     missing = [v for v in REQUIRED_VARIABLES if v not in ds.variables]
     if missing:
-        raise ValueError(f"trajectory lacks variable(s) {missing}; "
-                         f"the DEM contract requires {list(REQUIRED_VARIABLES)}")
+        raise ValueError(
+            f"trajectory lacks variable(s) {missing}; the DEM contract requires {list(REQUIRED_VARIABLES)}"
+        )
     for v in ("x", "y", "z"):
         if ds[v].dims != ("time", "particle"):
             raise ValueError(f"trajectory variable {v!r} has dims {ds[v].dims}, expected ('time', 'particle')")
@@ -88,8 +91,10 @@ def open_trajectory(source: str | PathLike | xr.Dataset) -> xr.Dataset:
         raise ValueError(f"trajectory variable 'diameter' has dims {ds['diameter'].dims}, expected ('particle',)")
     d = np.asarray(ds["diameter"].values, dtype=np.float64)
     if not (np.isfinite(d).all() and (d > 0.0).all()):
-        raise ValueError(f"{_source(ds)} variable 'diameter' [m] has a value that is not finite and > 0 "
-                         f"(particle {int(np.flatnonzero(~(np.isfinite(d) & (d > 0.0)))[0])})")
+        raise ValueError(
+            f"{_source(ds)} variable 'diameter' [m] has a value that is not finite and > 0 "
+            f"(particle {int(np.flatnonzero(~(np.isfinite(d) & (d > 0.0)))[0])})"
+        )
     frame_interval(ds)  # evenly spaced frames
     return ds
 
@@ -109,8 +114,10 @@ def frame_interval(ds: xr.Dataset) -> float:
     dt = float(np.mean(steps))
     # allowed jitter: a relative 1e-6 of the step, or the rounding of the stored times
     if not dt > 0.0 or np.max(np.abs(steps - dt)) > TIME_SPACING_RTOL * dt + 4.0 * eps * np.max(np.abs(t)):
-        raise ValueError("trajectory time coordinate is not evenly spaced and increasing "
-                         f"(steps between {steps.min():g} and {steps.max():g} s)")
+        raise ValueError(
+            "trajectory time coordinate is not evenly spaced and increasing "
+            f"(steps between {steps.min():g} and {steps.max():g} s)"
+        )
     return dt
 
 
@@ -145,10 +152,11 @@ def read_frames(ds: xr.Dataset, name: str, index) -> np.ndarray:
     if not np.isfinite(a).all():
         frames = np.arange(ds.sizes["time"])[index]
         bad = np.flatnonzero(~np.isfinite(a).reshape(np.size(frames), -1).all(axis=1))[0]
-        raise ValueError(f"{_source(ds)} variable {name!r} [m] has a NaN or infinite value at frame "
-                         f"{int(np.ravel(frames)[bad])} (time index); positions must be finite")
+        raise ValueError(
+            f"{_source(ds)} variable {name!r} [m] has a NaN or infinite value at frame "
+            f"{int(np.ravel(frames)[bad])} (time index); positions must be finite"
+        )
     return a
-
 
 
 def data_array(values, dims, coords=None, *, units: str, long_name: str, **attrs) -> xr.DataArray:
@@ -157,6 +165,7 @@ def data_array(values, dims, coords=None, *, units: str, long_name: str, **attrs
 
 
 # ---------------------------------------------------------------------------- RMSD (Eq. 2)
+
 
 def check_segments(ds: xr.Dataset, segment: float, segments: int) -> int:
     """Validate the segment layout against the record; return the frames per segment."""
@@ -167,9 +176,11 @@ def check_segments(ds: xr.Dataset, segment: float, segments: int) -> int:
     need = k * n_seg + 1
     if need > n_frames:
         record = (n_frames - 1) * dt
-        raise ValueError(f"segments = {k} of segment = {segment!r} s need {k * segment:g} s "
-                         f"({need} frames) but the record is {record:g} s ({n_frames} frames); "
-                         f"at most {(n_frames - 1) // n_seg} segments of that length fit")
+        raise ValueError(
+            f"segments = {k} of segment = {segment!r} s need {k * segment:g} s "
+            f"({need} frames) but the record is {record:g} s ({n_frames} frames); "
+            f"at most {(n_frames - 1) // n_seg} segments of that length fit"
+        )
     return n_seg
 
 
@@ -185,9 +196,15 @@ def lag_stride(ds: xr.Dataset, segment: float, dt_out: float | None) -> int:
     return stride
 
 
-def segment_rmsd(traj: str | PathLike | xr.Dataset, segment: float = 60.0, segments: int = 15,
-                 *, origin_step: float | None = None, dt_out: float | None = None,
-                 max_bytes: int = DEFAULT_MAX_BYTES) -> xr.Dataset:
+def segment_rmsd(
+    traj: str | PathLike | xr.Dataset,
+    segment: float = 60.0,
+    segments: int = 15,
+    *,
+    origin_step: float | None = None,
+    dt_out: float | None = None,
+    max_bytes: int = DEFAULT_MAX_BYTES,
+) -> xr.Dataset:
     """RMSD(t) [m^2] by segment averaging (Eq. 2; paper Section 3 / Fig. 4).
 
     The first ``segments`` x ``segment`` seconds of the record (which starts after the warm-up) are
@@ -237,36 +254,58 @@ def _rmsd_dataset(ds, rmsd, mean, blocks, origins, dt_out) -> xr.Dataset:
     coords = {
         "t": ("t", t, {"units": "s", "long_name": "lag time since the start of the window"}),
         "segment": ("segment", np.arange(k_seg), {"units": "1", "long_name": "non-overlapping segment index"}),
-        "segment_start": ("segment", frame_t[origins[blocks]],
-                          {"units": "s", "long_name": "simulated time at the start of the segment"}),
+        "segment_start": (
+            "segment",
+            frame_t[origins[blocks]],
+            {"units": "s", "long_name": "simulated time at the start of the segment"},
+        ),
     }
     if "rps" in ds.attrs:
-        coords["tn"] = ("t", t * float(ds.attrs["rps"]),
-                        {"units": "1", "long_name": "revolutions of the cylinder during the lag, t n"})
+        coords["tn"] = (
+            "t",
+            t * float(ds.attrs["rps"]),
+            {"units": "1", "long_name": "revolutions of the cylinder during the lag, t n"},
+        )
     seg_r, seg_m = rmsd[blocks], mean[blocks]
     with np.errstate(invalid="ignore", divide="ignore"):
         se = seg_r.std(axis=0, ddof=1) / math.sqrt(k_seg) if k_seg > 1 else np.full(t.size, np.nan)
         se_dz = seg_m.std(axis=0, ddof=1) / math.sqrt(k_seg) if k_seg > 1 else np.full(t.size, np.nan)
     step = (origins[1] - origins[0]) * float(np.diff(frame_t[:2])[0]) if origins.size > 1 else 0.0
-    note = (f"mean over {origins.size} windows starting every {step:g} s"
-            if origins.size > k_seg else f"mean over {k_seg} non-overlapping segments")
-    block_note = (f"sample standard deviation (ddof=1) between the {k_seg} non-overlapping segments / sqrt({k_seg}); "
-                  "independent blocks, an upper bound when windows overlap")
+    note = (
+        f"mean over {origins.size} windows starting every {step:g} s"
+        if origins.size > k_seg
+        else f"mean over {k_seg} non-overlapping segments"
+    )
+    block_note = (
+        f"sample standard deviation (ddof=1) between the {k_seg} non-overlapping segments / sqrt({k_seg}); "
+        "independent blocks, an upper bound when windows overlap"
+    )
     out = xr.Dataset(
         {
-            "rmsd": data_array(rmsd.mean(axis=0), "t", units="m2",
-                               long_name="mean square axial displacement about the bed mean, RMSD (Eq. 2)",
-                               comment=note),
-            "rmsd_se": data_array(se, "t", units="m2", long_name="standard error of RMSD from the segment spread",
-                                  comment=block_note),
-            "mean_dz": data_array(mean.mean(axis=0), "t", units="m",
-                                  long_name="mean axial displacement of the bed since the start of the window",
-                                  comment=note),
-            "mean_dz_se": data_array(se_dz, "t", units="m",
-                                     long_name="standard error of mean_dz from the segment spread", comment=block_note),
+            "rmsd": data_array(
+                rmsd.mean(axis=0),
+                "t",
+                units="m2",
+                long_name="mean square axial displacement about the bed mean, RMSD (Eq. 2)",
+                comment=note,
+            ),
+            "rmsd_se": data_array(
+                se, "t", units="m2", long_name="standard error of RMSD from the segment spread", comment=block_note
+            ),
+            "mean_dz": data_array(
+                mean.mean(axis=0),
+                "t",
+                units="m",
+                long_name="mean axial displacement of the bed since the start of the window",
+                comment=note,
+            ),
+            "mean_dz_se": data_array(
+                se_dz, "t", units="m", long_name="standard error of mean_dz from the segment spread", comment=block_note
+            ),
             "rmsd_segment": data_array(seg_r, ("segment", "t"), units="m2", long_name="RMSD of each segment (Eq. 2)"),
-            "mean_dz_segment": data_array(seg_m, ("segment", "t"), units="m",
-                                          long_name="mean axial displacement of each segment"),
+            "mean_dz_segment": data_array(
+                seg_m, ("segment", "t"), units="m", long_name="mean axial displacement of each segment"
+            ),
         },
         coords=coords,
         attrs={"windows": int(origins.size)},

@@ -43,6 +43,7 @@ runs left for this output are removed once the checks have passed. The bed figur
 (:func:`~rotdisp.dem.observables.bed_figures`) are averaged over the recorded frames and
 stored as attributes with t_col and restitution.
 """
+
 from __future__ import annotations
 
 import json
@@ -125,8 +126,9 @@ class Schedule:
 class Progress:
     """tqdm bar on a terminal; elsewhere one plain line every LOG_INTERVAL s (quiet logs)."""
 
-    def __init__(self, total_steps: int, done_steps: int, n: int, dt: float, t_rot: int, t_rec: int,
-                 enabled: bool = True):
+    def __init__(
+        self, total_steps: int, done_steps: int, n: int, dt: float, t_rot: int, t_rec: int, enabled: bool = True
+    ):
         self.total, self.n, self.dt, self.t_rot, self.t_rec = total_steps, n, dt, t_rot, t_rec
         self.start_steps, self.t0 = done_steps, time.perf_counter()
         self.last_log = self.t0
@@ -135,8 +137,9 @@ class Progress:
         if enabled and sys.stderr.isatty():
             from tqdm import tqdm
 
-            self.bar = tqdm(total=total_steps, initial=done_steps, unit="step", unit_scale=True,
-                            dynamic_ncols=True, file=sys.stderr)
+            self.bar = tqdm(
+                total=total_steps, initial=done_steps, unit="step", unit_scale=True, dynamic_ncols=True, file=sys.stderr
+            )
 
     def rate(self, steps: int) -> float:
         """Particle-steps per wall second since this object was made."""
@@ -158,8 +161,12 @@ class Progress:
         if now - self.last_log >= LOG_INTERVAL or steps >= self.total:
             self.last_log = now
             left = (self.total - steps) * self.n / rate if rate > 0 else float("nan")
-            print(f"rotdisp dem: step {steps}/{self.total} ({100.0 * steps / max(self.total, 1):.1f} %), {phase}, "
-                  f"t = {t_sim:.3f} s, {rate:.3g} particle-steps/s, ETA {left:.0f} s", file=sys.stderr, flush=True)
+            print(
+                f"rotdisp dem: step {steps}/{self.total} ({100.0 * steps / max(self.total, 1):.1f} %), {phase}, "
+                f"t = {t_sim:.3f} s, {rate:.3g} particle-steps/s, ETA {left:.0f} s",
+                file=sys.stderr,
+                flush=True,
+            )
 
     def close(self) -> None:
         """Close the progress bar, if any."""
@@ -177,11 +184,15 @@ def how_to_go_on(output: str | os.PathLike) -> str:
     (never advise a ``--resume`` that cannot work)."""
     cpath = ckpt.checkpoint_path(output)
     if cpath.is_file():
-        return (f"its checkpoint {str(cpath)!r} and parts are kept: run the same command with --resume (or "
-                "--auto-resume) to continue")
+        return (
+            f"its checkpoint {str(cpath)!r} and parts are kept: run the same command with --resume (or "
+            "--auto-resume) to continue"
+        )
     if parts_dir(output).exists():
-        return (f"it wrote no checkpoint to continue from: run the same command with --overwrite to discard "
-                f"{str(parts_dir(output))!r} and start again")
+        return (
+            f"it wrote no checkpoint to continue from: run the same command with --overwrite to discard "
+            f"{str(parts_dir(output))!r} and start again"
+        )
     return "it wrote no checkpoint to continue from: run the same command again to start afresh"
 
 
@@ -205,12 +216,18 @@ def keep_aside(output: Path, diff: list[str]) -> Path:
             os.rename(parts_dir(output), parts_dir(aside))
         os.rename(ckpt.checkpoint_path(output), ckpt.checkpoint_path(aside))
     except OSError as err:
-        raise ValueError(f"output = {str(output)!r}: its checkpoint of other parameters ({', '.join(diff)}) could "
-                         f"not be kept aside as {str(aside)!r} ({err.strerror}); move it yourself, or add "
-                         "--overwrite to discard it") from None
-    print(f"rotdisp dem: the checkpoint of {str(output)!r} was written with other parameters ({', '.join(diff)}): "
-          f"kept aside as {str(ckpt.checkpoint_path(aside))!r} (continue it with its parameters, -o {str(aside)!r} "
-          "and --resume); starting afresh", file=sys.stderr, flush=True)
+        raise ValueError(
+            f"output = {str(output)!r}: its checkpoint of other parameters ({', '.join(diff)}) could "
+            f"not be kept aside as {str(aside)!r} ({err.strerror}); move it yourself, or add "
+            "--overwrite to discard it"
+        ) from None
+    print(
+        f"rotdisp dem: the checkpoint of {str(output)!r} was written with other parameters ({', '.join(diff)}): "
+        f"kept aside as {str(ckpt.checkpoint_path(aside))!r} (continue it with its parameters, -o {str(aside)!r} "
+        "and --resume); starting afresh",
+        file=sys.stderr,
+        flush=True,
+    )
     return aside
 
 
@@ -234,13 +251,17 @@ def _from_checkpoint(p: DEMParams, sched: Schedule, output: Path, cpath: Path, p
     diff = _param_diff(meta["params"], pjson)
     if diff:
         if strict:
-            raise ValueError(f"resume: checkpoint {str(cpath)!r} was written with other parameters "
-                             f"({', '.join(diff)}): give the same ones, or add --overwrite to start afresh")
+            raise ValueError(
+                f"resume: checkpoint {str(cpath)!r} was written with other parameters "
+                f"({', '.join(diff)}): give the same ones, or add --overwrite to start afresh"
+            )
         return Start(None, aside=diff)
     frames = meta["frames"]
     if state.n != p.particle_number() or state.step > sched.last or frames != sched.frames_by(state.step):
-        raise ValueError(f"resume: checkpoint {str(cpath)!r} is inconsistent with its parameters ({state.n} "
-                         f"particles, step {state.step}, {frames} frames); {hint}")
+        raise ValueError(
+            f"resume: checkpoint {str(cpath)!r} is inconsistent with its parameters ({state.n} "
+            f"particles, step {state.step}, {frames} frames); {hint}"
+        )
     try:
         check_parts(output, frames, state.n, sched.frame_time)
     except ValueError as err:
@@ -248,27 +269,39 @@ def _from_checkpoint(p: DEMParams, sched: Schedule, output: Path, cpath: Path, p
     return Start(state, frames, meta["figures"])
 
 
-def _start(p: DEMParams, sched: Schedule, output: Path, pjson: dict, resume: bool, auto_resume: bool,
-           overwrite: bool) -> Start:
+def _start(
+    p: DEMParams, sched: Schedule, output: Path, pjson: dict, resume: bool, auto_resume: bool, overwrite: bool
+) -> Start:
     """Where the run starts, decided before any work (see the module docstring)."""
     cpath, pdir = ckpt.checkpoint_path(output), parts_dir(output)
     if cpath.is_dir() or (pdir.exists() and not pdir.is_dir()):
         raise ValueError(f"output = {str(output)!r}: {str(cpath)!r} is a directory or {str(pdir)!r} is not one")
     if output.exists() and not cpath.exists() and not overwrite:
-        raise ValueError(f"output = {str(output)!r} exists (a finished run's trajectory): remove it, or add "
-                         "--overwrite to replace it once the new run is complete")
+        raise ValueError(
+            f"output = {str(output)!r} exists (a finished run's trajectory): remove it, or add "
+            "--overwrite to replace it once the new run is complete"
+        )
     if resume or (auto_resume and cpath.exists()):
         if not cpath.is_file():
-            raise ValueError(f"resume: no checkpoint {str(cpath)!r} for output {str(output)!r}"
-                             + (f" ({str(pdir)!r} holds parts of a run that wrote none: add --overwrite to start "
-                                "again)" if pdir.exists() else ""))
+            raise ValueError(
+                f"resume: no checkpoint {str(cpath)!r} for output {str(output)!r}"
+                + (
+                    f" ({str(pdir)!r} holds parts of a run that wrote none: add --overwrite to start again)"
+                    if pdir.exists()
+                    else ""
+                )
+            )
         return _from_checkpoint(p, sched, output, cpath, pjson, strict=resume)
     if cpath.exists() and not overwrite:
-        raise ValueError(f"output = {str(output)!r} has {str(cpath)!r} of an unfinished run: add --resume to "
-                         "continue it or --overwrite to discard it")
+        raise ValueError(
+            f"output = {str(output)!r} has {str(cpath)!r} of an unfinished run: add --resume to "
+            "continue it or --overwrite to discard it"
+        )
     if pdir.exists() and not (overwrite or auto_resume):  # parts without a checkpoint: nothing to resume
-        raise ValueError(f"output = {str(output)!r} has {str(pdir)!r} of an unfinished run that wrote no "
-                         "checkpoint: add --overwrite to discard it and start again")
+        raise ValueError(
+            f"output = {str(output)!r} has {str(pdir)!r} of an unfinished run that wrote no "
+            "checkpoint: add --overwrite to discard it and start again"
+        )
     return Start(None)
 
 
@@ -309,10 +342,12 @@ class Recorder:
             return
         p = self.p
         zu = state.by_id(state.z_unwrapped(p.length))
-        self.buffer.add(self.sched.frame_time(self.recorded), state.by_id(state.pos[:, 0]),
-                        state.by_id(state.pos[:, 1]), zu)
-        self.sums = self.sums.add(*bed_figures(state.pos[:, 0], state.pos[:, 1], state.n, p.radius, p.length,
-                                               p.beta, FIGURE_BIN))
+        self.buffer.add(
+            self.sched.frame_time(self.recorded), state.by_id(state.pos[:, 0]), state.by_id(state.pos[:, 1]), zu
+        )
+        self.sums = self.sums.add(
+            *bed_figures(state.pos[:, 0], state.pos[:, 1], state.n, p.radius, p.length, p.beta, FIGURE_BIN)
+        )
         self.recorded += 1
 
 
@@ -320,8 +355,15 @@ class Checkpointer:
     """The checkpoint action: the buffered frames as a part, then the state and bookkeeping (atomic),
     at its trigger's steps and on demand; it times itself for ``max_wall``."""
 
-    def __init__(self, path: Path, pjson: dict, recorder: Recorder, trigger: Periodic, state: DEMState,
-                 clock: Callable[[], float]) -> None:
+    def __init__(
+        self,
+        path: Path,
+        pjson: dict,
+        recorder: Recorder,
+        trigger: Periodic,
+        state: DEMState,
+        clock: Callable[[], float],
+    ) -> None:
         self.path, self.pjson, self.recorder, self.trigger, self.clock = path, pjson, recorder, trigger, clock
         self.last = state.step  #: step of the checkpoint on disk (or of the start)
         self.cost = sum(a.nbytes for a in state.arrays().values()) / ASSUMED_WRITE_RATE  #: seconds per write
@@ -341,8 +383,9 @@ class Checkpointer:
             ckpt.save(self.path, state, {"params": self.pjson, "frames": frames, "figures": self.recorder.sums})
         except OSError as err:
             reason = " ".join(str(err).split())[:300]
-            raise Unfinished(f"writing the checkpoint failed ({reason}); {how_to_go_on(self.recorder.buffer.output)}"
-                             ) from err
+            raise Unfinished(
+                f"writing the checkpoint failed ({reason}); {how_to_go_on(self.recorder.buffer.output)}"
+            ) from err
         self.cost = self.clock() - t0
         self.last = state.step
 
@@ -362,8 +405,17 @@ class WallLimit:
         return self.clock() - self.t_begin + need > self.max_wall
 
 
-def _run_loop(state: DEMState, drum, sched: Schedule, recorder: Recorder, saver: Checkpointer, bar: Progress,
-              stop_after: int | None, wall: WallLimit | None, clock: Callable[[], float]) -> bool | Stopped:
+def _run_loop(
+    state: DEMState,
+    drum,
+    sched: Schedule,
+    recorder: Recorder,
+    saver: Checkpointer,
+    bar: Progress,
+    stop_after: int | None,
+    wall: WallLimit | None,
+    clock: Callable[[], float],
+) -> bool | Stopped:
     """Step until every frame is recorded (True); or stop as if killed after ``stop_after`` steps (False),
     or at a checkpoint before ``wall``'s limit (:class:`Stopped`). Actions run at every block's end, in
     order: record a frame, checkpoint; blocks end where a trigger fires and every BLOCK_STEPS steps."""
@@ -378,12 +430,16 @@ def _run_loop(state: DEMState, drum, sched: Schedule, recorder: Recorder, saver:
             if done >= stop_after:
                 return False
             target = min(target, state.step + stop_after - done)
-        if wall is not None and done > 0 and wall.reached(target - state.step,
-                                                          saver.cost if saver.pending(state) else 0.0):
+        if (
+            wall is not None
+            and done > 0
+            and wall.reached(target - state.step, saver.cost if saver.pending(state) else 0.0)
+        ):
             if saver.pending(state):
                 saver.save(state)
-            return Stopped(saver.path, state.step, sched.last, (state.step - sched.n_settle) * sched.dt,
-                           clock() - wall.t_begin)
+            return Stopped(
+                saver.path, state.step, sched.last, (state.step - sched.n_settle) * sched.dt, clock() - wall.t_begin
+            )
         n0, t0 = state.step, clock()
         advance(state, drum, target - state.step)
         done += state.step - n0
@@ -398,15 +454,27 @@ def check_memory(p: DEMParams, checkpoint_interval: float) -> None:
     limit = io.memory_limit()
     need = run_memory_bytes(p, checkpoint_interval)
     if limit is not None and need > limit[0]:
-        raise ValueError(f"n_particles = {p.particle_number()} (radius {p.radius:g} m, length {p.length:g} m) needs "
-                         f"about {io.gib(need)} of memory, more than the {io.gib(limit[0])} this process may use "
-                         f"({limit[1]}): lower n_particles, fill or the drum's size")
+        raise ValueError(
+            f"n_particles = {p.particle_number()} (radius {p.radius:g} m, length {p.length:g} m) needs "
+            f"about {io.gib(need)} of memory, more than the {io.gib(limit[0])} this process may use "
+            f"({limit[1]}): lower n_particles, fill or the drum's size"
+        )
 
 
-def simulate(p: DEMParams, output: str | Path, *, resume: bool = False, auto_resume: bool = False,
-             overwrite: bool = False, checkpoint_interval: float = 10.0, progress: bool = True,
-             stop_after: int | None = None, max_wall: float | None = None, wall_start: float | None = None,
-             clock: Callable[[], float] = time.monotonic) -> Path | Stopped | None:
+def simulate(
+    p: DEMParams,
+    output: str | Path,
+    *,
+    resume: bool = False,
+    auto_resume: bool = False,
+    overwrite: bool = False,
+    checkpoint_interval: float = 10.0,
+    progress: bool = True,
+    stop_after: int | None = None,
+    max_wall: float | None = None,
+    wall_start: float | None = None,
+    clock: Callable[[], float] = time.monotonic,
+) -> Path | Stopped | None:
     """Run the drum and write the trajectory file ``output``; returns its path.
 
     ``checkpoint_interval`` [s] simulated time between checkpoints (> 0). ``resume``,
@@ -434,14 +502,22 @@ def simulate(p: DEMParams, output: str | Path, *, resume: bool = False, auto_res
         state = make_state(pos, diam, p.rho)
         if start.aside is not None:
             keep_aside(output, start.aside)
-        print(f"rotdisp dem: starting {str(output)!r} afresh: {state.n} particles, {sched.last} steps "
-              f"({time.strftime('%Y-%m-%d %H:%M:%S %Z')})", file=sys.stderr, flush=True)
+        print(
+            f"rotdisp dem: starting {str(output)!r} afresh: {state.n} particles, {sched.last} steps "
+            f"({time.strftime('%Y-%m-%d %H:%M:%S %Z')})",
+            file=sys.stderr,
+            flush=True,
+        )
         cpath.unlink(missing_ok=True)  # --overwrite (an aside checkpoint was moved)
         remove_parts(output)
     else:
         state = start.state
-        print(f"rotdisp dem: continuing from checkpoint {str(cpath)!r} at step {state.step} of {sched.last} "
-              f"({start.frames} frames on disk)", file=sys.stderr, flush=True)
+        print(
+            f"rotdisp dem: continuing from checkpoint {str(cpath)!r} at step {state.step} of {sched.last} "
+            f"({start.frames} frames on disk)",
+            file=sys.stderr,
+            flush=True,
+        )
     buffer = FrameBuffer(output, first_frame=start.frames)
     buffer.discard_after(start.frames)
     for path in (output, cpath):
@@ -451,11 +527,13 @@ def simulate(p: DEMParams, output: str | Path, *, resume: bool = False, auto_res
     recorder = Recorder(p, sched, buffer, start.sums)
     saver = Checkpointer(cpath, pjson, recorder, Periodic(sched.ckpt_steps), state, clock)
     wall = None if max_wall is None else WallLimit(max_wall, t_begin, clock)
-    bar = Progress(sched.last, state.step, state.n, p.dt, sched.n_settle, sched.n_settle + sched.n_warm,
-                   enabled=progress)
+    bar = Progress(
+        sched.last, state.step, state.n, p.dt, sched.n_settle, sched.n_settle + sched.n_warm, enabled=progress
+    )
     try:
-        ended = _run_loop(state, drum_of(p, step_rot=sched.n_settle), sched, recorder, saver, bar, stop_after, wall,
-                          clock)
+        ended = _run_loop(
+            state, drum_of(p, step_rot=sched.n_settle), sched, recorder, saver, bar, stop_after, wall, clock
+        )
     finally:
         bar.close()
     if isinstance(ended, Stopped):
@@ -471,12 +549,19 @@ def _write_trajectory(p: DEMParams, output: Path, sched: Schedule, state: DEMSta
     """Assemble the parts into ``output`` with the run's attributes; then remove checkpoint and parts."""
     cpath = ckpt.checkpoint_path(output)
     attrs = provenance(
-        p, n_particles=state.n, t_col=collision_time(p), restitution=restitution(p), **sums.means(),
-        k_n_pair=p.k_n_pair, k_t_pair=p.k_t_pair, n_frames=sched.n_frames, neighbour_builds=state.n_builds,
+        p,
+        n_particles=state.n,
+        t_col=collision_time(p),
+        restitution=restitution(p),
+        **sums.means(),
+        k_n_pair=p.k_n_pair,
+        k_t_pair=p.k_t_pair,
+        n_frames=sched.n_frames,
+        neighbour_builds=state.n_builds,
         kinetic_energy_final=kinetic_energy(state),
         comment="rotdisp DEM (paper Section 3). surface_angle psi and repose_angle gamma (Eq. 3) [degree] and "
-                "fill_measured are rough per-frame estimates averaged over the frames (observables.bed_figures); "
-                "roughener k is at angle roughener_phase0 + 2 pi k / n_rougheners + 2 pi rps t [rad].",
+        "fill_measured are rough per-frame estimates averaged over the frames (observables.bed_figures); "
+        "roughener k is at angle roughener_phase0 + 2 pi k / n_rougheners + 2 pi rps t [rad].",
         wall_model="smooth cylinder, infinite mass, particle's k_n and k_t (pair k/2), same mu, eta_n, eta_t",
         gravity="(0, -g cos(beta), +g sin(beta)) in the (x, y, z) frame; Omega = (0, 0, +2 pi rps)",
     )
@@ -484,9 +569,11 @@ def _write_trajectory(p: DEMParams, output: Path, sched: Schedule, state: DEMSta
         path = assemble(output, sched.n_frames, state.by_id(state.diameter), attrs)
     except Exception as err:  # keep the finished run whatever went wrong
         reason = " ".join(str(err).split())[:300]
-        raise Unfinished(f"the run is complete but writing {str(output)!r} failed ({type(err).__name__}: {reason}); "
-                         f"its checkpoint {str(cpath)!r} and parts {str(parts_dir(output))!r} are kept: fix the "
-                         "cause and run the same command with --resume to write the file") from err
+        raise Unfinished(
+            f"the run is complete but writing {str(output)!r} failed ({type(err).__name__}: {reason}); "
+            f"its checkpoint {str(cpath)!r} and parts {str(parts_dir(output))!r} are kept: fix the "
+            "cause and run the same command with --resume to write the file"
+        ) from err
     cpath.unlink(missing_ok=True)  # first the checkpoint, then the parts it refers to
     remove_parts(output)
     return path

@@ -19,6 +19,7 @@ The compiled step loop takes the arrays as one :class:`KernelArrays` record (a
 namedtuple of arrays, with the derived radius, 1/m and 1/I) built by
 :meth:`DEMState.kernel_arrays`; :func:`renumber` permutes every per-particle array of it.
 """
+
 from __future__ import annotations
 
 from collections import namedtuple
@@ -93,14 +94,16 @@ class DEMState:
 
     def kernel_arrays(self) -> KernelArrays:
         """The arrays as the step loop takes them (shared, not copied), plus radius, 1/m, 1/I."""
-        return KernelArrays(**self.arrays(), radius=0.5 * self.diameter, inv_mass=1.0 / self.mass,
-                            inv_inertia=1.0 / self.inertia)
+        return KernelArrays(
+            **self.arrays(), radius=0.5 * self.diameter, inv_mass=1.0 / self.mass, inv_inertia=1.0 / self.inertia
+        )
 
 
 #: Every :class:`DEMState` array (same names and units) and the derived per-particle
 #: radius = d/2 [m], inv_mass = 1/m [1/kg], inv_inertia = 1/I [1/(kg m^2)]
-KernelArrays = namedtuple("KernelArrays", [f.name for f in fields(DEMState) if f.type == "np.ndarray"]
-                          + ["radius", "inv_mass", "inv_inertia"])
+KernelArrays = namedtuple(
+    "KernelArrays", [f.name for f in fields(DEMState) if f.type == "np.ndarray"] + ["radius", "inv_mass", "inv_inertia"]
+)
 
 
 def make_state(pos, diameter, rho, vel=None, omg=None, capacity=INITIAL_CAPACITY) -> DEMState:
@@ -116,11 +119,21 @@ def make_state(pos, diameter, rho, vel=None, omg=None, capacity=INITIAL_CAPACITY
         pos=pos,
         vel=z(n, 3) if vel is None else np.ascontiguousarray(vel, dtype=np.float64).copy(),
         omg=z(n, 3) if omg is None else np.ascontiguousarray(omg, dtype=np.float64).copy(),
-        image=np.zeros(n, np.int64), diameter=diameter, mass=mass, inertia=mass * diameter**2 / 10.0,
-        hv=z(n, 2, 3), ha=z(n, 2, 3), hal=z(n, 2, 3),
-        nbr=np.zeros((n, capacity), np.int32), nn=np.zeros(n, np.int32), phist=z(n, capacity, 3),
-        ref=np.full((n, 3), 1e30), whist=z(n, 3), rid=np.full((n, ROUGH_SLOTS), -1, np.int64),
-        rhist=z(n, ROUGH_SLOTS, 3), pid=np.arange(n, dtype=np.int64),
+        image=np.zeros(n, np.int64),
+        diameter=diameter,
+        mass=mass,
+        inertia=mass * diameter**2 / 10.0,
+        hv=z(n, 2, 3),
+        ha=z(n, 2, 3),
+        hal=z(n, 2, 3),
+        nbr=np.zeros((n, capacity), np.int32),
+        nn=np.zeros(n, np.int32),
+        phist=z(n, capacity, 3),
+        ref=np.full((n, 3), 1e30),
+        whist=z(n, 3),
+        rid=np.full((n, ROUGH_SLOTS), -1, np.int64),
+        rhist=z(n, ROUGH_SLOTS, 3),
+        pid=np.arange(n, dtype=np.int64),
     )
 
 

@@ -38,6 +38,7 @@ Measured quantities and their definitions (the paper does not spell them out):
   (the signed distance of the chord from the axis), Eqs. 4-5; and ``fill_packing``
   = sum V_i / (c_b pi R^2 L), the particle volume spread at the bulk solid fraction.
 """
+
 from __future__ import annotations
 
 import math
@@ -54,6 +55,7 @@ WALL_MARGIN_CELLS = 2
 
 
 # ---------------------------------------------------------------------------- bed surface, Eq. 3, fill
+
 
 def _particle_volumes(ds: xr.Dataset) -> np.ndarray:
     d = np.asarray(ds["diameter"].values, dtype=np.float64)
@@ -81,8 +83,15 @@ def bin_index(v: np.ndarray, edges: np.ndarray) -> np.ndarray:
     return i
 
 
-def solid_fraction_map(traj, *, frames: int = 200, cell: float | None = None, radius: float | None = None,
-                       length: float | None = None, max_bytes: int = DEFAULT_MAX_BYTES) -> xr.DataArray:
+def solid_fraction_map(
+    traj,
+    *,
+    frames: int = 200,
+    cell: float | None = None,
+    radius: float | None = None,
+    length: float | None = None,
+    max_bytes: int = DEFAULT_MAX_BYTES,
+) -> xr.DataArray:
     """Time-averaged solid fraction c(x, y) [1] of the bed projected on the cross-section.
 
     Each particle's volume counts in the cell holding its centre:
@@ -102,7 +111,7 @@ def solid_fraction_map(traj, *, frames: int = 200, cell: float | None = None, ra
     slab = slab_frames(ds.sizes["particle"], max_bytes, arrays=5)  # x, y reads, two indices, key
     slab = max(1, min(slab, int(max_bytes) // (8 * nb * nb)))  # and the per-frame histograms
     for j0 in range(0, idx.size, slab):
-        sel = idx[j0:j0 + slab]
+        sel = idx[j0 : j0 + slab]
         ix = bin_index(read_frames(ds, "x", sel), edges)
         iy = bin_index(read_frames(ds, "y", sel), edges)
         ok = (ix >= 0) & (iy >= 0)
@@ -118,13 +127,22 @@ def solid_fraction_map(traj, *, frames: int = 200, cell: float | None = None, ra
         "y_cell": ("y_cell", centres, {"units": "m", "long_name": "transverse position y of the cell centre"}),
         "x_cell": ("x_cell", centres, {"units": "m", "long_name": "horizontal position x of the cell centre"}),
     }
-    return data_array(c, ("y_cell", "x_cell"), coords, units="1",
-                      long_name="time-averaged solid fraction in the cross-section",
-                      frames_averaged=int(idx.size), cell=cell, radius=radius, length=length)
+    return data_array(
+        c,
+        ("y_cell", "x_cell"),
+        coords,
+        units="1",
+        long_name="time-averaged solid fraction in the cross-section",
+        frames_averaged=int(idx.size),
+        cell=cell,
+        radius=radius,
+        length=length,
+    )
 
 
-def _surface_points(c: np.ndarray, centres: np.ndarray, threshold: float, radius: float,
-                    margin: float) -> tuple[np.ndarray, np.ndarray]:
+def _surface_points(
+    c: np.ndarray, centres: np.ndarray, threshold: float, radius: float, margin: float
+) -> tuple[np.ndarray, np.ndarray]:
     """Topmost height in each column where c falls through ``threshold`` (NaN where none inside the wall)."""
     cell = centres[1] - centres[0]
     ys = np.full(centres.size, np.nan)
@@ -146,8 +164,10 @@ def _fit_surface(x: np.ndarray, y: np.ndarray, fraction: float) -> tuple[float, 
     """Least-squares line y = a + s x through the central ``fraction`` of the valid surface points."""
     ok = np.isfinite(y)
     if ok.sum() < 3:
-        raise ValueError("no free surface found: fewer than 3 cell columns have a bed surface inside the wall "
-                         "(is the bed empty, or surface_bin too coarse?)")
+        raise ValueError(
+            "no free surface found: fewer than 3 cell columns have a bed surface inside the wall "
+            "(is the bed empty, or surface_bin too coarse?)"
+        )
     xa, xb = x[ok].min(), x[ok].max()
     mid, half = 0.5 * (xa + xb), 0.5 * fraction * (xb - xa)
     use = ok & (np.abs(x - mid) <= half + 1e-12)
@@ -157,9 +177,17 @@ def _fit_surface(x: np.ndarray, y: np.ndarray, fraction: float) -> tuple[float, 
     return float(a), float(s), use
 
 
-def bed_surface(traj, *, frames: int = 200, cell: float | None = None, fraction: float = 0.6,
-                beta: float | None = None, radius: float | None = None, length: float | None = None,
-                max_bytes: int = DEFAULT_MAX_BYTES) -> xr.Dataset:
+def bed_surface(
+    traj,
+    *,
+    frames: int = 200,
+    cell: float | None = None,
+    fraction: float = 0.6,
+    beta: float | None = None,
+    radius: float | None = None,
+    length: float | None = None,
+    max_bytes: int = DEFAULT_MAX_BYTES,
+) -> xr.Dataset:
     """Free-surface angle psi, angle of repose gamma (Eq. 3), packing fraction and fill of the bed.
 
     See the module docstring for the definitions. ``beta`` [degree], ``radius`` and
@@ -197,24 +225,57 @@ def bed_surface(traj, *, frames: int = 200, cell: float | None = None, fraction:
     xcoord = {"x_cell": cmap["x_cell"]}
     out = xr.Dataset(
         {
-            "psi": data_array(psi, (), units="degree", long_name="angle of the free surface to the horizontal in the "
-                              "cross-section, psi"),
-            "gamma": data_array(gamma, (), units="degree", long_name="dynamic angle of repose from Eq. 3, gamma",
-                                comment="gamma = arccos(cos psi cos beta)"),
-            "surface_slope": data_array(s, (), units="1", long_name="slope dy/dx of the fitted free surface",
-                                        comment="positive: the surface rises towards +x (rotation +z)"),
+            "psi": data_array(
+                psi,
+                (),
+                units="degree",
+                long_name="angle of the free surface to the horizontal in the cross-section, psi",
+            ),
+            "gamma": data_array(
+                gamma,
+                (),
+                units="degree",
+                long_name="dynamic angle of repose from Eq. 3, gamma",
+                comment="gamma = arccos(cos psi cos beta)",
+            ),
+            "surface_slope": data_array(
+                s,
+                (),
+                units="1",
+                long_name="slope dy/dx of the fitted free surface",
+                comment="positive: the surface rises towards +x (rotation +z)",
+            ),
             "surface_intercept": data_array(a, (), units="m", long_name="height y of the fitted free surface at x = 0"),
-            "surface_rms_residual": data_array(float(np.sqrt(np.mean(resid**2))), (), units="m",
-                                               long_name="rms distance of the surface points from the fitted line"),
-            "surface_y": data_array(y, "x_cell", xcoord, units="m",
-                                    long_name="height of the free surface (half bulk solid fraction) per column"),
-            "surface_used": data_array(used.astype(np.int8), "x_cell", xcoord, units="1",
-                                       long_name="1 where the column entered the line fit (central part of the chord)"),
+            "surface_rms_residual": data_array(
+                float(np.sqrt(np.mean(resid**2))),
+                (),
+                units="m",
+                long_name="rms distance of the surface points from the fitted line",
+            ),
+            "surface_y": data_array(
+                y,
+                "x_cell",
+                xcoord,
+                units="m",
+                long_name="height of the free surface (half bulk solid fraction) per column",
+            ),
+            "surface_used": data_array(
+                used.astype(np.int8),
+                "x_cell",
+                xcoord,
+                units="1",
+                long_name="1 where the column entered the line fit (central part of the chord)",
+            ),
             "packing_fraction": data_array(c_bulk, (), units="1", long_name="bulk solid fraction of the bed interior"),
-            "fill_surface": data_array(float(geometry.fill_from_chord(a, s, radius)), (), units="1",
-                                       long_name="fill from the fitted free surface (Eqs. 4-5)"),
-            "fill_packing": data_array(fill_packing, (), units="1",
-                                       long_name="fill from the particle volume at the bulk solid fraction"),
+            "fill_surface": data_array(
+                float(geometry.fill_from_chord(a, s, radius)),
+                (),
+                units="1",
+                long_name="fill from the fitted free surface (Eqs. 4-5)",
+            ),
+            "fill_packing": data_array(
+                fill_packing, (), units="1", long_name="fill from the particle volume at the bulk solid fraction"
+            ),
             "solid_fraction": cmap,
         }
     )

@@ -32,6 +32,7 @@ contact point carries the whole rotation).
 Kernel records: :class:`Cylinder` (geometry and motion of the wall), and the wall's
 :class:`~rotdisp.dem.contact.ContactLaw`.
 """
+
 from __future__ import annotations
 
 import math
@@ -118,14 +119,35 @@ def _wall_contact(dlt, nx, ny, nz, a, x, y, vx, vy, vz, wx, wy, wz, omega, h0, h
     """
     lev = a - 0.5 * dlt
     ux, uy, uz = wall_velocity(omega, x + lev * nx, y + lev * ny)
-    fx, fy, fz, tx, ty, tz, _, _, _, hx, hy, hz = contact(dlt, nx, ny, nz, lev, 0.0, vx - ux, vy - uy, vz - uz, wx, wy,
-                                                          wz, 0.0, 0.0, 0.0, h0, h1, h2, damping(m, law.k_n), law)
+    fx, fy, fz, tx, ty, tz, _, _, _, hx, hy, hz = contact(
+        dlt,
+        nx,
+        ny,
+        nz,
+        lev,
+        0.0,
+        vx - ux,
+        vy - uy,
+        vz - uz,
+        wx,
+        wy,
+        wz,
+        0.0,
+        0.0,
+        0.0,
+        h0,
+        h1,
+        h2,
+        damping(m, law.k_n),
+        law,
+    )
     return fx, fy, fz, tx, ty, tz, hx, hy, hz
 
 
 @njit(cache=True, fastmath={"contract"}, error_model="numpy")
-def wall_forces(x, y, z, vx, vy, vz, wx, wy, wz, a, m, i, whist, rid, rhist, cyl, omega, phase, ccos, csin,
-                law, scratch):
+def wall_forces(
+    x, y, z, vx, vy, vz, wx, wy, wz, a, m, i, whist, rid, rhist, cyl, omega, phase, ccos, csin, law, scratch
+):
     """Force and torque (fx, fy, fz, tx, ty, tz) of wall and rougheners on one particle.
 
     Particle: centre (x, y, z) with z in [0, L) [m], velocity [m/s], angular velocity
@@ -235,8 +257,26 @@ def wall_forces(x, y, z, vx, vy, vz, wx, wy, wz, a, m, i, whist, rid, rhist, cyl
             dlt = a + b - dist
             inv = 1.0 / dist
             cfx, cfy, cfz, ctx, cty, ctz, hx, hy, hz = _wall_contact(
-                dlt, ddx * inv, ddy * inv, ddz * inv, a, x, y, vx, vy, vz, wx, wy, wz, omega,
-                rhist[i, slot, 0], rhist[i, slot, 1], rhist[i, slot, 2], m, law)
+                dlt,
+                ddx * inv,
+                ddy * inv,
+                ddz * inv,
+                a,
+                x,
+                y,
+                vx,
+                vy,
+                vz,
+                wx,
+                wy,
+                wz,
+                omega,
+                rhist[i, slot, 0],
+                rhist[i, slot, 1],
+                rhist[i, slot, 2],
+                m,
+                law,
+            )
             rhist[i, slot, 0] = hx
             rhist[i, slot, 1] = hy
             rhist[i, slot, 2] = hz
@@ -252,8 +292,26 @@ def wall_forces(x, y, z, vx, vy, vz, wx, wy, wz, a, m, i, whist, rid, rhist, cyl
     if dlt > 0.0 and r > 0.0:
         inv = 1.0 / r
         cfx, cfy, cfz, ctx, cty, ctz, hx, hy, hz = _wall_contact(
-            dlt, x * inv, y * inv, 0.0, a, x, y, vx, vy, vz, wx, wy, wz, omega,
-            whist[i, 0], whist[i, 1], whist[i, 2], m, law)
+            dlt,
+            x * inv,
+            y * inv,
+            0.0,
+            a,
+            x,
+            y,
+            vx,
+            vy,
+            vz,
+            wx,
+            wy,
+            wz,
+            omega,
+            whist[i, 0],
+            whist[i, 1],
+            whist[i, 2],
+            m,
+            law,
+        )
         whist[i, 0] = hx
         whist[i, 1] = hy
         whist[i, 2] = hz

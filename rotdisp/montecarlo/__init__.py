@@ -44,6 +44,7 @@ processed in a fixed number of chunks in parallel, each with its own difference 
 particle draws from its own random stream (:mod:`rotdisp.montecarlo.rng`), so a seed gives the same numbers
 for any number of threads.
 """
+
 from rotdisp.montecarlo.params import MIXING, SIGMA_PAPER, MonteCarloParams
 
 __all__ = ["MIXING", "SIGMA_PAPER", "MonteCarloParams", "simulate", "summarise", "to_dataset"]

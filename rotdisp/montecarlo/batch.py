@@ -8,6 +8,7 @@ it finished. With ``code`` (a stamp of the sources, stored as the attribute ``co
 point whose existing file holds the same parameters and code is kept instead of run again: adding
 a value to one axis of the grid runs only the new points.
 """
+
 from __future__ import annotations
 
 import json
@@ -28,8 +29,10 @@ from rotdisp.montecarlo.params import MonteCarloParams
 
 def command_line(run: Mapping, output: str | PathLike) -> str:
     """The ``rotdisp mc`` command that repeats ``run`` (keyword arguments of ``simulate``) alone."""
-    opts = " ".join(f"--{k.replace('_', '-')} {v!r}" if not isinstance(v, str) else f"--{k.replace('_', '-')} {v}"
-                    for k, v in run.items())
+    opts = " ".join(
+        f"--{k.replace('_', '-')} {v!r}" if not isinstance(v, str) else f"--{k.replace('_', '-')} {v}"
+        for k, v in run.items()
+    )
     return f"rotdisp mc {opts} -o {output}"
 
 
@@ -65,8 +68,9 @@ def is_current(path: str | PathLike, p: MonteCarloParams, code: str) -> bool:
     return attrs.get("code_sha256") == code and stored == json.loads(json.dumps(asdict(p)))
 
 
-def run_points(runs: Sequence[Mapping], outputs: Sequence[str | PathLike], *, code: str | None = None,
-               log: TextIO = sys.stderr) -> None:
+def run_points(
+    runs: Sequence[Mapping], outputs: Sequence[str | PathLike], *, code: str | None = None, log: TextIO = sys.stderr
+) -> None:
     """Run the Monte Carlo model for each of ``runs`` (keyword arguments of
     :func:`rotdisp.montecarlo.simulate`) and write its Dataset atomically to the matching output.
 

@@ -3,13 +3,13 @@
 The options are the fields of :class:`~rotdisp.montecarlo.params.MonteCarloParams` (unit,
 range and help declared there once); :data:`DEFAULTS` are the paper's conditions.
 """
+
 from __future__ import annotations
 
 import argparse
 
 #: defaults of the command line (the paper's conditions); the dataclass itself requires them
-DEFAULTS = dict(beta=7.5, gamma=28.0, mixing="perfect", sigma=0.0, particles=100_000, seed=1, t_end=120.0,
-                dt_out=0.12)
+DEFAULTS = dict(beta=7.5, gamma=28.0, mixing="perfect", sigma=0.0, particles=100_000, seed=1, t_end=120.0, dt_out=0.12)
 
 
 def add_parser(sub) -> None:
@@ -18,7 +18,11 @@ def add_parser(sub) -> None:
     from rotdisp.validation import add_command
 
     p = add_command(
-        sub, "mc", MonteCarloParams, defaults=DEFAULTS, help="event-driven Monte Carlo model (paper Section 2)",
+        sub,
+        "mc",
+        MonteCarloParams,
+        defaults=DEFAULTS,
+        help="event-driven Monte Carlo model (paper Section 2)",
         description="Event-driven Monte Carlo model of avalanching in rolling mode (paper Section 2). "
         "Writes rmsd [m^2] and mean_dz [m] with their sampling standard errors on the time grid "
         "t = 0, dt_out, ..., t_end [s] to a NetCDF file. Defaults are the paper's conditions. "

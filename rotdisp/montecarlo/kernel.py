@@ -3,6 +3,7 @@
 See :mod:`rotdisp.montecarlo` for the model and the algorithm (difference-array accumulation,
 one random stream per particle, a fixed number of chunks).
 """
+
 from __future__ import annotations
 
 import math
@@ -41,8 +42,9 @@ def arc_half_angle(w, d):
     c = 0.125 * k
     r = (y - c) / (1.0 + y * c)
     r2 = r * r
-    series = r * (1.0 + r2 * (-1.0 / 3.0 + r2 * (0.2 + r2 * (-1.0 / 7.0 + r2 * (1.0 / 9.0 + r2 * (
-        -1.0 / 11.0 + r2 / 13.0))))))
+    series = r * (
+        1.0 + r2 * (-1.0 / 3.0 + r2 * (0.2 + r2 * (-1.0 / 7.0 + r2 * (1.0 / 9.0 + r2 * (-1.0 / 11.0 + r2 / 13.0)))))
+    )
     a = _ATAN_GRID[k] + series
     return _HALF_PI - a if w > d else a
 
@@ -74,7 +76,7 @@ def _power_sums(n_particles, seed, radius, d, W, tan_a, sigma, perfect, omega, d
             w1 = math.sqrt(max(x * x + q * q - d * d, 0.0))
             half_arc = arc_half_angle(w1, d)
             t = (half_arc - math.atan2(x, q)) / omega  # time to reach the surface at A
-            period = 2.0 * half_arc / omega            # T(w1); constant without mixing
+            period = 2.0 * half_arc / omega  # T(w1); constant without mixing
             z = 0.0
             while t <= t_last:
                 if perfect:
@@ -115,5 +117,16 @@ def moments(p: MonteCarloParams) -> np.ndarray:
     h = p.depth
     d = p.radius - h
     W = geometry.half_chord(h, p.radius)
-    return _power_sums(p.particles, p.seed, p.radius, d, W, p.tan_alpha, p.sigma, p.mixing == "perfect",
-                       2.0 * math.pi * p.rps, p.dt_out, p.n_times)
+    return _power_sums(
+        p.particles,
+        p.seed,
+        p.radius,
+        d,
+        W,
+        p.tan_alpha,
+        p.sigma,
+        p.mixing == "perfect",
+        2.0 * math.pi * p.rps,
+        p.dt_out,
+        p.n_times,
+    )

@@ -1,4 +1,5 @@
 """One Monte Carlo run as a labelled Dataset: :func:`simulate` (the model: :mod:`rotdisp.montecarlo`)."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -34,9 +35,19 @@ VARIABLES = {
 }
 
 
-def simulate(fill: float, beta: float, gamma: float, mixing: str, sigma: float, particles: int,
-             seed: int, t_end: float, dt_out: float, radius: float = paper.RADIUS,
-             rps: float = paper.RPS) -> xr.Dataset:
+def simulate(
+    fill: float,
+    beta: float,
+    gamma: float,
+    mixing: str,
+    sigma: float,
+    particles: int,
+    seed: int,
+    t_end: float,
+    dt_out: float,
+    radius: float = paper.RADIUS,
+    rps: float = paper.RPS,
+) -> xr.Dataset:
     """Run the Monte Carlo model and return RMSD(t) and the mean displacement as an xarray Dataset.
 
     Parameters are those of :class:`MonteCarloParams` (angles in degrees, SI otherwise). The
@@ -63,8 +74,12 @@ def to_dataset(p: MonteCarloParams, fields: dict[str, np.ndarray]) -> xr.Dataset
     data = {name: ("t", fields[name], {"units": u, "long_name": ln}) for name, (u, ln) in VARIABLES.items()}
     h = p.depth
     attrs = provenance(
-        p, model="montecarlo", title="rotdisp Monte Carlo model of axial dispersion (rolling mode)",
-        tan_alpha=p.tan_alpha, depth=h, half_chord=geometry.half_chord(h, p.radius),
+        p,
+        model="montecarlo",
+        title="rotdisp Monte Carlo model of axial dispersion (rolling mode)",
+        tan_alpha=p.tan_alpha,
+        depth=h,
+        half_chord=geometry.half_chord(h, p.radius),
         froude=geometry.froude(p.rps, p.radius, warn=True),
     )
     return xr.Dataset(data, coords=coords, attrs=attrs)

@@ -3,6 +3,7 @@
 Symbols and units as in :mod:`rotdisp.geometry`: fill [1] (Eq. 4), beta and gamma [degree]
 (Eqs. 3, 6), sigma [1] (the collisional constant of Section 2), R [m], n [rev/s], times [s].
 """
+
 from __future__ import annotations
 
 import math
@@ -60,36 +61,46 @@ class MonteCarloParams:
         rotation speed n, > 0 [rev/s]
     """
 
-    fill: float = param(help="fraction of the cross-section filled by the bed", lo=0.0, lo_open=True,
-                        hi=geometry.FILL_MAX)
+    fill: float = param(
+        help="fraction of the cross-section filled by the bed", lo=0.0, lo_open=True, hi=geometry.FILL_MAX
+    )
     beta: float = param(help="inclination of the cylinder axis", unit="degree", lo=0.0, hi=90.0, hi_open=True)
-    gamma: float = param(help="dynamic angle of repose, > beta", unit="degree", lo=0.0, lo_open=True, hi=90.0,
-                         hi_open=True)
-    mixing: str = param(help="avalanche mixing: perfect (w2 drawn from Eq. 9) or none (w2 = w1)", kind=str,
-                        choices=MIXING)
-    sigma: float = param(help="collisional dispersion: std of the extra axial step per unit (w1 + w2); "
-                         f"paper {SIGMA_PAPER}", lo=0.0)
+    gamma: float = param(
+        help="dynamic angle of repose, > beta", unit="degree", lo=0.0, lo_open=True, hi=90.0, hi_open=True
+    )
+    mixing: str = param(
+        help="avalanche mixing: perfect (w2 drawn from Eq. 9) or none (w2 = w1)", kind=str, choices=MIXING
+    )
+    sigma: float = param(
+        help=f"collisional dispersion: std of the extra axial step per unit (w1 + w2); paper {SIGMA_PAPER}", lo=0.0
+    )
     particles: int = param(help="number of particles N", kind=int, lo=1, hi=INT64_MAX)
     seed: int = param(help="random seed (same seed, same numbers)", kind=int, lo=0, hi=INT64_MAX)
     t_end: float = param(help="last output time", unit="s", lo=0.0, lo_open=True)
     dt_out: float = param(help="output interval, <= t_end", unit="s", lo=0.0, lo_open=True)
     radius: float = param(paper.RADIUS, help="cylinder radius R", unit="m", lo=0.0, lo_open=True, hi=MAX_RADIUS)
-    rps: float = param(paper.RPS, help="rotation speed n, e.g. 1/12", unit="rev/s", lo=0.0, lo_open=True,
-                       default_text="1/12")
+    rps: float = param(
+        paper.RPS, help="rotation speed n, e.g. 1/12", unit="rev/s", lo=0.0, lo_open=True, default_text="1/12"
+    )
 
     def __post_init__(self):
         check_fields(self)
         geometry.tan_alpha(self.beta, self.gamma)  # gamma > beta
         if self.dt_out > self.t_end:
-            raise ValueError(f"dt_out = {self.dt_out!r} s is out of range: allowed (0, t_end] = "
-                             f"(0, {self.t_end:g}] [s]")
+            raise ValueError(
+                f"dt_out = {self.dt_out!r} s is out of range: allowed (0, t_end] = (0, {self.t_end:g}] [s]"
+            )
         ratio = self.t_end / self.dt_out
         if not ratio < MAX_OUTPUT_TIMES:
-            raise ValueError(f"t_end / dt_out = {ratio:.3g} output times exceeds the allowed {MAX_OUTPUT_TIMES} "
-                             f"(t_end = {self.t_end:g} s, dt_out = {self.dt_out:g} s)")
+            raise ValueError(
+                f"t_end / dt_out = {ratio:.3g} output times exceeds the allowed {MAX_OUTPUT_TIMES} "
+                f"(t_end = {self.t_end:g} s, dt_out = {self.dt_out:g} s)"
+            )
         if self.t_end * self.rps > MAX_REVOLUTIONS:
-            raise ValueError(f"t_end * rps = {self.t_end * self.rps:.3g} revolutions exceeds the allowed "
-                             f"{MAX_REVOLUTIONS:g} (t_end = {self.t_end:g} s, rps = {self.rps:g} rev/s)")
+            raise ValueError(
+                f"t_end * rps = {self.t_end * self.rps:.3g} revolutions exceeds the allowed "
+                f"{MAX_REVOLUTIONS:g} (t_end = {self.t_end:g} s, rps = {self.rps:g} rev/s)"
+            )
 
     @property
     def n_times(self) -> int:

@@ -3,6 +3,7 @@
 It is the statistical cross-check of :mod:`rotdisp.montecarlo.kernel` in the tests and the
 baseline of ``benchmarks/mc_throughput.py``.
 """
+
 from __future__ import annotations
 
 import math

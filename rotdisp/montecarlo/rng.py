@@ -6,6 +6,7 @@ is a hash of (seed, i). A particle's draws therefore do not depend on how
 particles are spread over threads, which keeps parallel runs bit-reproducible
 for any thread count. State is a uint64 passed in and returned.
 """
+
 from __future__ import annotations
 
 import math
@@ -16,10 +17,10 @@ from numba import njit
 from rotdisp import kernelcache  # noqa: F401  (cache invalidation across kernel files; before @njit)
 
 _GAMMA = np.uint64(0x9E3779B97F4A7C15)  # 2^64 / golden ratio, SplitMix64 increment
-_M1 = np.uint64(0xBF58476D1CE4E5B9)    # SplitMix64 finaliser constants (Stafford's Mix13)
+_M1 = np.uint64(0xBF58476D1CE4E5B9)  # SplitMix64 finaliser constants (Stafford's Mix13)
 _M2 = np.uint64(0x94D049BB133111EB)
 _S30, _S27, _S31, _S11 = np.uint64(30), np.uint64(27), np.uint64(31), np.uint64(11)
-_KEY = np.uint64(0xD1B54A32D192ED03)   # separates the seed hash from the particle hash
+_KEY = np.uint64(0xD1B54A32D192ED03)  # separates the seed hash from the particle hash
 _TWO_M53 = 2.0**-53
 
 

@@ -50,6 +50,7 @@ Long times, general fill
     No mixing: a particle at w moves at v(w) = 2 a w / T(w) forever, so RMSD(t) ~ t^2 Var[v(w)],
     the variance taken over the particles (density proportional to w T(w) on [0, W]).
 """
+
 from __future__ import annotations
 
 import math
@@ -76,8 +77,9 @@ def crude_rmsd(t, tau: float, delta: float):
     return (f - f * f) * delta * delta
 
 
-def bulk_velocity(fill: float, beta: float, gamma: float, radius: float = paper.RADIUS,
-                  rps: float = paper.RPS) -> float:
+def bulk_velocity(
+    fill: float, beta: float, gamma: float, radius: float = paper.RADIUS, rps: float = paper.RPS
+) -> float:
     """Long-time mean axial velocity of the bed [m/s]: v = 4 n a W^3 / (3 fill R^2)."""
     h = geometry.depth_from_fill(fill, radius)
     W = geometry.half_chord(h, radius)
@@ -94,8 +96,9 @@ def avalanche_rate(fill: float, radius: float = paper.RADIUS, rps: float = paper
     return rps * geometry.half_chord(h, radius) ** 2 / (fill * radius**2)
 
 
-def half_fill_rmsd(t, beta: float, gamma: float, mixing: str, sigma: float = 0.0,
-                   radius: float = paper.RADIUS, rps: float = paper.RPS):
+def half_fill_rmsd(
+    t, beta: float, gamma: float, mixing: str, sigma: float = 0.0, radius: float = paper.RADIUS, rps: float = paper.RPS
+):
     """Exact expected RMSD(t) [m^2] of the Monte Carlo model at fill 0.5 (see the module docstring)."""
     check_choice("mixing", mixing, ("perfect", "none"))
     check_range("sigma", sigma, 0.0)
@@ -132,33 +135,37 @@ def _landing_moments(fill, radius, rps):
     from scipy.integrate import quad
 
     def E(k, j):
-        f = lambda w: w**k * (math.atan2(w, d) / (math.pi * rps)) ** j * 2.0 * w / W**2
+        def f(w):
+            return w**k * (math.atan2(w, d) / (math.pi * rps)) ** j * 2.0 * w / W**2
+
         return quad(f, 0.0, W, epsabs=0.0, epsrel=1e-12, limit=200)[0]
 
     return W, d, E
 
 
-def perfect_mixing_slope(fill: float, beta: float, gamma: float, sigma: float = 0.0,
-                         radius: float = paper.RADIUS, rps: float = paper.RPS) -> float:
+def perfect_mixing_slope(
+    fill: float, beta: float, gamma: float, sigma: float = 0.0, radius: float = paper.RADIUS, rps: float = paper.RPS
+) -> float:
     """Long-time growth rate D = lim RMSD(t) / t [m^2/s] for perfect mixing (renewal-reward CLT)."""
     check_range("sigma", sigma, 0.0)
     a = geometry.tan_alpha(beta, gamma)
     _, _, E = _landing_moments(fill, radius, rps)
     m1, m2, ET, ET2, EwT = E(1, 0), E(2, 0), E(0, 1), E(0, 2), E(1, 1)
     v = 2.0 * a * m1 / ET
-    span2 = 2.0 * m2 + 2.0 * m1 * m1                      # E[(w + w')^2]
+    span2 = 2.0 * m2 + 2.0 * m1 * m1  # E[(w + w')^2]
     EY2 = span2 * (a * a + sigma * sigma) - 2.0 * v * a * (EwT + m1 * ET) + v * v * ET2
     EYY = a * a * (3.0 * m1 * m1 + m2) - a * v * (m1 * ET + EwT) - 2.0 * a * v * ET * m1 + v * v * ET * ET
     return (EY2 + 2.0 * EYY) / ET
 
 
-def no_mixing_curvature(fill: float, beta: float, gamma: float, radius: float = paper.RADIUS,
-                        rps: float = paper.RPS) -> float:
+def no_mixing_curvature(
+    fill: float, beta: float, gamma: float, radius: float = paper.RADIUS, rps: float = paper.RPS
+) -> float:
     """Long-time coefficient c2 = lim RMSD(t) / t^2 [m^2/s^2] without mixing: Var of 2 a w / T(w)."""
     a = geometry.tan_alpha(beta, gamma)
-    W, d, E = _landing_moments(fill, radius, rps)
+    _W, _d, E = _landing_moments(fill, radius, rps)
     # particle density in w is proportional to w T(w) = (W^2 / 2) T(w) p_L(w)
     norm = E(0, 1)
-    mean_v = 2.0 * a * E(1, 0) / norm          # E_p[v] = int v w T / int w T
+    mean_v = 2.0 * a * E(1, 0) / norm  # E_p[v] = int v w T / int w T
     mean_v2 = 4.0 * a * a * E(2, -1) / norm
     return mean_v2 - mean_v * mean_v

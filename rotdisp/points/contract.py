@@ -20,6 +20,7 @@ only files that satisfy the model's :class:`PointContract` in :data:`CONTRACTS`:
 A file that breaks the contract is refused with a message naming the file and everything that is
 wrong with it.
 """
+
 from __future__ import annotations
 
 import math
@@ -128,23 +129,41 @@ def _time_problems(ds: xr.Dataset) -> list[str]:
 
 CONTRACTS = {
     "mc": PointContract(
-        model="mc", model_attr="montecarlo", title="Monte Carlo model", dims=MODEL_DIMS["mc"],
-        series={**SERIES, "avalanches": "1"}, constants=("particles", "t_end", "radius", "rps"),
+        model="mc",
+        model_attr="montecarlo",
+        title="Monte Carlo model",
+        dims=MODEL_DIMS["mc"],
+        series={**SERIES, "avalanches": "1"},
+        constants=("particles", "t_end", "radius", "rps"),
     ),
     "dem": PointContract(
-        model="dem", model_attr="dem", title="DEM", dims=MODEL_DIMS["dem"], series=SERIES,
+        model="dem",
+        model_attr="dem",
+        title="DEM",
+        dims=MODEL_DIMS["dem"],
+        series=SERIES,
         scalars={"gamma": "degree", "fill": "1", "axial_velocity": "m s-1"},
-        constants=("radius", "rps", "segment", "segments"), cube_names={"rmsd_se": "rmsd_dem_err"},
+        constants=("radius", "rps", "segment", "segments"),
+        cube_names={"rmsd_se": "rmsd_dem_err"},
         stacked={"n_particles": ("1", "number of particles in the periodic cell")},
     ),
     "cal": PointContract(
-        model="cal", model_attr="calibration", title="sigma calibration on the horizontal drum", dims=MODEL_DIMS["cal"],
-        series={"rmsd_unit": "m2"}, scalars={"sigma": "1", "sigma_err": "1"}, constants=("particles",),
+        model="cal",
+        model_attr="calibration",
+        title="sigma calibration on the horizontal drum",
+        dims=MODEL_DIMS["cal"],
+        series={"rmsd_unit": "m2"},
+        scalars={"sigma": "1", "sigma_err": "1"},
+        constants=("particles",),
         cube_names={"rmsd_unit": "rmsd_cal_unit", "sigma": "sigma_cal", "sigma_err": "sigma_cal_err"},
     ),
     "mc_matched": PointContract(
-        model="mc_matched", model_attr="montecarlo_matched", title="Monte Carlo matched to the DEM",
-        dims=MODEL_DIMS["mc_matched"], series={**SERIES, "avalanches": "1"}, constants=("particles", "t_end", "radius", "rps"),
+        model="mc_matched",
+        model_attr="montecarlo_matched",
+        title="Monte Carlo matched to the DEM",
+        dims=MODEL_DIMS["mc_matched"],
+        series={**SERIES, "avalanches": "1"},
+        constants=("particles", "t_end", "radius", "rps"),
     ),
 }
 
@@ -168,6 +187,7 @@ def contract_of(ds: xr.Dataset, source: str = "dataset") -> PointContract:
     by_attr = {c.model_attr: c for c in CONTRACTS.values()}
     name = ds.attrs.get("model")
     if name not in by_attr:
-        raise ValueError(f"{source}: attribute model = {name!r} is not one of {sorted(by_attr)}; "
-                         "not a point file of any model")
+        raise ValueError(
+            f"{source}: attribute model = {name!r} is not one of {sorted(by_attr)}; not a point file of any model"
+        )
     return by_attr[name]

@@ -15,6 +15,7 @@ therefore the results, of every other point unchanged.
 
 This module knows nothing of Snakemake or of config files: it takes plain values.
 """
+
 from __future__ import annotations
 
 import hashlib
@@ -42,7 +43,10 @@ COORD_ATTRS = {
     "beta": {"units": "degree", "long_name": "inclination of the cylinder axis to the horizontal"},
     "gamma": {"units": "degree", "long_name": "dynamic angle of repose"},
     "mixing": {"units": "1", "long_name": "avalanche mixing hypothesis: perfect (w2 from Eq. 9) or none (w2 = w1)"},
-    "sigma": {"units": "1", "long_name": "collisional dispersion constant: std of the extra axial step per unit w1 + w2"},
+    "sigma": {
+        "units": "1",
+        "long_name": "collisional dispersion constant: std of the extra axial step per unit w1 + w2",
+    },
     "length": {"units": "m", "long_name": "periodic cell length L of the DEM drum"},
 }
 
@@ -82,8 +86,7 @@ def canonical_point(point: Mapping, dims: Sequence[str] | None = None) -> dict[s
     missing = [d for d in dims if d not in point]
     extra = [k for k in point if k not in dims]
     if missing or extra:
-        raise ValueError(f"a grid point needs exactly the keys {list(dims)}; "
-                         f"missing {missing}, unexpected {extra}")
+        raise ValueError(f"a grid point needs exactly the keys {list(dims)}; missing {missing}, unexpected {extra}")
     return {d: canonical_value(d, point[d]) for d in GRID_DIMS if d in dims}
 
 
@@ -135,7 +138,7 @@ def point_seed(base_seed: int, point: Mapping) -> int:
     if isinstance(base_seed, bool) or int(base_seed) != base_seed or base_seed < 0:
         raise ValueError(f"base_seed = {base_seed!r} must be a non-negative integer")
     digest = hashlib.sha256(point_label(point).encode()).digest()
-    words = [int.from_bytes(digest[k:k + 4], "little") for k in range(0, 32, 4)]
+    words = [int.from_bytes(digest[k : k + 4], "little") for k in range(0, 32, 4)]
     state = np.random.SeedSequence([int(base_seed), *words]).generate_state(2, dtype=np.uint32)
     return int((int(state[0]) << 31) ^ int(state[1])) & (2**63 - 1)
 
@@ -161,4 +164,3 @@ def _number(dim: str, text: str) -> float:
         return float(text)
     except ValueError:
         raise ValueError(f"{dim} = {text!r} in a grid point name is not a number") from None
-

@@ -27,6 +27,7 @@ calibrated for its (fill, L), for both mixing hypotheses. Its file carries the D
 (``fill`` is the DEM's requested fill, the axis it is filed under) and the inputs it ran with as
 ``mc_fill``, ``mc_gamma``, ``mc_sigma``.
 """
+
 from __future__ import annotations
 
 import math
@@ -90,20 +91,36 @@ def fit_sigma(dem: xr.Dataset, unit: xr.Dataset, t_max: float | None = None) -> 
     k = seg.size
     s_err = float(seg.std(ddof=1) / math.sqrt(k)) if k > 1 else math.nan
     sigma = math.sqrt(s)
-    return {"sigma": sigma, "sigma_err": s_err / (2.0 * sigma), "sigma2": s, "sigma2_err": s_err,
-            "t_max": float(t_dem[n - 1]), "segments": k}
+    return {
+        "sigma": sigma,
+        "sigma_err": s_err / (2.0 * sigma),
+        "sigma2": s,
+        "sigma2_err": s_err,
+        "t_max": float(t_dem[n - 1]),
+        "segments": k,
+    }
 
 
-def unit_params(dem: xr.Dataset, *, particles: int, base_seed: int, t_end: float, dt_out: float,
-                radius: float, rps: float) -> MonteCarloParams:
+def unit_params(
+    dem: xr.Dataset, *, particles: int, base_seed: int, t_end: float, dt_out: float, radius: float, rps: float
+) -> MonteCarloParams:
     """The unit-sigma Monte Carlo run of a horizontal-drum DEM point: perfect mixing, sigma = 1,
     beta = 0, at the DEM's measured fill and angle of repose."""
     fill_mc, _ = _mc_fill(dem)
     point = {"fill": float(dem.attrs["fill"]), "length": float(dem.attrs["length"])}
-    return MonteCarloParams(fill=fill_mc, beta=paper.BETA_HORIZONTAL, gamma=float(dem["gamma"]),
-                            mixing=CALIBRATION_MIXING, sigma=1.0,
-                            particles=particles, seed=point_seed(base_seed, point), t_end=t_end, dt_out=dt_out,
-                            radius=radius, rps=rps)
+    return MonteCarloParams(
+        fill=fill_mc,
+        beta=paper.BETA_HORIZONTAL,
+        gamma=float(dem["gamma"]),
+        mixing=CALIBRATION_MIXING,
+        sigma=1.0,
+        particles=particles,
+        seed=point_seed(base_seed, point),
+        t_end=t_end,
+        dt_out=dt_out,
+        radius=radius,
+        rps=rps,
+    )
 
 
 def _mc_fill(dem: xr.Dataset) -> tuple[float, bool]:
@@ -115,61 +132,135 @@ def _mc_fill(dem: xr.Dataset) -> tuple[float, bool]:
 
 def _check_beta0(dem: xr.Dataset, source: str) -> None:
     if float(dem.attrs["beta"]) != paper.BETA_HORIZONTAL:
-        raise ValueError(f"{source}: beta = {dem.attrs['beta']!r}; sigma is calibrated on the horizontal drum (beta = 0)")
+        raise ValueError(
+            f"{source}: beta = {dem.attrs['beta']!r}; sigma is calibrated on the horizontal drum (beta = 0)"
+        )
 
 
-def calibration(dem: xr.Dataset, *, particles: int, base_seed: int, radius: float, rps: float,
-                t_max: float | None = None, source: str = "dataset") -> xr.Dataset:
+def calibration(
+    dem: xr.Dataset,
+    *,
+    particles: int,
+    base_seed: int,
+    radius: float,
+    rps: float,
+    t_max: float | None = None,
+    source: str = "dataset",
+) -> xr.Dataset:
     """The calibration point file of a horizontal-drum DEM point file ``dem`` (module docstring):
     scalars ``sigma``, ``sigma_err`` [1] and the unit-sigma Monte Carlo ``rmsd_unit(t)`` [m^2]
     on the DEM's lags, with the axes fill (requested) and length as attributes."""
     _check_beta0(dem, source)
     t = dem["t"].values
     dt_out = float(dem.attrs["dt_out"])
-    p = unit_params(dem, particles=particles, base_seed=base_seed, t_end=float(t[-1]), dt_out=dt_out,
-                    radius=radius, rps=rps)
+    p = unit_params(
+        dem, particles=particles, base_seed=base_seed, t_end=float(t[-1]), dt_out=dt_out, radius=radius, rps=rps
+    )
     unit = run(p)
     fit = fit_sigma(dem, unit, t_max)
     capped = _mc_fill(dem)[1]
     out = xr.Dataset(
         {
-            "rmsd_unit": ("t", unit["rmsd"].values,
-                          {"units": "m2", "long_name": "Monte Carlo RMSD at sigma = 1 on the horizontal drum "
-                           "(perfect mixing, the DEM's measured fill)"}),
-            "sigma": ((), fit["sigma"], {"units": "1", "long_name": "collisional constant sigma calibrated on "
-                                         "the horizontal drum (paper: 0.055)",
-                                         "comment": f"least squares of sigma^2 over 0 < t <= {fit['t_max']:g} s"}),
-            "sigma_err": ((), fit["sigma_err"], {"units": "1", "long_name": "standard error of sigma from the "
-                                                 f"spread of the fits to {fit['segments']} segments"}),
+            "rmsd_unit": (
+                "t",
+                unit["rmsd"].values,
+                {
+                    "units": "m2",
+                    "long_name": "Monte Carlo RMSD at sigma = 1 on the horizontal drum "
+                    "(perfect mixing, the DEM's measured fill)",
+                },
+            ),
+            "sigma": (
+                (),
+                fit["sigma"],
+                {
+                    "units": "1",
+                    "long_name": "collisional constant sigma calibrated on the horizontal drum (paper: 0.055)",
+                    "comment": f"least squares of sigma^2 over 0 < t <= {fit['t_max']:g} s",
+                },
+            ),
+            "sigma_err": (
+                (),
+                fit["sigma_err"],
+                {
+                    "units": "1",
+                    "long_name": f"standard error of sigma from the spread of the fits to {fit['segments']} segments",
+                },
+            ),
         },
-        coords={"t": ("t", unit["t"].values, dict(unit["t"].attrs)),
-                "tn": ("t", unit["tn"].values, dict(unit["tn"].attrs))},
-        attrs=provenance(None, model="calibration", fill=float(dem.attrs["fill"]), length=float(dem.attrs["length"]),
-                         dt_out=dt_out, parameters=unit.attrs["parameters"], mc_fill=p.fill, mc_fill_capped=int(capped),
-                         mc_seed=p.seed, particles=particles, fit_t_max=fit["t_max"], segments=fit["segments"],
-                         sigma2=fit["sigma2"], sigma2_err=fit["sigma2_err"], source=source),
+        coords={
+            "t": ("t", unit["t"].values, dict(unit["t"].attrs)),
+            "tn": ("t", unit["tn"].values, dict(unit["tn"].attrs)),
+        },
+        attrs=provenance(
+            None,
+            model="calibration",
+            fill=float(dem.attrs["fill"]),
+            length=float(dem.attrs["length"]),
+            dt_out=dt_out,
+            parameters=unit.attrs["parameters"],
+            mc_fill=p.fill,
+            mc_fill_capped=int(capped),
+            mc_seed=p.seed,
+            particles=particles,
+            fit_t_max=fit["t_max"],
+            segments=fit["segments"],
+            sigma2=fit["sigma2"],
+            sigma2_err=fit["sigma2_err"],
+            source=source,
+        ),
     )
     return out
 
 
-def matched(dem: xr.Dataset, cal: xr.Dataset, mixing: str, *, particles: int, base_seed: int, t_end: float,
-            radius: float, rps: float) -> xr.Dataset:
+def matched(
+    dem: xr.Dataset,
+    cal: xr.Dataset,
+    mixing: str,
+    *,
+    particles: int,
+    base_seed: int,
+    t_end: float,
+    radius: float,
+    rps: float,
+) -> xr.Dataset:
     """The Monte Carlo matched to the DEM point file ``dem`` with the calibration ``cal`` of its
     (fill, L): measured gamma and fill, calibrated sigma, ``mixing``; filed under the DEM's axes."""
     for key in ("fill", "length"):
         if not math.isclose(float(dem.attrs[key]), float(cal.attrs[key]), rel_tol=1e-12):
             raise ValueError(f"calibration for {key} = {cal.attrs[key]!r}, DEM point at {key} = {dem.attrs[key]!r}")
-    axes = {"fill": float(dem.attrs["fill"]), "beta": float(dem.attrs["beta"]), "length": float(dem.attrs["length"]),
-            "mixing": mixing}
+    axes = {
+        "fill": float(dem.attrs["fill"]),
+        "beta": float(dem.attrs["beta"]),
+        "length": float(dem.attrs["length"]),
+        "mixing": mixing,
+    }
     fill_mc, capped = _mc_fill(dem)
-    p = MonteCarloParams(fill=fill_mc, beta=axes["beta"], gamma=float(dem["gamma"]), mixing=mixing,
-                         sigma=float(cal["sigma"]), particles=particles, seed=point_seed(base_seed, axes),
-                         t_end=t_end, dt_out=float(dem.attrs["dt_out"]), radius=radius, rps=rps)
+    p = MonteCarloParams(
+        fill=fill_mc,
+        beta=axes["beta"],
+        gamma=float(dem["gamma"]),
+        mixing=mixing,
+        sigma=float(cal["sigma"]),
+        particles=particles,
+        seed=point_seed(base_seed, axes),
+        t_end=t_end,
+        dt_out=float(dem.attrs["dt_out"]),
+        radius=radius,
+        rps=rps,
+    )
     out = run(p)
-    out.attrs.update(axes, model="montecarlo_matched", mc_fill=p.fill, mc_fill_capped=int(capped), mc_gamma=p.gamma,
-                     mc_sigma=p.sigma, mc_beta=p.beta,
-                     comment="Monte Carlo at the DEM point's measured gamma and fill and the calibrated sigma; "
-                             "fill is the DEM's requested fill (the axis), mc_fill the fill the Monte Carlo ran at")
+    out.attrs.update(
+        axes,
+        model="montecarlo_matched",
+        mc_fill=p.fill,
+        mc_fill_capped=int(capped),
+        mc_gamma=p.gamma,
+        mc_sigma=p.sigma,
+        mc_beta=p.beta,
+        comment="Monte Carlo at the DEM point's measured gamma and fill and the calibrated sigma; "
+        "fill is the DEM's requested fill (the axis), mc_fill the fill the Monte Carlo ran at",
+    )
     return out
 
 
@@ -180,8 +271,9 @@ def write_calibration(dem_point: str | PathLike, output: str | PathLike, **kw) -
     return write_netcdf(calibration(dem, source=str(dem_point), **kw), output)
 
 
-def write_matched(dem_point: str | PathLike, cal_file: str | PathLike, output: str | PathLike, mixing: str,
-                  **kw) -> Path:
+def write_matched(
+    dem_point: str | PathLike, cal_file: str | PathLike, output: str | PathLike, mixing: str, **kw
+) -> Path:
     """:func:`matched` of the DEM point file and calibration file, written atomically to ``output``."""
     dem, cal = open_run(dem_point), open_run(cal_file)
     CONTRACTS["dem"].check(dem, str(dem_point))

@@ -16,6 +16,7 @@ A sweep's ``dem`` settings (plain values, e.g. the ``dem:`` block of the workflo
 :func:`check_points` validates every point and returns the messages of the bad ones, so that a
 sweep can stop before any job, listing them all.
 """
+
 from __future__ import annotations
 
 import dataclasses
@@ -55,8 +56,9 @@ def unknown_keys(dem: Mapping) -> list[str]:
     """Keys of ``run`` and ``analysis`` that are no parameters (``run.<key>``, ``analysis.<key>``)."""
     run_fields = {f.name for f in dataclasses.fields(DEMParams)} - set(SET_BY_SWEEP)
     ana_fields = {f.name for f in dataclasses.fields(AnalysisParams)} - {"dt_out"}
-    return ([f"run.{k}" for k in dem.get("run", {}) if k not in run_fields]
-            + [f"analysis.{k}" for k in dem.get("analysis", {}) if k not in ana_fields])
+    return [f"run.{k}" for k in dem.get("run", {}) if k not in run_fields] + [
+        f"analysis.{k}" for k in dem.get("analysis", {}) if k not in ana_fields
+    ]
 
 
 def analysis_params(dem: Mapping, dt_out: float) -> AnalysisParams:
@@ -71,13 +73,20 @@ def run_params(dem: Mapping, point: Mapping, dt_out: float) -> DEMParams:
     record = ana.segment * ana.segments
     run.setdefault("duration", record)
     run.setdefault("dt_out", float(dt_out))
-    p = DEMParams(**run, fill=point["fill"], beta=point["beta"], length=point["length"],
-                  seed=point_seed(int(dem["base_seed"]), point))
+    p = DEMParams(
+        **run,
+        fill=point["fill"],
+        beta=point["beta"],
+        length=point["length"],
+        seed=point_seed(int(dem["base_seed"]), point),
+    )
     try:  # everything the analysis job will check against the trajectory, checked now
         check_params(record_outline(p), ana)
     except ValueError as err:
-        raise ValueError(f"analysis: {err} (the record of the run: run.duration = {p.duration:g} s, "
-                         f"frames every run.dt_out = {p.dt_out:g} s)") from None
+        raise ValueError(
+            f"analysis: {err} (the record of the run: run.duration = {p.duration:g} s, "
+            f"frames every run.dt_out = {p.dt_out:g} s)"
+        ) from None
     check_range("grid.fill", p.fill, *FILL_RANGE)  # the axis, also where run.n_particles sets the bed
     check_capacity(p)  # what the run's insertion would refuse, found now
     return p
@@ -88,14 +97,18 @@ def record_outline(p: DEMParams) -> xr.Dataset:
     write (its frame times from the warm-up's end, every ``dt_out``, and the drum's attributes),
     without the particles: the analysis's checks run before the run."""
     frames = int(round(p.duration / p.dt_out)) + 1
-    return xr.Dataset(coords={"time": p.warmup + p.dt_out * np.arange(frames)},
-                      attrs={"radius": p.radius, "length": p.length, "beta": p.beta})
+    return xr.Dataset(
+        coords={"time": p.warmup + p.dt_out * np.arange(frames)},
+        attrs={"radius": p.radius, "length": p.length, "beta": p.beta},
+    )
 
 
 def check_points(dem: Mapping, dt_out: float) -> list[str]:
     """One message per bad DEM point (or a bad key of ``run``/``analysis``); empty if all are fine."""
-    bad = [f"dem.{k}: not a parameter (see `rotdisp dem --help` and `rotdisp dem-analyse --help`)"
-           for k in unknown_keys(dem)]
+    bad = [
+        f"dem.{k}: not a parameter (see `rotdisp dem --help` and `rotdisp dem-analyse --help`)"
+        for k in unknown_keys(dem)
+    ]
     if bad:
         return bad
     try:  # the calibration job's fit window, checked now (lags every dt_out)
@@ -148,8 +161,11 @@ def options(p: DEMParams) -> str:
 
 def analysis_options(a: AnalysisParams) -> str:
     """``rotdisp dem-analyse`` options that give the analysis ``a``."""
-    return " ".join(f"--{f.name.replace('_', '-')} {getattr(a, f.name)!r}" for f in dataclasses.fields(a)
-                    if getattr(a, f.name) is not None)
+    return " ".join(
+        f"--{f.name.replace('_', '-')} {getattr(a, f.name)!r}"
+        for f in dataclasses.fields(a)
+        if getattr(a, f.name) is not None
+    )
 
 
 def priority(p: DEMParams, throughput: float) -> int:
@@ -175,5 +191,6 @@ def run_code() -> str:
 
 def analysis_code() -> str:
     """Stamp of the code of a DEM point's analysis (its modules, the point contract, geometry, io)."""
-    return sources_stamp(*(f"dem/{m}.py" for m in MODULE_ROLES["dem"]["analysis"]), "points", "geometry.py",
-                         "io.py", "paper.py")
+    return sources_stamp(
+        *(f"dem/{m}.py" for m in MODULE_ROLES["dem"]["analysis"]), "points", "geometry.py", "io.py", "paper.py"
+    )

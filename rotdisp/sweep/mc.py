@@ -11,6 +11,7 @@ twice as much as none, so the two jobs take the same time). Measured interleaved
 benchmarks/sweep_timing.py's runs on 2 cores: 15.4 s against 18.1 s for 4 jobs of (mixing, sigma)
 and 25.2 s for the 8 jobs of (fill, mixing, sigma) before. A grid of one sigma is one job.
 """
+
 from __future__ import annotations
 
 import math
@@ -61,9 +62,15 @@ class MonteCarloSweep:
 
     def run_params(self, point: Mapping) -> dict:
         """Keyword arguments of :func:`rotdisp.montecarlo.simulate` for one grid point."""
-        return dict(canonical_point(point), particles=int(self.particles),
-                    seed=point_seed(int(self.base_seed), point), t_end=float(self.t_end),
-                    dt_out=float(self.dt_out), radius=float(self.radius), rps=float(self.rps))
+        return dict(
+            canonical_point(point),
+            particles=int(self.particles),
+            seed=point_seed(int(self.base_seed), point),
+            t_end=float(self.t_end),
+            dt_out=float(self.dt_out),
+            radius=float(self.radius),
+            rps=float(self.rps),
+        )
 
     def check_points(self, points: Sequence[Mapping]) -> list[str]:
         """One message per grid point the model rejects (empty: every point is valid)."""
