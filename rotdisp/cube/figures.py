@@ -31,7 +31,8 @@ from rotdisp.io import save_figure
 BAND_SE = 2.0
 #: RMSD is drawn in mm^2 (the cube holds m^2): 1 m^2 = 1e6 mm^2
 MM2_PER_M2 = 1e6
-PANEL_SIZE = (5.0, 3.6)  # inches per panel
+#: width and height of one panel [inch]
+PANEL_SIZE = (5.0, 3.6)
 DPI = 120
 LINESTYLES = ("-", "--", ":", "-.")
 MIXING_TEXT = {"perfect": "perfect mixing", "none": "no mixing (w2 = w1)"}

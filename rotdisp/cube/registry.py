@@ -100,6 +100,7 @@ class FigureJob:
 
     @property
     def spec(self) -> FigureSpec:
+        """The figure's entry of :data:`FIGURES`."""
         return FIGURES[self.name]
 
 

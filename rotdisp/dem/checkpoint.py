@@ -64,6 +64,7 @@ class BedSums:
         }
 
     def to_meta(self) -> dict[str, float | int]:
+        """The sums by name, as the checkpoint's ``meta`` stores them."""
         return dataclasses.asdict(self)
 
     @classmethod

@@ -24,7 +24,7 @@ assembled. How a run starts, all decided before any work:
   aside under the names of the output ``<stem>.kept<k><suffix>`` (:func:`keep_aside`, one line
   says where), so that ``resume`` with their parameters and that output continues them.
 
-The run loop (:func:`_run_loop`) steps in blocks and runs its actions at each block's end:
+The run loop (``_run_loop``) steps in blocks and runs its actions at each block's end:
 recording a frame (:class:`Recorder`) and checkpointing (:class:`Checkpointer`), each on a
 :class:`Periodic` trigger (HOOMD style); blocks end where a trigger fires and every
 ``BLOCK_STEPS`` steps. It stops when every frame is recorded, or at ``max_wall``
@@ -335,6 +335,7 @@ class Recorder:
 
     @property
     def complete(self) -> bool:
+        """Whether every frame of the schedule has been recorded."""
         return self.recorded == self.sched.n_frames
 
     def __call__(self, state: DEMState) -> None:
@@ -377,6 +378,7 @@ class Checkpointer:
             self.save(state)
 
     def save(self, state: DEMState) -> None:
+        """Write the checkpoint of ``state`` (frames flushed first); a failed write keeps the previous one."""
         t0 = self.clock()
         try:
             frames = self.recorder.buffer.flush()
@@ -398,9 +400,11 @@ class WallLimit:
         self.per_step = 0.0  #: slowest wall seconds per step seen in this call
 
     def observe(self, steps: int, seconds: float) -> None:
+        """Record that ``steps`` steps took ``seconds`` [s] of wall time."""
         self.per_step = max(self.per_step, seconds / max(steps, 1))
 
     def reached(self, steps: int, checkpoint_cost: float) -> bool:
+        """Whether ``steps`` more steps and a checkpoint write [s] would pass ``max_wall``."""
         need = WALL_SAFETY * self.per_step * steps + checkpoint_cost
         return self.clock() - self.t_begin + need > self.max_wall
 

@@ -49,7 +49,7 @@ class PointContract:
     model: str  #: short name, the suffix of the model's cube variables (``rmsd_<model>``)
     model_attr: str  #: value of the file's ``model`` attribute
     title: str  #: the model's name in the cube's long names
-    dims: tuple[str, ...]  #: the grid axes its points span (inputs), from :data:`rotdisp.cube.grid.MODEL_DIMS`
+    dims: tuple[str, ...]  #: the grid axes its points span (inputs), from :data:`rotdisp.points.grid.MODEL_DIMS`
     series: Mapping[str, str]  #: variables on t: name -> units
     scalars: Mapping[str, str] = field(default_factory=dict)  #: measured scalars: name -> units
     constants: tuple[str, ...] = ()  #: run-wide attributes that must agree between points
@@ -127,6 +127,7 @@ def _time_problems(ds: xr.Dataset) -> list[str]:
     return []
 
 
+#: the point contract of each model, by model name
 CONTRACTS = {
     "mc": PointContract(
         model="mc",

@@ -36,6 +36,7 @@ MODEL_DIMS = {
     "cal": ("fill", "length"),  # sigma calibrated on the horizontal drum of each (fill, L)
     "mc_matched": ("fill", "beta", "mixing", "length"),  # the Monte Carlo matched to each DEM point
 }
+#: the Monte Carlo's axes, in the cube's order
 MC_DIMS = MODEL_DIMS["mc"]
 
 COORD_ATTRS = {
