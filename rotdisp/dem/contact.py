@@ -82,13 +82,13 @@ def contact_law(k_n: float, k_t: float, eta_n: float, eta_t: float, mu: float, d
     return ContactLaw(float(k_n), float(k_t), float(eta_n), float(eta_t), float(mu), float(dt))
 
 
-@njit(cache=True, fastmath={"contract"}, error_model="numpy")
+@njit(cache=True, fastmath={"contract"})
 def damping(m_eff, k_n):
     """The dashpots' factor 2 sqrt(m_ij k_n,ij) [kg/s] of Eqs. 16-17 (m_eff [kg], k_n [N/m])."""
     return 2.0 * math.sqrt(m_eff * k_n)
 
 
-@njit(cache=True, fastmath={"contract"}, error_model="numpy")
+@njit(cache=True, fastmath={"contract"})
 def contact_force(delta, nx, ny, nz, vx, vy, vz, hx, hy, hz, damp, law):
     """The law of one contact, Eqs. 16-17.
 
@@ -144,7 +144,7 @@ def contact_force(delta, nx, ny, nz, vx, vy, vz, hx, hy, hz, damp, law):
     return (-fn * nx + tx, -fn * ny + ty, -fn * nz + tz, tx, ty, tz, hx, hy, hz)
 
 
-@njit(cache=True, fastmath={"contract"}, error_model="numpy")
+@njit(cache=True, fastmath={"contract"})
 def contact(delta, nx, ny, nz, a_i, a_j, dvx, dvy, dvz, wix, wiy, wiz, wjx, wjy, wjz, hx, hy, hz, damp, law):
     """Kinematics, law and torques of one contact (module docstring).
 

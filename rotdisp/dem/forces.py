@@ -37,10 +37,9 @@ Floating point: the kernels of contact, walls, forces and integrate are compiled
 ``fastmath={"contract"}`` only, which lets LLVM fuse a*b + c into one fused multiply-add
 (one rounding instead of two, ~4 % faster). Nothing is reassociated, so every result is
 still a fixed function of the inputs, the same for any thread count; a CPU without FMA
-gives different last bits. They use numba's ``error_model="numpy"``: a division by zero
-gives inf or nan instead of a Python exception, which spares a test and branch at every
-division (no division in them can have a zero divisor: distances of touching spheres,
-masses, stiffnesses and the history's tangential length are checked first).
+gives different last bits. (numba's ``error_model="numpy"``, which drops the zero-divisor test
+of every division, was tried on 2026-12-17 and gave no measurable gain; it would turn two
+coincident centres into silent NaN instead of an error, so it is not used.)
 """
 
 from __future__ import annotations
@@ -151,7 +150,7 @@ def windows(nbr, nn, w):
     return total
 
 
-@njit(cache=True, parallel=True, fastmath={"contract"}, error_model="numpy")
+@njit(cache=True, parallel=True, fastmath={"contract"})
 def pair_damping(nbr, nn, mass, k_n, out):
     """out[i, k] = :func:`~rotdisp.dem.contact.damping` (m_ij, k_n) [kg/s] of the listed pair (i, nbr[i, k]).
 
@@ -165,7 +164,7 @@ def pair_damping(nbr, nn, mass, k_n, out):
             out[i, k] = damping(mi * mj / (mi + mj), k_n)
 
 
-@njit(cache=True, parallel=True, fastmath={"contract"}, error_model="numpy")
+@njit(cache=True, parallel=True, fastmath={"contract"})
 def compute_forces(
     pos,
     vel,

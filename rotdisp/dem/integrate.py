@@ -89,7 +89,7 @@ def _bound(m1, m2):
     return np.sqrt(d1) + np.sqrt(d2)
 
 
-@njit(cache=True, parallel=True, fastmath={"contract"}, error_model="numpy")
+@njit(cache=True, parallel=True, fastmath={"contract"})
 def integrate(pos, vel, omg, hv, ha, hal, win, buf, inv_mass, inv_inertia, gravity, dt, order, length, image, ref):
     """Advance every particle by one step; returns d_1 + d_2 [m], the two largest displacements since ``ref``.
 

@@ -69,13 +69,13 @@ def wall_motion(cyl, step, dt):
     return 0.0, cyl.phase0
 
 
-@njit(cache=True, fastmath={"contract"}, error_model="numpy")
+@njit(cache=True, fastmath={"contract"})
 def wall_velocity(omega, x, y):
     """Velocity (vx, vy, vz) [m/s] of the rigidly rotating wall at the point (x, y, .): Omega x r."""
     return -omega * y, omega * x, 0.0
 
 
-@njit(cache=True, fastmath={"contract"}, error_model="numpy")
+@njit(cache=True, fastmath={"contract"})
 def roughener_centre(k, m, n_r, d_r, radius, phase):
     """Centre (x, y, z) [m] of sphere m of roughener line k at wall phase ``phase`` [rad]."""
     th = phase + 2.0 * math.pi * k / n_r
@@ -86,7 +86,7 @@ def roughener_centre(k, m, n_r, d_r, radius, phase):
 ATAN_TOL = 1.0e-3
 
 
-@njit(cache=True, fastmath={"contract"}, error_model="numpy")
+@njit(cache=True, fastmath={"contract"})
 def fast_atan2(y, x):
     """atan2(y, x) [rad] to within 2.0e-4 rad (degree-7 odd polynomial on [0, 1], octant reduction).
 
@@ -111,7 +111,7 @@ def fast_atan2(y, x):
     return p
 
 
-@njit(cache=True, fastmath={"contract"}, error_model="numpy")
+@njit(cache=True, fastmath={"contract"})
 def _wall_contact(dlt, nx, ny, nz, a, x, y, vx, vy, vz, wx, wy, wz, omega, h0, h1, h2, m, law):
     """One contact with the rotating wall or a roughener: body j moves with Omega x p at the contact point p.
 
@@ -144,7 +144,7 @@ def _wall_contact(dlt, nx, ny, nz, a, x, y, vx, vy, vz, wx, wy, wz, omega, h0, h
     return fx, fy, fz, tx, ty, tz, hx, hy, hz
 
 
-@njit(cache=True, fastmath={"contract"}, error_model="numpy")
+@njit(cache=True, fastmath={"contract"})
 def wall_forces(
     x, y, z, vx, vy, vz, wx, wy, wz, a, m, i, whist, rid, rhist, cyl, omega, phase, ccos, csin, law, scratch
 ):
