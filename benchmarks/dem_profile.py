@@ -77,49 +77,9 @@ def _phases(st, drum, nsteps):
             t["rebuild"] += clock() - a
         omega, phase = wall_motion(cyl, step, drum.dt)
         a = clock()
-        compute_forces(
-            s.pos,
-            s.vel,
-            s.omg,
-            s.radius,
-            s.mass,
-            s.nbr,
-            s.nn,
-            pdamp,
-            s.phist,
-            s.whist,
-            s.rid,
-            s.rhist,
-            win,
-            buf,
-            scratch,
-            cyl,
-            omega,
-            phase,
-            bc,
-            bs,
-            drum.pair,
-            drum.wall_law,
-        )
+        compute_forces(s, drum, pdamp, win, buf, scratch, omega, phase, bc, bs)
         b = clock()
-        moved = integrate(
-            s.pos,
-            s.vel,
-            s.omg,
-            s.hv,
-            s.ha,
-            s.hal,
-            win,
-            buf,
-            s.inv_mass,
-            s.inv_inertia,
-            drum.gravity,
-            drum.dt,
-            min(step + 1, 3),
-            cyl.length,
-            s.image,
-            s.ref,
-        )
+        moved = integrate(s, drum, win, buf, min(step + 1, 3))
         c = clock()
         t["forces"] += b - a
         t["integrate"] += c - b
@@ -137,37 +97,16 @@ def _split_forces(st, drum, work, calls):
     omega, phase = wall_motion(drum.wall, st.step, drum.dt)
     out = {}
     for name in ("pairs", "walls"):
-        s = copy.deepcopy(st).kernel_arrays()
-        nn = np.zeros_like(s.nn) if name == "walls" else s.nn
-        cyl = drum.wall._replace(radius=10.0 * drum.wall.radius) if name == "pairs" else drum.wall
+        s2 = copy.deepcopy(st).kernel_arrays()
+        if name == "walls":  # no pairs
+            s2 = s2._replace(nn=np.zeros_like(s2.nn))
+        # the walls out of reach (radius x 10) for the pairs alone
+        drum2 = drum._replace(wall=drum.wall._replace(radius=10.0 * drum.wall.radius)) if name == "pairs" else drum
         total = 0.0
         for _ in range(calls):
             buf[:] = 0.0
             a = time.perf_counter()
-            compute_forces(
-                s.pos,
-                s.vel,
-                s.omg,
-                s.radius,
-                s.mass,
-                s.nbr,
-                nn,
-                pdamp,
-                s.phist,
-                s.whist,
-                s.rid,
-                s.rhist,
-                win,
-                buf,
-                scratch,
-                cyl,
-                omega,
-                phase,
-                bc,
-                bs,
-                drum.pair,
-                drum.wall_law,
-            )
+            compute_forces(s2, drum2, pdamp, win, buf, scratch, omega, phase, bc, bs)
             total += time.perf_counter() - a
         out[name] = total
     buf[:] = 0.0

@@ -31,9 +31,7 @@ autodoc_default_options = {
 }  # re-exports stay in their defining module
 autodoc_member_order = "bysource"
 # public objects let off the docstring check for now, each with its reason (the goal: none)
-docstring_check_exempt = {
-    "rotdisp.dem.state.DEMState.n": "state.py is being rewritten (issue 17's helper left it alone); document it there",
-}
+docstring_check_exempt: dict[str, str] = {}
 autodoc_typehints = "signature"
 napoleon_google_docstring = False
 napoleon_numpy_docstring = True

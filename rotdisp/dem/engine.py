@@ -126,48 +126,8 @@ def run_block(s, drum, base_cos, base_sin, step0, builds0, nsteps):
             if rows > buf.shape[0]:
                 buf = np.zeros((_buffer_rows(rows), 6))
         omega, phase = wall_motion(cyl, step, dt)
-        compute_forces(
-            s.pos,
-            s.vel,
-            s.omg,
-            s.radius,
-            s.mass,
-            s.nbr,
-            s.nn,
-            pdamp,
-            s.phist,
-            s.whist,
-            s.rid,
-            s.rhist,
-            win,
-            buf,
-            scratch,
-            cyl,
-            omega,
-            phase,
-            base_cos,
-            base_sin,
-            drum.pair,
-            drum.wall_law,
-        )
-        moved = integrate(
-            s.pos,
-            s.vel,
-            s.omg,
-            s.hv,
-            s.ha,
-            s.hal,
-            win,
-            buf,
-            s.inv_mass,
-            s.inv_inertia,
-            drum.gravity,
-            dt,
-            min(step + 1, 3),
-            length,
-            s.image,
-            s.ref,
-        )
+        compute_forces(s, drum, pdamp, win, buf, scratch, omega, phase, base_cos, base_sin)
+        moved = integrate(s, drum, win, buf, min(step + 1, 3))
     return nsteps, OK, builds
 
 

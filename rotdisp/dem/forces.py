@@ -27,7 +27,7 @@ near window overhangs its chunk by about one slab and a particle is covered by a
 1 + slab/chunk windows. :data:`CHUNK` = 256 particles gives the paper's fill-0.26 drum
 60 chunks at L = 0.21 m (slabs of ~240 particles), 12 at L = 0.042 m and 3 at the
 default's L = 0.012 m, so the loop can keep 16 threads busy at Table 1 scale; on 2 cores
-chunks of 192 to 1536 particles ran equally fast (README, "The DEM on many cores").
+chunks of 192 to 1536 particles ran equally fast (docs, Performance, "The DEM on many cores").
 :data:`MAX_CHUNKS` = 64 keeps chunks of large drums at least a slab long (R = 0.3 m:
 1.1e6 particles, ~18000 per slab). (One pair slot per pair gathered per
 particle, the shape of a GPU kernel, was measured 9-19 % slower on 2 cores: it reads every
@@ -52,6 +52,7 @@ from numba import njit, prange
 
 from rotdisp import kernelcache  # noqa: F401  (cache invalidation across kernel files; before @njit)
 from rotdisp.dem.contact import contact, damping
+from rotdisp.dem.neighbour import nearest_image
 from rotdisp.dem.walls import ROUGH_SLOTS, wall_forces
 
 #: default particles per work chunk (module docstring; a chunk is one task of a thread)
@@ -164,8 +165,43 @@ def pair_damping(nbr, nn, mass, k_n, out):
             out[i, k] = damping(mi * mj / (mi + mj), k_n)
 
 
+@njit(cache=True)
+def compute_forces(s, drum, pdamp, win, buf, scratch, omega, phase, base_cos, base_sin):
+    """:func:`contact_forces` of the :class:`~rotdisp.dem.state.KernelArrays` ``s`` in the
+    :class:`~rotdisp.dem.drum.Drum` ``drum`` (its wall and its two contact laws).
+
+    pdamp, win, buf, scratch, omega, phase, base_cos, base_sin as :func:`contact_forces` takes
+    them. (The records are unpacked here, outside the parallel kernel: numba's parfors cannot
+    lower a loop over fields of a record that is itself a field of an argument.)
+    """
+    contact_forces(
+        s.pos,
+        s.vel,
+        s.omg,
+        s.radius,
+        s.mass,
+        s.nbr,
+        s.nn,
+        pdamp,
+        s.phist,
+        s.whist,
+        s.rid,
+        s.rhist,
+        win,
+        buf,
+        scratch,
+        drum.wall,
+        omega,
+        phase,
+        base_cos,
+        base_sin,
+        drum.pair,
+        drum.wall_law,
+    )
+
+
 @njit(cache=True, parallel=True, fastmath={"contract"})
-def compute_forces(
+def contact_forces(
     pos,
     vel,
     omg,
@@ -207,7 +243,6 @@ def compute_forces(
     wall_radius = cyl.radius
     n_r = cyl.n_r
     d_r = cyl.d_r
-    half = 0.5 * length
     half_dr = 0.5 * d_r if n_r > 0 else 0.0
     cp = math.cos(phase)
     sp = math.sin(phase)
@@ -285,10 +320,7 @@ def compute_forces(
                 dx = pos[j, 0] - xi
                 dy = pos[j, 1] - yi
                 dz = pos[j, 2] - zi
-                if dz > half:
-                    dz -= length
-                elif dz < -half:
-                    dz += length
+                dz = nearest_image(dz, length)
                 rj = radius[j]
                 rs = ri + rj
                 r2 = dx * dx + dy * dy + dz * dz

@@ -89,8 +89,35 @@ def _bound(m1, m2):
     return np.sqrt(d1) + np.sqrt(d2)
 
 
+@njit(cache=True)
+def integrate(s, drum, win, buf, order):
+    """:func:`ab3_step` of the :class:`~rotdisp.dem.state.KernelArrays` ``s`` in the
+    :class:`~rotdisp.dem.drum.Drum` ``drum`` (gravity, dt, the cell length); returns d_1 + d_2 [m].
+
+    ``win``, ``buf``, ``order`` as :func:`ab3_step` takes them.
+    """
+    return ab3_step(
+        s.pos,
+        s.vel,
+        s.omg,
+        s.hv,
+        s.ha,
+        s.hal,
+        win,
+        buf,
+        s.inv_mass,
+        s.inv_inertia,
+        drum.gravity,
+        drum.dt,
+        order,
+        drum.wall.length,
+        s.image,
+        s.ref,
+    )
+
+
 @njit(cache=True, parallel=True, fastmath={"contract"})
-def integrate(pos, vel, omg, hv, ha, hal, win, buf, inv_mass, inv_inertia, gravity, dt, order, length, image, ref):
+def ab3_step(pos, vel, omg, hv, ha, hal, win, buf, inv_mass, inv_inertia, gravity, dt, order, length, image, ref):
     """Advance every particle by one step; returns d_1 + d_2 [m], the two largest displacements since ``ref``.
 
     pos, vel, omg (N, 3) [m, m/s, rad/s] are advanced in place; hv, ha, hal (N, 2, 3) hold

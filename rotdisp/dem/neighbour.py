@@ -30,6 +30,16 @@ from numba import njit, prange
 from rotdisp import kernelcache  # noqa: F401  (cache invalidation across kernel files; before @njit)
 
 
+@njit(cache=True, inline="always")
+def nearest_image(dz, period):
+    """The axial separation dz [m] of two positions in [0, period) taken to its nearest periodic image [m]."""
+    if dz > 0.5 * period:
+        return dz - period
+    if dz < -0.5 * period:
+        return dz + period
+    return dz
+
+
 @njit(cache=True)
 def _bin(pos, length, cut):
     n = pos.shape[0]
@@ -83,7 +93,6 @@ def build(pos, radius, skin, length, nbr, nn):
     cap = nbr.shape[1]
     cut = 2.0 * radius.max() + skin
     cell, start, order, nx, ny, nz = _bin(pos, length, cut)
-    half = 0.5 * length
     need = np.zeros(n, np.int64)
     for i in prange(n):
         c = cell[i]
@@ -108,11 +117,7 @@ def build(pos, radius, skin, length, nbr, nn):
                         continue
                     ddx = pos[j, 0] - xi
                     ddy = pos[j, 1] - yi
-                    ddz = pos[j, 2] - zi
-                    if ddz > half:
-                        ddz -= length
-                    elif ddz < -half:
-                        ddz += length
+                    ddz = nearest_image(pos[j, 2] - zi, length)
                     rc = ri + radius[j]
                     if ddx * ddx + ddy * ddy + ddz * ddz < rc * rc:
                         if cnt < cap:

@@ -76,6 +76,7 @@ class DEMState:
 
     @property
     def n(self) -> int:
+        """Number of particles N."""
         return self.pos.shape[0]
 
     def arrays(self) -> dict[str, np.ndarray]:

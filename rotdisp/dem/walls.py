@@ -43,6 +43,7 @@ from numba import njit
 
 from rotdisp import kernelcache  # noqa: F401  (cache invalidation across kernel files; before @njit)
 from rotdisp.dem.contact import contact, damping
+from rotdisp.dem.neighbour import nearest_image
 
 #: tangential-history slots per particle for roughener contacts (2 lines x 3 spheres)
 ROUGH_SLOTS = 6
@@ -247,10 +248,7 @@ def wall_forces(
             zc = (mm + 0.5) * d_r
             ddz = zc - z
             span = n_line * d_r
-            if ddz > 0.5 * span:
-                ddz -= span
-            elif ddz < -0.5 * span:
-                ddz += span
+            ddz = nearest_image(ddz, span)
             ddx = radius * ccos[k] - x
             ddy = radius * csin[k] - y
             dist = math.sqrt(ddx * ddx + ddy * ddy + ddz * ddz)
