@@ -92,7 +92,7 @@ PAPER_LENGTH = paper.LENGTH  # m
 PAPER_DIAMETER = paper.DIAMETER  # m
 #: the paper's step criterion dt <= t_col / 30 (Section 3)
 STEPS_PER_COLLISION = paper.STEPS_PER_COLLISION
-#: most particles: neighbour indices are int32 (rotdisp.dem.state)
+#: most particles a state may hold: neighbour indices are int32 (every other count is int64)
 MAX_PARTICLES = 2**31 - 1
 #: most steps of a run: the wall angle is computed from step * dt, exact up to 2^53
 MAX_STEPS = 2**53

@@ -29,12 +29,11 @@ import numpy as np
 from numba import njit
 
 from rotdisp import kernelcache  # noqa: F401  (cache invalidation across kernel files; before @njit)
+from rotdisp.dem.params import MAX_PARTICLES
 from rotdisp.dem.walls import ROUGH_SLOTS
 
 #: initial neighbour-row capacity (half list); grown by the driver on overflow
 INITIAL_CAPACITY = 16
-#: most particles a state may hold: neighbour indices are int32 (every other count is int64)
-MAX_PARTICLES = 2**31 - 1
 
 
 @dataclass
