@@ -22,6 +22,10 @@ SNAKEFILE = REPO / "Snakefile"
 #: the jobs' `rotdisp` command is the one installed beside this interpreter
 ENV = {**os.environ, "PATH": f"{Path(sys.executable).parent}{os.pathsep}{os.environ.get('PATH', '')}"}
 
+#: ``rotdisp dem`` options of a tiny drum: a few hundred spheres (R = 3 cm, L = 12 mm: 316), a quarter
+#: of a second in all
+TINY_DEM = "--radius 0.03 --length 0.012 --settle 0.1 --warmup 0.04 --duration 0.1 --dt-out 0.02".split()
+
 
 def snakemake(workdir, *args, config=None):
     """Run Snakemake on the repository's Snakefile in ``workdir``; returns the CompletedProcess."""

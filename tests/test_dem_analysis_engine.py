@@ -10,52 +10,18 @@ import math
 import numpy as np
 import pytest
 import xarray as xr
+from helpers import TINY_DEM
 
 from rotdisp.cli import main
 
-#: a few hundred spheres (R = 3 cm, L = 12 mm: 316 of them), a quarter of a second in all
-TINY = [
-    "--radius",
-    "0.03",
-    "--length",
-    "0.012",
-    "--settle",
-    "0.1",
-    "--warmup",
-    "0.04",
-    "--duration",
-    "0.1",
-    "--dt-out",
-    "0.02",
-    "--seed",
-    "5",
-]
+TINY = [*TINY_DEM, "--seed", "5"]
 
 
 def test_tiny_drum_through_engine_and_analysis(tmp_path, capsys):
     traj, out, figs = tmp_path / "traj.nc", tmp_path / "analysis.nc", tmp_path / "figs"
     assert main(["dem", *TINY, "-o", str(traj), "--no-progress"]) == 0
-    assert (
-        main(
-            [
-                "dem-analyse",
-                str(traj),
-                "-o",
-                str(out),
-                "--segment",
-                "0.04",
-                "--segments",
-                "2",
-                "--observation",
-                "0.06",
-                "--bin",
-                "0.004",
-                "--figures",
-                str(figs),
-            ]
-        )
-        == 0
-    )
+    options = "--segment 0.04 --segments 2 --observation 0.06 --bin 0.004".split()
+    assert main(["dem-analyse", str(traj), "-o", str(out), *options, "--figures", str(figs)]) == 0
     assert "angle of repose" in capsys.readouterr().out
     with xr.open_dataset(traj) as t, xr.open_dataset(out) as res:
         assert res.sizes["t"] == 3 and res.sizes["segment"] == 2

@@ -7,6 +7,7 @@ import time
 import numpy as np
 import pytest
 import xarray as xr
+from helpers import TINY_DEM
 
 from rotdisp.cli import main
 from rotdisp.dem.params import DEMParams
@@ -14,21 +15,7 @@ from rotdisp.dem.params import DEMParams
 pytestmark = pytest.mark.usefixtures("one_thread")
 
 
-#: a few hundred spheres (R = 3 cm, L = 12 mm: 316), a fraction of a second
-TINY = [
-    "--radius",
-    "0.03",
-    "--length",
-    "0.012",
-    "--settle",
-    "0.1",
-    "--warmup",
-    "0.04",
-    "--duration",
-    "0.1",
-    "--dt-out",
-    "0.02",
-]
+TINY = TINY_DEM
 
 
 def test_tiny_drum_through_the_command_line(tmp_path):

@@ -47,25 +47,8 @@ def test_every_command_writes_with_the_umask(tmp_path, umask, capsys):
     assert mode(traj) == file_mode
 
     out, figs = tmp_path / "analysis.nc", tmp_path / "figs"
-    assert (
-        main(
-            [
-                "dem-analyse",
-                str(traj),
-                "-o",
-                str(out),
-                "--segment",
-                "0.02",
-                "--segments",
-                "2",
-                "--observation",
-                "0.02",
-                "--figures",
-                str(figs),
-            ]
-        )
-        == 0
-    )
+    options = "--segment 0.02 --segments 2 --observation 0.02".split()
+    assert main(["dem-analyse", str(traj), "-o", str(out), *options, "--figures", str(figs)]) == 0
     capsys.readouterr()
     assert mode(out) == file_mode and mode(figs) == dir_mode
     assert sorted(q.name for q in figs.iterdir()) == sorted(
