@@ -20,8 +20,9 @@ z + L rounds to L, goes to 0.0 without an image), so the unwrapped position z + 
 the true axial displacement. The kernel also returns the sum of the two largest
 displacements since the last neighbour-list build, d_1 + d_2 [m]: no pair's distance has
 changed by more (|d(x_j - x_i)| <= |dx_i| + |dx_j| <= d_1 + d_2), so the Verlet list stays
-valid while d_1 + d_2 < skin (the classical criterion 2 d_1 < skin rebuilds about twice as
-often when one particle moves fastest, as in an avalanche's foot).
+valid while d_1 + d_2 < skin, which is never stricter than the classical 2 d_1 < skin (in a
+rolling bed many particles move about equally fast, so it saved few builds: 69-78 steps per
+build before and after on the benchmark beds, docs/performance.md).
 
 Forces: the force and torque on particle i are the sums of the chunk windows of the
 force buffer that cover it (:mod:`rotdisp.dem.forces`), added in ascending chunk order
