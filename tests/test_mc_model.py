@@ -205,7 +205,7 @@ GOOD = dict(fill=0.26, beta=7.5, gamma=28.0, mixing="perfect", sigma=0.0, partic
         ("gamma", 7.5),
         ("gamma", 5.0),
         ("beta", -1.0),
-        ("mixing", "partial"),
+        ("mixing", "some"),
         ("sigma", -0.01),
         ("sigma", float("inf")),
         ("particles", 0),

@@ -1,7 +1,10 @@
 """The compiled event loop of the Monte Carlo model: power sums of z at every output time.
 
-See :mod:`rotdisp.montecarlo` for the model and the algorithm (difference-array accumulation,
-one random stream per particle, a fixed number of chunks).
+See :mod:`rotdisp.montecarlo` for the model (the mixing models, Eq. 9 and its variants, and the
+time in the flowing layer) and the algorithm (difference-array accumulation, one random stream
+per particle, a fixed number of chunks). The pieces of one avalanche are small inlined functions
+that other event loops can reuse: :func:`landing` (the landing point w2), :func:`layer_time`
+(t_s) and :func:`arc_half_angle` (the rigid-rotation time T(w) = 2 atan2(w, d) / Omega).
 """
 
 from __future__ import annotations
@@ -15,8 +18,15 @@ from rotdisp import (
     geometry,
     kernelcache,  # noqa: F401  (cache invalidation across kernel files; before @njit)
 )
-from rotdisp.montecarlo.params import N_CHUNKS, MonteCarloParams
+from rotdisp.montecarlo.params import MIXING, N_CHUNKS, MonteCarloParams
 from rotdisp.montecarlo.rng import normal, stream, uniform
+
+#: the mixing models' codes in the kernel: their index in MIXING
+MODE_PERFECT, MODE_NONE, MODE_PARTIAL, MODE_TABULATED = (
+    MIXING.index(m) for m in ("perfect", "none", "partial", "tabulated")
+)
+#: the landing table passed when the model has none (never read)
+NO_TABLE = np.zeros((1, 2))
 
 _ATAN_GRID = np.array([math.atan(k / 8.0) for k in range(9)])  # atan(k/8), k = 0..8
 _HALF_PI = 0.5 * math.pi
@@ -49,10 +59,72 @@ def arc_half_angle(w, d):
     return _HALF_PI - a if w > d else a
 
 
+@njit(cache=True, inline="always", error_model="numpy")
+def tabulated_landing(s, w1, W, cdf):
+    """w2 drawn from the tabulated conditional density of w2/W given w1/W (exact inverse CDF).
+
+    ``cdf[i, k]`` is the cumulative probability of the first k of the n2 uniform w2/W bins in the
+    row i of the n1 uniform w1/W bins (``cdf[i, 0] = 0``, ``cdf[i, n2] = 1``); the density is
+    constant within a bin, so with u uniform on [0, 1) and C[k] <= u < C[k + 1] the landing point
+    is w2 = W (k + (u - C[k]) / (C[k + 1] - C[k])) / n2. A bin of zero probability is never chosen.
+    """
+    n1 = cdf.shape[0]
+    n2 = cdf.shape[1] - 1
+    i = min(int(w1 / W * n1), n1 - 1)
+    s, u = uniform(s)
+    lo = 0
+    hi = n2  # invariant: cdf[i, lo] <= u < cdf[i, hi]
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        if cdf[i, mid] <= u:
+            lo = mid
+        else:
+            hi = mid
+    frac = (u - cdf[i, lo]) / (cdf[i, hi] - cdf[i, lo])
+    return s, W * (lo + min(frac, 1.0)) / n2
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def landing(s, w1, W, mode, p_mix, cdf):
+    """The landing half-chord w2 of an avalanche from w1, and whether it was redrawn (the mixing
+    models of :mod:`rotdisp.montecarlo`): ``mode`` is the index of the model in
+    :data:`~rotdisp.montecarlo.params.MIXING`.
+
+    perfect: w2 = W sqrt(u) (Eq. 9); none: w2 = w1 (no draw); partial: with probability p_mix
+    redrawn from Eq. 9, else w2 = w1 -- one uniform u decides and draws, u < p_mix and then
+    w2 = W sqrt(u / p_mix) (u / p_mix is uniform on [0, 1) given u < p_mix), so p_mix = 1 draws
+    exactly the numbers of perfect and p_mix = 0 (no draw) those of none; tabulated:
+    :func:`tabulated_landing`.
+    """
+    if mode == MODE_PERFECT:
+        s, u = uniform(s)
+        return s, W * math.sqrt(u), True
+    if mode == MODE_PARTIAL:
+        if p_mix > 0.0:
+            s, u = uniform(s)
+            if u < p_mix:
+                return s, W * math.sqrt(u / p_mix), True
+        return s, w1, False
+    if mode == MODE_TABULATED:
+        s, w2 = tabulated_landing(s, w1, W, cdf)
+        return s, w2, True
+    return s, w1, False
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def layer_time(w1, w2, t0, slope):
+    """Time in the flowing layer of an avalanche from w1 to w2: t_s = t0 + slope (w1 + w2) [s]."""
+    return t0 + slope * (w1 + w2)
+
+
 @njit(cache=True, parallel=True, error_model="numpy")
-def _power_sums(n_particles, seed, radius, d, W, tan_a, sigma, perfect, omega, dt_out, n_times):
+def _power_sums(n_particles, seed, radius, d, W, tan_a, sigma, mode, p_mix, cdf, t0, slope, omega, dt_out, n_times):
     """Power sums S_p(t_j) = sum_i z_i(t_j)^p, p = 1..4, and the number of avalanches up to t_j,
-    as an (n_times, 5) array."""
+    as an (n_times, 5) array.
+
+    An avalanche that leaves the bed at time t is booked at t + t_s / 2, the middle of its time
+    t_s in the layer, and the particle rejoins rigid rotation at t + t_s; with t_s = 0 this is
+    the instantaneous avalanche (t + 0.0 is t exactly, so the numbers are those of t_s = 0)."""
     acc = np.zeros((N_CHUNKS, n_times, 5))
     t_last = (n_times - 1) * dt_out
     inv_dt = 1.0 / dt_out
@@ -79,18 +151,18 @@ def _power_sums(n_particles, seed, radius, d, W, tan_a, sigma, perfect, omega, d
             period = 2.0 * half_arc / omega  # T(w1); constant without mixing
             z = 0.0
             while t <= t_last:
-                if perfect:
-                    s, u = uniform(s)
-                    w2 = W * math.sqrt(u)
-                else:
-                    w2 = w1
+                s, w2, moved = landing(s, w1, W, mode, p_mix, cdf)
                 span = w1 + w2
                 dz = tan_a * span
                 if sigma > 0.0:
                     s, xi = normal(s)
                     dz += sigma * span * xi
+                t_s = layer_time(w1, w2, t0, slope)
+                t_book = t + 0.5 * t_s
+                if t_book > t_last:
+                    break
                 zn = z + dz
-                j = min(int(math.ceil(t * inv_dt)), n_times - 1)
+                j = min(int(math.ceil(t_book * inv_dt)), n_times - 1)
                 z2 = z * z
                 zn2 = zn * zn
                 acc[c, j, 0] += dz
@@ -99,8 +171,9 @@ def _power_sums(n_particles, seed, radius, d, W, tan_a, sigma, perfect, omega, d
                 acc[c, j, 3] += zn2 * zn2 - z2 * z2
                 acc[c, j, 4] += 1.0
                 z = zn
-                if perfect:
+                if moved:
                     period = two_over_omega * arc_half_angle(w2, d)
+                t += t_s
                 t += period
                 w1 = w2
     out = np.zeros((n_times, 5))
@@ -111,9 +184,14 @@ def _power_sums(n_particles, seed, radius, d, W, tan_a, sigma, perfect, omega, d
     return out
 
 
-def moments(p: MonteCarloParams) -> np.ndarray:
+def moments(p: MonteCarloParams, cdf: np.ndarray | None = None) -> np.ndarray:
     """Run the kernel for ``p``: power sums S_1..S_4 of z and the avalanche count at every output
-    time, shape (n_times, 5)."""
+    time, shape (n_times, 5). ``cdf``: the landing table of ``mixing = "tabulated"`` as
+    :func:`rotdisp.montecarlo.landing.landing_cdf` gives it (read from ``p.landing_table`` if None)."""
+    if p.mixing == "tabulated" and cdf is None:
+        from rotdisp.montecarlo.landing import read_landing_cdf
+
+        cdf = read_landing_cdf(p.landing_table)
     h = p.depth
     d = p.radius - h
     W = geometry.half_chord(h, p.radius)
@@ -125,7 +203,11 @@ def moments(p: MonteCarloParams) -> np.ndarray:
         W,
         p.tan_alpha,
         p.sigma,
-        p.mixing == "perfect",
+        MIXING.index(p.mixing),
+        0.0 if p.mixing_p is None else p.mixing_p,
+        NO_TABLE if cdf is None else np.ascontiguousarray(cdf, dtype=np.float64),
+        p.transit_t0,
+        p.transit_slope,
         2.0 * math.pi * p.rps,
         p.dt_out,
         p.n_times,

@@ -2,12 +2,15 @@
 
 from __future__ import annotations
 
+import hashlib
+
 import numpy as np
 import xarray as xr
 
 from rotdisp import geometry, paper
 from rotdisp.io import provenance
 from rotdisp.montecarlo.kernel import moments
+from rotdisp.montecarlo.landing import read_landing_cdf
 from rotdisp.montecarlo.params import MonteCarloParams
 
 
@@ -47,6 +50,10 @@ def simulate(
     dt_out: float,
     radius: float = paper.RADIUS,
     rps: float = paper.RPS,
+    mixing_p: float | None = None,
+    landing_table: str | None = None,
+    transit_t0: float = 0.0,
+    transit_slope: float = 0.0,
 ) -> xr.Dataset:
     """Run the Monte Carlo model and return RMSD(t) and the mean displacement as an xarray Dataset.
 
@@ -54,14 +61,37 @@ def simulate(
     Dataset has data variables ``rmsd`` [m^2], ``mean_dz`` [m] and their standard errors on
     coordinate ``t`` [s], auxiliary coordinate ``tn`` (revolutions), and the inputs, ``tan_alpha``,
     the bed depth and the Froude number as attributes. Warns when the Froude number is outside
-    the rolling-mode range.
+    the rolling-mode range. ``mixing_p`` (partial), ``landing_table`` (tabulated) and the time in
+    the flowing layer t_s = ``transit_t0`` + ``transit_slope`` (w1 + w2) [s] as in :mod:`rotdisp.montecarlo`.
     """
-    return run(MonteCarloParams(fill, beta, gamma, mixing, sigma, particles, seed, t_end, dt_out, radius, rps))
+    return run(
+        MonteCarloParams(
+            fill,
+            beta,
+            gamma,
+            mixing,
+            sigma,
+            particles,
+            seed,
+            t_end,
+            dt_out,
+            radius,
+            rps,
+            mixing_p,
+            landing_table,
+            transit_t0,
+            transit_slope,
+        )
+    )
 
 
 def run(p: MonteCarloParams) -> xr.Dataset:
-    """:func:`simulate` for validated parameters ``p``."""
-    return to_dataset(p, summarise(moments(p), p.particles))
+    """:func:`simulate` for validated parameters ``p`` (a landing table is read and checked first)."""
+    cdf = read_landing_cdf(p.landing_table) if p.mixing == "tabulated" else None
+    ds = to_dataset(p, summarise(moments(p, cdf), p.particles))
+    if cdf is not None:
+        ds.attrs["landing_table_sha256"] = hashlib.sha256(np.ascontiguousarray(cdf).tobytes()).hexdigest()
+    return ds
 
 
 def to_dataset(p: MonteCarloParams, fields: dict[str, np.ndarray]) -> xr.Dataset:

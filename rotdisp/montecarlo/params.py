@@ -1,13 +1,16 @@
 """Inputs of one Monte Carlo run (:class:`MonteCarloParams`), validated once on construction.
 
 Symbols and units as in :mod:`rotdisp.geometry`: fill [1] (Eq. 4), beta and gamma [degree]
-(Eqs. 3, 6), sigma [1] (the collisional constant of Section 2), R [m], n [rev/s], times [s].
+(Eqs. 3, 6), sigma [1] (the collisional constant of Section 2), R [m], n [rev/s], times [s];
+the mixing models and the time in the flowing layer t_s = t0 + slope (w1 + w2) [s] as in
+:mod:`rotdisp.montecarlo`.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
@@ -15,7 +18,8 @@ from rotdisp import geometry, paper
 from rotdisp.points.grid import time_grid
 from rotdisp.validation import INT64_MAX, check_fields, param
 
-MIXING = ("perfect", "none")
+#: the mixing models (:mod:`rotdisp.montecarlo`); the kernel knows them by their index here
+MIXING = ("perfect", "none", "partial", "tabulated")
 #: chunks the kernel splits the particles into; fixed so results do not depend on the thread count
 N_CHUNKS = 64
 #: the paper's collisional dispersion constant (Section 2, Fig. 4): :data:`rotdisp.paper.SIGMA`
@@ -28,6 +32,10 @@ MAX_OUTPUT_TIMES = 1_000_000
 MAX_REVOLUTIONS = 1e9
 #: largest radius: the kernel's R^2 and W^2 = 2 R h - h^2 stay finite floats [m]
 MAX_RADIUS = 1e150
+#: largest time in the flowing layer t0 [s] and its slope [s/m]: far beyond any drum (a DEM's
+#: avalanche lasts ~1 s), small enough that t + t_s stays a float of the run's precision
+MAX_TRANSIT_S = 1e6
+MAX_TRANSIT_SLOPE = 1e6
 
 
 @dataclass(frozen=True)
@@ -44,7 +52,8 @@ class MonteCarloParams:
     gamma : float
         dynamic angle of repose, (beta, 90) [degree]
     mixing : str
-        "perfect" (Eq. 9) or "none" (w2 = w1)
+        "perfect" (Eq. 9), "none" (w2 = w1), "partial" (Eq. 9 with probability mixing_p, else
+        w2 = w1) or "tabulated" (w2 / W drawn from the conditional density in landing_table)
     sigma : float
         collisional dispersion constant, >= 0 [1]
     particles : int
@@ -59,6 +68,14 @@ class MonteCarloParams:
         cylinder radius R, > 0 [m]
     rps : float
         rotation speed n, > 0 [rev/s]
+    mixing_p : float or None
+        probability p that the landing point is redrawn, [0, 1]; required by and only for "partial"
+    landing_table : str or None
+        NetCDF file with ``landing_density(w1_frac, w2_frac)``; required by and only for "tabulated"
+    transit_t0 : float
+        time in the flowing layer at w1 + w2 = 0, >= 0 [s]
+    transit_slope : float
+        growth of the time in the layer with w1 + w2, >= 0 [s/m]
     """
 
     fill: float = param(
@@ -69,7 +86,10 @@ class MonteCarloParams:
         help="dynamic angle of repose, > beta", unit="degree", lo=0.0, lo_open=True, hi=90.0, hi_open=True
     )
     mixing: str = param(
-        help="avalanche mixing: perfect (w2 drawn from Eq. 9) or none (w2 = w1)", kind=str, choices=MIXING
+        help="avalanche mixing: perfect (w2 drawn from Eq. 9), none (w2 = w1), partial (redrawn with "
+        "probability --mixing-p) or tabulated (w2/W drawn from --landing-table)",
+        kind=str,
+        choices=MIXING,
     )
     sigma: float = param(
         help=f"collisional dispersion: std of the extra axial step per unit (w1 + w2); paper {SIGMA_PAPER}", lo=0.0
@@ -81,6 +101,32 @@ class MonteCarloParams:
     radius: float = param(paper.RADIUS, help="cylinder radius R", unit="m", lo=0.0, lo_open=True, hi=MAX_RADIUS)
     rps: float = param(
         paper.RPS, help="rotation speed n, e.g. 1/12", unit="rev/s", lo=0.0, lo_open=True, default_text="1/12"
+    )
+    mixing_p: float | None = param(
+        None,
+        help="mixing partial: probability that the landing point is redrawn from Eq. 9 (1 perfect, 0 none)",
+        lo=0.0,
+        hi=1.0,
+        nullable=True,
+        none_text="unset; required by mixing partial",
+    )
+    landing_table: str | None = param(
+        None,
+        help="mixing tabulated: NetCDF file with landing_density(w1_frac, w2_frac), the conditional "
+        "density of w2/W given w1/W (a DEM point file has it)",
+        kind=str,
+        nullable=True,
+        none_text="unset; required by mixing tabulated",
+    )
+    transit_t0: float = param(
+        0.0, help="time in the flowing layer t_s = t0 + slope (w1 + w2): t0", unit="s", lo=0.0, hi=MAX_TRANSIT_S
+    )
+    transit_slope: float = param(
+        0.0,
+        help="time in the flowing layer t_s = t0 + slope (w1 + w2): slope",
+        unit="s/m",
+        lo=0.0,
+        hi=MAX_TRANSIT_SLOPE,
     )
 
     def __post_init__(self):
@@ -96,11 +142,23 @@ class MonteCarloParams:
                 f"t_end / dt_out = {ratio:.3g} output times exceeds the allowed {MAX_OUTPUT_TIMES} "
                 f"(t_end = {self.t_end:g} s, dt_out = {self.dt_out:g} s)"
             )
+        self._check_mixing()
         if self.t_end * self.rps > MAX_REVOLUTIONS:
             raise ValueError(
                 f"t_end * rps = {self.t_end * self.rps:.3g} revolutions exceeds the allowed "
                 f"{MAX_REVOLUTIONS:g} (t_end = {self.t_end:g} s, rps = {self.rps:g} rev/s)"
             )
+
+    def _check_mixing(self) -> None:
+        """mixing_p with (and only with) partial, landing_table with (and only with) tabulated."""
+        for name, model in (("mixing_p", "partial"), ("landing_table", "tabulated")):
+            value = getattr(self, name)
+            if self.mixing == model and value is None:
+                raise ValueError(f"{name} = None is out of range: mixing {model} needs it")
+            if self.mixing != model and value is not None:
+                raise ValueError(f"{name} = {value!r} is out of range: allowed only with mixing {model}")
+        if self.landing_table is not None and not Path(self.landing_table).is_file():
+            raise ValueError(f"landing_table = {self.landing_table!r} is not a file")
 
     @property
     def n_times(self) -> int:

@@ -41,6 +41,36 @@ Fill 0.5 (d = 0, W = R, T(w) = tau = 1/(2n) for every w)
     The geometric (a^2) and collisional (sigma^2) parts are additive, and RMSD / (a^2 R^2) at
     sigma = 0 depends on t n only (Eq. 12).
 
+Fill 0.5, partial mixing and a time in the flowing layer
+    Partial mixing redraws the landing point from Eq. 9 with probability p (q = 1 - p keeps
+    w_k = w_{k-1}), so the landing chain is stationary in L with Var w = v = R^2 / 18 and
+    Cov(w_i, w_j) = v q^|i - j|. The spans s_k = w_{k-1} + w_k then have E[s_k^2] =
+    2 v (1 + q) + 4 mu^2 (mu = 2R/3) and Cov(s_k, s_{k+n}) = v q^(n-1) (1 + q)^2, n >= 1, so ::
+
+        Var S_m = a^2 [2 v (1 + q) m + 2 v (1 + q)^2 G(m)] + sigma^2 m [2 v (1 + q) + 4 mu^2]
+                = a^2 R^2 [(1 + q) m + (1 + q)^2 G(m)] / 9 + sigma^2 R^2 m (17 + q) / 9,
+        G(m)    = sum_{n=1}^{m-1} (m - n) q^(n-1) = (m p - 1 + q^m) / p^2   (m (m - 1) / 2 at p = 0)
+
+    which is the perfect-mixing line at p = 1 and the no-mixing line at p = 0. A constant time
+    t_s in the layer makes every cycle tau' = tau + t_s long, the k-th avalanche (booked at the
+    middle of its passage) coming at u tau + t_s / 2 + (k - 1) tau', so the count m(t) has ::
+
+        P(m >= k) = clip((t - t_s / 2 - (k - 1) tau') / tau, 0, 1),    k >= 1,
+
+    independent of the w's, and with c = 4 a R / 3 (law of total variance) ::
+
+        RMSD(t) = sum_k P(m >= k) [Var S_k - Var S_{k-1}] + c^2 Var m,   <z(t)> = c E[m],
+        E m = sum_k P(m >= k),   E m^2 = sum_k (2k - 1) P(m >= k),
+
+    which is the formula above at t_s = 0. At long times RMSD ~ D t with ::
+
+        D = [4 a^2 v (1 + q) / p + sigma^2 (2 v (1 + q) + 4 mu^2)] / tau',   p > 0.
+
+    Without mixing a layer time t_s = t0 + slope (w1 + w2) = t0 + 2 slope w is fixed per
+    particle, and the same count law with t_s(w) and tau'(w) = tau + t_s(w), averaged over the
+    particles' density 2 w / R^2, gives RMSD = E[4 w^2 (a^2 E[m^2 | w] + sigma^2 E[m | w])] -
+    (E[2 a w E[m | w]])^2 (a one-dimensional quadrature, :func:`half_fill_rmsd`).
+
 Long times, general fill
     Perfect mixing (Markov renewal-reward CLT): with cycle reward Y_k = Delta_k - v T(w_{k-1}),
     a 1-dependent stationary sequence, RMSD(t) ~ D t with ::
@@ -97,12 +127,27 @@ def avalanche_rate(fill: float, radius: float = paper.RADIUS, rps: float = paper
 
 
 def half_fill_rmsd(
-    t, beta: float, gamma: float, mixing: str, sigma: float = 0.0, radius: float = paper.RADIUS, rps: float = paper.RPS
+    t,
+    beta: float,
+    gamma: float,
+    mixing: str,
+    sigma: float = 0.0,
+    radius: float = paper.RADIUS,
+    rps: float = paper.RPS,
+    *,
+    mixing_p: float | None = None,
+    transit_t0: float = 0.0,
+    transit_slope: float = 0.0,
 ):
-    """Exact expected RMSD(t) [m^2] of the Monte Carlo model at fill 0.5 (see the module docstring)."""
-    check_choice("mixing", mixing, ("perfect", "none"))
-    check_range("sigma", sigma, 0.0)
-    a = geometry.tan_alpha(beta, gamma)
+    """Exact expected RMSD(t) [m^2] of the Monte Carlo model at fill 0.5 (see the module docstring).
+
+    ``mixing``: perfect, none or partial (with ``mixing_p``); the time in the layer t_s =
+    ``transit_t0`` [s] + ``transit_slope`` [s/m] (w1 + w2), a slope only without mixing (with
+    mixing the count of avalanches depends on the w's and there is no closed form).
+    """
+    a, x, layer = _half_fill_args(beta, gamma, mixing, sigma, radius, rps, mixing_p, transit_t0, transit_slope)
+    if layer:
+        return _half_fill_layer(t, a, mixing, sigma, radius, rps, mixing_p, transit_t0, transit_slope)[1]
     x = np.asarray(t, dtype=float) * 2.0 * rps  # t / tau, tau = 1 / (2 n)
     K = np.floor(x)
     f = x - K
@@ -119,9 +164,116 @@ def half_fill_rmsd(
     return (1.0 - f) * var(K) + f * var(K + 1.0) + f * (1.0 - f) * c * c
 
 
-def half_fill_mean(t, beta: float, gamma: float, radius: float = paper.RADIUS, rps: float = paper.RPS):
-    """Exact expected mean displacement [m] at fill 0.5: (4 a R / 3) t / tau = bulk_velocity * t."""
-    return bulk_velocity(0.5, beta, gamma, radius, rps) * np.asarray(t, dtype=float)
+def half_fill_mean(
+    t,
+    beta: float,
+    gamma: float,
+    radius: float = paper.RADIUS,
+    rps: float = paper.RPS,
+    *,
+    transit_t0: float = 0.0,
+    transit_slope: float = 0.0,
+):
+    """Exact expected mean displacement [m] at fill 0.5: (4 a R / 3) t / tau = bulk_velocity * t
+    without a layer time, (4 a R / 3) E[m(t)] with a constant one (or, with a slope, without
+    mixing: then the mean is the same for every mixing model only at t_s constant)."""
+    a, _, layer = _half_fill_args(beta, gamma, "none", 0.0, radius, rps, None, transit_t0, transit_slope)
+    if not layer:
+        return bulk_velocity(0.5, beta, gamma, radius, rps) * np.asarray(t, dtype=float)
+    return _half_fill_layer(t, a, "none", 0.0, radius, rps, None, transit_t0, transit_slope)[0]
+
+
+def _half_fill_args(beta, gamma, mixing, sigma, radius, rps, mixing_p, transit_t0, transit_slope):
+    check_choice("mixing", mixing, ("perfect", "none", "partial"))
+    check_range("sigma", sigma, 0.0)
+    check_range("transit_t0", transit_t0, 0.0, unit="s")
+    check_range("transit_slope", transit_slope, 0.0, unit="s/m")
+    if (mixing == "partial") != (mixing_p is not None):
+        raise ValueError(f"mixing_p = {mixing_p!r}: needed by, and only by, mixing partial (mixing = {mixing!r})")
+    if mixing_p is not None:
+        check_range("mixing_p", mixing_p, 0.0, 1.0)
+    if transit_slope > 0.0 and mixing != "none" and not (mixing == "partial" and mixing_p == 0.0):
+        raise ValueError(
+            f"transit_slope = {transit_slope!r} s/m: a closed form at fill 0.5 exists only without mixing "
+            "(with mixing the avalanche count depends on the landing points)"
+        )
+    layer = transit_t0 > 0.0 or transit_slope > 0.0 or mixing == "partial"
+    return geometry.tan_alpha(beta, gamma), None, layer
+
+
+#: nodes of the midpoint rule over the particles' w at fill 0.5 without mixing and with a slope
+#: (the integrand is piecewise smooth: error ~ 1 / n^2, below 1e-7 relative)
+W_NODES = 4000
+
+
+def _half_fill_layer(t, a, mixing, sigma, radius, rps, mixing_p, t0, slope):
+    """(mean, RMSD) at fill 0.5 with the partial-mixing variance and the count law of a layer time."""
+    t = np.asarray(t, dtype=float)
+    tau = 0.5 / rps
+    q = 1.0 if mixing == "none" else (0.0 if mixing == "perfect" else 1.0 - mixing_p)
+    if slope > 0.0:  # no mixing: per particle w, t_s = t0 + 2 slope w
+        w = (np.arange(W_NODES) + 0.5) / W_NODES * radius
+        weight = 2.0 * w / radius**2 * (radius / W_NODES)
+        em, em2 = _count_moments(t[..., None], tau, t0 + 2.0 * slope * w)
+        s = 2.0 * w
+        mean = np.sum(weight * a * s * em, axis=-1)
+        second = np.sum(weight * s * s * (a * a * em2 + sigma * sigma * em), axis=-1)
+        return mean, np.maximum(second - mean * mean, 0.0)
+    k_max = int(np.ceil(np.max(t, initial=0.0) / (tau + t0))) + 2
+    k = np.arange(1, k_max + 1, dtype=float)
+    surv = np.clip((t[..., None] - 0.5 * t0 - (k - 1.0) * (tau + t0)) / tau, 0.0, 1.0)  # P(m >= k)
+    var = partial_mixing_variance(np.arange(k_max + 1), a, sigma, q, radius)
+    em = surv.sum(axis=-1)
+    em2 = (surv * (2.0 * k - 1.0)).sum(axis=-1)
+    c = 4.0 * a * radius / 3.0
+    return c * em, (surv * np.diff(var)).sum(axis=-1) + c * c * (em2 - em * em)
+
+
+def _count_moments(t, tau, t_s):
+    """E[m], E[m^2] of the avalanche count at t for cycles tau + t_s booked at u tau + t_s / 2 + ..."""
+    t, t_s = np.broadcast_arrays(np.asarray(t, dtype=float), np.asarray(t_s, dtype=float))
+    k_max = int(np.ceil(np.max(t, initial=0.0) / tau)) + 2
+    em = np.zeros(t.shape)
+    em2 = np.zeros(t.shape)
+    for k in range(1, k_max + 1):
+        surv = np.clip((t - 0.5 * t_s - (k - 1) * (tau + t_s)) / tau, 0.0, 1.0)
+        em += surv
+        em2 += (2 * k - 1) * surv
+    return em, em2
+
+
+def partial_mixing_variance(m, a: float, sigma: float, q: float, radius: float = paper.RADIUS):
+    """Var S_m [m^2] of the displacement after m avalanches at fill 0.5 with partial mixing,
+    q = 1 - p the probability that the landing point is kept (module docstring); G(m) summed
+    as positive partial sums (no cancellation at small p)."""
+    m = np.asarray(m, dtype=np.int64)
+    n = int(np.max(m, initial=0)) + 1
+    geometric = np.concatenate(([0.0], np.cumsum(q ** np.arange(n))))  # H(j) = sum_{i<j} q^i
+    G = np.concatenate(([0.0], np.cumsum(geometric[:n])))  # G(m) = sum_{j=1}^{m-1} H(j), H(0) = 0
+    v, mu = radius * radius / 18.0, 2.0 * radius / 3.0
+    mf = m.astype(float)
+    geo = 2.0 * v * (1.0 + q) * mf + 2.0 * v * (1.0 + q) ** 2 * G[m]
+    return a * a * geo + sigma * sigma * mf * (2.0 * v * (1.0 + q) + 4.0 * mu * mu)
+
+
+def half_fill_partial_slope(
+    beta: float,
+    gamma: float,
+    mixing_p: float,
+    sigma: float = 0.0,
+    transit_t0: float = 0.0,
+    radius: float = paper.RADIUS,
+    rps: float = paper.RPS,
+) -> float:
+    """Long-time growth rate D = lim RMSD / t [m^2/s] at fill 0.5 with partial mixing (p > 0) and a
+    constant time ``transit_t0`` [s] in the layer (module docstring)."""
+    check_range("mixing_p", mixing_p, 0.0, 1.0, lo_open=True)
+    check_range("transit_t0", transit_t0, 0.0, unit="s")
+    a = geometry.tan_alpha(beta, gamma)
+    q = 1.0 - mixing_p
+    v, mu = radius * radius / 18.0, 2.0 * radius / 3.0
+    tau = 0.5 / rps + transit_t0
+    return (4.0 * a * a * v * (1.0 + q) / mixing_p + sigma * sigma * (2.0 * v * (1.0 + q) + 4.0 * mu * mu)) / tau
 
 
 def _landing_moments(fill, radius, rps):

@@ -1,0 +1,92 @@
+r"""The landing table of ``mixing = "tabulated"``: a conditional density of w2/W given w1/W, read and checked.
+
+The table is the NetCDF variable ``landing_density`` [1] on the dimensions ``w1_frac`` and
+``w2_frac`` (what the DEM analysis measures, one per DEM point): the bin centres of x1 = w1/W
+and x2 = w2/W, n1 and n2 uniform bins of [0, 1] (centres (k + 1/2)/n), and in row i the density
+f_i(x2) of x2 given that x1 falls in bin i, constant within a bin (each row integrates to 1 over
+x2; a row without data is NaN). The Monte Carlo draws from it by the exact inverse of the
+piecewise-linear CDF (:func:`rotdisp.montecarlo.kernel.tabulated_landing`):
+
+    C_i[0] = 0,   C_i[k] = sum_{j < k} f_i(x2_j) / n2,   normalised so that C_i[n2] = 1.
+
+A row without data (NaN, or all zero) takes the row of the nearest bin with data (the lower of
+two equally near): the DEM has few passages where the surface flux Omega w is small, near the
+surface centre, and a particle there lands as its nearest measured neighbours do. Any negative
+or infinite density, a table with no row of data, or bins that are not uniform on [0, 1] is an
+error naming the file.
+"""
+
+from __future__ import annotations
+
+from os import PathLike
+
+import numpy as np
+
+#: the table's variable and dimensions (the DEM analysis writes them)
+VARIABLE = "landing_density"
+DIMS = ("w1_frac", "w2_frac")
+#: bin centres must be (k + 1/2)/n to this absolute tolerance
+CENTRE_ATOL = 1e-9
+#: a row must integrate to 1 to this tolerance before it is normalised (a looser row is not a density)
+ROW_RTOL = 1e-3
+
+
+def uniform_centres(n: int) -> np.ndarray:
+    """Centres (k + 1/2)/n, k = 0 .. n - 1, of n uniform bins of [0, 1]."""
+    return (np.arange(n) + 0.5) / n
+
+
+def landing_cdf(density, x1=None, x2=None, source: str = "table") -> np.ndarray:
+    """The (n1, n2 + 1) cumulative table of the conditional density ``density`` (n1, n2) (module
+    docstring); ``x1``, ``x2`` the bin centres (checked uniform when given). ``ValueError``
+    naming ``source`` for a table that is not a conditional density."""
+    f = np.array(density, dtype=np.float64)
+    if f.ndim != 2 or min(f.shape) < 1:
+        raise ValueError(f"{source}: {VARIABLE} must be a 2-d table (w1_frac, w2_frac), got shape {f.shape}")
+    for name, centres, n in (("w1_frac", x1, f.shape[0]), ("w2_frac", x2, f.shape[1])):
+        if centres is not None and not np.allclose(centres, uniform_centres(n), rtol=0.0, atol=CENTRE_ATOL):
+            raise ValueError(f"{source}: {name} is not the centres (k + 1/2)/{n} of {n} uniform bins of [0, 1]")
+    nan_row = np.isnan(f).all(axis=1)
+    bad = ~nan_row[:, None] & ~(np.isfinite(f) & (f >= 0.0))
+    if bad.any():
+        i, k = np.argwhere(bad)[0]
+        raise ValueError(
+            f"{source}: {VARIABLE}[{i}, {k}] = {float(f[i, k])!r} is out of range: a density is finite and >= 0 "
+            "(only a whole row may be NaN: no data)"
+        )
+    total = np.where(nan_row, 0.0, np.nansum(f, axis=1)) / f.shape[1]
+    data = total > 0.0
+    if not data.any():
+        raise ValueError(f"{source}: {VARIABLE} has no row with data")
+    off = data & ~np.isclose(total, 1.0, rtol=ROW_RTOL, atol=0.0)
+    if off.any():
+        i = int(np.flatnonzero(off)[0])
+        raise ValueError(
+            f"{source}: {VARIABLE} row {i} integrates to {total[i]:.6g} over w2_frac, not 1: not a conditional density"
+        )
+    rows = np.flatnonzero(data)
+    nearest = rows[np.argmin(np.abs(np.arange(f.shape[0])[:, None] - rows[None, :]), axis=1)]
+    f = f[nearest]
+    cdf = np.zeros((f.shape[0], f.shape[1] + 1))
+    cdf[:, 1:] = np.cumsum(f, axis=1)
+    cdf /= cdf[:, -1:]
+    cdf[:, -1] = 1.0
+    return cdf
+
+
+def read_landing_cdf(path: str | PathLike) -> np.ndarray:
+    """:func:`landing_cdf` of the ``landing_density`` table in the NetCDF file ``path``."""
+    import xarray as xr
+
+    try:
+        with xr.open_dataset(path) as ds:
+            if VARIABLE not in ds.variables:
+                raise ValueError(
+                    f"{str(path)!r}: variable {VARIABLE!r} missing (the landing table of mixing tabulated)"
+                )
+            table = ds[VARIABLE].load()
+    except (OSError, RuntimeError) as err:
+        raise ValueError(f"{str(path)!r} cannot be read as NetCDF: {err}") from None
+    if table.dims != DIMS:
+        raise ValueError(f"{str(path)!r}: {VARIABLE} has dims {table.dims}, expected {DIMS}")
+    return landing_cdf(table.values, table[DIMS[0]].values, table[DIMS[1]].values, source=str(path))
