@@ -6,22 +6,32 @@ several repeats after JIT warm-up, avalanches per second, the ratio to numpy, an
 first call in a fresh interpreter (numba's on-disk cache, ``cache=True``, makes it a load, not a
 compile, after the first run on a machine).
 
+Then the cost per avalanche of the mixing models and the time in the flowing layer (issue 18:
+within 1.5x of perfect mixing without a layer time), the variants timed interleaved, repeat by
+repeat, so a busy machine slows them alike: partial (p = 0.5), tabulated (a 20 x 20 table of
+Eq. 9, the DEM's size), and perfect, partial and tabulated with t_s = 0.3 s + 10 s/m (w1 + w2).
+
     python benchmarks/mc_throughput.py [--repeats 7] [--threads 2]
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import os
 import statistics
 import subprocess
 import sys
+import tempfile
 import time
+from pathlib import Path
 
 import numba
+import numpy as np
+import xarray as xr
 
 from rotdisp import montecarlo as mc
-from rotdisp.montecarlo import kernel, reference
+from rotdisp.montecarlo import kernel, landing, reference
 
 CASE = mc.MonteCarloParams(
     fill=0.26,
@@ -51,6 +61,43 @@ def median_time(fn, repeats: int) -> float:
     return statistics.median(times)
 
 
+def variants(table: str) -> dict[str, mc.MonteCarloParams]:
+    """The mixing models and the layer time on :data:`CASE` (``table``: a landing-table file)."""
+    layer = dict(transit_t0=0.3, transit_slope=10.0)
+    partial = dict(mixing="partial", mixing_p=0.5)
+    tabulated = dict(mixing="tabulated", landing_table=table)
+    cases = {"perfect": {}, "partial p 0.5": partial, "tabulated 20x20": tabulated, "perfect + layer": layer}
+    cases.update({"partial + layer": {**partial, **layer}, "tabulated + layer": {**tabulated, **layer}})
+    return {name: dataclasses.replace(CASE, **kw) for name, kw in cases.items()}
+
+
+def write_eq9_table(path: Path, n: int = 20) -> str:
+    """Eq. 9 as a landing table of n x n bins (the layout of the DEM analysis)."""
+    x = landing.uniform_centres(n)
+    density = np.tile(2.0 * x, (n, 1))
+    xr.Dataset({landing.VARIABLE: (landing.DIMS, density)}, coords={"w1_frac": x, "w2_frac": x}).to_netcdf(path)
+    return str(path)
+
+
+def per_avalanche(repeats: int) -> None:
+    """Median ns per avalanche of each :func:`variants`, timed interleaved, and the ratio to perfect."""
+    with tempfile.TemporaryDirectory() as tmp:
+        cases = variants(write_eq9_table(Path(tmp) / "eq9.nc"))
+        cdfs = {k: landing.read_landing_cdf(p.landing_table) if p.landing_table else None for k, p in cases.items()}
+        counts = {k: kernel.moments(p, cdfs[k])[-1, 4] for k, p in cases.items()}  # warm-up
+        times: dict[str, list[float]] = {k: [] for k in cases}
+        for _ in range(repeats):
+            for k, p in cases.items():
+                t0 = time.perf_counter()
+                kernel.moments(p, cdfs[k])
+                times[k].append(time.perf_counter() - t0)
+    base = statistics.median(times["perfect"]) / counts["perfect"]
+    print("cost per avalanche (interleaved medians; ratio to perfect mixing without a layer time):")
+    for k in cases:
+        cost = statistics.median(times[k]) / counts[k]
+        print(f"  {k:18s} {cost * 1e9:6.1f} ns  {counts[k]:.4g} avalanches  {cost / base:.2f}x")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--repeats", type=int, default=7)
@@ -76,6 +123,7 @@ def main() -> None:
     )
     print(f"numpy event loop: {t_numpy * 1e3:.1f} ms  ({avalanches / t_numpy:.3g} avalanches/s)")
     print(f"speed-up over numpy: {t_numpy / t_numba:.1f}x")
+    per_avalanche(args.repeats)
 
 
 if __name__ == "__main__":

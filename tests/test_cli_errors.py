@@ -129,7 +129,7 @@ def test_every_option_refuses_bad_values(tmp_path, inputs, capsys, cmd, name, va
 
 
 #: per command, (extra arguments as typed, the name the one-line error must contain); FIGS: a figures
-#: directory under tmp_path
+#: directory under tmp_path, CUBE the small cube-like file (a NetCDF file without a landing table)
 CROSS_FIELD_CASES = {
     "mc": [
         ("--beta 30 --gamma 28", "gamma"),
@@ -138,7 +138,13 @@ CROSS_FIELD_CASES = {
         ("--t-end 1e12 --dt-out 1e7", "t_end * rps"),
         ("--fill", "--fill"),
         ("--bogus 1", "--bogus"),
-        ("--mixing partial", "--mixing"),
+        ("--mixing some", "--mixing"),
+        ("--mixing partial", "mixing_p"),
+        ("--mixing partial --mixing-p 1.5", "mixing_p"),
+        ("--mixing-p 0.5", "mixing_p"),
+        ("--mixing tabulated", "landing_table"),
+        ("--mixing tabulated --landing-table CUBE", "landing_density"),
+        ("--transit-t0 -1", "transit_t0"),
     ],
     "dem": [
         ("--dt 2e-5", "dt"),
@@ -191,7 +197,8 @@ CROSS_FIELD = [(cmd, extra.split(), name) for cmd, cases in CROSS_FIELD_CASES.it
 def test_cross_field_rules_and_selections_are_refused(tmp_path, inputs, capsys, cmd, extra, name):
     argv = command(cmd, inputs, tmp_path / "out.nc")
     for flag, value in zip(extra[::2], extra[1::2]):
-        argv = set_option(argv, flag, str(tmp_path / "figs") if value == "FIGS" else value)
+        value = {"FIGS": str(tmp_path / "figs"), "CUBE": str(inputs / "cube.nc")}.get(value, value)
+        argv = set_option(argv, flag, value)
     if len(extra) % 2:
         argv = [a for a in argv if a != extra[-1]] + [extra[-1]]
         if extra[-1] == "--fill":

@@ -16,13 +16,33 @@ Each of N point particles alternates between
        Delta z = (w1 + w2) (tan alpha + sigma xi),     xi ~ N(0, 1)          (Eq. 7 + collisional term)
 
    with tan alpha from Eq. 6 and sigma the collisional dispersion constant (paper: 0.055;
-   0 switches it off). The landing point is drawn from
+   0 switches it off). The landing point is drawn from one of the mixing models
 
-       perfect mixing:  p(w2) = 2 w2 / W^2 on [0, W], independent of w1     (Eq. 9, W = sqrt(2Rh - h^2))
-       no mixing:       w2 = w1.
+       perfect:    p(w2) = 2 w2 / W^2 on [0, W], independent of w1          (Eq. 9, W = sqrt(2Rh - h^2))
+       none:       w2 = w1
+       partial:    with probability p (``mixing_p``, [0, 1]) w2 is redrawn from Eq. 9, else
+                   w2 = w1: p = 1 is perfect, p = 0 none, and corr(w1, w2) = 1 - p in the
+                   stationary state
+       tabulated:  w2 / W drawn from a conditional density f(x2 | x1) of x2 = w2 / W given
+                   x1 = w1 / W, constant within the n1 x n2 uniform bins of a table (the DEM's
+                   measured ``landing_density``; :mod:`rotdisp.montecarlo.landing`), by the
+                   exact inverse of its piecewise-linear CDF.
 
-Initially the particles are uniform over the bed cross-section at z = 0, so a particle on the
-circle of half-chord w first reaches the surface after a time uniform on [0, T(w)].
+Time in the flowing layer. A particle that leaves the bed at A (w1) at time t spends
+
+       t_s(w1, w2) = t0 + slope (w1 + w2)          [s]; t0 [s], slope [s/m] >= 0
+
+in the layer and rejoins rigid rotation at B (w2) at t + t_s; its axial step Delta z is booked
+at the middle of the passage, t + t_s / 2 (the step nearest, in the time-integrated square, to
+a steady motion through the layer). The default t0 = slope = 0 is the paper's instantaneous
+avalanche, number for number. The cycle of a particle is T(w1) + t_s, so the layer stretches
+the period of the RMSD's oscillation (at fill 0.5 from tau = 1/(2n) to tau + t_s) and lowers the
+bulk velocity by the factor E[T] / E[T + t_s].
+
+Initially the particles are uniform over the bed cross-section at z = 0 (the layer empty), so a
+particle on the circle of half-chord w first reaches the surface after a time uniform on [0, T(w)].
+Closed forms (fill 0.5, every mixing model but tabulated, a constant layer time; long times):
+:mod:`rotdisp.montecarlo.theory`.
 
 Outputs on the grid t_j = j dt_out, j = 0 .. M (t_M <= t_end), with z(t) right-continuous
 (an avalanche at t_j counts at t_j):
