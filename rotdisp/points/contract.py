@@ -166,6 +166,24 @@ CONTRACTS = {
         series={**SERIES, "avalanches": "1"},
         constants=("particles", "t_end", "radius", "rps"),
     ),
+    "mc_measured": PointContract(
+        model="mc_measured",
+        model_attr="montecarlo_measured",
+        title="Monte Carlo with the DEM's measured avalanche",
+        dims=MODEL_DIMS["mc_measured"],
+        series={**SERIES, "avalanches": "1"},
+        constants=("particles", "t_end", "radius", "rps"),
+    ),
+    "p_fit": PointContract(
+        model="p_fit",
+        model_attr="mixing_fit",
+        title="partial mixing fitted to the DEM's RMSD",
+        dims=MODEL_DIMS["p_fit"],
+        series={"rmsd": "m2"},
+        scalars={"p_fit": "1", "p_fit_err": "1"},
+        constants=("particles", "radius", "rps"),
+        cube_names={"rmsd": "rmsd_mc_p_fit", "p_fit": "p_fit", "p_fit_err": "p_fit_err"},
+    ),
 }
 
 

@@ -35,6 +35,8 @@ MODEL_DIMS = {
     "dem": ("fill", "beta", "length"),
     "cal": ("fill", "length"),  # sigma calibrated on the horizontal drum of each (fill, L)
     "mc_matched": ("fill", "beta", "mixing", "length"),  # the Monte Carlo matched to each DEM point
+    "mc_measured": ("fill", "beta", "length"),  # the Monte Carlo with each DEM point's measured avalanche
+    "p_fit": ("fill", "beta", "length"),  # partial mixing's p fitted to each DEM point's RMSD
 }
 #: the Monte Carlo's axes, in the cube's order
 MC_DIMS = MODEL_DIMS["mc"]

@@ -26,6 +26,25 @@ gamma (from its cross-section angle by Eq. 3), the fill its bed has (measured) a
 calibrated for its (fill, L), for both mixing hypotheses. Its file carries the DEM point's axes
 (``fill`` is the DEM's requested fill, the axis it is filed under) and the inputs it ran with as
 ``mc_fill``, ``mc_gamma``, ``mc_sigma``.
+
+The Monte Carlo with what was measured (issue 18)
+-------------------------------------------------
+For every DEM point the Monte Carlo runs with the avalanche the DEM's analysis measured, particle
+by particle, and nothing fitted to an RMSD: the DEM's gamma and fill as above, the landing points
+drawn from its conditional density of w2/W given w1/W (``landing_density``, mixing tabulated), the
+time in the layer t_s = t0 + slope (w1 + w2) with its fitted law (``transit_t0_dem``,
+``transit_slope_dem``) and sigma measured from the passages (``sigma_passage_dem``, the spread of
+dz / (w1 + w2) about tan alpha) instead of the horizontal drum's calibration. A DEM point file
+without these variables is refused with a one-line error naming the first one missing.
+
+As a check of that route, the probability p of partial mixing (the others inputs as measured) is
+fitted to the DEM's RMSD g(t) by least squares over 0 < t <= T: the Monte Carlo runs at p_k = k /
+K_P, k = 0 .. K_P, with the same seed (one uniform u decides a redraw, u < p, so the runs share
+their random numbers and RMSD(t; p) is smooth in p); between two nodes RMSD(t; p) is taken
+linear in p, which makes the sum of squares piecewise quadratic and its minimum over [0, 1]
+exact. Its standard error is that of the segments, as for sigma: the same fit to each of the K
+segments' curves g_k gives p_k, se(p) = std(p_k, ddof=1) / sqrt(K). With passages measured as the
+model defines them, p_fit ~ 1 - corr(w1, w2) (``passage_corr_dem``).
 """
 
 from __future__ import annotations
@@ -48,6 +67,13 @@ from rotdisp.validation import check_range
 
 #: calibration uses perfect mixing (as the paper's Fig. 4)
 CALIBRATION_MIXING = "perfect"
+#: what the measured Monte Carlo reads from a DEM point file (its analysis of the passages):
+#: variable -> the MonteCarloParams field it sets
+MEASURED = {"transit_t0_dem": "transit_t0", "transit_slope_dem": "transit_slope", "sigma_passage_dem": "sigma"}
+#: the DEM's landing table (rotdisp.montecarlo.landing)
+LANDING_VARIABLE = "landing_density"
+#: intervals of the grid of p on [0, 1] for the fit of partial mixing (K_P in the module docstring)
+P_INTERVALS = 10
 
 
 def check_t_max(t_max: float | None, first_lag: float, name: str = "t_max") -> float | None:
@@ -279,3 +305,189 @@ def write_matched(
     CONTRACTS["dem"].check(dem, str(dem_point))
     CONTRACTS["cal"].check(cal, str(cal_file))
     return write_netcdf(matched(dem, cal, mixing, **kw), output)
+
+
+def measured_inputs(dem: xr.Dataset, source: str = "dataset") -> dict[str, float]:
+    """The measured avalanche of a DEM point file: ``{sigma, transit_t0, transit_slope}`` (the
+    variables of :data:`MEASURED`), after checking that it has them and the landing table;
+    ``ValueError`` naming the first missing variable otherwise."""
+    for name in (LANDING_VARIABLE, *MEASURED):
+        if name not in dem.variables:
+            raise ValueError(
+                f"{source}: variable {name!r} missing: the DEM point file has no measured avalanche "
+                "(rotdisp dem-analyse with the passage analysis of issue 18)"
+            )
+    return {field: float(dem[name]) for name, field in MEASURED.items()}
+
+
+def _dem_axes(dem: xr.Dataset) -> dict[str, float]:
+    return {k: float(dem.attrs[k]) for k in ("fill", "beta", "length")}
+
+
+def measured_params(
+    dem: xr.Dataset,
+    dem_path: str | PathLike,
+    *,
+    particles: int,
+    base_seed: int,
+    t_end: float,
+    radius: float,
+    rps: float,
+    mixing_p: float | None = None,
+) -> MonteCarloParams:
+    """The Monte Carlo of the DEM point file ``dem`` (read from ``dem_path``) with its measured
+    avalanche (module docstring): mixing tabulated from its landing table, or partial with
+    ``mixing_p`` (the fit of p); its seed is that of the DEM point's axes."""
+    inputs = measured_inputs(dem, str(dem_path))
+    mixing = (
+        dict(mixing="tabulated", landing_table=str(dem_path))
+        if mixing_p is None
+        else dict(mixing="partial", mixing_p=mixing_p)
+    )
+    return MonteCarloParams(
+        fill=_mc_fill(dem)[0],
+        beta=float(dem.attrs["beta"]),
+        gamma=float(dem["gamma"]),
+        particles=particles,
+        seed=point_seed(base_seed, _dem_axes(dem)),
+        t_end=t_end,
+        dt_out=float(dem.attrs["dt_out"]),
+        radius=radius,
+        rps=rps,
+        **mixing,
+        **inputs,
+    )
+
+
+def _measured_attrs(dem: xr.Dataset, p: MonteCarloParams, model: str, comment: str) -> dict:
+    return dict(
+        _dem_axes(dem),
+        model=model,
+        mc_fill=p.fill,
+        mc_fill_capped=int(_mc_fill(dem)[1]),
+        mc_gamma=p.gamma,
+        mc_sigma=p.sigma,
+        mc_beta=p.beta,
+        mc_transit_t0=p.transit_t0,
+        mc_transit_slope=p.transit_slope,
+        comment=comment,
+    )
+
+
+def measured(dem: xr.Dataset, dem_path: str | PathLike, **settings) -> xr.Dataset:
+    """The Monte Carlo with the DEM point's measured avalanche (:func:`measured_params`), filed
+    under the DEM's axes (fill, beta, length): nothing in it was fitted to an RMSD."""
+    p = measured_params(dem, dem_path, **settings)
+    out = run(p)
+    out.attrs.update(
+        _measured_attrs(
+            dem,
+            p,
+            "montecarlo_measured",
+            "Monte Carlo with the DEM point's measured avalanche: its gamma and fill, landing table, "
+            "time in the layer and sigma from its passages; fill is the DEM's requested fill (the axis)",
+        )
+    )
+    return out
+
+
+def fit_p(g: np.ndarray, curves: np.ndarray, grid: np.ndarray) -> float:
+    """The p in [grid[0], grid[-1]] minimising sum_t (g(t) - m(t; p))^2, with m linear in p between
+    the rows of ``curves`` (m at each node of ``grid``): the exact minimum of the piecewise
+    quadratic (module docstring). NaN entries of ``g`` are skipped."""
+    g, curves = np.asarray(g, dtype=np.float64), np.asarray(curves, dtype=np.float64)
+    ok = np.isfinite(g) & np.all(np.isfinite(curves), axis=0)
+    if not ok.any():
+        raise ValueError("no lag with data in the fit window of p")
+    g, curves = g[ok], curves[:, ok]
+    best, best_sse = float(grid[0]), float(np.sum((g - curves[0]) ** 2))
+    for k in range(len(grid) - 1):
+        a, b = curves[k], curves[k + 1] - curves[k]  # m = a + s b, s = (p - p_k) / (p_{k+1} - p_k)
+        bb = float(np.dot(b, b))
+        s = float(np.clip(np.dot(g - a, b) / bb, 0.0, 1.0)) if bb > 0.0 else 0.0
+        sse = float(np.sum((g - a - s * b) ** 2))
+        if sse < best_sse:
+            best, best_sse = float(grid[k] + s * (grid[k + 1] - grid[k])), sse
+    return best
+
+
+def p_fit(dem: xr.Dataset, dem_path: str | PathLike, *, t_max: float | None = None, **settings) -> xr.Dataset:
+    """The probability p of partial mixing fitted to the DEM point's RMSD with its standard error
+    (module docstring), the other inputs as measured; the point file of the fit: scalars
+    ``p_fit``, ``p_fit_err`` [1] and the Monte Carlo RMSD at p_fit, ``rmsd(t)`` [m^2], on the DEM's lags."""
+    t_dem = dem["t"].values
+    if t_dem.size < 2:
+        raise ValueError(f"{dem_path}: the DEM point has {t_dem.size} lag(s): no lag in the fit window")
+    t_max = check_t_max(t_max, float(t_dem[1]))
+    t_end = float(t_dem[-1]) if t_max is None else min(t_max, float(t_dem[-1]))
+    n = int(np.searchsorted(t_dem, t_end * (1 + 1e-12), side="right"))
+    grid = np.linspace(0.0, 1.0, P_INTERVALS + 1)
+    runs = [run(measured_params(dem, dem_path, t_end=float(t_dem[-1]), mixing_p=float(q), **settings)) for q in grid]
+    curves = np.array([r["rmsd"].values for r in runs])
+    p = fit_p(dem["rmsd"].values[1:n], curves[:, 1:n], grid)
+    seg = np.array([fit_p(c[1:n], curves[:, 1:n], grid) for c in dem["rmsd_segment"].values])
+    k = seg.size
+    p_err = float(seg.std(ddof=1) / math.sqrt(k)) if k > 1 else math.nan
+    j = min(int(np.searchsorted(grid, p, side="right")) - 1, P_INTERVALS - 1)
+    s = (p - grid[j]) / (grid[j + 1] - grid[j])
+    params = measured_params(dem, dem_path, t_end=float(t_dem[-1]), mixing_p=p, **settings)
+    first = runs[0]
+    return xr.Dataset(
+        {
+            "rmsd": (
+                "t",
+                (1.0 - s) * curves[j] + s * curves[j + 1],
+                {
+                    "units": "m2",
+                    "long_name": "Monte Carlo RMSD at p_fit (partial mixing, the other inputs measured), "
+                    "interpolated linearly in p between the fit's nodes",
+                },
+            ),
+            "p_fit": (
+                (),
+                p,
+                {
+                    "units": "1",
+                    "long_name": "probability of a redraw of the landing point (partial mixing) fitted to the DEM's RMSD",
+                    "comment": f"least squares over 0 < t <= {float(t_dem[n - 1]):g} s, nodes p = k/{P_INTERVALS}",
+                },
+            ),
+            "p_fit_err": (
+                (),
+                p_err,
+                {"units": "1", "long_name": f"standard error of p_fit from the spread of the fits to {k} segments"},
+            ),
+        },
+        coords={
+            "t": ("t", first["t"].values, dict(first["t"].attrs)),
+            "tn": ("t", first["tn"].values, dict(first["tn"].attrs)),
+        },
+        attrs=provenance(
+            params,
+            **_measured_attrs(
+                dem,
+                params,
+                "mixing_fit",
+                "p of partial mixing fitted to the DEM point's RMSD; the other inputs as the measured Monte Carlo",
+            ),
+            dt_out=float(dem.attrs["dt_out"]),
+            mc_seed=params.seed,
+            fit_t_max=float(t_dem[n - 1]),
+            segments=k,
+            source=str(dem_path),
+        ),
+    )
+
+
+def write_measured(dem_point: str | PathLike, output: str | PathLike, **settings) -> Path:
+    """:func:`measured` of the DEM point file ``dem_point``, written atomically to ``output``."""
+    dem = open_run(dem_point)
+    CONTRACTS["dem"].check(dem, str(dem_point))
+    return write_netcdf(measured(dem, dem_point, **settings), output)
+
+
+def write_p_fit(dem_point: str | PathLike, output: str | PathLike, **settings) -> Path:
+    """:func:`p_fit` of the DEM point file ``dem_point``, written atomically to ``output``."""
+    dem = open_run(dem_point)
+    CONTRACTS["dem"].check(dem, str(dem_point))
+    return write_netcdf(p_fit(dem, dem_point, **settings), output)

@@ -1,0 +1,137 @@
+"""The Monte Carlo with a DEM point's measured avalanche and the fit of partial mixing's p
+(rotdisp.sweep.calibrate), on synthetic DEM analysis files with the variables the DEM's passage
+analysis writes (landing_density, transit_t0_dem, transit_slope_dem, sigma_passage_dem)."""
+
+import numpy as np
+import pytest
+import xarray as xr
+from test_mc_mixing import diagonal_table, perfect_table
+from test_sweep_calibrate import DT, MC, N_T, dem_point
+
+from rotdisp import cube
+from rotdisp.montecarlo import landing, simulate
+from rotdisp.montecarlo.model import run
+from rotdisp.sweep import calibrate
+
+MEASURED = dict(transit_t0_dem=0.4, transit_slope_dem=12.0, sigma_passage_dem=0.03)
+
+
+def with_avalanche(ds, table=None, **values):
+    """``ds`` with the measured avalanche of the DEM analysis (issue 18's interface)."""
+    table = 0.5 * perfect_table(20) + 0.5 * diagonal_table(20) if table is None else table
+    x = landing.uniform_centres(20)
+    units = {"transit_t0_dem": "s", "transit_slope_dem": "s m-1", "sigma_passage_dem": "1"}
+    out = ds.assign_coords(
+        w1_frac=("w1_frac", x, {"units": "1", "long_name": "w1 / W"}),
+        w2_frac=("w2_frac", x, {"units": "1", "long_name": "w2 / W"}),
+    )
+    out["landing_density"] = (landing.DIMS, table, {"units": "1", "long_name": "density of w2/W given w1/W"})
+    for name, v in {**MEASURED, **values}.items():
+        out[name] = ((), v, {"units": units[name], "long_name": name})
+    return out
+
+
+def write(ds, path):
+    ds.to_netcdf(path)
+    return path
+
+
+def test_the_measured_monte_carlo_is_the_dem_points_avalanche_and_nothing_fitted(tmp_path):
+    dem = with_avalanche(dem_point(np.zeros(N_T), [np.zeros(N_T)] * 2, beta=7.5, gamma=29.0, fill_measured=0.23))
+    path = write(dem, tmp_path / "dem.nc")
+    out = calibrate.write_measured(path, tmp_path / "measured.nc", t_end=6.0, **MC)
+    ds = cube.open_run(out)
+    assert cube.CONTRACTS["mc_measured"].check(ds) == dict(fill=0.26, beta=7.5, length=0.012)
+    assert (ds.attrs["mc_fill"], ds.attrs["mc_gamma"], ds.attrs["mixing"]) == (0.23, 29.0, "tabulated")
+    assert (ds.attrs["mc_sigma"], ds.attrs["mc_transit_t0"], ds.attrs["mc_transit_slope"]) == (0.03, 0.4, 12.0)
+    direct = simulate(
+        fill=0.23,
+        beta=7.5,
+        gamma=29.0,
+        mixing="tabulated",
+        sigma=0.03,
+        particles=2000,
+        seed=cube.point_seed(9, dict(fill=0.26, beta=7.5, length=0.012)),
+        t_end=6.0,
+        dt_out=DT,
+        landing_table=str(path),
+        transit_t0=0.4,
+        transit_slope=12.0,
+    )
+    np.testing.assert_array_equal(ds["rmsd"].values, direct["rmsd"].values)
+    assert np.all(np.isfinite(ds["rmsd"].values)) and ds["rmsd"].values[-1] > 0
+
+
+@pytest.mark.parametrize("missing", ["landing_density", "transit_t0_dem", "transit_slope_dem", "sigma_passage_dem"])
+def test_a_dem_point_without_its_measured_avalanche_is_a_one_line_error(tmp_path, missing):
+    dem = with_avalanche(dem_point(np.zeros(N_T), [np.zeros(N_T)] * 2, beta=7.5)).drop_vars(missing)
+    path = write(dem, tmp_path / "dem.nc")
+    for write_fn in (calibrate.write_measured, calibrate.write_p_fit):
+        with pytest.raises(ValueError, match=rf"dem.nc: variable '{missing}' missing") as err:
+            write_fn(path, tmp_path / "out.nc", t_end=6.0, **MC) if write_fn is calibrate.write_measured else write_fn(
+                path, tmp_path / "out.nc", **MC
+            )
+        assert "\n" not in str(err.value)
+    assert not (tmp_path / "out.nc").exists()
+
+
+def test_fit_p_is_the_exact_minimum_of_the_piecewise_quadratic():
+    grid = np.linspace(0.0, 1.0, 11)
+    rng = np.random.default_rng(2)
+    curves = np.cumsum(rng.random((11, 30)), axis=0)  # monotone in p
+    for p in (0.0, 0.37, 0.5, 1.0):
+        k = min(int(p * 10), 9)
+        s = p * 10 - k
+        g = (1 - s) * curves[k] + s * curves[k + 1]
+        assert calibrate.fit_p(g, curves, grid) == pytest.approx(p, abs=1e-12)
+    assert calibrate.fit_p(curves[0] - 5.0, curves, grid) == 0.0  # below every node: the end
+    g = (curves[3] + curves[4]) / 2
+    g[::3] = np.nan  # NaN lags are skipped
+    assert calibrate.fit_p(g, curves, grid) == pytest.approx(0.35, abs=1e-12)
+
+
+def test_p_fit_recovers_a_known_p_and_its_segment_error(tmp_path):
+    """The DEM's RMSD made of the Monte Carlo itself at p = 0.37 (between the fit's nodes, as it
+    interpolates) and its two segments at 0.30 and 0.44: p_fit = 0.37, se = std / sqrt(2) = 0.07."""
+    base = with_avalanche(dem_point(np.zeros(N_T), [np.zeros(N_T)] * 2, beta=7.5, gamma=29.0))
+    path = write(base, tmp_path / "base.nc")
+    curves = np.array(
+        [
+            run(calibrate.measured_params(base, path, t_end=6.0, mixing_p=q, **MC))["rmsd"].values
+            for q in np.linspace(0, 1, 11)
+        ]
+    )
+
+    def at(p):
+        k = min(int(p * 10 + 1e-9), 9)
+        s = p * 10 - k
+        return (1 - s) * curves[k] + s * curves[k + 1]
+
+    dem = with_avalanche(dem_point(at(0.37), [at(0.30), at(0.44)], beta=7.5, gamma=29.0))
+    out = calibrate.write_p_fit(write(dem, tmp_path / "dem.nc"), tmp_path / "fit.nc", **MC)
+    ds = cube.open_run(out)
+    assert cube.CONTRACTS["p_fit"].check(ds) == dict(fill=0.26, beta=7.5, length=0.012)
+    assert float(ds["p_fit"]) == pytest.approx(0.37, abs=1e-9)
+    assert float(ds["p_fit_err"]) == pytest.approx(0.07, abs=1e-9)
+    np.testing.assert_allclose(ds["rmsd"].values, at(0.37), rtol=1e-9)
+    assert ds.attrs["mixing"] == "partial" and ds.attrs["segments"] == 2
+
+
+def test_the_cube_gathers_rmsd_mc_measured_and_p_fit_on_the_dem_axes(tmp_path):
+    files = []
+    for beta in (0.0, 7.5):
+        for length in (0.012, 0.021):
+            dem = with_avalanche(dem_point(np.zeros(N_T), [np.zeros(N_T)] * 2, beta=beta, length=length))
+            path = write(dem, tmp_path / f"dem_{beta}_{length}.nc")
+            files.append(calibrate.write_measured(path, tmp_path / f"m_{beta}_{length}.nc", t_end=6.0, **MC))
+            fit = calibrate.p_fit(dem, path, **MC)
+            files.append(tmp_path / f"p_{beta}_{length}.nc")
+            fit.to_netcdf(files[-1])
+    c = cube.build_cube(files)
+    assert c["rmsd_mc_measured"].dims == ("fill", "beta", "length", "t")
+    assert c["p_fit"].dims == ("fill", "beta", "length") and c["p_fit_err"].dims == c["p_fit"].dims
+    assert c["rmsd_mc_p_fit"].dims == ("fill", "beta", "length", "t")
+    for name in ("rmsd_mc_measured", "p_fit", "p_fit_err", "rmsd_mc_p_fit"):
+        assert c[name].attrs["units"] and c[name].attrs["long_name"], name
+    assert np.all(np.isfinite(c["p_fit"].values)) and np.all((c["p_fit"] >= 0) & (c["p_fit"] <= 1))
+    xr.testing.assert_equal(c["t"], cube.open_run(files[0])["t"])
