@@ -448,7 +448,7 @@ def p_fit(dem: xr.Dataset, dem_path: str | PathLike, *, t_max: float | None = No
                 p,
                 {
                     "units": "1",
-                    "long_name": "probability of a redraw of the landing point (partial mixing), fitted to the DEM RMSD",
+                    "long_name": "partial mixing: probability of a redraw of the landing point, fitted to the DEM RMSD",
                     "comment": f"least squares over 0 < t <= {float(t_dem[n - 1]):g} s, nodes p = k/{P_INTERVALS}",
                 },
             ),
