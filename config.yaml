@@ -108,7 +108,12 @@ dem:
   checkpoint_interval: 2.0
   # attempts after a failure or a --max-wall stop; each continues from the checkpoint
   retries: 3
-  # calibration of sigma: fit window 0 < t <= t_max [s] (null: the whole RMSD window)
+  # calibration of sigma and fit of p of partial mixing: fit window 0 < t <= t_max [s] (null: the
+  # whole RMSD window)
   calibration:
     t_max: null
+  # per DEM point the Monte Carlo with its measured avalanche (landing table, time in the layer,
+  # sigma from its passages) and p fitted to its RMSD (rotdisp.sweep.calibrate); needs the DEM
+  # analysis's passage variables
+  measured: true
 

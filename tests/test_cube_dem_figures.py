@@ -193,6 +193,33 @@ def test_a_short_dem_record_is_shown_with_the_monte_carlo_up_to_twice_its_window
     assert full.get_xlim() == pytest.approx((0.0, T[-1] * RPS))
 
 
+def with_measured(cube, seed=5):
+    """``cube`` with the Monte Carlo of the DEM's measured avalanche and the fit of p (issue 18)."""
+    rng = np.random.default_rng(seed)
+    like = cube["rmsd_dem"]
+    values = dict(
+        rmsd_mc_measured=like.copy(data=rng.uniform(1e-6, 1e-4, like.shape)),
+        rmsd_se_mc_measured=like.copy(data=rng.uniform(1e-9, 1e-8, like.shape)),
+        rmsd_mc_p_fit=like.copy(data=rng.uniform(1e-6, 1e-4, like.shape)),
+        p_fit=cube["gamma_dem"].copy(data=rng.uniform(0.2, 0.8, cube["gamma_dem"].shape)),
+        p_fit_err=cube["gamma_dem"].copy(data=rng.uniform(0.01, 0.05, cube["gamma_dem"].shape)),
+    )
+    return cube.assign(values)
+
+
+def test_rmsd_dem_vs_mc_gains_the_measured_avalanche_and_the_fitted_p():
+    m = with_measured(synthetic_cube())
+    for ax, fill in zip(panels(F.rmsd_dem_vs_mc(m, beta=7.5)), FILLS):
+        sel = dict(fill=fill, beta=7.5, length=0.021)
+        assert_curve(line(ax, "MC, the DEM's measured avalanche (nothing fitted)"), m, "rmsd_mc_measured", **sel)
+        p, e = float(m["p_fit"].sel(sel)), float(m["p_fit_err"].sel(sel))
+        fitted = line(ax, f"MC, partial mixing fitted: p = {p:.2f} +- {e:.2f}")
+        assert_curve(fitted, m, "rmsd_mc_p_fit", **sel)
+        assert fitted.get_linestyle() == ":"
+    for ax in panels(F.rmsd_dem_vs_mc(synthetic_cube(), beta=7.5)):  # a cube without them: not drawn
+        assert not [ln for ln in ax.get_lines() if "measured avalanche" in ln.get_label()]
+
+
 def test_rmsd_dem_vs_mc_notes_paper_values_off_the_grid(c):
     fig = F.rmsd_dem_vs_mc(c, beta=7.5, gamma_paper=30.0)
     note = line(fig.axes[0], "not on the grid")
@@ -254,7 +281,9 @@ def test_sigma_calibration_needs_the_horizontal_drum(c):
 # ---------------------------------------------------------------------------- collapse
 
 
-def test_collapse_adds_the_dem_scaled_at_its_measured_gamma(c):
+def test_collapse_adds_the_dem_geometric_part_scaled_at_its_measured_gamma(c):
+    """The DEM's RMSD at beta minus the horizontal drum's at the same fill and L (the collisional
+    part), / tan^2 alpha(beta, gamma_dem) R^2, with a band of +-2 sqrt(err_beta^2 + err_0^2)."""
     fig = F.collapse_with_dem(c)
     assert len(fig.axes) == 4  # 2 mixing x 2 fill, as rotdisp.cube.figures.collapse
     mc_labels = [t.get_text() for t in fig.legends[0].get_texts()]
@@ -262,15 +291,33 @@ def test_collapse_adds_the_dem_scaled_at_its_measured_gamma(c):
     for ax in fig.axes:
         fill = 0.26 if ax.get_title().startswith("fill = 0.26,") else 0.5
         assert ax.get_xlabel() == "t n (revolutions)" and "(1)" in ax.get_ylabel()
-        dem = line(ax, "DEM beta 7.5 deg, L = 0.021 m")
+        dem = line(ax, "DEM beta 7.5 deg minus beta 0, L = 0.021 m")
         sel = dict(fill=fill, beta=7.5, length=0.021)
         g = float(c["gamma_dem"].sel(sel))
         assert f"gamma_dem = {g:.1f} deg" in dem.get_label() and dem.get_marker() == "o"
-        want = dem_values(c, "rmsd_dem", **sel) / (geometry.tan_alpha(7.5, g) ** 2 * R**2)
-        np.testing.assert_allclose(dem.get_ydata(), want.values, rtol=1e-14)
+        scale = geometry.tan_alpha(7.5, g) ** 2 * R**2
+        horizontal = dem_values(c, "rmsd_dem", **dict(sel, beta=0.0))
+        want = (dem_values(c, "rmsd_dem", **sel) - horizontal) / scale
+        np.testing.assert_allclose(dem.get_ydata(), want.values, rtol=1e-12)
+        err = np.hypot(dem_values(c, "rmsd_dem_err", **sel), dem_values(c, "rmsd_dem_err", **dict(sel, beta=0.0)))
+        (band,) = [b for b in ax.collections if b.get_facecolor()[0][:3] == pytest.approx(dem_colour(dem))]
+        top = band.get_paths()[0].vertices[:, 1].max()
+        assert top == pytest.approx(float(np.max(want.values + 2 * err.values / scale)), rel=1e-12)
         assert not [ln for ln in ax.get_lines() if "DEM beta 0" in ln.get_label()]  # tan alpha = 0: not scaled
     check_scale(fig.get_suptitle())
-    assert "Eq. 12" in fig.get_suptitle()
+    assert "Eq. 12" in fig.get_suptitle() and "RMSD(beta) - RMSD(beta = 0)" in fig.get_suptitle()
+
+
+def dem_colour(ln):
+    from matplotlib.colors import to_rgb
+
+    return to_rgb(ln.get_color())
+
+
+def test_collapse_needs_the_horizontal_drum_to_form_the_geometric_part(c):
+    no_horizontal = c.assign(rmsd_dem=c["rmsd_dem"].where(c["beta"] != 0.0))
+    with pytest.raises(ValueError, match=r"no horizontal-drum DEM \(beta = 0\) at fill 0.26, L 0.021 m"):
+        F.collapse_with_dem(no_horizontal)
 
 
 # ---------------------------------------------------------------------------- length, velocity

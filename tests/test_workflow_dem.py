@@ -7,6 +7,7 @@ The drum is tiny (300 particles in a 12 mm cell, 0.36 s of settling and warm-up 
 """
 
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -37,6 +38,9 @@ TINY_DEM = {
         "checkpoint_interval": 0.12,
         "retries": 1,
         "calibration": {"t_max": None},
+        # the Monte Carlo with the measured avalanche needs the DEM analysis's passage variables,
+        # which this branch's analysis does not write yet: off here, and its one-line failure tested
+        "measured": False,
     },
 }
 DEM_FIGURES = (
@@ -176,6 +180,32 @@ def test_the_dry_run_plans_the_dem_jobs(tmp_path):
     out = snakemake(tmp_path, "-n", config=TINY_DEM)
     counts = job_counts(out.stdout + out.stderr)
     assert (counts["dem_run"], counts["dem_analyse"], counts["dem_calibrate"], counts["mc_matched"]) == (2, 2, 1, 4)
+    assert "mc_measured" not in counts and "mc_p_fit" not in counts
+    measured = yaml.safe_load(yaml.safe_dump(TINY_DEM))
+    del measured["dem"]["measured"]  # the default: on
+    counts = job_counts(snakemake(tmp_path, "-n", config=measured).stdout)
+    assert (counts["mc_measured"], counts["mc_p_fit"], counts["cube"]) == (2, 2, 1)
+
+
+def test_the_measured_monte_carlo_refuses_a_dem_point_without_its_avalanche_in_one_line(sweep, tmp_path):
+    """With measured on, the job of a DEM point file that lacks the passage variables fails, its log
+    one line naming the first missing one (no silent fall-back to the paper's mixing)."""
+    work = tmp_path / "copy"
+    shutil.copytree(sweep / "results", work / "results")
+    measured = yaml.safe_load(yaml.safe_dump(TINY_DEM))
+    measured["dem"]["measured"] = True
+    for rule, target in (("mc_measured", "mc_measured"), ("mc_p_fit", "p_fit")):
+        out = snakemake(work, "-j1", f"results/points/{target}/{POINT}.nc", config=measured)
+        assert out.returncode != 0
+        counts = job_counts(out.stdout + out.stderr)
+        assert counts.get(rule) == 1 and set(counts) == {rule}, counts  # the DEM is not run again
+        errors = [
+            line
+            for line in (work / "results" / "logs" / rule / f"{POINT}.log").read_text().splitlines()
+            if "Error" in line
+        ]
+        assert errors and "variable 'landing_density' missing" in errors[-1], errors
+        assert not (work / "results" / "points" / target / f"{POINT}.nc").exists()
 
 
 def test_what_only_the_jobs_found_stops_the_dry_run(tmp_path):

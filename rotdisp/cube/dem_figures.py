@@ -7,7 +7,9 @@ registered with the file stem the workflow writes under ``results/figures/`` in
 - :func:`rmsd_dem_vs_mc`      Fig. 4 a, b: per fill, the DEM's RMSD(t) at beta (band +-2
   ``rmsd_dem_err``), the Monte Carlo at the paper's gamma = 28 deg, sigma = 0.055 (``rmsd_mc``,
   perfect mixing; omitted, with a note, when not on the grid) and the matched Monte Carlo
-  (``rmsd_mc_matched``, perfect mixing: the DEM's measured gamma and fill, calibrated sigma).
+  (``rmsd_mc_matched``, perfect mixing: the DEM's measured gamma and fill, calibrated sigma), and
+  where the cube has them the Monte Carlo with the DEM's measured avalanche (``rmsd_mc_measured``)
+  and at the p of partial mixing fitted to the DEM (``rmsd_mc_p_fit``, dotted).
   This figure and the next show t up to twice the DEM's window (``dem_panels.DEM_VIEW``).
 - :func:`rmsd_dem_vs_nomix`   at fill 0.5 (or the largest fill), the DEM against the matched Monte
   Carlo of both mixing hypotheses (Section 3: transverse mixing is weak at fill 0.5).
@@ -17,7 +19,9 @@ registered with the file stem the workflow writes under ``results/figures/`` in
 - ``displacement_map``, ``snapshot``: Figs. 7 and 6, drawn from DEM point files and a trajectory
   (:mod:`rotdisp.cube.dem_maps`).
 - :func:`collapse_with_dem`   the Monte Carlo collapse of Eq. 12 (:func:`rotdisp.cube.figures.collapse`)
-  with the DEM (beta > 0) scaled by tan^2 alpha(beta, gamma_dem) R^2 (Eq. 6 at its measured gamma).
+  with the DEM's geometric part (beta > 0: its RMSD minus the horizontal drum's at the same fill
+  and L, :func:`dem_geometric_part`) scaled by tan^2 alpha(beta, gamma_dem) R^2 (Eq. 6 at its
+  measured gamma).
 - :func:`length_independence` the DEM's RMSD(t) per cell length L at each fill (two or more L).
 - :func:`axial_velocity`      the DEM's bulk axial velocity against the closed form
   (:func:`rotdisp.montecarlo.theory.bulk_velocity`) at its measured gamma and fill.
@@ -47,6 +51,8 @@ from rotdisp.cube.dem_panels import (
     dem_view,
     length_label,
     matched_curve,
+    measured_curve,
+    p_fit_curve,
     particle_numbers,
     points_by_fill,
     require,
@@ -56,7 +62,7 @@ from rotdisp.cube.dem_panels import (
     tn_of,
     value_at,
 )
-from rotdisp.cube.figures import LINESTYLES, new_figure
+from rotdisp.cube.figures import BAND_SE, LINESTYLES, new_figure
 from rotdisp.montecarlo.theory import bulk_velocity
 
 #: the paper's collisional constant and DEM angle of repose (Section 3, Fig. 4) [1, degree]
@@ -68,7 +74,7 @@ MARKERS = ("o", "s", "^", "D", "v", "P")
 MARKS_PER_CURVE = 40
 #: size of a figure of one RMSD panel [inches]: room for the legend
 WIDE_PANEL = (7.5, 4.8)
-PAPER_COLOUR, MATCHED_COLOUR, NOMIX_COLOUR = "C0", "C1", "C2"
+PAPER_COLOUR, MATCHED_COLOUR, NOMIX_COLOUR, MEASURED_COLOUR = "C0", "C1", "C2", "C3"
 
 
 # ---------------------------------------------------------------------------- the figures
@@ -89,6 +95,8 @@ def rmsd_dem_vs_mc(
             ls = LINESTYLES[j % len(LINESTYLES)]
             dem_band(ax, cube, sel, "DEM" + length_label(lengths, L), linestyle=ls)
             matched_curve(ax, cube, sel, "perfect", color=MATCHED_COLOUR, linestyle=ls)
+            measured_curve(ax, cube, sel, color=MEASURED_COLOUR, linestyle=ls)
+            p_fit_curve(ax, cube, sel, color=MEASURED_COLOUR, linestyle=":")
         _paper_mc(ax, cube, fill, beta, gamma_paper, sigma_paper)
         rmsd_axes(ax, cube, f"fill = {fill:g}")
         dem_view(ax, cube, [dict(fill=fill, beta=beta, length=L) for L in lengths])
@@ -180,11 +188,27 @@ def sigma_calibration(cube: xr.Dataset):
     return fig
 
 
+def dem_geometric_part(cube: xr.Dataset, fill: float, beta: float, length: float) -> tuple[xr.DataArray, xr.DataArray]:
+    """The DEM's geometric part of the RMSD at (fill, beta, L) [m^2] and its standard error: its
+    RMSD minus the horizontal drum's (beta = 0, purely collisional) at the same fill and L, the
+    parts being additive (as the Monte Carlo's are exactly); the error sqrt(err_beta^2 + err_0^2)
+    of the two independent runs. ``ValueError`` if the horizontal drum has no data there."""
+    total, horizontal = (cube["rmsd_dem"].sel(fill=fill, beta=b, length=length) for b in (beta, paper.BETA_HORIZONTAL))
+    if not bool(np.isfinite(horizontal).any()):
+        raise ValueError(
+            f"figure collapse: no horizontal-drum DEM (beta = 0) at fill {fill:g}, L {length:g} m "
+            "to subtract the collisional part"
+        )
+    err = np.hypot(*(cube["rmsd_dem_err"].sel(fill=fill, beta=b, length=length) for b in (beta, paper.BETA_HORIZONTAL)))
+    return total - horizontal, err
+
+
 def collapse_with_dem(cube: xr.Dataset, *, sigma: float = 0.0):
     """:func:`rotdisp.cube.figures.collapse` of the Monte Carlo (its betas with data) with the DEM's
-    RMSD / (tan^2 alpha R^2) at every beta > 0, tan alpha from Eq. 6 at the measured gamma_dem;
-    one marker per cell length, the colour of the Monte Carlo's beta where it has it."""
-    require(cube, "collapse", ("rmsd_mc", "tan_alpha", "rmsd_dem", "gamma_dem"), ("radius_dem",))
+    geometric part (:func:`dem_geometric_part`) / (tan^2 alpha R^2) at every beta > 0, tan alpha from
+    Eq. 6 at the measured gamma_dem, with a band of +-2 combined standard errors; one marker per
+    cell length, the colour of the Monte Carlo's beta where it has it."""
+    require(cube, "collapse", ("rmsd_mc", "tan_alpha", "rmsd_dem", "rmsd_dem_err", "gamma_dem"), ("radius_dem",))
     mc_betas = betas_with_data(cube, "rmsd_mc")
     if not mc_betas:
         raise ValueError("figure collapse: rmsd_mc has no data at any beta")
@@ -204,23 +228,28 @@ def collapse_with_dem(cube: xr.Dataset, *, sigma: float = 0.0):
             for beta in dem_betas:
                 for j, L in enumerate(cube["length"].values):
                     sel = dict(fill=fill, beta=beta, length=L)
-                    s = cube["rmsd_dem"].sel(sel).dropna("t")
                     gamma = value_at(cube, "gamma_dem", **sel)
-                    if s.size == 0 or not np.isfinite(gamma):
+                    if not bool(np.isfinite(cube["rmsd_dem"].sel(sel)).any()) or not np.isfinite(gamma):
+                        continue
+                    geo, err = dem_geometric_part(cube, fill, beta, L)
+                    ok = np.isfinite(geo.values)
+                    if not ok.any():
                         continue
                     shown.append((float(fill), float(L)))
                     scale = geometry.tan_alpha(beta, gamma) ** 2 * radius**2
                     colour = f"C{mc_betas.index(beta) % 10}" if beta in mc_betas else DEM_COLOUR
+                    x, y, e = tn.values[ok], geo.values[ok] / scale, np.nan_to_num(err.values[ok]) / scale
+                    ax.fill_between(x, y - BAND_SE * e, y + BAND_SE * e, color=colour, alpha=0.15, linewidth=0)
                     (line,) = ax.plot(
-                        tn.sel(t=s["t"]).values,
-                        s.values / scale,
+                        x,
+                        y,
                         linestyle="none",
                         marker=MARKERS[j % len(MARKERS)],
                         markersize=3.5,
                         markerfacecolor="none",
                         color=colour,
-                        markevery=max(1, s.size // MARKS_PER_CURVE),
-                        label=f"DEM beta {beta:g} deg, L = {L:g} m, gamma_dem = {gamma:.1f} deg",
+                        markevery=max(1, int(ok.sum()) // MARKS_PER_CURVE),
+                        label=f"DEM beta {beta:g} deg minus beta 0, L = {L:g} m, gamma_dem = {gamma:.1f} deg",
                     )
                     handles.append(line)
             if handles:
@@ -228,8 +257,9 @@ def collapse_with_dem(cube: xr.Dataset, *, sigma: float = 0.0):
     if not shown:
         raise ValueError("figure collapse: rmsd_dem has no data with a measured gamma_dem at any beta > 0")
     fig.suptitle(
-        f"{fig.get_suptitle()}\nDEM (markers) scaled by tan$^2\\alpha$(beta, gamma_dem) R$^2$, "
-        f"R = {radius:g} m\n{scale_text(cube, shown)}",
+        f"{fig.get_suptitle()}\nDEM geometric part (markers, band +-{BAND_SE:g} s.e.): RMSD(beta) - RMSD(beta = 0) "
+        f"at the same fill and L,\nscaled by tan$^2\\alpha$(beta, gamma_dem) R$^2$, R = {radius:g} m\n"
+        f"{scale_text(cube, shown)}",
         fontsize="medium",
     )
     return fig

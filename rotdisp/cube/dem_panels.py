@@ -177,6 +177,28 @@ def matched_curve(ax, cube, sel: dict, mixing: str, **style):
     return rmsd_curve(ax, cube, da, label, err, **style)
 
 
+def measured_curve(ax, cube, sel: dict, **style):
+    """The Monte Carlo with the measured avalanche at the DEM point ``sel`` (fill, beta, length),
+    ``rmsd_mc_measured``; None (nothing drawn) where the cube has none."""
+    if "rmsd_mc_measured" not in cube:
+        return None
+    err = cube["rmsd_se_mc_measured"].sel(sel) if "rmsd_se_mc_measured" in cube else None
+    return rmsd_curve(
+        ax, cube, cube["rmsd_mc_measured"].sel(sel), "MC, the DEM's measured avalanche (nothing fitted)", err, **style
+    )
+
+
+def p_fit_curve(ax, cube, sel: dict, **style):
+    """The Monte Carlo at the p of partial mixing fitted to the DEM's RMSD (``rmsd_mc_p_fit``,
+    ``p_fit`` +- ``p_fit_err``); None where the cube has none."""
+    if "rmsd_mc_p_fit" not in cube:
+        return None
+    p, e = value_at(cube, "p_fit", **sel), value_at(cube, "p_fit_err", **sel)
+    return rmsd_curve(
+        ax, cube, cube["rmsd_mc_p_fit"].sel(sel), f"MC, partial mixing fitted: p = {p:.2f} +- {e:.2f}", **style
+    )
+
+
 def points_by_fill(points: list[tuple[float, float]]) -> dict[float, list[float]]:
     """The (fill, L) ``points`` as fill -> its lengths, both ascending."""
     out: dict[float, list[float]] = {}

@@ -88,6 +88,8 @@ DEM_TRAJ = "results/dem/fill~{fill}_beta~{beta}_length~{length}.nc"
 DEM_POINT_FILE = "results/points/dem/fill~{fill}_beta~{beta}_length~{length}.nc"
 CAL_FILE = "results/points/cal/fill~{fill}_length~{length}.nc"
 MATCHED_FILE = "results/points/mc_matched/fill~{fill}_beta~{beta}_mixing~{mixing}_length~{length}.nc"
+MEASURED_FILE = "results/points/mc_measured/fill~{fill}_beta~{beta}_length~{length}.nc"
+P_FIT_FILE = "results/points/p_fit/fill~{fill}_beta~{beta}_length~{length}.nc"
 # a change to the code a Monte Carlo job runs reruns it (params trigger), not only a version bump;
 # the same for the calibration and the matched Monte Carlo
 MC_CODE = mc_sweep.run_code()
@@ -109,7 +111,8 @@ def point_files(model):
     if model == "dem":
         return ([DEM_POINT_FILE.format(**p) for p in DEM_POINTS]
                 + [CAL_FILE.format(**p) for p in rgrid.grid_points(DEM_CAL_GRID, rgrid.MODEL_DIMS["cal"])]
-                + [MATCHED_FILE.format(**p, mixing=m) for p in DEM_POINTS for m in ("none", "perfect")])
+                + [MATCHED_FILE.format(**p, mixing=m) for p in DEM_POINTS for m in ("none", "perfect")]
+                + [f.format(**p) for p in DEM_POINTS for f in (MEASURED_FILE, P_FIT_FILE) if DEM_MEASURED])
     raise ValueError(f"models: {model!r} has no rules")
 
 
@@ -147,6 +150,8 @@ if "dem" in MODELS:
     DEM_CAL_GRID = {"fill": DEM["grid"]["fill"], "length": DEM["grid"]["length"]}
 else:
     DEM_POINTS = []
+# the Monte Carlo with each DEM point's measured avalanche, and the fit of p (rotdisp.sweep.calibrate)
+DEM_MEASURED = bool(DEM.get("measured", True))
 # the settings of the calibration's and the matched Monte Carlo runs
 MATCHED_SETTINGS = dict(particles=int(config["mc"]["particles"]), base_seed=int(config["mc"]["base_seed"]),
                         radius=float(config["cylinder"]["radius"]), rps=float(config["cylinder"]["rps"]))

@@ -1,6 +1,7 @@
 # The DEM (rotdisp.dem, paper Section 3) and the paper's method between DEM and Monte Carlo:
 # per DEM point a run and its analysis; per (fill, L) the horizontal drum's calibration of sigma;
-# per DEM point and mixing hypothesis the matched Monte Carlo (rotdisp.sweep.calibrate).
+# per DEM point and mixing hypothesis the matched Monte Carlo; per DEM point the Monte Carlo with its
+# measured avalanche and p of partial mixing fitted to its RMSD (rotdisp.sweep.calibrate).
 
 
 rule dem_run:
@@ -104,3 +105,50 @@ rule mc_matched:
         "../envs/rotdisp.yaml"
     script:
         "../scripts/mc_matched.py"
+
+
+rule mc_measured:
+    """The Monte Carlo with one DEM point's measured avalanche (its landing table, time in the
+    layer, sigma from its passages, gamma and fill): nothing fitted to an RMSD. A DEM point file
+    without them fails the job with a one-line error naming the variable."""
+    input:
+        point=DEM_POINT_FILE,
+    output:
+        measured=MEASURED_FILE,
+    log:
+        "results/logs/mc_measured/fill~{fill}_beta~{beta}_length~{length}.log",
+    benchmark:
+        "results/benchmarks/mc_measured/fill~{fill}_beta~{beta}_length~{length}.tsv"
+    params:
+        settings=dict(MATCHED_SETTINGS, t_end=float(config["time"]["t_end"])),
+        code=CALIBRATE_CODE,
+    resources:
+        mem_mb=mc_mem_mb,
+        runtime=10,
+    conda:
+        "../envs/rotdisp.yaml"
+    script:
+        "../scripts/mc_measured.py"
+
+
+rule mc_p_fit:
+    """p of partial mixing fitted to one DEM point's RMSD by least squares (the other inputs as
+    measured), with its standard error from the segments: a check of the measured route."""
+    input:
+        point=DEM_POINT_FILE,
+    output:
+        fit=P_FIT_FILE,
+    log:
+        "results/logs/mc_p_fit/fill~{fill}_beta~{beta}_length~{length}.log",
+    benchmark:
+        "results/benchmarks/mc_p_fit/fill~{fill}_beta~{beta}_length~{length}.tsv"
+    params:
+        settings=lambda wildcards: dict(MATCHED_SETTINGS, t_max=DEM["calibration"]["t_max"]),
+        code=CALIBRATE_CODE,
+    resources:
+        mem_mb=mc_mem_mb,
+        runtime=30,
+    conda:
+        "../envs/rotdisp.yaml"
+    script:
+        "../scripts/mc_p_fit.py"

@@ -107,5 +107,11 @@ properties:
         additionalProperties: false
         required: [t_max]
         properties:
-          t_max: {type: ["number", "null"]}
+          t_max: {description: "fit window [s] of sigma and of p (null: the whole RMSD window)", type: ["number", "null"]}
+      measured:
+        description: >-
+          per DEM point the Monte Carlo with its measured avalanche and p of partial mixing fitted to its
+          RMSD (rotdisp.sweep.calibrate); needs the DEM analysis's passage variables
+        type: boolean
+        default: true
 
