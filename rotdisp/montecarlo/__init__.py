@@ -16,17 +16,17 @@ Each of N point particles alternates between
        Delta z = (w1 + w2) (tan alpha + sigma xi),     xi ~ N(0, 1)          (Eq. 7 + collisional term)
 
    with tan alpha from Eq. 6 and sigma the collisional dispersion constant (paper: 0.055;
-   0 switches it off). The landing point is drawn from one of the mixing models
+   0 switches it off). The landing point is drawn from one of the mixing models (the table:
+   :mod:`rotdisp.montecarlo.landing`)::
 
        perfect:    p(w2) = 2 w2 / W^2 on [0, W], independent of w1          (Eq. 9, W = sqrt(2Rh - h^2))
        none:       w2 = w1
-       partial:    with probability p (``mixing_p``, [0, 1]) w2 is redrawn from Eq. 9, else
+       partial:    with probability p (mixing_p, [0, 1]) w2 is redrawn from Eq. 9, else
                    w2 = w1: p = 1 is perfect, p = 0 none, and corr(w1, w2) = 1 - p in the
                    stationary state
        tabulated:  w2 / W drawn from a conditional density f(x2 | x1) of x2 = w2 / W given
                    x1 = w1 / W, constant within the n1 x n2 uniform bins of a table (the DEM's
-                   measured ``landing_density``; :mod:`rotdisp.montecarlo.landing`), by the
-                   exact inverse of its piecewise-linear CDF.
+                   measured landing_density), by the exact inverse of its piecewise-linear CDF.
 
 Time in the flowing layer. A particle that leaves the bed at A (w1) at time t spends
 
