@@ -72,9 +72,30 @@ def test_help_lists_every_option_with_its_unit(capsys):
         ("--rps", "rev/s"),
         ("--particles", "1"),
         ("--seed", "1"),
+        ("--mixing-p", "1"),
+        ("--transit-t0", "s"),
+        ("--transit-slope", "s/m"),
     ]:
         help_text = options.split(option + " ", 1)[1].split(" --", 1)[0]
         assert f"[{unit}]" in help_text, (option, help_text)
-    assert "--mixing {perfect,none}" in options
+    assert "--mixing {perfect,none,partial,tabulated}" in options and "--landing-table LANDING_TABLE" in options
     top = subprocess.run([sys.executable, "-m", "rotdisp", "--help"], capture_output=True, text=True)
     assert top.returncode == 0 and "mc" in top.stdout
+
+
+def test_mc_runs_the_new_mixing_models_and_the_layer_time_as_the_api(tmp_path):
+    from test_mc_mixing import perfect_table, write_table
+
+    table = write_table(tmp_path / "table.nc", perfect_table(20))
+    for extra, kw in (
+        (["--mixing", "partial", "--mixing-p", "1/3"], dict(mixing="partial", mixing_p=1 / 3)),
+        (["--mixing", "tabulated", "--landing-table", table], dict(mixing="tabulated", landing_table=table)),
+        (["--transit-t0", "0.5", "--transit-slope", "4"], dict(mixing="perfect", transit_t0=0.5, transit_slope=4.0)),
+    ):
+        out = tmp_path / "out.nc"
+        assert main(ARGS + extra + ["-o", str(out)]) == 0
+        ref = mc.simulate(0.26, 7.5, 28.0, sigma=0.055, particles=2000, seed=5, t_end=12.0, dt_out=0.12, **kw)
+        with xr.open_dataset(out) as ds:
+            np.testing.assert_array_equal(ds["rmsd"].values, ref["rmsd"].values)
+            assert ds.attrs["mixing"] == kw["mixing"]
+        out.unlink()
