@@ -84,6 +84,17 @@ def check_t_max(t_max: float | None, first_lag: float, name: str = "t_max") -> f
     return check_range(name, t_max, first_lag, unit="s")
 
 
+def fit_window(dem: xr.Dataset, t_max: float | None = None) -> int:
+    """Number of the DEM point's lags in the fit window 0 <= t <= min(its last lag, ``t_max``)
+    (the fit uses lags 1 .. n - 1); ``ValueError`` when no lag but t = 0 is in it."""
+    t_dem = dem["t"].values
+    if t_dem.size < 2:
+        raise ValueError(f"the DEM point has {t_dem.size} lag(s): no lag in the fit window")
+    t_max = check_t_max(t_max, float(t_dem[1]))
+    t_end = float(t_dem[-1]) if t_max is None else min(t_max, float(t_dem[-1]))
+    return int(np.searchsorted(t_dem, t_end * (1 + 1e-12), side="right"))
+
+
 def fit_sigma2(g: np.ndarray, u: np.ndarray) -> float:
     """Least-squares s in g = s u (the arrays over the fit window; NaN entries are skipped)."""
     g, u = np.asarray(g, dtype=np.float64), np.asarray(u, dtype=np.float64)
@@ -102,11 +113,8 @@ def fit_sigma(dem: xr.Dataset, unit: xr.Dataset, t_max: float | None = None) -> 
     sigma2_err, t_max [s] and the number of segments.
     """
     t_dem = dem["t"].values
-    if t_dem.size < 2:
-        raise ValueError(f"the DEM point has {t_dem.size} lag(s): no lag in the fit window")
-    t_max = check_t_max(t_max, float(t_dem[1]))
-    t_end = float(t_dem[-1]) if t_max is None else min(t_max, float(t_dem[-1]))
-    n = int(np.searchsorted(t_dem, t_end * (1 + 1e-12), side="right"))
+    n = fit_window(dem, t_max)
+    t_end = float(t_dem[n - 1])
     u = unit["rmsd"].values[:n]
     if unit.sizes["t"] < n or not np.allclose(unit["t"].values[:n], t_dem[:n], rtol=0, atol=1e-9 * t_end):
         raise ValueError("the unit-sigma Monte Carlo does not cover the DEM's lags (another time grid?)")
@@ -416,11 +424,7 @@ def p_fit(dem: xr.Dataset, dem_path: str | PathLike, *, t_max: float | None = No
     (module docstring), the other inputs as measured; the point file of the fit: scalars
     ``p_fit``, ``p_fit_err`` [1] and the Monte Carlo RMSD at p_fit, ``rmsd(t)`` [m^2], on the DEM's lags."""
     t_dem = dem["t"].values
-    if t_dem.size < 2:
-        raise ValueError(f"{dem_path}: the DEM point has {t_dem.size} lag(s): no lag in the fit window")
-    t_max = check_t_max(t_max, float(t_dem[1]))
-    t_end = float(t_dem[-1]) if t_max is None else min(t_max, float(t_dem[-1]))
-    n = int(np.searchsorted(t_dem, t_end * (1 + 1e-12), side="right"))
+    n = fit_window(dem, t_max)
     grid = np.linspace(0.0, 1.0, P_INTERVALS + 1)
     runs = [run(measured_params(dem, dem_path, t_end=float(t_dem[-1]), mixing_p=float(q), **settings)) for q in grid]
     curves = np.array([r["rmsd"].values for r in runs])
