@@ -43,6 +43,15 @@ def test_bad_runs_or_paths_are_refused_before_any_run(tmp_path, runs, outs, word
     assert list(tmp_path.iterdir()) == []
 
 
+def test_a_bad_landing_table_is_refused_before_any_run(tmp_path):
+    table = tmp_path / "table.nc"
+    xr.Dataset({"landing_density": (("w1_frac", "w2_frac"), -np.ones((4, 4)))}).to_netcdf(table)
+    bad = dict(RUN, mixing="tabulated", landing_table=str(table))
+    with pytest.raises(ValueError, match=r"b.nc.*landing_density\[0, 0\] = -1.0 is out of range"):
+        run_points([RUN, bad], [tmp_path / "a.nc", tmp_path / "b.nc"])
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["table.nc"]
+
+
 def test_a_file_with_the_same_run_and_code_is_kept_and_any_change_reruns_it(tmp_path):
     out = tmp_path / "a.nc"
     run_points([RUN], [out], code="c1")

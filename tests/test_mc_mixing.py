@@ -26,7 +26,7 @@ from helpers import serial_numba
 from test_mc_model import PAPER, TAU, Z, assert_within, run
 
 from rotdisp import montecarlo as mc
-from rotdisp.montecarlo import kernel, landing, theory
+from rotdisp.montecarlo import kernel, landing, reference, theory
 from rotdisp.montecarlo.rng import stream
 
 GOLDEN = Path(__file__).parent / "data" / "mc_golden_5d02026.json"
@@ -138,6 +138,34 @@ def test_the_closed_forms_reduce_to_perfect_and_none_and_grow_at_their_rate():
     r1, r2 = theory.half_fill_rmsd(np.array([t1, t2]), **PAPER, mixing="partial", mixing_p=0.3, sigma=0.055)
     D = theory.half_fill_partial_slope(**PAPER, mixing_p=0.3, sigma=0.055)
     assert (r2 - r1) / (t2 - t1) == pytest.approx(D, rel=1e-9)
+
+
+def test_partial_mixing_with_a_layer_time_agrees_with_the_numpy_reference_at_fill_026():
+    """No closed form at fill 0.26 with partial mixing and t_s growing with the span: the kernel
+    and the independent numpy event loop (other RNG) agree within Z sqrt(se1^2 + se2^2)."""
+    p = mc.MonteCarloParams(
+        0.26,
+        7.5,
+        28.0,
+        "partial",
+        mc.SIGMA_PAPER,
+        50_000,
+        76,
+        60.0,
+        1.0,
+        mixing_p=0.3,
+        transit_t0=0.5,
+        transit_slope=20.0,
+    )
+    a = mc.summarise(kernel.moments(p), p.particles)
+    b = mc.summarise(reference.power_sums_numpy(p), p.particles)
+    for name in ("rmsd", "mean_dz"):
+        se = np.hypot(a[f"{name}_se"], b[f"{name}_se"])[1:]
+        assert_within(a[name][1:] - b[name][1:], se, 0.0)
+    # the layer time changes the answer well beyond that tolerance
+    c = mc.summarise(kernel.moments(dataclasses.replace(p, transit_t0=0.0, transit_slope=0.0)), p.particles)
+    with pytest.raises(AssertionError, match="z-score"):
+        assert_within(a["rmsd"][1:] - c["rmsd"][1:], np.hypot(a["rmsd_se"], c["rmsd_se"])[1:], 0.0)
 
 
 # ------------------------------------------------------------------ tabulated

@@ -23,6 +23,7 @@ from typing import TextIO
 import xarray as xr
 
 from rotdisp.io import write_netcdf
+from rotdisp.montecarlo.landing import read_landing_cdf
 from rotdisp.montecarlo.model import run
 from rotdisp.montecarlo.params import MonteCarloParams
 
@@ -46,6 +47,8 @@ def check_runs(runs: Sequence[Mapping], outputs: Sequence[str | PathLike]) -> li
     for kwargs, out in zip(runs, outputs):
         try:
             params.append(MonteCarloParams(**kwargs))
+            if params[-1].mixing == "tabulated":
+                read_landing_cdf(params[-1].landing_table)  # the table's content too, before any run
         except (TypeError, ValueError) as err:
             raise ValueError(f"run for {str(out)!r}: {err}") from None
         parent = Path(out).parent

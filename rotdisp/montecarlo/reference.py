@@ -20,8 +20,11 @@ def power_sums_numpy(p: MonteCarloParams) -> np.ndarray:
     One iteration advances every particle still inside the time window by one avalanche. It uses
     numpy's PCG64 generator instead of the per-particle streams, so it is an independent
     implementation (tests compare the two statistically) and the baseline of
-    ``benchmarks/mc_throughput.py``.
+    ``benchmarks/mc_throughput.py``. Mixing perfect, none and partial, with the time in the layer;
+    not tabulated (``ValueError``).
     """
+    if p.mixing == "tabulated":
+        raise ValueError("mixing = 'tabulated' is not one of the reference's perfect, none, partial")
     rng = np.random.default_rng(p.seed)
     n, R = p.particles, p.radius
     h = p.depth
@@ -42,18 +45,26 @@ def power_sums_numpy(p: MonteCarloParams) -> np.ndarray:
     live = np.flatnonzero(t <= t_last)
     while live.size:
         wa = w1[live]
-        wb = W * np.sqrt(rng.random(live.size)) if p.mixing == "perfect" else wa
+        if p.mixing == "perfect":
+            wb = W * np.sqrt(rng.random(live.size))
+        elif p.mixing == "partial":
+            wb = np.where(rng.random(live.size) < p.mixing_p, W * np.sqrt(rng.random(live.size)), wa)
+        else:
+            wb = wa
         span = wa + wb
         dz = p.tan_alpha * span
         if p.sigma > 0.0:
             dz = dz + p.sigma * span * rng.standard_normal(live.size)
+        t_s = p.transit_t0 + p.transit_slope * span
+        booked = t[live] + 0.5 * t_s <= t_last  # the step at the middle of the passage
+        live, wa, wb, dz, t_s = live[booked], wa[booked], wb[booked], dz[booked], t_s[booked]
         z0 = z[live]
         z1 = z0 + dz
-        j = np.minimum(np.ceil(t[live] / p.dt_out).astype(np.int64), p.n_times - 1)
+        j = np.minimum(np.ceil((t[live] + 0.5 * t_s) / p.dt_out).astype(np.int64), p.n_times - 1)
         for k in range(4):
             sums[:, k] += np.bincount(j, weights=z1 ** (k + 1) - z0 ** (k + 1), minlength=p.n_times)
         sums[:, 4] += np.bincount(j, minlength=p.n_times)
         z[live], w1[live] = z1, wb
-        t[live] += 2.0 * np.arctan2(wb, d) / omega
+        t[live] += t_s + 2.0 * np.arctan2(wb, d) / omega
         live = live[t[live] <= t_last]
     return np.cumsum(sums, axis=0)
