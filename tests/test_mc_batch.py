@@ -45,7 +45,10 @@ def test_bad_runs_or_paths_are_refused_before_any_run(tmp_path, runs, outs, word
 
 def test_a_bad_landing_table_is_refused_before_any_run(tmp_path):
     table = tmp_path / "table.nc"
-    xr.Dataset({"landing_density": (("w1_frac", "w2_frac"), -np.ones((4, 4)))}).to_netcdf(table)
+    x = (np.arange(4) + 0.5) / 4
+    xr.Dataset(
+        {"landing_density": (("w1_frac", "w2_frac"), -np.ones((4, 4)))}, coords={"w1_frac": x, "w2_frac": x}
+    ).to_netcdf(table)
     bad = dict(RUN, mixing="tabulated", landing_table=str(table))
     with pytest.raises(ValueError, match=r"b.nc.*landing_density\[0, 0\] = -1.0 is out of range"):
         run_points([RUN, bad], [tmp_path / "a.nc", tmp_path / "b.nc"])
