@@ -95,3 +95,34 @@ def test_theory_bad_input():
         theory.crude_rmsd(1.0, 0.0, 0.01)
     with pytest.raises(ValueError, match=r"^fill"):
         theory.bulk_velocity(0.7, **PAPER)
+
+
+@pytest.mark.parametrize("q", [0.0, 0.3, 0.85, 1.0])
+def test_partial_mixing_variance_is_the_covariance_sum(q):
+    """Var S_m at fill 0.5 with partial mixing against a direct sum: S_m / a = sum_i c_i w_i
+    (c = 1, 2, ..., 2, 1), Cov(w_i, w_j) = (R^2 / 18) q^|i - j|, and the collisional part
+    sigma^2 sum_k E[(w_{k-1} + w_k)^2]."""
+    a, sigma = 0.3, 0.05
+    v, mu = R * R / 18, 2 * R / 3
+    got = theory.partial_mixing_variance(np.arange(12), a, sigma, q, R)
+    assert got[0] == 0.0
+    for m in range(1, 12):
+        c = np.full(m + 1, 2.0)
+        c[0] = c[-1] = 1.0
+        i = np.arange(m + 1)
+        cov = v * q ** np.abs(i[:, None] - i[None, :])
+        want = a * a * c @ cov @ c + sigma * sigma * m * (2 * v * (1 + q) + 4 * mu * mu)
+        assert got[m] == pytest.approx(want, rel=1e-12)
+
+
+def test_layer_time_and_partial_bad_input():
+    with pytest.raises(ValueError, match=r"^transit_slope = 1.0 s/m: a closed form at fill 0.5 exists only without"):
+        theory.half_fill_rmsd(1.0, **PAPER, mixing="perfect", transit_slope=1.0)
+    with pytest.raises(ValueError, match=r"^mixing_p = None: needed by, and only by, mixing partial"):
+        theory.half_fill_rmsd(1.0, **PAPER, mixing="partial")
+    with pytest.raises(ValueError, match=r"^mixing_p = 0.5: needed by"):
+        theory.half_fill_rmsd(1.0, **PAPER, mixing="perfect", mixing_p=0.5)
+    with pytest.raises(ValueError, match=r"^transit_t0"):
+        theory.half_fill_mean(1.0, **PAPER, transit_t0=-1.0)
+    with pytest.raises(ValueError, match=r"^mixing_p"):
+        theory.half_fill_partial_slope(**PAPER, mixing_p=0.0)

@@ -145,7 +145,7 @@ def half_fill_rmsd(
     ``transit_t0`` [s] + ``transit_slope`` [s/m] (w1 + w2), a slope only without mixing (with
     mixing the count of avalanches depends on the w's and there is no closed form).
     """
-    a, x, layer = _half_fill_args(beta, gamma, mixing, sigma, radius, rps, mixing_p, transit_t0, transit_slope)
+    a, layer = _half_fill_args(beta, gamma, mixing, sigma, mixing_p, transit_t0, transit_slope)
     if layer:
         return _half_fill_layer(t, a, mixing, sigma, radius, rps, mixing_p, transit_t0, transit_slope)[1]
     x = np.asarray(t, dtype=float) * 2.0 * rps  # t / tau, tau = 1 / (2 n)
@@ -175,15 +175,16 @@ def half_fill_mean(
     transit_slope: float = 0.0,
 ):
     """Exact expected mean displacement [m] at fill 0.5: (4 a R / 3) t / tau = bulk_velocity * t
-    without a layer time, (4 a R / 3) E[m(t)] with a constant one (or, with a slope, without
-    mixing: then the mean is the same for every mixing model only at t_s constant)."""
-    a, _, layer = _half_fill_args(beta, gamma, "none", 0.0, radius, rps, None, transit_t0, transit_slope)
+    without a layer time; (4 a R / 3) E[m(t)] with a constant one ``transit_t0`` [s], for every
+    mixing model; with a ``transit_slope`` [s/m] too, the mean without mixing."""
+    a, layer = _half_fill_args(beta, gamma, "none", 0.0, None, transit_t0, transit_slope)
     if not layer:
         return bulk_velocity(0.5, beta, gamma, radius, rps) * np.asarray(t, dtype=float)
     return _half_fill_layer(t, a, "none", 0.0, radius, rps, None, transit_t0, transit_slope)[0]
 
 
-def _half_fill_args(beta, gamma, mixing, sigma, radius, rps, mixing_p, transit_t0, transit_slope):
+def _half_fill_args(beta, gamma, mixing, sigma, mixing_p, transit_t0, transit_slope):
+    """tan alpha and whether the general (layer-time) form is needed, after checking the inputs."""
     check_choice("mixing", mixing, ("perfect", "none", "partial"))
     check_range("sigma", sigma, 0.0)
     check_range("transit_t0", transit_t0, 0.0, unit="s")
@@ -198,7 +199,7 @@ def _half_fill_args(beta, gamma, mixing, sigma, radius, rps, mixing_p, transit_t
             "(with mixing the avalanche count depends on the landing points)"
         )
     layer = transit_t0 > 0.0 or transit_slope > 0.0 or mixing == "partial"
-    return geometry.tan_alpha(beta, gamma), None, layer
+    return geometry.tan_alpha(beta, gamma), layer
 
 
 #: nodes of the midpoint rule over the particles' w at fill 0.5 without mixing and with a slope
