@@ -66,6 +66,9 @@ def test_dry_run_of_the_default_config_plans_every_grid_point(tmp_path):
         "dem_analyse": 4,
         "dem_calibrate": 2,
         "mc_matched": 8,
+        # per DEM point the Monte Carlo with its measured avalanche and the fit of p (dem.measured)
+        "mc_measured": 4,
+        "mc_p_fit": 4,
     }
     assert not (tmp_path / "results").exists()
 
