@@ -67,6 +67,7 @@ def golden_cases():
     return json.loads(GOLDEN.read_text())["cases"]
 
 
+@pytest.mark.usefixtures("one_thread")
 @pytest.mark.parametrize(
     "case", golden_cases(), ids=lambda c: f"{c['params']['mixing']}-{c['params']['fill']}-{c['params']['sigma']}"
 )

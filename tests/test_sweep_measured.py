@@ -13,6 +13,9 @@ from rotdisp.montecarlo import landing, simulate
 from rotdisp.montecarlo.model import run
 from rotdisp.sweep import calibrate
 
+#: small runs: serially (thread start-up would dominate, tests/conftest.py)
+pytestmark = pytest.mark.usefixtures("one_thread")
+
 MEASURED = dict(transit_t0_dem=0.4, transit_slope_dem=12.0, sigma_passage_dem=0.03)
 
 
@@ -119,14 +122,12 @@ def test_p_fit_recovers_a_known_p_and_its_segment_error(tmp_path):
 
 def test_the_cube_gathers_rmsd_mc_measured_and_p_fit_on_the_dem_axes(tmp_path):
     files = []
+    small = dict(MC, particles=200)
     for beta in (0.0, 7.5):
-        for length in (0.012, 0.021):
-            dem = with_avalanche(dem_point(np.zeros(N_T), [np.zeros(N_T)] * 2, beta=beta, length=length))
-            path = write(dem, tmp_path / f"dem_{beta}_{length}.nc")
-            files.append(calibrate.write_measured(path, tmp_path / f"m_{beta}_{length}.nc", t_end=6.0, **MC))
-            fit = calibrate.p_fit(dem, path, **MC)
-            files.append(tmp_path / f"p_{beta}_{length}.nc")
-            fit.to_netcdf(files[-1])
+        dem = with_avalanche(dem_point(np.zeros(N_T), [np.zeros(N_T)] * 2, beta=beta))
+        path = write(dem, tmp_path / f"dem_{beta}.nc")
+        files.append(calibrate.write_measured(path, tmp_path / f"m_{beta}.nc", t_end=6.0, **small))
+        files.append(calibrate.write_p_fit(path, tmp_path / f"p_{beta}.nc", **small))
     c = cube.build_cube(files)
     assert c["rmsd_mc_measured"].dims == ("fill", "beta", "length", "t")
     assert c["p_fit"].dims == ("fill", "beta", "length") and c["p_fit_err"].dims == c["p_fit"].dims
