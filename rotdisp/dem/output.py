@@ -13,6 +13,10 @@ File layout (the DEM trajectory contract):
   (first frame at t = warmup), ``particle`` index [1];
 - ``x``, ``y``, ``z`` (time, particle) [m], float32, chunked along time; z is unwrapped
   across the periodic boundary (true displacement);
+- with ``record`` velocities only (an output option: the positions mean the same either way):
+  ``vx``, ``vy``, ``vz`` (time, particle) [m/s], float32, the particles' velocities at the frame's
+  step (the flowing-layer analysis, :mod:`rotdisp.dem.passages`, needs them); a part then holds
+  six rows per frame instead of three;
 - ``diameter`` (particle) [m];
 - global attributes: every input parameter, n_particles, t_col, restitution,
   fill_measured, roughener_phase0, ... (:func:`rotdisp.io.provenance`).
@@ -45,6 +49,19 @@ VARIABLES = {
     "y": ("m", "coordinate across the axis, gravity's transverse component along -y (float32)"),
     "z": ("m", "axial coordinate, downhill (bulk flow) positive, unwrapped across the periodic boundary (float32)"),
 }
+#: the velocities a frame holds with ``record`` velocities (DEMParams.record)
+VELOCITY_VARIABLES = {
+    "vx": ("m s-1", "velocity component along x (float32)"),
+    "vy": ("m s-1", "velocity component along y (float32)"),
+    "vz": ("m s-1", "velocity component along the axis z, downhill positive (float32)"),
+}
+
+
+def frame_variables(values: int) -> dict[str, tuple[str, str]]:
+    """The trajectory variables of frames of ``values`` rows (3: positions, 6: and velocities)."""
+    if values not in (3, 6):
+        raise ValueError(f"values = {values!r} per particle and frame is not 3 (positions) or 6 (and velocities)")
+    return {**VARIABLES, **(VELOCITY_VARIABLES if values == 6 else {})}
 
 
 def parts_dir(output: str | os.PathLike) -> Path:
@@ -86,10 +103,13 @@ class FrameBuffer:
         """Frames already on disk in parts."""
         return self.first
 
-    def add(self, time: float, x: np.ndarray, y: np.ndarray, z: np.ndarray) -> None:
-        """Buffer the frame at ``time`` [s] with positions ``x``, ``y``, ``z`` [m] (stored as float32)."""
+    def add(self, time: float, x: np.ndarray, y: np.ndarray, z: np.ndarray, *velocity: np.ndarray) -> None:
+        """Buffer the frame at ``time`` [s] with positions ``x``, ``y``, ``z`` [m] and optionally the
+        velocities ``vx``, ``vy``, ``vz`` [m/s] (all stored as float32)."""
+        if len(velocity) not in (0, 3):
+            raise ValueError(f"a frame holds 0 or 3 velocity components, not {len(velocity)}")
         self.times.append(float(time))
-        self.frames.append(np.stack([x, y, z]).astype(POSITION_DTYPE))
+        self.frames.append(np.stack([x, y, z, *velocity]).astype(POSITION_DTYPE))
 
     def flush(self) -> int:
         """Write buffered frames as ``part_<first frame>.npz``; returns frames on disk."""
@@ -120,9 +140,16 @@ def _read_part(part: Path) -> tuple[np.ndarray, np.ndarray]:
         raise ValueError(f"trajectory part {str(part)!r} is unreadable ({reason})") from None
 
 
-def check_parts(output: str | os.PathLike, n_frames: int, n_particles: int, frame_time: Callable[[int], float]) -> None:
+def check_parts(
+    output: str | os.PathLike,
+    n_frames: int,
+    n_particles: int,
+    frame_time: Callable[[int], float],
+    values: int = 3,
+) -> None:
     """Check that the parts of ``output`` hold exactly frames 0 .. n_frames - 1 of ``n_particles``
-    particles at the times ``frame_time(k)``, every part readable to its end (CRC checked);
+    particles at the times ``frame_time(k)``, ``values`` rows per frame (3 positions, 6 with the
+    velocities), every part readable to its end (CRC checked);
     parts starting at or after ``n_frames`` are not looked at. ``ValueError`` naming the part."""
     pos = 0
     for first, part in part_files(output):
@@ -139,7 +166,7 @@ def check_parts(output: str | os.PathLike, n_frames: int, n_particles: int, fram
         if (
             k < 1
             or first + k > n_frames
-            or xyz.shape != (3, k, n_particles)
+            or xyz.shape != (values, k, n_particles)
             or xyz.dtype != POSITION_DTYPE
             or not np.array_equal(times, want)
         ):
@@ -154,9 +181,13 @@ def check_parts(output: str | os.PathLike, n_frames: int, n_particles: int, fram
         )
 
 
-def assemble(output: str | os.PathLike, n_frames: int, diameter: np.ndarray, attrs: dict[str, Any]) -> Path:
-    """Stream the parts into the final NetCDF file ``output`` (atomic); the parts stay (see
-    :func:`remove_parts`), so a run killed right after this can still be resumed."""
+def assemble(
+    output: str | os.PathLike, n_frames: int, diameter: np.ndarray, attrs: dict[str, Any], values: int = 3
+) -> Path:
+    """Stream the parts (``values`` rows per frame: :func:`frame_variables`) into the final NetCDF file
+    ``output`` (atomic); the parts stay (see :func:`remove_parts`), so a run killed right after this
+    can still be resumed."""
+    variables = frame_variables(values)
     output = Path(output)
     pdir = parts_dir(output)
     parts = part_files(output)
@@ -182,7 +213,7 @@ def assemble(output: str | os.PathLike, n_frames: int, diameter: np.ndarray, att
             dv.long_name = "particle diameter"
             dv[:] = diameter
             vs = {}
-            for name, (units, long_name) in VARIABLES.items():
+            for name, (units, long_name) in variables.items():
                 v = nc.createVariable(name, "f4", ("time", "particle"), chunksizes=(chunk_t, n))
                 v.units = units
                 v.long_name = long_name
@@ -196,7 +227,9 @@ def assemble(output: str | os.PathLike, n_frames: int, diameter: np.ndarray, att
                 if first != pos or pos + k > n_frames:
                     raise RuntimeError(f"trajectory parts in {pdir} are not contiguous at frame {pos}")
                 t[pos : pos + k] = times
-                for q, name in enumerate(VARIABLES):
+                if xyz.shape[0] != len(variables):
+                    raise RuntimeError(f"trajectory part {part} holds {xyz.shape[0]} rows per frame, expected {len(variables)}")
+                for q, name in enumerate(variables):
                     vs[name][pos : pos + k, :] = xyz[q]
                 pos += k
             if pos != n_frames:

@@ -99,6 +99,9 @@ MAX_STEPS = 2**53
 #: fills for which the particle number follows from the fill (module docstring), and the fills of a sweep's
 #: DEM grid (rotdisp.dem.sweep), where the fill is the point's axis [1]
 FILL_RANGE = (0.01, 0.6)
+#: what a frame may record (the field ``record``): the values per particle each stores
+RECORDS = ("positions", "velocities")
+RECORD_VALUES = {"positions": 3, "velocities": 6}
 #: the eta range where the clipped dashpot's closed forms hold (module docstring)
 ETA_MAX = 1.0 / math.sqrt(2.0)
 #: bound on the magnitude of every derived quantity that reaches a kernel, and 1 / the bound on the
@@ -175,6 +178,13 @@ class DEMParams:
         paper.RECORD, "recorded time after the warm-up (paper 900), a multiple of dt_out", "s"
     )
     dt_out: float = _positive(0.1, "output interval, a multiple of dt", "s")
+    record: str = param(
+        "positions",
+        help="what each frame holds: positions (x, y, unwrapped z), or velocities (the positions and "
+        "vx, vy, vz, which the flowing-layer analysis needs; rotdisp.dem.passages)",
+        kind=str,
+        choices=RECORDS,
+    )
     seed: int = param(
         0, help="random seed of sizes and insertion (same seed, same numbers)", kind=int, lo=0, hi=INT64_MAX
     )
@@ -421,11 +431,12 @@ INSERTION_BYTES_PER_SITE = 64
 
 def run_memory_bytes(p: DEMParams, checkpoint_interval: float) -> float:
     """Memory of a run [bytes]: :data:`RUN_BASE_BYTES`, the state, the frames buffered between checkpoints
-    (x, y, z float32 per particle and frame) and the insertion's lattice (at its finest spacing, d_max)."""
+    (x, y, z, and vx, vy, vz with ``record`` velocities, float32 per particle and frame) and the
+    insertion's lattice (at its finest spacing, d_max)."""
     n = p.particle_number()
     frames = math.ceil(checkpoint_interval / p.dt_out) + 1
     lattice = (2.0 * (p.radius / p.d_max + 1.0) + 1.0) ** 2 * max(1.0, p.length / p.d_max)
-    return RUN_BASE_BYTES + n * (STATE_BYTES_PER_PARTICLE + 12.0 * frames) + INSERTION_BYTES_PER_SITE * lattice
+    return RUN_BASE_BYTES + n * (STATE_BYTES_PER_PARTICLE + 4.0 * RECORD_VALUES[p.record] * frames) + INSERTION_BYTES_PER_SITE * lattice
 
 
 def restitution(p: DEMParams) -> float:

@@ -51,7 +51,7 @@ import os
 import sys
 import time
 from collections.abc import Callable
-from dataclasses import asdict
+from dataclasses import asdict, fields
 from pathlib import Path
 from typing import NamedTuple
 
@@ -65,7 +65,7 @@ from rotdisp.dem.engine import advance
 from rotdisp.dem.insert import insert_bed
 from rotdisp.dem.observables import bed_figures, kinetic_energy
 from rotdisp.dem.output import FrameBuffer, assemble, check_parts, parts_dir, remove_part_temporaries, remove_parts
-from rotdisp.dem.params import MAX_STEPS, DEMParams, collision_time, restitution, run_memory_bytes
+from rotdisp.dem.params import MAX_STEPS, RECORD_VALUES, DEMParams, collision_time, restitution, run_memory_bytes
 from rotdisp.dem.state import DEMState, make_state
 from rotdisp.io import check_output, provenance, remove_temporary_files
 from rotdisp.validation import check_range
@@ -175,6 +175,10 @@ class Progress:
 
 
 def _param_diff(a: dict, b: dict) -> list[str]:
+    """Parameters that differ between the JSON ``a`` (a checkpoint's) and ``b``; a field that ``a``
+    lacks (written before the field existed) counts as its default."""
+    defaults = {f.name: f.default for f in fields(DEMParams)}
+    a = {**{k: v for k, v in defaults.items() if k not in a}, **a}
     return sorted(k for k in set(a) | set(b) if a.get(k) != b.get(k))
 
 
@@ -263,7 +267,7 @@ def _from_checkpoint(p: DEMParams, sched: Schedule, output: Path, cpath: Path, p
             f"particles, step {state.step}, {frames} frames); {hint}"
         )
     try:
-        check_parts(output, frames, state.n, sched.frame_time)
+        check_parts(output, frames, state.n, sched.frame_time, RECORD_VALUES[p.record])
     except ValueError as err:
         raise ValueError(f"resume: {err}; {hint}") from None
     return Start(state, frames, meta["figures"])
@@ -325,7 +329,8 @@ class Periodic(NamedTuple):
 
 
 class Recorder:
-    """The frame action: buffers x, y, unwrapped z by particle identity and adds the frame's bed figures
+    """The frame action: buffers x, y, unwrapped z (and vx, vy, vz with ``record`` velocities) by particle
+    identity and adds the frame's bed figures
     to the running sums, at the trigger's steps it has not recorded yet (a resumed run has)."""
 
     def __init__(self, p: DEMParams, sched: Schedule, buffer: FrameBuffer, sums: BedSums) -> None:
@@ -343,8 +348,13 @@ class Recorder:
             return
         p = self.p
         zu = state.by_id(state.z_unwrapped(p.length))
+        velocity = () if p.record == "positions" else tuple(state.by_id(state.vel[:, k]) for k in range(3))
         self.buffer.add(
-            self.sched.frame_time(self.recorded), state.by_id(state.pos[:, 0]), state.by_id(state.pos[:, 1]), zu
+            self.sched.frame_time(self.recorded),
+            state.by_id(state.pos[:, 0]),
+            state.by_id(state.pos[:, 1]),
+            zu,
+            *velocity,
         )
         self.sums = self.sums.add(
             *bed_figures(state.pos[:, 0], state.pos[:, 1], state.n, p.radius, p.length, p.beta, FIGURE_BIN)
@@ -570,7 +580,7 @@ def _write_trajectory(p: DEMParams, output: Path, sched: Schedule, state: DEMSta
         gravity="(0, -g cos(beta), +g sin(beta)) in the (x, y, z) frame; Omega = (0, 0, +2 pi rps)",
     )
     try:
-        path = assemble(output, sched.n_frames, state.by_id(state.diameter), attrs)
+        path = assemble(output, sched.n_frames, state.by_id(state.diameter), attrs, RECORD_VALUES[p.record])
     except Exception as err:  # keep the finished run whatever went wrong
         reason = " ".join(str(err).split())[:300]
         raise Unfinished(
