@@ -29,7 +29,7 @@ MODULE_ROLES = {
     "montecarlo": {"kernel": ("rng", "kernel")},
     "dem": {
         "kernel": ("contact", "walls", "neighbour", "forces", "integrate", "state", "drum", "engine"),
-        "analysis": ("analysis", "analysis_cli", "rmsd", "surface", "plots"),
+        "analysis": ("analysis", "analysis_cli", "rmsd", "surface", "passages", "plots"),
     },
 }
 #: folder -> the modules whose compiled code ends up inside other modules' kernels

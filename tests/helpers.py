@@ -12,6 +12,7 @@ import sys
 from pathlib import Path
 
 import numba
+import numpy as np
 import pytest
 import xarray as xr
 import yaml
@@ -25,6 +26,24 @@ ENV = {**os.environ, "PATH": f"{Path(sys.executable).parent}{os.pathsep}{os.envi
 #: ``rotdisp dem`` options of a tiny drum: a few hundred spheres (R = 3 cm, L = 12 mm: 316), a quarter
 #: of a second in all
 TINY_DEM = "--radius 0.03 --length 0.012 --settle 0.1 --warmup 0.04 --duration 0.1 --dt-out 0.02".split()
+
+
+#: small bins of the flowing layer's coordinates for synthetic DEM point files (:func:`layer_variables`)
+LAYER_COORDS = {"w1_frac": 3, "w2_frac": 3, "chord_frac": 2, "layer_depth": 4, "layer_threshold": 3}
+
+
+def layer_variables(offset=0.0):
+    """The flowing-layer variables a DEM point file must hold (``rotdisp.points.contract.LAYER_SCALARS``
+    and ``LAYER_FIELDS``) with values ``offset`` + k (k their index, so a misplaced value shows), on
+    the small coordinates :data:`LAYER_COORDS`: (data variables, coordinates) for ``xr.Dataset``."""
+    from rotdisp.points.contract import LAYER_FIELDS, LAYER_SCALARS
+
+    data = {v: ((), offset + k, {"units": u, "long_name": v}) for k, (v, u) in enumerate(LAYER_SCALARS.items())}
+    for k, (v, (dims, u)) in enumerate(LAYER_FIELDS.items()):
+        shape = tuple(LAYER_COORDS[d] for d in dims)
+        data[v] = (dims, offset + k + np.arange(np.prod(shape), dtype=float).reshape(shape), {"units": u, "long_name": v})
+    coords = {d: (d, np.arange(n) + 0.5, {"units": "1", "long_name": d}) for d, n in LAYER_COORDS.items()}
+    return data, coords
 
 
 def snakemake(workdir, *args, config=None):

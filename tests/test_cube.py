@@ -12,6 +12,7 @@ import subprocess
 import sys
 
 import numpy as np
+import helpers
 import pytest
 import xarray as xr
 
@@ -207,6 +208,8 @@ def dem_point(fill, beta, length, n_t=4, dt_out=0.5, **attrs):
         fill=((), 0.9 * fill, {"units": "1", "long_name": "fill the bed has"}),
         axial_velocity=((), 1e-3 * beta, {"units": "m s-1", "long_name": "axial velocity"}),
     )
+    layer, layer_coords = helpers.layer_variables(offset=fill + beta + 10 * length)
+    data.update(layer)
     base = dict(
         model="dem",
         Conventions="CF-1.8",
@@ -224,7 +227,7 @@ def dem_point(fill, beta, length, n_t=4, dt_out=0.5, **attrs):
         seed=3,
     )
     coords = {"t": ("t", t, {"units": "s", "long_name": "lag"}), "tn": ("t", t / 12, {"units": "1", "long_name": "tn"})}
-    return xr.Dataset(data, coords=coords, attrs={**base, **attrs})
+    return xr.Dataset(data, coords={**coords, **layer_coords}, attrs={**base, **attrs})
 
 
 DEM_GRID = dict(fill=[0.26, 0.5], beta=[0.0, 7.5], length=[0.012, 0.021])
@@ -258,12 +261,30 @@ def test_a_dem_like_point_file_gathers_on_fill_beta_length_beside_the_monte_carl
         assert np.isnan(at["rmsd_dem"].values[4:]).all()
         assert float(at["gamma_dem"]) == float(ds["gamma"]) and float(at["fill_dem"]) == float(ds["fill"])
     assert both["gamma_dem"].attrs["units"] == "degree" and both["length"].attrs["units"] == "m"
+    # the flowing layer: scalars and variables on their own coordinates, named as in the point files
+    assert both["landing_density"].dims == ("fill", "beta", "length", "w1_frac", "w2_frac")
+    assert both["velocity_profile_dem"].dims == ("fill", "beta", "length", "layer_depth")
+    assert both["passage_corr_dem"].dims == ("fill", "beta", "length")
+    for p, ds in dem_runs:
+        at = both.sel(p)
+        for v in ("landing_density", "velocity_profile_dem", "passage_corr_dem", "transit_slope_dem"):
+            np.testing.assert_array_equal(at[v].values, ds[v].values)
+    assert both["w1_frac"].attrs["units"] == "1" and both["transit_slope_dem"].attrs["units"] == "s m-1"
+
     assert both.attrs["models"] == "mc dem" and (both["n_particles_dem"].sel(beta=[0.0, 7.5]).values == 100).all()
     assert "rmsd_dem_err" in both and "rmsd_se_dem" not in both
     assert both.attrs["radius"] == 0.05 and both.attrs["particles_mc"] == 500 and "config" in both.attrs
     # the axes are joined: the DEM's horizontal drum adds beta = 0, where the Monte Carlo has no point
     assert list(both["beta"].values) == [0.0, 5.0, 7.5] and np.isnan(both["rmsd_mc"].sel(beta=0.0)).all()
     np.testing.assert_array_equal(both["rmsd_mc"].sel(beta=gathered["beta"]).values, gathered["rmsd_mc"].values)
+
+
+def test_dem_points_with_different_layer_bins_are_refused(dem_runs):
+    """Points whose flowing-layer coordinates differ (other analysis bins) cannot share a cube."""
+    runs = [(p, ds.copy()) for p, ds in dem_runs]
+    runs[-1] = (runs[-1][0], runs[-1][1].assign_coords(layer_depth=runs[-1][1]["layer_depth"].values * 2))
+    with pytest.raises(ValueError, match="different coordinate 'layer_depth'"):
+        cube.gather(runs, "dem")
 
 
 def gathered_runs():

@@ -2,6 +2,7 @@
 
 import math
 
+import helpers
 import numpy as np
 import pytest
 import xarray as xr
@@ -13,6 +14,7 @@ from rotdisp.sweep import calibrate
 MC = dict(particles=2000, base_seed=9, radius=0.05, rps=1 / 12)
 DT = 0.5
 N_T = 13  # lags 0 .. 6 s
+LAYER = helpers.layer_variables()
 
 
 def dem_point(rmsd, segments, *, beta=0.0, fill_measured=0.24, gamma=27.5, fill=0.26, length=0.012):
@@ -29,8 +31,9 @@ def dem_point(rmsd, segments, *, beta=0.0, fill_measured=0.24, gamma=27.5, fill=
             "gamma": ((), gamma, {"units": "degree", "long_name": "gamma"}),
             "fill": ((), fill_measured, {"units": "1", "long_name": "fill"}),
             "axial_velocity": ((), 0.0, {"units": "m s-1", "long_name": "v"}),
+            **LAYER[0],
         },
-        coords={"t": ("t", t, {"units": "s", "long_name": "lag"})},
+        coords={"t": ("t", t, {"units": "s", "long_name": "lag"}), **LAYER[1]},
         attrs=dict(
             model="dem",
             Conventions="CF-1.8",

@@ -6,6 +6,9 @@ the complete cross product of their axis values, become::
     <v>_<model>(<the model's axes>, t)     for every variable v on t (rmsd [m^2], Eq. 2; mean_dz [m];
                                            their standard errors; the Monte Carlo's avalanches)
     <s>_<model>(<the model's axes>)        for every measured scalar s (the DEM's gamma, fill, ...)
+    <f>(<the model's axes>, <its dims>)    for every variable on dims of its own (the DEM's landing
+                                           densities and velocity profile, on coordinates every
+                                           point shares; names as the contract's cube_names)
     seed_<model>(<the model's axes>)       the seed each point ran with
 
 e.g. ``rmsd_mc(fill, beta, gamma, mixing, sigma, t)`` and ``rmsd_dem(fill, beta, length, t)``,
@@ -97,8 +100,15 @@ def _stack(contract: PointContract, entries: list[tuple[dict, xr.Dataset]]) -> x
     series = list(contract.series) + [
         v for v in first.data_vars if v not in contract.series and v not in contract.scalars and first[v].dims == ("t",)
     ]
-    names = series + list(contract.scalars)
-    data = {v: np.full(shape + ((t.size,) if v in series else ()), np.nan) for v in names}
+    fields = {v: dims_ for v, (dims_, _) in contract.fields.items()}
+    field_dims = sorted({d for dims_ in fields.values() for d in dims_})
+    field_coords = {d: first[d] for d in field_dims}
+    names = series + list(contract.scalars) + list(fields)
+
+    def extra(v):
+        return (t.size,) if v in series else tuple(first.sizes[d] for d in fields.get(v, ()))
+
+    data = {v: np.full(shape + extra(v), np.nan) for v in names}
     has_seed = all("seed" in ds.attrs for _, ds in entries)
     seeds = np.zeros(shape, dtype=np.int64)
     stacked = {a: np.zeros(shape, dtype=np.float64) for a in contract.stacked}
@@ -111,6 +121,12 @@ def _stack(contract: PointContract, entries: list[tuple[dict, xr.Dataset]]) -> x
                 raise ValueError(
                     f"{where} has {c} = {ds.attrs[c]!r}, the point {point_label(first_p)} has "
                     f"{constants[c]!r}; {c} must be the same for every point"
+                )
+        for d in field_dims:
+            if d not in ds.coords or not np.array_equal(ds[d].values, field_coords[d].values):
+                raise ValueError(
+                    f"{where} has a different coordinate {d!r} from the point {point_label(first_p)}; "
+                    "every point must use the same bins (the same analysis options and radius)"
                 )
         k = tuple(index[d][p[d]] for d in dims)
         for v in names:
@@ -126,7 +142,7 @@ def _stack(contract: PointContract, entries: list[tuple[dict, xr.Dataset]]) -> x
     for v in names:
         attrs = dict(first[v].attrs)
         attrs["long_name"] = f"{attrs.get('long_name', v)}, {contract.title}"
-        out[contract.cube_name(v)] = (dims + (("t",) if v in series else ()), data[v], attrs)
+        out[contract.cube_name(v)] = (dims + (("t",) if v in series else fields.get(v, ())), data[v], attrs)
     if has_seed:
         out[f"seed_{model}"] = (
             dims,
@@ -145,6 +161,8 @@ def _stack(contract: PointContract, entries: list[tuple[dict, xr.Dataset]]) -> x
         )
     coords = {d: (d, np.array(axes[d], dtype=object if d in STRING_DIMS else float), COORD_ATTRS[d]) for d in dims}
     coords["t"] = ("t", t, dict(first["t"].attrs))
+    for d in field_dims:
+        coords[d] = (d, field_coords[d].values, dict(field_coords[d].attrs))
     if "tn" in first.coords:
         coords["tn"] = ("t", first["tn"].values, dict(first["tn"].attrs))
     attrs = {f"{c}_{model}": constants[c] for c in shared}

@@ -17,6 +17,9 @@ Measured quantities and their definitions (the paper does not spell them out):
 
 * Mean axial velocity of the bed: least-squares slope of the particle-mean z over
   every frame of the record [m/s].
+* The flowing layer (passages through it, the velocity profile): :mod:`rotdisp.dem.passages`,
+  from trajectories written with ``rotdisp dem --record velocities``; without velocities its
+  variables are NaN and the attribute ``layer_measured`` is 0.
 * Fig. 7 map: for every observation window [t_0, t_0 + T_obs] that fits in the
   record (starts every ``window_step``, default T_obs: non-overlapping windows), each
   particle's displacement z(t_0 + T_obs) - z(t_0) is binned by its (x, y) at t_0 in
@@ -49,6 +52,7 @@ from rotdisp.dem.rmsd import (
     trajectory_attr as _attr,
     whole_frames as _frames,
 )
+from rotdisp.dem.passages import has_velocities, layer_statistics
 from rotdisp.dem.surface import (
     WALL_MARGIN_CELLS,
     bed_surface,
@@ -147,6 +151,27 @@ class AnalysisParams:
         lo_open=True,
         nullable=True,
         none_text="the median particle diameter",
+    )
+    layer_threshold: float = param(
+        0.5,
+        help="the flowing-layer criterion: a particle is in the layer while |v - Omega x r| exceeds this "
+        "fraction of Omega R (rotdisp.dem.passages; trajectories with velocities only)",
+        lo=0.0,
+        lo_open=True,
+    )
+    profile_bin: float = param(
+        1.5e-3,
+        help="depth bin of the velocity profile along the normal to the free surface through the axis, <= R",
+        unit="m",
+        lo=0.0,
+        lo_open=True,
+    )
+    profile_width: float = param(
+        0.01,
+        help="width of the strip about that normal whose particles make the velocity profile, <= 2 R",
+        unit="m",
+        lo=0.0,
+        lo_open=True,
     )
     max_bytes: int = param(
         DEFAULT_MAX_BYTES,
@@ -288,10 +313,15 @@ def check_params(ds: xr.Dataset, p: AnalysisParams) -> None:
     check_range("bin", p.bin, 0.0, 2.0 * radius, lo_open=True, unit="m")
     if p.surface_bin is not None:
         check_range("surface_bin", p.surface_bin, 0.0, radius, lo_open=True, unit="m")
+    check_range("profile_bin", p.profile_bin, 0.0, radius, lo_open=True, unit="m")
+    check_range("profile_width", p.profile_width, 0.0, 2.0 * radius, lo_open=True, unit="m")
+    if has_velocities(ds):
+        check_range("rps", _attr(ds, "rps", None, "rev/s"), 0.0, lo_open=True, unit="rev/s")
 
 
 def analyse(traj, params: AnalysisParams = AnalysisParams()) -> xr.Dataset:
-    """RMSD by segments, bed surface / angle of repose / fill, axial velocity and the Fig. 7 map in one Dataset."""
+    """RMSD by segments, bed surface / angle of repose / fill, axial velocity, the Fig. 7 map and the
+    flowing layer (:func:`rotdisp.dem.passages.layer_statistics`; NaN without velocities) in one Dataset."""
     ds = open_trajectory(traj)
     check_params(ds, params)
     rmsd = segment_rmsd(
@@ -311,8 +341,16 @@ def analyse(traj, params: AnalysisParams = AnalysisParams()) -> xr.Dataset:
     )
     vel = axial_velocity(ds, max_bytes=params.max_bytes)
     dmap = displacement_map(ds, params.observation, params.bin, window_step=params.window_step)
-    out = xr.merge([rmsd, surface, vel], combine_attrs="override")
-    out.attrs = {"windows": rmsd.attrs["windows"]}
+    layer = layer_statistics(
+        ds,
+        surface,
+        threshold=params.layer_threshold,
+        profile_bin=params.profile_bin,
+        profile_width=params.profile_width,
+        max_bytes=params.max_bytes,
+    )
+    out = xr.merge([rmsd, surface, vel, layer], combine_attrs="override")
+    out.attrs = {"windows": rmsd.attrs["windows"], "layer_measured": layer.attrs["layer_measured"]}
     out["displacement_map"] = dmap
     out = out.rename({"count": "displacement_count"})
     out["displacement_count"].attrs.update(units="1", long_name="particle-windows that started in the bin")
@@ -356,6 +394,7 @@ def point_dataset(traj, params: AnalysisParams = AnalysisParams(), *, source: st
         model="dem",
         title="rotdisp DEM analysis: RMSD(t), angle of repose, fill, axial velocity",
         windows=res.attrs["windows"],
+        layer_measured=res.attrs["layer_measured"],
         **carried,
         n_particles=int(ds.sizes["particle"]),
         dt_out=float(params.dt_out or frame_interval(ds)),

@@ -14,8 +14,10 @@ only files that satisfy the model's :class:`PointContract` in :data:`CONTRACTS`:
   coincide and the cube's ``t`` is the longest model's grid; a model with a shorter window (the
   DEM's segments) is NaN after its last lag;
 - variables on ``t`` (the RMSD of Eq. 2 [m^2], the mean displacement [m], their standard errors)
-  and, for the DEM, scalars measured from the run (its angle of repose, fill, axial velocity),
-  each with the declared ``units`` and a ``long_name``.
+  and, for the DEM, scalars measured from the run (its angle of repose, fill, axial velocity, the
+  flowing layer's figures: :data:`LAYER_SCALARS`) and variables on dims of their own with
+  coordinates every point shares (the landing densities, the velocity profile:
+  :data:`LAYER_FIELDS`), each with the declared ``units`` and a ``long_name``.
 
 A file that breaks the contract is refused with a message naming the file and everything that is
 wrong with it.
@@ -54,6 +56,9 @@ class PointContract:
     scalars: Mapping[str, str] = field(default_factory=dict)  #: measured scalars: name -> units
     constants: tuple[str, ...] = ()  #: run-wide attributes that must agree between points
     cube_names: Mapping[str, str] = field(default_factory=dict)  #: cube names other than ``<v>_<model>``
+    #: variables on dims of their own (not t), with coordinates shared by every point: name -> (dims, units);
+    #: in the cube on the model's axes and those dims
+    fields: Mapping[str, tuple[tuple[str, ...], str]] = field(default_factory=dict)
     #: numeric attributes that differ between points, stacked as ``<a>_<model>`` on the model's axes:
     #: name -> (units, long_name)
     stacked: Mapping[str, tuple[str, str]] = field(default_factory=dict)
@@ -65,7 +70,11 @@ class PointContract:
     @property
     def variables(self) -> dict[str, tuple[tuple[str, ...], str]]:
         """Every required variable: name -> (dims, units)."""
-        return {**{v: (("t",), u) for v, u in self.series.items()}, **{v: ((), u) for v, u in self.scalars.items()}}
+        return {
+            **{v: (("t",), u) for v, u in self.series.items()},
+            **{v: ((), u) for v, u in self.scalars.items()},
+            **dict(self.fields),
+        }
 
     def problems(self, ds: xr.Dataset) -> list[str]:
         """Everything about ``ds`` that breaks this contract (empty list: it complies)."""
@@ -127,6 +136,47 @@ def _time_problems(ds: xr.Dataset) -> list[str]:
     return []
 
 
+#: the DEM's flowing layer (rotdisp.dem.passages): scalars -> units, named as in the cube
+LAYER_SCALARS = {
+    "passages_dem": "1",
+    "passage_corr_dem": "1",
+    "transit_time_dem": "s",
+    "transit_t0_dem": "s",
+    "transit_t0_err_dem": "s",
+    "transit_slope_dem": "s m-1",
+    "transit_slope_err_dem": "s m-1",
+    "passage_slope_dem": "1",
+    "tan_alpha_passage_dem": "1",
+    "sigma_passage_dem": "1",
+    "sigma_passage_err_dem": "1",
+    "passage_chord_dem": "m",
+    "passage_dz_dem": "m",
+    "avalanche_rate_dem": "s-1",
+    "passage_velocity_dem": "m s-1",
+    "half_chord_dem": "m",
+    "layer_fraction_dem": "1",
+    "surface_velocity_dem": "m s-1",
+    "layer_thickness_dem": "m",
+    "shear_rate_dem": "s-1",
+}
+#: ... and its variables on dims of their own: name -> (dims, units)
+LAYER_FIELDS = {
+    "landing_density": (("w1_frac", "w2_frac"), "1"),
+    "landing_joint_density": (("w1_frac", "w2_frac"), "1"),
+    "landing_mean_dem": (("w1_frac",), "1"),
+    "entry_density_dem": (("w1_frac",), "1"),
+    "transit_time_binned_dem": (("chord_frac",), "s"),
+    "passage_dz_binned_dem": (("chord_frac",), "m"),
+    "passage_count_binned_dem": (("chord_frac",), "1"),
+    "velocity_profile_dem": (("layer_depth",), "m s-1"),
+    "velocity_profile_count_dem": (("layer_depth",), "1"),
+    "passage_corr_by_threshold_dem": (("layer_threshold",), "1"),
+    "transit_time_by_threshold_dem": (("layer_threshold",), "s"),
+    "sigma_passage_by_threshold_dem": (("layer_threshold",), "1"),
+    "layer_fraction_by_threshold_dem": (("layer_threshold",), "1"),
+    "passages_by_threshold_dem": (("layer_threshold",), "1"),
+}
+
 #: the point contract of each model, by model name
 CONTRACTS = {
     "mc": PointContract(
@@ -143,9 +193,10 @@ CONTRACTS = {
         title="DEM",
         dims=MODEL_DIMS["dem"],
         series=SERIES,
-        scalars={"gamma": "degree", "fill": "1", "axial_velocity": "m s-1"},
+        scalars={"gamma": "degree", "fill": "1", "axial_velocity": "m s-1", **LAYER_SCALARS},
+        fields=LAYER_FIELDS,
         constants=("radius", "rps", "segment", "segments"),
-        cube_names={"rmsd_se": "rmsd_dem_err"},
+        cube_names={"rmsd_se": "rmsd_dem_err", **{v: v for v in (*LAYER_SCALARS, *LAYER_FIELDS)}},
         stacked={"n_particles": ("1", "number of particles in the periodic cell")},
     ),
     "cal": PointContract(

@@ -1,0 +1,551 @@
+r"""The flowing layer of a DEM trajectory, measured particle by particle: passages and the velocity profile.
+
+What the Monte Carlo model (:mod:`rotdisp.montecarlo`, paper Section 2) assumes about an avalanche
+-- where a particle leaves the bed (w1), where it lands (w2), how long it takes, how far it moves
+along the axis -- measured in a trajectory written with ``rotdisp dem --record velocities``
+(:mod:`rotdisp.dem.output`; a trajectory of positions only gives NaN for every quantity here).
+
+Symbols and units
+-----------------
+Omega    angular velocity of the drum, (0, 0, 2 pi n) [rad/s]; R cylinder radius [m]
+v_i, r_i velocity [m/s] and position [m] of particle i at a frame
+e_i      departure from rigid rotation, |v_i - Omega x r_i| [m/s]
+theta    ``layer_threshold``: the criterion's threshold as a fraction of Omega R [1] (default 0.5)
+a, s     the fitted free surface y = a + s x of the cross-section (:mod:`rotdisp.dem.surface`) [m, 1]
+s_0      signed distance of that line from the axis, a / sqrt(1 + s^2) [m] (> 0: above the axis)
+W        half-chord of the free surface, sqrt(R^2 - s_0^2) [m]
+w        half-chord, on the free-surface line, of the circle about the axis through a point at
+         distance r from it: w = sqrt(max(r^2 - s_0^2, 0)) [m] (the Monte Carlo's w)
+w1, w2   w at the entry A and at the landing B of a passage [m]; L = w1 + w2 [m]
+t_s      time in the layer, t_B - t_A [s];  dz  axial step z_B - z_A [m] (downhill positive)
+zeta     depth below the free-surface line along its normal, s_0 - r . n [m], with n = (-s, 1) /
+         sqrt(1 + s^2) the upward normal; xi = r . t the position along the line, t the unit
+         tangent pointing downhill
+u        velocity component along t (positive downhill) [m/s]
+
+Criterion (the definition of the flowing layer)
+-----------------------------------------------
+A particle is in the flowing layer at a frame when e_i > theta Omega R. A **passage** is a maximal
+run of frames in the layer. Its entry A is where e crosses theta Omega R between the last frame
+out and the first frame in, found by linear interpolation of e in time; the particle's position
+at A is interpolated linearly between the same two frames. Its landing B is found likewise where e
+falls back through the threshold after the last frame in. Runs open at the record's start or end
+are not counted (a bias of order t_s / record on the passage rate). The same statistics are
+computed at theta / 2 and 2 theta (``*_by_threshold``) to show how much they hinge on theta.
+
+Measured per trajectory (NaN where there is no passage or no velocity)
+----------------------------------------------------------------------
+- the joint density of (w1/W, w2/W) on 20 x 20 uniform bins of [0, 1]^2 (``landing_joint_density``),
+  the conditional density of w2/W given w1/W (``landing_density``: each row integrates to 1 over
+  w2/W; NaN rows without passages) and E[w2/W | w1/W] (``landing_mean_dem``); the hypotheses of the
+  Monte Carlo are: perfect mixing, density 2 w2 / W^2 independent of w1 (Eq. 9); no mixing, w2 = w1;
+- the Pearson correlation of w1 and w2 (``passage_corr_dem``: 0 perfect mixing, 1 none);
+- t_s: its mean and the least-squares line t_s = t_0 + b (w1 + w2) with the standard errors of
+  t_0 and b from the residual variance (``transit_*_dem``); binned means against L / W;
+- dz: the geometric model (Eq. 7 with the collisional term) says dz = L (tan alpha + sigma xi),
+  xi ~ N(0, 1). The measured slope is m = sum L dz / sum L^2 (``passage_slope_dem``, against
+  tan alpha of Eq. 6 at the measured gamma) and sigma from the passages is
+  sigma^2 = sum (dz - m L)^2 / sum L^2 x n / (n - 1) (``sigma_passage_dem``: the weighted estimate
+  that does not blow up for the shortest passages), error sigma / sqrt(2 (n - 1));
+- the fraction of particle-frames in the layer (``layer_fraction_dem``) and the rate of passages
+  per particle, nu = passages / (N x record) [1/s]; the flux they carry, nu <dz> [m/s], is the
+  bed's axial velocity less the creep outside the layer
+  (:func:`rotdisp.cube.dem_layer.bulk_velocity_budget` compares its factors nu, <L> and <dz>/<L>
+  with the closed form's);
+- the mean velocity profile u(zeta) over the particles within ``profile_width`` / 2 of the
+  normal through the axis (|xi| < profile_width / 2), in bins of ``profile_bin`` of
+  zeta in [-0.2 R, 2 R); the surface velocity u_s = u(0) (linear interpolation between bin
+  centres), the layer thickness delta_0, the depth below the surface where u first changes
+  sign, and the mean shear rate of the layer u_s / delta_0 [1/s]. Rigid rotation alone gives
+  u = Omega (s_0 - zeta).
+
+The frames are read in slabs (memory O(N x slab)); one compiled pass carries each particle's state
+from frame to frame and adds every passage and profile sample to fixed accumulators in frame
+order, so the results do not depend on the slab size.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import xarray as xr
+from numba import njit
+
+from rotdisp import geometry
+from rotdisp.dem.rmsd import DEFAULT_MAX_BYTES, data_array, open_trajectory, read_frames, slab_frames
+from rotdisp.validation import check_range
+
+#: bins of w / W on [0, 1] (each axis of the landing densities)
+W_BINS = 20
+#: bins of (w1 + w2) / W on [0, 2]
+CHORD_BINS = 20
+#: the thresholds at which the sensitivity is measured, as multiples of ``layer_threshold``
+THRESHOLD_FACTORS = (0.5, 1.0, 2.0)
+#: the depth range of the velocity profile, as multiples of R: [-0.2 R, 2 R)
+PROFILE_RANGE = (-0.2, 2.0)
+#: the velocity variables a trajectory needs for this analysis (rotdisp dem --record velocities)
+VELOCITY_VARIABLES = ("vx", "vy", "vz")
+#: the power sums kept per threshold (index -> meaning; :func:`_statistics`)
+SUMS = ("n", "w1", "w2", "w1w1", "w2w2", "w1w2", "L", "LL", "ts", "Lts", "tsts", "dz", "Ldz", "dzdz")
+#: columns of a passage record (:func:`passages`)
+RECORD_COLUMNS = ("threshold", "particle", "t_entry", "w1", "w2", "t_s", "dz")
+
+
+def has_velocities(ds: xr.Dataset) -> bool:
+    """Whether the trajectory holds the particles' velocities (``rotdisp dem --record velocities``)."""
+    return all(v in ds.variables for v in VELOCITY_VARIABLES)
+
+
+# ---------------------------------------------------------------------------- the compiled pass
+
+
+@njit(cache=True)
+def _half_chord(x, y, s0sq):
+    return math.sqrt(max(x * x + y * y - s0sq, 0.0))
+
+
+@njit(cache=True)
+def scan_frames(x, y, z, vx, vy, vz, t, geom, thresholds, state, prev, acc_joint, acc_w2, acc_chord, sums, layer, prof, rec):
+    """Add the frames of one slab to the accumulators (module docstring), in frame order.
+
+    ``x`` ... ``vz`` (frames, N) [m, m/s]; ``t`` (frames,) [s]; ``geom`` = (omega, s_0, W, n_x, n_y,
+    t_x, t_y, half profile width, lowest profile depth, profile bin) [SI]; ``thresholds`` (K,) [m/s].
+    Carried between slabs: ``state`` (K, 4, N): in-layer flag (0 out, 1 in, 2 in since the record's
+    start), entry time, entry w, entry z; ``prev`` (6, N): the previous frame's x, y, z, e, t and a
+    has-a-previous-frame flag. Accumulated: ``acc_joint`` (K, W_BINS, W_BINS) passage counts,
+    ``acc_w2`` (K, W_BINS) sums of w2 by w1 bin, ``acc_chord`` (K, CHORD_BINS, 3) count, sum t_s, sum
+    dz by L / W bin, ``sums`` (K, len(SUMS)), ``layer`` (K,) particle-frames in the layer, ``prof``
+    (2, depth bins) sums of u and counts. ``rec`` (cap, 7): the first cap passages
+    (:data:`RECORD_COLUMNS`, row 0 of ``rec`` holds the count in column 0 of an extra first row).
+    """
+    omega, s0, W = geom[0], geom[1], geom[2]
+    nx, ny, tx, ty = geom[3], geom[4], geom[5], geom[6]
+    half_width, depth_lo, depth_bin = geom[7], geom[8], geom[9]
+    s0sq = s0 * s0
+    n_frames, n = x.shape
+    n_thr = thresholds.size
+    nb = acc_joint.shape[1]
+    nc = acc_chord.shape[1]
+    nd = prof.shape[1]
+    cap = rec.shape[0] - 1
+    for f in range(n_frames):
+        tf = t[f]
+        for i in range(n):
+            xi, yi, zi = x[f, i], y[f, i], z[f, i]
+            ex = vx[f, i] + omega * yi
+            ey = vy[f, i] - omega * xi
+            ez = vz[f, i]
+            e = math.sqrt(ex * ex + ey * ey + ez * ez)
+            # the velocity profile along the normal through the axis
+            along = xi * tx + yi * ty
+            if abs(along) < half_width:
+                zeta = s0 - (xi * nx + yi * ny)
+                kd = int(math.floor((zeta - depth_lo) / depth_bin))
+                if 0 <= kd < nd:
+                    prof[0, kd] += vx[f, i] * tx + vy[f, i] * ty
+                    prof[1, kd] += 1.0
+            has_prev = prev[5, i] > 0.0
+            for k in range(n_thr):
+                thr = thresholds[k]
+                inside = e > thr
+                if inside:
+                    layer[k] += 1
+                flag = state[k, 0, i]
+                if not has_prev:
+                    state[k, 0, i] = 2.0 if inside else 0.0
+                    continue
+                px, py, pz, pe, pt = prev[0, i], prev[1, i], prev[2, i], prev[3, i], prev[4, i]
+                if flag == 0.0 and inside:  # entry A between the previous frame and this one
+                    q = (thr - pe) / (e - pe)
+                    state[k, 0, i] = 1.0
+                    state[k, 1, i] = pt + q * (tf - pt)
+                    state[k, 2, i] = _half_chord(px + q * (xi - px), py + q * (yi - py), s0sq)
+                    state[k, 3, i] = pz + q * (zi - pz)
+                elif flag != 0.0 and not inside:  # landing B
+                    state[k, 0, i] = 0.0
+                    if flag == 2.0:
+                        continue  # entered before the record: not counted
+                    q = (pe - thr) / (pe - e)
+                    tb = pt + q * (tf - pt)
+                    w2 = _half_chord(px + q * (xi - px), py + q * (yi - py), s0sq)
+                    w1 = state[k, 2, i]
+                    ts = tb - state[k, 1, i]
+                    dz = pz + q * (zi - pz) - state[k, 3, i]
+                    chord = w1 + w2
+                    b1 = min(int(w1 / W * nb), nb - 1)
+                    b2 = min(int(w2 / W * nb), nb - 1)
+                    acc_joint[k, b1, b2] += 1
+                    acc_w2[k, b1] += w2
+                    bc = min(int(chord / W * 0.5 * nc), nc - 1)
+                    acc_chord[k, bc, 0] += 1.0
+                    acc_chord[k, bc, 1] += ts
+                    acc_chord[k, bc, 2] += dz
+                    s = sums[k]
+                    s[0] += 1.0
+                    s[1] += w1
+                    s[2] += w2
+                    s[3] += w1 * w1
+                    s[4] += w2 * w2
+                    s[5] += w1 * w2
+                    s[6] += chord
+                    s[7] += chord * chord
+                    s[8] += ts
+                    s[9] += chord * ts
+                    s[10] += ts * ts
+                    s[11] += dz
+                    s[12] += chord * dz
+                    s[13] += dz * dz
+                    m = int(rec[0, 0])
+                    if m < cap:
+                        r = rec[m + 1]
+                        r[0] = k
+                        r[1] = i
+                        r[2] = state[k, 1, i]
+                        r[3] = w1
+                        r[4] = w2
+                        r[5] = ts
+                        r[6] = dz
+                    rec[0, 0] = m + 1
+            prev[0, i] = xi
+            prev[1, i] = yi
+            prev[2, i] = zi
+            prev[3, i] = e
+            prev[4, i] = tf
+            prev[5, i] = 1.0
+
+
+# ---------------------------------------------------------------------------- driving the pass
+
+
+def surface_geometry(surface: xr.Dataset, radius: float) -> dict[str, float]:
+    """The free-surface line of :func:`rotdisp.dem.surface.bed_surface`'s result: s_0, W and the unit
+    normal n (upward) and tangent t (downhill) [m, m, 1] (module docstring)."""
+    a, s = float(surface["surface_intercept"]), float(surface["surface_slope"])
+    norm = math.sqrt(1.0 + s * s)
+    s0 = a / norm
+    sign = 1.0 if s >= 0.0 else -1.0
+    return {
+        "s0": s0,
+        "W": math.sqrt(max(radius * radius - s0 * s0, 0.0)),
+        "nx": -s / norm,
+        "ny": 1.0 / norm,
+        "tx": -sign / norm,
+        "ty": -sign * s / norm,
+    }
+
+
+def _scan(ds, radius, rps, line, threshold, profile_bin, profile_width, max_bytes, cap):
+    """Run :func:`scan_frames` over the record; the accumulators and the record of passages."""
+    n_frames, n = ds.sizes["time"], ds.sizes["particle"]
+    if not line["W"] > 0.0:
+        raise ValueError(f"the fitted free surface lies {line['s0']:g} m from the axis, outside the cylinder R = {radius:g} m")
+    omega = 2.0 * math.pi * rps
+    thresholds = np.array([f * threshold * omega * radius for f in THRESHOLD_FACTORS])
+    k = thresholds.size
+    depth_lo, depth_hi = PROFILE_RANGE[0] * radius, PROFILE_RANGE[1] * radius
+    nd = int(math.ceil((depth_hi - depth_lo) / profile_bin - 1e-9))
+    geom = np.array(
+        [omega, line["s0"], line["W"], line["nx"], line["ny"], line["tx"], line["ty"], 0.5 * profile_width, depth_lo, profile_bin]
+    )
+    acc = {
+        "state": np.zeros((k, 4, n)),
+        "prev": np.zeros((6, n)),
+        "joint": np.zeros((k, W_BINS, W_BINS), dtype=np.int64),
+        "w2": np.zeros((k, W_BINS)),
+        "chord": np.zeros((k, CHORD_BINS, 3)),
+        "sums": np.zeros((k, len(SUMS))),
+        "layer": np.zeros(k, dtype=np.int64),
+        "prof": np.zeros((2, nd)),
+        "rec": np.zeros((cap + 1, len(RECORD_COLUMNS))),
+    }
+    t = np.asarray(ds["time"].values, dtype=np.float64)
+    if has_velocities(ds):
+        slab = slab_frames(n, max_bytes, arrays=7)  # six float64 reads and the stored-type copy
+        for i0 in range(0, n_frames, slab):
+            sl = slice(i0, min(i0 + slab, n_frames))
+            cols = [read_frames(ds, v, sl) for v in ("x", "y", "z", *VELOCITY_VARIABLES)]
+            scan_frames(
+                *cols,
+                t[sl],
+                geom,
+                thresholds,
+                acc["state"],
+                acc["prev"],
+                acc["joint"],
+                acc["w2"],
+                acc["chord"],
+                acc["sums"],
+                acc["layer"],
+                acc["prof"],
+                acc["rec"],
+            )
+    return thresholds, acc, depth_lo + profile_bin * (np.arange(nd) + 0.5)
+
+
+def _check(ds, radius, rps, threshold, profile_bin, profile_width):
+    check_range("radius", radius, 0.0, lo_open=True, unit="m")
+    check_range("layer_threshold", threshold, 0.0, lo_open=True)
+    check_range("profile_bin", profile_bin, 0.0, radius, lo_open=True, unit="m")
+    check_range("profile_width", profile_width, 0.0, 2.0 * radius, lo_open=True, unit="m")
+    if has_velocities(ds):
+        check_range("rps", rps, 0.0, lo_open=True, unit="rev/s")  # the criterion is relative to Omega R
+
+
+def passages(
+    traj,
+    surface: xr.Dataset,
+    *,
+    threshold: float = 0.5,
+    max_bytes: int = DEFAULT_MAX_BYTES,
+    capacity: int = 1_000_000,
+) -> xr.Dataset:
+    """Every passage of the record (up to ``capacity``) at ``threshold`` (a fraction of Omega R; module
+    docstring) as a table on dim ``passage``: ``particle``, ``t_entry`` [s], ``w1``, ``w2`` [m], ``t_s``
+    [s], ``dz`` [m], in the order they ended. For tests and small records: the analysis keeps only
+    the accumulators (:func:`layer_statistics`). ``surface`` is :func:`rotdisp.dem.surface.bed_surface`'s."""
+    ds = open_trajectory(traj)
+    radius, rps = float(ds.attrs["radius"]), float(ds.attrs["rps"])
+    _check(ds, radius, rps, threshold, radius, radius)
+    if not has_velocities(ds):
+        raise ValueError(
+            f"trajectory lacks variable(s) {list(VELOCITY_VARIABLES)}: write it with rotdisp dem --record velocities"
+        )
+    line = surface_geometry(surface, radius)
+    _, acc, _ = _scan(ds, radius, rps, line, threshold, radius, radius, max_bytes, int(capacity))
+    rec = acc["rec"]
+    m = min(int(rec[0, 0]), int(capacity))
+    rows = rec[1 : m + 1]
+    rows = rows[rows[:, 0] == THRESHOLD_FACTORS.index(1.0)]
+    units = {"particle": ("1", "particle index"), "t_entry": ("s", "time of the entry A")}
+    units.update(
+        w1=("m", "half-chord w1 at the entry A"),
+        w2=("m", "half-chord w2 at the landing B"),
+        t_s=("s", "time in the flowing layer"),
+        dz=("m", "axial step of the passage"),
+    )
+    out = xr.Dataset(
+        {
+            name: data_array(
+                rows[:, RECORD_COLUMNS.index(name)].astype(np.int64 if name == "particle" else np.float64),
+                "passage",
+                units=u,
+                long_name=ln,
+            )
+            for name, (u, ln) in units.items()
+        }
+    )
+    out.attrs.update(threshold=threshold, half_chord=line["W"], s0=line["s0"], total=int(rec[0, 0]))
+    return out
+
+
+def _statistics(s: np.ndarray) -> dict[str, float]:
+    """Correlation, the t_s law and its errors, the dz slope and sigma from one threshold's power sums."""
+    v = dict(zip(SUMS, s))
+    n = v["n"]
+    nan = math.nan
+    out = dict.fromkeys(
+        ("corr", "ts_mean", "t0", "t0_err", "slope", "slope_err", "m", "sigma", "sigma_err", "L_mean", "dz_mean"), nan
+    )
+    out["n"] = n
+    if n < 1:
+        return out
+    out.update(ts_mean=v["ts"] / n, L_mean=v["L"] / n, dz_mean=v["dz"] / n)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        c11 = v["w1w1"] - v["w1"] ** 2 / n
+        c22 = v["w2w2"] - v["w2"] ** 2 / n
+        c12 = v["w1w2"] - v["w1"] * v["w2"] / n
+        out["corr"] = c12 / math.sqrt(c11 * c22) if c11 > 0 and c22 > 0 else nan
+        sxx = v["LL"] - v["L"] ** 2 / n
+        sxy = v["Lts"] - v["L"] * v["ts"] / n
+        syy = v["tsts"] - v["ts"] ** 2 / n
+        if n > 2 and sxx > 0:
+            b = sxy / sxx
+            res = max(syy - b * sxy, 0.0) / (n - 2)
+            out.update(
+                slope=b,
+                t0=out["ts_mean"] - b * out["L_mean"],
+                slope_err=math.sqrt(res / sxx),
+                t0_err=math.sqrt(res * (1.0 / n + out["L_mean"] ** 2 / sxx)),
+            )
+        if v["LL"] > 0:
+            m = v["Ldz"] / v["LL"]
+            out["m"] = m
+            if n > 1:
+                sig = math.sqrt(max(v["dzdz"] - m * v["Ldz"], 0.0) / v["LL"] * n / (n - 1))
+                out.update(sigma=sig, sigma_err=sig / math.sqrt(2.0 * (n - 1)))
+    return out
+
+
+def _profile_figures(u: np.ndarray, depth: np.ndarray) -> tuple[float, float]:
+    """u_s = u(0) by linear interpolation between bin centres, and delta_0, the first depth below the
+    surface where u changes sign (NaN where the profile does not say)."""
+    ok = np.isfinite(u)
+    d, v = depth[ok], u[ok]
+    if d.size < 2 or not d[0] <= 0.0 <= d[-1]:
+        return math.nan, math.nan
+    u_s = float(np.interp(0.0, d, v))
+    if not u_s > 0.0:
+        return u_s, math.nan
+    below = np.flatnonzero(d > 0.0)
+    prev_d, prev_u = 0.0, u_s
+    for j in below:
+        if v[j] <= 0.0:
+            return u_s, float(prev_d + prev_u / (prev_u - v[j]) * (d[j] - prev_d))
+        prev_d, prev_u = d[j], v[j]
+    return u_s, math.nan
+
+
+def layer_statistics(
+    traj,
+    surface: xr.Dataset,
+    *,
+    threshold: float = 0.5,
+    profile_bin: float = 1.5e-3,
+    profile_width: float = 0.01,
+    max_bytes: int = DEFAULT_MAX_BYTES,
+) -> xr.Dataset:
+    """The flowing layer of the record (module docstring) as a Dataset: the passage statistics at
+    ``threshold`` (a fraction of Omega R) and at its halves and doubles, and the velocity profile in
+    bins of ``profile_bin`` [m] within ``profile_width`` [m] of the normal through the axis.
+    ``surface`` is :func:`rotdisp.dem.surface.bed_surface`'s result (its line, gamma and beta). A
+    trajectory without velocities gives the same variables, NaN (attribute ``layer_measured`` 0)."""
+    ds = open_trajectory(traj)
+    radius, rps = float(ds.attrs["radius"]), float(ds.attrs["rps"])
+    _check(ds, radius, rps, threshold, profile_bin, profile_width)
+    measured = has_velocities(ds)
+    line = surface_geometry(surface, radius)
+    W = line["W"]
+    thresholds, acc, depth = _scan(ds, radius, rps, line, threshold, profile_bin, profile_width, max_bytes, 0)
+    n_frames, n = ds.sizes["time"], ds.sizes["particle"]
+    t = np.asarray(ds["time"].values, dtype=np.float64)
+    record = float(t[-1] - t[0])
+    stats = [_statistics(s) for s in acc["sums"]]
+    main = THRESHOLD_FACTORS.index(1.0)
+    st = stats[main]
+    nan = math.nan
+
+    def scalar(value, units, long_name, **attrs):
+        return data_array(float(value) if measured else nan, (), units=units, long_name=long_name, **attrs)
+
+    # the landing densities at the main threshold
+    joint = acc["joint"][main].astype(np.float64)
+    total = joint.sum()
+    width = 1.0 / W_BINS
+    rows = joint.sum(axis=1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        cond = np.where(rows[:, None] > 0, joint / (rows[:, None] * width), nan)
+        joint_d = joint / (total * width * width) if total > 0 else np.full_like(joint, nan)
+        entry = rows / (total * width) if total > 0 else np.full(W_BINS, nan)
+        mean_w2 = np.where(rows > 0, acc["w2"][main] / np.maximum(rows, 1) / W, nan)
+        ch = acc["chord"][main]
+        ts_b = np.where(ch[:, 0] > 0, ch[:, 1] / np.maximum(ch[:, 0], 1), nan)
+        dz_b = np.where(ch[:, 0] > 0, ch[:, 2] / np.maximum(ch[:, 0], 1), nan)
+        prof = np.where(acc["prof"][1] > 0, acc["prof"][0] / np.maximum(acc["prof"][1], 1), nan)
+    if not measured:
+        prof = np.full_like(prof, nan)
+    u_s, delta0 = _profile_figures(prof, depth)
+    rate = st["n"] / (n * record) if record > 0 else nan
+    frac = acc["layer"] / float(n * n_frames)
+    centres = (np.arange(W_BINS) + 0.5) * width
+    coords = {
+        "w1_frac": ("w1_frac", centres, {"units": "1", "long_name": "entry half-chord w1 / W, bin centre"}),
+        "w2_frac": ("w2_frac", centres, {"units": "1", "long_name": "landing half-chord w2 / W, bin centre"}),
+        "chord_frac": (
+            "chord_frac",
+            (np.arange(CHORD_BINS) + 0.5) * 2.0 / CHORD_BINS,
+            {"units": "1", "long_name": "(w1 + w2) / W, bin centre"},
+        ),
+        "layer_depth": (
+            "layer_depth",
+            depth,
+            {"units": "m", "long_name": "depth below the free-surface line along its normal through the axis, bin centre"},
+        ),
+        "layer_threshold": (
+            "layer_threshold",
+            np.array(THRESHOLD_FACTORS) * threshold,
+            {"units": "1", "long_name": "threshold of the layer criterion |v - Omega x r| > threshold Omega R"},
+        ),
+    }
+    field = lambda v, dims, units, long_name: data_array(  # noqa: E731
+        v if measured else np.full(np.shape(v), nan), dims, units=units, long_name=long_name
+    )
+    by = lambda key: np.array([s[key] for s in stats])  # noqa: E731
+    tan_a = geometry.tan_alpha(float(surface.attrs["beta"]), float(surface["gamma"]))
+    out = xr.Dataset(
+        {
+            "landing_density": field(
+                cond,
+                ("w1_frac", "w2_frac"),
+                "1",
+                "conditional density of the landing half-chord w2/W given the entry half-chord w1/W",
+            ),
+            "landing_joint_density": field(
+                joint_d, ("w1_frac", "w2_frac"), "1", "joint density of (w1/W, w2/W) over the passages"
+            ),
+            "landing_mean_dem": field(mean_w2, "w1_frac", "1", "mean landing half-chord E[w2/W | w1/W]"),
+            "entry_density_dem": field(entry, "w1_frac", "1", "density of the entry half-chord w1/W"),
+            "transit_time_binned_dem": field(ts_b, "chord_frac", "s", "mean time in the flowing layer by (w1 + w2)/W"),
+            "passage_dz_binned_dem": field(dz_b, "chord_frac", "m", "mean axial step of a passage by (w1 + w2)/W"),
+            "passage_count_binned_dem": field(ch[:, 0], "chord_frac", "1", "passages by (w1 + w2)/W"),
+            "velocity_profile_dem": field(
+                prof,
+                "layer_depth",
+                "m s-1",
+                "mean velocity along the free surface (downhill positive) against depth, on the normal through the axis",
+            ),
+            "velocity_profile_count_dem": field(
+                acc["prof"][1], "layer_depth", "1", "particle-frames in each depth bin of the velocity profile"
+            ),
+            "passages_dem": scalar(st["n"], "1", "passages through the flowing layer counted in the record"),
+            "passage_corr_dem": scalar(
+                st["corr"], "1", "correlation of the entry and landing half-chords w1, w2 (0: perfect mixing, 1: none)"
+            ),
+            "transit_time_dem": scalar(st["ts_mean"], "s", "mean time in the flowing layer per passage, t_s"),
+            "transit_t0_dem": scalar(st["t0"], "s", "intercept t0 of the least-squares law t_s = t0 + slope (w1 + w2)"),
+            "transit_t0_err_dem": scalar(st["t0_err"], "s", "standard error of transit_t0_dem"),
+            "transit_slope_dem": scalar(
+                st["slope"], "s m-1", "slope of the least-squares law t_s = t0 + slope (w1 + w2)"
+            ),
+            "transit_slope_err_dem": scalar(st["slope_err"], "s m-1", "standard error of transit_slope_dem"),
+            "passage_slope_dem": scalar(
+                st["m"], "1", "axial step per chord, sum (w1+w2) dz / sum (w1+w2)^2 (the model: tan alpha)"
+            ),
+            "tan_alpha_passage_dem": scalar(tan_a, "1", "tan alpha of Eq. 6 at the measured gamma, for comparison"),
+            "sigma_passage_dem": scalar(
+                st["sigma"], "1", "spread of dz/(w1 + w2) about passage_slope_dem, sigma measured from the passages"
+            ),
+            "sigma_passage_err_dem": scalar(st["sigma_err"], "1", "standard error of sigma_passage_dem"),
+            "passage_chord_dem": scalar(st["L_mean"], "m", "mean chord w1 + w2 of a passage"),
+            "passage_dz_dem": scalar(st["dz_mean"], "m", "mean axial step of a passage"),
+            "avalanche_rate_dem": scalar(rate, "s-1", "passages per particle per second"),
+            "passage_velocity_dem": scalar(
+                rate * st["dz_mean"], "m s-1", "axial velocity carried by the passages, rate x mean axial step"
+            ),
+            "half_chord_dem": scalar(W, "m", "half-chord W of the fitted free surface, sqrt(R^2 - s0^2)"),
+            "layer_fraction_dem": scalar(frac[main], "1", "fraction of particle-frames in the flowing layer"),
+            "surface_velocity_dem": scalar(u_s, "m s-1", "velocity along the free surface at the surface line, u_s"),
+            "layer_thickness_dem": scalar(
+                delta0, "m", "depth below the surface where the velocity along it changes sign, delta_0"
+            ),
+            "shear_rate_dem": scalar(u_s / delta0, "s-1", "mean shear rate of the flowing layer, u_s / delta_0"),
+            "passage_corr_by_threshold_dem": field(
+                by("corr"), "layer_threshold", "1", "passage_corr_dem at each threshold of the layer criterion"
+            ),
+            "transit_time_by_threshold_dem": field(
+                by("ts_mean"), "layer_threshold", "s", "transit_time_dem at each threshold of the layer criterion"
+            ),
+            "sigma_passage_by_threshold_dem": field(
+                by("sigma"), "layer_threshold", "1", "sigma_passage_dem at each threshold of the layer criterion"
+            ),
+            "layer_fraction_by_threshold_dem": field(
+                frac, "layer_threshold", "1", "layer_fraction_dem at each threshold of the layer criterion"
+            ),
+            "passages_by_threshold_dem": field(
+                by("n"), "layer_threshold", "1", "passages_dem at each threshold of the layer criterion"
+            ),
+        },
+        coords=coords,
+    )
+    out.attrs.update(layer_measured=int(measured), layer_threshold=threshold)
+    return out
