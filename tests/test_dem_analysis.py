@@ -414,7 +414,14 @@ def cli_traj(tmp_path) -> str:
     rng = np.random.default_rng(11)
     z = ds["z"].values[0] + np.cumsum(rng.normal(1e-4, 1e-3, ds["z"].shape), axis=0)
     ds["z"] = (("time", "particle"), z, ds["z"].attrs)
-    for v in ("x", "y", "z"):
+    # velocities (rotdisp dem --record velocities): rigid rotation and a random departure of order
+    # Omega R, so that the flowing-layer analysis finds passages at its default threshold
+    omega_r = 2 * np.pi * ds.attrs["rps"] * ds.attrs["radius"]
+    kick = rng.normal(0.0, omega_r, (3,) + ds["x"].shape)
+    rigid = (-2 * np.pi * ds.attrs["rps"] * ds["y"].values, 2 * np.pi * ds.attrs["rps"] * ds["x"].values, 0.0)
+    for k, v in enumerate(("vx", "vy", "vz")):
+        ds[v] = (("time", "particle"), rigid[k] + kick[k], {"units": "m s-1"})
+    for v in ("x", "y", "z", "vx", "vy", "vz"):
         ds[v] = ds[v].astype(np.float32)
     return write(ds, tmp_path / "traj.nc")
 
@@ -500,6 +507,7 @@ def test_every_output_variable_is_independent_of_the_memory_budget(tmp_path, cap
     capsys.readouterr()
     ref, other = files[None], files[max_bytes]
     assert set(ref.variables) == set(other.variables) and len(ref.data_vars) >= 20
+    assert float(ref["passages_dem"]) > 100 and np.isfinite(ref["landing_density"]).any()  # the layer too
     for name in ref.variables:
         np.testing.assert_array_equal(other[name].values, ref[name].values, err_msg=name)
         assert other[name].attrs == ref[name].attrs, name
