@@ -456,3 +456,30 @@ def test_sigkill_after_a_checkpoint_was_kept_aside_loses_neither_run(tmp_path, u
     # killed at its 2nd fsync, that of the directory after its first checkpoint's rename: it continues
     assert rc == 0 and "continuing from checkpoint" in err and "kept aside" not in err, err
     assert sorted(p.name for p in tmp_path.iterdir()) == ["out.kept1.nc", "out.nc"]
+
+
+def test_a_record_with_velocities_keeps_the_positions_and_resumes_to_the_same_bytes(tmp_path, reference):
+    """record="velocities" adds vx, vy, vz and changes nothing else: the same x, y, z as the default
+    record, bit for bit; killed and resumed it gives the bytes of an uninterrupted run; the velocities
+    are those of the motion (central differences of the positions over two frames agree with them)."""
+    import dataclasses
+
+    import xarray as xr
+
+    pv = dataclasses.replace(P, record="velocities")
+    ref_v = tmp_path / "ref_v.nc"
+    assert simulate(pv, ref_v, progress=False, checkpoint_interval=CI) == ref_v
+    out = tmp_path / "out.nc"
+    assert simulate(pv, out, progress=False, checkpoint_interval=CI, stop_after=5500) is None
+    assert simulate(pv, out, resume=True, progress=False, checkpoint_interval=CI) == out
+    assert out.read_bytes() == ref_v.read_bytes()
+    (tmp_path / "ref.nc").write_bytes(reference)
+    with xr.open_dataset(tmp_path / "ref.nc") as a, xr.open_dataset(ref_v) as b:
+        for v in ("x", "y", "z"):
+            np.testing.assert_array_equal(a[v].values, b[v].values)
+        assert "vx" not in a and all(b[v].attrs["units"] == "m s-1" and b[v].attrs["long_name"] for v in ("vx", "vy", "vz"))
+        # 0.73 (x) and 0.89 (y) measured on this bed (particles rattle within the 0.02 s of a central difference); a
+        # component stored in the wrong place or at the wrong frame would give about 0
+        for p, v in (("x", "vx"), ("y", "vy")):
+            fd = (b[p].values[2:] - b[p].values[:-2]) / (2 * P.dt_out)
+            assert np.corrcoef(fd.ravel(), b[v].values[1:-1].ravel())[0, 1] > 0.6, v
