@@ -16,7 +16,7 @@ import pytest
 import xarray as xr
 
 from rotdisp import geometry
-from rotdisp.cube import dem_figures as F, dem_maps, registry
+from rotdisp.cube import dem_figures as F, dem_layer, dem_maps, registry
 from rotdisp.dem import plots, walls
 from rotdisp.montecarlo.theory import bulk_velocity
 
@@ -97,6 +97,7 @@ def synthetic_cube(lengths=(0.021,), n_as_variable=False, seed=0) -> xr.Dataset:
     n = xr.DataArray(
         [[[N_PER_FILL[f] * L / lengths[0] for L in lengths]] * 3 for f in FILLS], dims=("fill", "beta", "length")
     )
+    cube = cube.merge(layer_variables(cube, rng))
     if n_as_variable:
         cube["n_particles_dem"] = n
     else:
@@ -104,9 +105,119 @@ def synthetic_cube(lengths=(0.021,), n_as_variable=False, seed=0) -> xr.Dataset:
     return cube
 
 
+def layer_variables(cube, rng) -> xr.Dataset:
+    """The flowing layer's variables on the DEM's axes (random, NaN where the DEM did not run; the point
+    at fill 0.5 has none, as a trajectory without velocities)."""
+    dem = ("fill", "beta", "length")
+    shape = tuple(cube.sizes[d] for d in dem)
+    ok = xr.DataArray(np.isin(BETAS, DEM_BETAS), dims="beta", coords={"beta": BETAS}) & xr.DataArray(
+        [True, False], dims="fill", coords={"fill": FILLS}
+    )
+    nb, nc, nd = 20, 20, 30
+    centres = (np.arange(nb) + 0.5) / nb
+
+    def var(lo, hi, *extra):
+        sizes = {"w1_frac": nb, "w2_frac": nb, "chord_frac": nc, "layer_depth": nd}
+        return xr.DataArray(rng.uniform(lo, hi, shape + tuple(sizes[e] for e in extra)), dims=dem + extra).where(ok)
+
+    out = xr.Dataset(
+        {
+            "landing_joint_density": var(0.0, 2.0, "w1_frac", "w2_frac"),
+            "landing_density": var(0.0, 2.0, "w1_frac", "w2_frac"),
+            "landing_mean_dem": var(0.3, 0.9, "w1_frac"),
+            "transit_time_binned_dem": var(0.1, 1.0, "chord_frac"),
+            "passage_dz_binned_dem": var(1e-3, 5e-3, "chord_frac"),
+            "velocity_profile_dem": var(-0.05, 0.2, "layer_depth"),
+            "passages_dem": var(100, 1000),
+            "passage_corr_dem": var(0.0, 1.0),
+            "half_chord_dem": var(0.035, 0.045),
+            "surface_velocity_dem": var(0.05, 0.2),
+            "layer_thickness_dem": var(0.005, 0.01),
+            "shear_rate_dem": var(5.0, 30.0),
+            "avalanche_rate_dem": var(0.1, 0.3),
+            "passage_chord_dem": var(0.04, 0.06),
+            "passage_dz_dem": var(0.004, 0.008),
+            **{
+                v: var(0.01, 1.0)
+                for v in (
+                    "transit_t0_dem",
+                    "transit_t0_err_dem",
+                    "transit_slope_dem",
+                    "transit_slope_err_dem",
+                    "passage_slope_dem",
+                    "sigma_passage_dem",
+                    "sigma_passage_err_dem",
+                )
+            },
+        },
+        coords={
+            "w1_frac": centres,
+            "w2_frac": centres,
+            "chord_frac": 2 * centres,
+            "layer_depth": np.linspace(-0.01, 0.1, nd),
+        },
+    )
+    out["passage_velocity_dem"] = out["avalanche_rate_dem"] * out["passage_dz_dem"]  # as rotdisp.dem.passages
+    return out
+
+
 @pytest.fixture(scope="module")
 def c():
     return synthetic_cube()
+
+
+# ---------------------------------------------------------------------------- the flowing layer
+
+
+def test_passages_draws_the_points_numbers_and_both_hypotheses(c):
+    fig = dem_layer.passages(c, beta=7.5)
+    axes = np.reshape(fig.axes, (-1,))
+    panels = [ax for ax in axes if ax.get_xlabel()]  # the colour bars have none
+    density = [ax for ax in panels if ax.get_xlabel() == "entry w1 / W"]
+    assert len(density) == 1  # fill 0.26; fill 0.5 has no layer data
+    sel = dict(fill=0.26, beta=7.5, length=0.021)
+    ax = density[0]
+    np.testing.assert_array_equal(line(ax, "E[w2 | w1]").get_ydata(), c["landing_mean_dem"].sel(sel).values)
+    assert list(line(ax, "no mixing").get_ydata()) == [0, 1]
+    assert list(line(ax, "perfect mixing").get_ydata()) == [2 / 3, 2 / 3]
+    assert f"corr(w1, w2) = {float(c['passage_corr_dem'].sel(sel)):.2f}" in ax.get_title()
+    ts = [ax for ax in panels if ax.get_ylabel() == "time in the layer t_s (s)"][0]
+    np.testing.assert_array_equal(line(ts, "binned").get_ydata(), c["transit_time_binned_dem"].sel(sel).values)
+    t0, slope = float(c["transit_t0_dem"].sel(sel)), float(c["transit_slope_dem"].sel(sel))
+    fit = line(ts, "t_s = ")
+    np.testing.assert_allclose(fit.get_ydata(), t0 + slope * fit.get_xdata() / 1e3)
+    dz = [ax for ax in panels if ax.get_ylabel() == "axial step dz (mm)"][0]
+    model = line(dz, "geometric model")
+    np.testing.assert_array_equal(model.get_xdata(), model.get_ydata())
+    np.testing.assert_array_equal(line(dz, "binned").get_ydata(), c["passage_dz_binned_dem"].sel(sel).values * 1e3)
+    assert any("no flowing-layer data" in t.get_text() for ax in axes for t in ax.texts)
+    check_scale(fig.get_suptitle())
+
+
+def test_layer_profile_draws_the_profile_with_u_s_and_delta_0(c):
+    fig = dem_layer.layer_profile(c, beta=7.5)
+    sel = dict(fill=0.26, beta=7.5, length=0.021)
+    ax = fig.axes[0]
+    dem = line(ax, "DEM")
+    np.testing.assert_array_equal(dem.get_xdata(), c["velocity_profile_dem"].sel(sel).values * 1e3)
+    np.testing.assert_array_equal(dem.get_ydata(), c["layer_depth"].values * 1e3)
+    assert f"u_s = {float(c['surface_velocity_dem'].sel(sel)) * 1e3:.1f} mm/s" in line(ax, "free surface").get_label()
+    assert line(ax, "delta_0").get_ydata()[0] == float(c["layer_thickness_dem"].sel(sel)) * 1e3
+    assert any("no flowing-layer data" in t.get_text() for t in fig.axes[1].texts)
+
+
+def test_the_bulk_velocity_budget_multiplies_out_to_the_passages_flux_ratio(c):
+    """passage_ratio = rate_ratio x chord_ratio x slope_ratio, and velocity_ratio is the DEM's over the
+    closed form (rotdisp.montecarlo.theory.bulk_velocity at gamma_dem, fill_dem)."""
+    b = dem_layer.bulk_velocity_budget(c)
+    sel = dict(fill=0.26, beta=7.5, length=0.021)
+    at = b.sel(sel)
+    prod = float(at["rate_ratio"] * at["chord_ratio"] * at["slope_ratio"])
+    assert float(at["passage_ratio"]) == pytest.approx(prod, rel=1e-12)
+    pt = c.sel(sel)
+    v = bulk_velocity(float(pt["fill_dem"]), 7.5, float(pt["gamma_dem"]), R, RPS)
+    assert float(at["velocity_ratio"]) == pytest.approx(float(pt["axial_velocity_dem"]) / v, rel=1e-12)
+    assert all(b[k].attrs["units"] == "1" and b[k].attrs["long_name"] for k in b.data_vars)
 
 
 def line(ax, text):
@@ -340,6 +451,8 @@ def test_axial_velocity_against_the_closed_form_at_measured_gamma_and_fill(c):
         ("axial_velocity", {}, "rps_dem"),
         ("rmsd_dem_vs_mc", dict(beta=7.5), "segments_dem"),
         ("sigma_calibration", {}, "n_particles_dem"),
+        ("passages", dict(beta=7.5), "landing_joint_density"),
+        ("layer_profile", dict(beta=7.5), "velocity_profile_dem"),
     ],
 )
 def test_missing_inputs_are_errors_naming_them(c, name, kwargs, drop):

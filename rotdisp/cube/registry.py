@@ -10,7 +10,8 @@ or a Dataset); ``points``, DEM point files; ``trajectory``, one DEM trajectory. 
 returns them as DEM grid points, which the workflow turns into its file names.
 
 The figure functions live in :mod:`rotdisp.cube.figures` (the Monte Carlo, Figs. 3-5 and Eq. 12),
-:mod:`rotdisp.cube.dem_figures` and :mod:`rotdisp.cube.dem_maps` (the DEM, Figs. 4, 6, 7); the
+:mod:`rotdisp.cube.dem_figures` and :mod:`rotdisp.cube.dem_maps` (the DEM, Figs. 4, 6, 7),
+:mod:`rotdisp.cube.dem_layer` (the DEM's flowing layer); the
 registry names them by module and function and imports them when a figure is drawn, because
 importing matplotlib and the DEM analysis costs ~1 s that the workflow's parse (which only
 plans) should not pay.
@@ -85,6 +86,8 @@ FIGURES = {
     "displacement_map": _dem("dem_maps", "displacement_map", ("points",), "displacement_map"),
     "snapshot": _dem("dem_maps", "snapshot", ("trajectory",), "snapshot"),
     "length_independence": _dem("dem_figures", "length_independence", ("cube",), "length_independence"),
+    "passages": _dem("dem_layer", "passages", ("cube",), "passages"),
+    "layer_profile": _dem("dem_layer", "layer_profile", ("cube",), "layer_profile"),
 }
 
 
@@ -159,6 +162,8 @@ def plan(
             ("rmsd_dem_vs_nomix", cube, {"beta": beta, "fill": 0.5 if 0.5 in fills else fills[-1]}),
             ("sigma_calibration", cube, {}),
             ("axial_velocity", cube, {}),
+            ("passages", cube, {"beta": beta}),
+            ("layer_profile", cube, {"beta": beta}),
             ("displacement_map", {"points": [p for p in dem_points if float(p["beta"]) == beta]}, {"beta": beta}),
             ("snapshot", {"trajectory": {"fill": fills[-1], "beta": beta, "length": lengths[-1]}}, {}),
         ]

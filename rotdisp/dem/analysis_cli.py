@@ -2,7 +2,8 @@
 
 Writes one NetCDF file (atomically, with provenance) holding RMSD(t) by segment
 averaging, the free-surface angle and angle of repose (Eq. 3), the measured
-fill, the bed's mean axial velocity and the Fig. 7 displacement map; with
+fill, the bed's mean axial velocity, the Fig. 7 displacement map and the flowing
+layer (passages, velocity profile; trajectories with velocities); with
 ``--figures DIR`` also the PNG figures rmsd.png, surface.png, snapshot.png (Fig. 6)
 and displacement_map.png (Fig. 7).
 """
@@ -128,5 +129,18 @@ def summary(res) -> str:
             f"mean axial velocity = {float(res['axial_velocity']):.4g} m/s",
             f"RMSD({t_end:g} s) = {float(res['rmsd'].values[-1]):.4g} +- {float(res['rmsd_se'].values[-1]):.2g} m^2 "
             f"({res.sizes['segment']} segments)",
+            layer_summary(res),
         ]
+    )
+
+
+def layer_summary(res) -> str:
+    """One line on the flowing layer of an analysis Dataset (rotdisp.dem.passages)."""
+    if not res.attrs.get("layer_measured", 0):
+        return "flowing layer: not measured (the trajectory has no velocities: rotdisp dem --record velocities)"
+    v = {k: float(res[k]) for k in ("passages_dem", "passage_corr_dem", "transit_time_dem", "sigma_passage_dem")}
+    return (
+        f"flowing layer: {v['passages_dem']:.0f} passages, corr(w1, w2) = {v['passage_corr_dem']:.3f}, "
+        f"mean t_s = {v['transit_time_dem']:.3g} s, sigma from passages = {v['sigma_passage_dem']:.4f}, "
+        f"u_s = {float(res['surface_velocity_dem']):.3g} m/s, delta_0 = {float(res['layer_thickness_dem']):.3g} m"
     )
