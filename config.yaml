@@ -86,7 +86,10 @@ dem:
   run:
     settle: 0.5      # settling with the cylinder at rest [s]
     warmup: 3.6      # rotation before the record (paper 40) [s], a multiple of the frame interval
-    dt_out: 0.12     # frame interval [s] (default: time.dt_out, which it must divide)
+    dt_out: 0.04     # frame interval [s] (default: time.dt_out, which it must divide); 0.04 s resolves
+                     # the flowing layer's passages (t_s of a few tenths of a second)
+    record: velocities  # frames also hold vx, vy, vz [m/s], which the flowing-layer analysis (passages,
+                     # velocity profile; rotdisp.dem.passages) needs; positions: x, y, z only, its variables NaN
   # rotdisp dem-analyse options; the lag interval is time.dt_out (DEM and Monte Carlo share t)
   analysis:
     segment: 20.16     # RMSD window [s] (paper 60), a multiple of time.dt_out: 1.68 revolutions

@@ -26,6 +26,7 @@ dem:
     settle: 1.0
     warmup: 40.0
     dt_out: 0.1
+    record: velocities  # the flowing-layer analysis needs them (3.3 GB per run at fill 0.26 instead of 1.7)
   analysis:
     segment: 60.0
     segments: 15

@@ -29,7 +29,7 @@ TINY_DEM = {
     "figures": {"beta": 7.5, "gamma": 28.0, "sigma_collisional": 0.055},
     "dem": {
         "grid": {"fill": [0.26], "beta": [7.5], "length": [0.012]},
-        "run": {"n_particles": 300, "settle": 0.12, "warmup": 0.24},
+        "run": {"n_particles": 300, "settle": 0.12, "warmup": 0.24, "record": "velocities", "dt_out": 0.04},
         "analysis": {"segment": 0.48, "segments": 2, "origin_step": 0.24, "observation": 0.48, "surface_frames": 9},
         "base_seed": 3,
         "threads": 1,
@@ -47,6 +47,8 @@ DEM_FIGURES = (
     "displacement_map",
     "snapshot",
     "collapse",
+    "passages",
+    "layer_profile",
 )
 POINT = "fill~0.26_beta~7.5_length~0.012"
 
@@ -80,6 +82,17 @@ def test_the_cube_has_the_dem_variables_on_the_dem_axes(rmsd):
     assert int(rmsd["n_particles_dem"].sel(fill=0.26, beta=7.5, length=0.012)) == 300
     assert 0.0 < float(rmsd["sigma_cal"].squeeze()) < 1.0
     assert np.isfinite(rmsd["rmsd_mc_matched"]).all()
+    # the flowing layer (rotdisp.dem.passages; the runs record velocities), on the DEM's axes and its own
+    at = dict(fill=0.26, beta=7.5, length=0.012)
+    assert rmsd["landing_density"].dims == ("fill", "beta", "length", "w1_frac", "w2_frac")
+    assert rmsd["velocity_profile_dem"].dims == ("fill", "beta", "length", "layer_depth")
+    assert rmsd.sizes["w1_frac"] == rmsd.sizes["w2_frac"] == 20
+    for name in ("passage_corr_dem", "transit_time_dem", "transit_t0_dem", "transit_slope_dem", "sigma_passage_dem",
+                 "layer_fraction_dem", "layer_thickness_dem", "surface_velocity_dem"):
+        assert rmsd[name].dims == ("fill", "beta", "length") and rmsd[name].attrs["units"], name
+    assert float(rmsd["passages_dem"].sel(at)) > 0 and 0.0 < float(rmsd["layer_fraction_dem"].sel(at)) < 1.0
+    rows = rmsd["landing_density"].sel(at).dropna("w1_frac", how="all")
+    np.testing.assert_allclose(rows.sum("w2_frac") / 20, 1.0, rtol=1e-9)  # each row a density over w2/W
 
 
 def test_the_closed_loop_runs_the_monte_carlo_at_the_dem_measured_gamma_fill_and_sigma(sweep, rmsd):
