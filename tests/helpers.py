@@ -41,7 +41,11 @@ def layer_variables(offset=0.0):
     data = {v: ((), offset + k, {"units": u, "long_name": v}) for k, (v, u) in enumerate(LAYER_SCALARS.items())}
     for k, (v, (dims, u)) in enumerate(LAYER_FIELDS.items()):
         shape = tuple(LAYER_COORDS[d] for d in dims)
-        data[v] = (dims, offset + k + np.arange(np.prod(shape), dtype=float).reshape(shape), {"units": u, "long_name": v})
+        data[v] = (
+            dims,
+            offset + k + np.arange(np.prod(shape), dtype=float).reshape(shape),
+            {"units": u, "long_name": v},
+        )
     coords = {d: (d, np.arange(n) + 0.5, {"units": "1", "long_name": d}) for d, n in LAYER_COORDS.items()}
     return data, coords
 

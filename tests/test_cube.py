@@ -11,8 +11,8 @@ import math
 import subprocess
 import sys
 
-import numpy as np
 import helpers
+import numpy as np
 import pytest
 import xarray as xr
 

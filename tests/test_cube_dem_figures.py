@@ -181,12 +181,12 @@ def test_passages_draws_the_points_numbers_and_both_hypotheses(c):
     assert list(line(ax, "no mixing").get_ydata()) == [0, 1]
     assert list(line(ax, "perfect mixing").get_ydata()) == [2 / 3, 2 / 3]
     assert f"corr(w1, w2) = {float(c['passage_corr_dem'].sel(sel)):.2f}" in ax.get_title()
-    ts = [ax for ax in panels if ax.get_ylabel() == "time in the layer t_s (s)"][0]
+    ts = next(ax for ax in panels if ax.get_ylabel() == "time in the layer t_s (s)")
     np.testing.assert_array_equal(line(ts, "binned").get_ydata(), c["transit_time_binned_dem"].sel(sel).values)
     t0, slope = float(c["transit_t0_dem"].sel(sel)), float(c["transit_slope_dem"].sel(sel))
     fit = line(ts, "t_s = ")
     np.testing.assert_allclose(fit.get_ydata(), t0 + slope * fit.get_xdata() / 1e3)
-    dz = [ax for ax in panels if ax.get_ylabel() == "axial step dz (mm)"][0]
+    dz = next(ax for ax in panels if ax.get_ylabel() == "axial step dz (mm)")
     model = line(dz, "geometric model")
     np.testing.assert_array_equal(model.get_xdata(), model.get_ydata())
     np.testing.assert_array_equal(line(dz, "binned").get_ydata(), c["passage_dz_binned_dem"].sel(sel).values * 1e3)

@@ -43,7 +43,10 @@ def trajectory(pos, excess):
     vy = OMEGA * x
     vz = np.zeros_like(x)
     dims = ("time", "particle")
-    data = {k: (dims, v, {"units": "m" if k in "xyz" else "m s-1"}) for k, v in zip(("x", "y", "z", "vx", "vy", "vz"), (x, y, z, vx, vy, vz))}
+    data = {
+        k: (dims, v, {"units": "m" if k in "xyz" else "m s-1"})
+        for k, v in zip(("x", "y", "z", "vx", "vy", "vz"), (x, y, z, vx, vy, vz))
+    }
     data["diameter"] = ("particle", np.full(n, 0.003), {"units": "m"})
     return xr.Dataset(
         data,
@@ -58,11 +61,14 @@ def half_chord(p):
 
 @pytest.fixture(scope="module")
 def known():
-    """Four particles over 12 frames. Particle 0: one passage, in the layer at frames 3-5 with an excess
-    of 2 THR at frame 3 (entry midway between frames 2 and 3) and 4 THR at frame 5 (landing 3/4 of the
-    way to frame 6). Particle 1: two passages, frames 2-2 (excess 4 THR: entry 1/4 of the way from frame 1, landing 3/4 of the way to frame 3)
-    and 7-9 (1.5 THR: entry 2/3 of the way from frame 6, landing 1/3 of the way to frame 10). Particle 2: in the layer at frame 0 (entered before the record, not
-    counted) and from frame 10 to the end (not counted). Particle 3: rigid throughout."""
+    """Four particles over 12 frames.
+
+    Particle 0: one passage, in the layer at frames 3-5 with an excess of 2 THR at frame 3 (entry
+    midway between frames 2 and 3) and 4 THR at frame 5 (landing 3/4 of the way to frame 6).
+    Particle 1: two passages, frame 2 alone (excess 4 THR: entry 1/4 of the way from frame 1,
+    landing 3/4 of the way to frame 3) and frames 7-9 (1.5 THR: entry 2/3 of the way from frame 6,
+    landing 1/3 of the way to frame 10). Particle 2: in the layer at frame 0 (entered before the
+    record, not counted) and from frame 10 to the end (not counted). Particle 3: rigid throughout."""
     rng = np.random.default_rng(5)
     frames, n = 12, 4
     ang = rng.uniform(-1.0, 1.0, (frames, n))

@@ -477,7 +477,9 @@ def test_a_record_with_velocities_keeps_the_positions_and_resumes_to_the_same_by
     with xr.open_dataset(tmp_path / "ref.nc") as a, xr.open_dataset(ref_v) as b:
         for v in ("x", "y", "z"):
             np.testing.assert_array_equal(a[v].values, b[v].values)
-        assert "vx" not in a and all(b[v].attrs["units"] == "m s-1" and b[v].attrs["long_name"] for v in ("vx", "vy", "vz"))
+        assert "vx" not in a and all(
+            b[v].attrs["units"] == "m s-1" and b[v].attrs["long_name"] for v in ("vx", "vy", "vz")
+        )
         # 0.73 (x) and 0.89 (y) measured on this bed (particles rattle within the 0.02 s of a central difference); a
         # component stored in the wrong place or at the wrong frame would give about 0
         for p, v in (("x", "vx"), ("y", "vy")):

@@ -87,8 +87,16 @@ def test_the_cube_has_the_dem_variables_on_the_dem_axes(rmsd):
     assert rmsd["landing_density"].dims == ("fill", "beta", "length", "w1_frac", "w2_frac")
     assert rmsd["velocity_profile_dem"].dims == ("fill", "beta", "length", "layer_depth")
     assert rmsd.sizes["w1_frac"] == rmsd.sizes["w2_frac"] == 20
-    for name in ("passage_corr_dem", "transit_time_dem", "transit_t0_dem", "transit_slope_dem", "sigma_passage_dem",
-                 "layer_fraction_dem", "layer_thickness_dem", "surface_velocity_dem"):
+    for name in (
+        "passage_corr_dem",
+        "transit_time_dem",
+        "transit_t0_dem",
+        "transit_slope_dem",
+        "sigma_passage_dem",
+        "layer_fraction_dem",
+        "layer_thickness_dem",
+        "surface_velocity_dem",
+    ):
         assert rmsd[name].dims == ("fill", "beta", "length") and rmsd[name].attrs["units"], name
     assert float(rmsd["passages_dem"].sel(at)) > 0 and 0.0 < float(rmsd["layer_fraction_dem"].sel(at)) < 1.0
     rows = rmsd["landing_density"].sel(at).dropna("w1_frac", how="all")

@@ -214,14 +214,23 @@ def bulk_velocity_budget(cube: xr.Dataset) -> xr.Dataset:
     with np.errstate(invalid="ignore", divide="ignore"):
         parts = {
             "velocity_ratio": (cube["axial_velocity_dem"] / v_cf, "DEM bulk axial velocity / the closed form"),
-            "passage_ratio": (cube["passage_velocity_dem"] / v_cf, "axial velocity the passages carry / the closed form"),
-            "rate_ratio": (cube["avalanche_rate_dem"] / rate_cf, "passages per particle per second / n W^2 / (fill R^2)"),
+            "passage_ratio": (
+                cube["passage_velocity_dem"] / v_cf,
+                "axial velocity the passages carry / the closed form",
+            ),
+            "rate_ratio": (
+                cube["avalanche_rate_dem"] / rate_cf,
+                "passages per particle per second / n W^2 / (fill R^2)",
+            ),
             "chord_ratio": (cube["passage_chord_dem"] / (4.0 * w_cf / 3.0), "mean w1 + w2 / (4 W / 3)"),
             "slope_ratio": (
                 cube["passage_dz_dem"] / cube["passage_chord_dem"] / tan_a,
                 "mean dz / mean (w1 + w2) / tan alpha (Eq. 6 at gamma_dem)",
             ),
-            "half_chord_ratio": (cube["half_chord_dem"] / w_cf, "W of the fitted surface / W of the flat bed of that fill"),
+            "half_chord_ratio": (
+                cube["half_chord_dem"] / w_cf,
+                "W of the fitted surface / W of the flat bed of that fill",
+            ),
         }
     return xr.Dataset(
         {k: v.assign_attrs(units="1", long_name=ln) for k, (v, ln) in parts.items()},

@@ -35,6 +35,8 @@ from dataclasses import dataclass
 import numpy as np
 import xarray as xr
 
+from rotdisp.dem.passages import has_velocities, layer_statistics
+
 # the shared helpers under this module's local names (the uses below are unchanged)
 from rotdisp.dem.rmsd import (
     DEFAULT_MAX_BYTES,
@@ -52,7 +54,6 @@ from rotdisp.dem.rmsd import (
     trajectory_attr as _attr,
     whole_frames as _frames,
 )
-from rotdisp.dem.passages import has_velocities, layer_statistics
 from rotdisp.dem.surface import (
     WALL_MARGIN_CELLS,
     bed_surface,

@@ -228,7 +228,9 @@ def assemble(
                     raise RuntimeError(f"trajectory parts in {pdir} are not contiguous at frame {pos}")
                 t[pos : pos + k] = times
                 if xyz.shape[0] != len(variables):
-                    raise RuntimeError(f"trajectory part {part} holds {xyz.shape[0]} rows per frame, expected {len(variables)}")
+                    raise RuntimeError(
+                        f"trajectory part {part} holds {xyz.shape[0]} rows per frame, expected {len(variables)}"
+                    )
                 for q, name in enumerate(variables):
                     vs[name][pos : pos + k, :] = xyz[q]
                 pos += k

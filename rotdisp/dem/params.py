@@ -436,7 +436,11 @@ def run_memory_bytes(p: DEMParams, checkpoint_interval: float) -> float:
     n = p.particle_number()
     frames = math.ceil(checkpoint_interval / p.dt_out) + 1
     lattice = (2.0 * (p.radius / p.d_max + 1.0) + 1.0) ** 2 * max(1.0, p.length / p.d_max)
-    return RUN_BASE_BYTES + n * (STATE_BYTES_PER_PARTICLE + 4.0 * RECORD_VALUES[p.record] * frames) + INSERTION_BYTES_PER_SITE * lattice
+    return (
+        RUN_BASE_BYTES
+        + n * (STATE_BYTES_PER_PARTICLE + 4.0 * RECORD_VALUES[p.record] * frames)
+        + INSERTION_BYTES_PER_SITE * lattice
+    )
 
 
 def restitution(p: DEMParams) -> float:

@@ -106,7 +106,9 @@ def _half_chord(x, y, s0sq):
 
 
 @njit(cache=True)
-def scan_frames(x, y, z, vx, vy, vz, t, geom, thresholds, state, prev, acc_joint, acc_w2, acc_chord, sums, layer, prof, rec):
+def scan_frames(
+    x, y, z, vx, vy, vz, t, geom, thresholds, state, prev, acc_joint, acc_w2, acc_chord, sums, layer, prof, rec
+):
     """Add the frames of one slab to the accumulators (module docstring), in frame order.
 
     ``x`` ... ``vz`` (frames, N) [m, m/s]; ``t`` (frames,) [s]; ``geom`` = (omega, s_0, W, n_x, n_y,
@@ -239,14 +241,27 @@ def _scan(ds, radius, rps, line, threshold, profile_bin, profile_width, max_byte
     """Run :func:`scan_frames` over the record; the accumulators and the record of passages."""
     n_frames, n = ds.sizes["time"], ds.sizes["particle"]
     if not line["W"] > 0.0:
-        raise ValueError(f"the fitted free surface lies {line['s0']:g} m from the axis, outside the cylinder R = {radius:g} m")
+        raise ValueError(
+            f"the fitted free surface lies {line['s0']:g} m from the axis, outside the cylinder R = {radius:g} m"
+        )
     omega = 2.0 * math.pi * rps
     thresholds = np.array([f * threshold * omega * radius for f in THRESHOLD_FACTORS])
     k = thresholds.size
     depth_lo, depth_hi = PROFILE_RANGE[0] * radius, PROFILE_RANGE[1] * radius
     nd = int(math.ceil((depth_hi - depth_lo) / profile_bin - 1e-9))
     geom = np.array(
-        [omega, line["s0"], line["W"], line["nx"], line["ny"], line["tx"], line["ty"], 0.5 * profile_width, depth_lo, profile_bin]
+        [
+            omega,
+            line["s0"],
+            line["W"],
+            line["nx"],
+            line["ny"],
+            line["tx"],
+            line["ty"],
+            0.5 * profile_width,
+            depth_lo,
+            profile_bin,
+        ]
     )
     acc = {
         "state": np.zeros((k, 4, n)),
@@ -416,7 +431,7 @@ def layer_statistics(
     measured = has_velocities(ds)
     line = surface_geometry(surface, radius)
     W = line["W"]
-    thresholds, acc, depth = _scan(ds, radius, rps, line, threshold, profile_bin, profile_width, max_bytes, 0)
+    _, acc, depth = _scan(ds, radius, rps, line, threshold, profile_bin, profile_width, max_bytes, 0)
     n_frames, n = ds.sizes["time"], ds.sizes["particle"]
     t = np.asarray(ds["time"].values, dtype=np.float64)
     record = float(t[-1] - t[0])
@@ -459,7 +474,10 @@ def layer_statistics(
         "layer_depth": (
             "layer_depth",
             depth,
-            {"units": "m", "long_name": "depth below the free-surface line along its normal through the axis, bin centre"},
+            {
+                "units": "m",
+                "long_name": "depth below the free-surface line along its normal through the axis, bin centre",
+            },
         ),
         "layer_threshold": (
             "layer_threshold",
@@ -492,7 +510,7 @@ def layer_statistics(
                 prof,
                 "layer_depth",
                 "m s-1",
-                "mean velocity along the free surface (downhill positive) against depth, on the normal through the axis",
+                "mean velocity along the free surface (downhill positive) against depth on the normal through the axis",
             ),
             "velocity_profile_count_dem": field(
                 acc["prof"][1], "layer_depth", "1", "particle-frames in each depth bin of the velocity profile"
