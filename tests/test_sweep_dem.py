@@ -46,14 +46,14 @@ def test_an_analysis_that_would_fail_on_the_trajectory_is_refused_for_every_poin
     dem = {**dem, "analysis": {**dem["analysis"], "origin_step": None, "observation": 20.1}}
     bad = sweep.check_points(dem, dt_out)
     assert len(bad) == 4
-    assert all("observation = 20.1 s must be a positive whole multiple of the frame interval 0.12 s" in b for b in bad)
+    assert all("observation = 20.1 s must be a positive whole multiple of the frame interval 0.04 s" in b for b in bad)
 
 
 def test_the_record_outline_has_the_frames_and_attributes_of_the_run():
     dem, dt_out = shipped("config.yaml")
     p = sweep.run_params(dem, sweep.points(dem)[0], dt_out)
     ds = sweep.record_outline(p)
-    assert ds.sizes["time"] == round(p.duration / p.dt_out) + 1 == 337  # the default run's trajectory: 337 frames
+    assert ds.sizes["time"] == round(p.duration / p.dt_out) + 1 == 1009  # the default run's trajectory: 1009 frames
     assert ds["time"].values[0] == p.warmup and ds.attrs["radius"] == p.radius and ds.attrs["beta"] == p.beta
 
 

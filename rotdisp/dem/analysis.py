@@ -155,8 +155,9 @@ class AnalysisParams:
     )
     layer_threshold: float = param(
         0.5,
-        help="the flowing-layer criterion: a particle is in the layer while |v - Omega x r| exceeds this "
-        "fraction of Omega R (rotdisp.dem.passages; trajectories with velocities only)",
+        help="the flowing-layer criterion: a particle is in the layer while the magnitude of v - Omega x r "
+        "(its departure from rigid rotation) exceeds this fraction of Omega R (rotdisp.dem.passages; "
+        "trajectories with velocities only)",
         lo=0.0,
         lo_open=True,
     )

@@ -7,25 +7,27 @@ along the axis -- measured in a trajectory written with ``rotdisp dem --record v
 
 Symbols and units
 -----------------
-Omega    angular velocity of the drum, (0, 0, 2 pi n) [rad/s]; R cylinder radius [m]
-v_i, r_i velocity [m/s] and position [m] of particle i at a frame
-e_i      departure from rigid rotation, |v_i - Omega x r_i| [m/s]
-theta    ``layer_threshold``: the criterion's threshold as a fraction of Omega R [1] (default 0.5)
-a, s     the fitted free surface y = a + s x of the cross-section (:mod:`rotdisp.dem.surface`) [m, 1]
-s_0      signed distance of that line from the axis, a / sqrt(1 + s^2) [m] (> 0: above the axis)
-W        half-chord of the free surface, sqrt(R^2 - s_0^2) [m]
-w        half-chord, on the free-surface line, of the circle about the axis through a point at
-         distance r from it: w = sqrt(max(r^2 - s_0^2, 0)) [m] (the Monte Carlo's w)
-w1, w2   w at the entry A and at the landing B of a passage [m]; L = w1 + w2 [m]
-t_s      time in the layer, t_B - t_A [s];  dz  axial step z_B - z_A [m] (downhill positive)
-zeta     depth below the free-surface line along its normal, s_0 - r . n [m], with n = (-s, 1) /
-         sqrt(1 + s^2) the upward normal; xi = r . t the position along the line, t the unit
-         tangent pointing downhill
-u        velocity component along t (positive downhill) [m/s]
+::
+
+  Omega    angular velocity of the drum, (0, 0, 2 pi n) [rad/s]; R cylinder radius [m]
+  v_i, r_i velocity [m/s] and position [m] of particle i at a frame
+  e_i      departure from rigid rotation, |v_i - Omega x r_i| [m/s]
+  theta    ``layer_threshold``: the criterion's threshold as a fraction of Omega R [1] (default 0.5)
+  a, s     the fitted free surface y = a + s x of the cross-section (:mod:`rotdisp.dem.surface`) [m, 1]
+  s_0      signed distance of that line from the axis, a / sqrt(1 + s^2) [m] (> 0: above the axis)
+  W        half-chord of the free surface, sqrt(R^2 - s_0^2) [m]
+  w        half-chord, on the free-surface line, of the circle about the axis through a point at
+           distance r from it: w = sqrt(max(r^2 - s_0^2, 0)) [m] (the Monte Carlo's w)
+  w1, w2   w at the entry A and at the landing B of a passage [m]; L = w1 + w2 [m]
+  t_s      time in the layer, t_B - t_A [s];  dz  axial step z_B - z_A [m] (downhill positive)
+  zeta     depth below the free-surface line along its normal, s_0 - r . n [m], with n = (-s, 1) /
+           sqrt(1 + s^2) the upward normal; xi = r . t the position along the line, t the unit
+           tangent pointing downhill
+  u        velocity component along t (positive downhill) [m/s]
 
 Criterion (the definition of the flowing layer)
 -----------------------------------------------
-A particle is in the flowing layer at a frame when e_i > theta Omega R. A **passage** is a maximal
+A particle is in the flowing layer at a frame when ``e_i > theta Omega R``. A **passage** is a maximal
 run of frames in the layer. Its entry A is where e crosses theta Omega R between the last frame
 out and the first frame in, found by linear interpolation of e in time; the particle's position
 at A is interpolated linearly between the same two frames. Its landing B is found likewise where e
@@ -86,7 +88,7 @@ THRESHOLD_FACTORS = (0.5, 1.0, 2.0)
 PROFILE_RANGE = (-0.2, 2.0)
 #: the velocity variables a trajectory needs for this analysis (rotdisp dem --record velocities)
 VELOCITY_VARIABLES = ("vx", "vy", "vz")
-#: the power sums kept per threshold (index -> meaning; :func:`_statistics`)
+#: the power sums kept per threshold, in this order (w = w1, w2; L = w1 + w2)
 SUMS = ("n", "w1", "w2", "w1w1", "w2w2", "w1w2", "L", "LL", "ts", "Lts", "tsts", "dz", "Ldz", "dzdz")
 #: columns of a passage record (:func:`passages`)
 RECORD_COLUMNS = ("threshold", "particle", "t_entry", "w1", "w2", "t_s", "dz")
