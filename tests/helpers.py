@@ -29,7 +29,7 @@ TINY_DEM = "--radius 0.03 --length 0.012 --settle 0.1 --warmup 0.04 --duration 0
 
 
 #: small bins of the flowing layer's coordinates for synthetic DEM point files (:func:`layer_variables`)
-LAYER_COORDS = {"w1_frac": 3, "w2_frac": 3, "chord_frac": 2, "layer_depth": 4, "layer_threshold": 3}
+LAYER_COORDS = {"w1_frac": 3, "w2_frac": 3, "chord_frac": 2, "layer_depth": 4, "layer_threshold": 3, "layer_rest": 3}
 
 
 def layer_variables(offset=0.0):

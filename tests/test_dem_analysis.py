@@ -414,10 +414,11 @@ def cli_traj(tmp_path) -> str:
     rng = np.random.default_rng(11)
     z = ds["z"].values[0] + np.cumsum(rng.normal(1e-4, 1e-3, ds["z"].shape), axis=0)
     ds["z"] = (("time", "particle"), z, ds["z"].attrs)
-    # velocities (rotdisp dem --record velocities): rigid rotation and a random departure of order
-    # Omega R, so that the flowing-layer analysis finds passages at its default threshold
+    # velocities (rotdisp dem --record velocities): rigid rotation and, at 30 % of the particle-frames,
+    # a random departure of order Omega R, so that the flowing-layer analysis finds passages at its
+    # default threshold and rest time
     omega_r = 2 * np.pi * ds.attrs["rps"] * ds.attrs["radius"]
-    kick = rng.normal(0.0, omega_r, (3,) + ds["x"].shape)
+    kick = rng.normal(0.0, omega_r, (3,) + ds["x"].shape) * (rng.uniform(size=ds["x"].shape) < 0.3)
     rigid = (-2 * np.pi * ds.attrs["rps"] * ds["y"].values, 2 * np.pi * ds.attrs["rps"] * ds["x"].values, 0.0)
     for k, v in enumerate(("vx", "vy", "vz")):
         ds[v] = (("time", "particle"), rigid[k] + kick[k], {"units": "m s-1"})

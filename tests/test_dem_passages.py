@@ -95,7 +95,7 @@ def test_passages_of_a_synthetic_trajectory_are_recovered_exactly(known):
     """Entry and landing found by linear interpolation of the excess between frames; w from the
     interpolated position; passages open at the record's ends not counted."""
     traj, expect, t_land = known
-    got = passages.passages(traj, surface(), threshold=THETA)
+    got = passages.passages(traj, surface(), threshold=THETA, rest=0.0)
     assert got.sizes["passage"] == 3
     np.testing.assert_array_equal(got["particle"].values, [e[0] for e in expect])
     tol = dict(rtol=1e-12, atol=1e-15)
@@ -110,8 +110,8 @@ def test_the_statistics_are_those_of_the_passages(known):
     """Counts, correlation, the least-squares t_s law, sigma and the layer fraction from the passage
     table, computed independently with numpy."""
     traj, _, _ = known
-    table = passages.passages(traj, surface(), threshold=THETA)
-    res = passages.layer_statistics(traj, surface(), threshold=THETA)
+    table = passages.passages(traj, surface(), threshold=THETA, rest=0.0)
+    res = passages.layer_statistics(traj, surface(), threshold=THETA, rest=0.0)
     w1, w2, ts, dz = (table[v].values for v in ("w1", "w2", "t_s", "dz"))
     L = w1 + w2
     assert float(res["passages_dem"]) == 3
@@ -202,12 +202,38 @@ def test_the_threshold_sensitivity_is_reported(known):
     """The statistics at theta / 2, theta and 2 theta; the middle one is the headline value. At 2 theta
     the excess 1.5 THR of particle 1's second passage is below the threshold: fewer passages."""
     traj, _, _ = known
-    res = passages.layer_statistics(traj, surface(), threshold=THETA)
+    res = passages.layer_statistics(traj, surface(), threshold=THETA, rest=0.0)
     np.testing.assert_allclose(res["layer_threshold"].values, np.array(passages.THRESHOLD_FACTORS) * THETA)
     by = res["passages_by_threshold_dem"].values
     assert by[1] == float(res["passages_dem"]) == 3
     assert by[2] < by[1]
     assert float(res["layer_fraction_by_threshold_dem"][1]) == float(res["layer_fraction_dem"])
+
+
+def test_a_dip_shorter_than_the_rest_time_does_not_end_the_passage():
+    """In the layer at frames 2-3 and 5-6, below the threshold at frame 4 (from 3.5 to 4.5 frames:
+    0.1 s): with no rest time two passages of 0.2 s; with a rest of 0.15 s one of 0.5 s (entry at
+    1.5, landing at 6.5 frames), whose landing counts only once the particle has stayed out for
+    0.15 s; with 0.5 s it would need frames the record does not have: none."""
+    frames = 12
+    pos = np.zeros((frames, 1, 3))
+    pos[..., 0], pos[..., 1] = 0.01, -0.03
+    pos[..., 2] = 1e-3 * np.arange(frames)[:, None]
+    ex = np.zeros((frames, 1))
+    ex[2:4, 0] = ex[5:7, 0] = 2 * THR
+    traj = trajectory(pos, ex)
+    split = passages.passages(traj, surface(), rest=0.0)
+    np.testing.assert_allclose(split["t_s"].values, [0.2, 0.2], rtol=1e-9)
+    one = passages.passages(traj, surface(), rest=0.15)
+    np.testing.assert_allclose(one["t_s"].values, [0.5], rtol=1e-9)
+    np.testing.assert_allclose(one["dz"].values, [5e-3], rtol=1e-9)
+    np.testing.assert_allclose(one["t_entry"].values, [T0 + 1.5 * DT], rtol=1e-12)
+    assert passages.passages(traj, surface(), rest=0.5).sizes["passage"] == 0
+    # the rest is checked at the frames: at frame 4, 0.05 s after the landing, the particle is still
+    # out, so rests up to 0.05 s split the passage, longer ones (the next frame finds it back) do not
+    res = passages.layer_statistics(traj, surface(), rest=0.04)
+    np.testing.assert_allclose(res["layer_rest"].values, [0.02, 0.04, 0.08])
+    np.testing.assert_array_equal(res["passages_by_rest_dem"].values, [2, 2, 1])
 
 
 def test_bad_layer_options_are_refused_before_any_work(known):
@@ -216,5 +242,7 @@ def test_bad_layer_options_are_refused_before_any_work(known):
         passages.layer_statistics(traj, surface(), threshold=-1)
     with pytest.raises(ValueError, match="profile_bin = 1"):
         passages.layer_statistics(traj, surface(), profile_bin=1.0)
+    with pytest.raises(ValueError, match="layer_rest = -1"):
+        passages.layer_statistics(traj, surface(), rest=-1)
     with pytest.raises(ValueError, match="profile_width"):
         analysis.AnalysisParams(profile_width=0.0)

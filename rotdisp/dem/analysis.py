@@ -35,7 +35,14 @@ from dataclasses import dataclass
 import numpy as np
 import xarray as xr
 
-from rotdisp.dem.passages import has_velocities, layer_statistics
+from rotdisp.dem.passages import (
+    DEFAULT_PROFILE_BIN,
+    DEFAULT_PROFILE_WIDTH,
+    DEFAULT_REST,
+    DEFAULT_THRESHOLD,
+    has_velocities,
+    layer_statistics,
+)
 
 # the shared helpers under this module's local names (the uses below are unchanged)
 from rotdisp.dem.rmsd import (
@@ -154,22 +161,29 @@ class AnalysisParams:
         none_text="the median particle diameter",
     )
     layer_threshold: float = param(
-        0.5,
+        DEFAULT_THRESHOLD,
         help="the flowing-layer criterion: a particle is in the layer while the magnitude of v - Omega x r "
         "(its departure from rigid rotation) exceeds this fraction of Omega R (rotdisp.dem.passages; "
         "trajectories with velocities only)",
         lo=0.0,
         lo_open=True,
     )
+    layer_rest: float = param(
+        DEFAULT_REST,
+        help="how long a particle must stay below the layer threshold to have rejoined rigid rotation (a "
+        "shorter dip does not end its passage; rotdisp.dem.passages)",
+        unit="s",
+        lo=0.0,
+    )
     profile_bin: float = param(
-        1.5e-3,
+        DEFAULT_PROFILE_BIN,
         help="depth bin of the velocity profile along the normal to the free surface through the axis, <= R",
         unit="m",
         lo=0.0,
         lo_open=True,
     )
     profile_width: float = param(
-        0.01,
+        DEFAULT_PROFILE_WIDTH,
         help="width of the strip about that normal whose particles make the velocity profile, <= 2 R",
         unit="m",
         lo=0.0,
@@ -347,6 +361,7 @@ def analyse(traj, params: AnalysisParams = AnalysisParams()) -> xr.Dataset:
         ds,
         surface,
         threshold=params.layer_threshold,
+        rest=params.layer_rest,
         profile_bin=params.profile_bin,
         profile_width=params.profile_width,
         max_bytes=params.max_bytes,

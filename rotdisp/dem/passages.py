@@ -13,6 +13,7 @@ Symbols and units
   v_i, r_i velocity [m/s] and position [m] of particle i at a frame
   e_i      departure from rigid rotation, |v_i - Omega x r_i| [m/s]
   theta    ``layer_threshold``: the criterion's threshold as a fraction of Omega R [1] (default 0.5)
+  tau      ``layer_rest``: how long a particle must stay below it to have landed [s] (default 0.25)
   a, s     the fitted free surface y = a + s x of the cross-section (:mod:`rotdisp.dem.surface`) [m, 1]
   s_0      signed distance of that line from the axis, a / sqrt(1 + s^2) [m] (> 0: above the axis)
   W        half-chord of the free surface, sqrt(R^2 - s_0^2) [m]
@@ -31,9 +32,16 @@ A particle is in the flowing layer at a frame when ``e_i > theta Omega R``. A **
 run of frames in the layer. Its entry A is where e crosses theta Omega R between the last frame
 out and the first frame in, found by linear interpolation of e in time; the particle's position
 at A is interpolated linearly between the same two frames. Its landing B is found likewise where e
-falls back through the threshold after the last frame in. Runs open at the record's start or end
-are not counted (a bias of order t_s / record on the passage rate). The same statistics are
-computed at theta / 2 and 2 theta (``*_by_threshold``) to show how much they hinge on theta.
+falls back through the threshold, provided the particle then stays below it for the rest time
+tau = ``layer_rest`` (default 0.25 s: a frame at least tau after B still finds it below, and none
+before it found it back above); a shorter dip (a collision in the slow bottom of the layer)
+does not end the passage. Without tau (0) a passage is split at every dip: in the default drum
+(R = 0.05 m, n = 1/12 rev/s, fill 0.26, frames every 0.04 s) tau = 0 gave 5 times the closed form's
+avalanche rate, 0.1 s still 1.7 times, 0.25 s the closed form's rate once the record's ends are
+allowed for. Passages open at the record's start or end are not counted (a bias of order
+(t_s + tau) / record on the passage rate). The same statistics are computed at theta / 2 and
+2 theta (``*_by_threshold_dem``) and at tau / 2 and 2 tau (``*_by_rest_dem``) to show how much
+they hinge on the criterion.
 
 Measured per trajectory (NaN where there is no passage or no velocity)
 ----------------------------------------------------------------------
@@ -49,6 +57,8 @@ Measured per trajectory (NaN where there is no passage or no velocity)
   tan alpha of Eq. 6 at the measured gamma) and sigma from the passages is
   sigma^2 = sum (dz - m L)^2 / sum L^2 x n / (n - 1) (``sigma_passage_dem``: the weighted estimate
   that does not blow up for the shortest passages), error sigma / sqrt(2 (n - 1));
+- the mean axial velocity of the particles in the layer and outside it (``layer_axial_velocity_dem``,
+  ``bed_axial_velocity_dem``: the bed's axial velocity is the layer fraction's mean of the two);
 - the fraction of particle-frames in the layer (``layer_fraction_dem``) and the rate of passages
   per particle, nu = passages / (N x record) [1/s]; the flux they carry, nu <dz> [m/s], is the
   bed's axial velocity less the creep outside the layer
@@ -82,8 +92,21 @@ from rotdisp.validation import check_range
 W_BINS = 20
 #: bins of (w1 + w2) / W on [0, 2]
 CHORD_BINS = 20
-#: the thresholds at which the sensitivity is measured, as multiples of ``layer_threshold``
+#: default ``layer_rest`` [s]: a particle has rejoined rigid rotation once it has stayed below the threshold
+#: this long (module docstring)
+DEFAULT_REST = 0.25
+#: default ``layer_threshold`` [1] (a fraction of Omega R), ``profile_bin`` and ``profile_width`` [m]
+DEFAULT_THRESHOLD = 0.5
+DEFAULT_PROFILE_BIN = 1.5e-3
+DEFAULT_PROFILE_WIDTH = 0.01
+#: the thresholds and rest times at which the sensitivity is measured, as multiples of ``layer_threshold``
+#: and ``layer_rest``
 THRESHOLD_FACTORS = (0.5, 1.0, 2.0)
+REST_FACTORS = (0.5, 1.0, 2.0)
+#: the variants of the criterion computed in one pass: (threshold factor, rest factor), the main one first
+VARIANTS = ((1.0, 1.0), (0.5, 1.0), (2.0, 1.0), (1.0, 0.5), (1.0, 2.0))
+BY_THRESHOLD = (1, 0, 2)  #: the variants along THRESHOLD_FACTORS
+BY_REST = (3, 0, 4)  #: the variants along REST_FACTORS
 #: the depth range of the velocity profile, as multiples of R: [-0.2 R, 2 R)
 PROFILE_RANGE = (-0.2, 2.0)
 #: the velocity variables a trajectory needs for this analysis (rotdisp dem --record velocities)
@@ -108,20 +131,68 @@ def _half_chord(x, y, s0sq):
 
 
 @njit(cache=True)
+def _add_passage(k, i, t_entry, w1, w2, ts, dz, W, acc_joint, acc_w2, acc_chord, sums, rec):
+    """Add one passage of threshold ``k`` and particle ``i`` to the accumulators (:func:`scan_frames`)."""
+    nb = acc_joint.shape[1]
+    nc = acc_chord.shape[1]
+    chord = w1 + w2
+    b1 = min(int(w1 / W * nb), nb - 1)
+    b2 = min(int(w2 / W * nb), nb - 1)
+    acc_joint[k, b1, b2] += 1
+    acc_w2[k, b1] += w2
+    bc = min(int(chord / W * 0.5 * nc), nc - 1)
+    acc_chord[k, bc, 0] += 1.0
+    acc_chord[k, bc, 1] += ts
+    acc_chord[k, bc, 2] += dz
+    s = sums[k]
+    s[0] += 1.0
+    s[1] += w1
+    s[2] += w2
+    s[3] += w1 * w1
+    s[4] += w2 * w2
+    s[5] += w1 * w2
+    s[6] += chord
+    s[7] += chord * chord
+    s[8] += ts
+    s[9] += chord * ts
+    s[10] += ts * ts
+    s[11] += dz
+    s[12] += chord * dz
+    s[13] += dz * dz
+    m = int(rec[0, 0])
+    if m < rec.shape[0] - 1:
+        r = rec[m + 1]
+        r[0] = k
+        r[1] = i
+        r[2] = t_entry
+        r[3] = w1
+        r[4] = w2
+        r[5] = ts
+        r[6] = dz
+    rec[0, 0] = m + 1
+
+
+#: the states of a particle in :func:`scan_frames`: rigid; in the layer (entered in the record, or
+#: before it); below the threshold for less than the rest time (after a known or an unknown entry)
+RIGID, IN, IN_OPEN, RESTING, RESTING_OPEN = 0.0, 1.0, 2.0, 3.0, 4.0
+
+
+@njit(cache=True)
 def scan_frames(
-    x, y, z, vx, vy, vz, t, geom, thresholds, state, prev, acc_joint, acc_w2, acc_chord, sums, layer, prof, rec
+    x, y, z, vx, vy, vz, t, geom, thresholds, rests, state, prev, acc_joint, acc_w2, acc_chord, sums, layer, prof, rec
 ):
     """Add the frames of one slab to the accumulators (module docstring), in frame order.
 
     ``x`` ... ``vz`` (frames, N) [m, m/s]; ``t`` (frames,) [s]; ``geom`` = (omega, s_0, W, n_x, n_y,
-    t_x, t_y, half profile width, lowest profile depth, profile bin) [SI]; ``thresholds`` (K,) [m/s].
-    Carried between slabs: ``state`` (K, 4, N): in-layer flag (0 out, 1 in, 2 in since the record's
-    start), entry time, entry w, entry z; ``prev`` (6, N): the previous frame's x, y, z, e, t and a
+    t_x, t_y, half profile width, lowest profile depth, profile bin) [SI]; ``thresholds`` (K,) [m/s]
+    and ``rests`` (K,) [s]: the K variants of the criterion. Carried between slabs: ``state`` (K, 7,
+    N): the particle's state (:data:`RIGID` ...), entry time, w1 and z at the entry, time, w2 and z
+    at the candidate landing; ``prev`` (6, N): the previous frame's x, y, z, e, t and a
     has-a-previous-frame flag. Accumulated: ``acc_joint`` (K, W_BINS, W_BINS) passage counts,
-    ``acc_w2`` (K, W_BINS) sums of w2 by w1 bin, ``acc_chord`` (K, CHORD_BINS, 3) count, sum t_s, sum
-    dz by L / W bin, ``sums`` (K, len(SUMS)), ``layer`` (K,) particle-frames in the layer, ``prof``
-    (2, depth bins) sums of u and counts. ``rec`` (cap, 7): the first cap passages
-    (:data:`RECORD_COLUMNS`, row 0 of ``rec`` holds the count in column 0 of an extra first row).
+    ``acc_w2`` (K, W_BINS) sums of w2 by w1 bin, ``acc_chord`` (K, CHORD_BINS, 3) count, sum t_s,
+    sum dz by L / W bin, ``sums`` (K, len(SUMS)), ``layer`` (K, 3) particle-frames in the layer and
+    the sums of vz in and outside it, ``prof`` (2, depth bins) sums of u and counts; ``rec`` (1 +
+    cap, 7): its row 0 counts the passages, rows 1 .. cap hold the first cap (:data:`RECORD_COLUMNS`).
     """
     omega, s0, W = geom[0], geom[1], geom[2]
     nx, ny, tx, ty = geom[3], geom[4], geom[5], geom[6]
@@ -129,10 +200,7 @@ def scan_frames(
     s0sq = s0 * s0
     n_frames, n = x.shape
     n_thr = thresholds.size
-    nb = acc_joint.shape[1]
-    nc = acc_chord.shape[1]
     nd = prof.shape[1]
-    cap = rec.shape[0] - 1
     for f in range(n_frames):
         tf = t[f]
         for i in range(n):
@@ -151,66 +219,56 @@ def scan_frames(
                     prof[1, kd] += 1.0
             has_prev = prev[5, i] > 0.0
             for k in range(n_thr):
-                thr = thresholds[k]
+                thr, rest = thresholds[k], rests[k]
                 inside = e > thr
                 if inside:
-                    layer[k] += 1
-                flag = state[k, 0, i]
+                    layer[k, 0] += 1.0
+                    layer[k, 1] += ez
+                else:
+                    layer[k, 2] += ez
+                st = state[k, :, i]
                 if not has_prev:
-                    state[k, 0, i] = 2.0 if inside else 0.0
+                    st[0] = IN_OPEN if inside else RIGID
                     continue
                 px, py, pz, pe, pt = prev[0, i], prev[1, i], prev[2, i], prev[3, i], prev[4, i]
-                if flag == 0.0 and inside:  # entry A between the previous frame and this one
-                    q = (thr - pe) / (e - pe)
-                    state[k, 0, i] = 1.0
-                    state[k, 1, i] = pt + q * (tf - pt)
-                    state[k, 2, i] = _half_chord(px + q * (xi - px), py + q * (yi - py), s0sq)
-                    state[k, 3, i] = pz + q * (zi - pz)
-                elif flag != 0.0 and not inside:  # landing B
-                    state[k, 0, i] = 0.0
-                    if flag == 2.0:
-                        continue  # entered before the record: not counted
-                    q = (pe - thr) / (pe - e)
-                    tb = pt + q * (tf - pt)
-                    w2 = _half_chord(px + q * (xi - px), py + q * (yi - py), s0sq)
-                    w1 = state[k, 2, i]
-                    ts = tb - state[k, 1, i]
-                    dz = pz + q * (zi - pz) - state[k, 3, i]
-                    chord = w1 + w2
-                    b1 = min(int(w1 / W * nb), nb - 1)
-                    b2 = min(int(w2 / W * nb), nb - 1)
-                    acc_joint[k, b1, b2] += 1
-                    acc_w2[k, b1] += w2
-                    bc = min(int(chord / W * 0.5 * nc), nc - 1)
-                    acc_chord[k, bc, 0] += 1.0
-                    acc_chord[k, bc, 1] += ts
-                    acc_chord[k, bc, 2] += dz
-                    s = sums[k]
-                    s[0] += 1.0
-                    s[1] += w1
-                    s[2] += w2
-                    s[3] += w1 * w1
-                    s[4] += w2 * w2
-                    s[5] += w1 * w2
-                    s[6] += chord
-                    s[7] += chord * chord
-                    s[8] += ts
-                    s[9] += chord * ts
-                    s[10] += ts * ts
-                    s[11] += dz
-                    s[12] += chord * dz
-                    s[13] += dz * dz
-                    m = int(rec[0, 0])
-                    if m < cap:
-                        r = rec[m + 1]
-                        r[0] = k
-                        r[1] = i
-                        r[2] = state[k, 1, i]
-                        r[3] = w1
-                        r[4] = w2
-                        r[5] = ts
-                        r[6] = dz
-                    rec[0, 0] = m + 1
+                flag = st[0]
+                if flag == RIGID:
+                    if inside:  # entry A between the previous frame and this one
+                        q = (thr - pe) / (e - pe)
+                        st[0] = IN
+                        st[1] = pt + q * (tf - pt)
+                        st[2] = _half_chord(px + q * (xi - px), py + q * (yi - py), s0sq)
+                        st[3] = pz + q * (zi - pz)
+                    continue
+                if flag == IN or flag == IN_OPEN:
+                    if inside:
+                        continue
+                    q = (pe - thr) / (pe - e)  # the candidate landing B
+                    st[4] = pt + q * (tf - pt)
+                    st[5] = _half_chord(px + q * (xi - px), py + q * (yi - py), s0sq)
+                    st[6] = pz + q * (zi - pz)
+                    st[0] = RESTING if flag == IN else RESTING_OPEN
+                elif inside:  # resting, and back in the layer before the rest time: the same passage
+                    st[0] = IN if flag == RESTING else IN_OPEN
+                    continue
+                if tf - st[4] >= rest:  # below the threshold for the rest time: landed at B
+                    if st[0] == RESTING:
+                        _add_passage(
+                            k,
+                            i,
+                            st[1],
+                            st[2],
+                            st[5],
+                            st[4] - st[1],
+                            st[6] - st[3],
+                            W,
+                            acc_joint,
+                            acc_w2,
+                            acc_chord,
+                            sums,
+                            rec,
+                        )
+                    st[0] = RIGID
             prev[0, i] = xi
             prev[1, i] = yi
             prev[2, i] = zi
@@ -239,15 +297,17 @@ def surface_geometry(surface: xr.Dataset, radius: float) -> dict[str, float]:
     }
 
 
-def _scan(ds, radius, rps, line, threshold, profile_bin, profile_width, max_bytes, cap):
-    """Run :func:`scan_frames` over the record; the accumulators and the record of passages."""
+def _scan(ds, radius, rps, line, threshold, rest, profile_bin, profile_width, max_bytes, cap):
+    """Run :func:`scan_frames` over the record for every variant of :data:`VARIANTS`; the
+    accumulators (first index: the variant) and the record of passages."""
     n_frames, n = ds.sizes["time"], ds.sizes["particle"]
     if not line["W"] > 0.0:
         raise ValueError(
             f"the fitted free surface lies {line['s0']:g} m from the axis, outside the cylinder R = {radius:g} m"
         )
     omega = 2.0 * math.pi * rps
-    thresholds = np.array([f * threshold * omega * radius for f in THRESHOLD_FACTORS])
+    thresholds = np.array([f * threshold * omega * radius for f, _ in VARIANTS])
+    rests = np.array([f * rest for _, f in VARIANTS])
     k = thresholds.size
     depth_lo, depth_hi = PROFILE_RANGE[0] * radius, PROFILE_RANGE[1] * radius
     nd = int(math.ceil((depth_hi - depth_lo) / profile_bin - 1e-9))
@@ -266,13 +326,13 @@ def _scan(ds, radius, rps, line, threshold, profile_bin, profile_width, max_byte
         ]
     )
     acc = {
-        "state": np.zeros((k, 4, n)),
+        "state": np.zeros((k, 7, n)),
         "prev": np.zeros((6, n)),
         "joint": np.zeros((k, W_BINS, W_BINS), dtype=np.int64),
         "w2": np.zeros((k, W_BINS)),
         "chord": np.zeros((k, CHORD_BINS, 3)),
         "sums": np.zeros((k, len(SUMS))),
-        "layer": np.zeros(k, dtype=np.int64),
+        "layer": np.zeros((k, 3)),
         "prof": np.zeros((2, nd)),
         "rec": np.zeros((cap + 1, len(RECORD_COLUMNS))),
     }
@@ -287,6 +347,7 @@ def _scan(ds, radius, rps, line, threshold, profile_bin, profile_width, max_byte
                 t[sl],
                 geom,
                 thresholds,
+                rests,
                 acc["state"],
                 acc["prev"],
                 acc["joint"],
@@ -300,9 +361,10 @@ def _scan(ds, radius, rps, line, threshold, profile_bin, profile_width, max_byte
     return thresholds, acc, depth_lo + profile_bin * (np.arange(nd) + 0.5)
 
 
-def _check(ds, radius, rps, threshold, profile_bin, profile_width):
+def _check(ds, radius, rps, threshold, rest, profile_bin, profile_width):
     check_range("radius", radius, 0.0, lo_open=True, unit="m")
     check_range("layer_threshold", threshold, 0.0, lo_open=True)
+    check_range("layer_rest", rest, 0.0, unit="s")
     check_range("profile_bin", profile_bin, 0.0, radius, lo_open=True, unit="m")
     check_range("profile_width", profile_width, 0.0, 2.0 * radius, lo_open=True, unit="m")
     if has_velocities(ds):
@@ -313,7 +375,8 @@ def passages(
     traj,
     surface: xr.Dataset,
     *,
-    threshold: float = 0.5,
+    threshold: float = DEFAULT_THRESHOLD,
+    rest: float = DEFAULT_REST,
     max_bytes: int = DEFAULT_MAX_BYTES,
     capacity: int = 1_000_000,
 ) -> xr.Dataset:
@@ -323,17 +386,17 @@ def passages(
     the accumulators (:func:`layer_statistics`). ``surface`` is :func:`rotdisp.dem.surface.bed_surface`'s."""
     ds = open_trajectory(traj)
     radius, rps = float(ds.attrs["radius"]), float(ds.attrs["rps"])
-    _check(ds, radius, rps, threshold, radius, radius)
+    _check(ds, radius, rps, threshold, rest, radius, radius)
     if not has_velocities(ds):
         raise ValueError(
             f"trajectory lacks variable(s) {list(VELOCITY_VARIABLES)}: write it with rotdisp dem --record velocities"
         )
     line = surface_geometry(surface, radius)
-    _, acc, _ = _scan(ds, radius, rps, line, threshold, radius, radius, max_bytes, int(capacity))
+    _, acc, _ = _scan(ds, radius, rps, line, threshold, rest, radius, radius, max_bytes, int(capacity))
     rec = acc["rec"]
     m = min(int(rec[0, 0]), int(capacity))
     rows = rec[1 : m + 1]
-    rows = rows[rows[:, 0] == THRESHOLD_FACTORS.index(1.0)]
+    rows = rows[rows[:, 0] == 0]  # the main variant
     units = {"particle": ("1", "particle index"), "t_entry": ("s", "time of the entry A")}
     units.update(
         w1=("m", "half-chord w1 at the entry A"),
@@ -417,9 +480,10 @@ def layer_statistics(
     traj,
     surface: xr.Dataset,
     *,
-    threshold: float = 0.5,
-    profile_bin: float = 1.5e-3,
-    profile_width: float = 0.01,
+    threshold: float = DEFAULT_THRESHOLD,
+    rest: float = DEFAULT_REST,
+    profile_bin: float = DEFAULT_PROFILE_BIN,
+    profile_width: float = DEFAULT_PROFILE_WIDTH,
     max_bytes: int = DEFAULT_MAX_BYTES,
 ) -> xr.Dataset:
     """The flowing layer of the record (module docstring) as a Dataset: the passage statistics at
@@ -429,16 +493,16 @@ def layer_statistics(
     trajectory without velocities gives the same variables, NaN (attribute ``layer_measured`` 0)."""
     ds = open_trajectory(traj)
     radius, rps = float(ds.attrs["radius"]), float(ds.attrs["rps"])
-    _check(ds, radius, rps, threshold, profile_bin, profile_width)
+    _check(ds, radius, rps, threshold, rest, profile_bin, profile_width)
     measured = has_velocities(ds)
     line = surface_geometry(surface, radius)
     W = line["W"]
-    _, acc, depth = _scan(ds, radius, rps, line, threshold, profile_bin, profile_width, max_bytes, 0)
+    _, acc, depth = _scan(ds, radius, rps, line, threshold, rest, profile_bin, profile_width, max_bytes, 0)
     n_frames, n = ds.sizes["time"], ds.sizes["particle"]
     t = np.asarray(ds["time"].values, dtype=np.float64)
     record = float(t[-1] - t[0])
     stats = [_statistics(s) for s in acc["sums"]]
-    main = THRESHOLD_FACTORS.index(1.0)
+    main = 0
     st = stats[main]
     nan = math.nan
 
@@ -463,7 +527,10 @@ def layer_statistics(
         prof = np.full_like(prof, nan)
     u_s, delta0 = _profile_figures(prof, depth)
     rate = st["n"] / (n * record) if record > 0 else nan
-    frac = acc["layer"] / float(n * n_frames)
+    frac = acc["layer"][:, 0] / float(n * n_frames)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        vz_layer = acc["layer"][main, 1] / acc["layer"][main, 0]
+        vz_bed = acc["layer"][main, 2] / (n * n_frames - acc["layer"][main, 0])
     centres = (np.arange(W_BINS) + 0.5) * width
     coords = {
         "w1_frac": ("w1_frac", centres, {"units": "1", "long_name": "entry half-chord w1 / W, bin centre"}),
@@ -486,11 +553,29 @@ def layer_statistics(
             np.array(THRESHOLD_FACTORS) * threshold,
             {"units": "1", "long_name": "threshold of the layer criterion |v - Omega x r| > threshold Omega R"},
         ),
+        "layer_rest": (
+            "layer_rest",
+            np.array(REST_FACTORS) * rest,
+            {"units": "s", "long_name": "time below the threshold after which a particle has landed"},
+        ),
     }
     field = lambda v, dims, units, long_name: data_array(  # noqa: E731
         v if measured else np.full(np.shape(v), nan), dims, units=units, long_name=long_name
     )
-    by = lambda key: np.array([s[key] for s in stats])  # noqa: E731
+    sensitivity = {}
+    for dim, pick, what in (("layer_threshold", BY_THRESHOLD, "threshold"), ("layer_rest", BY_REST, "rest time")):
+        values = {
+            "passage_corr": ([stats[k]["corr"] for k in pick], "1"),
+            "transit_time": ([stats[k]["ts_mean"] for k in pick], "s"),
+            "sigma_passage": ([stats[k]["sigma"] for k in pick], "1"),
+            "layer_fraction": ([frac[k] for k in pick], "1"),
+            "passages": ([stats[k]["n"] for k in pick], "1"),
+        }
+        tag = dim.split("_")[1]
+        for name, (v, units) in values.items():
+            sensitivity[f"{name}_by_{tag}_dem"] = field(
+                np.array(v), dim, units, f"{name}_dem at each {what} of the layer criterion"
+            )
     tan_a = geometry.tan_alpha(float(surface.attrs["beta"]), float(surface["gamma"]))
     out = xr.Dataset(
         {
@@ -549,23 +634,13 @@ def layer_statistics(
                 delta0, "m", "depth below the surface where the velocity along it changes sign, delta_0"
             ),
             "shear_rate_dem": scalar(u_s / delta0, "s-1", "mean shear rate of the flowing layer, u_s / delta_0"),
-            "passage_corr_by_threshold_dem": field(
-                by("corr"), "layer_threshold", "1", "passage_corr_dem at each threshold of the layer criterion"
+            "layer_axial_velocity_dem": scalar(vz_layer, "m s-1", "mean axial velocity of the particles in the layer"),
+            "bed_axial_velocity_dem": scalar(
+                vz_bed, "m s-1", "mean axial velocity of the particles outside the layer (the bed's creep)"
             ),
-            "transit_time_by_threshold_dem": field(
-                by("ts_mean"), "layer_threshold", "s", "transit_time_dem at each threshold of the layer criterion"
-            ),
-            "sigma_passage_by_threshold_dem": field(
-                by("sigma"), "layer_threshold", "1", "sigma_passage_dem at each threshold of the layer criterion"
-            ),
-            "layer_fraction_by_threshold_dem": field(
-                frac, "layer_threshold", "1", "layer_fraction_dem at each threshold of the layer criterion"
-            ),
-            "passages_by_threshold_dem": field(
-                by("n"), "layer_threshold", "1", "passages_dem at each threshold of the layer criterion"
-            ),
+            **sensitivity,
         },
         coords=coords,
     )
-    out.attrs.update(layer_measured=int(measured), layer_threshold=threshold)
+    out.attrs.update(layer_measured=int(measured), layer_threshold=threshold, layer_rest=rest)
     return out

@@ -158,6 +158,8 @@ LAYER_SCALARS = {
     "surface_velocity_dem": "m s-1",
     "layer_thickness_dem": "m",
     "shear_rate_dem": "s-1",
+    "layer_axial_velocity_dem": "m s-1",
+    "bed_axial_velocity_dem": "m s-1",
 }
 #: ... and its variables on dims of their own: name -> (dims, units)
 LAYER_FIELDS = {
@@ -175,6 +177,11 @@ LAYER_FIELDS = {
     "sigma_passage_by_threshold_dem": (("layer_threshold",), "1"),
     "layer_fraction_by_threshold_dem": (("layer_threshold",), "1"),
     "passages_by_threshold_dem": (("layer_threshold",), "1"),
+    "passage_corr_by_rest_dem": (("layer_rest",), "1"),
+    "transit_time_by_rest_dem": (("layer_rest",), "s"),
+    "sigma_passage_by_rest_dem": (("layer_rest",), "1"),
+    "layer_fraction_by_rest_dem": (("layer_rest",), "1"),
+    "passages_by_rest_dem": (("layer_rest",), "1"),
 }
 
 #: the point contract of each model, by model name
