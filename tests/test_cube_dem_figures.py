@@ -134,9 +134,11 @@ def layer_variables(cube, rng) -> xr.Dataset:
             "surface_velocity_dem": var(0.05, 0.2),
             "layer_thickness_dem": var(0.005, 0.01),
             "shear_rate_dem": var(5.0, 30.0),
-            "avalanche_rate_dem": var(0.1, 0.3),
+            "entry_rate_dem": var(0.1, 0.3),
             "passage_chord_dem": var(0.04, 0.06),
             "passage_dz_dem": var(0.004, 0.008),
+            "layer_fraction_dem": var(0.1, 0.4),
+            "bed_axial_velocity_dem": var(1e-5, 1e-4),
             **{
                 v: var(0.01, 1.0)
                 for v in (
@@ -157,7 +159,7 @@ def layer_variables(cube, rng) -> xr.Dataset:
             "layer_depth": np.linspace(-0.01, 0.1, nd),
         },
     )
-    out["passage_velocity_dem"] = out["avalanche_rate_dem"] * out["passage_dz_dem"]  # as rotdisp.dem.passages
+    out["passage_velocity_dem"] = out["entry_rate_dem"] * out["passage_dz_dem"]  # as rotdisp.dem.passages
     return out
 
 

@@ -127,6 +127,9 @@ def test_the_statistics_are_those_of_the_passages(known):
     # 3 + 4 frames in the layer of particles 0, 1; 1 + 2 of particle 2; 48 particle-frames
     assert float(res["layer_fraction_dem"]) == pytest.approx(10 / 48, rel=1e-12)
     assert float(res["avalanche_rate_dem"]) == pytest.approx(3 / (4 * 11 * DT), rel=1e-12)
+    # entries: particle 0 once, 1 twice, 2 at frame 10 (not complete); 2's start is no entry
+    assert float(res["entry_rate_dem"]) == pytest.approx(4 / (4 * 11 * DT), rel=1e-12)
+    assert float(res["passage_velocity_dem"]) == pytest.approx(4 / (4 * 11 * DT) * dz.mean(), rel=1e-12)
     # the densities: each landing_density row with data integrates to 1, the joint density to 1
     cond = res["landing_density"].values
     rows = np.isfinite(cond).all(axis=1)

@@ -26,7 +26,8 @@ unit chord (Eq. 7) and the mean chord w1 + w2 of perfect mixing (w1 and w2 both 
 the flat-surface half-chord at the measured fill. The passages carry nu x <dz> = nu x (<dz>/<L>) x <L>;
 the ratios of the measured factors to the closed form's say which effect makes the DEM's flux differ
 (a higher passage rate: more particles cross the layer per turn, e.g. a dilated layer; a longer mean
-chord: the effective chord; a larger step per chord: the path is not the line of steepest descent).
+chord: the effective chord; a larger step per chord: the path is not the line of steepest descent),
+and ``creep_fraction`` how much of the bed's axial velocity moves outside the layer at all.
 """
 
 from __future__ import annotations
@@ -174,13 +175,13 @@ def layer_profile(cube: xr.Dataset, *, beta: float):
                 linestyle="--",
                 label=f"delta_0 = {delta0 * MM_PER_M:.1f} mm, u_s / delta_0 = {shear:.1f} s$^{{-1}}$",
             )
-        ax.set_ylim(depth.max(), depth.min())
+        seen = depth[np.isfinite(u.values)]
+        ax.set_ylim(seen.max() + 2.0, seen.min() - 2.0)
         ax.set_xlabel("velocity along the surface, downhill positive (mm s$^{-1}$)")
         ax.set_ylabel("depth below the free surface (mm)")
         ax.legend(loc="lower right", fontsize="x-small")
     fig.suptitle(
-        f"Velocity profile on the normal to the free surface through the axis, DEM, beta = {beta:g} deg\n"
-        f"{scale_text(cube, points)}",
+        f"Velocity profile of the flowing layer, DEM, beta = {beta:g} deg\n{scale_text(cube, points)}",
         fontsize="medium",
     )
     return fig
@@ -190,9 +191,11 @@ def bulk_velocity_budget(cube: xr.Dataset) -> xr.Dataset:
     """The DEM's bulk axial velocity against the closed form, factor by factor (module docstring), on the
     DEM's axes: ``velocity_ratio`` (axial_velocity_dem / closed form), ``passage_ratio`` (the flux the
     passages carry / closed form) = ``rate_ratio`` x ``chord_ratio`` x ``slope_ratio``, and
-    ``half_chord_ratio`` (the fitted surface's W / the flat one's at the measured fill) [1]. The fill
+    ``half_chord_ratio`` (the fitted surface's W / the flat one's at the measured fill) and
+    ``creep_fraction`` (the share of the bed's axial velocity carried outside the layer) [1]. The fill
     of the closed form is min(fill_dem, 0.5) (the closed forms' range, as the matched Monte Carlo)."""
-    need = ("axial_velocity_dem", "passage_velocity_dem", "avalanche_rate_dem", "passage_chord_dem", "passage_dz_dem")
+    need = ("axial_velocity_dem", "passage_velocity_dem", "entry_rate_dem", "passage_chord_dem", "passage_dz_dem")
+    need += ("layer_fraction_dem", "bed_axial_velocity_dem")
     require(cube, "bulk_velocity_budget", (*need, "gamma_dem", "fill_dem", "half_chord_dem"), ("radius_dem", "rps_dem"))
     radius, rps = float(cube.attrs["radius_dem"]), float(cube.attrs["rps_dem"])
     fill = np.minimum(cube["fill_dem"], 0.5)
@@ -219,8 +222,8 @@ def bulk_velocity_budget(cube: xr.Dataset) -> xr.Dataset:
                 "axial velocity the passages carry / the closed form",
             ),
             "rate_ratio": (
-                cube["avalanche_rate_dem"] / rate_cf,
-                "passages per particle per second / n W^2 / (fill R^2)",
+                cube["entry_rate_dem"] / rate_cf,
+                "entries per particle per second / n W^2 / (fill R^2)",
             ),
             "chord_ratio": (cube["passage_chord_dem"] / (4.0 * w_cf / 3.0), "mean w1 + w2 / (4 W / 3)"),
             "slope_ratio": (
@@ -230,6 +233,10 @@ def bulk_velocity_budget(cube: xr.Dataset) -> xr.Dataset:
             "half_chord_ratio": (
                 cube["half_chord_dem"] / w_cf,
                 "W of the fitted surface / W of the flat bed of that fill",
+            ),
+            "creep_fraction": (
+                (1.0 - cube["layer_fraction_dem"]) * cube["bed_axial_velocity_dem"] / cube["axial_velocity_dem"],
+                "share of the bed's axial velocity carried outside the flowing layer (creep)",
             ),
         }
     return xr.Dataset(

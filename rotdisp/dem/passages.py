@@ -60,7 +60,9 @@ Measured per trajectory (NaN where there is no passage or no velocity)
 - the mean axial velocity of the particles in the layer and outside it (``layer_axial_velocity_dem``,
   ``bed_axial_velocity_dem``: the bed's axial velocity is the layer fraction's mean of the two);
 - the fraction of particle-frames in the layer (``layer_fraction_dem``) and the rate of passages
-  per particle, nu = passages / (N x record) [1/s]; the flux they carry, nu <dz> [m/s], is the
+  per particle, passages / (N x record) [1/s] (``avalanche_rate_dem``, complete passages; the
+  entries, ``entry_rate_dem``, lose nothing at the record's end: nu); the flux they carry,
+  nu <dz> [m/s] (``passage_velocity_dem``), is the
   bed's axial velocity less the creep outside the layer
   (:func:`rotdisp.cube.dem_layer.bulk_velocity_budget` compares its factors nu, <L> and <dz>/<L>
   with the closed form's);
@@ -190,8 +192,8 @@ def scan_frames(
     at the candidate landing; ``prev`` (6, N): the previous frame's x, y, z, e, t and a
     has-a-previous-frame flag. Accumulated: ``acc_joint`` (K, W_BINS, W_BINS) passage counts,
     ``acc_w2`` (K, W_BINS) sums of w2 by w1 bin, ``acc_chord`` (K, CHORD_BINS, 3) count, sum t_s,
-    sum dz by L / W bin, ``sums`` (K, len(SUMS)), ``layer`` (K, 3) particle-frames in the layer and
-    the sums of vz in and outside it, ``prof`` (2, depth bins) sums of u and counts; ``rec`` (1 +
+    sum dz by L / W bin, ``sums`` (K, len(SUMS)), ``layer`` (K, 4) particle-frames in the layer,
+    the sums of vz in and outside it and the entries, ``prof`` (2, depth bins) sums of u and counts; ``rec`` (1 +
     cap, 7): its row 0 counts the passages, rows 1 .. cap hold the first cap (:data:`RECORD_COLUMNS`).
     """
     omega, s0, W = geom[0], geom[1], geom[2]
@@ -239,6 +241,7 @@ def scan_frames(
                         st[1] = pt + q * (tf - pt)
                         st[2] = _half_chord(px + q * (xi - px), py + q * (yi - py), s0sq)
                         st[3] = pz + q * (zi - pz)
+                        layer[k, 3] += 1.0
                     continue
                 if flag == IN or flag == IN_OPEN:
                     if inside:
@@ -332,7 +335,7 @@ def _scan(ds, radius, rps, line, threshold, rest, profile_bin, profile_width, ma
         "w2": np.zeros((k, W_BINS)),
         "chord": np.zeros((k, CHORD_BINS, 3)),
         "sums": np.zeros((k, len(SUMS))),
-        "layer": np.zeros((k, 3)),
+        "layer": np.zeros((k, 4)),
         "prof": np.zeros((2, nd)),
         "rec": np.zeros((cap + 1, len(RECORD_COLUMNS))),
     }
@@ -527,6 +530,7 @@ def layer_statistics(
         prof = np.full_like(prof, nan)
     u_s, delta0 = _profile_figures(prof, depth)
     rate = st["n"] / (n * record) if record > 0 else nan
+    entry_rate = acc["layer"][main, 3] / (n * record) if record > 0 else nan
     frac = acc["layer"][:, 0] / float(n * n_frames)
     with np.errstate(invalid="ignore", divide="ignore"):
         vz_layer = acc["layer"][main, 1] / acc["layer"][main, 0]
@@ -623,9 +627,16 @@ def layer_statistics(
             "sigma_passage_err_dem": scalar(st["sigma_err"], "1", "standard error of sigma_passage_dem"),
             "passage_chord_dem": scalar(st["L_mean"], "m", "mean chord w1 + w2 of a passage"),
             "passage_dz_dem": scalar(st["dz_mean"], "m", "mean axial step of a passage"),
-            "avalanche_rate_dem": scalar(rate, "s-1", "passages per particle per second"),
+            "avalanche_rate_dem": scalar(rate, "s-1", "complete passages per particle per second"),
+            "entry_rate_dem": scalar(
+                entry_rate,
+                "s-1",
+                "entries into the layer per particle per second (the passage rate without the loss at the end)",
+            ),
             "passage_velocity_dem": scalar(
-                rate * st["dz_mean"], "m s-1", "axial velocity carried by the passages, rate x mean axial step"
+                entry_rate * st["dz_mean"],
+                "m s-1",
+                "axial velocity carried by the passages, entry rate x mean axial step of a passage",
             ),
             "half_chord_dem": scalar(W, "m", "half-chord W of the fitted free surface, sqrt(R^2 - s0^2)"),
             "layer_fraction_dem": scalar(frac[main], "1", "fraction of particle-frames in the flowing layer"),

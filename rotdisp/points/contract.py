@@ -152,6 +152,7 @@ LAYER_SCALARS = {
     "passage_chord_dem": "m",
     "passage_dz_dem": "m",
     "avalanche_rate_dem": "s-1",
+    "entry_rate_dem": "s-1",
     "passage_velocity_dem": "m s-1",
     "half_chord_dem": "m",
     "layer_fraction_dem": "1",
