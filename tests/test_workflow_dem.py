@@ -30,7 +30,7 @@ TINY_DEM = {
     "figures": {"beta": 7.5, "gamma": 28.0, "sigma_collisional": 0.055},
     "dem": {
         "grid": {"fill": [0.26], "beta": [7.5], "length": [0.012]},
-        "run": {"n_particles": 300, "settle": 0.12, "warmup": 0.24},
+        "run": {"n_particles": 300, "settle": 0.12, "warmup": 0.24, "record": "velocities", "dt_out": 0.04},
         "analysis": {"segment": 0.48, "segments": 2, "origin_step": 0.24, "observation": 0.48, "surface_frames": 9},
         "base_seed": 3,
         "threads": 1,
@@ -38,9 +38,6 @@ TINY_DEM = {
         "checkpoint_interval": 0.12,
         "retries": 1,
         "calibration": {"t_max": None},
-        # the Monte Carlo with the measured avalanche needs the DEM analysis's passage variables,
-        # which this branch's analysis does not write yet: off here, and its one-line failure tested
-        "measured": False,
     },
 }
 DEM_FIGURES = (
@@ -51,6 +48,8 @@ DEM_FIGURES = (
     "displacement_map",
     "snapshot",
     "collapse",
+    "passages",
+    "layer_profile",
 )
 POINT = "fill~0.26_beta~7.5_length~0.012"
 
@@ -84,6 +83,30 @@ def test_the_cube_has_the_dem_variables_on_the_dem_axes(rmsd):
     assert int(rmsd["n_particles_dem"].sel(fill=0.26, beta=7.5, length=0.012)) == 300
     assert 0.0 < float(rmsd["sigma_cal"].squeeze()) < 1.0
     assert np.isfinite(rmsd["rmsd_mc_matched"]).all()
+    # the flowing layer (rotdisp.dem.passages; the runs record velocities), on the DEM's axes and its own
+    at = dict(fill=0.26, beta=7.5, length=0.012)
+    assert rmsd["landing_density"].dims == ("fill", "beta", "length", "w1_frac", "w2_frac")
+    assert rmsd["velocity_profile_dem"].dims == ("fill", "beta", "length", "layer_depth")
+    assert rmsd.sizes["w1_frac"] == rmsd.sizes["w2_frac"] == 20
+    for name in (
+        "passage_corr_dem",
+        "transit_time_dem",
+        "transit_t0_dem",
+        "transit_slope_dem",
+        "sigma_passage_dem",
+        "layer_fraction_dem",
+        "layer_thickness_dem",
+        "surface_velocity_dem",
+    ):
+        assert rmsd[name].dims == ("fill", "beta", "length") and rmsd[name].attrs["units"], name
+    assert float(rmsd["passages_dem"].sel(at)) > 0 and 0.0 < float(rmsd["layer_fraction_dem"].sel(at)) < 1.0
+    rows = rmsd["landing_density"].sel(at).dropna("w1_frac", how="all")
+    np.testing.assert_allclose(rows.sum("w2_frac") / 20, 1.0, rtol=1e-9)  # each row a density over w2/W
+    # the Monte Carlo with the measured avalanche and p of partial mixing fitted (rotdisp.sweep.calibrate)
+    assert rmsd["rmsd_mc_measured"].dims == on_t and rmsd["rmsd_mc_measured"].attrs["units"] == "m2"
+    assert np.isfinite(rmsd["rmsd_mc_measured"].sel(at)).all()
+    assert rmsd["p_fit"].dims == rmsd["p_fit_err"].dims == ("fill", "beta", "length")
+    assert 0.0 <= float(rmsd["p_fit"].sel(at)) <= 1.0
 
 
 def test_the_closed_loop_runs_the_monte_carlo_at_the_dem_measured_gamma_fill_and_sigma(sweep, rmsd):
@@ -180,22 +203,27 @@ def test_the_dry_run_plans_the_dem_jobs(tmp_path):
     out = snakemake(tmp_path, "-n", config=TINY_DEM)
     counts = job_counts(out.stdout + out.stderr)
     assert (counts["dem_run"], counts["dem_analyse"], counts["dem_calibrate"], counts["mc_matched"]) == (2, 2, 1, 4)
+    assert (counts["mc_measured"], counts["mc_p_fit"], counts["cube"]) == (2, 2, 1)  # dem.measured: on by default
+    off = yaml.safe_load(yaml.safe_dump(TINY_DEM))
+    off["dem"]["measured"] = False
+    counts = job_counts(snakemake(tmp_path, "-n", config=off).stdout)
     assert "mc_measured" not in counts and "mc_p_fit" not in counts
-    measured = yaml.safe_load(yaml.safe_dump(TINY_DEM))
-    del measured["dem"]["measured"]  # the default: on
-    counts = job_counts(snakemake(tmp_path, "-n", config=measured).stdout)
-    assert (counts["mc_measured"], counts["mc_p_fit"], counts["cube"]) == (2, 2, 1)
 
 
 def test_the_measured_monte_carlo_refuses_a_dem_point_without_its_avalanche_in_one_line(sweep, tmp_path):
-    """With measured on, the job of a DEM point file that lacks the passage variables fails, its log
-    one line naming the first missing one (no silent fall-back to the paper's mixing)."""
+    """The job of a DEM point file that lacks the passage variables (a trajectory without velocities,
+    or an old point file) fails, its log one line naming the first missing one (no silent fall-back
+    to the paper's mixing)."""
     work = tmp_path / "copy"
     shutil.copytree(sweep / "results", work / "results")
-    measured = yaml.safe_load(yaml.safe_dump(TINY_DEM))
-    measured["dem"]["measured"] = True
+    point = work / "results" / "points" / "dem" / f"{POINT}.nc"
+    with xr.open_dataset(point) as ds:
+        old = ds.drop_vars("landing_density").load()
+    old.to_netcdf(point)
+    for target in ("mc_measured", "p_fit"):
+        (work / "results" / "points" / target / f"{POINT}.nc").unlink()
     for rule, target in (("mc_measured", "mc_measured"), ("mc_p_fit", "p_fit")):
-        out = snakemake(work, "-j1", f"results/points/{target}/{POINT}.nc", config=measured)
+        out = snakemake(work, "-j1", f"results/points/{target}/{POINT}.nc", config=TINY_DEM)
         assert out.returncode != 0
         counts = job_counts(out.stdout + out.stderr)
         assert counts.get(rule) == 1 and set(counts) == {rule}, counts  # the DEM is not run again
