@@ -49,6 +49,45 @@ def arc_half_angle(w, d):
     return _HALF_PI - a if w > d else a
 
 
+@njit(cache=True, inline="always", error_model="numpy")
+def initial_position(s, radius, d, W, omega):
+    """A particle's start, uniform over the bed's cross-section: (s, w1, t1, T(w1)) from stream state ``s``.
+
+    The point is drawn by rejection from the box of the bed segment {x^2 + q^2 <= R^2, q >= d}
+    (q the distance below the axis; the rotation carries the point towards +x); w1 is the
+    half-chord of its circle, t1 the time it reaches the surface at A and T(w1) its period.
+    """
+    depth = radius - d
+    r2max = radius * radius
+    while True:
+        s, ux = uniform(s)
+        s, uq = uniform(s)
+        x = W * (2.0 * ux - 1.0)
+        q = d + depth * uq
+        if x * x + q * q <= r2max:
+            break
+    w1 = math.sqrt(max(x * x + q * q - d * d, 0.0))
+    half_arc = arc_half_angle(w1, d)
+    return s, w1, (half_arc - math.atan2(x, q)) / omega, 2.0 * half_arc / omega
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def avalanche(s, w1, W, tan_a, sigma, perfect):
+    """One avalanche from A at w1: (s, w2, dz), the landing point (Eq. 9 or w2 = w1) and the axial
+    step (Eq. 7 plus the collisional term sigma (w1 + w2) xi)."""
+    if perfect:
+        s, u = uniform(s)
+        w2 = W * math.sqrt(u)
+    else:
+        w2 = w1
+    span = w1 + w2
+    dz = tan_a * span
+    if sigma > 0.0:
+        s, xi = normal(s)
+        dz += sigma * span * xi
+    return s, w2, dz
+
+
 @njit(cache=True, parallel=True, error_model="numpy")
 def _power_sums(n_particles, seed, radius, d, W, tan_a, sigma, perfect, omega, dt_out, n_times):
     """Power sums S_p(t_j) = sum_i z_i(t_j)^p, p = 1..4, and the number of avalanches up to t_j,
@@ -57,38 +96,14 @@ def _power_sums(n_particles, seed, radius, d, W, tan_a, sigma, perfect, omega, d
     t_last = (n_times - 1) * dt_out
     inv_dt = 1.0 / dt_out
     two_over_omega = 2.0 / omega
-    depth = radius - d
-    r2max = radius * radius
     for c in prange(N_CHUNKS):
         lo = c * n_particles // N_CHUNKS
         hi = (c + 1) * n_particles // N_CHUNKS
         for i in range(lo, hi):
-            s = stream(seed, i)
-            # uniform point of the bed segment {x^2 + q^2 <= R^2, q >= d} by rejection from its box;
-            # q = distance below the axis, the rotation carries the point towards +x
-            while True:
-                s, ux = uniform(s)
-                s, uq = uniform(s)
-                x = W * (2.0 * ux - 1.0)
-                q = d + depth * uq
-                if x * x + q * q <= r2max:
-                    break
-            w1 = math.sqrt(max(x * x + q * q - d * d, 0.0))
-            half_arc = arc_half_angle(w1, d)
-            t = (half_arc - math.atan2(x, q)) / omega  # time to reach the surface at A
-            period = 2.0 * half_arc / omega  # T(w1); constant without mixing
+            s, w1, t, period = initial_position(stream(seed, i), radius, d, W, omega)
             z = 0.0
             while t <= t_last:
-                if perfect:
-                    s, u = uniform(s)
-                    w2 = W * math.sqrt(u)
-                else:
-                    w2 = w1
-                span = w1 + w2
-                dz = tan_a * span
-                if sigma > 0.0:
-                    s, xi = normal(s)
-                    dz += sigma * span * xi
+                s, w2, dz = avalanche(s, w1, W, tan_a, sigma, perfect)
                 zn = z + dz
                 j = min(int(math.ceil(t * inv_dt)), n_times - 1)
                 z2 = z * z
