@@ -49,6 +49,16 @@ Long times, general fill
 
     No mixing: a particle at w moves at v(w) = 2 a w / T(w) forever, so RMSD(t) ~ t^2 Var[v(w)],
     the variance taken over the particles (density proportional to w T(w) on [0, W]).
+
+Long kilns (perfect mixing)
+    The first passage of z(t) through L (:mod:`rotdisp.montecarlo.rtd`) of a renewal-reward
+    process with mean rate v and variance rate D has mean L / v + O(1) and variance
+    D L / v^3 + O(1) (the renewal CLT inverted), which the axial dispersion model's
+    2 D_ax L / v^3 matches with ::
+
+        D_ax = D / 2,   Pe = v L / D_ax = 2 v L / D                                  [m^2/s], [1]
+
+    (RMSD = 2 D_ax t is Fick's law; D is the slope of RMSD(t) above).
 """
 
 from __future__ import annotations
@@ -169,3 +179,11 @@ def no_mixing_curvature(
     mean_v = 2.0 * a * E(1, 0) / norm  # E_p[v] = int v w T / int w T
     mean_v2 = 4.0 * a * a * E(2, -1) / norm
     return mean_v2 - mean_v * mean_v
+
+
+def long_kiln_dispersion(
+    fill: float, beta: float, gamma: float, sigma: float = 0.0, radius: float = paper.RADIUS, rps: float = paper.RPS
+) -> float:
+    """Axial dispersion coefficient D_ax = D / 2 [m^2/s] of a long kiln with perfect mixing (module
+    docstring, "Long kilns"): the limit of the RTD's fitted D_ax as the kiln length grows."""
+    return 0.5 * perfect_mixing_slope(fill, beta, gamma, sigma, radius, rps)

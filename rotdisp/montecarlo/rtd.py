@@ -1,0 +1,313 @@
+r"""Residence-time distributions of a kiln from the Monte Carlo model: first-passage times, E(t), Pe.
+
+A pulse of N particles is fed at z = 0 at t = 0 (uniform over the bed's cross-section, as in
+:mod:`rotdisp.montecarlo`) into a kiln of length L_k [m]; a particle leaves the kiln the first
+time its axial position passes the exit, z >= L_k. Its residence (exit) time is
+
+    t_exit(L_k) = t_m,   m = min{ k : z_k >= L_k },    z_k = sum_{j <= k} Delta z_j      (Eq. 7 + sigma term)
+
+with t_k the time of its k-th avalanche. The model's avalanche is instantaneous at its event
+time t_k (paper Section 2: "the particle is assumed to spend a negligible time in it"), so the
+crossing has no time of its own inside the avalanche: the first-passage time is exactly the
+time of the avalanche whose landing point B is the first at or beyond L_k. No time grid is
+involved. z is unbounded on both sides: with sigma > 0 a step may be negative and a particle
+may move behind the feed point and come back (an *open* inlet), and a particle that has passed
+L_k is gone (an *absorbing* exit, first passage).
+
+Kernel: :func:`exit_times` draws every particle's history from its own random stream
+(:mod:`rotdisp.montecarlo.rng`) with the same draws in the same order as the RMSD kernel
+(:func:`rotdisp.montecarlo.kernel.initial_position` and :func:`~rotdisp.montecarlo.kernel.avalanche`
+are shared), so a seed gives the same particle histories in both; it stops a particle when it has
+passed the longest kiln or at t_max. Memory O(N K) for K kiln lengths (the N x K exit times);
+each particle writes its own row, so the result is bitwise independent of the thread count.
+
+Axial dispersion model (ADM) and its fit
+    The ADM, dc/dt + v dc/dz = D_ax d^2c/dz^2, with the boundary conditions of the model (open
+    inlet, unbounded upstream; absorbing exit at L_k: the first-passage problem) has the exact
+    RTD of a pulse, the inverse Gaussian density ::
+
+        E(t) = L_k / sqrt(4 pi D_ax t^3) exp(-(L_k - v t)^2 / (4 D_ax t))                 [1/s]
+
+    with mean t_bar = L_k / v and variance s^2 = 2 D_ax L_k / v^3. (This is not Levenspiel's
+    open-open vessel, whose concentration measured at L_k has mean (L_k / v)(1 + 2 / Pe).) It
+    is fitted by these moments: v = L_k / t_bar, D_ax = s^2 L_k^2 / (2 t_bar^3) and
+
+        Pe = v L_k / D_ax = 2 t_bar^2 / s^2                                             [1]
+
+    from the sample mean and variance of the exit times of the particles that left by t_max
+    (the fraction that did is reported; without mixing at fill 0.5 the particles near the axis
+    never leave, and those moments describe only the ones that did). Standard errors: delta
+    method with the sample's central moments (mu_3, mu_4).
+
+Long kilns
+    For perfect mixing the avalanche sequence is a Markov renewal-reward process, the first
+    passage to L_k has variance (D L_k / v^3)(1 + O(1 / L_k)) with D the long-time slope of
+    RMSD(t) (:func:`rotdisp.montecarlo.theory.perfect_mixing_slope`), so D_ax -> D / 2
+    (:func:`rotdisp.montecarlo.theory.long_kiln_dispersion`) and t_bar -> L_k / v as L_k grows.
+    Without mixing each particle keeps its velocity v(w): the spread grows like L_k, so Pe tends
+    to a constant instead of growing like L_k.
+
+The RTD is stored normalised: E(theta) = t_p E(t) on theta = t / t_p, t_p = L_k / v with v the
+bulk velocity of :func:`rotdisp.montecarlo.theory.bulk_velocity`, a histogram of the exit times
+over all N particles (so its integral is the fraction out by theta_max; the run, and the moments,
+go on to t_max = theta_max t_p of the longest kiln).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+
+import numpy as np
+import xarray as xr
+from numba import njit, prange
+
+from rotdisp import (
+    geometry,
+    kernelcache,  # noqa: F401  (cache invalidation across kernel files; before @njit)
+    paper,
+)
+from rotdisp.io import provenance
+from rotdisp.montecarlo import theory
+from rotdisp.montecarlo.kernel import arc_half_angle, avalanche, initial_position
+from rotdisp.montecarlo.params import N_CHUNKS, MonteCarloParams
+from rotdisp.montecarlo.rng import stream
+from rotdisp.validation import check_int, check_range
+
+#: largest number of kiln lengths of one run (the kernel keeps N x K exit times)
+MAX_LENGTHS = 64
+#: largest number of bins of the RTD histogram
+MAX_BINS = 100_000
+
+
+@njit(cache=True, parallel=True, error_model="numpy")
+def exit_times(n_particles, seed, radius, d, W, tan_a, sigma, perfect, omega, lengths, t_max):
+    """First-passage times [s] of z through each of ``lengths`` (ascending) for every particle,
+    shape (N, K); +inf for a particle that has not passed by t_max (module docstring)."""
+    n_len = lengths.size
+    out = np.full((n_particles, n_len), np.inf)
+    two_over_omega = 2.0 / omega
+    for c in prange(N_CHUNKS):
+        lo = c * n_particles // N_CHUNKS
+        hi = (c + 1) * n_particles // N_CHUNKS
+        for i in range(lo, hi):
+            s, w1, t, period = initial_position(stream(seed, i), radius, d, W, omega)
+            z = 0.0
+            k = 0
+            while t <= t_max:
+                s, w2, dz = avalanche(s, w1, W, tan_a, sigma, perfect)
+                z = z + dz
+                while k < n_len and z >= lengths[k]:
+                    out[i, k] = t  # the avalanche at t lands at or beyond L_k: first passage
+                    k += 1
+                if k == n_len:
+                    break
+                if perfect:
+                    period = two_over_omega * arc_half_angle(w2, d)
+                t += period
+                w1 = w2
+    return out
+
+
+@dataclass(frozen=True)
+class ResidenceParams:
+    """Inputs of one residence-time run: a Monte Carlo point and the kilns.
+
+    fill, beta, gamma, mixing, sigma, particles, seed, radius, rps : as :class:`MonteCarloParams`
+    lengths : tuple of float    kiln lengths L_k [m], ascending, each > 0 (at most 64)
+    theta_max : float           end of the RTD grid in theta = t / t_p, > 1; also the run's end,
+                                t_max = theta_max max(L_k) / v [s]
+    theta_bins : int            bins of the RTD histogram on [0, theta_max], in [1, 100000]: with
+                                perfect mixing Pe is 1e3 to 1e5 (sigma_theta = sqrt(2 / Pe) down
+                                to 0.005), so the bins must be narrow (default run: 0.001)
+    """
+
+    fill: float
+    beta: float
+    gamma: float
+    mixing: str
+    sigma: float
+    particles: int
+    seed: int
+    lengths: tuple[float, ...]
+    theta_max: float
+    theta_bins: int
+    radius: float = paper.RADIUS
+    rps: float = paper.RPS
+
+    def __post_init__(self):
+        lengths = tuple(float(x) for x in self.lengths)
+        if not 1 <= len(lengths) <= MAX_LENGTHS:
+            raise ValueError(f"lengths = {list(self.lengths)!r}: allowed 1 to {MAX_LENGTHS} kiln lengths [m]")
+        for x in lengths:
+            check_range("lengths", x, 0.0, lo_open=True, unit="m")
+        if list(lengths) != sorted(set(lengths)):
+            raise ValueError(f"lengths = {list(self.lengths)!r} must be ascending without repeats [m]")
+        object.__setattr__(self, "lengths", lengths)
+        check_range("theta_max", self.theta_max, 1.0, lo_open=True)
+        check_int("theta_bins", self.theta_bins, 1, MAX_BINS)
+        self.mc_params()  # every shared field in its range, gamma > beta, t_max within the model's limit
+
+    @property
+    def velocity(self) -> float:
+        """Bulk axial velocity v [m/s] (:func:`rotdisp.montecarlo.theory.bulk_velocity`)."""
+        return theory.bulk_velocity(self.fill, self.beta, self.gamma, self.radius, self.rps)
+
+    @property
+    def t_max(self) -> float:
+        """End of the run [s]: theta_max times the plug-flow time of the longest kiln."""
+        return self.theta_max * self.lengths[-1] / self.velocity
+
+    def mc_params(self) -> MonteCarloParams:
+        """The Monte Carlo run of the same point up to t_max (validates the shared fields)."""
+        fields = {k: v for k, v in asdict(self).items() if k not in ("lengths", "theta_max", "theta_bins")}
+        t_max = self.theta_max * self.lengths[-1] / self.velocity
+        return MonteCarloParams(**fields, t_end=t_max, dt_out=t_max)
+
+
+def first_passage(p: ResidenceParams) -> np.ndarray:
+    """Run :func:`exit_times` for ``p``: exit times [s], shape (particles, len(lengths)), +inf if not out."""
+    h = geometry.depth_from_fill(p.fill, p.radius)
+    return exit_times(
+        p.particles,
+        p.seed,
+        p.radius,
+        p.radius - h,
+        geometry.half_chord(h, p.radius),
+        geometry.tan_alpha(p.beta, p.gamma),
+        p.sigma,
+        p.mixing == "perfect",
+        2.0 * math.pi * p.rps,
+        np.asarray(p.lengths, dtype=np.float64),
+        p.t_max,
+    )
+
+
+def adm_moments(times: np.ndarray, length: float) -> dict[str, float]:
+    """The ADM's moment fit (module docstring) to the finite exit ``times`` [s] of one kiln of ``length`` [m].
+
+    Returns the fraction of ``times`` that is finite (``exited``), ``mean`` [s], ``var`` [s^2],
+    ``velocity`` [m/s], ``d_ax`` [m^2/s], ``peclet`` [1] and the standard errors ``mean_se``,
+    ``d_ax_se``, ``peclet_se`` (NaN where fewer than two particles left).
+    """
+    t = np.asarray(times, dtype=np.float64)
+    done = t[np.isfinite(t)]
+    n = done.size
+    out = {"exited": n / t.size if t.size else math.nan}
+    if n < 2:
+        return out | dict.fromkeys(("mean", "var", "velocity", "d_ax", "peclet", "mean_se", "d_ax_se", "peclet_se"), math.nan)
+    mean = float(done.mean())
+    dev = done - mean
+    var, mu3, mu4 = (float(np.mean(dev**k)) for k in (2, 3, 4))
+    # delta method: ln D_ax = ln s^2 - 3 ln t_bar + const, ln Pe = 2 ln t_bar - ln s^2 + const,
+    # Var(t_bar) = s^2 / n, Var(s^2) = (mu4 - s^4) / n, Cov(t_bar, s^2) = mu3 / n
+    rv = (mu4 - var * var) / (n * var * var)  # Var(ln s^2)
+    rm = var / (n * mean * mean)  # Var(ln t_bar)
+    cov = mu3 / (n * mean * var)  # Cov(ln t_bar, ln s^2)
+    d_ax = var * length**2 / (2.0 * mean**3)
+    pe = 2.0 * mean * mean / var
+    return out | {
+        "mean": mean,
+        "var": var,
+        "velocity": length / mean,
+        "d_ax": d_ax,
+        "peclet": pe,
+        "mean_se": math.sqrt(var / n),
+        "d_ax_se": d_ax * math.sqrt(max(rv + 9.0 * rm - 6.0 * cov, 0.0)),
+        "peclet_se": pe * math.sqrt(max(rv + 4.0 * rm - 4.0 * cov, 0.0)),
+    }
+
+
+def adm_rtd(t, length: float, velocity: float, d_ax: float):
+    """E(t) [1/s] of the ADM with an open inlet and an absorbing exit (module docstring): the
+    inverse Gaussian density of mean length / velocity and variance 2 d_ax length / velocity^3."""
+    check_range("length", length, 0.0, lo_open=True, unit="m")
+    check_range("velocity", velocity, 0.0, lo_open=True, unit="m/s")
+    check_range("d_ax", d_ax, 0.0, lo_open=True, unit="m^2/s")
+    t = np.asarray(t, dtype=np.float64)
+    safe = np.where(t > 0.0, t, 1.0)
+    e = length / np.sqrt(4.0 * math.pi * d_ax * safe**3) * np.exp(-((length - velocity * safe) ** 2) / (4.0 * d_ax * safe))
+    return np.where(t > 0.0, e, 0.0)
+
+
+#: the variables of a residence-time point file: name -> (dims, units, long_name)
+VARIABLES = {
+    "rtd": (
+        ("kiln_length", "theta"),
+        "1",
+        "residence-time distribution of a pulse fed at z = 0, normalised: E(theta) = t_p E(t), "
+        "t_p = L_k / v (bulk velocity), a histogram over all particles (integral: the fraction out by theta_max)",
+    ),
+    "mean_residence": (("kiln_length",), "s", "mean residence (first-passage) time of the particles that left"),
+    "mean_residence_se": (("kiln_length",), "s", "sampling standard error of mean_residence"),
+    "residence_var": (("kiln_length",), "s2", "variance of the residence time of the particles that left"),
+    "d_ax": (
+        ("kiln_length",),
+        "m2 s-1",
+        "axial dispersion coefficient D_ax of the ADM (open inlet, absorbing exit) fitted by moments",
+    ),
+    "d_ax_se": (("kiln_length",), "m2 s-1", "sampling standard error of d_ax (delta method)"),
+    "peclet": (("kiln_length",), "1", "Peclet number Pe = v L_k / D_ax = 2 t_bar^2 / s^2 of the ADM fit"),
+    "peclet_se": (("kiln_length",), "1", "sampling standard error of peclet (delta method)"),
+    "exited": (("kiln_length",), "1", "fraction of the particles that left the kiln by t_max"),
+    "plug_time": (("kiln_length",), "s", "plug-flow time t_p = L_k / v with v the bulk velocity (theory)"),
+    "d_ax_renewal": (
+        (),
+        "m2 s-1",
+        "long-kiln D_ax = D / 2 from the renewal-reward closed form (theory; perfect mixing only, else NaN)",
+    ),
+}
+
+
+def residence(p: ResidenceParams) -> xr.Dataset:
+    """The residence-time point file of ``p``: :data:`VARIABLES` on ``kiln_length`` [m] and
+    ``theta`` [1], with the point's values, the kilns and the provenance as attributes."""
+    times = first_passage(p)
+    lengths = np.asarray(p.lengths)
+    v = p.velocity
+    t_p = lengths / v
+    edges = np.linspace(0.0, p.theta_max, p.theta_bins + 1)
+    dtheta = p.theta_max / p.theta_bins
+    fields = {k: np.full(lengths.size, np.nan) for k, (dims, _, _) in VARIABLES.items() if dims == ("kiln_length",)}
+    rtd = np.zeros((lengths.size, p.theta_bins))
+    for k, L in enumerate(lengths):
+        fit = adm_moments(times[:, k], L)
+        for name, key in (
+            ("mean_residence", "mean"),
+            ("mean_residence_se", "mean_se"),
+            ("residence_var", "var"),
+            ("d_ax", "d_ax"),
+            ("d_ax_se", "d_ax_se"),
+            ("peclet", "peclet"),
+            ("peclet_se", "peclet_se"),
+            ("exited", "exited"),
+        ):
+            fields[name][k] = fit[key]
+        theta = times[:, k][np.isfinite(times[:, k])] / t_p[k]
+        rtd[k] = np.histogram(theta, bins=edges)[0] / (p.particles * dtheta)
+    fields["plug_time"] = t_p
+    fields["rtd"] = rtd
+    fields["d_ax_renewal"] = (
+        theory.long_kiln_dispersion(p.fill, p.beta, p.gamma, p.sigma, p.radius, p.rps)
+        if p.mixing == "perfect"
+        else math.nan
+    )
+    data = {name: (dims, fields[name], {"units": u, "long_name": ln}) for name, (dims, u, ln) in VARIABLES.items()}
+    coords = {
+        "kiln_length": ("kiln_length", lengths, {"units": "m", "long_name": "kiln length L_k (the exit at z = L_k)"}),
+        "theta": (
+            "theta",
+            0.5 * (edges[:-1] + edges[1:]),
+            {"units": "1", "long_name": "residence time over the plug-flow time, theta = t / t_p (bin centres)"},
+        ),
+    }
+    attrs = provenance(
+        p,
+        model="montecarlo_rtd",
+        title="rotdisp Monte Carlo model: residence-time distributions of a kiln",
+        velocity=v,
+        t_max=p.t_max,
+        tan_alpha=geometry.tan_alpha(p.beta, p.gamma),
+    )
+    attrs["lengths"] = lengths
+    return xr.Dataset(data, coords=coords, attrs=attrs)
