@@ -76,7 +76,9 @@ def test_exit_times_are_bitwise_independent_of_the_thread_count():
     ref = rtd.first_passage(p)
     with serial_numba():
         np.testing.assert_array_equal(rtd.first_passage(p), ref)
-    assert not np.array_equal(rtd.first_passage(params(sigma=paper.SIGMA, particles=3000, seed=6, lengths=(0.5, 2.0))), ref)
+    assert not np.array_equal(
+        rtd.first_passage(params(sigma=paper.SIGMA, particles=3000, seed=6, lengths=(0.5, 2.0))), ref
+    )
 
 
 def test_adm_fit_recovers_the_peclet_number_of_a_synthetic_rtd():

@@ -195,7 +195,9 @@ def adm_moments(times: np.ndarray, length: float) -> dict[str, float]:
     n = done.size
     out = {"exited": n / t.size if t.size else math.nan}
     if n < 2:
-        return out | dict.fromkeys(("mean", "var", "velocity", "d_ax", "peclet", "mean_se", "d_ax_se", "peclet_se"), math.nan)
+        return out | dict.fromkeys(
+            ("mean", "var", "velocity", "d_ax", "peclet", "mean_se", "d_ax_se", "peclet_se"), math.nan
+        )
     mean = float(done.mean())
     dev = done - mean
     var, mu3, mu4 = (float(np.mean(dev**k)) for k in (2, 3, 4))
@@ -226,7 +228,11 @@ def adm_rtd(t, length: float, velocity: float, d_ax: float):
     check_range("d_ax", d_ax, 0.0, lo_open=True, unit="m^2/s")
     t = np.asarray(t, dtype=np.float64)
     safe = np.where(t > 0.0, t, 1.0)
-    e = length / np.sqrt(4.0 * math.pi * d_ax * safe**3) * np.exp(-((length - velocity * safe) ** 2) / (4.0 * d_ax * safe))
+    e = (
+        length
+        / np.sqrt(4.0 * math.pi * d_ax * safe**3)
+        * np.exp(-((length - velocity * safe) ** 2) / (4.0 * d_ax * safe))
+    )
     return np.where(t > 0.0, e, 0.0)
 
 
