@@ -23,7 +23,13 @@ import rotdisp
 from rotdisp.io import WriteFailed, out_of_memory
 
 #: modules that contribute a sub-command, in the order ``--help`` lists them
-COMMAND_MODULES = ("rotdisp.montecarlo.cli", "rotdisp.dem.cli", "rotdisp.dem.analysis_cli", "rotdisp.cube.query")
+COMMAND_MODULES = (
+    "rotdisp.montecarlo.cli",
+    "rotdisp.montecarlo.kiln_cli",
+    "rotdisp.dem.cli",
+    "rotdisp.dem.analysis_cli",
+    "rotdisp.cube.query",
+)
 #: exit status of bad input (argparse's own)
 EXIT_USAGE = 2
 #: exit status of a failure during the work (a file that could not be written, memory)
