@@ -7,7 +7,7 @@ import pytest
 from helpers import serial_numba
 
 from rotdisp import geometry, paper
-from rotdisp.montecarlo import kernel, rtd, theory
+from rotdisp.montecarlo import kernel, kiln, rtd, theory
 from rotdisp.montecarlo.params import MonteCarloParams
 
 #: the Kolmogorov distribution's 0.999 quantile: sup |F_N - F| < KS_999 / sqrt(N) fails 1 run in 1000
@@ -15,7 +15,7 @@ KS_999 = 1.95
 
 
 def params(fill=0.26, mixing="perfect", sigma=0.0, particles=2000, seed=5, lengths=(1.0, 5.0, 20.0), **kw):
-    return rtd.ResidenceParams(fill, 7.5, 28.0, mixing, sigma, particles, seed, lengths, 3.0, 300, **kw)
+    return kiln.ResidenceParams(fill, 7.5, 28.0, mixing, sigma, particles, seed, lengths, 3.0, 300, **kw)
 
 
 def half_fill_nomix_cdf(t, length, beta=7.5, gamma=28.0, radius=paper.RADIUS, rps=paper.RPS):
@@ -154,4 +154,30 @@ def test_bad_input_is_refused_naming_the_parameter(change, message):
     kw.update(lengths=(1.0,), theta_max=3.0, theta_bins=10)
     kw.update(change)
     with pytest.raises(ValueError, match=message):
-        rtd.ResidenceParams(**kw)
+        kiln.ResidenceParams(**kw)
+
+
+def test_residence_point_files_stack_into_the_cube_on_the_kiln_axes():
+    from rotdisp import cube
+
+    runs = []
+    for fill in (0.26, 0.5):
+        for mixing in ("perfect", "none"):
+            p = kiln.ResidenceParams(fill, 7.5, 28.0, mixing, 0.0, 200, 3, (1.0, 5.0), 3.0, 30)
+            runs.append((None, rtd.residence(p)))
+    part = cube.gather(runs, "rtd")
+    assert part.rtd_mc.dims == ("fill", "beta", "gamma", "mixing", "sigma", "kiln_length", "theta")
+    assert part.peclet_mc.dims == part.d_ax_mc.dims == part.mean_residence_mc.dims
+    assert part.peclet_mc.dims == ("fill", "beta", "gamma", "mixing", "sigma", "kiln_length")
+    assert part.d_ax_renewal_mc.dims == ("fill", "beta", "gamma", "mixing", "sigma")
+    for name in ("rtd_mc", "mean_residence_mc", "d_ax_mc", "peclet_mc", "kiln_length", "theta"):
+        assert part[name].attrs["units"] and part[name].attrs["long_name"], name
+    np.testing.assert_array_equal(part.peclet_mc.sel(fill=0.5, mixing="none").values.ravel(), runs[3][1].peclet.values)
+    assert "dt_out_rtd" not in part.attrs and part.attrs["particles_rtd"] == 200
+    # a file with other kilns is refused, naming the coordinate
+    other = kiln.ResidenceParams(0.5, 7.5, 28.0, "none", 0.0, 200, 3, (1.0, 6.0), 3.0, 30)
+    with pytest.raises(ValueError, match="different coordinate 'kiln_length'"):
+        cube.gather([*runs[:3], (None, rtd.residence(other))], "rtd")
+    # and one without its profiles breaks the contract
+    with pytest.raises(ValueError, match="variable 'peclet' missing"):
+        cube.gather([(None, runs[0][1].drop_vars("peclet"))], "rtd")

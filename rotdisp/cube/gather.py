@@ -6,6 +6,9 @@ the complete cross product of their axis values, become::
     <v>_<model>(<the model's axes>, t)     for every variable v on t (rmsd [m^2], Eq. 2; mean_dz [m];
                                            their standard errors; the Monte Carlo's avalanches)
     <s>_<model>(<the model's axes>)        for every measured scalar s (the DEM's gamma, fill, ...)
+    <p>_mc(<the Monte Carlo's axes>, kiln_length[, theta])
+                                           for every profile p of the residence times (rtd [1],
+                                           mean_residence [s], d_ax [m^2/s], peclet [1], ...)
     seed_<model>(<the model's axes>)       the seed each point ran with
 
 e.g. ``rmsd_mc(fill, beta, gamma, mixing, sigma, t)`` and ``rmsd_dem(fill, beta, length, t)``,
@@ -91,21 +94,31 @@ def _stack(contract: PointContract, entries: list[tuple[dict, xr.Dataset]]) -> x
         )
 
     first_p, first = entries[0]
-    t = first["t"].values
-    shared = ("dt_out",) + contract.constants
+    shared = (("dt_out",) if contract.timed else ()) + contract.constants
     constants = {c: first.attrs[c] for c in shared}
     series = list(contract.series) + [
-        v for v in first.data_vars if v not in contract.series and v not in contract.scalars and first[v].dims == ("t",)
+        v for v in first.data_vars if v not in contract.variables and contract.timed and first[v].dims == ("t",)
     ]
-    names = series + list(contract.scalars)
-    data = {v: np.full(shape + ((t.size,) if v in series else ()), np.nan) for v in names}
+    # each variable's own trailing dims (t, or a profile's coordinates); those coordinates are the
+    # first file's and must be the same in every file
+    trailing = (
+        {v: ("t",) for v in series}
+        | {v: () for v in contract.scalars}
+        | {v: dims for v, (dims, _) in contract.profiles.items()}
+    )
+    names = list(trailing)
+    own = sorted({d for dims in trailing.values() for d in dims}, key=lambda d: (d != "t", d))
+    own_values = {d: first[d].values for d in own}
+    data = {v: np.full(shape + tuple(own_values[d].size for d in trailing[v]), np.nan) for v in names}
     has_seed = all("seed" in ds.attrs for _, ds in entries)
     seeds = np.zeros(shape, dtype=np.int64)
     stacked = {a: np.zeros(shape, dtype=np.float64) for a in contract.stacked}
     for p, ds in entries:
         where = f"{ds.encoding.get('source', point_label(p))} ({point_label(p)})"
-        if ds["t"].size != t.size or not np.array_equal(ds["t"].values, t):
-            raise ValueError(f"{where} has a different time grid from the point {point_label(first_p)}")
+        for d, values in own_values.items():
+            if ds[d].size != values.size or not np.array_equal(ds[d].values, values):
+                what = "time grid" if d == "t" else f"coordinate {d!r}"
+                raise ValueError(f"{where} has a different {what} from the point {point_label(first_p)}")
         for c in shared:
             if ds.attrs[c] != constants[c]:
                 raise ValueError(
@@ -126,7 +139,7 @@ def _stack(contract: PointContract, entries: list[tuple[dict, xr.Dataset]]) -> x
     for v in names:
         attrs = dict(first[v].attrs)
         attrs["long_name"] = f"{attrs.get('long_name', v)}, {contract.title}"
-        out[contract.cube_name(v)] = (dims + (("t",) if v in series else ()), data[v], attrs)
+        out[contract.cube_name(v)] = (dims + trailing[v], data[v], attrs)
     if has_seed:
         out[f"seed_{model}"] = (
             dims,
@@ -144,7 +157,8 @@ def _stack(contract: PointContract, entries: list[tuple[dict, xr.Dataset]]) -> x
             {"units": "1", "long_name": "tangent of the avalanche path angle alpha (Eq. 6)"},
         )
     coords = {d: (d, np.array(axes[d], dtype=object if d in STRING_DIMS else float), COORD_ATTRS[d]) for d in dims}
-    coords["t"] = ("t", t, dict(first["t"].attrs))
+    for d, values in own_values.items():
+        coords[d] = (d, values, dict(first[d].attrs))
     if "tn" in first.coords:
         coords["tn"] = ("t", first["tn"].values, dict(first["tn"].attrs))
     attrs = {f"{c}_{model}": constants[c] for c in shared}

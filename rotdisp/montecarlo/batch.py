@@ -23,8 +23,10 @@ from typing import TextIO
 import xarray as xr
 
 from rotdisp.io import write_netcdf
+from rotdisp.montecarlo.kiln import ResidenceParams
 from rotdisp.montecarlo.model import run
 from rotdisp.montecarlo.params import MonteCarloParams
+from rotdisp.montecarlo.rtd import residence
 
 
 def command_line(run: Mapping, output: str | PathLike) -> str:
@@ -36,8 +38,20 @@ def command_line(run: Mapping, output: str | PathLike) -> str:
     return f"rotdisp mc {opts} -o {output}"
 
 
-def check_runs(runs: Sequence[Mapping], outputs: Sequence[str | PathLike]) -> list[MonteCarloParams]:
-    """Validate every run and its output path; ``ValueError`` naming the first bad one."""
+#: what a job runs, by kind: the parameter class and the function from its parameters to the point
+#: file's Dataset (``mc``: RMSD(t), :func:`rotdisp.montecarlo.model.run`; ``rtd``: the residence
+#: times of the kilns, :func:`rotdisp.montecarlo.rtd.residence`)
+KINDS = {"mc": (MonteCarloParams, run), "rtd": (ResidenceParams, residence)}
+
+
+def check_runs(
+    runs: Sequence[Mapping], outputs: Sequence[str | PathLike], kind: str = "mc"
+) -> list[MonteCarloParams | ResidenceParams]:
+    """Validate every run (parameters of :data:`KINDS`' class for ``kind``) and its output path;
+    ``ValueError`` naming the first bad one."""
+    if kind not in KINDS:
+        raise ValueError(f"kind = {kind!r} is not one of {sorted(KINDS)}")
+    cls = KINDS[kind][0]
     if len(runs) != len(outputs):
         raise ValueError(f"{len(runs)} runs but {len(outputs)} output files; one output per run")
     if len({str(Path(o).resolve()) for o in outputs}) != len(outputs):
@@ -45,7 +59,7 @@ def check_runs(runs: Sequence[Mapping], outputs: Sequence[str | PathLike]) -> li
     params = []
     for kwargs, out in zip(runs, outputs):
         try:
-            params.append(MonteCarloParams(**kwargs))
+            params.append(cls(**kwargs))
         except (TypeError, ValueError) as err:
             raise ValueError(f"run for {str(out)!r}: {err}") from None
         parent = Path(out).parent
@@ -54,7 +68,7 @@ def check_runs(runs: Sequence[Mapping], outputs: Sequence[str | PathLike]) -> li
     return params
 
 
-def is_current(path: str | PathLike, p: MonteCarloParams, code: str) -> bool:
+def is_current(path: str | PathLike, p: MonteCarloParams | ResidenceParams, code: str) -> bool:
     """True if ``path`` is a readable Monte Carlo point file of exactly ``p`` written by ``code``."""
     try:
         with xr.open_dataset(path) as ds:
@@ -69,23 +83,32 @@ def is_current(path: str | PathLike, p: MonteCarloParams, code: str) -> bool:
 
 
 def run_points(
-    runs: Sequence[Mapping], outputs: Sequence[str | PathLike], *, code: str | None = None, log: TextIO = sys.stderr
+    runs: Sequence[Mapping],
+    outputs: Sequence[str | PathLike],
+    *,
+    code: str | None = None,
+    log: TextIO = sys.stderr,
+    kind: str = "mc",
 ) -> None:
     """Run the Monte Carlo model for each of ``runs`` (keyword arguments of
-    :func:`rotdisp.montecarlo.simulate`) and write its Dataset atomically to the matching output.
+    :func:`rotdisp.montecarlo.simulate`, or of :class:`~rotdisp.montecarlo.rtd.ResidenceParams`
+    for ``kind="rtd"``) and write its Dataset atomically to the matching output.
 
     Every run and path is validated first (nothing runs if one is bad). With ``code``, an output
     that already holds the same run of the same code (:func:`is_current`) is kept. ``log``
-    receives, per run, the equivalent ``rotdisp mc`` command and its wall time.
+    receives, per run, its wall time and the equivalent ``rotdisp mc`` command (for ``rtd``: its
+    parameters).
     """
-    params = check_runs(runs, outputs)
+    params = check_runs(runs, outputs, kind)
+    model = KINDS[kind][1]
     for p, spec, out in zip(params, runs, outputs):
         if code is not None and is_current(out, p, code):
             print(f"[  kept   ] {out}: same parameters and code", file=log, flush=True)
             continue
         t0 = time.perf_counter()
-        ds = run(p)
+        ds = model(p)
         if code is not None:
             ds.attrs["code_sha256"] = code
         write_netcdf(ds, out)
-        print(f"[{time.perf_counter() - t0:7.3f} s] same as: {command_line(spec, out)}", file=log, flush=True)
+        what = f"same as: {command_line(spec, out)}" if kind == "mc" else f"{out}: {json.dumps(dict(spec))}"
+        print(f"[{time.perf_counter() - t0:7.3f} s] {what}", file=log, flush=True)

@@ -1,4 +1,5 @@
-r"""The bed depth along a kiln for a feed rate: the Kramers-Croockewit (Saeman) equation.
+r"""A kiln: the bed depth along it for a feed rate (the Kramers-Croockewit, or Saeman, equation),
+and the inputs of its residence-time run (:class:`ResidenceParams`, run by :mod:`rotdisp.montecarlo.rtd`).
 
 Symbols (the paper's, Eqs. 3-11; SI units): z [m] the axial position, positive in the direction
 of bulk flow (the paper's Fig. 2, left to right; the sign of Eq. 7's Delta z), from the feed end
@@ -33,14 +34,20 @@ A = fill(h) pi R^2 (Eq. 4), and the mean residence time t_bar = H / Q [s].
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 
 import numpy as np
 
 from rotdisp import geometry, paper
-from rotdisp.validation import check_fields, param
+from rotdisp.montecarlo import theory
+from rotdisp.montecarlo.params import MonteCarloParams
+from rotdisp.validation import check_fields, check_int, check_range, param
 
 DRIVES = ("paper", "kramers")
+#: largest number of kiln lengths of one residence-time run (its kernel keeps N x K exit times)
+MAX_LENGTHS = 64
+#: largest number of bins of the RTD histogram
+MAX_BINS = 100_000
 
 
 @dataclass(frozen=True)
@@ -140,3 +147,59 @@ def bed_profile(p: KilnParams) -> dict[str, np.ndarray | float]:
         "holdup": holdup,
         "mean_residence": holdup / p.feed_rate,
     }
+
+
+@dataclass(frozen=True)
+class ResidenceParams:
+    """Inputs of one residence-time run: a Monte Carlo point and the kilns.
+
+    fill, beta, gamma, mixing, sigma, particles, seed, radius, rps : as :class:`MonteCarloParams`
+    lengths : tuple of float    kiln lengths L_k [m], ascending, each > 0 (at most 64)
+    theta_max : float           end of the RTD grid in theta = t / t_p, > 1; also the run's end,
+                                t_max = theta_max max(L_k) / v [s]
+    theta_bins : int            bins of the RTD histogram on [0, theta_max], in [1, 100000]: with
+                                perfect mixing Pe is 1e3 to 1e5 (sigma_theta = sqrt(2 / Pe) down
+                                to 0.005), so the bins must be narrow (default run: 0.001)
+    """
+
+    fill: float
+    beta: float
+    gamma: float
+    mixing: str
+    sigma: float
+    particles: int
+    seed: int
+    lengths: tuple[float, ...]
+    theta_max: float
+    theta_bins: int
+    radius: float = paper.RADIUS
+    rps: float = paper.RPS
+
+    def __post_init__(self):
+        lengths = tuple(float(x) for x in self.lengths)
+        if not 1 <= len(lengths) <= MAX_LENGTHS:
+            raise ValueError(f"lengths = {list(self.lengths)!r}: allowed 1 to {MAX_LENGTHS} kiln lengths [m]")
+        for x in lengths:
+            check_range("lengths", x, 0.0, lo_open=True, unit="m")
+        if list(lengths) != sorted(set(lengths)):
+            raise ValueError(f"lengths = {list(self.lengths)!r} must be ascending without repeats [m]")
+        object.__setattr__(self, "lengths", lengths)
+        check_range("theta_max", self.theta_max, 1.0, lo_open=True)
+        check_int("theta_bins", self.theta_bins, 1, MAX_BINS)
+        self.mc_params()  # every shared field in its range, gamma > beta, t_max within the model's limit
+
+    @property
+    def velocity(self) -> float:
+        """Bulk axial velocity v [m/s] (:func:`rotdisp.montecarlo.theory.bulk_velocity`)."""
+        return theory.bulk_velocity(self.fill, self.beta, self.gamma, self.radius, self.rps)
+
+    @property
+    def t_max(self) -> float:
+        """End of the run [s]: theta_max times the plug-flow time of the longest kiln."""
+        return self.theta_max * self.lengths[-1] / self.velocity
+
+    def mc_params(self) -> MonteCarloParams:
+        """The Monte Carlo run of the same point up to t_max (validates the shared fields)."""
+        fields = {k: v for k, v in asdict(self).items() if k not in ("lengths", "theta_max", "theta_bins")}
+        t_max = self.theta_max * self.lengths[-1] / self.velocity
+        return MonteCarloParams(**fields, t_end=t_max, dt_out=t_max)

@@ -56,7 +56,6 @@ go on to t_max = theta_max t_p of the longest kiln).
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass
 
 import numpy as np
 import xarray as xr
@@ -65,19 +64,15 @@ from numba import njit, prange
 from rotdisp import (
     geometry,
     kernelcache,  # noqa: F401  (cache invalidation across kernel files; before @njit)
-    paper,
 )
 from rotdisp.io import provenance
 from rotdisp.montecarlo import theory
 from rotdisp.montecarlo.kernel import arc_half_angle, avalanche, initial_position
-from rotdisp.montecarlo.params import N_CHUNKS, MonteCarloParams
+from rotdisp.montecarlo.kiln import ResidenceParams
+from rotdisp.montecarlo.params import N_CHUNKS
 from rotdisp.montecarlo.rng import stream
-from rotdisp.validation import check_int, check_range
-
-#: largest number of kiln lengths of one run (the kernel keeps N x K exit times)
-MAX_LENGTHS = 64
-#: largest number of bins of the RTD histogram
-MAX_BINS = 100_000
+from rotdisp.points.contract import RTD_PROFILES
+from rotdisp.validation import check_range
 
 
 @njit(cache=True, parallel=True, error_model="numpy")
@@ -107,62 +102,6 @@ def exit_times(n_particles, seed, radius, d, W, tan_a, sigma, perfect, omega, le
                 t += period
                 w1 = w2
     return out
-
-
-@dataclass(frozen=True)
-class ResidenceParams:
-    """Inputs of one residence-time run: a Monte Carlo point and the kilns.
-
-    fill, beta, gamma, mixing, sigma, particles, seed, radius, rps : as :class:`MonteCarloParams`
-    lengths : tuple of float    kiln lengths L_k [m], ascending, each > 0 (at most 64)
-    theta_max : float           end of the RTD grid in theta = t / t_p, > 1; also the run's end,
-                                t_max = theta_max max(L_k) / v [s]
-    theta_bins : int            bins of the RTD histogram on [0, theta_max], in [1, 100000]: with
-                                perfect mixing Pe is 1e3 to 1e5 (sigma_theta = sqrt(2 / Pe) down
-                                to 0.005), so the bins must be narrow (default run: 0.001)
-    """
-
-    fill: float
-    beta: float
-    gamma: float
-    mixing: str
-    sigma: float
-    particles: int
-    seed: int
-    lengths: tuple[float, ...]
-    theta_max: float
-    theta_bins: int
-    radius: float = paper.RADIUS
-    rps: float = paper.RPS
-
-    def __post_init__(self):
-        lengths = tuple(float(x) for x in self.lengths)
-        if not 1 <= len(lengths) <= MAX_LENGTHS:
-            raise ValueError(f"lengths = {list(self.lengths)!r}: allowed 1 to {MAX_LENGTHS} kiln lengths [m]")
-        for x in lengths:
-            check_range("lengths", x, 0.0, lo_open=True, unit="m")
-        if list(lengths) != sorted(set(lengths)):
-            raise ValueError(f"lengths = {list(self.lengths)!r} must be ascending without repeats [m]")
-        object.__setattr__(self, "lengths", lengths)
-        check_range("theta_max", self.theta_max, 1.0, lo_open=True)
-        check_int("theta_bins", self.theta_bins, 1, MAX_BINS)
-        self.mc_params()  # every shared field in its range, gamma > beta, t_max within the model's limit
-
-    @property
-    def velocity(self) -> float:
-        """Bulk axial velocity v [m/s] (:func:`rotdisp.montecarlo.theory.bulk_velocity`)."""
-        return theory.bulk_velocity(self.fill, self.beta, self.gamma, self.radius, self.rps)
-
-    @property
-    def t_max(self) -> float:
-        """End of the run [s]: theta_max times the plug-flow time of the longest kiln."""
-        return self.theta_max * self.lengths[-1] / self.velocity
-
-    def mc_params(self) -> MonteCarloParams:
-        """The Monte Carlo run of the same point up to t_max (validates the shared fields)."""
-        fields = {k: v for k, v in asdict(self).items() if k not in ("lengths", "theta_max", "theta_bins")}
-        t_max = self.theta_max * self.lengths[-1] / self.velocity
-        return MonteCarloParams(**fields, t_end=t_max, dt_out=t_max)
 
 
 def first_passage(p: ResidenceParams) -> np.ndarray:
@@ -236,33 +175,24 @@ def adm_rtd(t, length: float, velocity: float, d_ax: float):
     return np.where(t > 0.0, e, 0.0)
 
 
-#: the variables of a residence-time point file: name -> (dims, units, long_name)
-VARIABLES = {
-    "rtd": (
-        ("kiln_length", "theta"),
-        "1",
-        "residence-time distribution of a pulse fed at z = 0, normalised: E(theta) = t_p E(t), "
-        "t_p = L_k / v (bulk velocity), a histogram over all particles (integral: the fraction out by theta_max)",
-    ),
-    "mean_residence": (("kiln_length",), "s", "mean residence (first-passage) time of the particles that left"),
-    "mean_residence_se": (("kiln_length",), "s", "sampling standard error of mean_residence"),
-    "residence_var": (("kiln_length",), "s2", "variance of the residence time of the particles that left"),
-    "d_ax": (
-        ("kiln_length",),
-        "m2 s-1",
-        "axial dispersion coefficient D_ax of the ADM (open inlet, absorbing exit) fitted by moments",
-    ),
-    "d_ax_se": (("kiln_length",), "m2 s-1", "sampling standard error of d_ax (delta method)"),
-    "peclet": (("kiln_length",), "1", "Peclet number Pe = v L_k / D_ax = 2 t_bar^2 / s^2 of the ADM fit"),
-    "peclet_se": (("kiln_length",), "1", "sampling standard error of peclet (delta method)"),
-    "exited": (("kiln_length",), "1", "fraction of the particles that left the kiln by t_max"),
-    "plug_time": (("kiln_length",), "s", "plug-flow time t_p = L_k / v with v the bulk velocity (theory)"),
-    "d_ax_renewal": (
-        (),
-        "m2 s-1",
-        "long-kiln D_ax = D / 2 from the renewal-reward closed form (theory; perfect mixing only, else NaN)",
-    ),
+#: long names of the variables of a residence-time point file (dims and units: the point contract,
+#: :data:`rotdisp.points.contract.RTD_PROFILES`)
+LONG_NAMES = {
+    "rtd": "residence-time distribution of a pulse fed at z = 0, normalised: E(theta) = t_p E(t), "
+    "t_p = L_k / v (bulk velocity), a histogram over all particles (integral: the fraction out by theta_max)",
+    "mean_residence": "mean residence (first-passage) time of the particles that left",
+    "mean_residence_se": "sampling standard error of mean_residence",
+    "residence_var": "variance of the residence time of the particles that left",
+    "d_ax": "axial dispersion coefficient D_ax of the ADM (open inlet, absorbing exit) fitted by moments",
+    "d_ax_se": "sampling standard error of d_ax (delta method)",
+    "peclet": "Peclet number Pe = v L_k / D_ax = 2 t_bar^2 / s^2 of the ADM fit",
+    "peclet_se": "sampling standard error of peclet (delta method)",
+    "exited": "fraction of the particles that left the kiln by t_max",
+    "plug_time": "plug-flow time t_p = L_k / v with v the bulk velocity (theory)",
+    "d_ax_renewal": "long-kiln D_ax = D / 2, the renewal-reward closed form (theory; perfect mixing only, else NaN)",
 }
+#: the variables of a residence-time point file: name -> (dims, units, long_name)
+VARIABLES = {name: (dims, units, LONG_NAMES[name]) for name, (dims, units) in RTD_PROFILES.items()}
 
 
 def residence(p: ResidenceParams) -> xr.Dataset:

@@ -15,7 +15,11 @@ only files that satisfy the model's :class:`PointContract` in :data:`CONTRACTS`:
   DEM's segments) is NaN after its last lag;
 - variables on ``t`` (the RMSD of Eq. 2 [m^2], the mean displacement [m], their standard errors)
   and, for the DEM, scalars measured from the run (its angle of repose, fill, axial velocity),
-  each with the declared ``units`` and a ``long_name``.
+  each with the declared ``units`` and a ``long_name``;
+- *profiles*: variables on coordinates of the file's own (the residence-time files' kiln length
+  and theta = t / t_p), each coordinate with ``units`` and ``long_name`` and the same values in
+  every point file of the model. A model without the time grid (``timed`` False: the
+  residence times) has neither ``t`` nor ``dt_out``.
 
 A file that breaks the contract is refused with a message naming the file and everything that is
 wrong with it.
@@ -57,6 +61,14 @@ class PointContract:
     #: numeric attributes that differ between points, stacked as ``<a>_<model>`` on the model's axes:
     #: name -> (units, long_name)
     stacked: Mapping[str, tuple[str, str]] = field(default_factory=dict)
+    #: variables on the file's own coordinates: name -> (dims, units)
+    profiles: Mapping[str, tuple[tuple[str, ...], str]] = field(default_factory=dict)
+    timed: bool = True  #: the file has the sweep's time grid ``t`` and ``dt_out``
+
+    @property
+    def common_attrs(self) -> tuple[str, ...]:
+        """The global attributes of :data:`COMMON_ATTRS` this model's files carry (no dt_out if untimed)."""
+        return COMMON_ATTRS if self.timed else tuple(a for a in COMMON_ATTRS if a != "dt_out")
 
     def cube_name(self, variable: str) -> str:
         """The name of a point file's variable in the cube."""
@@ -65,14 +77,18 @@ class PointContract:
     @property
     def variables(self) -> dict[str, tuple[tuple[str, ...], str]]:
         """Every required variable: name -> (dims, units)."""
-        return {**{v: (("t",), u) for v, u in self.series.items()}, **{v: ((), u) for v, u in self.scalars.items()}}
+        return {
+            **{v: (("t",), u) for v, u in self.series.items()},
+            **{v: ((), u) for v, u in self.scalars.items()},
+            **dict(self.profiles),
+        }
 
     def problems(self, ds: xr.Dataset) -> list[str]:
         """Everything about ``ds`` that breaks this contract (empty list: it complies)."""
         out = []
         if ds.attrs.get("model") != self.model_attr:
             out.append(f"attribute model = {ds.attrs.get('model')!r}, expected {self.model_attr!r}")
-        missing = [a for a in COMMON_ATTRS + self.dims + self.constants + tuple(self.stacked) if a not in ds.attrs]
+        missing = [a for a in self.common_attrs + self.dims + self.constants + tuple(self.stacked) if a not in ds.attrs]
         if missing:
             out.append(f"global attribute(s) {missing} missing")
         for name, (dims, units) in self.variables.items():
@@ -86,7 +102,13 @@ class PointContract:
                 out.append(f"variable {name!r} has units {v.attrs.get('units')!r}, expected {units!r}")
             if not v.attrs.get("long_name"):
                 out.append(f"variable {name!r} has no long_name")
-        out += _time_problems(ds)
+        for c in sorted({d for dims, _ in self.profiles.values() for d in dims}):
+            if c not in ds.coords:
+                out.append(f"coordinate {c!r} missing")
+            elif not (ds[c].attrs.get("units") and ds[c].attrs.get("long_name")):
+                out.append(f"coordinate {c!r} has no units or no long_name")
+        if self.timed:
+            out += _time_problems(ds)
         return out
 
     def check(self, ds: xr.Dataset, source: str = "dataset") -> dict[str, float | str]:
@@ -127,6 +149,21 @@ def _time_problems(ds: xr.Dataset) -> list[str]:
     return []
 
 
+#: the residence-time file's variables (:mod:`rotdisp.montecarlo.rtd`): name -> (dims, units)
+RTD_PROFILES = {
+    "rtd": (("kiln_length", "theta"), "1"),
+    "mean_residence": (("kiln_length",), "s"),
+    "mean_residence_se": (("kiln_length",), "s"),
+    "residence_var": (("kiln_length",), "s2"),
+    "d_ax": (("kiln_length",), "m2 s-1"),
+    "d_ax_se": (("kiln_length",), "m2 s-1"),
+    "peclet": (("kiln_length",), "1"),
+    "peclet_se": (("kiln_length",), "1"),
+    "exited": (("kiln_length",), "1"),
+    "plug_time": (("kiln_length",), "s"),
+    "d_ax_renewal": ((), "m2 s-1"),
+}
+
 #: the point contract of each model, by model name
 CONTRACTS = {
     "mc": PointContract(
@@ -165,6 +202,18 @@ CONTRACTS = {
         dims=MODEL_DIMS["mc_matched"],
         series={**SERIES, "avalanches": "1"},
         constants=("particles", "t_end", "radius", "rps"),
+    ),
+    "rtd": PointContract(
+        model="rtd",
+        model_attr="montecarlo_rtd",
+        title="Monte Carlo residence times",
+        dims=MODEL_DIMS["mc"],
+        series={},
+        profiles=RTD_PROFILES,
+        constants=("particles", "theta_max", "theta_bins", "radius", "rps"),
+        timed=False,
+        # the cube's names: the Monte Carlo's residence times, on its axes and the kiln's
+        cube_names={v: f"{v}_mc" for v in RTD_PROFILES},
     ),
 }
 

@@ -19,9 +19,10 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 from rotdisp.kernelcache import sources_stamp
+from rotdisp.montecarlo.kiln import ResidenceParams
 from rotdisp.montecarlo.params import N_CHUNKS, MonteCarloParams
 from rotdisp.montecarlo.theory import avalanche_rate
-from rotdisp.points.grid import MC_DIMS, canonical_point, point_label, point_seed
+from rotdisp.points.grid import MC_DIMS, canonical_point, grid_points, point_label, point_seed
 
 #: the axes of a slice: a job runs, at one value of each, every point of the other axes
 SLICE_DIMS = ("sigma",)
@@ -103,6 +104,69 @@ class MonteCarloSweep:
     def runtime_min(self, axes: Mapping[str, Sequence]) -> int:
         """Time limit of one slice job [min]: 20x the avalanches at 30 ns each, plus 2 min of start-up."""
         return STARTUP_MIN + math.ceil(RUNTIME_MARGIN * AVALANCHE_S * self.slice_cost(axes) / 60)
+
+
+@dataclass(frozen=True)
+class ResidenceSweep:
+    """The residence-time settings every Monte Carlo point of a sweep shares (the ``kiln`` block).
+
+    lengths : list of float   kiln lengths L_k [m]
+    particles : int           N of the residence-time runs (the first N particles of the point's
+                              RMSD run: the same seed, the same histories)
+    theta_max : float         end of the RTD grid and of the run, in t / t_p [1]
+    theta_bins : int          bins of the RTD on [0, theta_max]
+
+    The point's fill, beta, gamma, mixing, sigma, its seed and the cylinder come from
+    :class:`MonteCarloSweep`.
+    """
+
+    lengths: tuple[float, ...]
+    particles: int
+    theta_max: float
+    theta_bins: int
+
+    def run_params(self, mc: MonteCarloSweep, point: Mapping) -> dict:
+        """Keyword arguments of :class:`~rotdisp.montecarlo.rtd.ResidenceParams` for one grid point."""
+        base = mc.run_params(point)
+        return dict(
+            canonical_point(point),
+            particles=int(self.particles),
+            seed=base["seed"],
+            lengths=[float(x) for x in self.lengths],
+            theta_max=float(self.theta_max),
+            theta_bins=int(self.theta_bins),
+            radius=base["radius"],
+            rps=base["rps"],
+        )
+
+    def check_points(self, mc: MonteCarloSweep, points: Sequence[Mapping]) -> list[str]:
+        """One message per grid point whose residence-time run is refused (empty: all valid)."""
+        bad = []
+        for point in points:
+            try:
+                ResidenceParams(**self.run_params(mc, point))
+            except ValueError as err:
+                bad.append(f"{point_label(point)}: kiln: {err}")
+        return bad
+
+    def slice_cost(self, mc: MonteCarloSweep, axes: Mapping[str, Sequence]) -> float:
+        """Avalanches of one slice, at most: every particle of every point runs to t_max (the
+        particles that leave the longest kiln earlier stop there)."""
+        points = grid_points({d: axes[d] for d in SPAN_DIMS} | {d: axes[d][:1] for d in SLICE_DIMS})
+        total = 0.0
+        for point in points:
+            p = ResidenceParams(**self.run_params(mc, point))
+            total += self.particles * (1.0 + avalanche_rate(p.fill, p.radius, p.rps) * p.t_max)
+        return total
+
+    def memory_mb(self) -> int:
+        """Memory of one residence-time job [MB]: interpreter and libraries plus the N x K exit
+        times, three copies (the kernel's, one column's finite values, the histogram's input)."""
+        return INTERPRETER_MB + math.ceil(3 * 8 * int(self.particles) * len(self.lengths) / 1e6)
+
+    def runtime_min(self, mc: MonteCarloSweep, axes: Mapping[str, Sequence]) -> int:
+        """Time limit of one residence-time slice job [min], as :meth:`MonteCarloSweep.runtime_min`."""
+        return STARTUP_MIN + math.ceil(RUNTIME_MARGIN * AVALANCHE_S * self.slice_cost(mc, axes) / 60)
 
 
 #: the parts of the package a Monte Carlo job runs (:func:`rotdisp.kernelcache.sources_stamp`)
