@@ -50,6 +50,25 @@ mc:
   # point's values (rotdisp.cube.point_seed), so changing the grid does not change other points.
   base_seed: 20140101
 
+# Residence times of a kiln (rotdisp.montecarlo.rtd), for every Monte Carlo grid point: a pulse fed
+# at z = 0, each particle's first passage through z = L_k (exact: the time of the avalanche that
+# lands at or beyond L_k), the RTD E(theta) on theta = t / t_p (t_p = L_k / v, v the bulk velocity),
+# the mean residence time, and D_ax and Pe = v L_k / D_ax of the axial dispersion model fitted by
+# moments (cube: rtd_mc, mean_residence_mc, d_ax_mc, peclet_mc; figures rtd.png, peclet.png). Each
+# point uses the first `particles` particles of its RMSD run (same seed, same histories). Cost: at
+# most particles x (avalanches to t_max) per point, ~3e8 avalanches for the default grid.
+kiln:
+  # kiln lengths L_k [m], ascending, each > 0 (at most 64)
+  lengths: [1.0, 5.0, 20.0]
+  # particles per point, integer >= 1 (the spread of the RTD has a relative error ~ sqrt(2 / N))
+  particles: 1000
+  # end of the RTD grid and of the run, in units of t_p [1], > 1; particles still in the kiln then
+  # are counted in exited_mc
+  theta_max: 3.0
+  # bins of E(theta) on [0, theta_max], integer in [1, 100000]: with perfect mixing Pe is 1e3-1e5,
+  # so the RTD is narrow (sqrt(2 / Pe) down to 0.005) and the bins must be too (0.001 here)
+  theta_bins: 3000
+
 # Figures (results/figures/): the paper's conditions at which Figs. 3-5 are drawn. A figure whose
 # conditions are not on the grid (or that needs sigma 0 when the grid lacks it) is skipped, with a
 # note on the terminal; the collapse figure needs only sigma 0.

@@ -19,7 +19,8 @@ import yaml
 from helpers import REPO, job_counts, snakemake, sweep_fixtures
 
 from rotdisp import cube
-from rotdisp.montecarlo import simulate
+from rotdisp.montecarlo import kiln, simulate
+from rotdisp.montecarlo.rtd import residence
 
 pytestmark = pytest.mark.workflow
 TINY = {
@@ -34,11 +35,12 @@ TINY = {
     "cylinder": {"radius": 0.05, "rps": 1.0 / 12.0},
     "time": {"t_end": 12.0, "dt_out": 0.12},
     "mc": {"particles": 2000, "base_seed": 11},
+    "kiln": {"lengths": [0.2, 0.5], "particles": 200, "theta_max": 3.0, "theta_bins": 300},
     "figures": {"beta": 7.5, "gamma": 28.0, "sigma_collisional": 0.055},
 }
 N_POINTS = 2 * 4 * 3 * 2 * 2
 N_SLICES = 2  # one per sigma (rotdisp.sweep.mc.SLICE_DIMS)
-FIGURES = ("rmsd_mc_perfect", "rmsd_mc_collisional", "rmsd_mc_nomix", "collapse")
+FIGURES = ("rmsd_mc_perfect", "rmsd_mc_collisional", "rmsd_mc_nomix", "collapse", "rtd", "peclet")
 
 
 def with_changes(**sections):
@@ -58,6 +60,7 @@ def test_dry_run_of_the_default_config_plans_every_grid_point(tmp_path):
     counts = job_counts(out.stdout + out.stderr)
     assert counts == {
         "mc_slice": N_SLICES,
+        "mc_rtd": N_SLICES,  # the kilns' residence times, one job per slice too
         "cube": 1,
         "figures": 1,
         "all": 1,  # one job draws every figure
@@ -123,6 +126,8 @@ def test_lint_prints_no_warnings():
         (with_changes(grid={"fill": [0.26, 0.7]}), "fill = 0.7 is out of range"),
         (with_changes(mc={"particles": 0}), "particles = 0 is out of range"),
         (with_changes(time={"t_end": 1e300, "dt_out": 1e-10}), "output times"),
+        (with_changes(kiln={"lengths": [5.0, 1.0]}), "must be ascending"),
+        (with_changes(kiln={"theta_max": 1.0}), "theta_max"),
     ],
 )
 def test_a_bad_config_is_an_error_naming_it_and_nothing_is_written(tmp_path, config, needle):
@@ -146,10 +151,11 @@ def test_a_second_snakemake_while_another_holds_the_lock_is_told_about_the_lock(
 
 
 def test_figures_whose_conditions_are_off_the_grid_are_skipped_with_a_note(tmp_path):
-    out = snakemake(tmp_path, "-n", config=with_changes(figures={"beta": 20.0}, grid={"sigma": [0.055]}))
+    off = with_changes(figures={"beta": 20.0, "gamma": 40.0}, grid={"sigma": [0.055]})
+    out = snakemake(tmp_path, "-n", config=off)
     text = out.stdout + out.stderr
     assert out.returncode == 0, text
-    assert job_counts(text) == {"mc_slice": N_SLICES // 2, "cube": 1, "all": 1}
+    assert job_counts(text) == {"mc_slice": N_SLICES // 2, "mc_rtd": N_SLICES // 2, "cube": 1, "all": 1}
     for name in FIGURES:
         assert f"note: figure {name} skipped" in text
 
@@ -168,7 +174,17 @@ sweep, rmsd = sweep_fixtures(TINY, "sweep")
 
 
 def test_cube_dimensions_coordinates_and_units(rmsd):
-    assert dict(rmsd.sizes) == {"fill": 2, "beta": 4, "gamma": 3, "mixing": 2, "sigma": 2, "t": 101}
+    assert dict(rmsd.sizes) == {
+        "fill": 2,
+        "beta": 4,
+        "gamma": 3,
+        "mixing": 2,
+        "sigma": 2,
+        "t": 101,
+        "kiln_length": 2,
+        "theta": 300,
+    }
+    assert rmsd["kiln_length"].values.tolist() == [0.2, 0.5]
     assert rmsd["fill"].values.tolist() == [0.26, 0.5]
     assert rmsd["beta"].values.tolist() == [2.5, 5.0, 7.5, 10.0]
     assert rmsd["gamma"].values.tolist() == [24.0, 28.0, 32.0]
@@ -190,6 +206,12 @@ def test_cube_dimensions_coordinates_and_units(rmsd):
         "sigma": "1",
         "t": "s",
         "tn": "1",
+        "rtd_mc": "1",
+        "mean_residence_mc": "s",
+        "d_ax_mc": "m2 s-1",
+        "peclet_mc": "1",
+        "kiln_length": "m",
+        "theta": "1",
     }
     for name, unit in units.items():
         assert rmsd[name].attrs["units"] == unit, name
@@ -197,11 +219,19 @@ def test_cube_dimensions_coordinates_and_units(rmsd):
         assert rmsd[name].attrs.get("long_name"), name
     assert rmsd["rmsd_mc"].dims == ("fill", "beta", "gamma", "mixing", "sigma", "t")
     assert rmsd["tan_alpha"].dims == ("beta", "gamma")
+    kiln_dims = ("fill", "beta", "gamma", "mixing", "sigma", "kiln_length")
+    assert rmsd["rtd_mc"].dims == (*kiln_dims, "theta")
+    for name in ("mean_residence_mc", "d_ax_mc", "peclet_mc"):
+        assert rmsd[name].dims == kiln_dims, name
 
 
 def test_cube_values_are_finite_and_provenance_is_complete(rmsd):
     for name in rmsd.data_vars:
-        assert np.isfinite(rmsd[name].values).all(), name
+        if name != "d_ax_renewal_mc":
+            assert np.isfinite(rmsd[name].values).all(), name
+    # the renewal-reward limit exists for perfect mixing only
+    assert np.isfinite(rmsd.d_ax_renewal_mc.sel(mixing="perfect")).all()
+    assert np.isnan(rmsd.d_ax_renewal_mc.sel(mixing="none")).all()
     a = rmsd.attrs
     assert a["Conventions"].startswith("CF-") and a["rotdisp_version"]
     assert yaml.safe_load(a["config"]) == TINY  # JSON is YAML: the full config used
@@ -215,6 +245,11 @@ def test_one_grid_point_equals_a_direct_simulate_call_with_its_seed(rmsd):
     direct = simulate(**point, particles=2000, seed=seed, t_end=12.0, dt_out=0.12, radius=0.05, rps=1.0 / 12.0)
     for var in ("rmsd", "mean_dz", "rmsd_se", "mean_dz_se"):
         np.testing.assert_array_equal(rmsd[f"{var}_mc"].sel(point).values, direct[var].values)
+    # its residence times: the same seed, the kiln block's settings
+    p = kiln.ResidenceParams(**point, particles=200, seed=seed, lengths=(0.2, 0.5), theta_max=3.0, theta_bins=300)
+    rtd = residence(p)
+    for var in ("rtd", "mean_residence", "d_ax", "peclet"):
+        np.testing.assert_array_equal(rmsd[f"{var}_mc"].sel(point).values, rtd[var].values)
 
 
 def test_results_layout_one_file_per_point_one_log_and_benchmark_per_slice(sweep):
@@ -225,6 +260,8 @@ def test_results_layout_one_file_per_point_one_log_and_benchmark_per_slice(sweep
     slices = {f"sigma~{s}" for s in (0.0, 0.055)}
     assert {p.stem for p in (res / "logs" / "mc_slice").iterdir()} == slices
     assert {p.stem for p in (res / "benchmarks" / "mc_slice").iterdir()} == slices
+    assert len(list((res / "points" / "rtd").iterdir())) == N_POINTS
+    assert {p.stem for p in (res / "logs" / "mc_rtd").iterdir()} == slices
     log = (res / "logs" / "mc_slice" / "sigma~0.055.log").read_text()
     assert "rotdisp mc --fill 0.26 --beta 7.5 --gamma 28.0 --mixing perfect --sigma 0.055" in log
     assert log.count("same as: rotdisp mc") == N_POINTS // N_SLICES
@@ -288,7 +325,7 @@ def test_adding_one_grid_value_runs_only_its_points_then_the_cube_and_the_figure
     out = snakemake(sweep, "-j2", config=bigger)
     assert out.returncode == 0, out.stderr[-3000:]
     counts = job_counts(out.stdout + out.stderr)
-    assert counts == {"mc_slice": N_SLICES, "cube": 1, "figures": 1, "all": 1}
+    assert counts == {"mc_slice": N_SLICES, "mc_rtd": N_SLICES, "cube": 1, "figures": 1, "all": 1}
     assert {p: state(p) for p in old} == old
     logs = "".join(p.read_text() for p in (sweep / "results" / "logs" / "mc_slice").iterdir())
     assert logs.count("same as: rotdisp mc") == N_POINTS // 4 and logs.count("kept") == N_POINTS

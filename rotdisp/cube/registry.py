@@ -10,6 +10,7 @@ or a Dataset); ``points``, DEM point files; ``trajectory``, one DEM trajectory. 
 returns them as DEM grid points, which the workflow turns into its file names.
 
 The figure functions live in :mod:`rotdisp.cube.figures` (the Monte Carlo, Figs. 3-5 and Eq. 12),
+:mod:`rotdisp.cube.kiln_figures` (the kiln's residence times and Peclet numbers),
 :mod:`rotdisp.cube.dem_figures` and :mod:`rotdisp.cube.dem_maps` (the DEM, Figs. 4, 6, 7); the
 registry names them by module and function and imports them when a figure is drawn, because
 importing matplotlib and the DEM analysis costs ~1 s that the workflow's parse (which only
@@ -78,6 +79,9 @@ FIGURES = {
         function_with_dem="dem_figures.collapse_with_dem",
         caption_with_dem="collapse_with_dem",
     ),
+    # the kiln's residence times (rotdisp.cube.kiln_figures)
+    "rtd": FigureSpec("kiln_figures", "rtd", ("cube",), "rtd", "Kiln", "RTD against the axial dispersion model"),
+    "peclet": FigureSpec("kiln_figures", "peclet", ("cube",), "peclet", "Kiln", "Peclet number against kiln length"),
     "rmsd_dem_vs_mc": _dem("dem_figures", "rmsd_dem_vs_mc", ("cube",), "rmsd_dem_vs_mc"),
     "rmsd_dem_vs_nomix": _dem("dem_figures", "rmsd_dem_vs_nomix", ("cube",), "rmsd_dem_vs_nomix"),
     "sigma_calibration": _dem("dem_figures", "sigma_calibration", ("cube",), "sigma_calibration"),
@@ -145,6 +149,12 @@ def plan(
                 )
             else:
                 notes.append(f"figure {name} skipped: it needs {needs} on the grid (see figures: in the config)")
+        kiln = {"rtd": conditions_paper, "peclet": {"gamma": figures["gamma"]}}
+        for name, conditions in kiln.items():
+            if _on_grid(grid, conditions):
+                jobs.append(FigureJob(name, {"cube": None}, conditions, FIGURES[name].caption))
+            else:
+                notes.append(f"figure {name} skipped: it needs {conditions} on the grid (see figures: in the config)")
     if with_dem and dem_points:
         betas = sorted(
             {float(p["beta"]) for p in dem_points if float(p["beta"]) != paper.BETA_HORIZONTAL}

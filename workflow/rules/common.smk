@@ -59,7 +59,13 @@ MC = mc_sweep.MonteCarloSweep(
     t_end=float(config["time"]["t_end"]), dt_out=float(config["time"]["dt_out"]),
     radius=float(config["cylinder"]["radius"]), rps=float(config["cylinder"]["rps"]),
 )
+# the residence times of the kilns, at every Monte Carlo point (rotdisp.sweep.mc.ResidenceSweep)
+KILN = mc_sweep.ResidenceSweep(
+    lengths=tuple(config["kiln"]["lengths"]), particles=int(config["kiln"]["particles"]),
+    theta_max=float(config["kiln"]["theta_max"]), theta_bins=int(config["kiln"]["theta_bins"]),
+)
 _bad = MC.check_points(POINTS)
+_bad = _bad or KILN.check_points(MC, POINTS)
 if _bad:
     raise ValueError(f"config: {len(_bad)} of {len(POINTS)} grid points are invalid:\n"
                      + "\n".join(f"  {b}" for b in _bad))
@@ -84,6 +90,7 @@ wildcard_constraints:
 AXIS = {d: sorted({p[d] for p in POINTS}) for d in rgrid.MC_DIMS}
 SLICE_NAME = "_".join(f"{d}~{{{d}}}" for d in mc_sweep.SLICE_DIMS)  # a slice job's log and benchmark
 MC_POINT_FILE = "results/points/mc/fill~{fill}_beta~{beta}_gamma~{gamma}_mixing~{mixing}_sigma~{sigma}.nc"
+RTD_POINT_FILE = MC_POINT_FILE.replace("/mc/", "/rtd/")
 DEM_TRAJ = "results/dem/fill~{fill}_beta~{beta}_length~{length}.nc"
 DEM_POINT_FILE = "results/points/dem/fill~{fill}_beta~{beta}_length~{length}.nc"
 CAL_FILE = "results/points/cal/fill~{fill}_length~{length}.nc"
@@ -94,9 +101,9 @@ MC_CODE = mc_sweep.run_code()
 CALIBRATE_CODE = mc_sweep.calibration_code()
 
 
-def slice_files():
-    """The Monte Carlo point files of one slice, as an output pattern with the slice's wildcards."""
-    pattern = MC_POINT_FILE
+def slice_files(pattern=MC_POINT_FILE):
+    """The Monte Carlo point files (or residence-time files, ``RTD_POINT_FILE``) of one slice, as an
+    output pattern with the slice's wildcards."""
     for d in mc_sweep.SLICE_DIMS:
         pattern = pattern.replace(f"{{{d}}}", f"{{{{{d}}}}}")
     return expand(pattern, **{d: AXIS[d] for d in mc_sweep.SPAN_DIMS})
@@ -105,7 +112,7 @@ def slice_files():
 def point_files(model):
     """Every point file of ``model`` (the DEM brings its calibration and matched Monte Carlo)."""
     if model == "mc":
-        return [MC_POINT_FILE.format(**p) for p in POINTS]
+        return [f.format(**p) for f in (MC_POINT_FILE, RTD_POINT_FILE) for p in POINTS]
     if model == "dem":
         return ([DEM_POINT_FILE.format(**p) for p in DEM_POINTS]
                 + [CAL_FILE.format(**p) for p in rgrid.grid_points(DEM_CAL_GRID, rgrid.MODEL_DIMS["cal"])]
@@ -118,6 +125,11 @@ def mc_slice_runs(wildcards, output):
     return [MC.run_params(rgrid.point_from_name(Path(f).stem)) for f in output]
 
 
+def rtd_slice_runs(wildcards, output):
+    """ResidenceParams keyword arguments for each output file of a residence-time slice job."""
+    return [KILN.run_params(MC, rgrid.point_from_name(Path(f).stem)) for f in output]
+
+
 N_TIMES = MC.n_times(POINTS[0])  # output times of every Monte Carlo run
 
 
@@ -127,6 +139,14 @@ def mc_mem_mb(wildcards):
 
 def mc_runtime_min(wildcards):
     return MC.runtime_min(AXIS)
+
+
+def rtd_mem_mb(wildcards):
+    return KILN.memory_mb()
+
+
+def rtd_runtime_min(wildcards):
+    return KILN.runtime_min(MC, AXIS)
 
 
 def cube_mem_mb(wildcards, input):

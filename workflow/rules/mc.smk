@@ -1,5 +1,6 @@
 # The Monte Carlo model (rotdisp.montecarlo, paper Section 2): one point file per grid point,
-# written by one job per slice (rotdisp.sweep.mc.SLICE_DIMS: one sigma).
+# written by one job per slice (rotdisp.sweep.mc.SLICE_DIMS: one sigma); and the residence times
+# of the kilns (rotdisp.montecarlo.rtd) at every point, one job per slice too.
 
 
 rule mc_slice:
@@ -26,3 +27,26 @@ rule mc_slice:
         "../envs/rotdisp.yaml"
     script:
         "../scripts/mc_slice.py"
+
+
+rule mc_rtd:
+    """Residence times of the kilns (config kiln.lengths) at every point of one slice: each particle's
+    first passage through L_k, the RTD E(theta), the mean residence time, D_ax and Pe of the ADM."""
+    output:
+        update(slice_files(RTD_POINT_FILE)),
+    log:
+        f"results/logs/mc_rtd/{SLICE_NAME}.log",
+    benchmark:
+        f"results/benchmarks/mc_rtd/{SLICE_NAME}.tsv"
+    params:
+        runs=rtd_slice_runs,
+        rotdisp_version=ROTDISP_VERSION,
+        code=MC_CODE,
+    threads: 1
+    resources:
+        mem_mb=rtd_mem_mb,
+        runtime=rtd_runtime_min,
+    conda:
+        "../envs/rotdisp.yaml"
+    script:
+        "../scripts/mc_rtd.py"

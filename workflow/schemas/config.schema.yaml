@@ -6,7 +6,7 @@ description: >
   for every grid point by workflow/rules/common.smk, with the cross-field rules (gamma > beta).
 type: object
 additionalProperties: false
-required: [models, grid, cylinder, time, mc, figures]
+required: [models, grid, cylinder, time, mc, kiln, figures]
 
 $defs:
   numbers:
@@ -71,6 +71,25 @@ properties:
     properties:
       particles: {description: "particles N per run", type: integer}
       base_seed: {description: "base seed of the per-point seeds", type: integer}
+
+  kiln:
+    description: >
+      residence times of a kiln for every Monte Carlo point (rotdisp.montecarlo.rtd); the ranges are
+      those of rotdisp.montecarlo.kiln.ResidenceParams (MAX_LENGTHS, MAX_BINS), which checks them again
+    type: object
+    additionalProperties: false
+    required: [lengths, particles, theta_max, theta_bins]
+    properties:
+      lengths:
+        description: "kiln lengths L_k [m], ascending, each > 0"
+        type: array
+        minItems: 1
+        maxItems: 64
+        uniqueItems: true
+        items: {type: number, exclusiveMinimum: 0}
+      particles: {description: "particles per point", type: integer, minimum: 1}
+      theta_max: {description: "end of the RTD grid and of the run in t / t_p [1]", type: number, exclusiveMinimum: 1}
+      theta_bins: {description: "bins of the RTD on [0, theta_max]", type: integer, minimum: 1, maximum: 100000}
 
   figures:
     type: object

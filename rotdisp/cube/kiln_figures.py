@@ -1,0 +1,148 @@
+r"""Figures of the kiln's residence times in the cube (``rtd_mc``, ``peclet_mc``, ...; :mod:`rotdisp.montecarlo.rtd`).
+
+- :func:`rtd`     E(theta), theta = t / t_p, of a pulse for every (mixing, sigma) of the grid at one
+  (beta, gamma): one row per fill, one column per kiln length, each curve with its fitted axial
+  dispersion model (open inlet, absorbing exit: the inverse Gaussian of the same mean and variance)
+  dashed. The histogram is merged into wider bins where the panel's range holds many of them.
+- :func:`peclet`  Pe = v L_k / D_ax against L_k: one row per fill, one column per mixing hypothesis,
+  a line per (beta, sigma) at one gamma with +-2 standard errors; for perfect mixing the long-kiln
+  limit of the renewal-reward closed form, Pe = v L_k / D_ax,inf (D_ax,inf = ``d_ax_renewal_mc``),
+  dotted.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import xarray as xr
+from matplotlib.figure import Figure
+
+from rotdisp.cube.figures import BAND_SE, LINESTYLES, MIXING_TEXT, new_figure, select
+from rotdisp.montecarlo.rtd import adm_rtd
+
+#: bins a panel of :func:`rtd` shows at most across its range (narrower ones are merged)
+PANEL_BINS = 80
+#: the range of a panel: from this quantile of its earliest curve to 1 - it of its latest
+PANEL_QUANTILE = 0.002
+
+
+def _require(cube: xr.Dataset, *names: str) -> None:
+    missing = [n for n in names if n not in cube]
+    if missing:
+        raise ValueError(
+            f"variable(s) {missing} not in the cube (no residence times: the kiln block); it has "
+            f"{sorted(cube.data_vars)}"
+        )
+
+
+def _mixings(cube: xr.Dataset) -> list[str]:
+    order = list(MIXING_TEXT)
+    return sorted(cube["mixing"].values.tolist(), key=lambda m: order.index(m) if m in order else len(order))
+
+
+def _panel_range(curves: list[np.ndarray], theta: np.ndarray) -> tuple[float, float]:
+    lo, hi = [], []
+    for e in curves:
+        c = np.cumsum(e)
+        if c[-1] <= 0:
+            continue
+        c = c / c[-1]
+        lo.append(theta[np.searchsorted(c, PANEL_QUANTILE)])
+        hi.append(theta[min(np.searchsorted(c, 1.0 - PANEL_QUANTILE), theta.size - 1)])
+    if not lo:
+        return float(theta[0]), float(theta[-1])
+    pad = 0.1 * (max(hi) - min(lo)) + (theta[1] - theta[0])
+    return max(0.0, min(lo) - pad), min(float(theta[-1]), max(hi) + pad)
+
+
+def _rebinned(theta: np.ndarray, e: np.ndarray, factor: int) -> tuple[np.ndarray, np.ndarray]:
+    n = (theta.size // factor) * factor
+    return theta[:n].reshape(-1, factor).mean(axis=1), e[:n].reshape(-1, factor).mean(axis=1)
+
+
+def rtd(cube: xr.Dataset, *, beta: float, gamma: float) -> Figure:
+    """E(theta) of every (mixing, sigma) at (beta, gamma) with its fitted ADM (module docstring)."""
+    _require(cube, "rtd_mc", "mean_residence_mc", "d_ax_mc", "plug_time_mc")
+    fills, lengths = cube["fill"].values, cube["kiln_length"].values
+    theta = cube["theta"].values
+    dtheta = float(theta[1] - theta[0]) if theta.size > 1 else 1.0
+    fig, axes = new_figure(len(fills), len(lengths))
+    sel = {"beta": beta, "gamma": gamma}
+    combos = [(m, s) for m in _mixings(cube) for s in cube["sigma"].values]
+    for row, fill in zip(axes, fills):
+        for ax, length in zip(row, lengths):
+            at = dict(sel, fill=fill, kiln_length=length)
+            curves = [select(cube["rtd_mc"], **at, mixing=m, sigma=s).values for m, s in combos]
+            lo, hi = _panel_range(curves, theta)
+            factor = max(1, int((hi - lo) / dtheta / PANEL_BINS))
+            for k, ((mixing, sigma), e) in enumerate(zip(combos, curves)):
+                x, y = _rebinned(theta, e, factor)
+                label = f"{MIXING_TEXT.get(mixing, mixing)}, sigma = {sigma:g}"
+                (line,) = ax.step(x, y, where="mid", linewidth=1.0, color=f"C{k % 10}", label=label)
+                point = dict(at, mixing=mixing, sigma=sigma)
+                mean = float(select(cube["mean_residence_mc"], **point))
+                d_ax = float(select(cube["d_ax_mc"], **point))
+                t_p = float(select(cube["plug_time_mc"], **point))
+                if np.isfinite(mean) and np.isfinite(d_ax) and d_ax > 0:
+                    fine = np.linspace(lo, hi, 400)
+                    ax.plot(
+                        fine,
+                        t_p * adm_rtd(fine * t_p, length, length / mean, d_ax),
+                        "--",
+                        color=line.get_color(),
+                        linewidth=0.8,
+                    )
+            ax.set_xlim(lo, hi)
+            ax.set_xlabel("theta = t / t_p (1)")
+            ax.set_ylabel("E(theta) (1)")
+            ax.set_title(f"fill = {fill:g}, L_k = {length:g} m")
+    handles, labels = axes[0, 0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="outside right upper", fontsize="small", title="dashed: fitted ADM")
+    n = cube.attrs.get("particles_rtd")
+    fig.suptitle(
+        f"Residence-time distributions of a pulse: beta = {beta:g} deg, gamma = {gamma:g} deg"
+        + (f", N = {int(n)}" if n is not None else "")
+    )
+    return fig
+
+
+def peclet(cube: xr.Dataset, *, gamma: float) -> Figure:
+    """Pe against the kiln length for every (beta, sigma) at ``gamma`` (module docstring)."""
+    _require(cube, "peclet_mc", "peclet_se_mc", "plug_time_mc", "d_ax_renewal_mc")
+    fills, mixings = cube["fill"].values, _mixings(cube)
+    lengths = cube["kiln_length"].values
+    betas = [b for b in cube["beta"].values if np.isfinite(cube["peclet_mc"].sel(beta=b)).any()]
+    fig, axes = new_figure(len(fills), len(mixings))
+    for row, fill in zip(axes, fills):
+        for ax, mixing in zip(row, mixings):
+            for i, beta in enumerate(betas):
+                for j, sigma in enumerate(cube["sigma"].values):
+                    at = dict(fill=fill, beta=beta, gamma=gamma, mixing=mixing, sigma=sigma)
+                    pe = select(cube["peclet_mc"], **at).values
+                    se = select(cube["peclet_se_mc"], **at).values
+                    ax.errorbar(
+                        lengths,
+                        pe,
+                        yerr=BAND_SE * se,
+                        color=f"C{i % 10}",
+                        linestyle=LINESTYLES[j % len(LINESTYLES)],
+                        marker="o",
+                        markersize=3,
+                        linewidth=1.0,
+                        capsize=2,
+                        label=f"beta {beta:g} deg, sigma {sigma:g}",
+                    )
+                    d_inf = float(select(cube["d_ax_renewal_mc"], **at))
+                    if np.isfinite(d_inf) and d_inf > 0:
+                        v = lengths / select(cube["plug_time_mc"], **at).values
+                        ax.plot(lengths, v * lengths / d_inf, ":", color=f"C{i % 10}", linewidth=1.0)
+            ax.set_xscale("log")
+            ax.set_yscale("log")
+            ax.set_xlabel("kiln length L_k (m)")
+            ax.set_ylabel("Pe = v L_k / D_ax (1)")
+            ax.set_title(f"fill = {fill:g}, {MIXING_TEXT.get(mixing, mixing)}")
+    handles, labels = axes[0, 0].get_legend_handles_labels()
+    fig.legend(
+        handles, labels, loc="outside right upper", fontsize="small", title="dotted: long-kiln limit (renewal-reward)"
+    )
+    fig.suptitle(f"Peclet number of the fitted axial dispersion model, gamma = {gamma:g} deg")
+    return fig
