@@ -40,7 +40,7 @@ TINY = {
 }
 N_POINTS = 2 * 4 * 3 * 2 * 2
 N_SLICES = 2  # one per sigma (rotdisp.sweep.mc.SLICE_DIMS)
-FIGURES = ("rmsd_mc_perfect", "rmsd_mc_collisional", "rmsd_mc_nomix", "collapse", "rtd", "peclet")
+FIGURES = ("rmsd_mc_perfect", "rmsd_mc_collisional", "rmsd_mc_nomix", "collapse", "rtd", "peclet", "dispersion_share")
 
 
 def with_changes(**sections):

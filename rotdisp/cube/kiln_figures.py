@@ -8,6 +8,7 @@ r"""Figures of the kiln's residence times in the cube (``rtd_mc``, ``peclet_mc``
   a line per (beta, sigma) at one gamma with +-2 standard errors; for perfect mixing the long-kiln
   limit of the renewal-reward closed form, Pe = v L_k / D_ax,inf (D_ax,inf = ``d_ax_renewal_mc``),
   dotted.
+- :func:`dispersion_share`  the geometric share of RMSD(t) and of D_ax (paper question iv).
 """
 
 from __future__ import annotations
@@ -145,4 +146,56 @@ def peclet(cube: xr.Dataset, *, gamma: float) -> Figure:
         handles, labels, loc="outside right upper", fontsize="small", title="dotted: long-kiln limit (renewal-reward)"
     )
     fig.suptitle(f"Peclet number of the fitted axial dispersion model, gamma = {gamma:g} deg")
+    return fig
+
+
+def dispersion_share(cube: xr.Dataset, *, beta: float, gamma: float, sigma: float) -> Figure:
+    """Geometric against collisional dispersion: the geometric share X(sigma = 0) / X(sigma) of the
+    RMSD(t) (left: every fill and mixing hypothesis at beta, gamma) and of D_ax (right: perfect
+    mixing, the longest kiln, against beta for every fill and gamma; crosses, the renewal-reward
+    long-kiln limit). The two parts add (Section 2: the a^2 and sigma^2 terms), so the collisional
+    share is one minus it."""
+    _require(cube, "rmsd_mc", "d_ax_mc", "d_ax_renewal_mc")
+    fig, axes = new_figure(1, 2)
+    left, right = axes[0]
+    t = cube["t"].values
+    for i, fill in enumerate(cube["fill"].values):
+        for j, mixing in enumerate(_mixings(cube)):
+            at = dict(fill=fill, beta=beta, gamma=gamma, mixing=mixing)
+            geo = select(cube["rmsd_mc"], **at, sigma=0.0).values
+            total = select(cube["rmsd_mc"], **at, sigma=sigma).values
+            with np.errstate(invalid="ignore", divide="ignore"):
+                share = np.where(total > 0, geo / total, np.nan)
+            left.plot(
+                t,
+                share,
+                color=f"C{i % 10}",
+                linestyle=LINESTYLES[j % len(LINESTYLES)],
+                linewidth=1.0,
+                label=f"fill {fill:g}, {MIXING_TEXT.get(mixing, mixing)}",
+            )
+    left.set_ylim(0.0, 1.05)
+    left.set_xlabel("t (s)")
+    left.set_ylabel("RMSD(sigma = 0) / RMSD(sigma) (1)")
+    left.set_title(f"RMSD(t), beta = {beta:g}, gamma = {gamma:g} deg", fontsize="medium")
+    left.legend(fontsize="small")
+    longest = cube["kiln_length"].values[-1]
+    betas = [b for b in cube["beta"].values if np.isfinite(cube["d_ax_mc"].sel(beta=b)).any()]
+    for i, fill in enumerate(cube["fill"].values):
+        for j, g in enumerate(cube["gamma"].values):
+            at = dict(fill=fill, gamma=g, mixing="perfect", kiln_length=longest)
+            d0 = np.array([float(select(cube["d_ax_mc"], **at, beta=b, sigma=0.0)) for b in betas])
+            d1 = np.array([float(select(cube["d_ax_mc"], **at, beta=b, sigma=sigma)) for b in betas])
+            style = dict(color=f"C{i % 10}", linestyle=LINESTYLES[j % len(LINESTYLES)], linewidth=1.0)
+            right.plot(betas, d0 / d1, marker="o", markersize=3, label=f"fill {fill:g}, gamma {g:g} deg", **style)
+            at.pop("kiln_length")
+            r0 = [float(select(cube["d_ax_renewal_mc"], **at, beta=b, sigma=0.0)) for b in betas]
+            r1 = [float(select(cube["d_ax_renewal_mc"], **at, beta=b, sigma=sigma)) for b in betas]
+            right.plot(betas, np.array(r0) / np.array(r1), "x", color=style["color"], markersize=6)
+    right.set_ylim(0.0, 1.05)
+    right.set_xlabel("beta (deg)")
+    right.set_ylabel("D_ax(sigma = 0) / D_ax(sigma) (1)")
+    right.set_title(f"D_ax, perfect mixing, L_k = {longest:g} m (x: long-kiln limit)", fontsize="medium")
+    right.legend(fontsize="small")
+    fig.suptitle(f"Geometric share of the dispersion at sigma = {sigma:g} (question iv); collisional = 1 - it")
     return fig

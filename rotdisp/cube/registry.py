@@ -82,6 +82,9 @@ FIGURES = {
     # the kiln's residence times (rotdisp.cube.kiln_figures)
     "rtd": FigureSpec("kiln_figures", "rtd", ("cube",), "rtd", "Kiln", "RTD against the axial dispersion model"),
     "peclet": FigureSpec("kiln_figures", "peclet", ("cube",), "peclet", "Kiln", "Peclet number against kiln length"),
+    "dispersion_share": FigureSpec(
+        "kiln_figures", "dispersion_share", ("cube",), "dispersion_share", "Kiln", "Geometric against collisional"
+    ),
     "rmsd_dem_vs_mc": _dem("dem_figures", "rmsd_dem_vs_mc", ("cube",), "rmsd_dem_vs_mc"),
     "rmsd_dem_vs_nomix": _dem("dem_figures", "rmsd_dem_vs_nomix", ("cube",), "rmsd_dem_vs_nomix"),
     "sigma_calibration": _dem("dem_figures", "sigma_calibration", ("cube",), "sigma_calibration"),
@@ -109,8 +112,10 @@ class FigureJob:
 
 
 def _on_grid(grid: Mapping[str, Sequence], needs: Mapping) -> bool:
+    """Whether every value of ``needs`` (one value, or a list of values, per axis) is on the grid."""
     values = {d: {canonical_value(d, v) for v in grid[d]} for d in needs}
-    return all(canonical_value(d, v) in values[d] for d, v in needs.items())
+    wanted = {d: v if isinstance(v, (list, tuple)) else [v] for d, v in needs.items()}
+    return all(canonical_value(d, x) in values[d] for d, xs in wanted.items() for x in xs)
 
 
 def plan(
@@ -149,12 +154,17 @@ def plan(
                 )
             else:
                 notes.append(f"figure {name} skipped: it needs {needs} on the grid (see figures: in the config)")
-        kiln = {"rtd": conditions_paper, "peclet": {"gamma": figures["gamma"]}}
-        for name, conditions in kiln.items():
-            if _on_grid(grid, conditions):
+        share = dict(conditions_paper, sigma=figures["sigma_collisional"])
+        kiln = {
+            "rtd": (conditions_paper, conditions_paper),
+            "peclet": ({"gamma": figures["gamma"]}, {"gamma": figures["gamma"]}),
+            "dispersion_share": (dict(share, sigma=[0.0, figures["sigma_collisional"]]), share),
+        }
+        for name, (needs, conditions) in kiln.items():
+            if _on_grid(grid, needs):
                 jobs.append(FigureJob(name, {"cube": None}, conditions, FIGURES[name].caption))
             else:
-                notes.append(f"figure {name} skipped: it needs {conditions} on the grid (see figures: in the config)")
+                notes.append(f"figure {name} skipped: it needs {needs} on the grid (see figures: in the config)")
     if with_dem and dem_points:
         betas = sorted(
             {float(p["beta"]) for p in dem_points if float(p["beta"]) != paper.BETA_HORIZONTAL}
