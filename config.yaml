@@ -54,14 +54,17 @@ mc:
 # at z = 0, each particle's first passage through z = L_k (exact: the time of the avalanche that
 # lands at or beyond L_k), the RTD E(theta) on theta = t / t_p (t_p = L_k / v, v the bulk velocity),
 # the mean residence time, and D_ax and Pe = v L_k / D_ax of the axial dispersion model fitted by
-# moments (cube: rtd_mc, mean_residence_mc, d_ax_mc, peclet_mc; figures rtd.png, peclet.png). Each
-# point uses the first `particles` particles of its RMSD run (same seed, same histories). Cost: at
-# most particles x (avalanches to t_max) per point, ~3e8 avalanches for the default grid.
+# moments (cube: rtd_mc, mean_residence_mc, d_ax_mc, peclet_mc; figures rtd.png, peclet.png,
+# dispersion_share.png). Each point uses the first `particles` particles of its RMSD run (same
+# seed, same histories). Cost: two jobs (one per sigma); each particle runs until it passes the
+# longest kiln or theta_max plug-flow times, at most 1.2e8 avalanches a job at 500 particles
+# (rotdisp.sweep.mc.ResidenceSweep.slice_cost; with perfect mixing a particle stops near one
+# plug-flow time, so about a third of that), against 1.3e8 for an RMSD job of 1e5 particles.
 kiln:
   # kiln lengths L_k [m], ascending, each > 0 (at most 64)
   lengths: [1.0, 5.0, 20.0]
-  # particles per point, integer >= 1 (the spread of the RTD has a relative error ~ sqrt(2 / N))
-  particles: 1000
+  # particles per point, integer >= 1 (D_ax and Pe have a relative error ~ sqrt(2 / N): 6 % here)
+  particles: 500
   # end of the RTD grid and of the run, in units of t_p [1], > 1; particles still in the kiln then
   # are counted in exited_mc
   theta_max: 3.0

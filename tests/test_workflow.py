@@ -73,6 +73,33 @@ def test_dry_run_of_the_default_config_plans_every_grid_point(tmp_path):
     assert not (tmp_path / "results").exists()
 
 
+def test_dry_run_of_the_study_config_plans_the_open_questions(tmp_path):
+    """config_study.yaml (docs/study.md), merged over config.yaml: four fills in the Monte Carlo and
+    the DEM, the DEM at two cell lengths, and the figures of the questions."""
+    out = snakemake(tmp_path, "-n", "--configfile", str(REPO / "config.yaml"), str(REPO / "config_study.yaml"))
+    text = out.stdout + out.stderr
+    assert out.returncode == 0, text
+    counts = job_counts(text)
+    assert counts == {
+        "mc_slice": N_SLICES,
+        "mc_rtd": N_SLICES,
+        "cube": 1,
+        "figures": 1,
+        "all": 1,
+        # four fills x (beta 7.5 and the horizontal drum) x two L; the calibration per (fill, L)
+        "dem_run": 16,
+        "dem_analyse": 16,
+        "dem_calibrate": 8,
+        "mc_matched": 32,
+    }
+    for fill in (0.15, 0.35):
+        assert f"results/dem/fill~{fill}_beta~7.5_length~0.021.nc" in text
+        assert f"results/points/rtd/fill~{fill}_beta~10.0_gamma~32.0_mixing~none_sigma~0.055.nc" in text
+    for name in ("dispersion_share", "length_independence", "rtd", "peclet"):
+        assert f"results/figures/{name}.png" in text
+    assert not (tmp_path / "results").exists()
+
+
 def test_the_longest_dem_runs_of_the_default_have_the_highest_priority(tmp_path):
     """With -j2 the two fill-0.5 runs (twice the particles of fill 0.26, the same steps) must start
     first, one per core: Snakemake's DAG gives each dem_run job the priority of its stepping minutes
