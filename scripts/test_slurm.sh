@@ -66,6 +66,7 @@ grid: {fill: [0.26], beta: [7.5], gamma: [28.0], mixing: [perfect, none], sigma:
 cylinder: {radius: 0.05, rps: 0.08333333333333333}
 time: {t_end: 2.4, dt_out: 0.12}
 mc: {particles: 2000, base_seed: 11}
+kiln: {lengths: [0.2, 0.5], particles: 200, theta_max: 3.0, theta_bins: 300}
 figures: {beta: 7.5, gamma: 28.0, sigma_collisional: 0.055}
 dem:
   grid: {fill: [0.26], beta: [7.5], length: [0.012]}

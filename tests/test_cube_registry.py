@@ -46,8 +46,9 @@ def test_a_plan_skips_figures_off_the_grid_with_a_note_and_adds_length_independe
     grid = {"fill": [0.26], "beta": [5.0], "gamma": [28.0], "mixing": ["perfect"], "sigma": [0.0]}
     figures = {"beta": 7.5, "gamma": 28.0, "sigma_collisional": 0.055}
     jobs, notes = registry.plan(["mc"], grid, figures)
-    assert [j.name for j in jobs] == ["collapse"] and jobs[0].caption == "collapse"
-    assert len(notes) == 3 and all("skipped" in n for n in notes)
+    # peclet needs gamma only; rtd and dispersion_share beta 7.5 too
+    assert [j.name for j in jobs] == ["collapse", "peclet"] and jobs[0].caption == "collapse"
+    assert len(notes) == 5 and all("skipped" in n for n in notes)
     dem = [{"fill": 0.26, "beta": b, "length": L} for b in (0.0, 5.0) for L in (0.012, 0.021)]
     jobs, _ = registry.plan(["mc", "dem"], grid, figures, dem)
     by_name = {j.name: j for j in jobs}

@@ -11,6 +11,7 @@ returns them as DEM grid points, which the workflow turns into its file names.
 
 The figure functions live in :mod:`rotdisp.cube.figures` (the Monte Carlo, Figs. 3-5 and Eq. 12),
 :mod:`rotdisp.cube.kiln_figures` (the kiln's residence times and Peclet numbers),
+:mod:`rotdisp.cube.study_figures` (the open questions: against the fill),
 :mod:`rotdisp.cube.dem_figures` and :mod:`rotdisp.cube.dem_maps` (the DEM, Figs. 4, 6, 7); the
 registry names them by module and function and imports them when a figure is drawn, because
 importing matplotlib and the DEM analysis costs ~1 s that the workflow's parse (which only
@@ -92,6 +93,7 @@ FIGURES = {
     "displacement_map": _dem("dem_maps", "displacement_map", ("points",), "displacement_map"),
     "snapshot": _dem("dem_maps", "snapshot", ("trajectory",), "snapshot"),
     "length_independence": _dem("dem_figures", "length_independence", ("cube",), "length_independence"),
+    "fill_dependence": _dem("study_figures", "fill_dependence", ("cube",), "sigma_cal, gamma_dem, oscillations"),
 }
 
 
@@ -184,6 +186,8 @@ def plan(
         ]
         if len(lengths) >= 2:
             dem.append(("length_independence", cube, {"beta": beta}))
+        if len(fills) >= 2:
+            dem.append(("fill_dependence", cube, {"beta": beta}))
         jobs += [FigureJob(name, inputs, conditions, FIGURES[name].caption) for name, inputs, conditions in dem]
     return jobs, notes
 
