@@ -12,6 +12,8 @@
 #   results/
 #     points/mc/fill~F_beta~B_gamma~G_mixing~M_sigma~S.nc
 #                        one Monte Carlo run per grid point (rotdisp.montecarlo.simulate)
+#     points/rtd/fill~F_beta~B_gamma~G_mixing~M_sigma~S.nc
+#                        its residence times in the kilns of kiln.lengths (rotdisp.montecarlo.rtd)
 #     dem/fill~F_beta~B_length~L.nc
 #                        one DEM trajectory per DEM point (rotdisp dem; while running also
 #                        .ckpt.npz and .parts/, from which a killed run continues)
@@ -25,13 +27,16 @@
 #     rmsd.nc            the cube (rotdisp.cube): rmsd_mc, ... on (fill, beta, gamma, mixing, sigma, t);
 #                        rmsd_dem, rmsd_dem_err, gamma_dem, fill_dem, axial_velocity_dem on
 #                        (fill, beta, length[, t]); sigma_cal(fill, length); rmsd_mc_matched on
-#                        (fill, beta, mixing, length, t); tn(t), tan_alpha(beta, gamma); units, long
+#                        (fill, beta, mixing, length, t); rtd_mc, mean_residence_mc, d_ax_mc,
+#                        peclet_mc, ... on (fill, beta, gamma, mixing, sigma, kiln_length[, theta]);
+#                        tn(t), tan_alpha(beta, gamma); units, long
 #                        names, provenance and the config used as attributes
 #     figures/           rmsd_mc_perfect.png (Fig. 3), rmsd_mc_collisional.png (Fig. 4),
 #                        rmsd_mc_nomix.png (Fig. 5), collapse.png (Eq. 12), rmsd_dem_vs_mc.png (Fig. 4
 #                        with the DEM), rmsd_dem_vs_nomix.png, sigma_calibration.png,
 #                        displacement_map.png (Fig. 7), snapshot.png (Fig. 6), axial_velocity.png,
-#                        length_independence.png (two or more L)
+#                        length_independence.png (two or more L), fill_dependence.png (two or more
+#                        fills), rtd.png, peclet.png, dispersion_share.png (the kiln)
 #     logs/<rule>/<job>.log, benchmarks/<rule>/<job>.tsv
 #                        one log and one Snakemake benchmark (wall time s, memory MB of its process) per
 #                        job; a slice's log holds each point's equivalent `rotdisp mc` command
