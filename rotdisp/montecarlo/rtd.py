@@ -19,7 +19,8 @@ Kernel: :func:`exit_times` draws every particle's history from its own random st
 (:func:`rotdisp.montecarlo.kernel.initial_position` and :func:`~rotdisp.montecarlo.kernel.avalanche`
 are shared), so a seed gives the same particle histories in both; it stops a particle when it has
 passed the longest kiln or at t_max. Memory O(N K) for K kiln lengths (the N x K exit times);
-each particle writes its own row, so the result is bitwise independent of the thread count.
+the particles are spread over the threads one by one (each draws from its own stream and writes its
+own row), so the result is bitwise independent of the thread count.
 
 Axial dispersion model (ADM) and its fit
     The ADM, dc/dt + v dc/dz = D_ax d^2c/dz^2, with the boundary conditions of the model (open
@@ -69,7 +70,6 @@ from rotdisp.io import provenance
 from rotdisp.montecarlo import theory
 from rotdisp.montecarlo.kernel import arc_half_angle, avalanche, initial_position
 from rotdisp.montecarlo.kiln import ResidenceParams
-from rotdisp.montecarlo.params import N_CHUNKS
 from rotdisp.montecarlo.rng import stream
 from rotdisp.points.contract import RTD_PROFILES
 from rotdisp.validation import check_range
@@ -82,25 +82,22 @@ def exit_times(n_particles, seed, radius, d, W, tan_a, sigma, perfect, omega, le
     n_len = lengths.size
     out = np.full((n_particles, n_len), np.inf)
     two_over_omega = 2.0 / omega
-    for c in prange(N_CHUNKS):
-        lo = c * n_particles // N_CHUNKS
-        hi = (c + 1) * n_particles // N_CHUNKS
-        for i in range(lo, hi):
-            s, w1, t, period = initial_position(stream(seed, i), radius, d, W, omega)
-            z = 0.0
-            k = 0
-            while t <= t_max:
-                s, w2, dz = avalanche(s, w1, W, tan_a, sigma, perfect)
-                z = z + dz
-                while k < n_len and z >= lengths[k]:
-                    out[i, k] = t  # the avalanche at t lands at or beyond L_k: first passage
-                    k += 1
-                if k == n_len:
-                    break
-                if perfect:
-                    period = two_over_omega * arc_half_angle(w2, d)
-                t += period
-                w1 = w2
+    for i in prange(n_particles):  # each particle its own stream and its own row: any thread count
+        s, w1, t, period = initial_position(stream(seed, i), radius, d, W, omega)
+        z = 0.0
+        k = 0
+        while t <= t_max:
+            s, w2, dz = avalanche(s, w1, W, tan_a, sigma, perfect)
+            z = z + dz
+            while k < n_len and z >= lengths[k]:
+                out[i, k] = t  # the avalanche at t lands at or beyond L_k: first passage
+                k += 1
+            if k == n_len:
+                break
+            if perfect:
+                period = two_over_omega * arc_half_angle(w2, d)
+            t += period
+            w1 = w2
     return out
 
 
