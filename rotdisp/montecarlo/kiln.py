@@ -151,15 +151,21 @@ def bed_profile(p: KilnParams) -> dict[str, np.ndarray | float]:
 
 @dataclass(frozen=True)
 class ResidenceParams:
-    """Inputs of one residence-time run: a Monte Carlo point and the kilns.
+    """Inputs of one residence-time run (:mod:`rotdisp.montecarlo.rtd`): a Monte Carlo point and the kilns.
 
-    fill, beta, gamma, mixing, sigma, particles, seed, radius, rps : as :class:`MonteCarloParams`
-    lengths : tuple of float    kiln lengths L_k [m], ascending, each > 0 (at most 64)
-    theta_max : float           end of the RTD grid in theta = t / t_p, > 1; also the run's end,
-                                t_max = theta_max max(L_k) / v [s]
-    theta_bins : int            bins of the RTD histogram on [0, theta_max], in [1, 100000]: with
-                                perfect mixing Pe is 1e3 to 1e5 (sigma_theta = sqrt(2 / Pe) down
-                                to 0.005), so the bins must be narrow (default run: 0.001)
+    Attributes
+    ----------
+    fill, beta, gamma, mixing, sigma, particles, seed, radius, rps
+        as :class:`~rotdisp.montecarlo.params.MonteCarloParams` (validated by it)
+    lengths : tuple of float
+        kiln lengths L_k [m], ascending, each > 0, at most :data:`MAX_LENGTHS`
+    theta_max : float
+        end of the RTD grid in theta = t / t_p, > 1 [1]; also the run's end,
+        t_max = theta_max max(L_k) / v [s]
+    theta_bins : int
+        bins of the RTD histogram on [0, theta_max], in [1, :data:`MAX_BINS`]: with perfect mixing
+        Pe is 1e3 to 1e5 (sigma_theta = sqrt(2 / Pe) down to 0.005), so the bins must be narrow
+        (default run: 0.001)
     """
 
     fill: float

@@ -110,14 +110,20 @@ class MonteCarloSweep:
 class ResidenceSweep:
     """The residence-time settings every Monte Carlo point of a sweep shares (the ``kiln`` block).
 
-    lengths : list of float   kiln lengths L_k [m]
-    particles : int           N of the residence-time runs (the first N particles of the point's
-                              RMSD run: the same seed, the same histories)
-    theta_max : float         end of the RTD grid and of the run, in t / t_p [1]
-    theta_bins : int          bins of the RTD on [0, theta_max]
-
     The point's fill, beta, gamma, mixing, sigma, its seed and the cylinder come from
     :class:`MonteCarloSweep`.
+
+    Attributes
+    ----------
+    lengths : tuple of float
+        kiln lengths L_k [m]
+    particles : int
+        N of the residence-time runs: the first N particles of the point's RMSD run (the same
+        seed, the same histories)
+    theta_max : float
+        end of the RTD grid and of the run, in t / t_p [1]
+    theta_bins : int
+        bins of the RTD on [0, theta_max]
     """
 
     lengths: tuple[float, ...]
