@@ -358,5 +358,10 @@ def test_adding_one_grid_value_runs_only_its_points_then_the_cube_and_the_figure
     assert logs.count("same as: rotdisp mc") == N_POINTS // 4 and logs.count("kept") == N_POINTS
     ran = re.findall(r"same as: rotdisp mc .* -o (\S+)$", logs, flags=re.M)
     assert len(ran) == N_POINTS // 4 and all("_beta~12.5_" in p for p in ran)
+    # the residence times likewise: only the new points run
+    rtd_logs = "".join(p.read_text() for p in (sweep / "results" / "logs" / "mc_rtd").iterdir())
+    assert rtd_logs.count("kept") == N_POINTS
+    ran = re.findall(r"\] (results/points/rtd/\S+): ", rtd_logs)
+    assert len(ran) == N_POINTS // 4 and all("_beta~12.5_" in p for p in ran)
     with xr.open_dataset(sweep / "results" / "rmsd.nc") as ds:
         assert ds.sizes["beta"] == 5

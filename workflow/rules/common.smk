@@ -90,7 +90,7 @@ wildcard_constraints:
 AXIS = {d: sorted({p[d] for p in POINTS}) for d in rgrid.MC_DIMS}
 SLICE_NAME = "_".join(f"{d}~{{{d}}}" for d in mc_sweep.SLICE_DIMS)  # a slice job's log and benchmark
 MC_POINT_FILE = "results/points/mc/fill~{fill}_beta~{beta}_gamma~{gamma}_mixing~{mixing}_sigma~{sigma}.nc"
-RTD_POINT_FILE = MC_POINT_FILE.replace("/mc/", "/rtd/")
+RTD_POINT_FILE = "results/points/rtd/fill~{fill}_beta~{beta}_gamma~{gamma}_mixing~{mixing}_sigma~{sigma}.nc"
 DEM_TRAJ = "results/dem/fill~{fill}_beta~{beta}_length~{length}.nc"
 DEM_POINT_FILE = "results/points/dem/fill~{fill}_beta~{beta}_length~{length}.nc"
 CAL_FILE = "results/points/cal/fill~{fill}_length~{length}.nc"
