@@ -361,7 +361,7 @@ def test_adding_one_grid_value_runs_only_its_points_then_the_cube_and_the_figure
     # the residence times likewise: only the new points run
     rtd_logs = "".join(p.read_text() for p in (sweep / "results" / "logs" / "mc_rtd").iterdir())
     assert rtd_logs.count("kept") == N_POINTS
-    ran = re.findall(r"\] (results/points/rtd/\S+): ", rtd_logs)
+    ran = re.findall(r" s\] (results/points/rtd/\S+): \{", rtd_logs)  # "[  0.123 s] <file>: {params}"
     assert len(ran) == N_POINTS // 4 and all("_beta~12.5_" in p for p in ran)
     with xr.open_dataset(sweep / "results" / "rmsd.nc") as ds:
         assert ds.sizes["beta"] == 5
