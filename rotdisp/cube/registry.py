@@ -10,6 +10,8 @@ or a Dataset); ``points``, DEM point files; ``trajectory``, one DEM trajectory. 
 returns them as DEM grid points, which the workflow turns into its file names.
 
 The figure functions live in :mod:`rotdisp.cube.figures` (the Monte Carlo, Figs. 3-5 and Eq. 12),
+:mod:`rotdisp.cube.kiln_figures` (the kiln's residence times and Peclet numbers),
+:mod:`rotdisp.cube.study_figures` (the open questions: against the fill),
 :mod:`rotdisp.cube.dem_figures` and :mod:`rotdisp.cube.dem_maps` (the DEM, Figs. 4, 6, 7),
 :mod:`rotdisp.cube.dem_layer` (the DEM's flowing layer); the
 registry names them by module and function and imports them when a figure is drawn, because
@@ -79,6 +81,12 @@ FIGURES = {
         function_with_dem="dem_figures.collapse_with_dem",
         caption_with_dem="collapse_with_dem",
     ),
+    # the kiln's residence times (rotdisp.cube.kiln_figures)
+    "rtd": FigureSpec("kiln_figures", "rtd", ("cube",), "rtd", "Kiln", "RTD against the axial dispersion model"),
+    "peclet": FigureSpec("kiln_figures", "peclet", ("cube",), "peclet", "Kiln", "Peclet number against kiln length"),
+    "dispersion_share": FigureSpec(
+        "kiln_figures", "dispersion_share", ("cube",), "dispersion_share", "Kiln", "Geometric against collisional"
+    ),
     "rmsd_dem_vs_mc": _dem("dem_figures", "rmsd_dem_vs_mc", ("cube",), "rmsd_dem_vs_mc"),
     "rmsd_dem_vs_nomix": _dem("dem_figures", "rmsd_dem_vs_nomix", ("cube",), "rmsd_dem_vs_nomix"),
     "sigma_calibration": _dem("dem_figures", "sigma_calibration", ("cube",), "sigma_calibration"),
@@ -88,6 +96,7 @@ FIGURES = {
     "length_independence": _dem("dem_figures", "length_independence", ("cube",), "length_independence"),
     "passages": _dem("dem_layer", "passages", ("cube",), "passages"),
     "layer_profile": _dem("dem_layer", "layer_profile", ("cube",), "layer_profile"),
+    "fill_dependence": _dem("study_figures", "fill_dependence", ("cube",), "sigma_cal, gamma_dem, oscillations"),
 }
 
 
@@ -108,8 +117,10 @@ class FigureJob:
 
 
 def _on_grid(grid: Mapping[str, Sequence], needs: Mapping) -> bool:
+    """Whether every value of ``needs`` (one value, or a list of values, per axis) is on the grid."""
     values = {d: {canonical_value(d, v) for v in grid[d]} for d in needs}
-    return all(canonical_value(d, v) in values[d] for d, v in needs.items())
+    wanted = {d: v if isinstance(v, (list, tuple)) else [v] for d, v in needs.items()}
+    return all(canonical_value(d, x) in values[d] for d, xs in wanted.items() for x in xs)
 
 
 def plan(
@@ -148,6 +159,17 @@ def plan(
                 )
             else:
                 notes.append(f"figure {name} skipped: it needs {needs} on the grid (see figures: in the config)")
+        share = dict(conditions_paper, sigma=figures["sigma_collisional"])
+        kiln = {
+            "rtd": (conditions_paper, conditions_paper),
+            "peclet": ({"gamma": figures["gamma"]}, {"gamma": figures["gamma"]}),
+            "dispersion_share": (dict(share, sigma=[0.0, figures["sigma_collisional"]]), share),
+        }
+        for name, (needs, conditions) in kiln.items():
+            if _on_grid(grid, needs):
+                jobs.append(FigureJob(name, {"cube": None}, conditions, FIGURES[name].caption))
+            else:
+                notes.append(f"figure {name} skipped: it needs {needs} on the grid (see figures: in the config)")
     if with_dem and dem_points:
         betas = sorted(
             {float(p["beta"]) for p in dem_points if float(p["beta"]) != paper.BETA_HORIZONTAL}
@@ -169,6 +191,8 @@ def plan(
         ]
         if len(lengths) >= 2:
             dem.append(("length_independence", cube, {"beta": beta}))
+        if len(fills) >= 2:
+            dem.append(("fill_dependence", cube, {"beta": beta}))
         jobs += [FigureJob(name, inputs, conditions, FIGURES[name].caption) for name, inputs, conditions in dem]
     return jobs, notes
 

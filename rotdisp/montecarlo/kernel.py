@@ -3,7 +3,8 @@
 See :mod:`rotdisp.montecarlo` for the model (the mixing models, Eq. 9 and its variants, and the
 time in the flowing layer) and the algorithm (difference-array accumulation, one random stream
 per particle, a fixed number of chunks). The pieces of one avalanche are small inlined functions
-that other event loops can reuse: :func:`landing` (the landing point w2), :func:`layer_time`
+that other event loops can reuse: :func:`initial_position` (a start uniform over the bed),
+:func:`avalanche` (landing point and axial step), :func:`landing` (the landing point w2), :func:`layer_time`
 (t_s) and :func:`arc_half_angle` (the rigid-rotation time T(w) = 2 atan2(w, d) / Omega).
 """
 
@@ -117,6 +118,41 @@ def layer_time(w1, w2, t0, slope):
     return t0 + slope * (w1 + w2)
 
 
+@njit(cache=True, inline="always", error_model="numpy")
+def initial_position(s, radius, d, W, omega):
+    """A particle's start, uniform over the bed's cross-section: (s, w1, t1, T(w1)) from stream state ``s``.
+
+    The point is drawn by rejection from the box of the bed segment {x^2 + q^2 <= R^2, q >= d}
+    (q the distance below the axis; the rotation carries the point towards +x); w1 is the
+    half-chord of its circle, t1 the time it reaches the surface at A and T(w1) its period.
+    """
+    depth = radius - d
+    r2max = radius * radius
+    while True:
+        s, ux = uniform(s)
+        s, uq = uniform(s)
+        x = W * (2.0 * ux - 1.0)
+        q = d + depth * uq
+        if x * x + q * q <= r2max:
+            break
+    w1 = math.sqrt(max(x * x + q * q - d * d, 0.0))
+    half_arc = arc_half_angle(w1, d)
+    return s, w1, (half_arc - math.atan2(x, q)) / omega, 2.0 * half_arc / omega
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def avalanche(s, w1, W, tan_a, sigma, mode, p_mix, cdf):
+    """One avalanche from A at w1: (s, w2, dz, moved), the landing point (:func:`landing`), the
+    axial step (Eq. 7 plus the collisional term sigma (w1 + w2) xi) and whether w2 was redrawn."""
+    s, w2, moved = landing(s, w1, W, mode, p_mix, cdf)
+    span = w1 + w2
+    dz = tan_a * span
+    if sigma > 0.0:
+        s, xi = normal(s)
+        dz += sigma * span * xi
+    return s, w2, dz, moved
+
+
 @njit(cache=True, parallel=True, error_model="numpy")
 def _power_sums(n_particles, seed, radius, d, W, tan_a, sigma, mode, p_mix, cdf, t0, slope, omega, dt_out, n_times):
     """Power sums S_p(t_j) = sum_i z_i(t_j)^p, p = 1..4, and the number of avalanches up to t_j,
@@ -129,34 +165,14 @@ def _power_sums(n_particles, seed, radius, d, W, tan_a, sigma, mode, p_mix, cdf,
     t_last = (n_times - 1) * dt_out
     inv_dt = 1.0 / dt_out
     two_over_omega = 2.0 / omega
-    depth = radius - d
-    r2max = radius * radius
     for c in prange(N_CHUNKS):
         lo = c * n_particles // N_CHUNKS
         hi = (c + 1) * n_particles // N_CHUNKS
         for i in range(lo, hi):
-            s = stream(seed, i)
-            # uniform point of the bed segment {x^2 + q^2 <= R^2, q >= d} by rejection from its box;
-            # q = distance below the axis, the rotation carries the point towards +x
-            while True:
-                s, ux = uniform(s)
-                s, uq = uniform(s)
-                x = W * (2.0 * ux - 1.0)
-                q = d + depth * uq
-                if x * x + q * q <= r2max:
-                    break
-            w1 = math.sqrt(max(x * x + q * q - d * d, 0.0))
-            half_arc = arc_half_angle(w1, d)
-            t = (half_arc - math.atan2(x, q)) / omega  # time to reach the surface at A
-            period = 2.0 * half_arc / omega  # T(w1); constant without mixing
+            s, w1, t, period = initial_position(stream(seed, i), radius, d, W, omega)
             z = 0.0
             while t <= t_last:
-                s, w2, moved = landing(s, w1, W, mode, p_mix, cdf)
-                span = w1 + w2
-                dz = tan_a * span
-                if sigma > 0.0:
-                    s, xi = normal(s)
-                    dz += sigma * span * xi
+                s, w2, dz, moved = avalanche(s, w1, W, tan_a, sigma, mode, p_mix, cdf)
                 t_s = layer_time(w1, w2, t0, slope)
                 t_book = t + 0.5 * t_s
                 if t_book > t_last:

@@ -17,7 +17,9 @@ only files that satisfy the model's :class:`PointContract` in :data:`CONTRACTS`:
   and, for the DEM, scalars measured from the run (its angle of repose, fill, axial velocity, the
   flowing layer's figures: :data:`LAYER_SCALARS`) and variables on dims of their own with
   coordinates every point shares (the landing densities, the velocity profile:
-  :data:`LAYER_FIELDS`), each with the declared ``units`` and a ``long_name``.
+  :data:`LAYER_FIELDS`; the residence-time files' kiln length and theta = t / t_p), each with the
+  declared ``units`` and a ``long_name``, every coordinate too. A model without the time grid
+  (``timed`` False: the residence times) has neither ``t`` nor ``dt_out``.
 
 A file that breaks the contract is refused with a message naming the file and everything that is
 wrong with it.
@@ -62,6 +64,12 @@ class PointContract:
     #: numeric attributes that differ between points, stacked as ``<a>_<model>`` on the model's axes:
     #: name -> (units, long_name)
     stacked: Mapping[str, tuple[str, str]] = field(default_factory=dict)
+    timed: bool = True  #: the file has the sweep's time grid ``t`` and ``dt_out``
+
+    @property
+    def common_attrs(self) -> tuple[str, ...]:
+        """The global attributes of :data:`COMMON_ATTRS` this model's files carry (no dt_out if untimed)."""
+        return COMMON_ATTRS if self.timed else tuple(a for a in COMMON_ATTRS if a != "dt_out")
 
     def cube_name(self, variable: str) -> str:
         """The name of a point file's variable in the cube."""
@@ -81,7 +89,7 @@ class PointContract:
         out = []
         if ds.attrs.get("model") != self.model_attr:
             out.append(f"attribute model = {ds.attrs.get('model')!r}, expected {self.model_attr!r}")
-        missing = [a for a in COMMON_ATTRS + self.dims + self.constants + tuple(self.stacked) if a not in ds.attrs]
+        missing = [a for a in self.common_attrs + self.dims + self.constants + tuple(self.stacked) if a not in ds.attrs]
         if missing:
             out.append(f"global attribute(s) {missing} missing")
         for name, (dims, units) in self.variables.items():
@@ -95,7 +103,13 @@ class PointContract:
                 out.append(f"variable {name!r} has units {v.attrs.get('units')!r}, expected {units!r}")
             if not v.attrs.get("long_name"):
                 out.append(f"variable {name!r} has no long_name")
-        out += _time_problems(ds)
+        for c in sorted({d for dims, _ in self.fields.values() for d in dims}):
+            if c not in ds.coords:
+                out.append(f"coordinate {c!r} missing")
+            elif not (ds[c].attrs.get("units") and ds[c].attrs.get("long_name")):
+                out.append(f"coordinate {c!r} has no units or no long_name")
+        if self.timed:
+            out += _time_problems(ds)
         return out
 
     def check(self, ds: xr.Dataset, source: str = "dataset") -> dict[str, float | str]:
@@ -184,6 +198,20 @@ LAYER_FIELDS = {
     "layer_fraction_by_rest_dem": (("layer_rest",), "1"),
     "passages_by_rest_dem": (("layer_rest",), "1"),
 }
+#: the residence-time file's variables (:mod:`rotdisp.montecarlo.rtd`): name -> (dims, units)
+RTD_PROFILES = {
+    "rtd": (("kiln_length", "theta"), "1"),
+    "mean_residence": (("kiln_length",), "s"),
+    "mean_residence_se": (("kiln_length",), "s"),
+    "residence_var": (("kiln_length",), "s2"),
+    "d_ax": (("kiln_length",), "m2 s-1"),
+    "d_ax_se": (("kiln_length",), "m2 s-1"),
+    "peclet": (("kiln_length",), "1"),
+    "peclet_se": (("kiln_length",), "1"),
+    "exited": (("kiln_length",), "1"),
+    "plug_time": (("kiln_length",), "s"),
+    "d_ax_renewal": ((), "m2 s-1"),
+}
 
 #: the point contract of each model, by model name
 CONTRACTS = {
@@ -242,6 +270,18 @@ CONTRACTS = {
         scalars={"p_fit": "1", "p_fit_err": "1"},
         constants=("particles", "radius", "rps"),
         cube_names={"rmsd": "rmsd_mc_p_fit", "p_fit": "p_fit", "p_fit_err": "p_fit_err"},
+    ),
+    "rtd": PointContract(
+        model="rtd",
+        model_attr="montecarlo_rtd",
+        title="Monte Carlo residence times",
+        dims=MODEL_DIMS["mc"],
+        series={},
+        fields=RTD_PROFILES,
+        constants=("particles", "theta_max", "theta_bins", "radius", "rps"),
+        timed=False,
+        # the cube's names: the Monte Carlo's residence times, on its axes and the kiln's
+        cube_names={v: f"{v}_mc" for v in RTD_PROFILES},
     ),
 }
 
