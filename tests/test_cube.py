@@ -282,7 +282,8 @@ def test_a_dem_like_point_file_gathers_on_fill_beta_length_beside_the_monte_carl
 def test_dem_points_with_different_layer_bins_are_refused(dem_runs):
     """Points whose flowing-layer coordinates differ (other analysis bins) cannot share a cube."""
     runs = [(p, ds.copy()) for p, ds in dem_runs]
-    runs[-1] = (runs[-1][0], runs[-1][1].assign_coords(layer_depth=runs[-1][1]["layer_depth"].values * 2))
+    depth = runs[-1][1]["layer_depth"]
+    runs[-1] = (runs[-1][0], runs[-1][1].assign_coords(layer_depth=(depth * 2).assign_attrs(depth.attrs)))
     with pytest.raises(ValueError, match="different coordinate 'layer_depth'"):
         cube.gather(runs, "dem")
 
