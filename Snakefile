@@ -66,6 +66,6 @@ include: "workflow/rules/figures.smk"
 rule all:
     localrule: True
     input:
-        cube="results/rmsd.nc",
+        cube=CUBE_FILE,
         figures=figure_files(),
     default_target: True

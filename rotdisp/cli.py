@@ -17,10 +17,10 @@ import argparse
 import importlib
 import os
 import sys
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
 import rotdisp
-from rotdisp.io import WriteFailed, out_of_memory
+from rotdisp.io import JobLog, WriteFailed, out_of_memory
 
 #: modules that contribute a sub-command, in the order ``--help`` lists them
 COMMAND_MODULES = ("rotdisp.montecarlo.cli", "rotdisp.dem.cli", "rotdisp.dem.analysis_cli", "rotdisp.cube.query")
@@ -58,9 +58,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Run ``rotdisp`` with ``argv`` (default: ``sys.argv[1:]``); returns the exit status (module docstring)."""
     parser = build_parser()
     args = parser.parse_args(argv)
-    prog = f"rotdisp {args.command}"
+    return run_reported(f"rotdisp {args.command}", lambda: args.func(args))
+
+
+def run_reported(prog: str, work: Callable[[], int | None]) -> int:
+    """``work()``'s exit status, with the commands' one-line errors on stderr, each starting ``prog``:
+    bad input (``ValueError``) 2, a full disk or a quota (:class:`~rotdisp.io.WriteFailed`) and
+    too little memory 1, an interrupt 130; a traceback only for a bug."""
     try:
-        status = int(args.func(args) or 0)
+        status = int(work() or 0)
         sys.stdout.flush()
         return status
     except ValueError as err:  # bad input: one clear line, no traceback
@@ -78,6 +84,17 @@ def main(argv: Sequence[str] | None = None) -> int:
     except BrokenPipeError:  # the reader of stdout went away (``| head``): stop quietly
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 1
+
+
+def run_job(log: str | os.PathLike, prog: str, work: Callable[[], object]) -> None:
+    """The body of a workflow job's script: its messages into the job's ``log`` (a
+    :class:`~rotdisp.io.JobLog`: a line a full disk refuses goes to the job's stderr, which Snakemake
+    shows), ``work()`` run as the commands run (:func:`run_reported`), the process ended with
+    ``work``'s status where that is not 0."""
+    sys.stderr = JobLog(log, fallback=sys.__stderr__)
+    status = run_reported(prog, work)
+    if status:
+        raise SystemExit(status)
 
 
 if __name__ == "__main__":

@@ -10,9 +10,11 @@ truncated one; its temporary file is removed (:func:`remove_temporary_files`) by
 write of the same path, and commands remove them as soon as their checks have passed. A write
 that fails (a full disk: ``ENOSPC``, or netCDF's "HDF error"; a quota; an I/O error) is one
 :class:`WriteFailed` line naming the file, the cause and the free space, and the old file stays;
-``rotdisp`` exits with status 1 on it. :func:`memory_limit` is the most memory the process may
+``rotdisp`` exits with status 1 on it; :func:`check_room_for_copies` is the same line before work
+where copies of files must fit first. :func:`memory_limit` is the most memory the process may
 use (physical memory, ``ulimit -v``, the cgroup's limit), for checks before work and for
-:func:`out_of_memory`, the one line of a ``MemoryError``.
+:func:`out_of_memory`, the one line of a ``MemoryError``. :class:`JobLog` is a workflow job's log
+that sends what a full disk refuses to the job's stderr, so that its one line is still seen.
 
 Commands check their paths before any work: :func:`check_output` (the directory exists and
 takes new files, the path is no directory and none of the inputs), :func:`check_output_dir`,
@@ -22,10 +24,12 @@ takes new files, the path is no directory and none of the inputs), :func:`check_
 
 from __future__ import annotations
 
+import io
 import json
 import os
 import re
 import secrets
+import sys
 from collections.abc import Callable, Iterable
 from dataclasses import asdict, is_dataclass
 from pathlib import Path
@@ -136,6 +140,50 @@ def _write_failed(path: Path, err: BaseException, free: int | None) -> WriteFail
     return WriteFailed(f"could not write {str(path)!r} ({reason}{room}): {kept}")
 
 
+#: what a copy of a file may take beyond its allocated size: a block for its directory entry and the
+#: rounding of its length to whole blocks
+_BLOCK = 4096
+
+
+def copies_bytes(paths: Iterable[str | os.PathLike]) -> int:
+    """Bytes that copies of the existing files among ``paths`` take: each file's allocated size or its
+    length rounded up to whole 4 KiB blocks, whichever is more, and a block for its directory entry."""
+    total = 0
+    for p in map(Path, paths):
+        try:
+            st = p.stat()
+        except FileNotFoundError:
+            continue
+        total += max(st.st_blocks * 512, -(-st.st_size // _BLOCK) * _BLOCK) + _BLOCK
+    return total
+
+
+def check_room_for_copies(paths: Iterable[str | os.PathLike], directory: str | os.PathLike, purpose: str) -> int:
+    """The :func:`copies_bytes` of ``paths`` if the file system of ``directory`` (or of its nearest
+    existing parent) has that much free, else :class:`WriteFailed`: one line naming the first file
+    (and how many more), both numbers and ``purpose``, before anything is copied, so the files stay.
+    A check before work, as Snakemake's backup of ``update()`` outputs wants (a copy of every old
+    output to ``.snakemake/backups/`` before the job, which a full disk ends in a traceback)."""
+    paths = [Path(p) for p in paths]
+    need = copies_bytes(paths)
+    if need == 0:
+        return 0
+    where = Path(directory)
+    probe = where
+    while not probe.exists() and probe != probe.parent:
+        probe = probe.parent
+    free = _free_bytes(probe)
+    if free is not None and free < need:
+        existing = [p for p in paths if p.exists()]
+        names = repr(str(existing[0])) + (f" and {len(existing) - 1} more" if len(existing) > 1 else "")
+        raise WriteFailed(
+            f"no room to {purpose}: copies of {names} take {need} bytes in {str(where)!r}, whose file "
+            f"system has {free} bytes free; nothing was changed, the old files are kept (free some space "
+            "and run again)"
+        )
+    return need
+
+
 def atomic_write(path: str | os.PathLike, write: Callable[[Path], Any]) -> Path:
     """Write ``path`` atomically: ``write(tmp)`` fills the temporary file ``tmp`` (which exists, empty),
     then it gets the umask's mode, is fsynced and renamed over ``path``. On any exception the
@@ -191,6 +239,45 @@ def save_npz(path: str | os.PathLike, **arrays) -> Path:
             np.savez(fh, **arrays)
 
     return atomic_write(path, write)
+
+
+# ---------------------------------------------------------------- a job's log
+class JobLog(io.TextIOBase):
+    """A text stream into the log file ``path`` (created with the umask's mode, unbuffered) for a
+    workflow job's messages; what the log cannot take (a full disk: the line saying so would be lost)
+    goes to ``fallback`` (the process's stderr, which Snakemake shows) instead."""
+
+    def __init__(self, path: str | os.PathLike, fallback=None):
+        self.path = Path(path)
+        self.fallback = sys.stderr if fallback is None else fallback
+        try:
+            self.fd: int | None = os.open(self.path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o666)
+        except OSError:
+            self.fd = None
+
+    def writable(self) -> bool:
+        """Always: a line goes to the log or to the fallback."""
+        return True
+
+    def write(self, text: str) -> int:
+        """Write ``text`` to the log; what it refuses, to the fallback stream."""
+        data = text.encode("utf-8", errors="backslashreplace")
+        while data and self.fd is not None:
+            try:
+                data = data[os.write(self.fd, data) :]
+            except OSError:
+                break
+        if data:
+            self.fallback.write(data.decode("utf-8", errors="replace"))
+            self.fallback.flush()
+        return len(text)
+
+    def close(self) -> None:
+        """Close the log file (the fallback stays open)."""
+        if self.fd is not None:
+            os.close(self.fd)
+            self.fd = None
+        super().close()
 
 
 # ---------------------------------------------------------------- memory

@@ -27,14 +27,20 @@ ENV = {**os.environ, "PATH": f"{Path(sys.executable).parent}{os.pathsep}{os.envi
 TINY_DEM = "--radius 0.03 --length 0.012 --settle 0.1 --warmup 0.04 --duration 0.1 --dt-out 0.02".split()
 
 
-def snakemake(workdir, *args, config=None):
-    """Run Snakemake on the repository's Snakefile in ``workdir``; returns the CompletedProcess."""
-    cmd = [sys.executable, "-m", "snakemake", "--snakefile", str(SNAKEFILE), *args]
+def snakemake(workdir, *args, config=None, prelude=None):
+    """Run Snakemake on the repository's Snakefile in ``workdir``; returns the CompletedProcess.
+    ``prelude``: Python code run first in Snakemake's own process (not in its jobs), e.g. a fake."""
+    start = ["-m", "snakemake"] if prelude is None else ["-c", f"{prelude}\n{RUN_SNAKEMAKE}"]
+    cmd = [sys.executable, *start, "--snakefile", str(SNAKEFILE), *args]
     if config is not None:
         path = Path(workdir) / "config_test.yaml"
         path.write_text(yaml.safe_dump(config))
         cmd += ["--configfile", str(path)]
     return subprocess.run(cmd, cwd=workdir, capture_output=True, text=True, timeout=600, env=ENV)
+
+
+#: what ``python -m snakemake`` runs, after a prelude (with sys.argv[0] its path, as -m has it)
+RUN_SNAKEMAKE = "import runpy; runpy.run_module('snakemake', run_name='__main__', alter_sys=True)"
 
 
 def job_counts(text):

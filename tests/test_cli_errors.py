@@ -406,3 +406,43 @@ def test_running_out_of_memory_during_a_run_is_one_line_with_advice_that_works(t
     assert rc == 1 and err.count("\n") == 2 and "Traceback" not in err, err  # 'starting afresh', then the error
     assert "out of memory (Unable to allocate 7.45 TiB" in err and "this process may use at most" in err
     assert "--resume" not in err and "run the same command again" in err  # nothing to resume from yet
+
+
+JOB = """
+import sys
+from rotdisp.cli import run_job
+from rotdisp.io import WriteFailed
+
+def work():
+    print("working", file=sys.stderr)
+    if sys.argv[2] == "full":
+        raise WriteFailed("could not write 'results/rmsd.nc' (No space left on device): its previous version is kept")
+    if sys.argv[2] == "bad":
+        raise ValueError("cube = 'p.nc' cannot be read as NetCDF")
+
+run_job(sys.argv[1], "cube", work)
+"""
+
+
+@pytest.mark.parametrize(
+    "log, case, status, seen",
+    [
+        ("/dev/full", "full", 1, "working\ncube: error: could not write 'results/rmsd.nc'"),
+        ("/dev/full", "bad", 2, "working\ncube: error: cube = 'p.nc' cannot be read"),
+        ("job.log", "full", 1, ""),
+        ("job.log", "ok", 0, ""),
+    ],
+)
+def test_a_workflow_job_fails_in_one_line_that_a_full_disk_does_not_swallow(tmp_path, log, case, status, seen):
+    """A job script's body (rotdisp.cli.run_job): the commands' one-line errors and exit status; its messages go
+    to the job's log, and where the disk refuses them (/dev/full: ENOSPC on every write) to the job's own stderr,
+    which Snakemake shows: the line that says the disk is full is never lost with the log."""
+    import subprocess
+    import sys
+
+    out = subprocess.run([sys.executable, "-c", JOB, log, case], cwd=tmp_path, capture_output=True, text=True)
+    assert out.returncode == status and out.stdout == "" and "Traceback" not in out.stderr, out.stderr
+    assert out.stderr.startswith(seen) and out.stderr.count("\n") == (seen.count("\n") + 1 if seen else 0)
+    if log == "job.log":
+        text = (tmp_path / log).read_text()
+        assert text.startswith("working\n") and ("could not write" in text) == (case == "full")

@@ -215,3 +215,70 @@ def test_a_write_failing_like_a_full_disk_is_one_line_naming_the_file_and_keeps_
     assert list(tmp_path.iterdir()) == [out] and out.read_bytes() == b"old"
     with pytest.raises(WriteFailed, match="nothing was written"):
         atomic_write(tmp_path / "new.nc", write)
+
+
+# ---------------------------------------------------------------- room for copies, a job's log
+def _free_space(monkeypatch, free):
+    """os.statvfs as rotdisp.io reads it, with ``free`` bytes available to the user (f_bavail x f_frsize)."""
+    from rotdisp import io
+
+    real = os.statvfs
+
+    def statvfs(path):
+        st = real(path)
+        return os.statvfs_result((st.f_bsize, 1, st.f_blocks, free, free, *tuple(st)[5:]))
+
+    monkeypatch.setattr(io.os, "statvfs", statvfs)
+
+
+def test_copies_take_whole_blocks_and_a_block_each_for_their_entry(tmp_path):
+    from rotdisp.io import copies_bytes
+
+    (tmp_path / "a").write_bytes(b"x")  # 1 byte: one block of data, one for the entry
+    (tmp_path / "b").write_bytes(b"y" * 4097)  # two blocks of data
+    assert copies_bytes([tmp_path / "a", tmp_path / "b", tmp_path / "missing"]) == 2 * 4096 + 3 * 4096
+    assert copies_bytes([tmp_path / "missing"]) == 0
+
+
+def test_no_room_for_copies_is_one_line_naming_the_files_and_both_numbers(tmp_path, monkeypatch):
+    """What the workflow checks before Snakemake backs up update() outputs: the backup directory need not
+    exist yet (its nearest existing parent's file system counts); the files are left as they were."""
+    from rotdisp.io import WriteFailed, check_room_for_copies, copies_bytes
+
+    files = [tmp_path / f"p{i}.nc" for i in range(3)]
+    for f in files:
+        f.write_bytes(b"old" * 1000)
+    need = copies_bytes(files)
+    backups = tmp_path / ".snakemake" / "backups"
+    _free_space(monkeypatch, need - 1)
+    with pytest.raises(WriteFailed) as info:
+        check_room_for_copies(files, backups, "back up the outputs of job x")
+    message = str(info.value)
+    assert "\n" not in message and message.startswith("no room to back up the outputs of job x")
+    assert f"'{files[0]}' and 2 more take {need} bytes in '{backups}'" in message
+    assert f"has {need - 1} bytes free" in message and "the old files are kept" in message
+    assert [f.read_bytes() for f in files] == [b"old" * 1000] * 3 and not backups.parent.exists()
+    _free_space(monkeypatch, need)
+    assert check_room_for_copies(files, backups, "x") == need
+    assert check_room_for_copies([tmp_path / "none.nc"], backups, "x") == 0  # nothing to copy: no check
+
+
+def test_a_job_log_on_a_full_disk_sends_the_lines_to_the_fallback(tmp_path):
+    """/dev/full refuses every write with ENOSPC, as a full disk does; a log that takes the lines keeps them."""
+    import io as stdio
+
+    from rotdisp.io import JobLog
+
+    seen = stdio.StringIO()
+    log = JobLog("/dev/full", fallback=seen)
+    print("cube: error: could not write 'results/rmsd.nc' (...)", file=log)
+    assert seen.getvalue() == "cube: error: could not write 'results/rmsd.nc' (...)\n"
+    log.close()
+    seen = stdio.StringIO()
+    with JobLog(tmp_path / "job.log", fallback=seen) as log:
+        log.write("one line\n")
+    assert (tmp_path / "job.log").read_text() == "one line\n" and seen.getvalue() == ""
+    assert stat.S_IMODE(os.stat(tmp_path / "job.log").st_mode) == 0o666 & ~_umask()
+    with JobLog(tmp_path / "no" / "dir.log", fallback=seen) as log:  # the log cannot be created at all
+        log.write("still seen\n")
+    assert seen.getvalue() == "still seen\n"

@@ -265,6 +265,36 @@ def test_a_failed_cube_job_keeps_the_last_good_cube(sweep):
     assert out.returncode == 0, out.stderr[-3000:]
 
 
+#: the disk as Snakemake's process sees it (os.statvfs, which the workflow's check reads): 4096 bytes free
+FULL_DISK = """
+import os
+real = os.statvfs
+os.statvfs = lambda path: os.statvfs_result((real(path).f_bsize, 1, 10**9, 4096, 4096, *tuple(real(path))[5:]))
+"""
+
+
+def test_no_room_for_snakemakes_backup_of_the_old_cube_is_one_line_naming_it_and_keeps_it(sweep):
+    """Snakemake copies every update() output to .snakemake/backups/ before its job runs; on a full disk that
+    copy was a traceback (shutil's OSError). The rules' resource backup_mb checks first that the copies fit:
+    one line naming the file and the numbers, exit 1, the old cube byte for byte, no backup begun; the slices'
+    point files the same (in a dry-run, which evaluates it too). The disk is faked (FULL_DISK, f_frsize 1)."""
+    cube_file = sweep / "results" / "rmsd.nc"
+    before = cube_file.read_bytes()
+    runs = {
+        "cube": snakemake(sweep, "-j1", "--forcerun", "cube", "--until", "cube", config=TINY, prelude=FULL_DISK),
+        "mc_slice": snakemake(sweep, "-n", "--forcerun", "mc_slice", config=TINY, prelude=FULL_DISK),
+    }
+    text = {rule: out.stdout + out.stderr for rule, out in runs.items()}
+    for rule, out in runs.items():
+        lines = [line for line in text[rule].splitlines() if "no room to back up" in line]
+        assert out.returncode == 1 and len(lines) == 1 and "Traceback (most" not in text[rule], text[rule]
+        assert f"the update() outputs of job {rule} before it runs: copies of 'results/" in lines[0]
+        assert "4096 bytes free" in lines[0] and "the old files are kept" in lines[0]
+    assert "copies of 'results/rmsd.nc' take " in text["cube"]
+    assert re.search(r"_sigma~0.0(55)?.nc' and 47 more take", text["mc_slice"])  # one slice's 48 files
+    assert cube_file.read_bytes() == before and not (sweep / ".snakemake" / "backups" / "results").exists()
+
+
 def test_report_has_the_figures_and_their_captions(sweep):
     out = snakemake(sweep, "--report", "results/report.html", config=TINY)
     assert out.returncode == 0, out.stderr[-3000:]

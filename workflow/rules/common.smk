@@ -13,6 +13,7 @@ import pandas as pd
 from snakemake.utils import Paramspace, validate
 
 import rotdisp
+from rotdisp import io as rio
 from rotdisp.cube import registry
 from rotdisp.kernelcache import sources_stamp
 from rotdisp.points import grid as rgrid
@@ -88,6 +89,7 @@ DEM_TRAJ = "results/dem/fill~{fill}_beta~{beta}_length~{length}.nc"
 DEM_POINT_FILE = "results/points/dem/fill~{fill}_beta~{beta}_length~{length}.nc"
 CAL_FILE = "results/points/cal/fill~{fill}_length~{length}.nc"
 MATCHED_FILE = "results/points/mc_matched/fill~{fill}_beta~{beta}_mixing~{mixing}_length~{length}.nc"
+CUBE_FILE = "results/rmsd.nc"
 # a change to the code a Monte Carlo job runs reruns it (params trigger), not only a version bump;
 # the same for the calibration and the matched Monte Carlo
 MC_CODE = mc_sweep.run_code()
@@ -131,6 +133,28 @@ def mc_runtime_min(wildcards):
 
 def cube_mem_mb(wildcards, input):
     return mc_sweep.cube_memory_mb(len(input), N_TIMES)
+
+
+# Snakemake copies every existing update() output to .snakemake/backups/ before its job runs (and
+# copies it back if the job fails); on a full disk that copy ends in a traceback. The rules with
+# update() outputs declare the copies' size as the resource backup_mb, whose function (evaluated
+# just before the job starts, and in a dry-run) checks that they fit: else one line naming the
+# files, before anything is copied, and the old files stay. (The new files' own writes are the
+# atomic writer's: one line in the job's log, the old file kept.)
+BACKUPS = Path(".snakemake", "backups")
+
+
+def backup_mb(rule, paths):
+    purpose = f"back up the update() outputs of job {rule} before it runs"
+    return math.ceil(rio.check_room_for_copies(paths, BACKUPS, purpose) / 1e6)
+
+
+def slice_backup_mb(wildcards):
+    return backup_mb("mc_slice", [f.format(**dict(wildcards.items())) for f in slice_files()])
+
+
+def cube_backup_mb(wildcards):
+    return backup_mb("cube", [CUBE_FILE])
 
 
 # ---------------------------------------------------------------- the DEM (rotdisp.sweep.dem)
@@ -190,7 +214,7 @@ def figure_inputs():
     for job in FIGURE_JOBS:
         for kind, value in job.inputs.items():
             if kind == "cube":
-                out["cube"] = "results/rmsd.nc"
+                out["cube"] = CUBE_FILE
             elif kind == "points":
                 out[f"{job.name}.{kind}"] = [DEM_POINT_FILE.format(**p) for p in value]
             else:

@@ -7,8 +7,8 @@ rule cube:
         [f for model in MODELS for f in point_files(model)],
     output:
         # update(): the last good cube stays in place (and is restored if the job fails) until the
-        # new one is renamed over it
-        cube=update("results/rmsd.nc"),
+        # new one is renamed over it; backup_mb checks first that Snakemake's copy of it fits
+        cube=update(CUBE_FILE),
     log:
         "results/logs/cube/cube.log",
     benchmark:
@@ -19,6 +19,7 @@ rule cube:
         code=sources_stamp("cube", "points", "io.py"),
     resources:
         mem_mb=cube_mem_mb,
+        backup_mb=cube_backup_mb,
         runtime=10,
     localrule: True  # cheap: on a cluster it runs on the submitting host
     conda:

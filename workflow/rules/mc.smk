@@ -7,7 +7,8 @@ rule mc_slice:
     fill x beta x gamma x mixing at one sigma), N particles, each point with its own seed."""
     output:
         # update(): the files stay while the job runs; it keeps those that hold the same run of the
-        # same code (rotdisp.montecarlo.batch), so a new grid value runs only the new points
+        # same code (rotdisp.montecarlo.batch), so a new grid value runs only the new points;
+        # backup_mb checks first that Snakemake's copies of them fit
         update(slice_files()),
     log:
         f"results/logs/mc_slice/{SLICE_NAME}.log",
@@ -22,6 +23,7 @@ rule mc_slice:
     resources:
         mem_mb=mc_mem_mb,
         runtime=mc_runtime_min,
+        backup_mb=slice_backup_mb,
     conda:
         "../envs/rotdisp.yaml"
     script:

@@ -1,8 +1,11 @@
 # Job of rule dem_calibrate: sigma calibrated on one horizontal drum (rotdisp.sweep.calibrate).
-import sys
+from rotdisp.cli import run_job
 
-sys.stderr = open(snakemake.log[0], "w", buffering=1)
 
-from rotdisp.sweep.calibrate import write_calibration
+def work():
+    from rotdisp.sweep.calibrate import write_calibration
 
-write_calibration(snakemake.input.point, snakemake.output.cal, **snakemake.params.settings)
+    write_calibration(snakemake.input.point, snakemake.output.cal, **snakemake.params.settings)
+
+
+run_job(snakemake.log[0], "dem_calibrate", work)

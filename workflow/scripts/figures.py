@@ -1,9 +1,12 @@
 # Job of rule figures: every figure of the sweep's plan (rotdisp.cube.registry.draw_all).
-import sys
+from rotdisp.cli import run_job
 
-sys.stderr = open(snakemake.log[0], "w", buffering=1)
 
-from rotdisp.cube.registry import draw_all
+def work():
+    from rotdisp.cube.registry import draw_all
 
-inputs = {k: (v if isinstance(v, str) else list(v)) for k, v in snakemake.input.items()}
-draw_all(snakemake.params.jobs, inputs, dict(snakemake.output.items()), workers=snakemake.threads)
+    inputs = {k: (v if isinstance(v, str) else list(v)) for k, v in snakemake.input.items()}
+    draw_all(snakemake.params.jobs, inputs, dict(snakemake.output.items()), workers=snakemake.threads)
+
+
+run_job(snakemake.log[0], "figures", work)
