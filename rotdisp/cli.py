@@ -48,6 +48,12 @@ def build_parser() -> argparse.ArgumentParser:
         "Monte Carlo model, DEM and result queries. SI units unless an option says otherwise.",
     )
     parser.add_argument("--version", action="version", version=f"rotdisp {rotdisp.__version__}")
+    parser.add_argument(
+        "--log",
+        metavar="FILE",
+        help="write the command's output and messages to FILE (a workflow job's log); a line the disk "
+        "refuses (a full disk) goes to stderr instead, so the one line saying so is never lost",
+    )
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
     for name in COMMAND_MODULES:
         importlib.import_module(name).add_parser(sub)
@@ -58,6 +64,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Run ``rotdisp`` with ``argv`` (default: ``sys.argv[1:]``); returns the exit status (module docstring)."""
     parser = build_parser()
     args = parser.parse_args(argv)
+    if args.log is not None:
+        sys.stdout = sys.stderr = JobLog(args.log, fallback=sys.__stderr__)
     return run_reported(f"rotdisp {args.command}", lambda: args.func(args))
 
 

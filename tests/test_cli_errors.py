@@ -446,3 +446,19 @@ def test_a_workflow_job_fails_in_one_line_that_a_full_disk_does_not_swallow(tmp_
     if log == "job.log":
         text = (tmp_path / log).read_text()
         assert text.startswith("working\n") and ("could not write" in text) == (case == "full")
+
+
+@pytest.mark.parametrize("log", ["/dev/full", "cmd.log"])
+def test_the_log_option_takes_output_and_messages_and_a_full_disk_does_not_swallow_the_error(tmp_path, log):
+    """``rotdisp --log FILE`` (the DEM rules' logs): the report and the messages into FILE; where the disk
+    refuses them (/dev/full), the one-line error on stderr all the same, with the command's exit status."""
+    import subprocess
+    import sys
+
+    argv = [sys.executable, "-m", "rotdisp", "--log", log, "mc", "--fill", "0.7", "-o", "x.nc"]
+    out = subprocess.run(argv, cwd=tmp_path, capture_output=True, text=True)
+    line = "rotdisp mc: error: fill = 0.7 is out of range"
+    assert out.returncode == 2 and out.stdout == "", out.stderr
+    seen = out.stderr if log == "/dev/full" else (tmp_path / log).read_text()
+    assert seen.startswith(line) and seen.count("\n") == 1, seen
+    assert (out.stderr == "") == (log == "cmd.log") and not (tmp_path / "x.nc").exists()

@@ -34,8 +34,9 @@ rule dem_run:
     conda:
         "../envs/rotdisp.yaml"
     shell:
-        "rotdisp dem {params.options} --threads {threads} --checkpoint-interval {params.checkpoint_interval}"
-        " --max-wall $(( {resources.runtime} * 60 - 60 )) --auto-resume -o {output.traj} 2> {log}"
+        "rotdisp --log {log} dem {params.options} --threads {threads}"
+        " --checkpoint-interval {params.checkpoint_interval}"
+        " --max-wall $(( {resources.runtime} * 60 - 60 )) --auto-resume -o {output.traj}"
 
 
 rule dem_analyse:
@@ -57,7 +58,7 @@ rule dem_analyse:
     conda:
         "../envs/rotdisp.yaml"
     shell:
-        "rotdisp dem-analyse {input.traj} -o {output.point} {params.options} > {log} 2>&1"
+        "rotdisp --log {log} dem-analyse {input.traj} -o {output.point} {params.options}"
 
 
 rule dem_calibrate:
