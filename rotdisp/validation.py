@@ -2,7 +2,8 @@
 
 Parameter dataclasses declare every field once with :func:`param`: its unit, allowed range
 (open or closed ends, integer or float, choices, ``None`` allowed or not) and help text.
-From that one declaration
+:func:`positive`, :func:`non_negative` and :func:`count` are its common kinds. From that one
+declaration
 
 - :func:`check_fields` validates every field (called first in ``__post_init__``; the
   cross-field rules stay explicit code in each class),
@@ -274,6 +275,22 @@ def param(
         hi_text=hi_text,
     )
     return dataclasses.field(default=default, metadata={META_KEY: spec})
+
+
+def positive(default: Any = dataclasses.MISSING, help: str = "", unit: str = "1", **spec: Any) -> Any:
+    """:func:`param` of a quantity that must be > 0 (``lo=0.0``, open); ``spec``: further :func:`param`
+    keywords (``nullable=True, none_text=...`` for an optional one, ``hi``)."""
+    return param(default, help=help, unit=unit, lo=0.0, lo_open=True, **spec)
+
+
+def non_negative(default: Any = dataclasses.MISSING, help: str = "", unit: str = "1", **spec: Any) -> Any:
+    """:func:`param` of a quantity that must be >= 0 (``lo=0.0``, closed)."""
+    return param(default, help=help, unit=unit, lo=0.0, **spec)
+
+
+def count(default: Any = dataclasses.MISSING, help: str = "", unit: str = "1", lo: int = 1, **spec: Any) -> Any:
+    """:func:`param` of an integer from ``lo`` (default 1) to :data:`INT64_MAX`."""
+    return param(default, help=help, unit=unit, kind=int, lo=lo, hi=INT64_MAX, **spec)
 
 
 def spec_of(field: dataclasses.Field) -> Spec | None:

@@ -109,24 +109,13 @@ def rmsd_panels(
     fills = cube["fill"].values
     fig, axes = new_figure(1, len(fills))
     sel = {"mixing": mixing, "beta": beta, "gamma": gamma}
+    curves = [(sigma, f"Monte Carlo, {MIXING_TEXT.get(mixing, mixing)}, sigma = {sigma:g}", {})]
+    if reference_sigma is not None:
+        reference = f"Monte Carlo, sigma = {reference_sigma:g} (geometric only)"
+        curves.append((reference_sigma, reference, {"color": "0.45", "linestyle": "--"}))
     for ax, fill in zip(axes[0], fills):
-        _curve(
-            ax,
-            cube,
-            var,
-            dict(sel, fill=fill, sigma=sigma),
-            f"Monte Carlo, {MIXING_TEXT.get(mixing, mixing)}, sigma = {sigma:g}",
-        )
-        if reference_sigma is not None:
-            _curve(
-                ax,
-                cube,
-                var,
-                dict(sel, fill=fill, sigma=reference_sigma),
-                f"Monte Carlo, sigma = {reference_sigma:g} (geometric only)",
-                color="0.45",
-                linestyle="--",
-            )
+        for curve_sigma, label, style in curves:
+            _curve(ax, cube, var, dict(sel, fill=fill, sigma=curve_sigma), label, **style)
         _label_rmsd(ax, f"fill = {fill:g}")
         _tn_axis(ax, cube)
     fig.suptitle(f"{title}{': ' if title else ''}{_conditions(cube, beta, gamma, model)}")
@@ -135,43 +124,23 @@ def rmsd_panels(
 
 def rmsd_perfect(cube: xr.Dataset, *, beta: float, gamma: float, model: str = "mc") -> Figure:
     """Fig. 3: perfect mixing, geometric dispersion only (sigma = 0)."""
-    return rmsd_panels(
-        cube,
-        mixing="perfect",
-        sigma=0.0,
-        beta=beta,
-        gamma=gamma,
-        model=model,
-        title="RMSD, perfect mixing, no collisional dispersion (Fig. 3)",
-    )
+    title = "RMSD, perfect mixing, no collisional dispersion (Fig. 3)"
+    return rmsd_panels(cube, mixing="perfect", sigma=0.0, beta=beta, gamma=gamma, model=model, title=title)
 
 
 def rmsd_collisional(cube: xr.Dataset, *, beta: float, gamma: float, sigma: float, model: str = "mc") -> Figure:
     """Fig. 4 (Monte Carlo part): perfect mixing with collisional dispersion ``sigma``; sigma = 0 dashed."""
     ref = 0.0 if 0.0 in cube["sigma"].values and sigma != 0.0 else None
+    title = "RMSD, perfect mixing with collisional dispersion (Fig. 4)"
     return rmsd_panels(
-        cube,
-        mixing="perfect",
-        sigma=sigma,
-        beta=beta,
-        gamma=gamma,
-        model=model,
-        reference_sigma=ref,
-        title="RMSD, perfect mixing with collisional dispersion (Fig. 4)",
+        cube, mixing="perfect", sigma=sigma, beta=beta, gamma=gamma, model=model, reference_sigma=ref, title=title
     )
 
 
 def rmsd_nomix(cube: xr.Dataset, *, beta: float, gamma: float, model: str = "mc") -> Figure:
     """Fig. 5: no mixing in avalanches (w2 = w1), sigma = 0."""
-    return rmsd_panels(
-        cube,
-        mixing="none",
-        sigma=0.0,
-        beta=beta,
-        gamma=gamma,
-        model=model,
-        title="RMSD, no mixing, no collisional dispersion (Fig. 5)",
-    )
+    title = "RMSD, no mixing, no collisional dispersion (Fig. 5)"
+    return rmsd_panels(cube, mixing="none", sigma=0.0, beta=beta, gamma=gamma, model=model, title=title)
 
 
 def collapse(cube: xr.Dataset, *, sigma: float = 0.0, model: str = "mc") -> Figure:

@@ -57,7 +57,7 @@ from rotdisp.dem.surface import (
     solid_fraction_map,
 )
 from rotdisp.io import provenance
-from rotdisp.validation import INT64_MAX, check_fields, check_range, param
+from rotdisp.validation import check_fields, check_range, count, param, positive
 
 __all__ = [
     # this module
@@ -91,71 +91,37 @@ class AnalysisParams:
     """Parameters of :func:`analyse` (defaults: the paper's Section 3), validated on construction
     (ranges: the field declarations); :func:`check_params` checks them against a record."""
 
-    segment: float = param(60.0, help="length of one RMSD segment (paper 60)", unit="s", lo=0.0, lo_open=True)
-    segments: int = param(15, help="number of RMSD segments (paper 15, i.e. 900 s)", kind=int, lo=1, hi=INT64_MAX)
-    origin_step: float | None = param(
+    segment: float = positive(60.0, "length of one RMSD segment (paper 60)", "s")
+    segments: int = count(15, "number of RMSD segments (paper 15, i.e. 900 s)")
+    origin_step: float | None = positive(
         None,
-        help="spacing of the RMSD windows' time origins; a divisor of segment "
-        "(overlapping windows use the record better; the uncertainty stays that of "
-        "the non-overlapping segments)",
-        unit="s",
-        lo=0.0,
-        lo_open=True,
+        "spacing of the RMSD windows' time origins; a divisor of segment (overlapping windows use the record "
+        "better; the uncertainty stays that of the non-overlapping segments)",
+        "s",
         nullable=True,
         none_text="segment: the paper's non-overlapping segments",
     )
-    dt_out: float | None = param(
+    dt_out: float | None = positive(
         None,
-        help="interval of the output lags, a multiple of the frame interval dividing "
-        "segment (the sweep's time.dt_out, so that DEM and Monte Carlo share t)",
-        unit="s",
-        lo=0.0,
-        lo_open=True,
+        "interval of the output lags, a multiple of the frame interval dividing segment (the sweep's "
+        "time.dt_out, so that DEM and Monte Carlo share t)",
+        "s",
         nullable=True,
         none_text="the frame interval",
     )
-    observation: float = param(
-        200.0, help="observation time of the Fig. 7 displacement map (paper 200)", unit="s", lo=0.0, lo_open=True
+    observation: float = positive(200.0, "observation time of the Fig. 7 displacement map (paper 200)", "s")
+    bin: float = positive(0.004, "side of the square bins of the Fig. 7 map (paper 4 mm), <= 2 R", "m")
+    window_step: float | None = positive(
+        None, "spacing of the displacement-map windows", "s", nullable=True, none_text="the observation time"
     )
-    bin: float = param(
-        0.004, help="side of the square bins of the Fig. 7 map (paper 4 mm), <= 2 R", unit="m", lo=0.0, lo_open=True
-    )
-    window_step: float | None = param(
-        None,
-        help="spacing of the displacement-map windows",
-        unit="s",
-        lo=0.0,
-        lo_open=True,
-        nullable=True,
-        none_text="the observation time",
-    )
-    surface_frames: int = param(
-        200,
-        help="frames (evenly spread over the record) averaged to find the free surface",
-        kind=int,
-        lo=1,
-        hi=INT64_MAX,
-    )
+    surface_frames: int = count(200, "frames (evenly spread over the record) averaged to find the free surface")
     surface_fraction: float = param(
         0.6, help="central fraction of the surface chord used in the line fit", lo=0.0, hi=1.0, lo_open=True
     )
-    surface_bin: float | None = param(
-        None,
-        help="cell side for the surface detection, <= R",
-        unit="m",
-        lo=0.0,
-        lo_open=True,
-        nullable=True,
-        none_text="the median particle diameter",
+    surface_bin: float | None = positive(
+        None, "cell side for the surface detection, <= R", "m", nullable=True, none_text="the median particle diameter"
     )
-    max_bytes: int = param(
-        DEFAULT_MAX_BYTES,
-        help="memory budget of one slab of frames read at a time",
-        unit="bytes",
-        kind=int,
-        lo=1,
-        hi=INT64_MAX,
-    )
+    max_bytes: int = count(DEFAULT_MAX_BYTES, "memory budget of one slab of frames read at a time", "bytes")
 
     def __post_init__(self) -> None:
         check_fields(self)

@@ -83,7 +83,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 from rotdisp import paper
-from rotdisp.validation import INT64_MAX, check_fields, param
+from rotdisp.validation import check_fields, count, non_negative, param, positive
 
 #: Table 1 (:mod:`rotdisp.paper`): particle numbers of the paper's runs, and the drum they were run in
 PAPER_RUNS = paper.PARTICLE_NUMBERS
@@ -106,14 +106,6 @@ ETA_MAX = 1.0 / math.sqrt(2.0)
 #: contacts, so a quantity q must keep q^2 (and sums of many) finite and normal: sqrt(float max) is
 #: 1.3e154, sqrt(smallest normal float) 1.5e-154; 1e150 leaves room for 10^4 terms
 REPRESENTABLE = 1e150
-
-
-def _positive(default: float, help: str, unit: str) -> float:
-    return param(default, help=help, unit=unit, lo=0.0, lo_open=True)
-
-
-def _non_negative(default: float, help: str, unit: str) -> float:
-    return param(default, help=help, unit=unit, lo=0.0)
 
 
 @dataclass(frozen=True)
@@ -142,8 +134,8 @@ class DEMParams:
         hi_open=True,
     )
     rps: float = param(paper.RPS, help="rotation speed n, e.g. 1/12", unit="rev/s", lo=0.0, default_text="1/12")
-    radius: float = _positive(paper.RADIUS, "cylinder radius R, > 5 d", "m")
-    length: float = _positive(paper.LENGTH, "periodic cell length L, a multiple of the roughener diameter", "m")
+    radius: float = positive(paper.RADIUS, "cylinder radius R, > 5 d", "m")
+    length: float = positive(paper.LENGTH, "periodic cell length L, a multiple of the roughener diameter", "m")
     n_particles: int | None = param(
         None,
         help="number of particles (paper: 15360 at fill 0.26, 31460 at fill 0.5, L = 0.21 m)",
@@ -153,36 +145,34 @@ class DEMParams:
         nullable=True,
         none_text="from fill and L",
     )
-    d: float = _positive(paper.DIAMETER, "nominal particle diameter", "m")
+    d: float = positive(paper.DIAMETER, "nominal particle diameter", "m")
     size_spread: float = param(
         paper.SIZE_SPREAD, help="half width of the uniform size distribution, relative", lo=0.0, hi=0.5, hi_open=True
     )
-    rho: float = _positive(paper.DENSITY, "particle density", "kg/m^3")
-    k_n: float = _positive(paper.K_N, "normal spring stiffness per particle (pair: half)", "N/m")
-    k_t: float = _positive(paper.K_T, "tangential spring stiffness per particle (pair: half)", "N/m")
+    rho: float = positive(paper.DENSITY, "particle density", "kg/m^3")
+    k_n: float = positive(paper.K_N, "normal spring stiffness per particle (pair: half)", "N/m")
+    k_t: float = positive(paper.K_T, "tangential spring stiffness per particle (pair: half)", "N/m")
     eta_n: float = param(
         paper.ETA_N, help="normal damping factor", lo=0.0, hi=ETA_MAX, hi_open=True, hi_text="1/sqrt(2)"
     )
     eta_t: float = param(
         paper.ETA_T, help="tangential damping factor", lo=0.0, hi=ETA_MAX, hi_open=True, hi_text="1/sqrt(2)"
     )
-    mu: float = _non_negative(paper.MU, "coefficient of friction", "1")
-    g: float = _non_negative(paper.G, "gravitational acceleration", "m/s^2")
-    dt: float = _positive(paper.DT, "time step, <= t_col/30", "s")
-    settle: float = _non_negative(1.0, "settling time with the cylinder at rest, before rotation", "s")
-    warmup: float = _non_negative(paper.WARMUP, "rotation before the first frame (paper 40), a multiple of dt_out", "s")
-    duration: float = _non_negative(
+    mu: float = non_negative(paper.MU, "coefficient of friction", "1")
+    g: float = non_negative(paper.G, "gravitational acceleration", "m/s^2")
+    dt: float = positive(paper.DT, "time step, <= t_col/30", "s")
+    settle: float = non_negative(1.0, "settling time with the cylinder at rest, before rotation", "s")
+    warmup: float = non_negative(paper.WARMUP, "rotation before the first frame (paper 40), a multiple of dt_out", "s")
+    duration: float = non_negative(
         paper.RECORD, "recorded time after the warm-up (paper 900), a multiple of dt_out", "s"
     )
-    dt_out: float = _positive(0.1, "output interval, a multiple of dt", "s")
-    seed: int = param(
-        0, help="random seed of sizes and insertion (same seed, same numbers)", kind=int, lo=0, hi=INT64_MAX
-    )
+    dt_out: float = positive(0.1, "output interval, a multiple of dt", "s")
+    seed: int = count(0, "random seed of sizes and insertion (same seed, same numbers)", lo=0)
     n_rougheners: int = param(
         paper.N_ROUGHENERS, help="number of roughener lines on the wall", kind=int, lo=0, hi=MAX_PARTICLES
     )
-    roughener_diameter: float = _positive(paper.ROUGHENER_DIAMETER, "diameter of the roughener spheres", "m")
-    skin: float = _positive(3.0e-4, "Verlet skin of the neighbour list (numerics only), <= d", "m")
+    roughener_diameter: float = positive(paper.ROUGHENER_DIAMETER, "diameter of the roughener spheres", "m")
+    skin: float = positive(3.0e-4, "Verlet skin of the neighbour list (numerics only), <= d", "m")
     roughener_phase0: float = param(0.0, help="angle of roughener line 0 at rotation start", unit="rad")
 
     def __post_init__(self) -> None:

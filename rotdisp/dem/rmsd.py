@@ -266,10 +266,11 @@ def _rmsd_dataset(ds, rmsd, mean, blocks, origins, dt_out) -> xr.Dataset:
             t * float(ds.attrs["rps"]),
             {"units": "1", "long_name": "revolutions of the cylinder during the lag, t n"},
         )
-    seg_r, seg_m = rmsd[blocks], mean[blocks]
-    with np.errstate(invalid="ignore", divide="ignore"):
-        se = seg_r.std(axis=0, ddof=1) / math.sqrt(k_seg) if k_seg > 1 else np.full(t.size, np.nan)
-        se_dz = seg_m.std(axis=0, ddof=1) / math.sqrt(k_seg) if k_seg > 1 else np.full(t.size, np.nan)
+
+    def block_se(segments):
+        with np.errstate(invalid="ignore", divide="ignore"):
+            return segments.std(axis=0, ddof=1) / math.sqrt(k_seg) if k_seg > 1 else np.full(t.size, np.nan)
+
     step = (origins[1] - origins[0]) * float(np.diff(frame_t[:2])[0]) if origins.size > 1 else 0.0
     note = (
         f"mean over {origins.size} windows starting every {step:g} s"
@@ -280,34 +281,21 @@ def _rmsd_dataset(ds, rmsd, mean, blocks, origins, dt_out) -> xr.Dataset:
         f"sample standard deviation (ddof=1) between the {k_seg} non-overlapping segments / sqrt({k_seg}); "
         "independent blocks, an upper bound when windows overlap"
     )
-    out = xr.Dataset(
-        {
-            "rmsd": data_array(
-                rmsd.mean(axis=0),
-                "t",
-                units="m2",
-                long_name="mean square axial displacement about the bed mean, RMSD (Eq. 2)",
-                comment=note,
-            ),
-            "rmsd_se": data_array(
-                se, "t", units="m2", long_name="standard error of RMSD from the segment spread", comment=block_note
-            ),
-            "mean_dz": data_array(
-                mean.mean(axis=0),
-                "t",
-                units="m",
-                long_name="mean axial displacement of the bed since the start of the window",
-                comment=note,
-            ),
-            "mean_dz_se": data_array(
-                se_dz, "t", units="m", long_name="standard error of mean_dz from the segment spread", comment=block_note
-            ),
-            "rmsd_segment": data_array(seg_r, ("segment", "t"), units="m2", long_name="RMSD of each segment (Eq. 2)"),
-            "mean_dz_segment": data_array(
-                seg_m, ("segment", "t"), units="m", long_name="mean axial displacement of each segment"
-            ),
-        },
-        coords=coords,
-        attrs={"windows": int(origins.size)},
+    variables = {}
+    for name, windows, unit, long_name, se_of in (
+        ("rmsd", rmsd, "m2", "mean square axial displacement about the bed mean, RMSD (Eq. 2)", "RMSD"),
+        ("mean_dz", mean, "m", "mean axial displacement of the bed since the start of the window", "mean_dz"),
+    ):
+        variables[name] = data_array(windows.mean(axis=0), "t", units=unit, long_name=long_name, comment=note)
+        se_name = f"standard error of {se_of} from the segment spread"
+        variables[f"{name}_se"] = data_array(
+            block_se(windows[blocks]), "t", units=unit, long_name=se_name, comment=block_note
+        )
+    variables["rmsd_segment"] = data_array(
+        rmsd[blocks], ("segment", "t"), units="m2", long_name="RMSD of each segment (Eq. 2)"
     )
+    variables["mean_dz_segment"] = data_array(
+        mean[blocks], ("segment", "t"), units="m", long_name="mean axial displacement of each segment"
+    )
+    out = xr.Dataset(variables, coords=coords, attrs={"windows": int(origins.size)})
     return out

@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from os import PathLike
 from pathlib import Path
 
@@ -127,16 +127,18 @@ def _time_problems(ds: xr.Dataset) -> list[str]:
     return []
 
 
+#: the Monte Carlo's point contract; the matched Monte Carlo's is the same on its own axes
+MC_CONTRACT = PointContract(
+    model="mc",
+    model_attr="montecarlo",
+    title="Monte Carlo model",
+    dims=MODEL_DIMS["mc"],
+    series={**SERIES, "avalanches": "1"},
+    constants=("particles", "t_end", "radius", "rps"),
+)
 #: the point contract of each model, by model name
 CONTRACTS = {
-    "mc": PointContract(
-        model="mc",
-        model_attr="montecarlo",
-        title="Monte Carlo model",
-        dims=MODEL_DIMS["mc"],
-        series={**SERIES, "avalanches": "1"},
-        constants=("particles", "t_end", "radius", "rps"),
-    ),
+    "mc": MC_CONTRACT,
     "dem": PointContract(
         model="dem",
         model_attr="dem",
@@ -158,13 +160,12 @@ CONTRACTS = {
         constants=("particles",),
         cube_names={"rmsd_unit": "rmsd_cal_unit", "sigma": "sigma_cal", "sigma_err": "sigma_cal_err"},
     ),
-    "mc_matched": PointContract(
+    "mc_matched": replace(
+        MC_CONTRACT,
         model="mc_matched",
         model_attr="montecarlo_matched",
         title="Monte Carlo matched to the DEM",
         dims=MODEL_DIMS["mc_matched"],
-        series={**SERIES, "avalanches": "1"},
-        constants=("particles", "t_end", "radius", "rps"),
     ),
 }
 
