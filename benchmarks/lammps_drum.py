@@ -546,6 +546,11 @@ def _bounded(kind, lo, hi, name, unit=""):
     return parse
 
 
+def bounded(p: argparse.ArgumentParser, flag: str, kind, bounds, default, help: str, unit: str = "") -> None:
+    """Add the option ``flag`` of type ``kind`` within ``bounds`` (lo, hi), its errors naming it."""
+    p.add_argument(flag, type=_bounded(kind, *bounds, flag.lstrip("-"), unit), default=default, help=help)
+
+
 def _length(text: str) -> float:
     value = _bounded(float, *LENGTH_RANGE, "length", " m")(text)
     pitch = value / D_ROUGHENER
@@ -575,34 +580,14 @@ def build_parser() -> argparse.ArgumentParser:
         default=0.042,
         help="periodic cell length L [m], a multiple of 0.003 m (default 0.042)",
     )
-    p.add_argument(
-        "--steps",
-        type=_bounded(int, *STEPS_RANGE, "steps"),
-        default=40000,
-        help="timesteps of the timed run [1] (dt = 1e-5 s; default 40000)",
-    )
-    p.add_argument(
-        "--np", type=_bounded(int, *NP_RANGE, "np"), default=1, help="MPI ranks [1]; > 1 runs mpirun -np N (default 1)"
-    )
+    bounded(p, "--steps", int, STEPS_RANGE, 40000, "timesteps of the timed run [1] (dt = 1e-5 s; default 40000)")
+    bounded(p, "--np", int, NP_RANGE, 1, "MPI ranks [1]; > 1 runs mpirun -np N (default 1)")
     p.add_argument("--lmp", default=None, help="LAMMPS binary [path]; default: lmp on PATH (Debian's lammps)")
-    p.add_argument(
-        "--seed",
-        type=_bounded(int, *SEED_RANGE, "seed"),
-        default=20240607,
-        help="random seed for insertion sites and diameters [1]",
-    )
-    p.add_argument(
-        "--settle-min",
-        type=_bounded(float, 0.0, 100.0, "settle-min", " s"),
-        default=2.0,
-        help="settle at least this simulated time [s] (default 2.0: the "
-        "bed avalanches steadily from about 1.8 s of wall rotation)",
-    )
-    p.add_argument(
-        "--settle-max",
-        type=_bounded(float, 0.05, 100.0, "settle-max", " s"),
-        default=5.0,
-        help="give up settling after this simulated time [s] (default 5)",
+    bounded(p, "--seed", int, SEED_RANGE, 20240607, "random seed for insertion sites and diameters [1]")
+    settle = "settle at least this simulated time [s] (default 2.0: the bed avalanches steadily from about 1.8 s"
+    bounded(p, "--settle-min", float, (0.0, 100.0), 2.0, settle + " of wall rotation)", " s")
+    bounded(
+        p, "--settle-max", float, (0.05, 100.0), 5.0, "give up settling after this simulated time [s] (default 5)", " s"
     )
     p.add_argument(
         "--workdir",

@@ -85,3 +85,28 @@ def sweep_fixtures(config, name):
         return load_cube(sweep)
 
     return sweep, rmsd
+
+
+def dem_point_attrs(*, dt_out, fill, beta, length, **more):
+    """The global attributes of a synthetic DEM point file (the point contract's): the model, provenance
+    placeholders, the point, the lag interval and a paper-sized drum; ``more`` adds or replaces."""
+    base = dict(model="dem", Conventions="CF-1.8", rotdisp_version="x", parameters="{}", dt_out=dt_out)
+    return {**base, "fill": fill, "beta": beta, "length": length, "radius": 0.05, "rps": 1 / 12, **more}
+
+
+#: the units a Monte Carlo cube must carry (what the paper's quantities are measured in; written here, not
+#: read from the package, so that a changed unit in the package fails the tests)
+MC_CUBE_UNITS = {
+    **{"rmsd_mc": "m2", "mean_dz_mc": "m", "rmsd_se_mc": "m2", "mean_dz_se_mc": "m", "seed_mc": "1"},
+    **{"tan_alpha": "1", "fill": "1", "beta": "degree", "gamma": "degree", "mixing": "1", "sigma": "1"},
+    **{"t": "s", "tn": "1"},
+}
+
+
+def assert_units_and_long_names(ds, units=MC_CUBE_UNITS):
+    """Each variable named in ``units`` (default: :data:`MC_CUBE_UNITS`) has that unit; every variable and
+    coordinate has a long_name."""
+    for name, unit in units.items():
+        assert ds[name].attrs["units"] == unit, name
+    for name in ds.variables:
+        assert ds[name].attrs.get("long_name"), name

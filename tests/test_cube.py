@@ -14,6 +14,7 @@ import sys
 import numpy as np
 import pytest
 import xarray as xr
+from helpers import assert_units_and_long_names, dem_point_attrs
 
 from rotdisp import cube, geometry
 from rotdisp.io import write_netcdf
@@ -127,22 +128,7 @@ def test_gather_layout_units_and_values(runs, gathered):
         assert c[f"{v}_mc"].dims == cube.MC_DIMS + ("t",)
     assert c["tan_alpha"].dims == ("beta", "gamma")
     assert c["tn"].dims == ("t",)
-    units = {
-        "rmsd_mc": "m2",
-        "mean_dz_mc": "m",
-        "tan_alpha": "1",
-        "seed_mc": "1",
-        "fill": "1",
-        "beta": "degree",
-        "gamma": "degree",
-        "sigma": "1",
-        "t": "s",
-        "tn": "1",
-    }
-    for name, unit in units.items():
-        assert c[name].attrs["units"] == unit, name
-    for name in list(c.variables):
-        assert c[name].attrs.get("long_name"), name
+    assert_units_and_long_names(c)
     for p, ds in runs:
         at = c.sel(p)
         np.testing.assert_array_equal(at["rmsd_mc"].values, ds["rmsd"].values)
@@ -207,21 +193,8 @@ def dem_point(fill, beta, length, n_t=4, dt_out=0.5, **attrs):
         fill=((), 0.9 * fill, {"units": "1", "long_name": "fill the bed has"}),
         axial_velocity=((), 1e-3 * beta, {"units": "m s-1", "long_name": "axial velocity"}),
     )
-    base = dict(
-        model="dem",
-        Conventions="CF-1.8",
-        rotdisp_version="x",
-        parameters="{}",
-        dt_out=dt_out,
-        fill=fill,
-        beta=beta,
-        length=length,
-        n_particles=100,
-        radius=0.05,
-        rps=1 / 12,
-        segment=1.5,
-        segments=2,
-        seed=3,
+    base = dem_point_attrs(
+        dt_out=dt_out, fill=fill, beta=beta, length=length, n_particles=100, segment=1.5, segments=2, seed=3
     )
     coords = {"t": ("t", t, {"units": "s", "long_name": "lag"}), "tn": ("t", t / 12, {"units": "1", "long_name": "tn"})}
     return xr.Dataset(data, coords=coords, attrs={**base, **attrs})

@@ -5,6 +5,7 @@ import math
 import numpy as np
 import pytest
 import xarray as xr
+from helpers import dem_point_attrs
 
 from rotdisp import cube
 from rotdisp.montecarlo import simulate
@@ -31,20 +32,8 @@ def dem_point(rmsd, segments, *, beta=0.0, fill_measured=0.24, gamma=27.5, fill=
             "axial_velocity": ((), 0.0, {"units": "m s-1", "long_name": "v"}),
         },
         coords={"t": ("t", t, {"units": "s", "long_name": "lag"})},
-        attrs=dict(
-            model="dem",
-            Conventions="CF-1.8",
-            rotdisp_version="x",
-            parameters="{}",
-            dt_out=DT,
-            fill=fill,
-            beta=beta,
-            length=length,
-            radius=0.05,
-            rps=1 / 12,
-            segment=6.0,
-            segments=len(segments),
-            n_particles=878,
+        attrs=dem_point_attrs(
+            dt_out=DT, fill=fill, beta=beta, length=length, segment=6.0, segments=len(segments), n_particles=878
         ),
     )
     assert cube.CONTRACTS["dem"].problems(ds) == []

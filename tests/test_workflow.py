@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 import xarray as xr
 import yaml
-from helpers import REPO, job_counts, snakemake, sweep_fixtures
+from helpers import REPO, assert_units_and_long_names, job_counts, snakemake, sweep_fixtures
 
 from rotdisp import cube
 from rotdisp.montecarlo import simulate
@@ -177,24 +177,7 @@ def test_cube_dimensions_coordinates_and_units(rmsd):
     np.testing.assert_allclose(rmsd["t"].values, np.arange(101) * 0.12, rtol=0, atol=1e-12)
     np.testing.assert_allclose(rmsd["tn"].values, rmsd["t"].values / 12.0, rtol=1e-12)
     assert rmsd["tn"].dims == ("t",)
-    units = {
-        "rmsd_mc": "m2",
-        "mean_dz_mc": "m",
-        "rmsd_se_mc": "m2",
-        "mean_dz_se_mc": "m",
-        "tan_alpha": "1",
-        "fill": "1",
-        "beta": "degree",
-        "gamma": "degree",
-        "mixing": "1",
-        "sigma": "1",
-        "t": "s",
-        "tn": "1",
-    }
-    for name, unit in units.items():
-        assert rmsd[name].attrs["units"] == unit, name
-    for name in rmsd.variables:
-        assert rmsd[name].attrs.get("long_name"), name
+    assert_units_and_long_names(rmsd)
     assert rmsd["rmsd_mc"].dims == ("fill", "beta", "gamma", "mixing", "sigma", "t")
     assert rmsd["tan_alpha"].dims == ("beta", "gamma")
 

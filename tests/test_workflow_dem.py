@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 import xarray as xr
 import yaml
-from helpers import ENV, REPO, job_counts, snakemake, sweep_fixtures
+from helpers import ENV, REPO, assert_units_and_long_names, job_counts, snakemake, sweep_fixtures
 
 pytestmark = pytest.mark.workflow  # and slow: tests/conftest.py SLOW
 
@@ -73,8 +73,7 @@ def test_the_cube_has_the_dem_variables_on_the_dem_axes(rmsd):
         "rmsd_mc_matched": "m2",
         "length": "m",
     }
-    for name, unit in units.items():
-        assert rmsd[name].attrs["units"] == unit and rmsd[name].attrs["long_name"], name
+    assert_units_and_long_names(rmsd, units)
     dem = rmsd["rmsd_dem"].sel(fill=0.26, length=0.012)
     assert np.isfinite(dem.isel(t=slice(0, 5))).all() and np.isnan(dem.isel(t=slice(5, None))).all()  # 0.48 s window
     assert int(rmsd["n_particles_dem"].sel(fill=0.26, beta=7.5, length=0.012)) == 300

@@ -44,6 +44,7 @@ from rotdisp.dem.rmsd import (
     lag_stride,
     open_trajectory,
     read_frames as _read,
+    scalar,
     segment_rmsd,
     slab_frames as _slab_frames,
     trajectory_attr as _attr,
@@ -151,11 +152,10 @@ def axial_velocity(traj, *, max_bytes: int = DEFAULT_MAX_BYTES) -> xr.Dataset:
                 units="m",
                 long_name="particle-mean axial position",
             ),
-            "axial_velocity": _da(
+            "axial_velocity": scalar(
                 v,
-                (),
-                units="m s-1",
-                long_name="mean axial velocity of the bed",
+                "m s-1",
+                "mean axial velocity of the bed",
                 comment="least-squares slope of mean_z over the whole record",
             ),
         }
@@ -308,11 +308,10 @@ def point_dataset(traj, params: AnalysisParams = AnalysisParams(), *, source: st
         raise ValueError(f"trajectory lacks attribute(s) {missing}; it was not written by rotdisp dem")
     check_params(ds, params)
     res = analyse(ds, params)
-    res["fill"] = _da(
+    res["fill"] = scalar(
         float(res["fill_surface"]),
-        (),
-        units="1",
-        long_name="fill the bed has: below the fitted free surface (Eqs. 4-5)",
+        "1",
+        "fill the bed has: below the fitted free surface (Eqs. 4-5)",
         comment="the requested fill is the global attribute fill",
     )
     carried = {a: ds.attrs[a] for a in POINT_ATTRS + POINT_ATTRS_OPTIONAL if a in ds.attrs}

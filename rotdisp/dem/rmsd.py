@@ -164,6 +164,11 @@ def data_array(values, dims, coords=None, *, units: str, long_name: str, **attrs
     return xr.DataArray(values, dims=dims, coords=coords, attrs={"units": units, "long_name": long_name, **attrs})
 
 
+def scalar(value, units: str, long_name: str, **attrs) -> xr.DataArray:
+    """A 0-d :func:`data_array` (one number of a run: an angle, a fill, a velocity)."""
+    return data_array(value, (), units=units, long_name=long_name, **attrs)
+
+
 # ---------------------------------------------------------------------------- RMSD (Eq. 2)
 
 

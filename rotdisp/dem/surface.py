@@ -42,12 +42,21 @@ Measured quantities and their definitions (the paper does not spell them out):
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 import xarray as xr
 
 from rotdisp import geometry
-from rotdisp.dem.rmsd import DEFAULT_MAX_BYTES, data_array, open_trajectory, read_frames, slab_frames, trajectory_attr
+from rotdisp.dem.rmsd import (
+    DEFAULT_MAX_BYTES,
+    data_array,
+    open_trajectory,
+    read_frames,
+    scalar,
+    slab_frames,
+    trajectory_attr,
+)
 from rotdisp.validation import check_int, check_range
 
 #: a surface cell column is used only if its crossing lies this many cells inside the wall
@@ -180,23 +189,20 @@ def _fit_surface(x: np.ndarray, y: np.ndarray, fraction: float) -> tuple[float, 
 def bed_surface(
     traj,
     *,
-    frames: int = 200,
-    cell: float | None = None,
     fraction: float = 0.6,
     beta: float | None = None,
-    radius: float | None = None,
-    length: float | None = None,
-    max_bytes: int = DEFAULT_MAX_BYTES,
+    **map_options: Any,
 ) -> xr.Dataset:
     """Free-surface angle psi, angle of repose gamma (Eq. 3), packing fraction and fill of the bed.
 
-    See the module docstring for the definitions. ``beta`` [degree], ``radius`` and
-    ``length`` [m] default to the trajectory's attributes.
+    See the module docstring for the definitions. ``beta`` [degree] defaults to the trajectory's
+    attribute; ``map_options`` (``frames``, ``cell``, ``radius``, ``length``, ``max_bytes``) are those
+    of :func:`solid_fraction_map`, whose map the surface is found in.
     """
     ds = open_trajectory(traj)
     fraction = check_range("surface_fraction", fraction, 0.0, 1.0, lo_open=True)
     beta = check_range("beta", trajectory_attr(ds, "beta", beta, "degree"), 0.0, 90.0, hi_open=True, unit="degree")
-    cmap = solid_fraction_map(ds, frames=frames, cell=cell, radius=radius, length=length, max_bytes=max_bytes)
+    cmap = solid_fraction_map(ds, **map_options)
     radius, length, cell = cmap.attrs["radius"], cmap.attrs["length"], cmap.attrs["cell"]
     c = cmap.values
     centres = cmap["x_cell"].values
@@ -225,32 +231,19 @@ def bed_surface(
     xcoord = {"x_cell": cmap["x_cell"]}
     out = xr.Dataset(
         {
-            "psi": data_array(
-                psi,
-                (),
-                units="degree",
-                long_name="angle of the free surface to the horizontal in the cross-section, psi",
+            "psi": scalar(psi, "degree", "angle of the free surface to the horizontal in the cross-section, psi"),
+            "gamma": scalar(
+                gamma, "degree", "dynamic angle of repose from Eq. 3, gamma", comment="gamma = arccos(cos psi cos beta)"
             ),
-            "gamma": data_array(
-                gamma,
-                (),
-                units="degree",
-                long_name="dynamic angle of repose from Eq. 3, gamma",
-                comment="gamma = arccos(cos psi cos beta)",
-            ),
-            "surface_slope": data_array(
+            "surface_slope": scalar(
                 s,
-                (),
-                units="1",
-                long_name="slope dy/dx of the fitted free surface",
+                "1",
+                "slope dy/dx of the fitted free surface",
                 comment="positive: the surface rises towards +x (rotation +z)",
             ),
-            "surface_intercept": data_array(a, (), units="m", long_name="height y of the fitted free surface at x = 0"),
-            "surface_rms_residual": data_array(
-                float(np.sqrt(np.mean(resid**2))),
-                (),
-                units="m",
-                long_name="rms distance of the surface points from the fitted line",
+            "surface_intercept": scalar(a, "m", "height y of the fitted free surface at x = 0"),
+            "surface_rms_residual": scalar(
+                float(np.sqrt(np.mean(resid**2))), "m", "rms distance of the surface points from the fitted line"
             ),
             "surface_y": data_array(
                 y,
@@ -266,16 +259,11 @@ def bed_surface(
                 units="1",
                 long_name="1 where the column entered the line fit (central part of the chord)",
             ),
-            "packing_fraction": data_array(c_bulk, (), units="1", long_name="bulk solid fraction of the bed interior"),
-            "fill_surface": data_array(
-                float(geometry.fill_from_chord(a, s, radius)),
-                (),
-                units="1",
-                long_name="fill from the fitted free surface (Eqs. 4-5)",
+            "packing_fraction": scalar(c_bulk, "1", "bulk solid fraction of the bed interior"),
+            "fill_surface": scalar(
+                float(geometry.fill_from_chord(a, s, radius)), "1", "fill from the fitted free surface (Eqs. 4-5)"
             ),
-            "fill_packing": data_array(
-                fill_packing, (), units="1", long_name="fill from the particle volume at the bulk solid fraction"
-            ),
+            "fill_packing": scalar(fill_packing, "1", "fill from the particle volume at the bulk solid fraction"),
             "solid_fraction": cmap,
         }
     )
