@@ -21,6 +21,7 @@ from collections.abc import Callable, Sequence
 
 import rotdisp
 from rotdisp.io import JobLog, WriteFailed, out_of_memory
+from rotdisp.validation import clip_quoted
 
 #: modules that contribute a sub-command, in the order ``--help`` lists them
 COMMAND_MODULES = ("rotdisp.montecarlo.cli", "rotdisp.dem.cli", "rotdisp.dem.analysis_cli", "rotdisp.cube.query")
@@ -37,7 +38,7 @@ class Parser(argparse.ArgumentParser):
 
     def error(self, message: str):
         """Print ``message`` as one line and exit with status :data:`EXIT_USAGE` (no usage block)."""
-        self.exit(EXIT_USAGE, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+        self.exit(EXIT_USAGE, f"{self.prog}: error: {clip_quoted(message)} (see {self.prog} --help)\n")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -78,7 +79,7 @@ def run_reported(prog: str, work: Callable[[], int | None]) -> int:
         sys.stdout.flush()
         return status
     except ValueError as err:  # bad input: one clear line, no traceback
-        print(f"{prog}: error: {err}", file=sys.stderr)
+        print(f"{prog}: error: {clip_quoted(str(err))}", file=sys.stderr)
         return EXIT_USAGE
     except KeyboardInterrupt:
         print(f"{prog}: interrupted", file=sys.stderr)

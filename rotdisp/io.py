@@ -354,8 +354,9 @@ def _same_file(a: Path, b: Path) -> bool:
 def check_output(path: str | os.PathLike, name: str = "output", inputs: Iterable[str | os.PathLike] = ()) -> Path:
     """``path`` as a Path if a file can be written there, else ``ValueError`` naming ``name`` and the path.
 
-    Checked: not empty, not an existing directory or other non-regular file, not the same
-    file as any of ``inputs``, its directory exists and new files can be created in it.
+    Checked: not empty, not an existing directory or other non-regular file, not a read-only file
+    (no write bit: protected by its owner), not the same file as any of ``inputs``, its directory
+    exists and new files can be created in it.
     Nothing is left behind.
     """
     text = os.fspath(path)
@@ -367,6 +368,11 @@ def check_output(path: str | os.PathLike, name: str = "output", inputs: Iterable
         raise ValueError(f"{what} is a directory; give a file name")
     if p.exists() and not p.is_file():
         raise ValueError(f"{what} exists and is not a regular file")
+    if p.is_file() and not p.stat().st_mode & 0o222:  # by its mode bits, which root's access() ignores
+        raise ValueError(
+            f"{what} is read-only (mode {p.stat().st_mode & 0o777:04o}): it is not replaced; make it "
+            "writable (chmod u+w) or give another name"
+        )
     for q in inputs:
         if _same_file(p, Path(q)):
             raise ValueError(f"{what} is also an input ({str(q)!r}); writing it would destroy that input")

@@ -42,6 +42,26 @@ _DECIMAL = re.compile(r"([+-]?)(\d+\.?\d*|\.\d+)(?:[eE]([+-]?\d+))?")
 _NUMBER_FORMS = "a decimal such as 0.26 or 2.5e-3, or a fraction such as 1/12"
 
 
+#: longest quoted text a message repeats whole (a path fits; 5000 characters of a bad option do not)
+MAX_QUOTED = 200
+
+
+def shown(value: Any) -> str:
+    """``repr(value)`` for a message, an integer of more than 20 digits in e-notation (``1.000e+400``):
+    the message stays one short line whatever number was given."""
+    if isinstance(value, numbers.Integral) and not isinstance(value, bool) and abs(int(value)) >= 10**20:
+        digits = str(abs(int(value)))
+        return f"{'-' if value < 0 else ''}{digits[0]}.{digits[1:4]}e+{len(digits) - 1}"
+    return repr(value)
+
+
+def clip_quoted(message: str) -> str:
+    """``message`` with every quoted text longer than :data:`MAX_QUOTED` characters cut to its first 20
+    and its length (argparse repeats a bad choice whole, a selection its value)."""
+    long_quoted = re.compile(r"'([^'\n]{" + str(MAX_QUOTED + 1) + r",})'")
+    return long_quoted.sub(lambda m: f"'{m[1][:20]}'... ({len(m[1])} characters)", message)
+
+
 # ---------------------------------------------------------------- numbers from text
 def _decimal(text: str) -> Fraction:
     m = _DECIMAL.fullmatch(text)
@@ -147,11 +167,11 @@ def check_range(
 def check_int(name: str, value: int, lo: int = 0, hi: int | None = None) -> int:
     """Return ``int(value)`` if it is an integer in ``[lo, hi]``, else raise ``ValueError``."""
     if isinstance(value, bool) or not float(value).is_integer():
-        raise ValueError(f"{name} = {value!r} must be an integer")
+        raise ValueError(f"{name} = {shown(value)} must be an integer")
     x = int(value)
     if x < lo or (hi is not None and x > hi):
         upper = "inf)" if hi is None else f"{hi}]"
-        raise ValueError(f"{name} = {value!r} is outside the allowed range [{lo}, {upper}")
+        raise ValueError(f"{name} = {shown(value)} is outside the allowed range [{lo}, {upper}")
     return x
 
 
@@ -217,7 +237,7 @@ class Spec:
         """``value`` as a plain float, int or str if allowed, else ``ValueError``: name, value, allowed range."""
         if value is None and self.nullable:
             return None
-        bad = f"{name} = {value!r} is {{}}: allowed {self.range_text()}"
+        bad = f"{name} = {shown(value)} is {{}}: allowed {self.range_text()}"
         if self.kind is str:
             if not isinstance(value, str) or (self.choices and value not in self.choices):
                 raise ValueError(bad.format("not a choice"))

@@ -85,8 +85,8 @@ def set_option(argv, flag, value):
 def bad_values(spec):
     """Values each declaration refuses: not numbers, not finite, outside the float range, past each end."""
     if spec.kind is str:
-        return ["other"]
-    values = ["abc", "nan", "inf", "1e400", "1/0"] + (["2.5"] if spec.kind is int else [])
+        return ["other", "x" * 5000]
+    values = ["abc", "nan", "inf", "1e400", "1/0", "1" * 300] + (["2.5", "1e30"] if spec.kind is int else [])
     step = 1 if spec.kind is int else None
     for end, is_open, sign in ((spec.lo, spec.lo_open, -1), (spec.hi, spec.hi_open, +1)):
         if end is None:
@@ -115,12 +115,13 @@ def assert_refused(rc, err, out_text, name, tmp_path, inputs):
     assert rc == 2, (name, err)
     assert name in err, (name, err)
     assert err.count("\n") == 1 and "Traceback" not in err, err
+    assert len(err) <= 300, err  # a short line, whatever was given (a 400-digit integer, 5000 characters)
     assert out_text == ""
     assert list(tmp_path.iterdir()) == [], list(tmp_path.iterdir())  # no output, no directory, no parts
     assert sorted(p.name for p in inputs.iterdir()) == ["cube.nc", "traj.nc"]
 
 
-@pytest.mark.parametrize("cmd, name, value", GENERATED, ids=[f"{c}-{n}={v}" for c, n, v in GENERATED])
+@pytest.mark.parametrize("cmd, name, value", GENERATED, ids=[f"{c}-{n}={v[:12]}" for c, n, v in GENERATED])
 def test_every_option_refuses_bad_values(tmp_path, inputs, capsys, cmd, name, value):
     flag = "--" + name.replace("_", "-")
     argv = set_option(command(cmd, inputs, tmp_path / "out.nc"), flag, value)
@@ -172,6 +173,7 @@ CROSS_FIELD_CASES = {
         ("--bin 0.07", "bin"),
         ("--surface-bin 0.04", "surface_bin"),
         ("--snapshot-frame 5 --figures FIGS", "snapshot_frame"),
+        ("--snapshot-frame 5", "snapshot_frame"),  # checked without --figures too
         ("--snapshot-frame x", "--snapshot-frame"),
     ],
     "query": [
@@ -182,12 +184,13 @@ CROSS_FIELD_CASES = {
         ("--at t=nan", "--at"),
         ("--at tn=1e400", "--at"),
         ("--at t=99", "--at"),
+        ("--sel fill=" + "1" * 5000, "fill"),
     ],
 }
 CROSS_FIELD = [(cmd, extra.split(), name) for cmd, cases in CROSS_FIELD_CASES.items() for extra, name in cases]
 
 
-@pytest.mark.parametrize("cmd, extra, name", CROSS_FIELD, ids=[f"{c}-{' '.join(e)}" for c, e, _ in CROSS_FIELD])
+@pytest.mark.parametrize("cmd, extra, name", CROSS_FIELD, ids=[f"{c}-{' '.join(e)[:40]}" for c, e, _ in CROSS_FIELD])
 def test_cross_field_rules_and_selections_are_refused(tmp_path, inputs, capsys, cmd, extra, name):
     argv = command(cmd, inputs, tmp_path / "out.nc")
     for flag, value in zip(extra[::2], extra[1::2]):
@@ -235,6 +238,27 @@ def test_bad_output_paths_are_refused_before_any_work(tmp_path, inputs, capsys, 
     }[case]
     rc, err, text = call(command(cmd, inputs, out), capsys)
     assert_refused(rc, err, text, "output", tmp_path, inputs)
+
+
+@pytest.mark.parametrize("cmd", ["mc", "dem", "dem-analyse"])
+def test_a_read_only_output_is_not_replaced(tmp_path, inputs, capsys, cmd):
+    """A file without write bits was protected by its owner: refused by name before any work, byte for byte
+    kept (the atomic writer's rename would replace it, and root's access() ignores the bits)."""
+    out = tmp_path / "out.nc"
+    out.write_bytes(b"protected")
+    out.chmod(0o444)
+    rc, err, _ = call(command(cmd, inputs, out), capsys)
+    assert rc == 2 and err.count("\n") == 1 and f"output = '{out}' is read-only (mode 0444)" in err, err
+    assert out.read_bytes() == b"protected" and sorted(p.name for p in tmp_path.iterdir()) == ["out.nc"]
+
+
+def test_a_second_sel_adds_to_the_first_and_a_dimension_named_twice_is_refused(inputs, capsys):
+    """``--sel`` repeated: argparse's last-one-wins dropped the first selection without a word."""
+    cube = str(inputs / "cube.nc")
+    rc, err, _ = call(["query", cube, "rmsd_mc", "--sel", "fill=0.26", "--sel", "fill=0.5"], capsys)
+    assert rc == 2 and err == "rotdisp query: error: --sel names 'fill' twice\n", err
+    rc, err, out = call(["query", cube, "rmsd_mc", "--sel", "fill=0.5", "--sel", "t=0.12", "--csv"], capsys)
+    assert rc == 0 and out.splitlines()[1:] == ["0.5,0.12,0.01,1.0"], out
 
 
 @pytest.mark.parametrize("case", ["file", "no-parent", "output-as-figure", "input-as-figure"])

@@ -95,6 +95,15 @@ def test_point_seeds_are_distinct_in_range_and_independent_of_the_rest_of_the_gr
     assert cube.point_seed(8, p) != cube.point_seed(7, p)
 
 
+@pytest.mark.parametrize("base", [-1, 2**63, 2.5, True])
+def test_a_base_seed_the_cube_cannot_store_is_refused_naming_it(base):
+    """The cube keeps the base seed as a 64-bit integer attribute: 2^63 passed every check and failed
+    only in the cube job, after every run."""
+    with pytest.raises(ValueError, match=r"^base_seed = .* must be an integer in \[0, 2\^63 - 1\]$"):
+        cube.point_seed(base, dict(fill=0.26, beta=7.5, gamma=28.0, mixing="none", sigma=0.0))
+    assert 0 <= cube.point_seed(2**63 - 1, dict(fill=0.26, beta=7.5, gamma=28.0, mixing="none", sigma=0.0)) < 2**63
+
+
 def test_point_seed_is_the_same_in_a_fresh_interpreter_with_another_hash_seed():
     p = dict(fill=0.5, beta=10.0, gamma=32.0, mixing="none", sigma=0.0)
     code = (

@@ -123,6 +123,8 @@ def test_lint_prints_no_warnings():
         (with_changes(grid={"fill": [0.26, 0.7]}), "fill = 0.7 is out of range"),
         (with_changes(mc={"particles": 0}), "particles = 0 is out of range"),
         (with_changes(time={"t_end": 1e300, "dt_out": 1e-10}), "output times"),
+        # the cube stores it as a 64-bit integer: it failed only in the cube job, after every run
+        (with_changes(mc={"base_seed": 2**64}), "base_seed = 18446744073709551616 must be an integer in [0, 2^63"),
     ],
 )
 def test_a_bad_config_is_an_error_naming_it_and_nothing_is_written(tmp_path, config, needle):

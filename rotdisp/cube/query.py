@@ -44,6 +44,7 @@ def add_parser(sub) -> None:
     p.add_argument(
         "--sel",
         nargs="+",
+        action="extend",  # a second --sel adds to the first (a dimension named twice is refused)
         default=[],
         metavar="DIM=VALUE[,VALUE...]",
         help="keep only these coordinate values, in the coordinate's units "

@@ -90,8 +90,8 @@ def run(args: argparse.Namespace) -> int:
         raise ValueError(f"trajectory = {args.trajectory!r}: {err}") from None
     try:
         analysis.check_params(traj, params)  # everything validated before any work
+        plots.check_snapshot(traj, args.snapshot_frame)  # also without --figures: a given option is checked
         if fig_dir is not None:
-            plots.check_snapshot(traj, args.snapshot_frame)
             for name in ("x", "y", "z"):  # the snapshot's frame, which the analysis may not read
                 read_frames(traj, name, args.snapshot_frame)
         io.remove_temporary_files(output)

@@ -16,7 +16,7 @@ import sys
 import time
 from dataclasses import dataclass
 
-from rotdisp.validation import check_fields, from_args, param
+from rotdisp.validation import check_fields, from_args, param, shown
 
 #: exit status of a run stopped by --max-wall at a checkpoint (sysexits.h EX_TEMPFAIL: try again)
 EX_TEMPFAIL = 75
@@ -111,7 +111,7 @@ def run(args: argparse.Namespace) -> int:
     if opts.threads is not None:
         if opts.threads > numba.config.NUMBA_NUM_THREADS:
             raise ValueError(
-                f"threads = {opts.threads} is out of range: allowed an integer in "
+                f"threads = {shown(opts.threads)} is out of range: allowed an integer in "
                 f"[1, {numba.config.NUMBA_NUM_THREADS}] (the cores numba sees)"
             )
         numba.set_num_threads(opts.threads)

@@ -45,7 +45,7 @@ import numpy as np
 import xarray as xr
 
 from rotdisp.points.grid import time_grid
-from rotdisp.validation import check_int, check_range
+from rotdisp.validation import check_int, check_range, shown
 
 #: memory budget for one slab of frames read from the file [bytes] (float64 copy)
 DEFAULT_MAX_BYTES = 64 * 2**20
@@ -183,7 +183,7 @@ def check_segments(ds: xr.Dataset, segment: float, segments: int) -> int:
         record = (n_frames - 1) * dt
         raise ValueError(
             f"segments = {k} of segment = {segment!r} s need {k * segment:g} s "
-            f"({need} frames) but the record is {record:g} s ({n_frames} frames); "
+            f"({shown(need)} frames) but the record is {record:g} s ({n_frames} frames); "
             f"at most {(n_frames - 1) // n_seg} segments of that length fit"
         )
     return n_seg

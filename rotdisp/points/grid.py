@@ -25,6 +25,8 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 
+from rotdisp.validation import INT64_MAX, shown
+
 #: every sweep axis, in the cube's dimension order (time ``t`` comes last)
 GRID_DIMS = ("fill", "beta", "gamma", "mixing", "sigma", "length")
 #: string-valued axes; every other axis holds floats
@@ -136,8 +138,9 @@ def point_seed(base_seed: int, point: Mapping) -> int:
     Python's per-process ``hash`` nor on the point's position in the grid), so it is the same in
     every run and on every machine.
     """
-    if isinstance(base_seed, bool) or int(base_seed) != base_seed or base_seed < 0:
-        raise ValueError(f"base_seed = {base_seed!r} must be a non-negative integer")
+    if isinstance(base_seed, bool) or int(base_seed) != base_seed or not 0 <= base_seed <= INT64_MAX:
+        # the cube stores it as a 64-bit integer attribute (base_seed_<model>)
+        raise ValueError(f"base_seed = {shown(base_seed)} must be an integer in [0, 2^63 - 1]")
     digest = hashlib.sha256(point_label(point).encode()).digest()
     words = [int.from_bytes(digest[k : k + 4], "little") for k in range(0, 32, 4)]
     state = np.random.SeedSequence([int(base_seed), *words]).generate_state(2, dtype=np.uint32)
