@@ -414,9 +414,29 @@ def test_a_run_that_needs_more_memory_than_the_process_may_use_is_refused_before
     monkeypatch.setattr(rotdisp.io, "memory_limit", lambda: (100 * 2**20, "ulimit -v"))
     rc, err, out = call(command("dem", inputs, tmp_path / "out.nc"), capsys)
     assert_refused(rc, err, out, "n_particles = 316", tmp_path, inputs)
-    # 500 MB base + 316 x (4096 + 12 x 1001 buffered frames) bytes + 0.1 MB of insertion lattice = 0.471 GiB
-    assert "needs about 0.471 GiB of memory" in err
+    # 500 MB base + 316 x (4096 + 12 x 5 buffered frames: the whole record, shorter than one checkpoint
+    # interval) bytes + 0.1 MB of insertion lattice = 0.467 GiB
+    assert "needs about 0.467 GiB of memory" in err
     assert "more than the 0.0977 GiB this process may use (ulimit -v)" in err
+
+
+def test_the_frames_kept_between_checkpoints_are_named_when_they_are_what_does_not_fit(monkeypatch):
+    """A checkpoint interval longer than the record buffers the record (not more): 1e300 s is harmless; a long
+    record with a long interval is what needs the memory, and the message says so (it blamed n_particles)."""
+    import rotdisp.io
+    from rotdisp.dem.params import run_memory_bytes
+    from rotdisp.dem.simulate import check_memory
+
+    tiny = DEMParams(radius=0.03, length=0.012, settle=0.01, warmup=0.0, duration=0.04, dt_out=0.01)
+    assert run_memory_bytes(tiny, 1e300) == run_memory_bytes(tiny, 0.04) > run_memory_bytes(tiny, 0.02)
+    monkeypatch.setattr(rotdisp.io, "memory_limit", lambda: (600 * 2**20, "ulimit -v"))
+    check_memory(tiny, 1e300)
+    long = DEMParams(radius=0.03, length=0.012, settle=0.01, warmup=0.0, duration=1000.0, dt_out=0.001)
+    with pytest.raises(ValueError, match=r"^checkpoint_interval = 1000 s \(the frames kept between checkpoints\)"):
+        check_memory(long, 1000.0)  # 316 x 12 x 1e6 frames = 3.8 GB
+    with pytest.raises(ValueError, match=r"^n_particles = 316 .*: lower n_particles, fill or the drum's size$"):
+        monkeypatch.setattr(rotdisp.io, "memory_limit", lambda: (100 * 2**20, "ulimit -v"))
+        check_memory(tiny, 10.0)
 
 
 def test_running_out_of_memory_during_a_run_is_one_line_with_advice_that_works(tmp_path, inputs, capsys, monkeypatch):

@@ -411,9 +411,10 @@ INSERTION_BYTES_PER_SITE = 64
 
 def run_memory_bytes(p: DEMParams, checkpoint_interval: float) -> float:
     """Memory of a run [bytes]: :data:`RUN_BASE_BYTES`, the state, the frames buffered between checkpoints
-    (x, y, z float32 per particle and frame) and the insertion's lattice (at its finest spacing, d_max)."""
+    (x, y, z float32 per particle and frame; at most the record's duration/dt_out + 1) and the insertion's
+    lattice (at its finest spacing, d_max)."""
     n = p.particle_number()
-    frames = math.ceil(checkpoint_interval / p.dt_out) + 1
+    frames = min(math.ceil(checkpoint_interval / p.dt_out) + 1, round(p.duration / p.dt_out) + 1)
     lattice = (2.0 * (p.radius / p.d_max + 1.0) + 1.0) ** 2 * max(1.0, p.length / p.d_max)
     return RUN_BASE_BYTES + n * (STATE_BYTES_PER_PARTICLE + 12.0 * frames) + INSERTION_BYTES_PER_SITE * lattice
 

@@ -458,10 +458,15 @@ def check_memory(p: DEMParams, checkpoint_interval: float) -> None:
     limit = io.memory_limit()
     need = run_memory_bytes(p, checkpoint_interval)
     if limit is not None and need > limit[0]:
+        if need - run_memory_bytes(p, 0.0) > need / 2:  # mostly the frames buffered between checkpoints
+            what = f"checkpoint_interval = {checkpoint_interval:g} s (the frames kept between checkpoints)"
+            advice = "lower checkpoint_interval"
+        else:
+            what = f"n_particles = {p.particle_number()} (radius {p.radius:g} m, length {p.length:g} m)"
+            advice = "lower n_particles, fill or the drum's size"
         raise ValueError(
-            f"n_particles = {p.particle_number()} (radius {p.radius:g} m, length {p.length:g} m) needs "
-            f"about {io.gib(need)} of memory, more than the {io.gib(limit[0])} this process may use "
-            f"({limit[1]}): lower n_particles, fill or the drum's size"
+            f"{what} needs about {io.gib(need)} of memory, more than the {io.gib(limit[0])} this process may "
+            f"use ({limit[1]}): {advice}"
         )
 
 
