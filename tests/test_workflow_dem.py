@@ -7,6 +7,7 @@ The drum is tiny (300 particles in a 12 mm cell, 0.36 s of settling and warm-up 
 """
 
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -172,9 +173,15 @@ def test_a_bad_dem_block_stops_before_any_job_listing_every_bad_point(tmp_path):
 
 
 def test_the_dry_run_plans_the_dem_jobs(tmp_path):
-    out = snakemake(tmp_path, "-n", config=TINY_DEM)
+    """And their commands: a run continues from its checkpoint, and one of other parameters is kept aside,
+    never replaced (--auto-resume without --overwrite, rotdisp.dem.simulate); the logs through --log (a
+    full disk's line reaches the terminal)."""
+    out = snakemake(tmp_path, "-n", "-p", config=TINY_DEM)
     counts = job_counts(out.stdout + out.stderr)
     assert (counts["dem_run"], counts["dem_analyse"], counts["dem_calibrate"], counts["mc_matched"]) == (2, 2, 1, 4)
+    runs = re.findall(r"^ *rotdisp --log results/logs/dem_run/\S+ dem .*$", out.stdout, flags=re.M)
+    assert len(runs) == 2 and all("--auto-resume" in r and "--overwrite" not in r for r in runs), out.stdout
+    assert len(re.findall(r"^ *rotdisp --log results/logs/dem_analyse/\S+ dem-analyse ", out.stdout, flags=re.M)) == 2
 
 
 def test_what_only_the_jobs_found_stops_the_dry_run(tmp_path):
