@@ -277,7 +277,8 @@ def test_no_room_for_snakemakes_backup_of_the_old_cube_is_one_line_naming_it_and
         assert "4096 bytes free" in lines[0] and "the old files are kept" in lines[0]
     assert "copies of 'results/rmsd.nc' take " in text["cube"]
     assert re.search(r"_sigma~0.0(55)?.nc' and 47 more take", text["mc_slice"])  # one slice's 48 files
-    assert cube_file.read_bytes() == before and not (sweep / ".snakemake" / "backups" / "results").exists()
+    assert cube_file.read_bytes() == before  # and no backup begun (earlier jobs' empty folders may be there)
+    assert not [p for p in (sweep / ".snakemake" / "backups").rglob("*") if not p.is_dir()]
 
 
 def test_report_has_the_figures_and_their_captions(sweep):

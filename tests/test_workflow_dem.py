@@ -179,9 +179,11 @@ def test_the_dry_run_plans_the_dem_jobs(tmp_path):
     out = snakemake(tmp_path, "-n", "-p", config=TINY_DEM)
     counts = job_counts(out.stdout + out.stderr)
     assert (counts["dem_run"], counts["dem_analyse"], counts["dem_calibrate"], counts["mc_matched"]) == (2, 2, 1, 4)
-    runs = re.findall(r"^ *rotdisp --log results/logs/dem_run/\S+ dem .*$", out.stdout, flags=re.M)
-    assert len(runs) == 2 and all("--auto-resume" in r and "--overwrite" not in r for r in runs), out.stdout
-    assert len(re.findall(r"^ *rotdisp --log results/logs/dem_analyse/\S+ dem-analyse ", out.stdout, flags=re.M)) == 2
+    text = out.stdout + out.stderr
+    runs = re.findall(r"^Shell command: rotdisp --log results/logs/dem_run/\S+ dem .*$", text, flags=re.M)
+    assert len(runs) == 2 and all("--auto-resume" in r and "--overwrite" not in r for r in runs), text[-3000:]
+    analyses = r"^Shell command: rotdisp --log results/logs/dem_analyse/\S+ dem-analyse "
+    assert len(re.findall(analyses, text, flags=re.M)) == 2
 
 
 def test_what_only_the_jobs_found_stops_the_dry_run(tmp_path):
