@@ -17,10 +17,11 @@ import argparse
 import importlib
 import os
 import sys
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
 import rotdisp
-from rotdisp.io import WriteFailed, out_of_memory
+from rotdisp.io import JobLog, WriteFailed, out_of_memory
+from rotdisp.validation import clip_quoted
 
 #: modules that contribute a sub-command, in the order ``--help`` lists them
 COMMAND_MODULES = (
@@ -43,7 +44,7 @@ class Parser(argparse.ArgumentParser):
 
     def error(self, message: str):
         """Print ``message`` as one line and exit with status :data:`EXIT_USAGE` (no usage block)."""
-        self.exit(EXIT_USAGE, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+        self.exit(EXIT_USAGE, f"{self.prog}: error: {clip_quoted(message)} (see {self.prog} --help)\n")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -54,6 +55,12 @@ def build_parser() -> argparse.ArgumentParser:
         "Monte Carlo model, DEM and result queries. SI units unless an option says otherwise.",
     )
     parser.add_argument("--version", action="version", version=f"rotdisp {rotdisp.__version__}")
+    parser.add_argument(
+        "--log",
+        metavar="FILE",
+        help="write the command's output and messages to FILE (a workflow job's log); a line the disk "
+        "refuses (a full disk) goes to stderr instead, so the one line saying so is never lost",
+    )
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
     for name in COMMAND_MODULES:
         importlib.import_module(name).add_parser(sub)
@@ -64,13 +71,21 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Run ``rotdisp`` with ``argv`` (default: ``sys.argv[1:]``); returns the exit status (module docstring)."""
     parser = build_parser()
     args = parser.parse_args(argv)
-    prog = f"rotdisp {args.command}"
+    if args.log is not None:
+        sys.stdout = sys.stderr = JobLog(args.log, fallback=sys.__stderr__)
+    return run_reported(f"rotdisp {args.command}", lambda: args.func(args))
+
+
+def run_reported(prog: str, work: Callable[[], int | None]) -> int:
+    """``work()``'s exit status, with the commands' one-line errors on stderr, each starting ``prog``:
+    bad input (``ValueError``) 2, a full disk or a quota (:class:`~rotdisp.io.WriteFailed`) and
+    too little memory 1, an interrupt 130; a traceback only for a bug."""
     try:
-        status = int(args.func(args) or 0)
+        status = int(work() or 0)
         sys.stdout.flush()
         return status
     except ValueError as err:  # bad input: one clear line, no traceback
-        print(f"{prog}: error: {err}", file=sys.stderr)
+        print(f"{prog}: error: {clip_quoted(str(err))}", file=sys.stderr)
         return EXIT_USAGE
     except KeyboardInterrupt:
         print(f"{prog}: interrupted", file=sys.stderr)
@@ -84,6 +99,17 @@ def main(argv: Sequence[str] | None = None) -> int:
     except BrokenPipeError:  # the reader of stdout went away (``| head``): stop quietly
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 1
+
+
+def run_job(log: str | os.PathLike, prog: str, work: Callable[[], object]) -> None:
+    """The body of a workflow job's script: its messages into the job's ``log`` (a
+    :class:`~rotdisp.io.JobLog`: a line a full disk refuses goes to the job's stderr, which Snakemake
+    shows), ``work()`` run as the commands run (:func:`run_reported`), the process ended with
+    ``work``'s status where that is not 0."""
+    sys.stderr = JobLog(log, fallback=sys.__stderr__)
+    status = run_reported(prog, work)
+    if status:
+        raise SystemExit(status)
 
 
 if __name__ == "__main__":

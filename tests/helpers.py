@@ -50,14 +50,20 @@ def layer_variables(offset=0.0):
     return data, coords
 
 
-def snakemake(workdir, *args, config=None):
-    """Run Snakemake on the repository's Snakefile in ``workdir``; returns the CompletedProcess."""
-    cmd = [sys.executable, "-m", "snakemake", "--snakefile", str(SNAKEFILE), *args]
+def snakemake(workdir, *args, config=None, prelude=None):
+    """Run Snakemake on the repository's Snakefile in ``workdir``; returns the CompletedProcess.
+    ``prelude``: Python code run first in Snakemake's own process (not in its jobs), e.g. a fake."""
+    start = ["-m", "snakemake"] if prelude is None else ["-c", f"{prelude}\n{RUN_SNAKEMAKE}"]
+    cmd = [sys.executable, *start, "--snakefile", str(SNAKEFILE), *args]
     if config is not None:
         path = Path(workdir) / "config_test.yaml"
         path.write_text(yaml.safe_dump(config))
         cmd += ["--configfile", str(path)]
     return subprocess.run(cmd, cwd=workdir, capture_output=True, text=True, timeout=600, env=ENV)
+
+
+#: what ``python -m snakemake`` runs, after a prelude (with sys.argv[0] its path, as -m has it)
+RUN_SNAKEMAKE = "import runpy; runpy.run_module('snakemake', run_name='__main__', alter_sys=True)"
 
 
 def job_counts(text):
@@ -102,3 +108,28 @@ def sweep_fixtures(config, name):
         return load_cube(sweep)
 
     return sweep, rmsd
+
+
+def dem_point_attrs(*, dt_out, fill, beta, length, **more):
+    """The global attributes of a synthetic DEM point file (the point contract's): the model, provenance
+    placeholders, the point, the lag interval and a paper-sized drum; ``more`` adds or replaces."""
+    base = dict(model="dem", Conventions="CF-1.8", rotdisp_version="x", parameters="{}", dt_out=dt_out)
+    return {**base, "fill": fill, "beta": beta, "length": length, "radius": 0.05, "rps": 1 / 12, **more}
+
+
+#: the units a Monte Carlo cube must carry (what the paper's quantities are measured in; written here, not
+#: read from the package, so that a changed unit in the package fails the tests)
+MC_CUBE_UNITS = {
+    **{"rmsd_mc": "m2", "mean_dz_mc": "m", "rmsd_se_mc": "m2", "mean_dz_se_mc": "m", "seed_mc": "1"},
+    **{"tan_alpha": "1", "fill": "1", "beta": "degree", "gamma": "degree", "mixing": "1", "sigma": "1"},
+    **{"t": "s", "tn": "1"},
+}
+
+
+def assert_units_and_long_names(ds, units=MC_CUBE_UNITS):
+    """Each variable named in ``units`` (default: :data:`MC_CUBE_UNITS`) has that unit; every variable and
+    coordinate has a long_name."""
+    for name, unit in units.items():
+        assert ds[name].attrs["units"] == unit, name
+    for name in ds.variables:
+        assert ds[name].attrs.get("long_name"), name

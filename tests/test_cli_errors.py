@@ -85,8 +85,8 @@ def set_option(argv, flag, value):
 def bad_values(spec):
     """Values each declaration refuses: not numbers, not finite, outside the float range, past each end."""
     if spec.kind is str:
-        return ["other"]
-    values = ["abc", "nan", "inf", "1e400", "1/0"] + (["2.5"] if spec.kind is int else [])
+        return ["other", "x" * 5000]
+    values = ["abc", "nan", "inf", "1e400", "1/0", "1" * 300] + (["2.5", "1e30"] if spec.kind is int else [])
     step = 1 if spec.kind is int else None
     for end, is_open, sign in ((spec.lo, spec.lo_open, -1), (spec.hi, spec.hi_open, +1)):
         if end is None:
@@ -115,12 +115,13 @@ def assert_refused(rc, err, out_text, name, tmp_path, inputs):
     assert rc == 2, (name, err)
     assert name in err, (name, err)
     assert err.count("\n") == 1 and "Traceback" not in err, err
+    assert len(err) <= 300, err  # a short line, whatever was given (a 400-digit integer, 5000 characters)
     assert out_text == ""
     assert list(tmp_path.iterdir()) == [], list(tmp_path.iterdir())  # no output, no directory, no parts
     assert sorted(p.name for p in inputs.iterdir()) == ["cube.nc", "traj.nc"]
 
 
-@pytest.mark.parametrize("cmd, name, value", GENERATED, ids=[f"{c}-{n}={v}" for c, n, v in GENERATED])
+@pytest.mark.parametrize("cmd, name, value", GENERATED, ids=[f"{c}-{n}={v[:12]}" for c, n, v in GENERATED])
 def test_every_option_refuses_bad_values(tmp_path, inputs, capsys, cmd, name, value):
     flag = "--" + name.replace("_", "-")
     argv = set_option(command(cmd, inputs, tmp_path / "out.nc"), flag, value)
@@ -178,6 +179,7 @@ CROSS_FIELD_CASES = {
         ("--bin 0.07", "bin"),
         ("--surface-bin 0.04", "surface_bin"),
         ("--snapshot-frame 5 --figures FIGS", "snapshot_frame"),
+        ("--snapshot-frame 5", "snapshot_frame"),  # checked without --figures too
         ("--snapshot-frame x", "--snapshot-frame"),
     ],
     "query": [
@@ -188,12 +190,13 @@ CROSS_FIELD_CASES = {
         ("--at t=nan", "--at"),
         ("--at tn=1e400", "--at"),
         ("--at t=99", "--at"),
+        ("--sel fill=" + "1" * 5000, "fill"),
     ],
 }
 CROSS_FIELD = [(cmd, extra.split(), name) for cmd, cases in CROSS_FIELD_CASES.items() for extra, name in cases]
 
 
-@pytest.mark.parametrize("cmd, extra, name", CROSS_FIELD, ids=[f"{c}-{' '.join(e)}" for c, e, _ in CROSS_FIELD])
+@pytest.mark.parametrize("cmd, extra, name", CROSS_FIELD, ids=[f"{c}-{' '.join(e)[:40]}" for c, e, _ in CROSS_FIELD])
 def test_cross_field_rules_and_selections_are_refused(tmp_path, inputs, capsys, cmd, extra, name):
     argv = command(cmd, inputs, tmp_path / "out.nc")
     for flag, value in zip(extra[::2], extra[1::2]):
@@ -242,6 +245,27 @@ def test_bad_output_paths_are_refused_before_any_work(tmp_path, inputs, capsys, 
     }[case]
     rc, err, text = call(command(cmd, inputs, out), capsys)
     assert_refused(rc, err, text, "output", tmp_path, inputs)
+
+
+@pytest.mark.parametrize("cmd", ["mc", "dem", "dem-analyse"])
+def test_a_read_only_output_is_not_replaced(tmp_path, inputs, capsys, cmd):
+    """A file without write bits was protected by its owner: refused by name before any work, byte for byte
+    kept (the atomic writer's rename would replace it, and root's access() ignores the bits)."""
+    out = tmp_path / "out.nc"
+    out.write_bytes(b"protected")
+    out.chmod(0o444)
+    rc, err, _ = call(command(cmd, inputs, out), capsys)
+    assert rc == 2 and err.count("\n") == 1 and f"output = '{out}' is read-only (mode 0444)" in err, err
+    assert out.read_bytes() == b"protected" and sorted(p.name for p in tmp_path.iterdir()) == ["out.nc"]
+
+
+def test_a_second_sel_adds_to_the_first_and_a_dimension_named_twice_is_refused(inputs, capsys):
+    """``--sel`` repeated: argparse's last-one-wins dropped the first selection without a word."""
+    cube = str(inputs / "cube.nc")
+    rc, err, _ = call(["query", cube, "rmsd_mc", "--sel", "fill=0.26", "--sel", "fill=0.5"], capsys)
+    assert rc == 2 and err == "rotdisp query: error: --sel names 'fill' twice\n", err
+    rc, err, out = call(["query", cube, "rmsd_mc", "--sel", "fill=0.5", "--sel", "t=0.12", "--csv"], capsys)
+    assert rc == 0 and out.splitlines()[1:] == ["0.5,0.12,0.01,1.0"], out
 
 
 @pytest.mark.parametrize("case", ["file", "no-parent", "output-as-figure", "input-as-figure"])
@@ -397,9 +421,29 @@ def test_a_run_that_needs_more_memory_than_the_process_may_use_is_refused_before
     monkeypatch.setattr(rotdisp.io, "memory_limit", lambda: (100 * 2**20, "ulimit -v"))
     rc, err, out = call(command("dem", inputs, tmp_path / "out.nc"), capsys)
     assert_refused(rc, err, out, "n_particles = 316", tmp_path, inputs)
-    # 500 MB base + 316 x (4096 + 12 x 1001 buffered frames) bytes + 0.1 MB of insertion lattice = 0.471 GiB
-    assert "needs about 0.471 GiB of memory" in err
+    # 500 MB base + 316 x (4096 + 12 x 5 buffered frames: the whole record, shorter than one checkpoint
+    # interval) bytes + 0.1 MB of insertion lattice = 0.467 GiB
+    assert "needs about 0.467 GiB of memory" in err
     assert "more than the 0.0977 GiB this process may use (ulimit -v)" in err
+
+
+def test_the_frames_kept_between_checkpoints_are_named_when_they_are_what_does_not_fit(monkeypatch):
+    """A checkpoint interval longer than the record buffers the record (not more): 1e300 s is harmless; a long
+    record with a long interval is what needs the memory, and the message says so (it blamed n_particles)."""
+    import rotdisp.io
+    from rotdisp.dem.params import run_memory_bytes
+    from rotdisp.dem.simulate import check_memory
+
+    tiny = DEMParams(radius=0.03, length=0.012, settle=0.01, warmup=0.0, duration=0.04, dt_out=0.01)
+    assert run_memory_bytes(tiny, 1e300) == run_memory_bytes(tiny, 0.04) > run_memory_bytes(tiny, 0.02)
+    monkeypatch.setattr(rotdisp.io, "memory_limit", lambda: (600 * 2**20, "ulimit -v"))
+    check_memory(tiny, 1e300)
+    long = DEMParams(radius=0.03, length=0.012, settle=0.01, warmup=0.0, duration=1000.0, dt_out=0.001)
+    with pytest.raises(ValueError, match=r"^checkpoint_interval = 1000 s \(the frames kept between checkpoints\)"):
+        check_memory(long, 1000.0)  # 316 x 12 x 1e6 frames = 3.8 GB
+    with pytest.raises(ValueError, match=r"^n_particles = 316 .*: lower n_particles, fill or the drum's size$"):
+        monkeypatch.setattr(rotdisp.io, "memory_limit", lambda: (100 * 2**20, "ulimit -v"))
+        check_memory(tiny, 10.0)
 
 
 def test_running_out_of_memory_during_a_run_is_one_line_with_advice_that_works(tmp_path, inputs, capsys, monkeypatch):
@@ -413,3 +457,59 @@ def test_running_out_of_memory_during_a_run_is_one_line_with_advice_that_works(t
     assert rc == 1 and err.count("\n") == 2 and "Traceback" not in err, err  # 'starting afresh', then the error
     assert "out of memory (Unable to allocate 7.45 TiB" in err and "this process may use at most" in err
     assert "--resume" not in err and "run the same command again" in err  # nothing to resume from yet
+
+
+JOB = """
+import sys
+from rotdisp.cli import run_job
+from rotdisp.io import WriteFailed
+
+def work():
+    print("working", file=sys.stderr)
+    if sys.argv[2] == "full":
+        raise WriteFailed("could not write 'results/rmsd.nc' (No space left on device): its previous version is kept")
+    if sys.argv[2] == "bad":
+        raise ValueError("cube = 'p.nc' cannot be read as NetCDF")
+
+run_job(sys.argv[1], "cube", work)
+"""
+
+
+@pytest.mark.parametrize(
+    "log, case, status, seen",
+    [
+        ("/dev/full", "full", 1, "working\ncube: error: could not write 'results/rmsd.nc'"),
+        ("/dev/full", "bad", 2, "working\ncube: error: cube = 'p.nc' cannot be read"),
+        ("job.log", "full", 1, ""),
+        ("job.log", "ok", 0, ""),
+    ],
+)
+def test_a_workflow_job_fails_in_one_line_that_a_full_disk_does_not_swallow(tmp_path, log, case, status, seen):
+    """A job script's body (rotdisp.cli.run_job): the commands' one-line errors and exit status; its messages go
+    to the job's log, and where the disk refuses them (/dev/full: ENOSPC on every write) to the job's own stderr,
+    which Snakemake shows: the line that says the disk is full is never lost with the log."""
+    import subprocess
+    import sys
+
+    out = subprocess.run([sys.executable, "-c", JOB, log, case], cwd=tmp_path, capture_output=True, text=True)
+    assert out.returncode == status and out.stdout == "" and "Traceback" not in out.stderr, out.stderr
+    assert out.stderr.startswith(seen) and out.stderr.count("\n") == (seen.count("\n") + 1 if seen else 0)
+    if log == "job.log":
+        text = (tmp_path / log).read_text()
+        assert text.startswith("working\n") and ("could not write" in text) == (case == "full")
+
+
+@pytest.mark.parametrize("log", ["/dev/full", "cmd.log"])
+def test_the_log_option_takes_output_and_messages_and_a_full_disk_does_not_swallow_the_error(tmp_path, log):
+    """``rotdisp --log FILE`` (the DEM rules' logs): the report and the messages into FILE; where the disk
+    refuses them (/dev/full), the one-line error on stderr all the same, with the command's exit status."""
+    import subprocess
+    import sys
+
+    argv = [sys.executable, "-m", "rotdisp", "--log", log, "mc", "--fill", "0.7", "-o", "x.nc"]
+    out = subprocess.run(argv, cwd=tmp_path, capture_output=True, text=True)
+    line = "rotdisp mc: error: fill = 0.7 is out of range"
+    assert out.returncode == 2 and out.stdout == "", out.stderr
+    seen = out.stderr if log == "/dev/full" else (tmp_path / log).read_text()
+    assert seen.startswith(line) and seen.count("\n") == 1, seen
+    assert (out.stderr == "") == (log == "cmd.log") and not (tmp_path / "x.nc").exists()

@@ -15,6 +15,7 @@ import helpers
 import numpy as np
 import pytest
 import xarray as xr
+from helpers import assert_units_and_long_names, dem_point_attrs
 
 from rotdisp import cube, geometry
 from rotdisp.io import write_netcdf
@@ -95,6 +96,15 @@ def test_point_seeds_are_distinct_in_range_and_independent_of_the_rest_of_the_gr
     assert cube.point_seed(8, p) != cube.point_seed(7, p)
 
 
+@pytest.mark.parametrize("base", [-1, 2**63, 2.5, True])
+def test_a_base_seed_the_cube_cannot_store_is_refused_naming_it(base):
+    """The cube keeps the base seed as a 64-bit integer attribute: 2^63 passed every check and failed
+    only in the cube job, after every run."""
+    with pytest.raises(ValueError, match=r"^base_seed = .* must be an integer in \[0, 2\^63 - 1\]$"):
+        cube.point_seed(base, dict(fill=0.26, beta=7.5, gamma=28.0, mixing="none", sigma=0.0))
+    assert 0 <= cube.point_seed(2**63 - 1, dict(fill=0.26, beta=7.5, gamma=28.0, mixing="none", sigma=0.0)) < 2**63
+
+
 def test_point_seed_is_the_same_in_a_fresh_interpreter_with_another_hash_seed():
     p = dict(fill=0.5, beta=10.0, gamma=32.0, mixing="none", sigma=0.0)
     code = (
@@ -128,22 +138,7 @@ def test_gather_layout_units_and_values(runs, gathered):
         assert c[f"{v}_mc"].dims == cube.MC_DIMS + ("t",)
     assert c["tan_alpha"].dims == ("beta", "gamma")
     assert c["tn"].dims == ("t",)
-    units = {
-        "rmsd_mc": "m2",
-        "mean_dz_mc": "m",
-        "tan_alpha": "1",
-        "seed_mc": "1",
-        "fill": "1",
-        "beta": "degree",
-        "gamma": "degree",
-        "sigma": "1",
-        "t": "s",
-        "tn": "1",
-    }
-    for name, unit in units.items():
-        assert c[name].attrs["units"] == unit, name
-    for name in list(c.variables):
-        assert c[name].attrs.get("long_name"), name
+    assert_units_and_long_names(c)
     for p, ds in runs:
         at = c.sel(p)
         np.testing.assert_array_equal(at["rmsd_mc"].values, ds["rmsd"].values)
@@ -210,21 +205,8 @@ def dem_point(fill, beta, length, n_t=4, dt_out=0.5, **attrs):
     )
     layer, layer_coords = helpers.layer_variables(offset=fill + beta + 10 * length)
     data.update(layer)
-    base = dict(
-        model="dem",
-        Conventions="CF-1.8",
-        rotdisp_version="x",
-        parameters="{}",
-        dt_out=dt_out,
-        fill=fill,
-        beta=beta,
-        length=length,
-        n_particles=100,
-        radius=0.05,
-        rps=1 / 12,
-        segment=1.5,
-        segments=2,
-        seed=3,
+    base = dem_point_attrs(
+        dt_out=dt_out, fill=fill, beta=beta, length=length, n_particles=100, segment=1.5, segments=2, seed=3
     )
     coords = {"t": ("t", t, {"units": "s", "long_name": "lag"}), "tn": ("t", t / 12, {"units": "1", "long_name": "tn"})}
     return xr.Dataset(data, coords={**coords, **layer_coords}, attrs={**base, **attrs})

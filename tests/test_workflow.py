@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 import xarray as xr
 import yaml
-from helpers import REPO, job_counts, snakemake, sweep_fixtures
+from helpers import REPO, assert_units_and_long_names, job_counts, snakemake, sweep_fixtures
 
 from rotdisp import cube
 from rotdisp.montecarlo import kiln, simulate
@@ -158,6 +158,8 @@ def test_lint_prints_no_warnings():
         (with_changes(time={"t_end": 1e300, "dt_out": 1e-10}), "output times"),
         (with_changes(kiln={"lengths": [5.0, 1.0]}), "must be ascending"),
         (with_changes(kiln={"theta_max": 1.0}), "theta_max"),
+        # the cube stores it as a 64-bit integer: it failed only in the cube job, after every run
+        (with_changes(mc={"base_seed": 2**64}), "base_seed = 18446744073709551616 must be an integer in [0, 2^63"),
     ],
 )
 def test_a_bad_config_is_an_error_naming_it_and_nothing_is_written(tmp_path, config, needle):
@@ -223,19 +225,8 @@ def test_cube_dimensions_coordinates_and_units(rmsd):
     np.testing.assert_allclose(rmsd["t"].values, np.arange(101) * 0.12, rtol=0, atol=1e-12)
     np.testing.assert_allclose(rmsd["tn"].values, rmsd["t"].values / 12.0, rtol=1e-12)
     assert rmsd["tn"].dims == ("t",)
-    units = {
-        "rmsd_mc": "m2",
-        "mean_dz_mc": "m",
-        "rmsd_se_mc": "m2",
-        "mean_dz_se_mc": "m",
-        "tan_alpha": "1",
-        "fill": "1",
-        "beta": "degree",
-        "gamma": "degree",
-        "mixing": "1",
-        "sigma": "1",
-        "t": "s",
-        "tn": "1",
+    assert_units_and_long_names(rmsd)
+    rtd_units = {
         "rtd_mc": "1",
         "mean_residence_mc": "s",
         "d_ax_mc": "m2 s-1",
@@ -243,10 +234,8 @@ def test_cube_dimensions_coordinates_and_units(rmsd):
         "kiln_length": "m",
         "theta": "1",
     }
-    for name, unit in units.items():
+    for name, unit in rtd_units.items():
         assert rmsd[name].attrs["units"] == unit, name
-    for name in rmsd.variables:
-        assert rmsd[name].attrs.get("long_name"), name
     assert rmsd["rmsd_mc"].dims == ("fill", "beta", "gamma", "mixing", "sigma", "t")
     assert rmsd["tan_alpha"].dims == ("beta", "gamma")
     kiln_dims = ("fill", "beta", "gamma", "mixing", "sigma", "kiln_length")
@@ -330,6 +319,37 @@ def test_a_failed_cube_job_keeps_the_last_good_cube(sweep):
         victim.write_bytes(good)
     out = snakemake(sweep, "-j1", "--forcerun", "cube", "--until", "cube", config=TINY)
     assert out.returncode == 0, out.stderr[-3000:]
+
+
+#: the disk as Snakemake's process sees it (os.statvfs, which the workflow's check reads): 4096 bytes free
+FULL_DISK = """
+import os
+real = os.statvfs
+os.statvfs = lambda path: os.statvfs_result((real(path).f_bsize, 1, 10**9, 4096, 4096, *tuple(real(path))[5:]))
+"""
+
+
+def test_no_room_for_snakemakes_backup_of_the_old_cube_is_one_line_naming_it_and_keeps_it(sweep):
+    """Snakemake copies every update() output to .snakemake/backups/ before its job runs; on a full disk that
+    copy was a traceback (shutil's OSError). The rules' resource backup_mb checks first that the copies fit:
+    one line naming the file and the numbers, exit 1, the old cube byte for byte, no backup begun; the slices'
+    point files the same (in a dry-run, which evaluates it too). The disk is faked (FULL_DISK, f_frsize 1)."""
+    cube_file = sweep / "results" / "rmsd.nc"
+    before = cube_file.read_bytes()
+    runs = {
+        "cube": snakemake(sweep, "-j1", "--forcerun", "cube", "--until", "cube", config=TINY, prelude=FULL_DISK),
+        "mc_slice": snakemake(sweep, "-n", "--forcerun", "mc_slice", config=TINY, prelude=FULL_DISK),
+    }
+    text = {rule: out.stdout + out.stderr for rule, out in runs.items()}
+    for rule, out in runs.items():
+        lines = [line for line in text[rule].splitlines() if "no room to back up" in line]
+        assert out.returncode == 1 and len(lines) == 1 and "Traceback (most" not in text[rule], text[rule]
+        assert f"the update() outputs of job {rule} before it runs: copies of 'results/" in lines[0]
+        assert "4096 bytes free" in lines[0] and "the old files are kept" in lines[0]
+    assert "copies of 'results/rmsd.nc' take " in text["cube"]
+    assert re.search(r"_sigma~0.0(55)?.nc' and 47 more take", text["mc_slice"])  # one slice's 48 files
+    assert cube_file.read_bytes() == before  # and no backup begun (earlier jobs' empty folders may be there)
+    assert not [p for p in (sweep / ".snakemake" / "backups").rglob("*") if not p.is_dir()]
 
 
 def test_report_has_the_figures_and_their_captions(sweep):

@@ -7,6 +7,7 @@ The drum is tiny (300 particles in a 12 mm cell, 0.36 s of settling and warm-up 
 """
 
 import os
+import re
 import shutil
 import signal
 import subprocess
@@ -17,7 +18,7 @@ import numpy as np
 import pytest
 import xarray as xr
 import yaml
-from helpers import ENV, REPO, job_counts, snakemake, sweep_fixtures
+from helpers import ENV, REPO, assert_units_and_long_names, job_counts, snakemake, sweep_fixtures
 
 pytestmark = pytest.mark.workflow  # and slow: tests/conftest.py SLOW
 
@@ -77,8 +78,7 @@ def test_the_cube_has_the_dem_variables_on_the_dem_axes(rmsd):
         "rmsd_mc_matched": "m2",
         "length": "m",
     }
-    for name, unit in units.items():
-        assert rmsd[name].attrs["units"] == unit and rmsd[name].attrs["long_name"], name
+    assert_units_and_long_names(rmsd, units)
     dem = rmsd["rmsd_dem"].sel(fill=0.26, length=0.012)
     assert np.isfinite(dem.isel(t=slice(0, 5))).all() and np.isnan(dem.isel(t=slice(5, None))).all()  # 0.48 s window
     assert int(rmsd["n_particles_dem"].sel(fill=0.26, beta=7.5, length=0.012)) == 300
@@ -201,7 +201,10 @@ def test_a_bad_dem_block_stops_before_any_job_listing_every_bad_point(tmp_path):
 
 
 def test_the_dry_run_plans_the_dem_jobs(tmp_path):
-    out = snakemake(tmp_path, "-n", config=TINY_DEM)
+    """And their commands: a run continues from its checkpoint, and one of other parameters is kept aside,
+    never replaced (--auto-resume without --overwrite, rotdisp.dem.simulate); the logs through --log (a
+    full disk's line reaches the terminal)."""
+    out = snakemake(tmp_path, "-n", "-p", config=TINY_DEM)
     counts = job_counts(out.stdout + out.stderr)
     assert (counts["dem_run"], counts["dem_analyse"], counts["dem_calibrate"], counts["mc_matched"]) == (2, 2, 1, 4)
     assert (counts["mc_measured"], counts["mc_p_fit"], counts["cube"]) == (2, 2, 1)  # dem.measured: on by default
@@ -209,6 +212,12 @@ def test_the_dry_run_plans_the_dem_jobs(tmp_path):
     off["dem"]["measured"] = False
     counts = job_counts(snakemake(tmp_path, "-n", config=off).stdout)
     assert "mc_measured" not in counts and "mc_p_fit" not in counts
+
+    text = out.stdout + out.stderr
+    runs = re.findall(r"^Shell command: rotdisp --log results/logs/dem_run/\S+ dem .*$", text, flags=re.M)
+    assert len(runs) == 2 and all("--auto-resume" in r and "--overwrite" not in r for r in runs), text[-3000:]
+    analyses = r"^Shell command: rotdisp --log results/logs/dem_analyse/\S+ dem-analyse "
+    assert len(re.findall(analyses, text, flags=re.M)) == 2
 
 
 def test_the_measured_monte_carlo_refuses_a_dem_point_without_its_avalanche_in_one_line(sweep, tmp_path):

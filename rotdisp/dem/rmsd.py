@@ -45,7 +45,7 @@ import numpy as np
 import xarray as xr
 
 from rotdisp.points.grid import time_grid
-from rotdisp.validation import check_int, check_range
+from rotdisp.validation import check_int, check_range, shown
 
 #: memory budget for one slab of frames read from the file [bytes] (float64 copy)
 DEFAULT_MAX_BYTES = 64 * 2**20
@@ -164,6 +164,11 @@ def data_array(values, dims, coords=None, *, units: str, long_name: str, **attrs
     return xr.DataArray(values, dims=dims, coords=coords, attrs={"units": units, "long_name": long_name, **attrs})
 
 
+def scalar(value, units: str, long_name: str, **attrs) -> xr.DataArray:
+    """A 0-d :func:`data_array` (one number of a run: an angle, a fill, a velocity)."""
+    return data_array(value, (), units=units, long_name=long_name, **attrs)
+
+
 # ---------------------------------------------------------------------------- RMSD (Eq. 2)
 
 
@@ -178,7 +183,7 @@ def check_segments(ds: xr.Dataset, segment: float, segments: int) -> int:
         record = (n_frames - 1) * dt
         raise ValueError(
             f"segments = {k} of segment = {segment!r} s need {k * segment:g} s "
-            f"({need} frames) but the record is {record:g} s ({n_frames} frames); "
+            f"({shown(need)} frames) but the record is {record:g} s ({n_frames} frames); "
             f"at most {(n_frames - 1) // n_seg} segments of that length fit"
         )
     return n_seg
@@ -266,10 +271,11 @@ def _rmsd_dataset(ds, rmsd, mean, blocks, origins, dt_out) -> xr.Dataset:
             t * float(ds.attrs["rps"]),
             {"units": "1", "long_name": "revolutions of the cylinder during the lag, t n"},
         )
-    seg_r, seg_m = rmsd[blocks], mean[blocks]
-    with np.errstate(invalid="ignore", divide="ignore"):
-        se = seg_r.std(axis=0, ddof=1) / math.sqrt(k_seg) if k_seg > 1 else np.full(t.size, np.nan)
-        se_dz = seg_m.std(axis=0, ddof=1) / math.sqrt(k_seg) if k_seg > 1 else np.full(t.size, np.nan)
+
+    def block_se(segments):
+        with np.errstate(invalid="ignore", divide="ignore"):
+            return segments.std(axis=0, ddof=1) / math.sqrt(k_seg) if k_seg > 1 else np.full(t.size, np.nan)
+
     step = (origins[1] - origins[0]) * float(np.diff(frame_t[:2])[0]) if origins.size > 1 else 0.0
     note = (
         f"mean over {origins.size} windows starting every {step:g} s"
@@ -280,34 +286,21 @@ def _rmsd_dataset(ds, rmsd, mean, blocks, origins, dt_out) -> xr.Dataset:
         f"sample standard deviation (ddof=1) between the {k_seg} non-overlapping segments / sqrt({k_seg}); "
         "independent blocks, an upper bound when windows overlap"
     )
-    out = xr.Dataset(
-        {
-            "rmsd": data_array(
-                rmsd.mean(axis=0),
-                "t",
-                units="m2",
-                long_name="mean square axial displacement about the bed mean, RMSD (Eq. 2)",
-                comment=note,
-            ),
-            "rmsd_se": data_array(
-                se, "t", units="m2", long_name="standard error of RMSD from the segment spread", comment=block_note
-            ),
-            "mean_dz": data_array(
-                mean.mean(axis=0),
-                "t",
-                units="m",
-                long_name="mean axial displacement of the bed since the start of the window",
-                comment=note,
-            ),
-            "mean_dz_se": data_array(
-                se_dz, "t", units="m", long_name="standard error of mean_dz from the segment spread", comment=block_note
-            ),
-            "rmsd_segment": data_array(seg_r, ("segment", "t"), units="m2", long_name="RMSD of each segment (Eq. 2)"),
-            "mean_dz_segment": data_array(
-                seg_m, ("segment", "t"), units="m", long_name="mean axial displacement of each segment"
-            ),
-        },
-        coords=coords,
-        attrs={"windows": int(origins.size)},
+    variables = {}
+    for name, windows, unit, long_name, se_of in (
+        ("rmsd", rmsd, "m2", "mean square axial displacement about the bed mean, RMSD (Eq. 2)", "RMSD"),
+        ("mean_dz", mean, "m", "mean axial displacement of the bed since the start of the window", "mean_dz"),
+    ):
+        variables[name] = data_array(windows.mean(axis=0), "t", units=unit, long_name=long_name, comment=note)
+        se_name = f"standard error of {se_of} from the segment spread"
+        variables[f"{name}_se"] = data_array(
+            block_se(windows[blocks]), "t", units=unit, long_name=se_name, comment=block_note
+        )
+    variables["rmsd_segment"] = data_array(
+        rmsd[blocks], ("segment", "t"), units="m2", long_name="RMSD of each segment (Eq. 2)"
     )
+    variables["mean_dz_segment"] = data_array(
+        mean[blocks], ("segment", "t"), units="m", long_name="mean axial displacement of each segment"
+    )
+    out = xr.Dataset(variables, coords=coords, attrs={"windows": int(origins.size)})
     return out

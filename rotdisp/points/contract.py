@@ -29,7 +29,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from os import PathLike
 from pathlib import Path
 
@@ -213,16 +213,18 @@ RTD_PROFILES = {
     "d_ax_renewal": ((), "m2 s-1"),
 }
 
+#: the Monte Carlo's point contract; the matched Monte Carlo's is the same on its own axes
+MC_CONTRACT = PointContract(
+    model="mc",
+    model_attr="montecarlo",
+    title="Monte Carlo model",
+    dims=MODEL_DIMS["mc"],
+    series={**SERIES, "avalanches": "1"},
+    constants=("particles", "t_end", "radius", "rps"),
+)
 #: the point contract of each model, by model name
 CONTRACTS = {
-    "mc": PointContract(
-        model="mc",
-        model_attr="montecarlo",
-        title="Monte Carlo model",
-        dims=MODEL_DIMS["mc"],
-        series={**SERIES, "avalanches": "1"},
-        constants=("particles", "t_end", "radius", "rps"),
-    ),
+    "mc": MC_CONTRACT,
     "dem": PointContract(
         model="dem",
         model_attr="dem",
@@ -245,21 +247,19 @@ CONTRACTS = {
         constants=("particles",),
         cube_names={"rmsd_unit": "rmsd_cal_unit", "sigma": "sigma_cal", "sigma_err": "sigma_cal_err"},
     ),
-    "mc_matched": PointContract(
+    "mc_matched": replace(
+        MC_CONTRACT,
         model="mc_matched",
         model_attr="montecarlo_matched",
         title="Monte Carlo matched to the DEM",
         dims=MODEL_DIMS["mc_matched"],
-        series={**SERIES, "avalanches": "1"},
-        constants=("particles", "t_end", "radius", "rps"),
     ),
-    "mc_measured": PointContract(
+    "mc_measured": replace(
+        MC_CONTRACT,
         model="mc_measured",
         model_attr="montecarlo_measured",
         title="Monte Carlo with the DEM's measured avalanche",
         dims=MODEL_DIMS["mc_measured"],
-        series={**SERIES, "avalanches": "1"},
-        constants=("particles", "t_end", "radius", "rps"),
     ),
     "p_fit": PointContract(
         model="p_fit",
