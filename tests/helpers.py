@@ -29,7 +29,8 @@ TINY_DEM = "--radius 0.03 --length 0.012 --settle 0.1 --warmup 0.04 --duration 0
 
 
 #: small bins of the flowing layer's coordinates for synthetic DEM point files (:func:`layer_variables`)
-LAYER_COORDS = {"w1_frac": 3, "w2_frac": 3, "chord_frac": 2, "layer_depth": 4, "layer_threshold": 3, "layer_rest": 3}
+#: (w1_frac, w2_frac: the analysis's 20 bins of [0, 1], whose centres a landing table must have)
+LAYER_COORDS = {"w1_frac": 20, "w2_frac": 20, "chord_frac": 2, "layer_depth": 4, "layer_threshold": 3, "layer_rest": 3}
 
 
 def layer_variables(offset=0.0):
@@ -46,7 +47,10 @@ def layer_variables(offset=0.0):
             offset + k + np.arange(np.prod(shape), dtype=float).reshape(shape),
             {"units": u, "long_name": v},
         )
-    coords = {d: (d, np.arange(n) + 0.5, {"units": "1", "long_name": d}) for d, n in LAYER_COORDS.items()}
+    coords = {
+        d: (d, (np.arange(n) + 0.5) / (n if d.endswith("_frac") else 1), {"units": "1", "long_name": d})
+        for d, n in LAYER_COORDS.items()
+    }
     return data, coords
 
 

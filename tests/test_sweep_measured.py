@@ -70,7 +70,8 @@ def test_a_dem_point_without_its_measured_avalanche_is_a_one_line_error(tmp_path
     dem = with_avalanche(dem_point(np.zeros(N_T), [np.zeros(N_T)] * 2, beta=7.5)).drop_vars(missing)
     path = write(dem, tmp_path / "dem.nc")
     for write_fn in (calibrate.write_measured, calibrate.write_p_fit):
-        with pytest.raises(ValueError, match=rf"dem.nc: variable '{missing}' missing") as err:
+        # the DEM point contract itself requires them now: 'dem.nc: not a DEM point file: variable ... missing'
+        with pytest.raises(ValueError, match=rf"dem.nc: (not a DEM point file: )?variable '{missing}' missing") as err:
             write_fn(path, tmp_path / "out.nc", t_end=6.0, **MC) if write_fn is calibrate.write_measured else write_fn(
                 path, tmp_path / "out.nc", **MC
             )
