@@ -94,6 +94,8 @@ def test_dry_run_of_the_study_config_plans_the_open_questions(tmp_path):
         "dem_analyse": 16,
         "dem_calibrate": 8,
         "mc_matched": 32,
+        "mc_measured": 16,
+        "mc_p_fit": 16,
     }
     for fill in (0.15, 0.35):
         assert f"results/dem/fill~{fill}_beta~7.5_length~0.021.nc" in text

@@ -228,6 +228,7 @@ def test_the_measured_monte_carlo_refuses_a_dem_point_without_its_avalanche_in_o
     shutil.copytree(sweep / "results", work / "results")
     point = work / "results" / "points" / "dem" / f"{POINT}.nc"
     with xr.open_dataset(point) as ds:
+        assert "landing_density" in ds  # the analysis writes it: removed to make the old point file
         old = ds.drop_vars("landing_density").load()
     old.to_netcdf(point)
     for target in ("mc_measured", "p_fit"):
