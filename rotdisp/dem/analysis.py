@@ -70,7 +70,7 @@ from rotdisp.dem.surface import (
     solid_fraction_map,
 )
 from rotdisp.io import provenance
-from rotdisp.validation import check_fields, check_range, count, param, positive
+from rotdisp.validation import check_fields, check_range, count, non_negative, param, positive
 
 __all__ = [
     # this module
@@ -134,34 +134,27 @@ class AnalysisParams:
     surface_bin: float | None = positive(
         None, "cell side for the surface detection, <= R", "m", nullable=True, none_text="the median particle diameter"
     )
-    layer_threshold: float = param(
+    layer_threshold: float = positive(
         DEFAULT_THRESHOLD,
-        help="the flowing-layer criterion: a particle is in the layer while the magnitude of v - Omega x r "
+        "the flowing-layer criterion: a particle is in the layer while the magnitude of v - Omega x r "
         "(its departure from rigid rotation) exceeds this fraction of Omega R (rotdisp.dem.passages; "
         "trajectories with velocities only)",
-        lo=0.0,
-        lo_open=True,
     )
-    layer_rest: float = param(
+    layer_rest: float = non_negative(
         DEFAULT_REST,
-        help="how long a particle must stay below the layer threshold to have rejoined rigid rotation (a "
+        "how long a particle must stay below the layer threshold to have rejoined rigid rotation (a "
         "shorter dip does not end its passage; rotdisp.dem.passages)",
-        unit="s",
-        lo=0.0,
+        "s",
     )
-    profile_bin: float = param(
+    profile_bin: float = positive(
         DEFAULT_PROFILE_BIN,
-        help="depth bin of the velocity profile along the normal to the free surface through the axis, <= R",
-        unit="m",
-        lo=0.0,
-        lo_open=True,
+        "depth bin of the velocity profile along the normal to the free surface through the axis, <= R",
+        "m",
     )
-    profile_width: float = param(
+    profile_width: float = positive(
         DEFAULT_PROFILE_WIDTH,
-        help="width of the strip about that normal whose particles make the velocity profile, <= 2 R",
-        unit="m",
-        lo=0.0,
-        lo_open=True,
+        "width of the strip about that normal whose particles make the velocity profile, <= 2 R",
+        "m",
     )
     max_bytes: int = count(DEFAULT_MAX_BYTES, "memory budget of one slab of frames read at a time", "bytes")
 
