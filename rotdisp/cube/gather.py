@@ -13,6 +13,11 @@ the complete cross product of their axis values, become::
                                            for every profile p of the residence times (rtd [1],
                                            mean_residence [s], d_ax [m^2/s], peclet [1], ...)
     seed_<model>(<the model's axes>)       the seed each point ran with
+    rougheners                             the DEM's wall (:data:`rotdisp.points.grid.OPTIONAL_DIMS`):
+                                           an axis of the DEM's variables (and of those derived from
+                                           them) where their points differ in it, else a scalar
+                                           variable holding the one wall they all had; absent where
+                                           the point files do not say (the cube is then as before)
 
 e.g. ``rmsd_mc(fill, beta, gamma, mixing, sigma, t)`` and ``rmsd_dem(fill, beta, length, t)``,
 beside ``tan_alpha(beta, gamma)`` (Eq. 6) and the auxiliary coordinate ``tn(t) = t n``
@@ -57,32 +62,60 @@ def gather(
     :func:`rotdisp.montecarlo.simulate`, :func:`open_run`, ...), checked against the model's
     contract, and ``point`` the grid point it was filed under (a dict with the model's axes, which
     must match the file's own attributes) or None to take the point from the file. ``dims``, if
-    given, must be the model's axes. The points must form the complete cross product of their axis
-    values, each once, and agree in the time grid and the run-wide constants. Raises ``ValueError``
-    saying what is wrong, naming the file.
+    given, must be the model's axes (and optional axes, :attr:`PointContract.optional_dims`). The
+    points must form the complete cross product of their axis values, each once, and agree in the
+    time grid and the run-wide constants. An optional axis that every file states becomes a
+    dimension where the files differ in it, else a scalar variable of its one value (module
+    docstring); stated by some files only, it is an error. Raises ``ValueError`` saying what is
+    wrong, naming the file.
     """
     if model not in CONTRACTS:
         raise ValueError(f"model = {model!r} is not one of {sorted(CONTRACTS)}")
     contract = CONTRACTS[model]
-    if dims is not None and tuple(d for d in GRID_DIMS if d in dims) != contract.dims:
+    if dims is not None and tuple(d for d in GRID_DIMS if d in dims and d not in contract.optional_dims) != contract.dims:
         raise ValueError(f"dims = {list(dims)}: the {contract.title}'s points span exactly {list(contract.dims)}")
-    dims = contract.dims
     entries = []
     for point, ds in runs:
         source = ds.encoding.get("source", "dataset")
         p = contract.check(ds, source)
         if point is not None:
-            want = canonical_point(point, dims)
-            if not all(_same(d, p[d], want[d]) for d in dims):
+            want = canonical_point(point, [d for d in GRID_DIMS if d in point])
+            if set(want) - set(p) - set(contract.dims) or not all(d in p and _same(d, p[d], want[d]) for d in want):
                 raise ValueError(f"{source}: holds {point_label(p)} but was filed under grid point {point_label(want)}")
         entries.append((p, ds))
     if not entries:
         raise ValueError(f"no {contract.title} point files to gather")
-    return _stack(contract, entries)
+    dims, single = _optional_axes(contract, entries)
+    return _stack(contract, entries, dims, single)
 
 
-def _stack(contract: PointContract, entries: list[tuple[dict, xr.Dataset]]) -> xr.Dataset:
-    dims, model = contract.dims, contract.model
+def _optional_axes(contract: PointContract, entries: list[tuple[dict, xr.Dataset]]) -> tuple[tuple, dict]:
+    """The axes of the gathered points (the contract's and the optional axes that vary) and the
+    optional axes of one value (dropped from the points, in place): ``(dims, {axis: value})``."""
+    varying, single = [], {}
+    for d in contract.optional_dims:
+        lacking = [ds.encoding.get("source", point_label(p)) for p, ds in entries if d not in p]
+        if len(lacking) == len(entries):
+            continue
+        if lacking:
+            raise ValueError(
+                f"{lacking[0]} does not state {d!r}, which other {contract.title} point files do: "
+                "points of one sweep must all state it or none"
+            )
+        values = {p[d] for p, _ in entries}
+        if len(values) > 1:
+            varying.append(d)
+            continue
+        single[d] = values.pop()
+        for p, _ in entries:
+            del p[d]
+    return tuple(d for d in GRID_DIMS if d in contract.dims or d in varying), single
+
+
+def _stack(
+    contract: PointContract, entries: list[tuple[dict, xr.Dataset]], dims: tuple[str, ...], single: Mapping
+) -> xr.Dataset:
+    model = contract.model
     axes = {d: sorted({p[d] for p, _ in entries}) for d in dims}
     index = {d: {v: k for k, v in enumerate(axes[d])} for d in dims}
     shape = tuple(len(axes[d]) for d in dims)
@@ -159,6 +192,8 @@ def _stack(contract: PointContract, entries: list[tuple[dict, xr.Dataset]]) -> x
             tan_a,
             {"units": "1", "long_name": "tangent of the avalanche path angle alpha (Eq. 6)"},
         )
+    for d, value in single.items():  # one wall for every point: a scalar of that name (module docstring)
+        out[d] = ((), value, dict(COORD_ATTRS[d]))
     coords = {d: (d, np.array(axes[d], dtype=object if d in STRING_DIMS else float), COORD_ATTRS[d]) for d in dims}
     for d, values in own_values.items():
         coords[d] = (d, values, dict(first[d].attrs))

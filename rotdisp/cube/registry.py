@@ -9,6 +9,11 @@ A figure's inputs are of three kinds (:data:`INPUT_KINDS`): ``cube``, the result
 or a Dataset); ``points``, DEM point files; ``trajectory``, one DEM trajectory. :func:`plan`
 returns them as DEM grid points, which the workflow turns into its file names.
 
+The wall: where the sweep has the DEM's wall as an axis (``rougheners``,
+:data:`rotdisp.points.grid.WALL_DIMS`), a figure draws one wall, the roughened one (the largest
+number of lines; the condition ``rougheners`` of its job, by which :func:`draw` selects the cube),
+unless its spec draws both (:attr:`FigureSpec.both_walls`: smooth against roughened).
+
 The figure functions live in :mod:`rotdisp.cube.figures` (the Monte Carlo, Figs. 3-5 and Eq. 12),
 :mod:`rotdisp.cube.kiln_figures` (the kiln's residence times and Peclet numbers),
 :mod:`rotdisp.cube.study_figures` (the open questions: against the fill),
@@ -25,16 +30,18 @@ import importlib
 import multiprocessing
 import os
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import xarray as xr
 
 from rotdisp import paper
-from rotdisp.points.grid import canonical_value
+from rotdisp.points.grid import WALL_DIMS, canonical_value
 
 #: the kinds of input a figure may need (module docstring)
 INPUT_KINDS = ("cube", "points", "trajectory")
+#: the condition that picks a figure's wall, and the cube's axis it selects (module docstring)
+WALL = WALL_DIMS[0]
 
 
 @dataclass(frozen=True)
@@ -51,6 +58,8 @@ class FigureSpec:
     #: then draws too
     function_with_dem: str | None = None
     caption_with_dem: str | None = None
+    #: it draws the smooth against the roughened wall where the cube has the wall as an axis
+    both_walls: bool = False
 
     def load(self, with_dem: bool = False) -> Callable:
         """The figure function (its variant with the DEM if ``with_dem`` and it has one)."""
@@ -96,7 +105,24 @@ FIGURES = {
     "length_independence": _dem("dem_figures", "length_independence", ("cube",), "length_independence"),
     "passages": _dem("dem_layer", "passages", ("cube",), "passages"),
     "layer_profile": _dem("dem_layer", "layer_profile", ("cube",), "layer_profile"),
-    "fill_dependence": _dem("study_figures", "fill_dependence", ("cube",), "sigma_cal, gamma_dem, oscillations"),
+    "fill_dependence": FigureSpec(
+        "study_figures",
+        "fill_dependence",
+        ("cube",),
+        "fill_dependence",
+        "DEM",
+        "sigma_cal, gamma_dem, oscillations",
+        both_walls=True,
+    ),
+    "landing_correlation": FigureSpec(
+        "study_figures",
+        "landing_correlation",
+        ("cube",),
+        "landing_correlation",
+        "DEM",
+        "corr(w1, w2) against the fill",
+        both_walls=True,
+    ),
 }
 
 
@@ -178,6 +204,10 @@ def plan(
         beta = float(figures["beta"]) if float(figures["beta"]) in betas else betas[-1]
         fills = sorted({float(p["fill"]) for p in dem_points})
         lengths = sorted({float(p["length"]) for p in dem_points})
+        # the wall of the one-wall figures: the roughened one (module docstring)
+        wall = max((float(p[WALL]) for p in dem_points if WALL in p), default=None)
+        at_wall = {} if wall is None else {WALL: wall}
+        dem_points = [p for p in dem_points if wall is None or float(p[WALL]) == wall]
         cube = {"cube": None}
         dem = [
             ("rmsd_dem_vs_mc", cube, {"beta": beta}),
@@ -187,13 +217,20 @@ def plan(
             ("passages", cube, {"beta": beta}),
             ("layer_profile", cube, {"beta": beta}),
             ("displacement_map", {"points": [p for p in dem_points if float(p["beta"]) == beta]}, {"beta": beta}),
-            ("snapshot", {"trajectory": {"fill": fills[-1], "beta": beta, "length": lengths[-1]}}, {}),
+            ("snapshot", {"trajectory": {"fill": fills[-1], "beta": beta, "length": lengths[-1], **at_wall}}, {}),
         ]
         if len(lengths) >= 2:
             dem.append(("length_independence", cube, {"beta": beta}))
         if len(fills) >= 2:
             dem.append(("fill_dependence", cube, {"beta": beta}))
+            dem.append(("landing_correlation", cube, {"beta": beta}))
         jobs += [FigureJob(name, inputs, conditions, FIGURES[name].caption) for name, inputs, conditions in dem]
+        jobs = [
+            replace(job, conditions={**job.conditions, **at_wall})
+            if (job.spec.category == "DEM" or job.with_dem) and not job.spec.both_walls
+            else job
+            for job in jobs
+        ]
     return jobs, notes
 
 
@@ -203,13 +240,17 @@ def draw(name: str, output: str | os.PathLike, *, with_dem: bool = False, **inpu
     it atomically to ``output`` with the umask's mode (:func:`rotdisp.io.save_figure`)."""
     if name not in FIGURES:
         raise ValueError(f"figure = {name!r} is not one of {sorted(FIGURES)}")
+    spec = FIGURES[name]
     cube = inputs.get("cube")
     if cube is not None and not isinstance(cube, xr.Dataset):
         with xr.open_dataset(cube) as ds:
-            inputs["cube"] = ds.load()
+            inputs["cube"] = cube = ds.load()
+    wall = inputs.pop(WALL, None)
+    if cube is not None and WALL in cube.dims and not spec.both_walls:  # one wall (module docstring)
+        inputs["cube"] = cube.sel({WALL: float(cube[WALL].max()) if wall is None else float(wall)})
     from rotdisp.cube.figures import save  # with the figure functions: matplotlib (module docstring)
 
-    return save(FIGURES[name].load(with_dem)(**inputs), output)
+    return save(spec.load(with_dem)(**inputs), output)
 
 
 #: the figures of the :func:`draw_all` in progress, read by its forked workers (:func:`_draw_task`)

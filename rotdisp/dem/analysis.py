@@ -346,7 +346,7 @@ def point_dataset(traj, params: AnalysisParams = AnalysisParams(), *, source: st
     Beside the analysis it holds the measured ``fill`` [1] (the bed below the fitted free surface,
     Eqs. 4-5; the requested fill is the attribute ``fill``), and as attributes the trajectory's
     axes and drum (:data:`POINT_ATTRS`, :data:`POINT_ATTRS_OPTIONAL`, the trajectory's frame
-    interval as ``frame_interval``), ``n_particles``, the analysis parameters, ``dt_out`` (the
+    interval as ``frame_interval``, its ``n_rougheners`` as ``rougheners``), ``n_particles``, the analysis parameters, ``dt_out`` (the
     lag interval) and the provenance of both (``source``, ``source_parameters``,
     ``source_rotdisp_version``).
     """
@@ -364,6 +364,8 @@ def point_dataset(traj, params: AnalysisParams = AnalysisParams(), *, source: st
     )
     carried = {a: ds.attrs[a] for a in POINT_ATTRS + POINT_ATTRS_OPTIONAL if a in ds.attrs}
     carried["frame_interval"] = carried.pop("dt_out", frame_interval(ds))
+    if "n_rougheners" in ds.attrs:  # the wall, an optional axis of the DEM's points (rotdisp.points.grid)
+        carried["rougheners"] = int(ds.attrs["n_rougheners"])
     res.attrs = provenance(
         params,
         model="dem",

@@ -36,7 +36,7 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from rotdisp.points.grid import MODEL_DIMS, STRING_DIMS, canonical_point, time_grid
+from rotdisp.points.grid import GRID_DIMS, MODEL_DIMS, OPTIONAL_DIMS, STRING_DIMS, canonical_point, time_grid
 
 #: a point file's t must equal j dt_out to this fraction of dt_out
 TIME_RTOL = 1e-9
@@ -70,6 +70,12 @@ class PointContract:
     def common_attrs(self) -> tuple[str, ...]:
         """The global attributes of :data:`COMMON_ATTRS` this model's files carry (no dt_out if untimed)."""
         return COMMON_ATTRS if self.timed else tuple(a for a in COMMON_ATTRS if a != "dt_out")
+
+    @property
+    def optional_dims(self) -> tuple[str, ...]:
+        """The axes its points span besides :attr:`dims` where the sweep sweeps them, read from the
+        file's attribute of that name when it has one (:data:`rotdisp.points.grid.OPTIONAL_DIMS`)."""
+        return OPTIONAL_DIMS.get(self.model, ())
 
     def cube_name(self, variable: str) -> str:
         """The name of a point file's variable in the cube."""
@@ -114,11 +120,13 @@ class PointContract:
 
     def check(self, ds: xr.Dataset, source: str = "dataset") -> dict[str, float | str]:
         """Raise ``ValueError`` naming ``source`` and every problem unless ``ds`` complies; return
-        the grid point it holds (from its attributes, canonical form)."""
+        the grid point it holds (from its attributes, canonical form): its :attr:`dims` and those of
+        its :attr:`optional_dims` the file has an attribute for."""
         bad = self.problems(ds)
         if not bad:
+            dims = tuple(d for d in GRID_DIMS if d in self.dims or (d in self.optional_dims and d in ds.attrs))
             try:
-                return canonical_point({d: _attr_value(d, ds.attrs[d]) for d in self.dims}, self.dims)
+                return canonical_point({d: _attr_value(d, ds.attrs[d]) for d in dims}, dims)
             except ValueError as err:
                 bad = [str(err)]
         raise ValueError(f"{source}: not a {self.title} point file: " + "; ".join(bad))

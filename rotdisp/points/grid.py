@@ -3,15 +3,22 @@ r"""The sweep's axes and grid points, their labels, file names and per-point see
 Axes (all that a cube may have, in the cube's dimension order; time ``t`` comes last):
 
     fill [1] (Eq. 4), beta [degree], gamma [degree] (Eqs. 3, 6), mixing ("perfect", Eq. 9, or
-    "none", w2 = w1), sigma [1] (the collisional constant), length [m] (the DEM's periodic cell)
+    "none", w2 = w1), sigma [1] (the collisional constant), length [m] (the DEM's periodic cell),
+    rougheners [1] (the DEM's roughener lines on the wall; 0 is a smooth wall)
 
 A model's points span the axes that are its *inputs* (:data:`MODEL_DIMS`): the Monte Carlo all
-but ``length``; the DEM fill, beta and length (its angle of repose and the fill its bed actually
-has are measured outputs, not axes).
+but ``length`` and ``rougheners``; the DEM fill, beta and length (its angle of repose and the fill
+its bed actually has are measured outputs, not axes). The DEM's points and those derived from them
+(its calibration, the matched and measured Monte Carlo, the fit of p) may span the axes of
+:data:`OPTIONAL_DIMS` too, when a sweep sweeps them: ``rougheners`` (a sweep that does not sweep it
+runs every DEM point with the wall of its ``run`` settings, and its files are named without it).
 
 Seeds: :func:`point_seed` derives one seed per grid point from a base seed and the point's
 values (not its position in the grid), so adding or removing grid values leaves the seeds, and
-therefore the results, of every other point unchanged.
+therefore the results, of every other point unchanged. The axes of :data:`SEEDLESS_DIMS` do not
+enter the seed: the smooth and the roughened wall of one (fill, beta, L) get the same particle
+sizes and insertion (common random numbers: their difference is the wall's), and a sweep that adds
+the axis keeps every seed it had.
 
 This module knows nothing of Snakemake or of config files: it takes plain values.
 """
@@ -28,7 +35,7 @@ import numpy as np
 from rotdisp.validation import INT64_MAX, shown
 
 #: every sweep axis, in the cube's dimension order (time ``t`` comes last)
-GRID_DIMS = ("fill", "beta", "gamma", "mixing", "sigma", "length")
+GRID_DIMS = ("fill", "beta", "gamma", "mixing", "sigma", "length", "rougheners")
 #: string-valued axes; every other axis holds floats
 STRING_DIMS = frozenset({"mixing"})
 #: the axes each model's points span (its inputs)
@@ -42,6 +49,12 @@ MODEL_DIMS = {
 }
 #: the Monte Carlo's axes, in the cube's order
 MC_DIMS = MODEL_DIMS["mc"]
+#: the DEM's wall: the axis of the DEM's points (and of the points derived from them) when a sweep sweeps it
+WALL_DIMS = ("rougheners",)
+#: axes a model's points span besides :data:`MODEL_DIMS` where the sweep sweeps them (module docstring)
+OPTIONAL_DIMS = {model: WALL_DIMS for model in ("dem", "cal", "mc_matched", "mc_measured", "p_fit")}
+#: axes that do not enter a point's seed (module docstring)
+SEEDLESS_DIMS = frozenset(WALL_DIMS)
 
 COORD_ATTRS = {
     "fill": {"units": "1", "long_name": "fraction of the cross-section occupied by the bed (Eq. 4)"},
@@ -53,6 +66,7 @@ COORD_ATTRS = {
         "long_name": "collisional dispersion constant: std of the extra axial step per unit w1 + w2",
     },
     "length": {"units": "m", "long_name": "periodic cell length L of the DEM drum"},
+    "rougheners": {"units": "1", "long_name": "roughener lines on the DEM drum's wall (0: a smooth wall)"},
 }
 
 
@@ -138,12 +152,13 @@ def point_seed(base_seed: int, point: Mapping) -> int:
     ``numpy.random.SeedSequence`` mixes the base seed with the SHA-256 digest of
     :func:`point_label`; the result depends only on the base seed and the point's values (not on
     Python's per-process ``hash`` nor on the point's position in the grid), so it is the same in
-    every run and on every machine.
+    every run and on every machine. The axes of :data:`SEEDLESS_DIMS` are left out of the label.
     """
     if isinstance(base_seed, bool) or int(base_seed) != base_seed or not 0 <= base_seed <= INT64_MAX:
         # the cube stores it as a 64-bit integer attribute (base_seed_<model>)
         raise ValueError(f"base_seed = {shown(base_seed)} must be an integer in [0, 2^63 - 1]")
-    digest = hashlib.sha256(point_label(point).encode()).digest()
+    seeded = {d: v for d, v in point.items() if d not in SEEDLESS_DIMS}
+    digest = hashlib.sha256(point_label(seeded).encode()).digest()
     words = [int.from_bytes(digest[k : k + 4], "little") for k in range(0, 32, 4)]
     state = np.random.SeedSequence([int(base_seed), *words]).generate_state(2, dtype=np.uint32)
     return int((int(state[0]) << 31) ^ int(state[1])) & (2**63 - 1)

@@ -25,7 +25,9 @@ For every DEM point (fill, beta, L) the Monte Carlo runs at the DEM's own measur
 gamma (from its cross-section angle by Eq. 3), the fill its bed has (measured) and the sigma
 calibrated for its (fill, L), for both mixing hypotheses. Its file carries the DEM point's axes
 (``fill`` is the DEM's requested fill, the axis it is filed under) and the inputs it ran with as
-``mc_fill``, ``mc_gamma``, ``mc_sigma``.
+``mc_fill``, ``mc_gamma``, ``mc_sigma``. Every file derived from a DEM point (the calibration too)
+carries its wall, ``rougheners``, where the DEM point file states it (an optional axis,
+:data:`rotdisp.points.grid.OPTIONAL_DIMS`): the smooth wall is calibrated on its own horizontal drum.
 
 The Monte Carlo with what was measured (issue 18)
 -------------------------------------------------
@@ -62,7 +64,7 @@ from rotdisp.io import provenance, write_netcdf
 from rotdisp.montecarlo import MonteCarloParams
 from rotdisp.montecarlo.model import run
 from rotdisp.points.contract import CONTRACTS, open_run
-from rotdisp.points.grid import point_seed
+from rotdisp.points.grid import WALL_DIMS, point_seed
 from rotdisp.validation import check_range
 
 #: calibration uses perfect mixing (as the paper's Fig. 4)
@@ -164,6 +166,11 @@ def _mc_fill(dem: xr.Dataset) -> tuple[float, bool]:
     return (min(f, FILL_MAX), f > FILL_MAX)
 
 
+def _wall(dem: xr.Dataset) -> dict[str, int]:
+    """The DEM point's wall (``rougheners``) where its file states it, else nothing."""
+    return {d: int(dem.attrs[d]) for d in WALL_DIMS if d in dem.attrs}
+
+
 def _check_beta0(dem: xr.Dataset, source: str) -> None:
     if float(dem.attrs["beta"]) != paper.BETA_HORIZONTAL:
         raise ValueError(
@@ -231,6 +238,7 @@ def calibration(
             model="calibration",
             fill=float(dem.attrs["fill"]),
             length=float(dem.attrs["length"]),
+            **_wall(dem),
             dt_out=dt_out,
             parameters=unit.attrs["parameters"],
             mc_fill=p.fill,
@@ -260,9 +268,14 @@ def matched(
 ) -> xr.Dataset:
     """The Monte Carlo matched to the DEM point file ``dem`` with the calibration ``cal`` of its
     (fill, L): measured gamma and fill, calibrated sigma, ``mixing``; filed under the DEM's axes."""
-    for key in ("fill", "length"):
-        if not math.isclose(float(dem.attrs[key]), float(cal.attrs[key]), rel_tol=1e-12):
-            raise ValueError(f"calibration for {key} = {cal.attrs[key]!r}, DEM point at {key} = {dem.attrs[key]!r}")
+    for key in ("fill", "length", *WALL_DIMS):
+        there = (key in dem.attrs, key in cal.attrs)
+        if there == (False, False):
+            continue
+        if not all(there) or not math.isclose(float(dem.attrs[key]), float(cal.attrs[key]), rel_tol=1e-12):
+            raise ValueError(
+                f"calibration for {key} = {cal.attrs.get(key)!r}, DEM point at {key} = {dem.attrs.get(key)!r}"
+            )
     axes = {
         "fill": float(dem.attrs["fill"]),
         "beta": float(dem.attrs["beta"]),
@@ -286,6 +299,7 @@ def matched(
     out = run(p)
     out.attrs.update(
         axes,
+        **_wall(dem),
         model="montecarlo_matched",
         mc_fill=p.fill,
         mc_fill_capped=int(capped),
@@ -370,6 +384,7 @@ def measured_params(
 def _measured_attrs(dem: xr.Dataset, p: MonteCarloParams, model: str, comment: str) -> dict:
     return dict(
         _dem_axes(dem),
+        **_wall(dem),
         model=model,
         mc_fill=p.fill,
         mc_fill_capped=int(_mc_fill(dem)[1]),

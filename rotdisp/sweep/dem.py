@@ -3,10 +3,13 @@
 A sweep's ``dem`` settings (plain values, e.g. the ``dem:`` block of the workflow's config):
 
 - ``grid``: value lists of ``fill`` [1], ``beta`` [degree] and ``length`` [m] (the DEM's inputs; its
-  angle of repose and the fill its bed has are measured). For every (fill, L) the horizontal drum,
-  beta = 0, is added: the calibration of sigma needs it.
+  angle of repose and the fill its bed has are measured), and optionally ``rougheners`` [1], the
+  roughener lines on the wall (0: a smooth wall; the run's ``n_rougheners``): the wall as an axis
+  (:data:`rotdisp.points.grid.OPTIONAL_DIMS`), whose points are then named with it. For every
+  (fill, L[, rougheners]) the horizontal drum, beta = 0, is added: the calibration of sigma needs it.
 - ``run``: fields of :class:`~rotdisp.dem.params.DEMParams` (Table 1 defaults otherwise), except
-  fill, beta, length, seed and duration, which come from the point, ``base_seed`` and the analysis
+  fill, beta, length, seed (and n_rougheners where ``grid`` sweeps the wall) and duration, which
+  come from the point, ``base_seed`` and the analysis
   (the record is ``segments`` x ``segment`` long unless ``run.duration`` says otherwise); the frame
   interval ``run.dt_out`` defaults to the sweep's output interval.
 - ``analysis``: fields of :class:`~rotdisp.dem.analysis.AnalysisParams`; the lag interval is the
@@ -32,12 +35,14 @@ from rotdisp.dem.analysis import AnalysisParams, check_params
 from rotdisp.dem.insert import check_capacity
 from rotdisp.dem.params import FILL_RANGE, DEMParams, run_memory_bytes
 from rotdisp.kernelcache import MODULE_ROLES, sources_stamp
-from rotdisp.points.grid import MODEL_DIMS, grid_points, point_label, point_seed
+from rotdisp.points.grid import MODEL_DIMS, WALL_DIMS, grid_points, point_label, point_seed
 from rotdisp.sweep.calibrate import check_t_max
 from rotdisp.validation import check_range
 
 #: DEMParams fields that the sweep sets itself
 SET_BY_SWEEP = ("fill", "beta", "length", "seed")
+#: the DEMParams field of each optional axis of the DEM's points (the wall)
+AXIS_FIELDS = {"rougheners": "n_rougheners"}
 #: the horizontal drum, run for every (fill, L): the calibration of sigma needs it [degree]
 HORIZONTAL = paper.BETA_HORIZONTAL
 #: wall seconds per run on top of the stepping: start-up, a first compilation of the kernels (~2 min on a
@@ -45,16 +50,30 @@ HORIZONTAL = paper.BETA_HORIZONTAL
 OVERHEAD_S = 180.0
 
 
+def dims(dem: Mapping, model: str = "dem") -> tuple[str, ...]:
+    """The axes of the points of ``model`` (the DEM, ``cal``, ``mc_matched``, ...) in this sweep:
+    its :data:`~rotdisp.points.grid.MODEL_DIMS` and the wall where ``grid`` sweeps it."""
+    swept = tuple(d for d in WALL_DIMS if d in dem["grid"])
+    return MODEL_DIMS[model] + swept
+
+
 def points(dem: Mapping) -> list[dict[str, float]]:
-    """The DEM grid points: fill x (beta values and 0) x length, canonical order."""
+    """The DEM grid points: fill x (beta values and 0) x length [x rougheners], canonical order."""
     grid = dict(dem["grid"])
     grid["beta"] = sorted({float(b) for b in grid["beta"]} | {HORIZONTAL})
-    return grid_points(grid, MODEL_DIMS["dem"])
+    return grid_points(grid, dims(dem))
+
+
+def calibration_grid(dem: Mapping) -> dict[str, list]:
+    """The grid of the calibrations of sigma: one per (fill, L[, rougheners]) of ``grid``."""
+    return {d: list(dem["grid"][d]) for d in dims(dem, "cal")}
 
 
 def unknown_keys(dem: Mapping) -> list[str]:
-    """Keys of ``run`` and ``analysis`` that are no parameters (``run.<key>``, ``analysis.<key>``)."""
-    run_fields = {f.name for f in dataclasses.fields(DEMParams)} - set(SET_BY_SWEEP)
+    """Keys of ``run`` and ``analysis`` that are no parameters (``run.<key>``, ``analysis.<key>``),
+    and ``run.n_rougheners`` where ``grid`` sweeps the wall."""
+    swept = {AXIS_FIELDS[d] for d in WALL_DIMS if d in dem["grid"]}
+    run_fields = {f.name for f in dataclasses.fields(DEMParams)} - set(SET_BY_SWEEP) - swept
     ana_fields = {f.name for f in dataclasses.fields(AnalysisParams)} - {"dt_out"}
     return [f"run.{k}" for k in dem.get("run", {}) if k not in run_fields] + [
         f"analysis.{k}" for k in dem.get("analysis", {}) if k not in ana_fields
@@ -78,7 +97,8 @@ def run_params(dem: Mapping, point: Mapping, dt_out: float) -> DEMParams:
         fill=point["fill"],
         beta=point["beta"],
         length=point["length"],
-        seed=point_seed(int(dem["base_seed"]), point),
+        seed=point_seed(int(dem["base_seed"]), point),  # the same for either wall (grid.SEEDLESS_DIMS)
+        **{AXIS_FIELDS[d]: point[d] for d in WALL_DIMS if d in point},
     )
     try:  # everything the analysis job will check against the trajectory, checked now
         check_params(record_outline(p), ana)
@@ -107,6 +127,8 @@ def check_points(dem: Mapping, dt_out: float) -> list[str]:
     """One message per bad DEM point (or a bad key of ``run``/``analysis``); empty if all are fine."""
     bad = [
         f"dem.{k}: not a parameter (see `rotdisp dem --help` and `rotdisp dem-analyse --help`)"
+        if k != "run.n_rougheners"
+        else "dem.run.n_rougheners: the wall is an axis of dem.grid (rougheners); set it there only"
         for k in unknown_keys(dem)
     ]
     if bad:

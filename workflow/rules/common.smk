@@ -83,6 +83,7 @@ wildcard_constraints:
     gamma=r"[0-9.e+-]+",
     sigma=r"[0-9.e+-]+",
     length=r"[0-9.e+-]+",
+    rougheners=r"[0-9.e+-]+",
     mixing=r"perfect|none",
 
 
@@ -92,12 +93,18 @@ AXIS = {d: sorted({p[d] for p in POINTS}) for d in rgrid.MC_DIMS}
 SLICE_NAME = "_".join(f"{d}~{{{d}}}" for d in mc_sweep.SLICE_DIMS)  # a slice job's log and benchmark
 MC_POINT_FILE = "results/points/mc/fill~{fill}_beta~{beta}_gamma~{gamma}_mixing~{mixing}_sigma~{sigma}.nc"
 RTD_POINT_FILE = "results/points/rtd/fill~{fill}_beta~{beta}_gamma~{gamma}_mixing~{mixing}_sigma~{sigma}.nc"
-DEM_TRAJ = "results/dem/fill~{fill}_beta~{beta}_length~{length}.nc"
-DEM_POINT_FILE = "results/points/dem/fill~{fill}_beta~{beta}_length~{length}.nc"
-CAL_FILE = "results/points/cal/fill~{fill}_length~{length}.nc"
-MATCHED_FILE = "results/points/mc_matched/fill~{fill}_beta~{beta}_mixing~{mixing}_length~{length}.nc"
-MEASURED_FILE = "results/points/mc_measured/fill~{fill}_beta~{beta}_length~{length}.nc"
-P_FIT_FILE = "results/points/p_fit/fill~{fill}_beta~{beta}_length~{length}.nc"
+# The DEM's points, and those derived from them, are named with the wall (_rougheners~N) where
+# dem.grid sweeps it (rotdisp.points.grid.OPTIONAL_DIMS), else as before.
+WALL = "".join(f"_{d}~{{{d}}}" for d in rgrid.WALL_DIMS if d in config.get("dem", {}).get("grid", {}))
+DEM_STEM = "fill~{fill}_beta~{beta}_length~{length}" + WALL  # a DEM point, its logs and benchmarks
+CAL_STEM = "fill~{fill}_length~{length}" + WALL
+MATCHED_STEM = "fill~{fill}_beta~{beta}_mixing~{mixing}_length~{length}" + WALL
+DEM_TRAJ = f"results/dem/{DEM_STEM}.nc"
+DEM_POINT_FILE = f"results/points/dem/{DEM_STEM}.nc"
+CAL_FILE = f"results/points/cal/{CAL_STEM}.nc"
+MATCHED_FILE = f"results/points/mc_matched/{MATCHED_STEM}.nc"
+MEASURED_FILE = f"results/points/mc_measured/{DEM_STEM}.nc"
+P_FIT_FILE = f"results/points/p_fit/{DEM_STEM}.nc"
 CUBE_FILE = "results/rmsd.nc"
 # a change to the code a Monte Carlo job runs reruns it (params trigger), not only a version bump;
 # the same for the calibration and the matched Monte Carlo
@@ -119,7 +126,7 @@ def point_files(model):
         return [f.format(**p) for f in (MC_POINT_FILE, RTD_POINT_FILE) for p in POINTS]
     if model == "dem":
         return ([DEM_POINT_FILE.format(**p) for p in DEM_POINTS]
-                + [CAL_FILE.format(**p) for p in rgrid.grid_points(DEM_CAL_GRID, rgrid.MODEL_DIMS["cal"])]
+                + [CAL_FILE.format(**p) for p in rgrid.grid_points(DEM_CAL_GRID, dem_sweep.dims(DEM, "cal"))]
                 + [MATCHED_FILE.format(**p, mixing=m) for p in DEM_POINTS for m in ("none", "perfect")]
                 + [f.format(**p) for p in DEM_POINTS for f in (MEASURED_FILE, P_FIT_FILE) if DEM_MEASURED])
     raise ValueError(f"models: {model!r} has no rules")
@@ -181,8 +188,8 @@ def cube_backup_mb(wildcards):
 
 
 # ---------------------------------------------------------------- the DEM (rotdisp.sweep.dem)
-# Its points are fill x beta x length of dem.grid plus the horizontal drum (beta = 0) for every
-# (fill, L); every bad point (or key) is listed before any job runs.
+# Its points are fill x beta x length [x rougheners] of dem.grid plus the horizontal drum (beta = 0)
+# for every (fill, L[, rougheners]); every bad point (or key) is listed before any job runs.
 DEM = config.get("dem", {})
 DT_OUT = float(config["time"]["dt_out"])
 if "dem" in MODELS:
@@ -191,7 +198,7 @@ if "dem" in MODELS:
         raise ValueError(f"config: {len(_bad)} problem(s) in the dem block:\n" + "\n".join(f"  {b}" for b in _bad))
     DEM_POINTS = dem_sweep.points(DEM)
     DEM_ANALYSIS = dem_sweep.analysis_params(DEM, DT_OUT)
-    DEM_CAL_GRID = {"fill": DEM["grid"]["fill"], "length": DEM["grid"]["length"]}
+    DEM_CAL_GRID = dem_sweep.calibration_grid(DEM)
 else:
     DEM_POINTS = []
 # the Monte Carlo with each DEM point's measured avalanche, and the fit of p (rotdisp.sweep.calibrate)
@@ -207,7 +214,7 @@ DEM_ANALYSIS_CODE = dem_sweep.analysis_code()
 
 def dem_run_params(wildcards):
     """The DEMParams of a DEM job, from its wildcards."""
-    point = rgrid.canonical_point({d: float(getattr(wildcards, d)) for d in rgrid.MODEL_DIMS["dem"]})
+    point = rgrid.canonical_point({d: float(getattr(wildcards, d)) for d in dem_sweep.dims(DEM)})
     return dem_sweep.run_params(DEM, point, DT_OUT)
 
 

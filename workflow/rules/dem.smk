@@ -13,9 +13,9 @@ rule dem_run:
     output:
         traj=DEM_TRAJ,
     log:
-        "results/logs/dem_run/fill~{fill}_beta~{beta}_length~{length}.log",
+        f"results/logs/dem_run/{DEM_STEM}.log",
     benchmark:
-        "results/benchmarks/dem_run/fill~{fill}_beta~{beta}_length~{length}.tsv"
+        f"results/benchmarks/dem_run/{DEM_STEM}.tsv"
     params:
         options=lambda wildcards: dem_sweep.options(dem_run_params(wildcards)),
         checkpoint_interval=DEM["checkpoint_interval"],
@@ -47,9 +47,9 @@ rule dem_analyse:
     output:
         point=DEM_POINT_FILE,
     log:
-        "results/logs/dem_analyse/fill~{fill}_beta~{beta}_length~{length}.log",
+        f"results/logs/dem_analyse/{DEM_STEM}.log",
     benchmark:
-        "results/benchmarks/dem_analyse/fill~{fill}_beta~{beta}_length~{length}.tsv"
+        f"results/benchmarks/dem_analyse/{DEM_STEM}.tsv"
     params:
         options=dem_sweep.analysis_options(DEM_ANALYSIS),
         code=DEM_ANALYSIS_CODE,
@@ -70,9 +70,9 @@ rule dem_calibrate:
     output:
         cal=CAL_FILE,
     log:
-        "results/logs/dem_calibrate/fill~{fill}_length~{length}.log",
+        f"results/logs/dem_calibrate/{CAL_STEM}.log",
     benchmark:
-        "results/benchmarks/dem_calibrate/fill~{fill}_length~{length}.tsv"
+        f"results/benchmarks/dem_calibrate/{CAL_STEM}.tsv"
     params:
         settings=lambda wildcards: dict(MATCHED_SETTINGS, t_max=DEM["calibration"]["t_max"]),
         code=CALIBRATE_CODE,
@@ -93,9 +93,9 @@ rule mc_matched:
     output:
         matched=MATCHED_FILE,
     log:
-        "results/logs/mc_matched/fill~{fill}_beta~{beta}_mixing~{mixing}_length~{length}.log",
+        f"results/logs/mc_matched/{MATCHED_STEM}.log",
     benchmark:
-        "results/benchmarks/mc_matched/fill~{fill}_beta~{beta}_mixing~{mixing}_length~{length}.tsv"
+        f"results/benchmarks/mc_matched/{MATCHED_STEM}.tsv"
     params:
         settings=dict(MATCHED_SETTINGS, t_end=float(config["time"]["t_end"])),
         code=CALIBRATE_CODE,
@@ -117,9 +117,9 @@ rule mc_measured:
     output:
         measured=MEASURED_FILE,
     log:
-        "results/logs/mc_measured/fill~{fill}_beta~{beta}_length~{length}.log",
+        f"results/logs/mc_measured/{DEM_STEM}.log",
     benchmark:
-        "results/benchmarks/mc_measured/fill~{fill}_beta~{beta}_length~{length}.tsv"
+        f"results/benchmarks/mc_measured/{DEM_STEM}.tsv"
     params:
         settings=dict(MATCHED_SETTINGS, t_end=float(config["time"]["t_end"])),
         code=CALIBRATE_CODE,
@@ -140,9 +140,9 @@ rule mc_p_fit:
     output:
         fit=P_FIT_FILE,
     log:
-        "results/logs/mc_p_fit/fill~{fill}_beta~{beta}_length~{length}.log",
+        f"results/logs/mc_p_fit/{DEM_STEM}.log",
     benchmark:
-        "results/benchmarks/mc_p_fit/fill~{fill}_beta~{beta}_length~{length}.tsv"
+        f"results/benchmarks/mc_p_fit/{DEM_STEM}.tsv"
     params:
         settings=lambda wildcards: dict(MATCHED_SETTINGS, t_max=DEM["calibration"]["t_max"]),
         code=CALIBRATE_CODE,

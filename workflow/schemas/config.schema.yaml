@@ -114,6 +114,15 @@ properties:
           fill: {$ref: "#/$defs/numbers"}
           beta: {$ref: "#/$defs/numbers"}
           length: {$ref: "#/$defs/numbers"}
+          rougheners:
+            description: >-
+              roughener lines on the wall [1] (0: a smooth wall), the wall as a grid axis of the DEM, its
+              calibration and matched Monte Carlo; absent: every point has the wall of run.n_rougheners
+              (Table 1: 52). Ranges checked per point (rotdisp.dem.params.DEMParams.n_rougheners)
+            type: array
+            minItems: 1
+            uniqueItems: true
+            items: {type: integer, minimum: 0}
       run: {description: "rotdisp dem options (DEMParams fields)", type: object}
       analysis: {description: "rotdisp dem-analyse options (AnalysisParams fields)", type: object}
       base_seed: {type: integer}
