@@ -338,3 +338,59 @@ def test_same_seed_runs_collapse_exactly_under_eq12_scaling():
     assert math.isclose(
         raw[1, -1] / raw[0, -1], (geometry.tan_alpha(2.5, 32.0) / geometry.tan_alpha(2.5, 24.0)) ** 2, rel_tol=1e-9
     )
+
+
+# ---------------------------------------------------------------- the DEM's wall, an optional axis
+def walled(dem_runs, walls):
+    """The DEM points of ``dem_runs`` once per wall in ``walls``, each file stating its wall (as the
+    DEM analysis writes it, from the trajectory's n_rougheners), its values shifted by the wall."""
+    out = []
+    for n in walls:
+        for p, ds in dem_runs:
+            d = ds.copy(deep=True).assign_attrs(rougheners=n)
+            d["rmsd"] = d["rmsd"] + n
+            out.append(({**p, "rougheners": n}, d))
+    return out
+
+
+def test_the_wall_is_a_dimension_where_the_points_differ_in_it(dem_runs):
+    runs = walled(dem_runs, (0, 52))
+    both = cube.gather(runs, "dem")
+    assert both["rmsd_dem"].dims == ("fill", "beta", "length", "rougheners", "t")
+    assert both["gamma_dem"].dims == ("fill", "beta", "length", "rougheners")
+    assert both["rougheners"].values.tolist() == [0.0, 52.0]
+    assert both["rougheners"].attrs["units"] == "1" and "smooth" in both["rougheners"].attrs["long_name"]
+    for p, ds in runs:
+        np.testing.assert_array_equal(both["rmsd_dem"].sel(p).values, ds["rmsd"].values)
+    # without the point it was filed under the file's own wall is read; a wrong one is refused
+    assert cube.gather([(None, ds) for _, ds in runs], "dem").identical(both)
+    (p0, d0), (p1, d1) = runs[0], runs[len(dem_runs)]
+    with pytest.raises(ValueError, match="filed under"):
+        cube.gather([(p0, d1), (p1, d0)] + runs[1 : len(dem_runs)] + runs[len(dem_runs) + 1 :], "dem")
+    with pytest.raises(ValueError, match="complete grid"):
+        cube.gather(runs[1:], "dem")
+
+
+def test_one_wall_for_every_point_leaves_the_cube_as_before_with_the_wall_as_a_scalar(dem_runs):
+    """A sweep that does not sweep the wall: the DEM's variables keep their axes and values, and the
+    scalar ``rougheners`` says which wall they had; points that do not state it gather as before."""
+    before = cube.gather(dem_runs, "dem")
+    one = cube.gather(
+        [({k: v for k, v in p.items() if k != "rougheners"}, ds) for p, ds in walled(dem_runs, (0,))], "dem"
+    )
+    assert "rougheners" not in before
+    assert one["rougheners"].dims == () and int(one["rougheners"]) == 0
+    assert one["rougheners"].attrs["units"] == "1" and one["rougheners"].attrs["long_name"]
+    xr.testing.assert_identical(one.drop_vars("rougheners"), before)
+    mixed = dem_runs[:1] + walled(dem_runs, (52,))[1:]
+    with pytest.raises(ValueError, match="does not state 'rougheners'"):
+        cube.gather([(None, ds) for _, ds in mixed], "dem")
+
+
+def test_the_wall_does_not_enter_the_seed_and_names_the_point():
+    rough = {"fill": 0.26, "beta": 7.5, "length": 0.012, "rougheners": 52}
+    smooth = dict(rough, rougheners=0)
+    plain = {k: v for k, v in rough.items() if k != "rougheners"}
+    assert cube.point_seed(3, rough) == cube.point_seed(3, smooth) == cube.point_seed(3, plain)
+    assert cube.point_name(smooth) == "fill~0.26_beta~7.5_length~0.012_rougheners~0.0"
+    assert cube.point_from_name(cube.point_name(smooth)) == {**smooth, "rougheners": 0.0}

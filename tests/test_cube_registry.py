@@ -4,6 +4,7 @@ plan a sweep draws; one job drawing a whole plan."""
 from pathlib import Path
 
 import pytest
+import xarray as xr
 import yaml
 
 from rotdisp import cube
@@ -111,3 +112,32 @@ def test_collapse_has_a_variant_with_the_dem_that_the_plan_picks_when_the_sweep_
     assert jobs["collapse"].with_dem and [n for n, j in jobs.items() if j.with_dem] == ["collapse"]
     fig = spec.load()(mc_cube)
     assert len(fig.axes) == 4  # the Monte Carlo's own: 2 mixing x 2 fill panels
+
+
+def test_with_the_wall_as_an_axis_the_one_wall_figures_draw_the_roughened_wall(tmp_path):
+    config = yaml.safe_load((REPO / "config.yaml").read_text())
+    dem = {**config["dem"], "grid": {**config["dem"]["grid"], "rougheners": [0, 52]}}
+    jobs, _ = registry.plan(config["models"], config["grid"], config["figures"], dem_sweep.points(dem))
+    by_name = {j.name: j for j in jobs}
+    assert by_name["snapshot"].inputs == {"trajectory": {"fill": 0.5, "beta": 7.5, "length": 0.012, "rougheners": 52.0}}
+    assert {p["rougheners"] for p in by_name["displacement_map"].inputs["points"]} == {52.0}
+    assert by_name["rmsd_dem_vs_mc"].conditions == {"beta": 7.5, "rougheners": 52.0}
+    assert by_name["collapse"].conditions == {"sigma": 0.0, "rougheners": 52.0}  # its DEM variant
+    for name in ("fill_dependence", "landing_correlation"):  # smooth against roughened
+        assert registry.FIGURES[name].both_walls and by_name[name].conditions == {"beta": 7.5}
+    assert "rougheners" not in by_name["rtd"].conditions
+
+
+def test_draw_selects_the_wall_of_a_one_wall_figure(monkeypatch, tmp_path):
+    seen = {}
+
+    def fake(cube, **kw):
+        seen["dims"] = dict(cube.sizes)
+        return figures.new_figure(1, 1)[0]
+
+    c = xr.Dataset({"x": (("rougheners",), [1.0, 2.0])}, coords={"rougheners": [0.0, 52.0]})
+    monkeypatch.setattr(registry.FigureSpec, "load", lambda self, with_dem=False: fake)
+    registry.draw("sigma_calibration", tmp_path / "a.png", cube=c, rougheners=0.0)
+    assert "rougheners" not in seen["dims"]
+    registry.draw("fill_dependence", tmp_path / "b.png", cube=c, beta=7.5)
+    assert seen["dims"] == {"rougheners": 2}

@@ -4,6 +4,7 @@ import math
 
 import numpy as np
 import pytest
+import xarray as xr
 from test_cube_dem_figures import synthetic_cube
 
 from rotdisp import cube
@@ -65,3 +66,36 @@ def test_kiln_figures_draw_a_curve_per_mixing_and_sigma(kiln_cube):
     assert np.all((share > 0) & (share < 1.05))
     with pytest.raises(ValueError, match="no residence times"):
         kiln_figures.rtd(kiln_cube.drop_vars("rtd_mc"), beta=7.5, gamma=28.0)
+
+
+def with_walls(c, walls=(0.0, 52.0)):
+    """``c`` with the DEM's variables (those on length) on the wall axis too, the smooth wall's
+    correlation and sigma shifted, so that a line drawn from the wrong wall would show."""
+    out = c.copy()
+    for name in [v for v in c.data_vars if "length" in c[v].dims]:
+        stacked = xr.concat([c[name]] * len(walls), dim="rougheners").assign_coords(rougheners=list(walls))
+        out[name] = stacked
+    out["passage_corr_dem"].loc[dict(rougheners=0.0)] = 0.5 * out["passage_corr_dem"].sel(rougheners=0.0)
+    return out
+
+
+def test_fill_dependence_and_the_landing_correlation_draw_each_wall():
+    c = synthetic_cube()
+    fig = study_figures.landing_correlation(c, beta=7.5)
+    ax = fig.axes[0]
+    assert sorted(float(line.get_ydata()[0]) for line in ax.lines[:2]) == [0.0, 1.0]  # the hypotheses
+    drawn = ax.lines[2:]
+    corr = c["passage_corr_dem"].sel(beta=7.5, length=0.021).values
+    np.testing.assert_array_equal(drawn[0].get_ydata(), corr)
+    walls = with_walls(c)
+    assert [w for _, w in study_figures.walls(walls)] == ["smooth wall", "52 rougheners"]
+    fig = study_figures.landing_correlation(walls, beta=7.5)
+    labels = [line.get_label() for line in fig.axes[0].lines]
+    smooth = [line for line in fig.axes[0].lines if "beta = 7.5 deg, L = 0.021 m, smooth wall" in line.get_label()]
+    assert len(smooth) == 1 and any("52 rougheners" in lab for lab in labels)
+    np.testing.assert_array_equal(smooth[0].get_ydata(), 0.5 * corr)
+    fig = study_figures.fill_dependence(walls, beta=7.5)
+    assert len(fig.axes[0].containers) == 2  # sigma_cal of each wall with its error bars
+    assert "smooth against roughened" in fig.get_suptitle()
+    with pytest.raises(ValueError, match="'passage_corr_dem' is not in the cube"):
+        study_figures.landing_correlation(c.drop_vars("passage_corr_dem"), beta=7.5)

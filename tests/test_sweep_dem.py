@@ -120,3 +120,30 @@ def test_a_good_t_max_and_the_largest_bed_that_fits_pass():
     p = sweep.run_params(dem, sweep.points(dem)[0], dt_out)
     dem = {**dem, "calibration": {"t_max": 0.12}, "run": {**dem["run"], "n_particles": insertion_capacity(p)}}
     assert sweep.check_points(dem, dt_out) == []
+
+
+def test_the_wall_as_a_grid_axis_runs_each_point_with_either_wall_and_the_same_seed():
+    dem, dt_out = shipped("config.yaml")
+    walls = {**dem, "grid": {**dem["grid"], "rougheners": [52, 0]}}
+    assert sweep.dims(dem) == ("fill", "beta", "length") and sweep.dims(walls, "cal") == (
+        "fill",
+        "length",
+        "rougheners",
+    )
+    plain, both = sweep.points(dem), sweep.points(walls)
+    assert len(both) == 2 * len(plain) and {p["rougheners"] for p in both} == {0.0, 52.0}
+    assert sweep.calibration_grid(walls) == {"fill": [0.26, 0.5], "length": [0.012], "rougheners": [52, 0]}
+    for p in plain:
+        runs = [sweep.run_params(walls, {**p, "rougheners": n}, dt_out) for n in (0, 52)]
+        assert [r.n_rougheners for r in runs] == [0, 52]
+        assert runs[0].seed == runs[1].seed == sweep.run_params(dem, p, dt_out).seed  # common random numbers
+        assert "--n-rougheners 0" in sweep.options(runs[0])
+    assert sweep.check_points(walls, dt_out) == []
+    # the wall is set by the grid or by run, not both; a wall the DEM refuses is named per point
+    twice = {**walls, "run": {**walls["run"], "n_rougheners": 52}}
+    assert sweep.check_points(twice, dt_out) == [
+        "dem.run.n_rougheners: the wall is an axis of dem.grid (rougheners); set it there only"
+    ]
+    one_line = {**walls, "grid": {**walls["grid"], "rougheners": [1]}}
+    bad = sweep.check_points(one_line, dt_out)
+    assert len(bad) == 4 and all("rougheners=1.0" in b and "n_rougheners = 1" in b for b in bad)

@@ -79,7 +79,7 @@ def test_dry_run_of_the_default_config_plans_every_grid_point(tmp_path):
 def test_dry_run_of_the_study_config_plans_the_open_questions(tmp_path):
     """config_study.yaml (docs/study.md), merged over config.yaml: four fills in the Monte Carlo and
     the DEM, the DEM at two cell lengths, and the figures of the questions."""
-    out = snakemake(tmp_path, "-n", "--configfile", str(REPO / "config.yaml"), str(REPO / "config_study.yaml"))
+    out = snakemake(tmp_path, "-n", "-p", "--configfile", str(REPO / "config.yaml"), str(REPO / "config_study.yaml"))
     text = out.stdout + out.stderr
     assert out.returncode == 0, text
     counts = job_counts(text)
@@ -89,18 +89,25 @@ def test_dry_run_of_the_study_config_plans_the_open_questions(tmp_path):
         "cube": 1,
         "figures": 1,
         "all": 1,
-        # four fills x (beta 7.5 and the horizontal drum) x two L; the calibration per (fill, L)
-        "dem_run": 16,
-        "dem_analyse": 16,
-        "dem_calibrate": 8,
-        "mc_matched": 32,
-        "mc_measured": 16,
-        "mc_p_fit": 16,
+        # four fills x (beta 7.5 and the horizontal drum) x two L x two walls; the calibration per
+        # (fill, L, wall)
+        "dem_run": 32,
+        "dem_analyse": 32,
+        "dem_calibrate": 16,
+        "mc_matched": 64,
+        "mc_measured": 32,
+        "mc_p_fit": 32,
     }
     for fill in (0.15, 0.35):
-        assert f"results/dem/fill~{fill}_beta~7.5_length~0.021.nc" in text
+        for wall in (0.0, 52.0):  # the wall is an axis of the DEM's points (dem.grid.rougheners)
+            assert f"results/dem/fill~{fill}_beta~7.5_length~0.021_rougheners~{wall}.nc" in text
+            assert f"results/points/cal/fill~{fill}_length~0.012_rougheners~{wall}.nc" in text
+            assert (
+                f"results/points/mc_matched/fill~{fill}_beta~0.0_mixing~none_length~0.012_rougheners~{wall}.nc" in text
+            )
+            assert f"--n-rougheners {int(wall)} " in text
         assert f"results/points/rtd/fill~{fill}_beta~10.0_gamma~32.0_mixing~none_sigma~0.055.nc" in text
-    for name in ("dispersion_share", "length_independence", "rtd", "peclet"):
+    for name in ("dispersion_share", "length_independence", "rtd", "peclet", "fill_dependence", "landing_correlation"):
         assert f"results/figures/{name}.png" in text
     assert not (tmp_path / "results").exists()
 

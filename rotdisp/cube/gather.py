@@ -72,7 +72,8 @@ def gather(
     if model not in CONTRACTS:
         raise ValueError(f"model = {model!r} is not one of {sorted(CONTRACTS)}")
     contract = CONTRACTS[model]
-    if dims is not None and tuple(d for d in GRID_DIMS if d in dims and d not in contract.optional_dims) != contract.dims:
+    required = tuple(d for d in GRID_DIMS if d in (dims or ()) and d not in contract.optional_dims)
+    if dims is not None and required != contract.dims:
         raise ValueError(f"dims = {list(dims)}: the {contract.title}'s points span exactly {list(contract.dims)}")
     entries = []
     for point, ds in runs:

@@ -1,9 +1,18 @@
 r"""Figures of the study of the paper's open questions (config_study.yaml, docs/study.md).
 
-- :func:`fill_dependence`  against the fill (questions iii and v): the calibrated sigma
+- :func:`fill_dependence`  against the fill (questions i, iii and v): the calibrated sigma
   (``sigma_cal``, +-2 errors) per cell length, the DEM's measured angle of repose (``gamma_dem``) at
   beta and on the horizontal drum, and the amplitude of the RMSD oscillations of the DEM and of
   the matched Monte Carlo of both mixing hypotheses, relative to the RMSD at the end of the window.
+- :func:`landing_correlation`  the correlation of the start and the landing point of the DEM's
+  passages, corr(w1, w2) (``passage_corr_dem``), against the fill at beta and on the horizontal
+  drum, with the two hypotheses' values marked: 0 for perfect mixing (the landing point drawn from
+  Eq. 9, independent of the start) and 1 for no mixing (w2 = w1); beside it 1 - p_fit, what partial
+  mixing fitted to the DEM's RMSD gives for it (p_fit ~ 1 - corr, :mod:`rotdisp.sweep.calibrate`).
+
+Both draw every wall of the cube: where the cube has the wall as an axis (``rougheners``,
+:data:`rotdisp.points.grid.WALL_DIMS`), the smooth wall (0 lines) dotted against the roughened one
+(question i), each line labelled with its wall.
 
 The oscillation amplitude (:func:`oscillation_amplitude`) is the root mean square of the residual
 of RMSD(t) about its least-squares straight line a + b t over 0 < t <= t_w (the DEM's window), in
@@ -19,6 +28,12 @@ from matplotlib.figure import Figure
 
 from rotdisp import paper
 from rotdisp.cube.figures import LINESTYLES, MIXING_TEXT, new_figure
+from rotdisp.points.grid import WALL_DIMS
+
+#: the wall's axis in the cube
+WALL = WALL_DIMS[0]
+#: the hypotheses' values of corr(w1, w2): perfect mixing (independent landing) and none (w2 = w1)
+HYPOTHESIS_CORR = {"perfect": 0.0, "none": 1.0}
 
 
 def oscillation_amplitude(rmsd, t) -> float:
@@ -39,27 +54,54 @@ def _window(cube: xr.Dataset, sel: dict) -> np.ndarray:
     return np.isfinite(cube["rmsd_dem"].sel(sel).values)
 
 
-def fill_dependence(cube: xr.Dataset, *, beta: float) -> Figure:
-    """sigma_cal, gamma_dem and the oscillation amplitude against the fill (module docstring)."""
-    for name in ("sigma_cal", "sigma_cal_err", "gamma_dem", "rmsd_dem"):
+def walls(cube: xr.Dataset) -> list[tuple[dict, str]]:
+    """The cube's walls as ``(selection, label)``: one ``({}, "")`` without a wall axis, else one
+    per value of ``rougheners`` (label ``"smooth wall"`` for 0, ``"N rougheners"`` otherwise)."""
+    if WALL not in cube.dims:
+        return [({}, "")]
+    return [
+        ({WALL: float(n)}, "smooth wall" if float(n) == 0.0 else f"{float(n):g} rougheners") for n in cube[WALL].values
+    ]
+
+
+def _needs(cube: xr.Dataset, names) -> None:
+    for name in names:
         if name not in cube:
             raise ValueError(f"variable {name!r} is not in the cube (no DEM); it has {sorted(cube.data_vars)}")
-    fills, lengths = cube["fill"].values, cube["length"].values
+
+
+def _cases(cube: xr.Dataset):
+    """Every (cell length, wall) of the cube: ``(k, selection, label text)``, one line style each
+    (k indexes :data:`~rotdisp.cube.figures.LINESTYLES`; the smooth wall is dotted where there are walls)."""
+    lengths = cube["length"].values
+    cases = []
+    for j, L in enumerate(lengths):
+        for sel, wall in walls(cube):
+            smooth = sel.get(WALL) == 0.0
+            k = 2 if smooth else j if j != 2 else 3
+            cases.append((k, {"length": L, **sel}, f"L = {L:g} m" + (f", {wall}" if wall else "")))
+    return cases
+
+
+def fill_dependence(cube: xr.Dataset, *, beta: float) -> Figure:
+    """sigma_cal, gamma_dem and the oscillation amplitude against the fill (module docstring)."""
+    _needs(cube, ("sigma_cal", "sigma_cal_err", "gamma_dem", "rmsd_dem"))
+    fills = cube["fill"].values
     t = cube["t"].values
     fig, axes = new_figure(1, 3)
     ax_s, ax_g, ax_a = axes[0]
-    for j, L in enumerate(lengths):
-        style = dict(linestyle=LINESTYLES[j % len(LINESTYLES)], marker="o", markersize=4)
-        s = cube["sigma_cal"].sel(length=L).values
-        e = cube["sigma_cal_err"].sel(length=L).values
-        ax_s.errorbar(fills, s, yerr=2.0 * e, color="C0", capsize=2, label=f"L = {L:g} m", **style)
+    for k_style, at, text in _cases(cube):
+        style = dict(linestyle=LINESTYLES[k_style % len(LINESTYLES)], marker="o", markersize=4)
+        s = cube["sigma_cal"].sel(at).values
+        e = cube["sigma_cal_err"].sel(at).values
+        ax_s.errorbar(fills, s, yerr=2.0 * e, color="C0", capsize=2, label=text, **style)
         for k, b in enumerate((beta, paper.BETA_HORIZONTAL)):
             if b in cube["beta"].values:
-                g = cube["gamma_dem"].sel(beta=b, length=L).values
-                ax_g.plot(fills, g, color=f"C{k}", label=f"beta = {b:g} deg, L = {L:g} m", **style)
+                g = cube["gamma_dem"].sel(at | {"beta": b}).values
+                ax_g.plot(fills, g, color=f"C{k}", label=f"beta = {b:g} deg, {text}", **style)
         dem_amp, mc_amp = [], {m: [] for m in ("perfect", "none")}
         for fill in fills:
-            sel = dict(fill=fill, beta=beta, length=L)
+            sel = dict(at, fill=fill, beta=beta)
             if beta not in cube["beta"].values or not _window(cube, sel).any():
                 dem_amp.append(np.nan)
                 for m in mc_amp:
@@ -70,9 +112,9 @@ def fill_dependence(cube: xr.Dataset, *, beta: float) -> Figure:
             for m in mc_amp:
                 mc = cube["rmsd_mc_matched"].sel(sel | {"mixing": m}).values if "rmsd_mc_matched" in cube else None
                 mc_amp[m].append(np.nan if mc is None else oscillation_amplitude(mc[w], t[w]))
-        ax_a.plot(fills, dem_amp, color="k", label=f"DEM, L = {L:g} m", **style)
+        ax_a.plot(fills, dem_amp, color="k", label=f"DEM, {text}", **style)
         for k, (m, amp) in enumerate(mc_amp.items()):
-            ax_a.plot(fills, amp, color=f"C{k + 1}", label=f"matched MC, {MIXING_TEXT[m]}, L = {L:g} m", **style)
+            ax_a.plot(fills, amp, color=f"C{k + 1}", label=f"matched MC, {MIXING_TEXT[m]}, {text}", **style)
     ax_s.axhline(paper.SIGMA, color="0.5", linestyle="--", linewidth=0.8, label=f"paper {paper.SIGMA:g}")
     ax_s.set_ylabel("sigma_cal (1)")
     ax_s.set_title("collisional sigma, calibrated on the horizontal drum", fontsize="medium")
@@ -83,5 +125,43 @@ def fill_dependence(cube: xr.Dataset, *, beta: float) -> Figure:
     for ax in (ax_s, ax_g, ax_a):
         ax.set_xlabel("fill (1)")
         ax.legend(fontsize="x-small")
-    fig.suptitle("Against the fill (questions iii and v); the smooth wall (question i) is not yet a grid axis")
+    both = len(walls(cube)) > 1
+    fig.suptitle("Against the fill (questions iii and v)" + ("; smooth against roughened wall (i)" if both else ""))
+    return fig
+
+
+def landing_correlation(cube: xr.Dataset, *, beta: float) -> Figure:
+    """corr(w1, w2) of the DEM's passages against the fill, the hypotheses' 0 and 1 marked (module docstring)."""
+    _needs(cube, ("passage_corr_dem",))
+    fills = cube["fill"].values
+    fig, axes = new_figure(1, 1)
+    ax = axes[0, 0]
+    for m, value in HYPOTHESIS_CORR.items():
+        ax.axhline(value, color="0.5", linestyle="--" if m == "perfect" else ":", linewidth=0.9)
+        ax.annotate(
+            f"{MIXING_TEXT[m]}: {value:g}",
+            (fills[0], value),
+            xytext=(2, 3),
+            textcoords="offset points",
+            fontsize="small",
+        )
+    for k_style, at, text in _cases(cube):
+        style = dict(linestyle=LINESTYLES[k_style % len(LINESTYLES)], marker="o", markersize=4)
+        for k, b in enumerate((beta, paper.BETA_HORIZONTAL)):
+            if b not in cube["beta"].values:
+                continue
+            corr = cube["passage_corr_dem"].sel(at | {"beta": b}).values
+            ax.plot(fills, corr, color=f"C{k}", label=f"DEM corr(w1, w2), beta = {b:g} deg, {text}", **style)
+        if "p_fit" in cube and beta in cube["beta"].values:
+            p = cube["p_fit"].sel(at | {"beta": beta}).values
+            e = cube["p_fit_err"].sel(at | {"beta": beta}).values if "p_fit_err" in cube else None
+            ax.errorbar(
+                fills, 1.0 - p, yerr=None if e is None else 2.0 * e, color="C2", capsize=2,
+                label=f"1 - p_fit (partial mixing fitted to the RMSD), beta = {beta:g} deg, {text}", **style,
+            )  # fmt: skip
+    ax.set_xlabel("fill (1)")
+    ax.set_ylabel("corr(w1, w2) (1)")
+    ax.set_ylim(-0.15, 1.15)
+    ax.set_title("Landing against start of the DEM's passages", fontsize="medium")
+    ax.legend(fontsize="x-small")
     return fig

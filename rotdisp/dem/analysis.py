@@ -346,8 +346,8 @@ def point_dataset(traj, params: AnalysisParams = AnalysisParams(), *, source: st
     Beside the analysis it holds the measured ``fill`` [1] (the bed below the fitted free surface,
     Eqs. 4-5; the requested fill is the attribute ``fill``), and as attributes the trajectory's
     axes and drum (:data:`POINT_ATTRS`, :data:`POINT_ATTRS_OPTIONAL`, the trajectory's frame
-    interval as ``frame_interval``, its ``n_rougheners`` as ``rougheners``), ``n_particles``, the analysis parameters, ``dt_out`` (the
-    lag interval) and the provenance of both (``source``, ``source_parameters``,
+    interval as ``frame_interval``, its ``n_rougheners`` as ``rougheners``), ``n_particles``, the
+    analysis parameters, ``dt_out`` (the lag interval) and the provenance of both (``source``, ``source_parameters``,
     ``source_rotdisp_version``).
     """
     ds = open_trajectory(traj)
