@@ -142,6 +142,11 @@ def test_point_dataset_satisfies_the_dem_point_contract(tmp_path):
         and int(c["seed_dem"].squeeze()) == 5
     )
     assert abs(float(c["gamma_dem"].squeeze()) - geometry.gamma_from_psi(BETA, 27.0)) < 1.5
+    # the wall of the trajectory (rotdisp dem writes n_rougheners): one for every point, a scalar of the cube
+    assert c["rougheners"].dims == () and int(c["rougheners"]) == int(bed.attrs["n_rougheners"]) > 0
+    walled = write(bed.assign_attrs(n_particles=800, seed=5, n_rougheners=0), tmp_path / "smooth.nc")
+    smooth = A.point_dataset(walled, params)
+    assert smooth.attrs["rougheners"] == 0 and cube.CONTRACTS["dem"].check(smooth)["rougheners"] == 0.0
 
 
 def test_segment_rmsd_gaussian_increments_is_linear():

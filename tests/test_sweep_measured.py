@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 import xarray as xr
 from test_mc_mixing import diagonal_table, perfect_table
-from test_sweep_calibrate import DT, MC, N_T, dem_point
+from test_sweep_calibrate import DT, MC, N_T, dem_point, unit_curve
 
 from rotdisp import cube
 from rotdisp.montecarlo import landing, simulate
@@ -137,3 +137,29 @@ def test_the_cube_gathers_rmsd_mc_measured_and_p_fit_on_the_dem_axes(tmp_path):
         assert c[name].attrs["units"] and c[name].attrs["long_name"], name
     assert np.all(np.isfinite(c["p_fit"].values)) and np.all((c["p_fit"] >= 0) & (c["p_fit"] <= 1))
     xr.testing.assert_equal(c["t"], cube.open_run(files[0])["t"])
+
+
+def test_the_files_derived_from_a_dem_point_carry_its_wall_and_its_seed(tmp_path):
+    """A DEM point that states its wall (rougheners) passes it to its calibration, matched and measured
+    Monte Carlo, so that the cube puts them on the wall's axis; the seeds do not depend on the wall."""
+    _, unit = unit_curve()
+    u = unit["rmsd"].values
+    cal = {
+        n: calibrate.calibration(dem_point(0.04**2 * u, [0.04**2 * u] * 2).assign_attrs(rougheners=n), **MC)
+        for n in (0, 52)
+    }
+    assert [cube.CONTRACTS["cal"].check(c)["rougheners"] for c in cal.values()] == [0.0, 52.0]
+    dem = {n: with_avalanche(dem_point(u, [u, u], beta=7.5, gamma=29.0)).assign_attrs(rougheners=n) for n in (0, 52)}
+    for n in (0, 52):
+        matched = calibrate.matched(dem[n], cal[n], "none", t_end=6.0, **MC)
+        measured = calibrate.measured(dem[n], write(dem[n], tmp_path / f"dem{n}.nc"), t_end=6.0, **MC)
+        point = dict(fill=0.26, beta=7.5, length=0.012, rougheners=float(n))
+        assert cube.CONTRACTS["mc_matched"].check(matched) == {**point, "mixing": "none"}
+        assert cube.CONTRACTS["mc_measured"].check(measured) == point
+        assert matched.attrs["seed"] == cube.point_seed(9, dict(fill=0.26, beta=7.5, length=0.012, mixing="none"))
+    with pytest.raises(ValueError, match="rougheners"):
+        calibrate.matched(dem[0], cal[52], "none", t_end=6.0, **MC)
+    with pytest.raises(ValueError, match="rougheners"):
+        calibrate.matched(
+            dem[0], calibrate.calibration(dem_point(0.04**2 * u, [0.04**2 * u] * 2), **MC), "none", t_end=6.0, **MC
+        )
