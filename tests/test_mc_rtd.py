@@ -181,3 +181,46 @@ def test_residence_point_files_stack_into_the_cube_on_the_kiln_axes():
     # and one without its profiles breaks the contract
     with pytest.raises(ValueError, match="variable 'peclet' missing"):
         cube.gather([(None, runs[0][1].drop_vars("peclet"))], "rtd")
+
+
+def test_a_time_in_the_layer_moves_the_exit_to_the_crossing_on_the_way_through_it():
+    """Fill 0.5 without mixing, sigma 0: every particle keeps its w, avalanches first at t1 (its start,
+    kernel.initial_position), then every tau + t0 (tau = 1 / (2 n), t0 the time in the layer) by
+    dz = 2 a w, and crosses L on the m-th avalanche, m = ceil(L / dz), a fraction (L - (m - 1) dz) / dz
+    of the way through the layer: t_exit = t1 + (m - 1)(tau + t0) + t0 (L - (m - 1) dz) / dz."""
+    from rotdisp.montecarlo.rng import stream
+
+    t0, length, n = 0.7, 0.3, 300
+    p = params(fill=0.5, mixing="none", particles=n, lengths=(length,), transit_t0=t0)
+    times = rtd.first_passage(p)[:, 0]
+    R, omega, a = p.radius, 2.0 * math.pi * p.rps, geometry.tan_alpha(7.5, 28.0)
+    tau = 1.0 / (2.0 * p.rps)
+    W = geometry.half_chord(geometry.depth_from_fill(0.5, R), R)
+    expected = np.full(n, np.inf)
+    for i in range(n):
+        _, w, t1, _ = kernel.initial_position(np.uint64(stream(p.seed, i)), R, 0.0, W, omega)
+        dz = 2.0 * a * w
+        m = math.ceil(length / dz)
+        t = t1 + (m - 1) * (tau + t0) + t0 * (length - (m - 1) * dz) / dz
+        expected[i] = t if t1 + (m - 1) * (tau + t0) <= p.t_max else np.inf
+    assert np.isfinite(times).sum() > n // 2
+    np.testing.assert_allclose(times, expected, rtol=1e-12)
+    # without the layer time the same histories exit at their avalanche's start (t0 = 0 exactly)
+    plain = rtd.first_passage(params(fill=0.5, mixing="none", particles=n, lengths=(length,)))[:, 0]
+    assert np.all(times[np.isfinite(times)] > plain[np.isfinite(times)])
+
+
+def test_partial_mixing_at_p_1_and_0_are_perfect_and_none_and_bad_mixing_options_are_refused():
+    for p_mix, same in ((1.0, "perfect"), (0.0, "none")):
+        partial = rtd.first_passage(params(mixing="partial", mixing_p=p_mix, sigma=paper.SIGMA, particles=500))
+        np.testing.assert_array_equal(partial, rtd.first_passage(params(mixing=same, sigma=paper.SIGMA, particles=500)))
+    # the Monte Carlo's own validation of the mixing options (one home for the ranges)
+    for kw, message in (
+        (dict(mixing="perfect", mixing_p=0.5), "mixing_p = 0.5 is out of range: allowed only with mixing partial"),
+        (dict(mixing="partial"), "mixing_p = None is out of range: mixing partial needs it"),
+        (dict(mixing="partial", mixing_p=1.5), "mixing_p"),
+        (dict(mixing="tabulated"), "landing_table = None"),
+        (dict(transit_t0=-1.0), "transit_t0"),
+    ):
+        with pytest.raises(ValueError, match=message):
+            params(**kw)

@@ -155,8 +155,10 @@ class ResidenceParams:
 
     Attributes
     ----------
-    fill, beta, gamma, mixing, sigma, particles, seed, radius, rps
-        as :class:`~rotdisp.montecarlo.params.MonteCarloParams` (validated by it)
+    fill, beta, gamma, mixing, sigma, particles, seed, radius, rps, mixing_p, landing_table, transit_t0, transit_slope
+        as :class:`~rotdisp.montecarlo.params.MonteCarloParams`, validated by it (its ranges, its
+        rules for the mixing models: ``mixing_p`` with and only with partial, ``landing_table``
+        with and only with tabulated; the time in the flowing layer t_s = t0 + slope (w1 + w2))
     lengths : tuple of float
         kiln lengths L_k [m], ascending, each > 0, at most :data:`MAX_LENGTHS`
     theta_max : float
@@ -180,6 +182,10 @@ class ResidenceParams:
     theta_bins: int
     radius: float = paper.RADIUS
     rps: float = paper.RPS
+    mixing_p: float | None = None
+    landing_table: str | None = None
+    transit_t0: float = 0.0
+    transit_slope: float = 0.0
 
     def __post_init__(self):
         lengths = tuple(float(x) for x in self.lengths)
@@ -196,7 +202,8 @@ class ResidenceParams:
 
     @property
     def velocity(self) -> float:
-        """Bulk axial velocity v [m/s] (:func:`rotdisp.montecarlo.theory.bulk_velocity`)."""
+        """Bulk axial velocity v [m/s] of the instantaneous avalanche
+        (:func:`rotdisp.montecarlo.theory.bulk_velocity`; a time in the layer makes the bed slower)."""
         return theory.bulk_velocity(self.fill, self.beta, self.gamma, self.radius, self.rps)
 
     @property

@@ -10,7 +10,14 @@ with t_k the time of its k-th avalanche. The model's avalanche is instantaneous 
 time t_k (paper Section 2: "the particle is assumed to spend a negligible time in it"), so the
 crossing has no time of its own inside the avalanche: the first-passage time is exactly the
 time of the avalanche whose landing point B is the first at or beyond L_k. No time grid is
-involved. z is unbounded on both sides: with sigma > 0 a step may be negative and a particle
+involved. With a time in the flowing layer t_s = t0 + slope (w1 + w2) (the measured avalanche
+of a DEM point, :mod:`rotdisp.montecarlo`) the particle leaves the surface at t_m, moves along the
+avalanche path at a uniform rate and lands at t_m + t_s; it crosses the exit on the way, at ::
+
+    t_exit(L_k) = t_m + t_s (L_k - z_{m-1}) / Delta z_m                                  [s]
+
+(Delta z_m > 0 for a step that crosses; t_s = 0 gives t_m exactly), and rejoins rigid rotation
+at t_m + t_s. z is unbounded on both sides: with sigma > 0 a step may be negative and a particle
 may move behind the feed point and come back (an *open* inlet), and a particle that has passed
 L_k is gone (an *absorbing* exit, first passage).
 
@@ -68,7 +75,7 @@ from rotdisp import (
 )
 from rotdisp.io import provenance
 from rotdisp.montecarlo import theory
-from rotdisp.montecarlo.kernel import NO_TABLE, arc_half_angle, avalanche, initial_position
+from rotdisp.montecarlo.kernel import NO_TABLE, arc_half_angle, avalanche, initial_position, layer_time
 from rotdisp.montecarlo.kiln import ResidenceParams
 from rotdisp.montecarlo.params import MIXING
 from rotdisp.montecarlo.rng import stream
@@ -77,10 +84,11 @@ from rotdisp.validation import check_range
 
 
 @njit(cache=True, parallel=True, error_model="numpy")
-def exit_times(n_particles, seed, radius, d, W, tan_a, sigma, mode, p_mix, cdf, omega, lengths, t_max):
+def exit_times(n_particles, seed, radius, d, W, tan_a, sigma, mode, p_mix, cdf, t0, slope, omega, lengths, t_max):
     """First-passage times [s] of z through each of ``lengths`` (ascending) for every particle,
     shape (N, K); +inf for a particle that has not passed by t_max (module docstring). ``mode``,
-    ``p_mix``, ``cdf``: the mixing model as :func:`~rotdisp.montecarlo.kernel.landing` takes it."""
+    ``p_mix``, ``cdf``: the mixing model as :func:`~rotdisp.montecarlo.kernel.landing` takes it;
+    ``t0``, ``slope``: the time in the layer (:func:`~rotdisp.montecarlo.kernel.layer_time`)."""
     n_len = lengths.size
     out = np.full((n_particles, n_len), np.inf)
     two_over_omega = 2.0 / omega
@@ -90,22 +98,33 @@ def exit_times(n_particles, seed, radius, d, W, tan_a, sigma, mode, p_mix, cdf, 
         k = 0
         while t <= t_max:
             s, w2, dz, moved = avalanche(s, w1, W, tan_a, sigma, mode, p_mix, cdf)
+            t_s = layer_time(w1, w2, t0, slope)
+            z_old = z
             z = z + dz
             while k < n_len and z >= lengths[k]:
-                out[i, k] = t  # the avalanche at t lands at or beyond L_k: first passage
+                # the avalanche at t lands at or beyond L_k: first passage, on the way through the layer
+                out[i, k] = t + t_s * ((lengths[k] - z_old) / dz) if t_s > 0.0 else t
                 k += 1
             if k == n_len:
                 break
             if moved:
                 period = two_over_omega * arc_half_angle(w2, d)
+            t += t_s
             t += period
             w1 = w2
     return out
 
 
 def first_passage(p: ResidenceParams) -> np.ndarray:
-    """Run :func:`exit_times` for ``p``: exit times [s], shape (particles, len(lengths)), +inf if not out."""
+    """Run :func:`exit_times` for ``p``: exit times [s], shape (particles, len(lengths)), +inf if not
+    out (the landing table of ``mixing = "tabulated"`` read from ``p.landing_table``)."""
     h = geometry.depth_from_fill(p.fill, p.radius)
+    if p.mixing == "tabulated":
+        from rotdisp.montecarlo.landing import read_landing_cdf
+
+        cdf = np.ascontiguousarray(read_landing_cdf(p.landing_table), dtype=np.float64)
+    else:
+        cdf = NO_TABLE
     return exit_times(
         p.particles,
         p.seed,
@@ -115,8 +134,10 @@ def first_passage(p: ResidenceParams) -> np.ndarray:
         geometry.tan_alpha(p.beta, p.gamma),
         p.sigma,
         MIXING.index(p.mixing),
-        0.0,
-        NO_TABLE,
+        0.0 if p.mixing_p is None else p.mixing_p,
+        cdf,
+        p.transit_t0,
+        p.transit_slope,
         2.0 * math.pi * p.rps,
         np.asarray(p.lengths, dtype=np.float64),
         p.t_max,
