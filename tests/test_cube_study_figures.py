@@ -99,3 +99,22 @@ def test_fill_dependence_and_the_landing_correlation_draw_each_wall():
     assert "smooth against roughened" in fig.get_suptitle()
     with pytest.raises(ValueError, match="'passage_corr_dem' is not in the cube"):
         study_figures.landing_correlation(c.drop_vars("passage_corr_dem"), beta=7.5)
+
+
+def test_rtd_and_peclet_draw_the_measured_monte_carlo_of_the_dem_points_beside_the_hypotheses(kiln_cube):
+    """A measured Monte Carlo part on the DEM's axes (here the perfect-mixing runs at sigma 0.055 filed
+    as one DEM cell length): one black curve per panel of its fill, its Pe beside the hypotheses'."""
+    profiles = [v for v in kiln_cube.data_vars if v.endswith("_mc") and "kiln_length" in kiln_cube[v].dims]
+    at = kiln_cube[profiles].sel(gamma=28.0, mixing="perfect", sigma=0.055, drop=True)
+    measured = at.rename({v: v.replace("_mc", "_mc_measured") for v in profiles}).expand_dims(length=[0.012])
+    c = kiln_cube.merge(measured.sel(fill=[0.26]), join="outer")  # the DEM ran at one fill only
+    fig = kiln_figures.rtd(c, beta=7.5, gamma=28.0)
+    black = [[line for line in ax.lines if "measured" in line.get_label()] for ax in fig.axes]
+    assert [len(b) for b in black] == [1, 1, 0, 0]  # fill 0.26: both kilns; fill 0.5: none
+    fig = kiln_figures.peclet(c, gamma=28.0)
+    drawn = [k for k in fig.axes[0].containers if "measured" in k.get_label()]
+    assert len(drawn) == 1 and not [k for k in fig.axes[2].containers if "measured" in k.get_label()]
+    np.testing.assert_array_equal(
+        drawn[0].lines[0].get_ydata(),
+        kiln_cube["peclet_mc"].sel(fill=0.26, beta=7.5, gamma=28.0, mixing="perfect", sigma=0.055),
+    )

@@ -163,3 +163,33 @@ def test_the_files_derived_from_a_dem_point_carry_its_wall_and_its_seed(tmp_path
         calibrate.matched(
             dem[0], calibrate.calibration(dem_point(0.04**2 * u, [0.04**2 * u] * 2), **MC), "none", t_end=6.0, **MC
         )
+
+
+def test_the_residence_times_of_the_measured_monte_carlo_gather_beside_the_monte_carlos(tmp_path):
+    """The kilns' RTD, mean residence time, D_ax and Pe of a DEM point's measured Monte Carlo: the
+    same inputs and seed as its RMSD run (the same particles' histories), on the DEM's axes and the
+    kiln's, under the cube names <v>_mc_measured."""
+    settings = dict(lengths=(0.2, 0.5), particles=300, theta_max=3.0, theta_bins=60, base_seed=9, radius=0.05)
+    settings["rps"] = 1 / 12
+    runs = []
+    for fill in (0.26, 0.5):
+        dem = with_avalanche(dem_point(np.zeros(N_T), [np.zeros(N_T)] * 2, beta=7.5, gamma=29.0, fill=fill))
+        path = write(dem, tmp_path / f"dem{fill}.nc")
+        out = cube.open_run(calibrate.write_measured_residence(path, tmp_path / f"rtd{fill}.nc", **settings))
+        assert cube.CONTRACTS["rtd_measured"].check(out) == dict(fill=fill, beta=7.5, length=0.012)
+        p = calibrate.measured_residence_params(dem, path, **settings)
+        rmsd_run = calibrate.measured_params(dem, path, t_end=6.0, **{k: MC[k] for k in ("particles", "base_seed")},
+                                             radius=0.05, rps=1 / 12)  # fmt: skip
+        assert (p.seed, p.mixing, p.landing_table, p.fill, p.gamma) == (
+            rmsd_run.seed, "tabulated", str(path), 0.24, 29.0
+        )  # fmt: skip
+        assert (p.sigma, p.transit_t0, p.transit_slope) == (0.03, 0.4, 12.0)
+        assert out.attrs["mc_transit_t0"] == 0.4 and out.attrs["mixing"] == "tabulated"
+        assert 0.0 < float(out["exited"].sel(kiln_length=0.2)) <= 1.0
+        runs.append((None, out))
+    part = cube.gather(runs, "rtd_measured")
+    assert part["rtd_mc_measured"].dims == ("fill", "beta", "length", "kiln_length", "theta")
+    for name in ("mean_residence_mc_measured", "d_ax_mc_measured", "peclet_mc_measured"):
+        assert part[name].dims == ("fill", "beta", "length", "kiln_length"), name
+        assert part[name].attrs["units"] and "measured avalanche" in part[name].attrs["long_name"]
+    assert np.isfinite(part["peclet_mc_measured"].sel(fill=0.26, kiln_length=0.5)).all()

@@ -108,6 +108,13 @@ def test_the_cube_has_the_dem_variables_on_the_dem_axes(rmsd):
     assert np.isfinite(rmsd["rmsd_mc_measured"].sel(at)).all()
     assert rmsd["p_fit"].dims == rmsd["p_fit_err"].dims == ("fill", "beta", "length")
     assert 0.0 <= float(rmsd["p_fit"].sel(at)) <= 1.0
+    # its residence times in the kilns, beside the Monte Carlo's (same kilns, same theta bins)
+    assert rmsd["rtd_mc_measured"].dims == ("fill", "beta", "length", "kiln_length", "theta")
+    assert rmsd["peclet_mc_measured"].dims == ("fill", "beta", "length", "kiln_length")
+    assert rmsd["rtd_mc_measured"].attrs["units"] == "1" and rmsd["mean_residence_mc_measured"].attrs["units"] == "s"
+    assert np.isfinite(rmsd["mean_residence_mc_measured"].sel(at)).all()
+    # one wall for every point (dem.grid does not sweep it): the Table 1 wall, a scalar
+    assert rmsd["rougheners"].dims == () and int(rmsd["rougheners"]) == 52
 
 
 def test_the_closed_loop_runs_the_monte_carlo_at_the_dem_measured_gamma_fill_and_sigma(sweep, rmsd):

@@ -9,6 +9,12 @@ r"""Figures of the kiln's residence times in the cube (``rtd_mc``, ``peclet_mc``
   limit of the renewal-reward closed form, Pe = v L_k / D_ax,inf (D_ax,inf = ``d_ax_renewal_mc``),
   dotted.
 - :func:`dispersion_share`  the geometric share of RMSD(t) and of D_ax (paper question iv).
+
+Where the cube has the DEM's points with their measured avalanche (``rtd_mc_measured``,
+``peclet_mc_measured``, ...: the Monte Carlo with the DEM's landing table, time in the layer, gamma,
+fill and sigma, :func:`rotdisp.sweep.calibrate.measured_residence`), :func:`rtd` and :func:`peclet`
+draw them beside the two hypotheses, in black, at the DEM's (requested) fill and beta, one line
+style per cell length; their t_p is that of their own gamma and fill.
 """
 
 from __future__ import annotations
@@ -17,6 +23,7 @@ import numpy as np
 import xarray as xr
 from matplotlib.figure import Figure
 
+from rotdisp import paper
 from rotdisp.cube.figures import BAND_SE, LINESTYLES, MIXING_TEXT, new_figure, select
 from rotdisp.montecarlo.rtd import adm_rtd
 
@@ -60,20 +67,40 @@ def _rebinned(theta: np.ndarray, e: np.ndarray, factor: int) -> tuple[np.ndarray
     return theta[:n].reshape(-1, factor).mean(axis=1), e[:n].reshape(-1, factor).mean(axis=1)
 
 
+def measured(cube: xr.Dataset, name: str, *, fill: float, beta: float) -> list[tuple[float, xr.DataArray]]:
+    """``<name>_mc_measured`` of the DEM points at (fill, beta) as ``(cell length, values)`` pairs,
+    those with data only; empty where the cube has no measured Monte Carlo there (module docstring)."""
+    var = f"{name}_mc_measured"
+    if var not in cube or fill not in cube[var]["fill"].values or beta not in cube[var]["beta"].values:
+        return []
+    at = cube[var].sel(fill=fill, beta=beta)
+    return [(float(L), at.sel(length=L)) for L in at["length"].values if np.isfinite(at.sel(length=L)).any()]
+
+
+def _adm_line(ax, lo, hi, length, mean, d_ax, t_p, color):
+    """The fitted ADM of one curve, dashed, where the fit exists."""
+    if np.isfinite(mean) and np.isfinite(d_ax) and d_ax > 0:
+        fine = np.linspace(lo, hi, 400)
+        ax.plot(fine, t_p * adm_rtd(fine * t_p, length, length / mean, d_ax), "--", color=color, linewidth=0.8)
+
+
 def rtd(cube: xr.Dataset, *, beta: float, gamma: float) -> Figure:
     """E(theta) of every (mixing, sigma) at (beta, gamma) with its fitted ADM (module docstring)."""
     _require(cube, "rtd_mc", "mean_residence_mc", "d_ax_mc", "plug_time_mc")
     fills, lengths = cube["fill"].values, cube["kiln_length"].values
+    fills = [f for f in fills if np.isfinite(select(cube["rtd_mc"], fill=f, beta=beta, gamma=gamma)).any()]
     theta = cube["theta"].values
     dtheta = float(theta[1] - theta[0]) if theta.size > 1 else 1.0
     fig, axes = new_figure(len(fills), len(lengths))
     sel = {"beta": beta, "gamma": gamma}
     combos = [(m, s) for m in _mixings(cube) for s in cube["sigma"].values]
     for row, fill in zip(axes, fills):
+        dem = measured(cube, "rtd", fill=fill, beta=beta)
         for ax, length in zip(row, lengths):
             at = dict(sel, fill=fill, kiln_length=length)
             curves = [select(cube["rtd_mc"], **at, mixing=m, sigma=s).values for m, s in combos]
-            lo, hi = _panel_range(curves, theta)
+            dem_curves = [(L, e.sel(kiln_length=length).values) for L, e in dem]
+            lo, hi = _panel_range(curves + [e for _, e in dem_curves], theta)
             factor = max(1, int((hi - lo) / dtheta / PANEL_BINS))
             for k, ((mixing, sigma), e) in enumerate(zip(combos, curves)):
                 x, y = _rebinned(theta, e, factor)
@@ -83,15 +110,17 @@ def rtd(cube: xr.Dataset, *, beta: float, gamma: float) -> Figure:
                 mean = float(select(cube["mean_residence_mc"], **point))
                 d_ax = float(select(cube["d_ax_mc"], **point))
                 t_p = float(select(cube["plug_time_mc"], **point))
-                if np.isfinite(mean) and np.isfinite(d_ax) and d_ax > 0:
-                    fine = np.linspace(lo, hi, 400)
-                    ax.plot(
-                        fine,
-                        t_p * adm_rtd(fine * t_p, length, length / mean, d_ax),
-                        "--",
-                        color=line.get_color(),
-                        linewidth=0.8,
-                    )
+                _adm_line(ax, lo, hi, length, mean, d_ax, t_p, line.get_color())
+            for j, (L, e) in enumerate(dem_curves):
+                x, y = _rebinned(theta, e, factor)
+                style = LINESTYLES[j % len(LINESTYLES)]
+                label = f"MC with the DEM's measured avalanche, L = {L:g} m"
+                ax.step(x, y, where="mid", linewidth=1.2, color="k", linestyle=style, label=label)
+                point = dict(fill=fill, beta=beta, length=L, kiln_length=length)
+                mean, d_ax, t_p = (
+                    float(cube[f"{v}_mc_measured"].sel(point)) for v in ("mean_residence", "d_ax", "plug_time")
+                )
+                _adm_line(ax, lo, hi, length, mean, d_ax, t_p, "k")
             ax.set_xlim(lo, hi)
             ax.set_xlabel("theta = t / t_p (1)")
             ax.set_ylabel("E(theta) (1)")
@@ -110,8 +139,11 @@ def peclet(cube: xr.Dataset, *, gamma: float) -> Figure:
     """Pe against the kiln length for every (beta, sigma) at ``gamma`` (module docstring)."""
     _require(cube, "peclet_mc", "peclet_se_mc", "plug_time_mc", "d_ax_renewal_mc")
     fills, mixings = cube["fill"].values, _mixings(cube)
+    fills = [f for f in fills if np.isfinite(cube["peclet_mc"].sel(fill=f)).any()]
     lengths = cube["kiln_length"].values
     betas = [b for b in cube["beta"].values if np.isfinite(cube["peclet_mc"].sel(beta=b)).any()]
+    # the measured Monte Carlo at the DEM's inclinations (not its horizontal drum: no transport)
+    dem_betas = [b for b in cube["beta"].values if b != paper.BETA_HORIZONTAL]
     fig, axes = new_figure(len(fills), len(mixings))
     for row, fill in zip(axes, fills):
         for ax, mixing in zip(row, mixings):
@@ -136,6 +168,21 @@ def peclet(cube: xr.Dataset, *, gamma: float) -> Figure:
                     if np.isfinite(d_inf) and d_inf > 0:
                         v = lengths / select(cube["plug_time_mc"], **at).values
                         ax.plot(lengths, v * lengths / d_inf, ":", color=f"C{i % 10}", linewidth=1.0)
+            dem = [(b, L, pe) for b in dem_betas for L, pe in measured(cube, "peclet", fill=fill, beta=b)]
+            for j, (b, L, pe) in enumerate(dem):
+                se = cube["peclet_se_mc_measured"].sel(fill=fill, beta=b, length=L).values
+                ax.errorbar(
+                    lengths,
+                    pe.values,
+                    yerr=BAND_SE * se,
+                    color="k",
+                    linestyle=LINESTYLES[j % len(LINESTYLES)],
+                    marker="s",
+                    markersize=3,
+                    linewidth=1.2,
+                    capsize=2,
+                    label=f"MC with the DEM's measured avalanche, beta {b:g} deg, L = {L:g} m",
+                )
             ax.set_xscale("log")
             ax.set_yscale("log")
             ax.set_xlabel("kiln length L_k (m)")

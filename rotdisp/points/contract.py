@@ -291,6 +291,18 @@ CONTRACTS = {
         # the cube's names: the Monte Carlo's residence times, on its axes and the kiln's
         cube_names={v: f"{v}_mc" for v in RTD_PROFILES},
     ),
+    "rtd_measured": PointContract(
+        model="rtd_measured",
+        model_attr="montecarlo_measured_rtd",
+        title="residence times of the Monte Carlo with the DEM's measured avalanche",
+        dims=MODEL_DIMS["rtd_measured"],
+        series={},
+        fields=RTD_PROFILES,
+        constants=("particles", "theta_max", "theta_bins", "radius", "rps"),
+        timed=False,
+        # on the DEM's axes and the kiln's, beside the Monte Carlo's rtd_mc, ...
+        cube_names={v: f"{v}_mc_measured" for v in RTD_PROFILES},
+    ),
 }
 
 

@@ -46,13 +46,14 @@ MODEL_DIMS = {
     "mc_matched": ("fill", "beta", "mixing", "length"),  # the Monte Carlo matched to each DEM point
     "mc_measured": ("fill", "beta", "length"),  # the Monte Carlo with each DEM point's measured avalanche
     "p_fit": ("fill", "beta", "length"),  # partial mixing's p fitted to each DEM point's RMSD
+    "rtd_measured": ("fill", "beta", "length"),  # the kilns' residence times of the measured Monte Carlo
 }
 #: the Monte Carlo's axes, in the cube's order
 MC_DIMS = MODEL_DIMS["mc"]
 #: the DEM's wall: the axis of the DEM's points (and of the points derived from them) when a sweep sweeps it
 WALL_DIMS = ("rougheners",)
 #: axes a model's points span besides :data:`MODEL_DIMS` where the sweep sweeps them (module docstring)
-OPTIONAL_DIMS = {model: WALL_DIMS for model in ("dem", "cal", "mc_matched", "mc_measured", "p_fit")}
+OPTIONAL_DIMS = {model: WALL_DIMS for model in ("dem", "cal", "mc_matched", "mc_measured", "p_fit", "rtd_measured")}
 #: axes that do not enter a point's seed (module docstring)
 SEEDLESS_DIMS = frozenset(WALL_DIMS)
 

@@ -39,6 +39,10 @@ time in the layer t_s = t0 + slope (w1 + w2) with its fitted law (``transit_t0_d
 dz / (w1 + w2) about tan alpha) instead of the horizontal drum's calibration. A DEM point file
 without these variables is refused with a one-line error naming the first one missing.
 
+The same Monte Carlo gives the DEM point's residence times in the kilns (:func:`measured_residence`,
+:mod:`rotdisp.montecarlo.rtd`: E(theta), the mean residence time, D_ax and Pe, with the time in the
+layer), beside the Monte Carlo's perfect and no mixing.
+
 As a check of that route, the probability p of partial mixing (the others inputs as measured) is
 fitted to the DEM's RMSD g(t) by least squares over 0 < t <= T: the Monte Carlo runs at p_k = k /
 K_P, k = 0 .. K_P, with the same seed (one uniform u decides a redraw, u < p, so the runs share
@@ -62,7 +66,9 @@ from rotdisp import paper
 from rotdisp.geometry import FILL_MAX
 from rotdisp.io import provenance, write_netcdf
 from rotdisp.montecarlo import MonteCarloParams
+from rotdisp.montecarlo.kiln import ResidenceParams
 from rotdisp.montecarlo.model import run
+from rotdisp.montecarlo.rtd import residence
 from rotdisp.points.contract import CONTRACTS, open_run
 from rotdisp.points.grid import WALL_DIMS, point_seed
 from rotdisp.validation import check_range
@@ -346,6 +352,24 @@ def _dem_axes(dem: xr.Dataset) -> dict[str, float]:
     return {k: float(dem.attrs[k]) for k in ("fill", "beta", "length")}
 
 
+def _measured_fields(dem: xr.Dataset, dem_path: str | PathLike, base_seed: int, mixing_p: float | None) -> dict:
+    """The fields the measured Monte Carlo of a DEM point shares with its residence times: the
+    DEM's fill (capped), beta and gamma, its measured avalanche, the mixing and the seed."""
+    mixing = (
+        dict(mixing="tabulated", landing_table=str(dem_path))
+        if mixing_p is None
+        else dict(mixing="partial", mixing_p=mixing_p)
+    )
+    return dict(
+        fill=_mc_fill(dem)[0],
+        beta=float(dem.attrs["beta"]),
+        gamma=float(dem["gamma"]),
+        seed=point_seed(base_seed, _dem_axes(dem)),
+        **mixing,
+        **measured_inputs(dem, str(dem_path)),
+    )
+
+
 def measured_params(
     dem: xr.Dataset,
     dem_path: str | PathLike,
@@ -360,25 +384,58 @@ def measured_params(
     """The Monte Carlo of the DEM point file ``dem`` (read from ``dem_path``) with its measured
     avalanche (module docstring): mixing tabulated from its landing table, or partial with
     ``mixing_p`` (the fit of p); its seed is that of the DEM point's axes."""
-    inputs = measured_inputs(dem, str(dem_path))
-    mixing = (
-        dict(mixing="tabulated", landing_table=str(dem_path))
-        if mixing_p is None
-        else dict(mixing="partial", mixing_p=mixing_p)
-    )
     return MonteCarloParams(
-        fill=_mc_fill(dem)[0],
-        beta=float(dem.attrs["beta"]),
-        gamma=float(dem["gamma"]),
+        **_measured_fields(dem, dem_path, base_seed, mixing_p),
         particles=particles,
-        seed=point_seed(base_seed, _dem_axes(dem)),
         t_end=t_end,
         dt_out=float(dem.attrs["dt_out"]),
         radius=radius,
         rps=rps,
-        **mixing,
-        **inputs,
     )
+
+
+def measured_residence_params(
+    dem: xr.Dataset,
+    dem_path: str | PathLike,
+    *,
+    lengths,
+    particles: int,
+    theta_max: float,
+    theta_bins: int,
+    base_seed: int,
+    radius: float,
+    rps: float,
+) -> ResidenceParams:
+    """The residence-time run of the kilns ``lengths`` [m] with the DEM point's measured avalanche
+    (:func:`measured_params`'s inputs, tabulated mixing; the same seed, so its particles are the
+    first ``particles`` of the measured Monte Carlo's)."""
+    return ResidenceParams(
+        **_measured_fields(dem, dem_path, base_seed, None),
+        particles=particles,
+        lengths=tuple(lengths),
+        theta_max=theta_max,
+        theta_bins=theta_bins,
+        radius=radius,
+        rps=rps,
+    )
+
+
+def measured_residence(dem: xr.Dataset, dem_path: str | PathLike, **settings) -> xr.Dataset:
+    """The kilns' residence times (:func:`rotdisp.montecarlo.rtd.residence`: E(theta), the mean
+    residence time, D_ax and Pe of the ADM) of the Monte Carlo with the DEM point's measured
+    avalanche (:func:`measured_residence_params`), filed under the DEM's axes (fill, beta, length)."""
+    p = measured_residence_params(dem, dem_path, **settings)
+    out = residence(p)
+    out.attrs.update(
+        _measured_attrs(
+            dem,
+            p,
+            "montecarlo_measured_rtd",
+            "residence times of the Monte Carlo with the DEM point's measured avalanche (its gamma and fill, "
+            "landing table, time in the layer and sigma from its passages); fill is the DEM's requested fill",
+        )
+    )
+    return out
 
 
 def _measured_attrs(dem: xr.Dataset, p: MonteCarloParams, model: str, comment: str) -> dict:
@@ -503,6 +560,13 @@ def write_measured(dem_point: str | PathLike, output: str | PathLike, **settings
     dem = open_run(dem_point)
     CONTRACTS["dem"].check(dem, str(dem_point))
     return write_netcdf(measured(dem, dem_point, **settings), output)
+
+
+def write_measured_residence(dem_point: str | PathLike, output: str | PathLike, **settings) -> Path:
+    """:func:`measured_residence` of the DEM point file ``dem_point``, written atomically to ``output``."""
+    dem = open_run(dem_point)
+    CONTRACTS["dem"].check(dem, str(dem_point))
+    return write_netcdf(measured_residence(dem, dem_point, **settings), output)
 
 
 def write_p_fit(dem_point: str | PathLike, output: str | PathLike, **settings) -> Path:

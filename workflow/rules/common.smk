@@ -105,6 +105,7 @@ CAL_FILE = f"results/points/cal/{CAL_STEM}.nc"
 MATCHED_FILE = f"results/points/mc_matched/{MATCHED_STEM}.nc"
 MEASURED_FILE = f"results/points/mc_measured/{DEM_STEM}.nc"
 P_FIT_FILE = f"results/points/p_fit/{DEM_STEM}.nc"
+MEASURED_RTD_FILE = f"results/points/rtd_measured/{DEM_STEM}.nc"
 CUBE_FILE = "results/rmsd.nc"
 # a change to the code a Monte Carlo job runs reruns it (params trigger), not only a version bump;
 # the same for the calibration and the matched Monte Carlo
@@ -128,7 +129,8 @@ def point_files(model):
         return ([DEM_POINT_FILE.format(**p) for p in DEM_POINTS]
                 + [CAL_FILE.format(**p) for p in rgrid.grid_points(DEM_CAL_GRID, dem_sweep.dims(DEM, "cal"))]
                 + [MATCHED_FILE.format(**p, mixing=m) for p in DEM_POINTS for m in ("none", "perfect")]
-                + [f.format(**p) for p in DEM_POINTS for f in (MEASURED_FILE, P_FIT_FILE) if DEM_MEASURED])
+                + [f.format(**p) for p in DEM_POINTS for f in (MEASURED_FILE, P_FIT_FILE, MEASURED_RTD_FILE)
+                   if DEM_MEASURED])
     raise ValueError(f"models: {model!r} has no rules")
 
 
@@ -206,6 +208,13 @@ DEM_MEASURED = bool(DEM.get("measured", True))
 # the settings of the calibration's and the matched Monte Carlo runs
 MATCHED_SETTINGS = dict(particles=int(config["mc"]["particles"]), base_seed=int(config["mc"]["base_seed"]),
                         radius=float(config["cylinder"]["radius"]), rps=float(config["cylinder"]["rps"]))
+# the settings of the measured Monte Carlo's residence times in the kilns (the kiln block)
+MEASURED_RTD_SETTINGS = dict(
+    lengths=[float(x) for x in config["kiln"]["lengths"]], particles=int(config["kiln"]["particles"]),
+    theta_max=float(config["kiln"]["theta_max"]), theta_bins=int(config["kiln"]["theta_bins"]),
+    base_seed=int(config["mc"]["base_seed"]), radius=float(config["cylinder"]["radius"]),
+    rps=float(config["cylinder"]["rps"]),
+)
 # the code a DEM run executes (not its analysis: editing that reruns only the analyses), and the
 # code of an analysis
 DEM_RUN_CODE = dem_sweep.run_code()

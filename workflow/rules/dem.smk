@@ -1,7 +1,8 @@
 # The DEM (rotdisp.dem, paper Section 3) and the paper's method between DEM and Monte Carlo:
 # per DEM point a run and its analysis; per (fill, L) the horizontal drum's calibration of sigma;
 # per DEM point and mixing hypothesis the matched Monte Carlo; per DEM point the Monte Carlo with its
-# measured avalanche and p of partial mixing fitted to its RMSD (rotdisp.sweep.calibrate).
+# measured avalanche, its residence times in the kilns and p of partial mixing fitted to its RMSD
+# (rotdisp.sweep.calibrate).
 
 
 rule dem_run:
@@ -130,6 +131,29 @@ rule mc_measured:
         "../envs/rotdisp.yaml"
     script:
         "../scripts/mc_measured.py"
+
+
+rule mc_measured_rtd:
+    """The kilns' residence times (config kiln) of the Monte Carlo with one DEM point's measured
+    avalanche: E(theta), the mean residence time, D_ax and Pe, beside the Monte Carlo's rtd_mc."""
+    input:
+        point=DEM_POINT_FILE,
+    output:
+        rtd=MEASURED_RTD_FILE,
+    log:
+        f"results/logs/mc_measured_rtd/{DEM_STEM}.log",
+    benchmark:
+        f"results/benchmarks/mc_measured_rtd/{DEM_STEM}.tsv"
+    params:
+        settings=MEASURED_RTD_SETTINGS,
+        code=CALIBRATE_CODE,
+    resources:
+        mem_mb=rtd_mem_mb,
+        runtime=10,
+    conda:
+        "../envs/rotdisp.yaml"
+    script:
+        "../scripts/mc_measured_rtd.py"
 
 
 rule mc_p_fit:
