@@ -147,6 +147,7 @@ def test_residence_dataset_layout_units_and_normalisation():
         (dict(theta_max=1.0), "theta_max = 1.0"),
         (dict(theta_bins=0), "theta_bins = 0"),
         (dict(fill=0.7), "fill = 0.7"),
+        (dict(beta=0.0), "beta = 0.0 degree is outside"),  # the horizontal drum: no transport, no exit
     ],
 )
 def test_bad_input_is_refused_naming_the_parameter(change, message):

@@ -69,10 +69,10 @@ def test_dry_run_of_the_default_config_plans_every_grid_point(tmp_path):
         "dem_analyse": 4,
         "dem_calibrate": 2,
         "mc_matched": 8,
-        # per DEM point the Monte Carlo with its measured avalanche, its residence times in the kilns,
-        # and the fit of p (dem.measured)
+        # per DEM point the Monte Carlo with its measured avalanche, its residence times in the kilns
+        # (the inclined drums only: the horizontal one has no transport), and the fit of p (dem.measured)
         "mc_measured": 4,
-        "mc_measured_rtd": 4,
+        "mc_measured_rtd": 2,
         "mc_p_fit": 4,
     }
     assert not (tmp_path / "results").exists()
@@ -99,7 +99,7 @@ def test_dry_run_of_the_study_config_plans_the_open_questions(tmp_path):
         "dem_calibrate": 16,
         "mc_matched": 64,
         "mc_measured": 32,
-        "mc_measured_rtd": 32,
+        "mc_measured_rtd": 16,
         "mc_p_fit": 32,
     }
     for fill in (0.15, 0.35):

@@ -4,6 +4,9 @@ DEM job killed mid-way that the workflow resumes to the same analysis.
 
 The drum is tiny (300 particles in a 12 mm cell, 0.36 s of settling and warm-up and a record of
 2 x 0.48 s): the numbers mean nothing physically, the test checks that they flow through the DAG.
+Its wall is a grid axis of one value (``dem.grid.rougheners: [52]``), so every DEM rule runs with
+the wall's wildcard; two walls in one cube are tested in test_cube.py (gather) and by the study's
+dry run (test_workflow.py).
 """
 
 import os
@@ -31,7 +34,8 @@ TINY_DEM = {
     "kiln": {"lengths": [0.2, 0.5], "particles": 200, "theta_max": 3.0, "theta_bins": 300},
     "figures": {"beta": 7.5, "gamma": 28.0, "sigma_collisional": 0.055},
     "dem": {
-        "grid": {"fill": [0.26], "beta": [7.5], "length": [0.012]},
+        # the wall as a grid axis of one value: every DEM rule's files named with it, the cube as without it
+        "grid": {"fill": [0.26], "beta": [7.5], "length": [0.012], "rougheners": [52]},
         "run": {"n_particles": 300, "settle": 0.12, "warmup": 0.24, "record": "velocities", "dt_out": 0.04},
         "analysis": {"segment": 0.48, "segments": 2, "origin_step": 0.24, "observation": 0.48, "surface_frames": 9},
         "base_seed": 3,
@@ -53,7 +57,7 @@ DEM_FIGURES = (
     "passages",
     "layer_profile",
 )
-POINT = "fill~0.26_beta~7.5_length~0.012"
+POINT = "fill~0.26_beta~7.5_length~0.012_rougheners~52.0"
 
 
 sweep, rmsd = sweep_fixtures(TINY_DEM, "dem_sweep")
@@ -113,14 +117,14 @@ def test_the_cube_has_the_dem_variables_on_the_dem_axes(rmsd):
     assert rmsd["peclet_mc_measured"].dims == ("fill", "beta", "length", "kiln_length")
     assert rmsd["rtd_mc_measured"].attrs["units"] == "1" and rmsd["mean_residence_mc_measured"].attrs["units"] == "s"
     assert np.isfinite(rmsd["mean_residence_mc_measured"].sel(at)).all()
-    # one wall for every point (dem.grid does not sweep it): the Table 1 wall, a scalar
+    # one wall for every point (dem.grid sweeps one value): the Table 1 wall, a scalar
     assert rmsd["rougheners"].dims == () and int(rmsd["rougheners"]) == 52
 
 
 def test_the_closed_loop_runs_the_monte_carlo_at_the_dem_measured_gamma_fill_and_sigma(sweep, rmsd):
     for beta in (0.0, 7.5):
         for mixing in ("perfect", "none"):
-            name = f"fill~0.26_beta~{beta}_mixing~{mixing}_length~0.012.nc"
+            name = f"fill~0.26_beta~{beta}_mixing~{mixing}_length~0.012_rougheners~52.0.nc"
             with xr.open_dataset(sweep / "results" / "points" / "mc_matched" / name) as m:
                 at = dict(fill=0.26, beta=beta, length=0.012)
                 assert m.attrs["mc_gamma"] == float(rmsd["gamma_dem"].sel(at))

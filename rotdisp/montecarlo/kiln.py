@@ -196,6 +196,8 @@ class ResidenceParams:
         if list(lengths) != sorted(set(lengths)):
             raise ValueError(f"lengths = {list(self.lengths)!r} must be ascending without repeats [m]")
         object.__setattr__(self, "lengths", lengths)
+        # a kiln is inclined: a horizontal drum has no bulk transport (no plug-flow time, no exit)
+        check_range("beta", self.beta, 0.0, 90.0, lo_open=True, hi_open=True, unit="degree")
         check_range("theta_max", self.theta_max, 1.0, lo_open=True)
         check_int("theta_bins", self.theta_bins, 1, MAX_BINS)
         self.mc_params()  # every shared field in its range, gamma > beta, t_max within the model's limit

@@ -129,8 +129,10 @@ def point_files(model):
         return ([DEM_POINT_FILE.format(**p) for p in DEM_POINTS]
                 + [CAL_FILE.format(**p) for p in rgrid.grid_points(DEM_CAL_GRID, dem_sweep.dims(DEM, "cal"))]
                 + [MATCHED_FILE.format(**p, mixing=m) for p in DEM_POINTS for m in ("none", "perfect")]
-                + [f.format(**p) for p in DEM_POINTS for f in (MEASURED_FILE, P_FIT_FILE, MEASURED_RTD_FILE)
-                   if DEM_MEASURED])
+                + [f.format(**p) for p in DEM_POINTS for f in (MEASURED_FILE, P_FIT_FILE) if DEM_MEASURED]
+                # the kilns' residence times where the drum is inclined (the horizontal one has no transport)
+                + [MEASURED_RTD_FILE.format(**p) for p in DEM_POINTS
+                   if DEM_MEASURED and float(p["beta"]) != dem_sweep.HORIZONTAL])
     raise ValueError(f"models: {model!r} has no rules")
 
 
