@@ -127,6 +127,18 @@ def test_layer_time_growing_with_the_span_without_mixing_half_fill():
         assert_within(ds.rmsd.values[moved], ds.rmsd_se.values[moved], wrong)
 
 
+def test_layer_time_falling_with_the_span_without_mixing_half_fill():
+    """A negative slope, as the DEM measures (long passages run near the fast surface): t_s = 1 s -
+    5 s/m (w1 + w2) stays > 0 over w1 + w2 <= 2 R at fill 0.5; the exact quadrature again."""
+    kw = dict(transit_t0=1.0, transit_slope=-5.0)
+    ds = run(mixing="none", sigma=mc.SIGMA_PAPER, seed=79, **kw)
+    moved = ds.t.values >= 1.5
+    t = ds.t.values[moved]
+    exact = theory.half_fill_rmsd(t, **PAPER, mixing="none", sigma=mc.SIGMA_PAPER, **kw)
+    assert_within(ds.rmsd.values[moved], ds.rmsd_se.values[moved], exact)
+    assert_within(ds.mean_dz.values[moved], ds.mean_dz_se.values[moved], theory.half_fill_mean(t, **PAPER, **kw))
+
+
 def test_the_closed_forms_reduce_to_perfect_and_none_and_grow_at_their_rate():
     """p = 1 and p = 0 of the partial closed form are the perfect and no-mixing ones; at long
     times it grows at D = [4 a^2 v (1 + q) / p + sigma^2 (...)] / (tau + t_s)."""
@@ -290,6 +302,11 @@ GOOD = dict(
         ),
         (dict(transit_t0=-1.0), r"^transit_t0 = -1.0 is out of range: allowed \[0, 1e\+06\] \[s\]"),
         (dict(transit_slope=float("nan")), r"^transit_slope = nan is not finite"),
+        (
+            dict(transit_t0=0.1, transit_slope=-2.0),
+            r"^transit_slope = -2.0 s/m is out of range: with transit_t0 = 0.1 s it gives t_s < 0 at "
+            r"w1 \+ w2 = 2 W = 0.0\d+ m; allowed \[-1\.\d+, 1e\+06\] \[s/m\]",
+        ),
     ],
 )
 def test_bad_mixing_and_layer_inputs_are_refused_with_their_name(change, message):

@@ -75,7 +75,8 @@ class MonteCarloParams:
     transit_t0 : float
         time in the flowing layer at w1 + w2 = 0, >= 0 [s]
     transit_slope : float
-        growth of the time in the layer with w1 + w2, >= 0 [s/m]
+        growth of the time in the layer with w1 + w2 [s/m]; may be negative (a DEM's faster long
+        passages) provided t_s = t0 + slope (w1 + w2) >= 0 over the whole range w1 + w2 in [0, 2 W]
     """
 
     fill: float = param(
@@ -125,7 +126,7 @@ class MonteCarloParams:
         0.0,
         help="time in the flowing layer t_s = t0 + slope (w1 + w2): slope",
         unit="s/m",
-        lo=0.0,
+        lo=-MAX_TRANSIT_SLOPE,
         hi=MAX_TRANSIT_SLOPE,
     )
 
@@ -143,6 +144,7 @@ class MonteCarloParams:
                 f"(t_end = {self.t_end:g} s, dt_out = {self.dt_out:g} s)"
             )
         self._check_mixing()
+        self._check_layer_time()
         if self.t_end * self.rps > MAX_REVOLUTIONS:
             raise ValueError(
                 f"t_end * rps = {self.t_end * self.rps:.3g} revolutions exceeds the allowed "
@@ -159,6 +161,17 @@ class MonteCarloParams:
                 raise ValueError(f"{name} = {value!r} is out of range: allowed only with mixing {model}")
         if self.landing_table is not None and not Path(self.landing_table).is_file():
             raise ValueError(f"landing_table = {self.landing_table!r} is not a file")
+
+    def _check_layer_time(self) -> None:
+        """t_s = t0 + slope (w1 + w2) >= 0 for every chord of the bed, w1 + w2 in [0, 2 W]."""
+        longest = 2.0 * geometry.half_chord(self.depth, self.radius)
+        shortest_time = self.transit_t0 + min(self.transit_slope, 0.0) * longest
+        if shortest_time < 0.0:
+            raise ValueError(
+                f"transit_slope = {self.transit_slope!r} s/m is out of range: with transit_t0 = "
+                f"{self.transit_t0:g} s it gives t_s < 0 at w1 + w2 = 2 W = {longest:g} m; allowed "
+                f"[{-self.transit_t0 / longest:g}, {MAX_TRANSIT_SLOPE:g}] [s/m]"
+            )
 
     @property
     def n_times(self) -> int:

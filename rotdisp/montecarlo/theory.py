@@ -198,17 +198,17 @@ def _half_fill_args(beta, gamma, mixing, sigma, mixing_p, transit_t0, transit_sl
     check_choice("mixing", mixing, ("perfect", "none", "partial"))
     check_range("sigma", sigma, 0.0)
     check_range("transit_t0", transit_t0, 0.0, unit="s")
-    check_range("transit_slope", transit_slope, 0.0, unit="s/m")
+    check_range("transit_slope", transit_slope, unit="s/m")
     if (mixing == "partial") != (mixing_p is not None):
         raise ValueError(f"mixing_p = {mixing_p!r}: needed by, and only by, mixing partial (mixing = {mixing!r})")
     if mixing_p is not None:
         check_range("mixing_p", mixing_p, 0.0, 1.0)
-    if transit_slope > 0.0 and mixing != "none" and not (mixing == "partial" and mixing_p == 0.0):
+    if transit_slope != 0.0 and mixing != "none" and not (mixing == "partial" and mixing_p == 0.0):
         raise ValueError(
             f"transit_slope = {transit_slope!r} s/m: a closed form at fill 0.5 exists only without mixing "
             "(with mixing the avalanche count depends on the landing points)"
         )
-    layer = transit_t0 > 0.0 or transit_slope > 0.0 or mixing == "partial"
+    layer = transit_t0 > 0.0 or transit_slope != 0.0 or mixing == "partial"
     return geometry.tan_alpha(beta, gamma), layer
 
 
@@ -222,7 +222,12 @@ def _half_fill_layer(t, a, mixing, sigma, radius, rps, mixing_p, t0, slope):
     t = np.asarray(t, dtype=float)
     tau = 0.5 / rps
     q = 1.0 if mixing == "none" else (0.0 if mixing == "perfect" else 1.0 - mixing_p)
-    if slope > 0.0:  # no mixing: per particle w, t_s = t0 + 2 slope w
+    if t0 + 2.0 * min(slope, 0.0) * radius < 0.0:
+        raise ValueError(
+            f"transit_slope = {slope!r} s/m is out of range: with transit_t0 = {t0:g} s it gives t_s < 0 at "
+            f"w1 + w2 = 2 R = {2.0 * radius:g} m"
+        )
+    if slope != 0.0:  # no mixing: per particle w, t_s = t0 + 2 slope w
         w = (np.arange(W_NODES) + 0.5) / W_NODES * radius
         weight = 2.0 * w / radius**2 * (radius / W_NODES)
         em, em2 = _count_moments(t[..., None], tau, t0 + 2.0 * slope * w)
