@@ -30,7 +30,7 @@ Each of N point particles alternates between
 
 Time in the flowing layer. A particle that leaves the bed at A (w1) at time t spends
 
-       t_s(w1, w2) = t0 + slope (w1 + w2)          [s]; t0 [s], slope [s/m] >= 0
+       t_s(w1, w2) = t0 + slope (w1 + w2)          [s]; t0 [s] >= 0, slope [s/m] with t_s >= 0 for w1 + w2 in [0, 2 W]
 
 in the layer and rejoins rigid rotation at B (w2) at t + t_s; its axial step Delta z is booked
 at the middle of the passage, t + t_s / 2 (the step nearest, in the time-integrated square, to
