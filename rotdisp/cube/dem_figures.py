@@ -9,7 +9,8 @@ registered with the file stem the workflow writes under ``results/figures/`` in
   perfect mixing; omitted, with a note, when not on the grid) and the matched Monte Carlo
   (``rmsd_mc_matched``, perfect mixing: the DEM's measured gamma and fill, calibrated sigma), and
   where the cube has them the Monte Carlo with the DEM's measured avalanche (``rmsd_mc_measured``)
-  and at the p of partial mixing fitted to the DEM (``rmsd_mc_p_fit``, dotted).
+  and at the p of partial mixing fitted to the DEM (``rmsd_mc_p_fit``, dotted); each panel states
+  the ripple's period of the DEM's curve and of the Monte Carlo's (:mod:`rotdisp.cube.oscillation`).
   This figure and the next show t up to twice the DEM's window (``dem_panels.DEM_VIEW``).
 - :func:`rmsd_dem_vs_nomix`   at fill 0.5 (or the largest fill), the DEM against the matched Monte
   Carlo of both mixing hypotheses (Section 3: transverse mixing is weak at fill 0.5).
@@ -63,6 +64,7 @@ from rotdisp.cube.dem_panels import (
     value_at,
 )
 from rotdisp.cube.figures import BAND_SE, LINESTYLES, new_figure
+from rotdisp.cube.oscillation import rmsd_periods
 from rotdisp.montecarlo.theory import bulk_velocity
 
 #: the paper's collisional constant and DEM angle of repose (Section 3, Fig. 4) [1, degree]
@@ -88,6 +90,7 @@ def rmsd_dem_vs_mc(
     require(cube, "rmsd_dem_vs_mc", ("rmsd_dem", "rmsd_dem_err", "rmsd_mc_matched", "gamma_dem", "fill_dem"))
     points = dem_points_at(cube, beta, "rmsd_dem_vs_mc")
     by_fill = points_by_fill(points)
+    ripple = rmsd_periods(cube)
     fig, axes = new_figure(1, len(by_fill))
     for ax, (fill, lengths) in zip(axes[0], by_fill.items()):
         for j, L in enumerate(lengths):
@@ -97,6 +100,7 @@ def rmsd_dem_vs_mc(
             matched_curve(ax, cube, sel, "perfect", color=MATCHED_COLOUR, linestyle=ls)
             measured_curve(ax, cube, sel, color=MEASURED_COLOUR, linestyle=ls)
             p_fit_curve(ax, cube, sel, color=MEASURED_COLOUR, linestyle=":")
+        _period_text(ax, ripple, [dict(fill=fill, beta=beta, length=L) for L in lengths])
         _paper_mc(ax, cube, fill, beta, gamma_paper, sigma_paper)
         rmsd_axes(ax, cube, f"fill = {fill:g}")
         dem_view(ax, cube, [dict(fill=fill, beta=beta, length=L) for L in lengths])
@@ -104,6 +108,21 @@ def rmsd_dem_vs_mc(
         f"RMSD: DEM and Monte Carlo (MC), beta = {beta:g} deg (Fig. 4)\n{scale_text(cube, points)}", fontsize="medium"
     )
     return fig
+
+
+def _period_text(ax, ripple: xr.Dataset, sels: list[dict]) -> None:
+    """The ripple's period (:func:`rotdisp.cube.oscillation.rmsd_periods`) of each curve at the points
+    ``sels``, in the panel's lower right corner."""
+    lines = []
+    for sel in sels:
+        dem = float(ripple["period_dem"].sel(sel))
+        parts = [f"DEM {dem:.2f} s"]
+        for name, text in (("mc_perfect", "perfect"), ("mc_measured", "measured")):
+            if f"period_{name}" in ripple:
+                p = float(ripple[f"period_{name}"].sel(sel))
+                parts.append(f"{text} {p:.2f} s ({100.0 * (p / dem - 1.0):+.0f} %)")
+        lines.append("ripple period: " + ", ".join(parts))
+    ax.text(0.98, 0.02, "\n".join(lines), ha="right", va="bottom", transform=ax.transAxes, fontsize="x-small")
 
 
 def _paper_mc(ax, cube: xr.Dataset, fill: float, beta: float, gamma: float, sigma: float) -> None:
