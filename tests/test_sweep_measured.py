@@ -1,6 +1,7 @@
 """The Monte Carlo with a DEM point's measured avalanche and the fit of partial mixing's p
 (rotdisp.sweep.calibrate), on synthetic DEM analysis files with the variables the DEM's passage
-analysis writes (landing_density, transit_t0_dem, transit_slope_dem, sigma_passage_dem)."""
+analysis writes (landing_density, transit_t0_dem, transit_slope_dem, sigma_passage_dem); sigma
+comes from the horizontal drum's file at the same fill and L."""
 
 import numpy as np
 import pytest
@@ -39,20 +40,29 @@ def write(ds, path):
     return path
 
 
+def horizontal_file(tmp_path, sigma=0.02, **axes):
+    """The horizontal drum's DEM point at the same fill and L, with its own sigma from passages."""
+    ds = with_avalanche(dem_point(np.zeros(N_T), [np.zeros(N_T)] * 2, beta=0.0, **axes), sigma_passage_dem=sigma)
+    return write(ds, tmp_path / "horizontal.nc")
+
+
 def test_the_measured_monte_carlo_is_the_dem_points_avalanche_and_nothing_fitted(tmp_path):
     dem = with_avalanche(dem_point(np.zeros(N_T), [np.zeros(N_T)] * 2, beta=7.5, gamma=29.0, fill_measured=0.23))
     path = write(dem, tmp_path / "dem.nc")
-    out = calibrate.write_measured(path, tmp_path / "measured.nc", t_end=6.0, **MC)
+    out = calibrate.write_measured(
+        path, tmp_path / "measured.nc", horizontal_point=horizontal_file(tmp_path), t_end=6.0, **MC
+    )
     ds = cube.open_run(out)
     assert cube.CONTRACTS["mc_measured"].check(ds) == dict(fill=0.26, beta=7.5, length=0.012)
     assert (ds.attrs["mc_fill"], ds.attrs["mc_gamma"], ds.attrs["mixing"]) == (0.23, 29.0, "tabulated")
-    assert (ds.attrs["mc_sigma"], ds.attrs["mc_transit_t0"], ds.attrs["mc_transit_slope"]) == (0.03, 0.4, 12.0)
+    # sigma is the horizontal drum's (0.02), not the inclined drum's own spread (0.03)
+    assert (ds.attrs["mc_sigma"], ds.attrs["mc_transit_t0"], ds.attrs["mc_transit_slope"]) == (0.02, 0.4, 12.0)
     direct = simulate(
         fill=0.23,
         beta=7.5,
         gamma=29.0,
         mixing="tabulated",
-        sigma=0.03,
+        sigma=0.02,
         particles=2000,
         seed=cube.point_seed(9, dict(fill=0.26, beta=7.5, length=0.012)),
         t_end=6.0,
@@ -79,6 +89,28 @@ def test_a_dem_point_without_its_measured_avalanche_is_a_one_line_error(tmp_path
     assert not (tmp_path / "out.nc").exists()
 
 
+@pytest.mark.parametrize(
+    "horizontal, message",
+    [
+        (dict(beta=7.5), r"h.nc: beta = 7.5 degree: the sigma of the measured Monte Carlo comes from the horizontal"),
+        (dict(fill=0.5), r"h.nc: fill = 0.5, but the DEM point .*dem.nc has fill = 0.26: the horizontal drum must be"),
+        (dict(length=0.024), r"h.nc: length = 0.024, but .* has length = 0.012"),
+        (None, r"dem.nc: beta = 7.5 degree: the sigma .* comes from the horizontal drum"),
+    ],
+)
+def test_the_horizontal_drum_must_be_the_one_of_the_same_fill_and_length(tmp_path, horizontal, message):
+    path = write(with_avalanche(dem_point(np.zeros(N_T), [np.zeros(N_T)] * 2, beta=7.5)), tmp_path / "dem.nc")
+    h = None
+    if horizontal is not None:
+        axes = dict(dict(beta=0.0), **horizontal)
+        h = write(with_avalanche(dem_point(np.zeros(N_T), [np.zeros(N_T)] * 2, **axes)), tmp_path / "h.nc")
+    for write_fn, kw in ((calibrate.write_measured, dict(t_end=6.0)), (calibrate.write_p_fit, {})):
+        with pytest.raises(ValueError, match=message) as err:
+            write_fn(path, tmp_path / "out.nc", horizontal_point=h, **kw, **MC)
+        assert "\n" not in str(err.value)
+    assert not (tmp_path / "out.nc").exists()
+
+
 def test_fit_p_is_the_exact_minimum_of_the_piecewise_quadratic():
     grid = np.linspace(0.0, 1.0, 11)
     rng = np.random.default_rng(2)
@@ -99,9 +131,11 @@ def test_p_fit_recovers_a_known_p_and_its_segment_error(tmp_path):
     interpolates) and its two segments at 0.30 and 0.44: p_fit = 0.37, se = std / sqrt(2) = 0.07."""
     base = with_avalanche(dem_point(np.zeros(N_T), [np.zeros(N_T)] * 2, beta=7.5, gamma=29.0))
     path = write(base, tmp_path / "base.nc")
+    h_path = horizontal_file(tmp_path)
+    h = cube.open_run(h_path)
     curves = np.array(
         [
-            run(calibrate.measured_params(base, path, t_end=6.0, mixing_p=q, **MC))["rmsd"].values
+            run(calibrate.measured_params(base, path, t_end=6.0, mixing_p=q, horizontal=h, **MC))["rmsd"].values
             for q in np.linspace(0, 1, 11)
         ]
     )
@@ -112,7 +146,7 @@ def test_p_fit_recovers_a_known_p_and_its_segment_error(tmp_path):
         return (1 - s) * curves[k] + s * curves[k + 1]
 
     dem = with_avalanche(dem_point(at(0.37), [at(0.30), at(0.44)], beta=7.5, gamma=29.0))
-    out = calibrate.write_p_fit(write(dem, tmp_path / "dem.nc"), tmp_path / "fit.nc", **MC)
+    out = calibrate.write_p_fit(write(dem, tmp_path / "dem.nc"), tmp_path / "fit.nc", horizontal_point=h_path, **MC)
     ds = cube.open_run(out)
     assert cube.CONTRACTS["p_fit"].check(ds) == dict(fill=0.26, beta=7.5, length=0.012)
     assert float(ds["p_fit"]) == pytest.approx(0.37, abs=1e-9)
@@ -127,8 +161,9 @@ def test_the_cube_gathers_rmsd_mc_measured_and_p_fit_on_the_dem_axes(tmp_path):
     for beta in (0.0, 7.5):
         dem = with_avalanche(dem_point(np.zeros(N_T), [np.zeros(N_T)] * 2, beta=beta))
         path = write(dem, tmp_path / f"dem_{beta}.nc")
-        files.append(calibrate.write_measured(path, tmp_path / f"m_{beta}.nc", t_end=6.0, **small))
-        files.append(calibrate.write_p_fit(path, tmp_path / f"p_{beta}.nc", **small))
+        h = tmp_path / "dem_0.0.nc"
+        files.append(calibrate.write_measured(path, tmp_path / f"m_{beta}.nc", horizontal_point=h, t_end=6.0, **small))
+        files.append(calibrate.write_p_fit(path, tmp_path / f"p_{beta}.nc", horizontal_point=h, **small))
     c = cube.build_cube(files)
     assert c["rmsd_mc_measured"].dims == ("fill", "beta", "length", "t")
     assert c["p_fit"].dims == ("fill", "beta", "length") and c["p_fit_err"].dims == c["p_fit"].dims

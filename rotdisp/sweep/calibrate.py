@@ -33,9 +33,15 @@ For every DEM point the Monte Carlo runs with the avalanche the DEM's analysis m
 by particle, and nothing fitted to an RMSD: the DEM's gamma and fill as above, the landing points
 drawn from its conditional density of w2/W given w1/W (``landing_density``, mixing tabulated), the
 time in the layer t_s = t0 + slope (w1 + w2) with its fitted law (``transit_t0_dem``,
-``transit_slope_dem``) and sigma measured from the passages (``sigma_passage_dem``, the spread of
-dz / (w1 + w2) about tan alpha) instead of the horizontal drum's calibration. A DEM point file
-without these variables is refused with a one-line error naming the first one missing.
+``transit_slope_dem``) and sigma measured from the passages of the horizontal drum at the same
+fill and L (its ``sigma_passage_dem``, the spread of dz / (w1 + w2): at beta = 0 the geometric step
+vanishes and what is left is the collisional term of Eq. 7, as in the paper's calibration, but
+read from the passages instead of fitted to an RMSD). The inclined drum's own spread about its
+mean step (0.17-0.20 in the default run, against 0.045-0.049 horizontal) also holds the
+variability of the geometric step itself, which the Monte Carlo draws through w1 and w2 already:
+taken as sigma it counted that twice and put the Monte Carlo 5x above the DEM (docs/validation.md).
+A DEM point file without these variables is refused with a one-line error naming the first one
+missing.
 
 As a check of that route, the probability p of partial mixing (the others inputs as measured) is
 fitted to the DEM's RMSD g(t) by least squares over 0 < t <= T: the Monte Carlo runs at p_k = k /
@@ -69,7 +75,9 @@ from rotdisp.validation import check_range
 CALIBRATION_MIXING = "perfect"
 #: what the measured Monte Carlo reads from a DEM point file (its analysis of the passages):
 #: variable -> the MonteCarloParams field it sets
-MEASURED = {"transit_t0_dem": "transit_t0", "transit_slope_dem": "transit_slope", "sigma_passage_dem": "sigma"}
+MEASURED = {"transit_t0_dem": "transit_t0", "transit_slope_dem": "transit_slope"}
+#: ... and from the horizontal drum's point file at the same fill and L: the collisional sigma
+HORIZONTAL_SIGMA = "sigma_passage_dem"
 #: the DEM's landing table (rotdisp.montecarlo.landing)
 LANDING_VARIABLE = "landing_density"
 #: intervals of the grid of p on [0, 1] for the fit of partial mixing (K_P in the module docstring)
@@ -315,17 +323,42 @@ def write_matched(
     return write_netcdf(matched(dem, cal, mixing, **kw), output)
 
 
-def measured_inputs(dem: xr.Dataset, source: str = "dataset") -> dict[str, float]:
-    """The measured avalanche of a DEM point file: ``{sigma, transit_t0, transit_slope}`` (the
-    variables of :data:`MEASURED`), after checking that it has them and the landing table;
-    ``ValueError`` naming the first missing variable otherwise."""
-    for name in (LANDING_VARIABLE, *MEASURED):
-        if name not in dem.variables:
+def _require_measured(ds: xr.Dataset, names, source: str) -> None:
+    for name in names:
+        if name not in ds.variables:
             raise ValueError(
                 f"{source}: variable {name!r} missing: the DEM point file has no measured avalanche "
                 "(rotdisp dem-analyse with the passage analysis of issue 18)"
             )
-    return {field: float(dem[name]) for name, field in MEASURED.items()}
+
+
+def measured_inputs(dem: xr.Dataset, horizontal: xr.Dataset | None = None, source: str = "dataset") -> dict[str, float]:
+    """The measured avalanche of a DEM point file: ``{transit_t0, transit_slope}`` (the variables of
+    :data:`MEASURED`) and ``sigma`` from the horizontal drum's point file ``horizontal`` at the same
+    fill and L (:data:`HORIZONTAL_SIGMA`; ``None``: ``dem`` is itself the horizontal drum), after
+    checking that they have them and the landing table; ``ValueError`` naming the first missing
+    variable or the mismatched axis otherwise."""
+    _require_measured(dem, (LANDING_VARIABLE, *MEASURED), source)
+    if horizontal is None:
+        horizontal, horizontal_source = dem, source
+    else:
+        horizontal_source = horizontal.encoding.get("source", "the horizontal drum's file")
+    _require_measured(horizontal, (HORIZONTAL_SIGMA,), horizontal_source)
+    axes, h_axes = _dem_axes(dem), _dem_axes(horizontal)
+    if h_axes["beta"] != paper.BETA_HORIZONTAL:
+        raise ValueError(
+            f"{horizontal_source}: beta = {h_axes['beta']:g} degree: the sigma of the measured Monte Carlo "
+            f"comes from the horizontal drum (beta = {paper.BETA_HORIZONTAL:g})"
+        )
+    for axis in ("fill", "length"):
+        if h_axes[axis] != axes[axis]:
+            raise ValueError(
+                f"{horizontal_source}: {axis} = {h_axes[axis]:g}, but the DEM point {source} has {axis} = "
+                f"{axes[axis]:g}: the horizontal drum must be at the same fill and length"
+            )
+    out = {field: float(dem[name]) for name, field in MEASURED.items()}
+    out["sigma"] = float(horizontal[HORIZONTAL_SIGMA])
+    return out
 
 
 def _dem_axes(dem: xr.Dataset) -> dict[str, float]:
@@ -342,11 +375,14 @@ def measured_params(
     radius: float,
     rps: float,
     mixing_p: float | None = None,
+    horizontal: xr.Dataset | None = None,
 ) -> MonteCarloParams:
     """The Monte Carlo of the DEM point file ``dem`` (read from ``dem_path``) with its measured
     avalanche (module docstring): mixing tabulated from its landing table, or partial with
-    ``mixing_p`` (the fit of p); its seed is that of the DEM point's axes."""
-    inputs = measured_inputs(dem, str(dem_path))
+    ``mixing_p`` (the fit of p), and sigma from the horizontal drum's point file ``horizontal``
+    (the same fill and L; ``None`` where ``dem`` is the horizontal drum); its seed is that of the
+    DEM point's axes."""
+    inputs = measured_inputs(dem, horizontal, str(dem_path))
     mixing = (
         dict(mixing="tabulated", landing_table=str(dem_path))
         if mixing_p is None
@@ -393,7 +429,8 @@ def measured(dem: xr.Dataset, dem_path: str | PathLike, **settings) -> xr.Datase
             p,
             "montecarlo_measured",
             "Monte Carlo with the DEM point's measured avalanche: its gamma and fill, landing table, "
-            "time in the layer and sigma from its passages; fill is the DEM's requested fill (the axis)",
+            "time in the layer, and sigma from the passages of the horizontal drum at its fill and L; "
+            "fill is the DEM's requested fill (the axis)",
         )
     )
     return out
@@ -483,15 +520,40 @@ def p_fit(dem: xr.Dataset, dem_path: str | PathLike, *, t_max: float | None = No
     )
 
 
-def write_measured(dem_point: str | PathLike, output: str | PathLike, **settings) -> Path:
-    """:func:`measured` of the DEM point file ``dem_point``, written atomically to ``output``."""
+def _open_measured(dem_point, horizontal_point) -> tuple[xr.Dataset, xr.Dataset | None]:
+    """The DEM point file and the horizontal drum's (None: the same file), both checked."""
     dem = open_run(dem_point)
     CONTRACTS["dem"].check(dem, str(dem_point))
-    return write_netcdf(measured(dem, dem_point, **settings), output)
+    if horizontal_point is None or Path(horizontal_point) == Path(dem_point):
+        return dem, None
+    horizontal = open_run(horizontal_point)
+    CONTRACTS["dem"].check(horizontal, str(horizontal_point))
+    horizontal.encoding["source"] = str(horizontal_point)
+    return dem, horizontal
 
 
-def write_p_fit(dem_point: str | PathLike, output: str | PathLike, **settings) -> Path:
-    """:func:`p_fit` of the DEM point file ``dem_point``, written atomically to ``output``."""
-    dem = open_run(dem_point)
-    CONTRACTS["dem"].check(dem, str(dem_point))
-    return write_netcdf(p_fit(dem, dem_point, **settings), output)
+def write_measured(
+    dem_point: str | PathLike,
+    output: str | PathLike,
+    *,
+    horizontal_point: str | PathLike | None = None,
+    **settings,
+) -> Path:
+    """:func:`measured` of the DEM point file ``dem_point`` with sigma from the horizontal drum's
+    point file ``horizontal_point`` (same fill and L; None: ``dem_point`` is it), written atomically
+    to ``output``."""
+    dem, horizontal = _open_measured(dem_point, horizontal_point)
+    return write_netcdf(measured(dem, dem_point, horizontal=horizontal, **settings), output)
+
+
+def write_p_fit(
+    dem_point: str | PathLike,
+    output: str | PathLike,
+    *,
+    horizontal_point: str | PathLike | None = None,
+    **settings,
+) -> Path:
+    """:func:`p_fit` of the DEM point file ``dem_point`` (sigma as :func:`write_measured`), written
+    atomically to ``output``."""
+    dem, horizontal = _open_measured(dem_point, horizontal_point)
+    return write_netcdf(p_fit(dem, dem_point, horizontal=horizontal, **settings), output)

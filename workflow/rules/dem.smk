@@ -110,10 +110,12 @@ rule mc_matched:
 
 rule mc_measured:
     """The Monte Carlo with one DEM point's measured avalanche (its landing table, time in the
-    layer, sigma from its passages, gamma and fill): nothing fitted to an RMSD. A DEM point file
+    layer, gamma and fill; sigma from the passages of the horizontal drum at its fill and L):
+    nothing fitted to an RMSD. A DEM point file
     without them fails the job with a one-line error naming the variable."""
     input:
         point=DEM_POINT_FILE,
+        horizontal=DEM_POINT_FILE.replace("{beta}", repr(dem_sweep.HORIZONTAL)),
     output:
         measured=MEASURED_FILE,
     log:
@@ -137,6 +139,7 @@ rule mc_p_fit:
     measured), with its standard error from the segments: a check of the measured route."""
     input:
         point=DEM_POINT_FILE,
+        horizontal=DEM_POINT_FILE.replace("{beta}", repr(dem_sweep.HORIZONTAL)),
     output:
         fit=P_FIT_FILE,
     log:

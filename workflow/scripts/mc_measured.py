@@ -5,4 +5,9 @@ sys.stderr = open(snakemake.log[0], "w", buffering=1)
 
 from rotdisp.sweep.calibrate import write_measured
 
-write_measured(snakemake.input.point, snakemake.output.measured, **snakemake.params.settings)
+write_measured(
+    snakemake.input.point,
+    snakemake.output.measured,
+    horizontal_point=snakemake.input.horizontal,
+    **snakemake.params.settings,
+)

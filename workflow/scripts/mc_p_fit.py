@@ -5,4 +5,9 @@ sys.stderr = open(snakemake.log[0], "w", buffering=1)
 
 from rotdisp.sweep.calibrate import write_p_fit
 
-write_p_fit(snakemake.input.point, snakemake.output.fit, **snakemake.params.settings)
+write_p_fit(
+    snakemake.input.point,
+    snakemake.output.fit,
+    horizontal_point=snakemake.input.horizontal,
+    **snakemake.params.settings,
+)
