@@ -6,7 +6,12 @@ from rotdisp.cli import run_job
 def work():
     from rotdisp.sweep.calibrate import write_measured_residence
 
-    write_measured_residence(snakemake.input.point, snakemake.output.rtd, **snakemake.params.settings)
+    write_measured_residence(
+        snakemake.input.point,
+        snakemake.output.rtd,
+        horizontal_point=snakemake.input.horizontal,
+        **snakemake.params.settings,
+    )
 
 
 run_job(snakemake.log[0], "mc_measured_rtd", work)
