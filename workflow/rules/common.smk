@@ -96,9 +96,9 @@ RTD_POINT_FILE = "results/points/rtd/fill~{fill}_beta~{beta}_gamma~{gamma}_mixin
 # The DEM's points, and those derived from them, are named with the wall (_rougheners~N) where
 # dem.grid sweeps it (rotdisp.points.grid.OPTIONAL_DIMS), else as before.
 WALL = "".join(f"_{d}~{{{d}}}" for d in rgrid.WALL_DIMS if d in config.get("dem", {}).get("grid", {}))
-DEM_STEM = "fill~{fill}_beta~{beta}_length~{length}" + WALL  # a DEM point, its logs and benchmarks
-CAL_STEM = "fill~{fill}_length~{length}" + WALL
-MATCHED_STEM = "fill~{fill}_beta~{beta}_mixing~{mixing}_length~{length}" + WALL
+DEM_STEM = f"fill~{{fill}}_beta~{{beta}}_length~{{length}}{WALL}"  # a DEM point, its logs and benchmarks
+CAL_STEM = f"fill~{{fill}}_length~{{length}}{WALL}"
+MATCHED_STEM = f"fill~{{fill}}_beta~{{beta}}_mixing~{{mixing}}_length~{{length}}{WALL}"
 DEM_TRAJ = f"results/dem/{DEM_STEM}.nc"
 DEM_POINT_FILE = f"results/points/dem/{DEM_STEM}.nc"
 CAL_FILE = f"results/points/cal/{CAL_STEM}.nc"
