@@ -23,20 +23,27 @@
 #                        sigma calibrated on the horizontal drum (beta 0) of each (fill, L)
 #     points/mc_matched/fill~F_beta~B_mixing~M_length~L.nc
 #                        the Monte Carlo at a DEM point's measured gamma and fill and calibrated sigma
-#                        (every points/ file is in the point contract of rotdisp.cube.contract)
+#     points/mc_measured/, points/p_fit/, points/rtd_measured/ (fill~F_beta~B_length~L.nc)
+#                        the Monte Carlo with a DEM point's measured avalanche, p of partial mixing
+#                        fitted to its RMSD, the measured Monte Carlo's residence times in the kilns
+#                        (every points/ file is in the point contract of rotdisp.points.contract; with
+#                        dem.grid.rougheners every DEM-derived name ends in _rougheners~N, the wall)
 #     rmsd.nc            the cube (rotdisp.cube): rmsd_mc, ... on (fill, beta, gamma, mixing, sigma, t);
 #                        rmsd_dem, rmsd_dem_err, gamma_dem, fill_dem, axial_velocity_dem on
 #                        (fill, beta, length[, t]); sigma_cal(fill, length); rmsd_mc_matched on
 #                        (fill, beta, mixing, length, t); rtd_mc, mean_residence_mc, d_ax_mc,
 #                        peclet_mc, ... on (fill, beta, gamma, mixing, sigma, kiln_length[, theta]);
+#                        rtd_mc_measured, peclet_mc_measured, ... on (fill, beta, length, kiln_length);
+#                        the DEM's wall rougheners (an axis where swept, else a scalar);
 #                        tn(t), tan_alpha(beta, gamma); units, long
 #                        names, provenance and the config used as attributes
 #     figures/           rmsd_mc_perfect.png (Fig. 3), rmsd_mc_collisional.png (Fig. 4),
 #                        rmsd_mc_nomix.png (Fig. 5), collapse.png (Eq. 12), rmsd_dem_vs_mc.png (Fig. 4
 #                        with the DEM), rmsd_dem_vs_nomix.png, sigma_calibration.png,
 #                        displacement_map.png (Fig. 7), snapshot.png (Fig. 6), axial_velocity.png,
-#                        length_independence.png (two or more L), fill_dependence.png (two or more
-#                        fills), rtd.png, peclet.png, dispersion_share.png (the kiln)
+#                        length_independence.png (two or more L), fill_dependence.png and
+#                        landing_correlation.png (two or more fills), rtd.png, peclet.png,
+#                        dispersion_share.png (the kiln)
 #     logs/<rule>/<job>.log, benchmarks/<rule>/<job>.tsv
 #                        one log and one Snakemake benchmark (wall time s, memory MB of its process) per
 #                        job; a slice's log holds each point's equivalent `rotdisp mc` command
