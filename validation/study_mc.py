@@ -102,7 +102,9 @@ def main() -> None:
         for m in c["mixing"].values:
             for s in (0.0, sigma):
                 at = dict(fill=f, beta=BETA, gamma=GAMMA, mixing=m, sigma=s, kiln_length=5.0)
-                cells.append(f"{m} {s:g}: {float(c['peclet_mc'].sel(at)):.3g} +- {float(c['peclet_se_mc'].sel(at)):.2g}")
+                cells.append(
+                    f"{m} {s:g}: {float(c['peclet_mc'].sel(at)):.3g} +- {float(c['peclet_se_mc'].sel(at)):.2g}"
+                )
         print(f"  fill {f:<5g} " + "; ".join(cells))
 
     window = WINDOW_REV / rps

@@ -11,8 +11,8 @@ r"""Figures of the study of the paper's open questions (config_study.yaml, docs/
   mixing fitted to the DEM's RMSD gives for it (p_fit ~ 1 - corr, :mod:`rotdisp.sweep.calibrate`).
 
 Both draw every wall of the cube: where the cube has the wall as an axis (``rougheners``,
-:data:`rotdisp.points.grid.WALL_DIMS`), the smooth wall (0 lines) dotted against the roughened one
-(question i), each line labelled with its wall.
+:data:`rotdisp.points.grid.WALL_DIMS`), the smooth wall (0 lines, open squares) against the
+roughened one (filled circles; question i), each line labelled with its wall.
 
 The oscillation amplitude (:func:`oscillation_amplitude`) is the root mean square of the residual
 of RMSD(t) about its least-squares straight line a + b t over 0 < t <= t_w (the DEM's window), in
@@ -71,15 +71,17 @@ def _needs(cube: xr.Dataset, names) -> None:
 
 
 def _cases(cube: xr.Dataset):
-    """Every (cell length, wall) of the cube: ``(k, selection, label text)``, one line style each
-    (k indexes :data:`~rotdisp.cube.figures.LINESTYLES`; the smooth wall is dotted where there are walls)."""
-    lengths = cube["length"].values
+    """Every (cell length, wall) of the cube: ``(style, selection, label text)``, the line style by
+    the cell length (:data:`~rotdisp.cube.figures.LINESTYLES`), the marker by the wall (open squares
+    for the smooth wall, filled circles otherwise)."""
     cases = []
-    for j, L in enumerate(lengths):
+    for j, L in enumerate(cube["length"].values):
         for sel, wall in walls(cube):
             smooth = sel.get(WALL) == 0.0
-            k = 2 if smooth else j if j != 2 else 3
-            cases.append((k, {"length": L, **sel}, f"L = {L:g} m" + (f", {wall}" if wall else "")))
+            style = dict(linestyle=LINESTYLES[j % len(LINESTYLES)], marker="s" if smooth else "o", markersize=4)
+            if smooth:
+                style["markerfacecolor"] = "none"
+            cases.append((style, {"length": L, **sel}, f"L = {L:g} m" + (f", {wall}" if wall else "")))
     return cases
 
 
@@ -90,8 +92,7 @@ def fill_dependence(cube: xr.Dataset, *, beta: float) -> Figure:
     t = cube["t"].values
     fig, axes = new_figure(1, 3)
     ax_s, ax_g, ax_a = axes[0]
-    for k_style, at, text in _cases(cube):
-        style = dict(linestyle=LINESTYLES[k_style % len(LINESTYLES)], marker="o", markersize=4)
+    for style, at, text in _cases(cube):
         s = cube["sigma_cal"].sel(at).values
         e = cube["sigma_cal_err"].sel(at).values
         ax_s.errorbar(fills, s, yerr=2.0 * e, color="C0", capsize=2, label=text, **style)
@@ -134,8 +135,8 @@ def landing_correlation(cube: xr.Dataset, *, beta: float) -> Figure:
     """corr(w1, w2) of the DEM's passages against the fill, the hypotheses' 0 and 1 marked (module docstring)."""
     _needs(cube, ("passage_corr_dem",))
     fills = cube["fill"].values
-    fig, axes = new_figure(1, 1)
-    ax = axes[0, 0]
+    fig, axes = new_figure(1, 2)
+    ax, key = axes[0]
     for m, value in HYPOTHESIS_CORR.items():
         ax.axhline(value, color="0.5", linestyle="--" if m == "perfect" else ":", linewidth=0.9)
         ax.annotate(
@@ -145,8 +146,7 @@ def landing_correlation(cube: xr.Dataset, *, beta: float) -> Figure:
             textcoords="offset points",
             fontsize="small",
         )
-    for k_style, at, text in _cases(cube):
-        style = dict(linestyle=LINESTYLES[k_style % len(LINESTYLES)], marker="o", markersize=4)
+    for style, at, text in _cases(cube):
         for k, b in enumerate((beta, paper.BETA_HORIZONTAL)):
             if b not in cube["beta"].values:
                 continue
@@ -163,5 +163,6 @@ def landing_correlation(cube: xr.Dataset, *, beta: float) -> Figure:
     ax.set_ylabel("corr(w1, w2) (1)")
     ax.set_ylim(-0.15, 1.15)
     ax.set_title("Landing against start of the DEM's passages", fontsize="medium")
-    ax.legend(fontsize="x-small")
+    key.axis("off")  # the legend's panel: the labels are long
+    key.legend(*ax.get_legend_handles_labels(), loc="upper left", fontsize="x-small")
     return fig
