@@ -2,8 +2,11 @@
 
 At fill 0.5 every particle of the Monte Carlo cycles in tau + t_s with tau = 1 / (2 n) = 6 s, so
 the exact curves of theory.half_fill_rmsd ripple with that period; the estimator's bias on them
-over a 20 s window was measured at <= 1.7 % (module docstring), so the tolerance is 2 %: the 3 %
-of issue 18's goal must be resolvable."""
+over a 20 s window was measured at <= 2.0 % (module docstring), so the tolerance is 2.5 %; a cycle
+3 % longer must still read longer (issue 18's goal is a 3 % agreement)."""
+
+import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -24,7 +27,7 @@ def curve(mixing, t0, t=T):
 @pytest.mark.parametrize("mixing", ["perfect", "none"])
 @pytest.mark.parametrize("t0", [0.0, 0.7, 1.5])
 def test_the_cycle_of_the_exact_half_fill_curves_is_found(mixing, t0):
-    assert oscillation_period(T, curve(mixing, t0), RPS) == pytest.approx(TAU + t0, rel=0.02)
+    assert oscillation_period(T, curve(mixing, t0), RPS) == pytest.approx(TAU + t0, rel=0.025)
 
 
 def test_a_three_percent_longer_cycle_is_told_apart():
@@ -32,6 +35,13 @@ def test_a_three_percent_longer_cycle_is_told_apart():
     p0 = oscillation_period(T, curve("perfect", 0.0), RPS)
     p1 = oscillation_period(T, curve("perfect", 0.03 * TAU), RPS)
     assert 0.015 < p1 / p0 - 1.0 < 0.045
+
+
+def test_the_default_runs_dem_curve_reads_its_ripple_not_twice_it():
+    """The default run's fill-0.26 DEM curve (tests/data, its source inside): maxima at t n = 0.22,
+    0.65, 1.09 and 1.52 by eye, 0.43 revolutions = 5.2 s apart. A fit with harmonics read 10.5 s."""
+    data = json.loads((Path(__file__).parent / "data" / "dem_rmsd_fill026_2026-12-17.json").read_text())
+    assert oscillation_period(data["t"], data["rmsd"], data["rps"]) == pytest.approx(5.2, rel=0.04)
 
 
 def test_a_sine_on_a_quadratic_trend():

@@ -11,14 +11,14 @@ Model of a curve
 ----------------
 ::
 
-  y(t) = c0 + c1 t + c2 t^2 + sum_{h=1..H} [a_h cos(h omega t) + b_h sin(h omega t)],  omega = 2 pi / P
+  y(t) = c0 + c1 t + c2 t^2 + a cos(omega t) + b sin(omega t),  omega = 2 pi / P
 
   y      RMSD(t) [m^2] at the times t [s] of the curve (t >= 0)
   c_k    the smooth growth (ballistic to diffusive) [m^2 s^-k]
-  a, b   the ripple and its harmonics (it is not a sine: steps of one cycle) [m^2]; H = ``HARMONICS``
+  a, b   the ripple's fundamental [m^2] (``HARMONICS`` = 1 term)
   P      the period [s]
 
-For a fixed P the model is linear in its 3 + 2 H coefficients (least squares); P is the minimiser
+For a fixed P the model is linear in its five coefficients (least squares); P is the minimiser
 of the residual sum of squares over ``PERIOD_RANGE`` x (1 / n) (a grid of ``GRID`` periods
 uniform in frequency, refined by a parabola through the best grid point and its neighbours). The
 curve needs at least ``MIN_CYCLES`` periods in its window, so a window of duration T resolves
@@ -26,8 +26,11 @@ periods up to T / ``MIN_CYCLES``. Curves are weighted equally in time (the DEM's
 has one or few degrees of freedom: weighting by it would rest on a poorly known number).
 
 On the exact fill-0.5 curves of :func:`rotdisp.montecarlo.theory.half_fill_rmsd` over 20 s (cycle
-tau + t_s = 6 s and 6.7 s) the estimate is within 1.2 % of the cycle (tests/test_cube_oscillation.py);
-a grown ripple amplitude term ((a0 + a1 t) cos) biased it by up to 7 % and was dropped.
+tau + t_s = 6 to 7.5 s) the estimate is within 2.0 % of the cycle (tests/test_cube_oscillation.py).
+Two choices were measured and dropped: a ripple amplitude growing with t ((a0 + a1 t) cos) biased
+it by up to 7 %; harmonics (2 omega, 3 omega) halved the bias on the exact curves but let the fit
+take a subharmonic 2P, whose second harmonic is P (it read 10.5 s for the default run's fill-0.26
+DEM curve, whose ripple is 5.3 s by eye).
 """
 
 from __future__ import annotations
@@ -42,7 +45,7 @@ PERIOD_RANGE = (0.2, 1.0)
 #: periods on the search grid (uniform in frequency)
 GRID = 800
 #: harmonics of the ripple in the model
-HARMONICS = 3
+HARMONICS = 1
 #: the fewest periods a curve's window must hold for its period to be measured
 MIN_CYCLES = 1.5
 
