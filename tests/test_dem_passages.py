@@ -59,6 +59,28 @@ def half_chord(p):
     return math.sqrt(max(p[0] ** 2 + p[1] ** 2 - S0**2, 0.0))
 
 
+def chord_ends(p):
+    """Where the circle about the axis through ``p`` meets the line y = A + S x, solved directly:
+    (upstream end, the higher one, where rigid counter-clockwise rotation reaches the surface;
+    downstream end)."""
+    r2 = p[0] ** 2 + p[1] ** 2
+    # x^2 + (A + S x)^2 = r^2: (1 + S^2) x^2 + 2 A S x + A^2 - r^2 = 0
+    a, b, c = 1.0 + S * S, 2.0 * A * S, A * A - r2
+    root = math.sqrt(b * b - 4.0 * a * c)
+    xs = sorted(((-b - root) / (2.0 * a), (-b + root) / (2.0 * a)))
+    return (xs[1], A + S * xs[1]), (xs[0], A + S * xs[0])
+
+
+def excess_time(t_s, a, b):
+    """t_x = t_s - (phi_A + phi_B) / Omega: phi_A the rotation from A up to its upstream end, phi_B
+    from the downstream end down to B (module docstring of rotdisp.dem.passages)."""
+    up, _ = chord_ends(a)
+    _, down = chord_ends(b)
+    phi_a = (math.atan2(up[1], up[0]) - math.atan2(a[1], a[0]) + math.pi) % (2 * math.pi) - math.pi
+    phi_b = (math.atan2(b[1], b[0]) - math.atan2(down[1], down[0]) + math.pi) % (2 * math.pi) - math.pi
+    return t_s - (phi_a + phi_b) / OMEGA
+
+
 @pytest.fixture(scope="module")
 def known():
     """Four particles over 12 frames.
@@ -104,6 +126,9 @@ def test_passages_of_a_synthetic_trajectory_are_recovered_exactly(known):
     np.testing.assert_allclose(got["w2"].values, [half_chord(e[3]) for e in expect], **tol)
     np.testing.assert_allclose(got["t_s"].values, np.array(t_land) - [e[1] for e in expect], rtol=1e-9)
     np.testing.assert_allclose(got["dz"].values, [e[3][2] - e[2][2] for e in expect], **tol)
+    t_s = np.array(t_land) - [e[1] for e in expect]
+    want = [excess_time(ts, e[2], e[3]) for ts, e in zip(t_s, expect)]
+    np.testing.assert_allclose(got["t_x"].values, want, rtol=1e-9, atol=1e-12)
 
 
 def test_the_statistics_are_those_of_the_passages(known):
@@ -120,6 +145,11 @@ def test_the_statistics_are_those_of_the_passages(known):
     assert float(res["transit_slope_dem"]) == pytest.approx(slope, rel=1e-9)
     assert float(res["transit_t0_dem"]) == pytest.approx(t0, rel=1e-9)
     assert float(res["transit_time_dem"]) == pytest.approx(ts.mean(), rel=1e-12)
+    tx = table["t_x"].values
+    x_slope, x0 = np.polyfit(L, tx, 1)
+    assert float(res["transit_excess_dem"]) == pytest.approx(tx.mean(), rel=1e-12)
+    assert float(res["transit_excess_slope_dem"]) == pytest.approx(x_slope, rel=1e-9)
+    assert float(res["transit_excess_t0_dem"]) == pytest.approx(x0, rel=1e-9)
     m = (L @ dz) / (L @ L)
     assert float(res["passage_slope_dem"]) == pytest.approx(m, rel=1e-12)
     sigma = math.sqrt(((dz - m * L) ** 2).sum() / (L @ L) * 3 / 2)

@@ -21,6 +21,10 @@ Symbols and units
            distance r from it: w = sqrt(max(r^2 - s_0^2, 0)) [m] (the Monte Carlo's w)
   w1, w2   w at the entry A and at the landing B of a passage [m]; L = w1 + w2 [m]
   t_s      time in the layer, t_B - t_A [s];  dz  axial step z_B - z_A [m] (downhill positive)
+  phi_A    rotation [rad] a rigid particle at A still had to make to reach the upstream end U of its
+           circle's chord (U = s_0 n - w1 t); phi_B the rotation from the downstream end D = s_0 n +
+           w2 t to B (both < 0 where A lies past U or B short of D)
+  t_x      the time in the layer as the Monte Carlo counts it, t_s - (phi_A + phi_B) / Omega [s]
   zeta     depth below the free-surface line along its normal, s_0 - r . n [m], with n = (-s, 1) /
            sqrt(1 + s^2) the upward normal; xi = r . t the position along the line, t the unit
            tangent pointing downhill
@@ -52,6 +56,16 @@ Measured per trajectory (NaN where there is no passage or no velocity)
 - the Pearson correlation of w1 and w2 (``passage_corr_dem``: 0 perfect mixing, 1 none);
 - t_s: its mean and the least-squares line t_s = t_0 + b (w1 + w2) with the standard errors of
   t_0 and b from the residual variance (``transit_*_dem``); binned means against L / W;
+- t_x, the same (``transit_excess_*_dem``). The Monte Carlo's cycle is the rigid arc of the circle
+  from D to U, T(w), plus its time in the layer; the DEM's is the rigid arc from B to the next A
+  plus t_s. In rigid rotation (the bed's w changes by 1-2 % of W between passages in the default
+  run) the DEM's arc is T(w) - (phi_B + phi_A') / Omega, so t_x is the layer time that gives the
+  Monte Carlo the DEM's cycles. t_x < 0 says the passage skipped more rotation than it lasted:
+  its A and B lie inside the layer, far from the chord's ends: a fragment of an avalanche. On the
+  default run (docs/validation.md) the mean t_x is -1.0 s (fill 0.26) and -2.3 s (fill 0.5) at
+  tau = 0.25 s and turns positive only at tau >= 1 s, where the mean step per chord is already
+  1.4 tan alpha (several avalanches merged): no rest time makes the passages the Monte Carlo's
+  avalanches in both their time and their step;
 - dz: the geometric model (Eq. 7 with the collisional term) says dz = L (tan alpha + sigma xi),
   xi ~ N(0, 1). The measured slope is m = sum L dz / sum L^2 (``passage_slope_dem``, against
   tan alpha of Eq. 6 at the measured gamma) and sigma from the passages is
@@ -114,9 +128,27 @@ PROFILE_RANGE = (-0.2, 2.0)
 #: the velocity variables a trajectory needs for this analysis (rotdisp dem --record velocities)
 VELOCITY_VARIABLES = ("vx", "vy", "vz")
 #: the power sums kept per threshold, in this order (w = w1, w2; L = w1 + w2)
-SUMS = ("n", "w1", "w2", "w1w1", "w2w2", "w1w2", "L", "LL", "ts", "Lts", "tsts", "dz", "Ldz", "dzdz")
+SUMS = (
+    "n",
+    "w1",
+    "w2",
+    "w1w1",
+    "w2w2",
+    "w1w2",
+    "L",
+    "LL",
+    "ts",
+    "Lts",
+    "tsts",
+    "dz",
+    "Ldz",
+    "dzdz",
+    "tx",
+    "Ltx",
+    "txtx",
+)
 #: columns of a passage record (:func:`passages`)
-RECORD_COLUMNS = ("threshold", "particle", "t_entry", "w1", "w2", "t_s", "dz")
+RECORD_COLUMNS = ("threshold", "particle", "t_entry", "w1", "w2", "t_s", "dz", "t_x")
 
 
 def has_velocities(ds: xr.Dataset) -> bool:
@@ -133,7 +165,23 @@ def _half_chord(x, y, s0sq):
 
 
 @njit(cache=True)
-def _add_passage(k, i, t_entry, w1, w2, ts, dz, W, acc_joint, acc_w2, acc_chord, sums, rec):
+def _wrap(a):
+    """The angle ``a`` [rad] reduced to (-pi, pi]."""
+    return a - 2.0 * math.pi * math.ceil((a - math.pi) / (2.0 * math.pi))
+
+
+@njit(cache=True)
+def _arc_to_end(px, py, w, s0, nx, ny, tx, ty, side):
+    """The angle [rad] of rigid rotation (counter-clockwise, Omega > 0) from the chord end of the circle
+    through (px, py) to that point: the upstream end U = s0 n - w t with ``side`` = -1 (negative: the
+    point is before U), the downstream end D = s0 n + w t with ``side`` = +1 (positive: after D)."""
+    ex = s0 * nx + side * w * tx
+    ey = s0 * ny + side * w * ty
+    return _wrap(math.atan2(py, px) - math.atan2(ey, ex))
+
+
+@njit(cache=True)
+def _add_passage(k, i, t_entry, w1, w2, ts, tx, dz, W, acc_joint, acc_w2, acc_chord, sums, rec):
     """Add one passage of threshold ``k`` and particle ``i`` to the accumulators (:func:`scan_frames`)."""
     nb = acc_joint.shape[1]
     nc = acc_chord.shape[1]
@@ -161,6 +209,9 @@ def _add_passage(k, i, t_entry, w1, w2, ts, dz, W, acc_joint, acc_w2, acc_chord,
     s[11] += dz
     s[12] += chord * dz
     s[13] += dz * dz
+    s[14] += tx
+    s[15] += chord * tx
+    s[16] += tx * tx
     m = int(rec[0, 0])
     if m < rec.shape[0] - 1:
         r = rec[m + 1]
@@ -171,6 +222,7 @@ def _add_passage(k, i, t_entry, w1, w2, ts, dz, W, acc_joint, acc_w2, acc_chord,
         r[4] = w2
         r[5] = ts
         r[6] = dz
+        r[7] = tx
     rec[0, 0] = m + 1
 
 
@@ -187,9 +239,10 @@ def scan_frames(
 
     ``x`` ... ``vz`` (frames, N) [m, m/s]; ``t`` (frames,) [s]; ``geom`` = (omega, s_0, W, n_x, n_y,
     t_x, t_y, half profile width, lowest profile depth, profile bin) [SI]; ``thresholds`` (K,) [m/s]
-    and ``rests`` (K,) [s]: the K variants of the criterion. Carried between slabs: ``state`` (K, 7,
+    and ``rests`` (K,) [s]: the K variants of the criterion. Carried between slabs: ``state`` (K, 9,
     N): the particle's state (:data:`RIGID` ...), entry time, w1 and z at the entry, time, w2 and z
-    at the candidate landing; ``prev`` (6, N): the previous frame's x, y, z, e, t and a
+    at the candidate landing, the arcs phi_A and phi_B of the entry and the candidate landing from
+    their chord ends [rad] (module docstring); ``prev`` (6, N): the previous frame's x, y, z, e, t and a
     has-a-previous-frame flag. Accumulated: ``acc_joint`` (K, W_BINS, W_BINS) passage counts,
     ``acc_w2`` (K, W_BINS) sums of w2 by w1 bin, ``acc_chord`` (K, CHORD_BINS, 3) count, sum t_s,
     sum dz by L / W bin, ``sums`` (K, len(SUMS)), ``layer`` (K, 4) particle-frames in the layer,
@@ -239,8 +292,10 @@ def scan_frames(
                         q = (thr - pe) / (e - pe)
                         st[0] = IN
                         st[1] = pt + q * (tf - pt)
-                        st[2] = _half_chord(px + q * (xi - px), py + q * (yi - py), s0sq)
+                        ax, ay = px + q * (xi - px), py + q * (yi - py)
+                        st[2] = _half_chord(ax, ay, s0sq)
                         st[3] = pz + q * (zi - pz)
+                        st[7] = -_arc_to_end(ax, ay, st[2], s0, nx, ny, tx, ty, -1.0)
                         layer[k, 3] += 1.0
                     continue
                 if flag == IN or flag == IN_OPEN:
@@ -248,8 +303,10 @@ def scan_frames(
                         continue
                     q = (pe - thr) / (pe - e)  # the candidate landing B
                     st[4] = pt + q * (tf - pt)
-                    st[5] = _half_chord(px + q * (xi - px), py + q * (yi - py), s0sq)
+                    bx, by = px + q * (xi - px), py + q * (yi - py)
+                    st[5] = _half_chord(bx, by, s0sq)
                     st[6] = pz + q * (zi - pz)
+                    st[8] = _arc_to_end(bx, by, st[5], s0, nx, ny, tx, ty, 1.0)
                     st[0] = RESTING if flag == IN else RESTING_OPEN
                 elif inside:  # resting, and back in the layer before the rest time: the same passage
                     st[0] = IN if flag == RESTING else IN_OPEN
@@ -263,6 +320,7 @@ def scan_frames(
                             st[2],
                             st[5],
                             st[4] - st[1],
+                            st[4] - st[1] - (st[7] + st[8]) / omega,
                             st[6] - st[3],
                             W,
                             acc_joint,
@@ -329,7 +387,7 @@ def _scan(ds, radius, rps, line, threshold, rest, profile_bin, profile_width, ma
         ]
     )
     acc = {
-        "state": np.zeros((k, 7, n)),
+        "state": np.zeros((k, 9, n)),
         "prev": np.zeros((6, n)),
         "joint": np.zeros((k, W_BINS, W_BINS), dtype=np.int64),
         "w2": np.zeros((k, W_BINS)),
@@ -406,6 +464,7 @@ def passages(
         w2=("m", "half-chord w2 at the landing B"),
         t_s=("s", "time in the flowing layer"),
         dz=("m", "axial step of the passage"),
+        t_x=("s", "time in the layer as the Monte Carlo counts it, t_s - (phi_A + phi_B) / Omega"),
     )
     out = xr.Dataset(
         {
@@ -422,35 +481,42 @@ def passages(
     return out
 
 
+def _line(n, sx, sy, sxx, sxy, syy) -> tuple[float, float, float, float]:
+    """Least squares y = a + b x from power sums: (a, b, se(a), se(b)), the errors from the residual
+    variance; NaN where n < 3 or x does not vary."""
+    nan = math.nan
+    mx = sx / n
+    cxx, cxy, cyy = sxx - sx * sx / n, sxy - sx * sy / n, syy - sy * sy / n
+    if not (n > 2 and cxx > 0):
+        return nan, nan, nan, nan
+    b = cxy / cxx
+    res = max(cyy - b * cxy, 0.0) / (n - 2)
+    return sy / n - b * mx, b, math.sqrt(res * (1.0 / n + mx * mx / cxx)), math.sqrt(res / cxx)
+
+
 def _statistics(s: np.ndarray) -> dict[str, float]:
-    """Correlation, the t_s law and its errors, the dz slope and sigma from one threshold's power sums."""
+    """Correlation, the t_s and t_x laws and their errors, the dz slope and sigma from one variant's
+    power sums."""
     v = dict(zip(SUMS, s))
     n = v["n"]
     nan = math.nan
-    out = dict.fromkeys(
-        ("corr", "ts_mean", "t0", "t0_err", "slope", "slope_err", "m", "sigma", "sigma_err", "L_mean", "dz_mean"), nan
-    )
+    keys = ("corr", "ts_mean", "t0", "t0_err", "slope", "slope_err", "tx_mean", "x0", "x0_err", "xslope")
+    out = dict.fromkeys((*keys, "xslope_err", "m", "sigma", "sigma_err", "L_mean", "dz_mean"), nan)
     out["n"] = n
     if n < 1:
         return out
-    out.update(ts_mean=v["ts"] / n, L_mean=v["L"] / n, dz_mean=v["dz"] / n)
+    out.update(ts_mean=v["ts"] / n, tx_mean=v["tx"] / n, L_mean=v["L"] / n, dz_mean=v["dz"] / n)
     with np.errstate(invalid="ignore", divide="ignore"):
         c11 = v["w1w1"] - v["w1"] ** 2 / n
         c22 = v["w2w2"] - v["w2"] ** 2 / n
         c12 = v["w1w2"] - v["w1"] * v["w2"] / n
         out["corr"] = c12 / math.sqrt(c11 * c22) if c11 > 0 and c22 > 0 else nan
-        sxx = v["LL"] - v["L"] ** 2 / n
-        sxy = v["Lts"] - v["L"] * v["ts"] / n
-        syy = v["tsts"] - v["ts"] ** 2 / n
-        if n > 2 and sxx > 0:
-            b = sxy / sxx
-            res = max(syy - b * sxy, 0.0) / (n - 2)
-            out.update(
-                slope=b,
-                t0=out["ts_mean"] - b * out["L_mean"],
-                slope_err=math.sqrt(res / sxx),
-                t0_err=math.sqrt(res * (1.0 / n + out["L_mean"] ** 2 / sxx)),
-            )
+        for y, names in (
+            ("ts", ("t0", "slope", "t0_err", "slope_err")),
+            ("tx", ("x0", "xslope", "x0_err", "xslope_err")),
+        ):
+            law = _line(n, v["L"], v[y], v["LL"], v["L" + y], v[y + y])
+            out.update(zip(names, law))
         if v["LL"] > 0:
             m = v["Ldz"] / v["LL"]
             out["m"] = m
@@ -571,6 +637,8 @@ def layer_statistics(
         values = {
             "passage_corr": ([stats[k]["corr"] for k in pick], "1"),
             "transit_time": ([stats[k]["ts_mean"] for k in pick], "s"),
+            "transit_excess": ([stats[k]["tx_mean"] for k in pick], "s"),
+            "passage_slope": ([stats[k]["m"] for k in pick], "1"),
             "sigma_passage": ([stats[k]["sigma"] for k in pick], "1"),
             "layer_fraction": ([frac[k] for k in pick], "1"),
             "passages": ([stats[k]["n"] for k in pick], "1"),
@@ -617,6 +685,21 @@ def layer_statistics(
                 st["slope"], "s m-1", "slope of the least-squares law t_s = t0 + slope (w1 + w2)"
             ),
             "transit_slope_err_dem": scalar(st["slope_err"], "s m-1", "standard error of transit_slope_dem"),
+            "transit_excess_dem": scalar(
+                st["tx_mean"],
+                "s",
+                "mean time in the layer as the Monte Carlo counts it, t_x = t_s - (phi_A + phi_B) / Omega",
+            ),
+            "transit_excess_t0_dem": scalar(
+                st["x0"], "s", "intercept of the least-squares law t_x = t0 + slope (w1 + w2)"
+            ),
+            "transit_excess_t0_err_dem": scalar(st["x0_err"], "s", "standard error of transit_excess_t0_dem"),
+            "transit_excess_slope_dem": scalar(
+                st["xslope"], "s m-1", "slope of the least-squares law t_x = t0 + slope (w1 + w2)"
+            ),
+            "transit_excess_slope_err_dem": scalar(
+                st["xslope_err"], "s m-1", "standard error of transit_excess_slope_dem"
+            ),
             "passage_slope_dem": scalar(
                 st["m"], "1", "axial step per chord, sum (w1+w2) dz / sum (w1+w2)^2 (the model: tan alpha)"
             ),
