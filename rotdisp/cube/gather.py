@@ -80,8 +80,9 @@ def gather(
         source = ds.encoding.get("source", "dataset")
         p = contract.check(ds, source)
         if point is not None:
-            want = canonical_point(point, [d for d in GRID_DIMS if d in point])
-            if set(want) - set(p) - set(contract.dims) or not all(d in p and _same(d, p[d], want[d]) for d in want):
+            keys = [d for d in GRID_DIMS if d in contract.dims or (d in contract.optional_dims and d in point)]
+            want = canonical_point(point, keys)  # exactly the model's axes, and optional ones
+            if not all(d in p and _same(d, p[d], want[d]) for d in want):
                 raise ValueError(f"{source}: holds {point_label(p)} but was filed under grid point {point_label(want)}")
         entries.append((p, ds))
     if not entries:
