@@ -62,9 +62,10 @@ def gather(
     :func:`rotdisp.montecarlo.simulate`, :func:`open_run`, ...), checked against the model's
     contract, and ``point`` the grid point it was filed under (a dict with the model's axes, which
     must match the file's own attributes) or None to take the point from the file. ``dims``, if
-    given, must be the model's axes (and optional axes, :attr:`PointContract.optional_dims`). The
-    points must form the complete cross product of their axis values, each once, and agree in the
-    time grid and the run-wide constants. An optional axis that every file states becomes a
+    given, must be the model's axes (and optional axes,
+    :attr:`~rotdisp.points.contract.PointContract.optional_dims`). The points must form the
+    complete cross product of their axis values, each once, and agree in the time grid and the
+    run-wide constants. An optional axis that every file states becomes a
     dimension where the files differ in it, else a scalar variable of its one value (module
     docstring); stated by some files only, it is an error. Raises ``ValueError`` saying what is
     wrong, naming the file.
