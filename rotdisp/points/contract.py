@@ -222,6 +222,12 @@ MC_CONTRACT = PointContract(
     series={**SERIES, "avalanches": "1"},
     constants=("particles", "t_end", "radius", "rps"),
 )
+#: the Monte Carlo runs matched to the DEM, each with the Monte Carlo's contract on its own axes
+#: (:data:`rotdisp.points.grid.MODEL_DIMS`): model name -> (the files' ``model`` attribute, title)
+MC_VARIANTS = {
+    "mc_matched": ("montecarlo_matched", "Monte Carlo matched to the DEM"),
+    "mc_measured": ("montecarlo_measured", "Monte Carlo with the DEM's measured avalanche"),
+}
 #: the point contract of each model, by model name
 CONTRACTS = {
     "mc": MC_CONTRACT,
@@ -247,20 +253,11 @@ CONTRACTS = {
         constants=("particles",),
         cube_names={"rmsd_unit": "rmsd_cal_unit", "sigma": "sigma_cal", "sigma_err": "sigma_cal_err"},
     ),
-    "mc_matched": replace(
-        MC_CONTRACT,
-        model="mc_matched",
-        model_attr="montecarlo_matched",
-        title="Monte Carlo matched to the DEM",
-        dims=MODEL_DIMS["mc_matched"],
-    ),
-    "mc_measured": replace(
-        MC_CONTRACT,
-        model="mc_measured",
-        model_attr="montecarlo_measured",
-        title="Monte Carlo with the DEM's measured avalanche",
-        dims=MODEL_DIMS["mc_measured"],
-    ),
+    # the Monte Carlo's contract on the axes of each of its runs matched to the DEM
+    **{
+        model: replace(MC_CONTRACT, model=model, model_attr=model_attr, title=title, dims=MODEL_DIMS[model])
+        for model, (model_attr, title) in MC_VARIANTS.items()
+    },
     "p_fit": PointContract(
         model="p_fit",
         model_attr="mixing_fit",
