@@ -150,6 +150,32 @@ def _time_problems(ds: xr.Dataset) -> list[str]:
     return []
 
 
+def fit_contract(
+    model: str,
+    model_attr: str,
+    title: str,
+    *,
+    series: tuple[str, str],
+    fitted: tuple[str, str],
+    constants: tuple[str, ...],
+) -> PointContract:
+    """The contract of a value fitted on the DEM's points (:mod:`rotdisp.sweep.calibrate`): one
+    RMSD series [m^2] on t and the fitted value [1] with its standard error ``<fitted>_err`` [1],
+    on the axes of :data:`rotdisp.points.grid.MODEL_DIMS` [model]. ``series`` and ``fitted``: (the
+    name in the point file, the name in the cube; the error's is the cube name + ``_err``)."""
+    (rmsd, rmsd_cube), (value, value_cube) = series, fitted
+    return PointContract(
+        model=model,
+        model_attr=model_attr,
+        title=title,
+        dims=MODEL_DIMS[model],
+        series={rmsd: "m2"},
+        scalars={value: "1", f"{value}_err": "1"},
+        constants=constants,
+        cube_names={rmsd: rmsd_cube, value: value_cube, f"{value}_err": f"{value_cube}_err"},
+    )
+
+
 #: the DEM's flowing layer (rotdisp.dem.passages): scalars -> units, named as in the cube
 LAYER_SCALARS = {
     "passages_dem": "1",
@@ -243,30 +269,26 @@ CONTRACTS = {
         cube_names={"rmsd_se": "rmsd_dem_err", **{v: v for v in (*LAYER_SCALARS, *LAYER_FIELDS)}},
         stacked={"n_particles": ("1", "number of particles in the periodic cell")},
     ),
-    "cal": PointContract(
-        model="cal",
-        model_attr="calibration",
-        title="sigma calibration on the horizontal drum",
-        dims=MODEL_DIMS["cal"],
-        series={"rmsd_unit": "m2"},
-        scalars={"sigma": "1", "sigma_err": "1"},
+    "cal": fit_contract(
+        "cal",
+        "calibration",
+        "sigma calibration on the horizontal drum",
+        series=("rmsd_unit", "rmsd_cal_unit"),
+        fitted=("sigma", "sigma_cal"),
         constants=("particles",),
-        cube_names={"rmsd_unit": "rmsd_cal_unit", "sigma": "sigma_cal", "sigma_err": "sigma_cal_err"},
     ),
     # the Monte Carlo's contract on the axes of each of its runs matched to the DEM
     **{
         model: replace(MC_CONTRACT, model=model, model_attr=model_attr, title=title, dims=MODEL_DIMS[model])
         for model, (model_attr, title) in MC_VARIANTS.items()
     },
-    "p_fit": PointContract(
-        model="p_fit",
-        model_attr="mixing_fit",
-        title="partial mixing fitted to the DEM's RMSD",
-        dims=MODEL_DIMS["p_fit"],
-        series={"rmsd": "m2"},
-        scalars={"p_fit": "1", "p_fit_err": "1"},
+    "p_fit": fit_contract(
+        "p_fit",
+        "mixing_fit",
+        "partial mixing fitted to the DEM's RMSD",
+        series=("rmsd", "rmsd_mc_p_fit"),
+        fitted=("p_fit", "p_fit"),
         constants=("particles", "radius", "rps"),
-        cube_names={"rmsd": "rmsd_mc_p_fit", "p_fit": "p_fit", "p_fit_err": "p_fit_err"},
     ),
     "rtd": PointContract(
         model="rtd",
