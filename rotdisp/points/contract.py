@@ -202,42 +202,58 @@ LAYER_SCALARS = {
     "layer_axial_velocity_dem": "m s-1",
     "bed_axial_velocity_dem": "m s-1",
 }
+
+
+def on_dims(groups: Mapping[tuple[str, ...], Mapping[str, str]]) -> dict[str, tuple[tuple[str, ...], str]]:
+    """Variables on dims of their own, written by their dims: ``{dims: {name: units}}`` ->
+    ``{name: (dims, units)}``, in the order given (a :class:`PointContract`'s ``fields``)."""
+    return {name: (dims, units) for dims, names in groups.items() for name, units in names.items()}
+
+
+#: the flowing layer's figures at each threshold (``*_by_threshold_dem``) and rest time
+#: (``*_by_rest_dem``) of the layer criterion: name -> units
+LAYER_SENSITIVITY = {
+    "passage_corr": "1",
+    "transit_time": "s",
+    "sigma_passage": "1",
+    "layer_fraction": "1",
+    "passages": "1",
+}
 #: ... and its variables on dims of their own: name -> (dims, units)
-LAYER_FIELDS = {
-    "landing_density": (("w1_frac", "w2_frac"), "1"),
-    "landing_joint_density": (("w1_frac", "w2_frac"), "1"),
-    "landing_mean_dem": (("w1_frac",), "1"),
-    "entry_density_dem": (("w1_frac",), "1"),
-    "transit_time_binned_dem": (("chord_frac",), "s"),
-    "passage_dz_binned_dem": (("chord_frac",), "m"),
-    "passage_count_binned_dem": (("chord_frac",), "1"),
-    "velocity_profile_dem": (("layer_depth",), "m s-1"),
-    "velocity_profile_count_dem": (("layer_depth",), "1"),
-    "passage_corr_by_threshold_dem": (("layer_threshold",), "1"),
-    "transit_time_by_threshold_dem": (("layer_threshold",), "s"),
-    "sigma_passage_by_threshold_dem": (("layer_threshold",), "1"),
-    "layer_fraction_by_threshold_dem": (("layer_threshold",), "1"),
-    "passages_by_threshold_dem": (("layer_threshold",), "1"),
-    "passage_corr_by_rest_dem": (("layer_rest",), "1"),
-    "transit_time_by_rest_dem": (("layer_rest",), "s"),
-    "sigma_passage_by_rest_dem": (("layer_rest",), "1"),
-    "layer_fraction_by_rest_dem": (("layer_rest",), "1"),
-    "passages_by_rest_dem": (("layer_rest",), "1"),
-}
+LAYER_FIELDS = on_dims(
+    {
+        ("w1_frac", "w2_frac"): {"landing_density": "1", "landing_joint_density": "1"},
+        ("w1_frac",): {"landing_mean_dem": "1", "entry_density_dem": "1"},
+        ("chord_frac",): {
+            "transit_time_binned_dem": "s",
+            "passage_dz_binned_dem": "m",
+            "passage_count_binned_dem": "1",
+        },
+        ("layer_depth",): {"velocity_profile_dem": "m s-1", "velocity_profile_count_dem": "1"},
+        **{
+            (f"layer_{axis}",): {f"{name}_by_{axis}_dem": units for name, units in LAYER_SENSITIVITY.items()}
+            for axis in ("threshold", "rest")
+        },
+    }
+)
 #: the residence-time file's variables (:mod:`rotdisp.montecarlo.rtd`): name -> (dims, units)
-RTD_PROFILES = {
-    "rtd": (("kiln_length", "theta"), "1"),
-    "mean_residence": (("kiln_length",), "s"),
-    "mean_residence_se": (("kiln_length",), "s"),
-    "residence_var": (("kiln_length",), "s2"),
-    "d_ax": (("kiln_length",), "m2 s-1"),
-    "d_ax_se": (("kiln_length",), "m2 s-1"),
-    "peclet": (("kiln_length",), "1"),
-    "peclet_se": (("kiln_length",), "1"),
-    "exited": (("kiln_length",), "1"),
-    "plug_time": (("kiln_length",), "s"),
-    "d_ax_renewal": ((), "m2 s-1"),
-}
+RTD_PROFILES = on_dims(
+    {
+        ("kiln_length", "theta"): {"rtd": "1"},
+        ("kiln_length",): {
+            "mean_residence": "s",
+            "mean_residence_se": "s",
+            "residence_var": "s2",
+            "d_ax": "m2 s-1",
+            "d_ax_se": "m2 s-1",
+            "peclet": "1",
+            "peclet_se": "1",
+            "exited": "1",
+            "plug_time": "s",
+        },
+        (): {"d_ax_renewal": "m2 s-1"},
+    }
+)
 
 #: the Monte Carlo's point contract; the matched Monte Carlo's is the same on its own axes
 MC_CONTRACT = PointContract(
