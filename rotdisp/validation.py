@@ -182,6 +182,15 @@ def check_choice(name: str, value: str, choices: Collection[str]) -> str:
     return value
 
 
+def check_at_most(name: str, value: float, bound_name: str, bound: float, unit: str) -> None:
+    """Raise ``ValueError`` unless ``value`` <= ``bound``, the value of the parameter ``bound_name``
+    (the range (0, bound_name] of a field already known positive, e.g. dt_out <= t_end)."""
+    if value > bound:
+        raise ValueError(
+            f"{name} = {value!r} {unit} is out of range: allowed (0, {bound_name}] = (0, {bound:g}] [{unit}]"
+        )
+
+
 # ---------------------------------------------------------------- field metadata
 @dataclasses.dataclass(frozen=True)
 class Spec:

@@ -16,6 +16,7 @@ from rotdisp.montecarlo.params import MonteCarloParams
 from rotdisp.validation import (
     INT64_MAX,
     add_options,
+    check_at_most,
     check_fields,
     json_schema,
     param,
@@ -191,3 +192,10 @@ def test_every_field_of_the_three_parameter_classes_is_declared():
         assert list(specs(cls)) == [f.name for f in dataclasses.fields(cls)], cls
         for name, (_, spec) in specs(cls).items():
             assert spec.help and (spec.unit or spec.kind is str), (cls, name)
+
+
+def test_a_bound_by_another_parameter_names_both_and_keeps_the_bound_itself():
+    check_at_most("dt_out", 1.0, "t_end", 1.0, "s")  # the bound is allowed
+    with pytest.raises(ValueError) as err:
+        check_at_most("dt_out", 1.5, "t_end", 1.0, "s")
+    assert str(err.value) == "dt_out = 1.5 s is out of range: allowed (0, t_end] = (0, 1] [s]"

@@ -41,7 +41,7 @@ import numpy as np
 from rotdisp import geometry, paper
 from rotdisp.montecarlo import theory
 from rotdisp.montecarlo.params import MonteCarloParams
-from rotdisp.validation import check_fields, check_int, check_range, param
+from rotdisp.validation import check_at_most, check_fields, check_int, check_range, param
 
 DRIVES = ("paper", "kramers")
 #: largest number of kiln lengths of one residence-time run (its kernel keeps N x K exit times)
@@ -79,11 +79,7 @@ class KilnParams:
     def __post_init__(self):
         check_fields(self)
         geometry.tan_alpha(self.beta, self.gamma)  # gamma > beta
-        if self.discharge_depth > self.radius:
-            raise ValueError(
-                f"discharge_depth = {self.discharge_depth!r} m is out of range: "
-                f"allowed (0, R] = (0, {self.radius:g}] [m]"
-            )
+        check_at_most("discharge_depth", self.discharge_depth, "R", self.radius, "m")
         q_max = capacity(self)
         if self.feed_rate > q_max * (1.0 + 1e-12):  # round-off of a half-full bed's own rate
             raise ValueError(

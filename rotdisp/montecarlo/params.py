@@ -16,7 +16,7 @@ import numpy as np
 
 from rotdisp import geometry, paper
 from rotdisp.points.grid import time_grid
-from rotdisp.validation import INT64_MAX, check_fields, param
+from rotdisp.validation import INT64_MAX, check_at_most, check_fields, param
 
 #: the mixing models (:mod:`rotdisp.montecarlo`); the kernel knows them by their index here
 MIXING = ("perfect", "none", "partial", "tabulated")
@@ -132,10 +132,7 @@ class MonteCarloParams:
     def __post_init__(self):
         check_fields(self)
         geometry.tan_alpha(self.beta, self.gamma)  # gamma > beta
-        if self.dt_out > self.t_end:
-            raise ValueError(
-                f"dt_out = {self.dt_out!r} s is out of range: allowed (0, t_end] = (0, {self.t_end:g}] [s]"
-            )
+        check_at_most("dt_out", self.dt_out, "t_end", self.t_end, "s")
         ratio = self.t_end / self.dt_out
         if not ratio < MAX_OUTPUT_TIMES:
             raise ValueError(
