@@ -411,13 +411,25 @@ def add_options(
 
 
 def add_command(
-    sub, name: str, cls: Any, *, help: str, description: str, output: str, defaults: Mapping[str, Any] | None = None
+    sub,
+    name: str,
+    cls: Any,
+    *,
+    help: str,
+    description: str,
+    output: str,
+    defaults: Mapping[str, Any] | None = None,
+    output_required: bool = True,
 ) -> argparse.ArgumentParser:
     """Subcommand ``name`` of the ``sub`` parsers: the :func:`add_options` of ``cls`` (with
-    ``defaults``), then a required ``-o/--output`` whose help is ``output``; returns its parser."""
+    ``defaults``), then ``-o/--output`` (required unless ``output_required`` is False: default
+    None) whose help is ``output``; returns its parser."""
     parser = sub.add_parser(name, help=help, description=description)
     add_options(parser, cls, defaults=defaults)
-    parser.add_argument("-o", "--output", required=True, help=output)
+    if output_required:
+        parser.add_argument("-o", "--output", required=True, help=output)
+    else:
+        parser.add_argument("-o", "--output", default=None, help=output)
     return parser
 
 

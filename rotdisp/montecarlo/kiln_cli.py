@@ -15,17 +15,19 @@ PRINTED_ROWS = 11
 def add_parser(sub) -> None:
     """Register ``rotdisp kiln`` on the sub-parsers ``sub`` (:func:`rotdisp.cli.build_parser`)."""
     from rotdisp.montecarlo.kiln import KilnParams
-    from rotdisp.validation import add_options
+    from rotdisp.validation import add_command
 
-    p = sub.add_parser(
+    p = add_command(
+        sub,
         "kiln",
+        KilnParams,
         help="bed depth along a kiln for a feed rate (Kramers-Croockewit)",
         description="Bed depth h(z) along a rotary kiln from the Kramers-Croockewit (Saeman) equation "
         "Q = (4/3) pi n W(h)^3 [tan alpha - cot gamma dh/dz], z from the feed end (0) to the discharge "
         "end (L), integrated upstream from the discharge depth. SI units; angles in degrees.",
+        output="NetCDF file for the whole profile (optional)",
+        output_required=False,
     )
-    add_options(p, KilnParams)
-    p.add_argument("-o", "--output", default=None, help="NetCDF file for the whole profile (optional)")
     p.set_defaults(func=run)
 
 
