@@ -28,6 +28,13 @@ ENV = {**os.environ, "PATH": f"{Path(sys.executable).parent}{os.pathsep}{os.envi
 TINY_DEM = "--radius 0.03 --length 0.012 --settle 0.1 --warmup 0.04 --duration 0.1 --dt-out 0.02".split()
 
 
+#: valid inputs of a tiny Monte Carlo run (``rotdisp.montecarlo.MonteCarloParams``, ``simulate``), for the
+#: tests that change one of them
+MC_GOOD = dict(
+    fill=0.26, beta=7.5, gamma=28.0, mixing="perfect", sigma=0.0, particles=10, seed=1, t_end=1.0, dt_out=0.1
+)
+
+
 #: small bins of the flowing layer's coordinates for synthetic DEM point files (:func:`layer_variables`)
 #: (w1_frac, w2_frac: the analysis's 20 bins of [0, 1], whose centres a landing table must have)
 LAYER_COORDS = {"w1_frac": 20, "w2_frac": 20, "chord_frac": 2, "layer_depth": 4, "layer_threshold": 3, "layer_rest": 3}

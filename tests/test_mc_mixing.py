@@ -22,7 +22,7 @@ import numba
 import numpy as np
 import pytest
 import xarray as xr
-from helpers import serial_numba
+from helpers import MC_GOOD, serial_numba
 from test_mc_model import PAPER, TAU, Z, assert_within, run
 
 from rotdisp import montecarlo as mc
@@ -262,18 +262,7 @@ def test_new_models_are_bitwise_independent_of_the_thread_count(tmp_path):
             np.testing.assert_array_equal(kernel.moments(params), ref)
 
 
-GOOD = dict(
-    fill=0.26,
-    beta=7.5,
-    gamma=28.0,
-    mixing="partial",
-    sigma=0.0,
-    particles=10,
-    seed=1,
-    t_end=1.0,
-    dt_out=0.1,
-    mixing_p=0.5,
-)
+GOOD = {**MC_GOOD, "mixing": "partial", "mixing_p": 0.5}
 
 
 @pytest.mark.parametrize(

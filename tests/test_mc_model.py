@@ -12,7 +12,7 @@ import math
 import numba
 import numpy as np
 import pytest
-from helpers import serial_numba
+from helpers import MC_GOOD, serial_numba
 
 from rotdisp import geometry, montecarlo as mc
 from rotdisp.montecarlo import kernel, reference, theory
@@ -168,7 +168,8 @@ def test_reproducible_for_any_thread_count():
 
 
 def test_dataset_layout_units_and_provenance():
-    ds = mc.simulate(0.26, 7.5, 28.0, "perfect", 0.0, 1000, 1, 120.0, 0.12)
+    args = {**MC_GOOD, "particles": 1000, "t_end": 120.0, "dt_out": 0.12}
+    ds = mc.simulate(**args)
     assert ds.sizes["t"] == 1001 and ds.t.values[-1] == pytest.approx(120.0)
     np.testing.assert_allclose(ds.tn.values, ds.t.values / 12.0)
     for name in ["t", "tn", "rmsd", "mean_dz", "rmsd_se", "mean_dz_se"]:
@@ -176,24 +177,10 @@ def test_dataset_layout_units_and_provenance():
     assert ds.rmsd.attrs["units"] == "m2" and ds.mean_dz.attrs["units"] == "m" and ds.t.attrs["units"] == "s"
     assert ds.rmsd.values[0] == 0.0 and ds.mean_dz.values[0] == 0.0
     assert np.all(np.isfinite(ds.rmsd.values)) and np.all(ds.rmsd.values[1:] > 0)
-    for key, value in dict(
-        fill=0.26,
-        beta=7.5,
-        gamma=28.0,
-        mixing="perfect",
-        sigma=0.0,
-        particles=1000,
-        seed=1,
-        t_end=120.0,
-        dt_out=0.12,
-        radius=0.05,
-    ).items():
+    for key, value in {**args, "radius": 0.05}.items():
         assert ds.attrs[key] == value, key
     assert ds.attrs["tan_alpha"] == pytest.approx(geometry.tan_alpha(7.5, 28.0))
     assert ds.attrs["rotdisp_version"] and ds.attrs["Conventions"].startswith("CF")
-
-
-GOOD = dict(fill=0.26, beta=7.5, gamma=28.0, mixing="perfect", sigma=0.0, particles=10, seed=1, t_end=1.0, dt_out=0.1)
 
 
 @pytest.mark.parametrize(
@@ -220,9 +207,9 @@ GOOD = dict(fill=0.26, beta=7.5, gamma=28.0, mixing="perfect", sigma=0.0, partic
 )
 def test_bad_input_is_refused_with_its_name(key, value):
     with pytest.raises(ValueError, match=rf"^{key}\b"):
-        mc.MonteCarloParams(**{**GOOD, key: value})
+        mc.MonteCarloParams(**{**MC_GOOD, key: value})
     with pytest.raises(ValueError, match=rf"^{key}\b"):
-        mc.simulate(**{**GOOD, key: value})
+        mc.simulate(**{**MC_GOOD, key: value})
 
 
 def test_the_tolerance_can_fail():

@@ -44,22 +44,19 @@ def test_the_measured_monte_carlo_is_the_dem_points_avalanche_and_nothing_fitted
     path = write(dem, tmp_path / "dem.nc")
     out = calibrate.write_measured(path, tmp_path / "measured.nc", t_end=6.0, **MC)
     ds = cube.open_run(out)
-    assert cube.CONTRACTS["mc_measured"].check(ds) == dict(fill=0.26, beta=7.5, length=0.012)
-    assert (ds.attrs["mc_fill"], ds.attrs["mc_gamma"], ds.attrs["mixing"]) == (0.23, 29.0, "tabulated")
-    assert (ds.attrs["mc_sigma"], ds.attrs["mc_transit_t0"], ds.attrs["mc_transit_slope"]) == (0.03, 0.4, 12.0)
+    point = dict(fill=0.26, beta=7.5, length=0.012)
+    assert cube.CONTRACTS["mc_measured"].check(ds) == point
+    # the DEM point's measured gamma, fill and avalanche, nothing fitted: in the attributes and the run
+    measured = dict(fill=0.23, gamma=29.0, mixing="tabulated", sigma=0.03, transit_t0=0.4, transit_slope=12.0)
+    assert {k: ds.attrs[k if k == "mixing" else f"mc_{k}"] for k in measured} == measured
     direct = simulate(
-        fill=0.23,
         beta=7.5,
-        gamma=29.0,
-        mixing="tabulated",
-        sigma=0.03,
-        particles=2000,
-        seed=cube.point_seed(9, dict(fill=0.26, beta=7.5, length=0.012)),
+        particles=MC["particles"],
+        seed=cube.point_seed(9, point),
         t_end=6.0,
         dt_out=DT,
         landing_table=str(path),
-        transit_t0=0.4,
-        transit_slope=12.0,
+        **measured,
     )
     np.testing.assert_array_equal(ds["rmsd"].values, direct["rmsd"].values)
     assert np.all(np.isfinite(ds["rmsd"].values)) and ds["rmsd"].values[-1] > 0
