@@ -61,6 +61,28 @@ def imports(path: Path):
     return out
 
 
+def private_attributes(path: Path):
+    """(line, module, name) for every private name read as an attribute of an imported ``rotdisp``
+    module (``from rotdisp.dem import plots`` ... ``plots._x``; ``import rotdisp.dem.plots as p`` ... ``p._x``)."""
+    tree = ast.parse(path.read_text(), str(path))
+    bound = {}
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            bound |= {a.asname: a.name for a in node.names if a.asname and a.name.split(".")[0] == "rotdisp"}
+        elif isinstance(node, ast.ImportFrom) and node.level == 0 and (node.module or "").split(".")[0] == "rotdisp":
+            subs = {a.asname or a.name: f"{node.module}.{a.name}" for a in node.names}
+            bound |= {k: m for k, m in subs.items() if is_module(m)}
+    return [
+        (node.lineno, bound[node.value.id], node.attr)
+        for node in ast.walk(tree)
+        if isinstance(node, ast.Attribute)
+        and isinstance(node.value, ast.Name)
+        and node.value.id in bound
+        and node.attr.startswith("_")
+        and not node.attr.startswith("__")
+    ]
+
+
 SOURCES = sorted(ROOT.rglob("*.py"))
 EDGES = [(module_name(f), line, target, names) for f in SOURCES for line, target, names in imports(f)]
 
@@ -116,12 +138,24 @@ def test_no_private_name_is_imported_from_another_module():
     assert private == []
 
 
+def test_no_private_name_of_another_module_is_read_as_its_attribute():
+    private = [
+        f"{module_name(f)}:{line} reads {n} of {t}"
+        for f in SOURCES
+        for line, t, n in private_attributes(f)
+        if t != module_name(f)
+    ]
+    assert private == []
+
+
 def test_the_checks_find_what_they_look_for(tmp_path):
     """The helpers above see a function-level import, a private name and a sub-module import."""
     src = tmp_path / "m.py"
     src.write_text("def f():\n    from rotdisp.dem.rmsd import _x, y\n    from rotdisp.dem import plots\n")
     assert imports(src) == [(2, "rotdisp.dem.rmsd", ("_x", "y")), (3, "rotdisp.dem", ()), (3, "rotdisp.dem.plots", ())]
     assert unit_of("rotdisp.dem.plots") == "dem" and unit_of("rotdisp") == "__init__"
+    src.write_text("import rotdisp.dem.rmsd as r\nfrom rotdisp.dem import plots\nplots._c(r._x, r.y, plots.__doc__)\n")
+    assert private_attributes(src) == [(3, "rotdisp.dem.plots", "_c"), (3, "rotdisp.dem.rmsd", "_x")]
 
 
 @pytest.mark.parametrize("package", sorted(MODULE_ROLES))

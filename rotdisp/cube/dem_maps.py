@@ -84,7 +84,7 @@ def displacement_map(points, *, beta: float | None = None):
             shading="flat",
         )
         fig.colorbar(mesh, ax=ax, label="mean axial displacement (mm)")
-        plots._cylinder(ax, float(ds.attrs["radius"]))
+        plots.draw_cylinder(ax, float(ds.attrs["radius"]))
         measured = f" (bed {float(ds['fill']):.3f})" if "fill" in ds.variables else ""
         n = ds.attrs.get("n_particles", "?")
         ax.set_title(

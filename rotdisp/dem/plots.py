@@ -47,7 +47,8 @@ def save_figure(fig: Figure, path: str | PathLike) -> Path:
     return io.save_figure(fig, path, DPI)
 
 
-def _cylinder(ax, radius: float) -> None:
+def draw_cylinder(ax, radius: float) -> None:
+    """The cylinder's cross-section of ``radius`` [m] on ``ax``: its wall, equal axes x, y [m] just beyond it."""
     ax.add_patch(Circle((0.0, 0.0), radius, fill=False, color="k", lw=1.0))
     pad = 1.08 * radius
     ax.set_xlim(-pad, pad)
@@ -258,7 +259,7 @@ def plot_displacement_map(dmap: xr.DataArray, path: str | PathLike, radius: floa
     ax = fig.add_subplot()
     mesh = ax.pcolormesh(xe, ye, np.ma.masked_invalid(dmap.values), cmap="viridis", shading="flat")
     fig.colorbar(mesh, ax=ax, label="mean axial displacement (m)")
-    _cylinder(ax, radius)
+    draw_cylinder(ax, radius)
     obs = dmap.attrs.get("observation", float("nan"))
     ax.set_title(f"after {obs:g} s, {b * 1e3:g} mm bins, {dmap.attrs.get('windows', '?')} windows")
     return save_figure(fig, path)
@@ -312,6 +313,6 @@ def plot_surface(surface: xr.Dataset, path: str | PathLike) -> Path:
         lw=1,
         label=f"psi = {float(surface['psi']):.2f} deg, gamma = {float(surface['gamma']):.2f} deg",
     )
-    _cylinder(ax, radius)
+    draw_cylinder(ax, radius)
     ax.legend(loc="lower left", fontsize=7)
     return save_figure(fig, path)
