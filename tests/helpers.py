@@ -144,3 +144,79 @@ def assert_units_and_long_names(ds, units=MC_CUBE_UNITS):
         assert ds[name].attrs["units"] == unit, name
     for name in ds.variables:
         assert ds[name].attrs.get("long_name"), name
+
+
+# ---------------------------------------------------------------- the Monte Carlo's statistical tests
+#: the bound of a statistical comparison: Z standard errors per compared value (tests/test_mc_model.py)
+Z = 5.0
+#: particles of a statistical run (:func:`run_mc`)
+MC_PARTICLES = 100_000
+#: the paper's inclination and angle of repose [degree]
+PAPER = dict(beta=7.5, gamma=28.0)
+#: half a revolution at n = 1/12 rps [s]
+TAU = 6.0
+
+
+def run_mc(fill=0.5, mixing="perfect", sigma=0.0, seed=1, t_end=60.0, dt_out=0.25, particles=MC_PARTICLES, **kw):
+    """``rotdisp.montecarlo.simulate`` at the paper's beta and gamma unless ``kw`` names them."""
+    from rotdisp.montecarlo import simulate
+
+    kw = {**PAPER, **kw}
+    return simulate(fill, kw.pop("beta"), kw.pop("gamma"), mixing, sigma, particles, seed, t_end, dt_out, **kw)
+
+
+def assert_within(estimate, se, exact, z=Z):
+    """|estimate - exact| <= z se elementwise (where se > 0); reports the worst z-score."""
+    estimate, se, exact = map(np.asarray, (estimate, se, exact))
+    assert np.all(se > 0), "standard error must be positive where compared"
+    score = np.abs(estimate - exact) / se
+    assert score.max() <= z, f"max z-score {score.max():.2f} at index {score.argmax()}"
+
+
+def perfect_table(n):
+    """A landing table of Eq. 9 binned: 2 x at the bin centres in every row (the bin average of 2 x)."""
+    from rotdisp.montecarlo import landing
+
+    return np.tile(2.0 * landing.uniform_centres(n), (n, 1))
+
+
+def diagonal_table(n):
+    """A landing table with w2 in the bin of w1: density n on the diagonal."""
+    return np.eye(n) * n
+
+
+# ---------------------------------------------------------------- synthetic DEM point files
+#: the Monte Carlo options of the calibration's tests (``rotdisp.sweep.calibrate``)
+CAL_MC = dict(particles=2000, base_seed=9, radius=0.05, rps=1 / 12)
+#: the lag interval [s] and the number of lags of :func:`dem_point` (lags 0 .. 6 s)
+POINT_DT = 0.5
+POINT_N_T = 13
+
+
+def dem_point(rmsd, segments, *, beta=0.0, fill_measured=0.24, gamma=27.5, fill=0.26, length=0.012):
+    """A DEM point file (the point contract) with the given RMSD and per-segment curves on
+    :data:`POINT_N_T` lags of :data:`POINT_DT`, and the flowing layer's variables (:func:`layer_variables`)."""
+    from rotdisp import cube
+
+    layer, layer_coords = layer_variables()
+    t = cube.time_grid(POINT_DT, POINT_N_T)
+    z = np.zeros(POINT_N_T)
+    ds = xr.Dataset(
+        {
+            "rmsd": ("t", rmsd, {"units": "m2", "long_name": "RMSD"}),
+            "rmsd_se": ("t", z, {"units": "m2", "long_name": "se"}),
+            "mean_dz": ("t", z, {"units": "m", "long_name": "mean"}),
+            "mean_dz_se": ("t", z, {"units": "m", "long_name": "se"}),
+            "rmsd_segment": (("segment", "t"), np.asarray(segments), {"units": "m2", "long_name": "per segment"}),
+            "gamma": ((), gamma, {"units": "degree", "long_name": "gamma"}),
+            "fill": ((), fill_measured, {"units": "1", "long_name": "fill"}),
+            "axial_velocity": ((), 0.0, {"units": "m s-1", "long_name": "v"}),
+            **layer,
+        },
+        coords={"t": ("t", t, {"units": "s", "long_name": "lag"}), **layer_coords},
+        attrs=dem_point_attrs(
+            dt_out=POINT_DT, fill=fill, beta=beta, length=length, segment=6.0, segments=len(segments), n_particles=878
+        ),
+    )
+    assert cube.CONTRACTS["dem"].problems(ds) == []
+    return ds

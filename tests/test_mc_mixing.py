@@ -22,8 +22,7 @@ import numba
 import numpy as np
 import pytest
 import xarray as xr
-from helpers import MC_GOOD, serial_numba
-from test_mc_model import PAPER, TAU, Z, assert_within, run
+from helpers import MC_GOOD, PAPER, TAU, Z, assert_within, diagonal_table, perfect_table, run_mc as run, serial_numba
 
 from rotdisp import montecarlo as mc
 from rotdisp.montecarlo import kernel, landing, reference, theory
@@ -48,16 +47,6 @@ def write_table(path, density, x1=None, x2=None):
     )
     ds.to_netcdf(path)
     return str(path)
-
-
-def perfect_table(n):
-    """Eq. 9 binned: 2 x at the bin centres in every row (the bin average of 2 x)."""
-    return np.tile(2.0 * landing.uniform_centres(n), (n, 1))
-
-
-def diagonal_table(n):
-    """w2 in the bin of w1: density n on the diagonal."""
-    return np.eye(n) * n
 
 
 # ------------------------------------------------------------------ perfect and none unchanged

@@ -12,28 +12,10 @@ import math
 import numba
 import numpy as np
 import pytest
-from helpers import MC_GOOD, serial_numba
+from helpers import MC_GOOD, MC_PARTICLES as N, PAPER, TAU, Z, assert_within, run_mc as run, serial_numba
 
 from rotdisp import geometry, montecarlo as mc
 from rotdisp.montecarlo import kernel, reference, theory
-
-Z = 5.0
-N = 100_000
-PAPER = dict(beta=7.5, gamma=28.0)
-TAU = 6.0  # half a revolution at n = 1/12 rps [s]
-
-
-def run(fill=0.5, mixing="perfect", sigma=0.0, seed=1, t_end=60.0, dt_out=0.25, particles=N, **kw):
-    kw = {**PAPER, **kw}
-    return mc.simulate(fill, kw.pop("beta"), kw.pop("gamma"), mixing, sigma, particles, seed, t_end, dt_out, **kw)
-
-
-def assert_within(estimate, se, exact, z=Z):
-    """|estimate - exact| <= z se elementwise (where se > 0); reports the worst z-score."""
-    estimate, se, exact = map(np.asarray, (estimate, se, exact))
-    assert np.all(se > 0), "standard error must be positive where compared"
-    score = np.abs(estimate - exact) / se
-    assert score.max() <= z, f"max z-score {score.max():.2f} at index {score.argmax()}"
 
 
 @pytest.mark.parametrize("mixing", ["perfect", "none"])

@@ -2,45 +2,13 @@
 
 import math
 
-import helpers
 import numpy as np
 import pytest
-import xarray as xr
-from helpers import dem_point_attrs
+from helpers import CAL_MC as MC, POINT_DT as DT, POINT_N_T as N_T, dem_point
 
 from rotdisp import cube
 from rotdisp.montecarlo import simulate
 from rotdisp.sweep import calibrate
-
-MC = dict(particles=2000, base_seed=9, radius=0.05, rps=1 / 12)
-DT = 0.5
-N_T = 13  # lags 0 .. 6 s
-LAYER = helpers.layer_variables()
-
-
-def dem_point(rmsd, segments, *, beta=0.0, fill_measured=0.24, gamma=27.5, fill=0.26, length=0.012):
-    """A DEM point file (the point contract) with the given RMSD and per-segment curves."""
-    t = cube.time_grid(DT, N_T)
-    z = np.zeros(N_T)
-    ds = xr.Dataset(
-        {
-            "rmsd": ("t", rmsd, {"units": "m2", "long_name": "RMSD"}),
-            "rmsd_se": ("t", z, {"units": "m2", "long_name": "se"}),
-            "mean_dz": ("t", z, {"units": "m", "long_name": "mean"}),
-            "mean_dz_se": ("t", z, {"units": "m", "long_name": "se"}),
-            "rmsd_segment": (("segment", "t"), np.asarray(segments), {"units": "m2", "long_name": "per segment"}),
-            "gamma": ((), gamma, {"units": "degree", "long_name": "gamma"}),
-            "fill": ((), fill_measured, {"units": "1", "long_name": "fill"}),
-            "axial_velocity": ((), 0.0, {"units": "m s-1", "long_name": "v"}),
-            **LAYER[0],
-        },
-        coords={"t": ("t", t, {"units": "s", "long_name": "lag"}), **LAYER[1]},
-        attrs=dem_point_attrs(
-            dt_out=DT, fill=fill, beta=beta, length=length, segment=6.0, segments=len(segments), n_particles=878
-        ),
-    )
-    assert cube.CONTRACTS["dem"].problems(ds) == []
-    return ds
 
 
 def unit_curve(**kw):

@@ -5,8 +5,7 @@ analysis writes (landing_density, transit_t0_dem, transit_slope_dem, sigma_passa
 import numpy as np
 import pytest
 import xarray as xr
-from test_mc_mixing import diagonal_table, perfect_table
-from test_sweep_calibrate import DT, MC, N_T, dem_point
+from helpers import CAL_MC as MC, POINT_DT as DT, POINT_N_T as N_T, dem_point, diagonal_table, perfect_table
 
 from rotdisp import cube
 from rotdisp.montecarlo import landing, simulate
