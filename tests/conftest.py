@@ -6,7 +6,8 @@ Select a profile explicitly with ``HYPOTHESIS_PROFILE=ci|dev``.
 
 Tiers: the tests in :data:`SLOW` are marked ``slow``, from their measured durations, so that
 ``pytest -m "not slow"`` is a fast loop (under 2 minutes on this 2-core machine) and ``pytest`` the
-whole suite. Shared helpers live in ``tests/helpers.py``.
+whole suite. Shared helpers live in ``tests/helpers.py`` (the figure tests' synthetic cube in
+``tests/synthetic.py``); no test file imports another.
 """
 
 import os

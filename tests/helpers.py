@@ -185,6 +185,25 @@ def diagonal_table(n):
     return np.eye(n) * n
 
 
+def write_table(path, density, x1=None, x2=None):
+    """A landing-table file as the DEM analysis writes it: landing_density(w1_frac, w2_frac)."""
+    from rotdisp.montecarlo import landing
+
+    density = np.asarray(density, dtype=float)
+    n1, n2 = density.shape
+    x1 = landing.uniform_centres(n1) if x1 is None else x1
+    x2 = landing.uniform_centres(n2) if x2 is None else x2
+    ds = xr.Dataset(
+        {"landing_density": (landing.DIMS, density, {"units": "1", "long_name": "density of w2/W given w1/W"})},
+        coords={
+            "w1_frac": ("w1_frac", x1, {"units": "1", "long_name": "w1 / W, bin centre"}),
+            "w2_frac": ("w2_frac", x2, {"units": "1", "long_name": "w2 / W, bin centre"}),
+        },
+    )
+    ds.to_netcdf(path)
+    return str(path)
+
+
 # ---------------------------------------------------------------- synthetic DEM point files
 #: the Monte Carlo options of the calibration's tests (``rotdisp.sweep.calibrate``)
 CAL_MC = dict(particles=2000, base_seed=9, radius=0.05, rps=1 / 12)

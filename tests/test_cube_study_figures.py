@@ -4,7 +4,7 @@ import math
 
 import numpy as np
 import pytest
-from test_cube_dem_figures import synthetic_cube
+from synthetic import synthetic_cube
 
 from rotdisp import cube
 from rotdisp.cube import kiln_figures, study_figures

@@ -6,6 +6,7 @@ import sys
 import numpy as np
 import pytest
 import xarray as xr
+from helpers import perfect_table, write_table
 
 from rotdisp import montecarlo as mc
 from rotdisp.cli import main
@@ -84,8 +85,6 @@ def test_help_lists_every_option_with_its_unit(capsys):
 
 
 def test_mc_runs_the_new_mixing_models_and_the_layer_time_as_the_api(tmp_path):
-    from test_mc_mixing import perfect_table, write_table
-
     table = write_table(tmp_path / "table.nc", perfect_table(20))
     for extra, kw in (
         (["--mixing", "partial", "--mixing-p", "1/3"], dict(mixing="partial", mixing_p=1 / 3)),

@@ -22,7 +22,18 @@ import numba
 import numpy as np
 import pytest
 import xarray as xr
-from helpers import MC_GOOD, PAPER, TAU, Z, assert_within, diagonal_table, perfect_table, run_mc as run, serial_numba
+from helpers import (
+    MC_GOOD,
+    PAPER,
+    TAU,
+    Z,
+    assert_within,
+    diagonal_table,
+    perfect_table,
+    run_mc as run,
+    serial_numba,
+    write_table,
+)
 
 from rotdisp import montecarlo as mc
 from rotdisp.montecarlo import kernel, landing, reference, theory
@@ -30,23 +41,6 @@ from rotdisp.montecarlo.rng import stream
 
 GOLDEN = Path(__file__).parent / "data" / "mc_golden_5d02026.json"
 N = 100_000
-
-
-def write_table(path, density, x1=None, x2=None):
-    """A landing-table file as the DEM analysis writes it: landing_density(w1_frac, w2_frac)."""
-    density = np.asarray(density, dtype=float)
-    n1, n2 = density.shape
-    x1 = landing.uniform_centres(n1) if x1 is None else x1
-    x2 = landing.uniform_centres(n2) if x2 is None else x2
-    ds = xr.Dataset(
-        {"landing_density": (landing.DIMS, density, {"units": "1", "long_name": "density of w2/W given w1/W"})},
-        coords={
-            "w1_frac": ("w1_frac", x1, {"units": "1", "long_name": "w1 / W, bin centre"}),
-            "w2_frac": ("w2_frac", x2, {"units": "1", "long_name": "w2 / W, bin centre"}),
-        },
-    )
-    ds.to_netcdf(path)
-    return str(path)
 
 
 # ------------------------------------------------------------------ perfect and none unchanged

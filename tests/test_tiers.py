@@ -33,3 +33,16 @@ def test_the_table_marks_every_parameter_of_a_function_and_every_test_of_a_file(
     ]
     conftest.pytest_collection_modifyitems(None, items)
     assert [i.marks for i in items] == [["slow"], ["slow"], [], ["slow"], []]
+
+
+def test_no_test_file_imports_another():
+    """What test files share lives in tests/helpers.py (or tests/synthetic.py), not in a test file."""
+    imported = [
+        f"{path.name}:{node.lineno} imports {name}"
+        for path in sorted((ROOT / "tests").glob("*.py"))
+        for node in ast.walk(ast.parse(path.read_text()))
+        if isinstance(node, (ast.Import, ast.ImportFrom))
+        for name in ([a.name for a in node.names] if isinstance(node, ast.Import) else [node.module or ""])
+        if name.split(".")[0].startswith("test_")
+    ]
+    assert imported == []
