@@ -37,24 +37,24 @@ def one_thread_module():
 
 
 #: tests (file::function, every parameter of it; or a whole file) that take more than SLOW_S seconds:
-#: setup + call + teardown from ``CI=true pytest --durations=0`` of the whole suite (804 tests, 212 s,
-#: 2026-12-17, this 2-core machine under the heavy lock, kernels cached). A test that shares a module
-#: fixture with a slow one is slow too (deselecting one moves the fixture's cost to the next): it is
-#: listed with the fixture's cost.
+#: setup + call + teardown from ``CI=true pytest --durations=0`` of the whole suite (1103 tests, 211 s,
+#: 2026-12-17, this 2-core machine under the heavy lock, load average 1.6, kernels cached). A test that
+#: shares a module fixture with a slow one is slow too (deselecting one moves the fixture's cost to the
+#: next): it is listed with the fixture's cost.
 SLOW_S = 3.0
-SWEEP_FIXTURE_S = 12.2  # tests/test_workflow.py's tiny sweep, end to end (its first test's setup)
+SWEEP_FIXTURE_S = 12.8  # tests/test_workflow.py's tiny sweep, end to end (its first test's setup)
 SLOW: dict[str, float] = {
-    "tests/test_workflow_dem.py": 61.2,  # the tiny DEM grid end to end, a killed DEM job resumed, bad blocks
-    "tests/test_cli_errors.py::test_every_option_refuses_bad_values": 39.0,  # every option of every command
-    "tests/test_workflow.py::test_adding_one_grid_value_runs_only_its_points_then_the_cube_and_the_figures": 12.8,
-    "tests/test_workflow.py::test_a_failed_cube_job_keeps_the_last_good_cube": 10.1,
+    "tests/test_workflow_dem.py": 72.1,  # the tiny DEM grid end to end, a killed DEM job resumed, bad blocks
+    "tests/test_workflow.py::test_adding_one_grid_value_runs_only_its_points_then_the_cube_and_the_figures": 13.6,
+    "tests/test_workflow.py::test_a_failed_cube_job_keeps_the_last_good_cube": 7.5,
+    "tests/test_workflow.py::test_no_room_for_snakemakes_backup_of_the_old_cube_is_one_line_naming_it_and_keeps_it": 4.2,  # noqa: E501
     "tests/test_workflow.py::test_cube_dimensions_coordinates_and_units": SWEEP_FIXTURE_S,
     "tests/test_workflow.py::test_cube_values_are_finite_and_provenance_is_complete": SWEEP_FIXTURE_S,
     "tests/test_workflow.py::test_one_grid_point_equals_a_direct_simulate_call_with_its_seed": SWEEP_FIXTURE_S,
     "tests/test_workflow.py::test_results_layout_one_file_per_point_one_log_and_benchmark_per_slice": SWEEP_FIXTURE_S,
     "tests/test_workflow.py::test_second_run_does_nothing": SWEEP_FIXTURE_S,
     "tests/test_workflow.py::test_report_has_the_figures_and_their_captions": SWEEP_FIXTURE_S,
-    "tests/test_dem_threads.py::test_state_is_bitwise_independent_of_the_thread_count": 3.3,
+    "tests/test_packaging.py::test_wheel_installs_and_runs_in_a_fresh_venv": 3.5,  # a fresh venv, the wheel installed
 }
 
 
