@@ -338,3 +338,13 @@ def test_same_seed_runs_collapse_exactly_under_eq12_scaling():
     assert math.isclose(
         raw[1, -1] / raw[0, -1], (geometry.tan_alpha(2.5, 32.0) / geometry.tan_alpha(2.5, 24.0)) ** 2, rel_tol=1e-9
     )
+
+
+def test_every_model_has_one_contract_with_its_names_and_axes_in_the_gathering_order():
+    from rotdisp.points.contract import MODEL_NAMES
+    from rotdisp.points.grid import MODEL_DIMS
+
+    assert list(cube.CONTRACTS) == list(MODEL_NAMES)
+    for model, c in cube.CONTRACTS.items():
+        assert (c.model, c.model_attr, c.title) == (model, *MODEL_NAMES[model])
+        assert c.dims == MODEL_DIMS.get(model, MODEL_DIMS["mc"])  # the residence times: the Monte Carlo's points

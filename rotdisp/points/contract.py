@@ -29,7 +29,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from os import PathLike
 from pathlib import Path
 
@@ -150,25 +150,35 @@ def _time_problems(ds: xr.Dataset) -> list[str]:
     return []
 
 
-def fit_contract(
-    model: str,
-    model_attr: str,
-    title: str,
-    *,
-    series: tuple[str, str],
-    fitted: tuple[str, str],
-    constants: tuple[str, ...],
-) -> PointContract:
+#: each model's point files: model name -> (their ``model`` attribute, the model's name in the cube's
+#: long names), in the order the cube gathers them
+MODEL_NAMES = {
+    "mc": ("montecarlo", "Monte Carlo model"),
+    "dem": ("dem", "DEM"),
+    "cal": ("calibration", "sigma calibration on the horizontal drum"),
+    "mc_matched": ("montecarlo_matched", "Monte Carlo matched to the DEM"),
+    "mc_measured": ("montecarlo_measured", "Monte Carlo with the DEM's measured avalanche"),
+    "p_fit": ("mixing_fit", "partial mixing fitted to the DEM's RMSD"),
+    "rtd": ("montecarlo_rtd", "Monte Carlo residence times"),
+}
+
+
+def model_contract(model: str, *, dims: tuple[str, ...] | None = None, **spec) -> PointContract:
+    """The contract of ``model``: its files' attribute and title from :data:`MODEL_NAMES`, its axes
+    ``dims`` (default :data:`rotdisp.points.grid.MODEL_DIMS` [model]) and the :class:`PointContract`
+    fields ``spec``."""
+    model_attr, title = MODEL_NAMES[model]
+    return PointContract(model, model_attr, title, MODEL_DIMS[model] if dims is None else dims, **spec)
+
+
+def fit_contract(model: str, *, series: tuple[str, str], fitted: tuple[str, str], constants: tuple[str, ...]):
     """The contract of a value fitted on the DEM's points (:mod:`rotdisp.sweep.calibrate`): one
-    RMSD series [m^2] on t and the fitted value [1] with its standard error ``<fitted>_err`` [1],
-    on the axes of :data:`rotdisp.points.grid.MODEL_DIMS` [model]. ``series`` and ``fitted``: (the
-    name in the point file, the name in the cube; the error's is the cube name + ``_err``)."""
+    RMSD series [m^2] on t and the fitted value [1] with its standard error ``<fitted>_err`` [1].
+    ``series`` and ``fitted``: (the name in the point file, the name in the cube; the error's is
+    the cube name + ``_err``)."""
     (rmsd, rmsd_cube), (value, value_cube) = series, fitted
-    return PointContract(
-        model=model,
-        model_attr=model_attr,
-        title=title,
-        dims=MODEL_DIMS[model],
+    return model_contract(
+        model,
         series={rmsd: "m2"},
         scalars={value: "1", f"{value}_err": "1"},
         constants=constants,
@@ -255,29 +265,15 @@ RTD_PROFILES = on_dims(
     }
 )
 
-#: the Monte Carlo's point contract; the matched Monte Carlo's is the same on its own axes
-MC_CONTRACT = PointContract(
-    model="mc",
-    model_attr="montecarlo",
-    title="Monte Carlo model",
-    dims=MODEL_DIMS["mc"],
-    series={**SERIES, "avalanches": "1"},
-    constants=("particles", "t_end", "radius", "rps"),
-)
-#: the Monte Carlo runs matched to the DEM, each with the Monte Carlo's contract on its own axes
-#: (:data:`rotdisp.points.grid.MODEL_DIMS`): model name -> (the files' ``model`` attribute, title)
-MC_VARIANTS = {
-    "mc_matched": ("montecarlo_matched", "Monte Carlo matched to the DEM"),
-    "mc_measured": ("montecarlo_measured", "Monte Carlo with the DEM's measured avalanche"),
-}
-#: the point contract of each model, by model name
+#: what the point file of every Monte Carlo run holds (the matched ones' too, on their own axes)
+MC_SPEC = dict(series={**SERIES, "avalanches": "1"}, constants=("particles", "t_end", "radius", "rps"))
+#: the Monte Carlo's point contract
+MC_CONTRACT = model_contract("mc", **MC_SPEC)
+#: the point contract of each model, by model name (in the order of :data:`MODEL_NAMES`)
 CONTRACTS = {
     "mc": MC_CONTRACT,
-    "dem": PointContract(
-        model="dem",
-        model_attr="dem",
-        title="DEM",
-        dims=MODEL_DIMS["dem"],
+    "dem": model_contract(
+        "dem",
         series=SERIES,
         scalars={"gamma": "degree", "fill": "1", "axial_velocity": "m s-1", **LAYER_SCALARS},
         fields=LAYER_FIELDS,
@@ -286,31 +282,16 @@ CONTRACTS = {
         stacked={"n_particles": ("1", "number of particles in the periodic cell")},
     ),
     "cal": fit_contract(
-        "cal",
-        "calibration",
-        "sigma calibration on the horizontal drum",
-        series=("rmsd_unit", "rmsd_cal_unit"),
-        fitted=("sigma", "sigma_cal"),
-        constants=("particles",),
+        "cal", series=("rmsd_unit", "rmsd_cal_unit"), fitted=("sigma", "sigma_cal"), constants=("particles",)
     ),
-    # the Monte Carlo's contract on the axes of each of its runs matched to the DEM
-    **{
-        model: replace(MC_CONTRACT, model=model, model_attr=model_attr, title=title, dims=MODEL_DIMS[model])
-        for model, (model_attr, title) in MC_VARIANTS.items()
-    },
+    "mc_matched": model_contract("mc_matched", **MC_SPEC),
+    "mc_measured": model_contract("mc_measured", **MC_SPEC),
     "p_fit": fit_contract(
-        "p_fit",
-        "mixing_fit",
-        "partial mixing fitted to the DEM's RMSD",
-        series=("rmsd", "rmsd_mc_p_fit"),
-        fitted=("p_fit", "p_fit"),
-        constants=("particles", "radius", "rps"),
+        "p_fit", series=("rmsd", "rmsd_mc_p_fit"), fitted=("p_fit", "p_fit"), constants=("particles", "radius", "rps")
     ),
-    "rtd": PointContract(
-        model="rtd",
-        model_attr="montecarlo_rtd",
-        title="Monte Carlo residence times",
-        dims=MODEL_DIMS["mc"],
+    "rtd": model_contract(
+        "rtd",
+        dims=MODEL_DIMS["mc"],  # the Monte Carlo's points, each in the kilns of every length
         series={},
         fields=RTD_PROFILES,
         constants=("particles", "theta_max", "theta_bins", "radius", "rps"),
