@@ -12,6 +12,7 @@ from rotdisp.io import provenance
 from rotdisp.montecarlo.kernel import moments
 from rotdisp.montecarlo.landing import read_landing_cdf
 from rotdisp.montecarlo.params import MonteCarloParams
+from rotdisp.points.contract import MC_CONTRACT
 
 
 def summarise(sums: np.ndarray, n: int) -> dict[str, np.ndarray]:
@@ -29,13 +30,17 @@ def summarise(sums: np.ndarray, n: int) -> dict[str, np.ndarray]:
     }
 
 
-VARIABLES = {
-    "rmsd": ("m2", "mean square axial displacement relative to the mean displacement (RMSD, Eq. 2)"),
-    "mean_dz": ("m", "mean axial displacement <z(t) - z(0)>, positive in the direction of bulk flow"),
-    "rmsd_se": ("m2", "sampling standard error of rmsd, sqrt((mu4 - rmsd^2) / N)"),
-    "mean_dz_se": ("m", "sampling standard error of mean_dz, sqrt(rmsd / N)"),
-    "avalanches": ("1", "mean number of avalanches per particle since t = 0"),
+#: long names of the variables of a Monte Carlo point file (on t; units: the point contract,
+#: :data:`rotdisp.points.contract.MC_CONTRACT`)
+LONG_NAMES = {
+    "rmsd": "mean square axial displacement relative to the mean displacement (RMSD, Eq. 2)",
+    "mean_dz": "mean axial displacement <z(t) - z(0)>, positive in the direction of bulk flow",
+    "rmsd_se": "sampling standard error of rmsd, sqrt((mu4 - rmsd^2) / N)",
+    "mean_dz_se": "sampling standard error of mean_dz, sqrt(rmsd / N)",
+    "avalanches": "mean number of avalanches per particle since t = 0",
 }
+#: the variables of a Monte Carlo point file: name -> (units, long_name)
+VARIABLES = {name: (units, LONG_NAMES[name]) for name, units in MC_CONTRACT.series.items()}
 
 
 def simulate(
