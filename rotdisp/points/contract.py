@@ -171,7 +171,9 @@ def model_contract(model: str, *, dims: tuple[str, ...] | None = None, **spec) -
     return PointContract(model, model_attr, title, MODEL_DIMS[model] if dims is None else dims, **spec)
 
 
-def fit_contract(model: str, *, series: tuple[str, str], fitted: tuple[str, str], constants: tuple[str, ...]):
+def fit_contract(
+    model: str, *, series: tuple[str, str], fitted: tuple[str, str], constants: tuple[str, ...]
+) -> PointContract:
     """The contract of a value fitted on the DEM's points (:mod:`rotdisp.sweep.calibrate`): one
     RMSD series [m^2] on t and the fitted value [1] with its standard error ``<fitted>_err`` [1].
     ``series`` and ``fitted``: (the name in the point file, the name in the cube; the error's is
