@@ -182,6 +182,15 @@ def check_choice(name: str, value: str, choices: Collection[str]) -> str:
     return value
 
 
+def check_at_most(name: str, value: float, bound_name: str, bound: float, unit: str) -> None:
+    """Raise ``ValueError`` unless ``value`` <= ``bound``, the value of the parameter ``bound_name``
+    (the range (0, bound_name] of a field already known positive, e.g. dt_out <= t_end)."""
+    if value > bound:
+        raise ValueError(
+            f"{name} = {value!r} {unit} is out of range: allowed (0, {bound_name}] = (0, {bound:g}] [{unit}]"
+        )
+
+
 # ---------------------------------------------------------------- field metadata
 @dataclasses.dataclass(frozen=True)
 class Spec:
@@ -402,13 +411,25 @@ def add_options(
 
 
 def add_command(
-    sub, name: str, cls: Any, *, help: str, description: str, output: str, defaults: Mapping[str, Any] | None = None
+    sub,
+    name: str,
+    cls: Any,
+    *,
+    help: str,
+    description: str,
+    output: str,
+    defaults: Mapping[str, Any] | None = None,
+    output_required: bool = True,
 ) -> argparse.ArgumentParser:
     """Subcommand ``name`` of the ``sub`` parsers: the :func:`add_options` of ``cls`` (with
-    ``defaults``), then a required ``-o/--output`` whose help is ``output``; returns its parser."""
+    ``defaults``), then ``-o/--output`` (required unless ``output_required`` is False: default
+    None) whose help is ``output``; returns its parser."""
     parser = sub.add_parser(name, help=help, description=description)
     add_options(parser, cls, defaults=defaults)
-    parser.add_argument("-o", "--output", required=True, help=output)
+    if output_required:
+        parser.add_argument("-o", "--output", required=True, help=output)
+    else:
+        parser.add_argument("-o", "--output", default=None, help=output)
     return parser
 
 

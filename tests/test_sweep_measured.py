@@ -6,8 +6,7 @@ comes from the horizontal drum's file at the same fill and L."""
 import numpy as np
 import pytest
 import xarray as xr
-from test_mc_mixing import diagonal_table, perfect_table
-from test_sweep_calibrate import DT, MC, N_T, dem_point
+from helpers import CAL_MC as MC, POINT_DT as DT, POINT_N_T as N_T, dem_point, diagonal_table, perfect_table
 
 from rotdisp import cube
 from rotdisp.montecarlo import landing, simulate
@@ -53,23 +52,20 @@ def test_the_measured_monte_carlo_is_the_dem_points_avalanche_and_nothing_fitted
         path, tmp_path / "measured.nc", horizontal_point=horizontal_file(tmp_path), t_end=6.0, **MC
     )
     ds = cube.open_run(out)
-    assert cube.CONTRACTS["mc_measured"].check(ds) == dict(fill=0.26, beta=7.5, length=0.012)
-    assert (ds.attrs["mc_fill"], ds.attrs["mc_gamma"], ds.attrs["mixing"]) == (0.23, 29.0, "tabulated")
+    point = dict(fill=0.26, beta=7.5, length=0.012)
+    assert cube.CONTRACTS["mc_measured"].check(ds) == point
+    # the DEM point's measured gamma, fill and avalanche, nothing fitted: in the attributes and the run;
     # sigma is the horizontal drum's (0.02), not the inclined drum's own spread (0.03)
-    assert (ds.attrs["mc_sigma"], ds.attrs["mc_transit_t0"], ds.attrs["mc_transit_slope"]) == (0.02, 0.4, 12.0)
+    measured = dict(fill=0.23, gamma=29.0, mixing="tabulated", sigma=0.02, transit_t0=0.4, transit_slope=12.0)
+    assert {k: ds.attrs[k if k == "mixing" else f"mc_{k}"] for k in measured} == measured
     direct = simulate(
-        fill=0.23,
         beta=7.5,
-        gamma=29.0,
-        mixing="tabulated",
-        sigma=0.02,
-        particles=2000,
-        seed=cube.point_seed(9, dict(fill=0.26, beta=7.5, length=0.012)),
+        particles=MC["particles"],
+        seed=cube.point_seed(9, point),
         t_end=6.0,
         dt_out=DT,
         landing_table=str(path),
-        transit_t0=0.4,
-        transit_slope=12.0,
+        **measured,
     )
     np.testing.assert_array_equal(ds["rmsd"].values, direct["rmsd"].values)
     assert np.all(np.isfinite(ds["rmsd"].values)) and ds["rmsd"].values[-1] > 0

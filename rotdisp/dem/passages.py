@@ -102,6 +102,7 @@ from numba import njit
 
 from rotdisp import geometry
 from rotdisp.dem.rmsd import DEFAULT_MAX_BYTES, data_array, open_trajectory, read_frames, slab_frames
+from rotdisp.points.contract import LAYER_SENSITIVITY
 from rotdisp.validation import check_range
 
 #: bins of w / W on [0, 1] (each axis of the landing densities)
@@ -125,6 +126,17 @@ BY_THRESHOLD = (1, 0, 2)  #: the variants along THRESHOLD_FACTORS
 BY_REST = (3, 0, 4)  #: the variants along REST_FACTORS
 #: the depth range of the velocity profile, as multiples of R: [-0.2 R, 2 R)
 PROFILE_RANGE = (-0.2, 2.0)
+#: the statistic of :func:`_statistics` behind each figure of the sensitivity table
+#: (:data:`rotdisp.points.contract.LAYER_SENSITIVITY`, its names and units)
+SENSITIVITY_KEYS = {
+    "passage_corr": "corr",
+    "transit_time": "ts_mean",
+    "transit_excess": "tx_mean",
+    "passage_slope": "m",
+    "sigma_passage": "sigma",
+    "layer_fraction": "fraction",
+    "passages": "n",
+}
 #: the velocity variables a trajectory needs for this analysis (rotdisp dem --record velocities)
 VELOCITY_VARIABLES = ("vx", "vy", "vz")
 #: the power sums kept per threshold, in this order (w = w1, w2; L = w1 + w2)
@@ -633,20 +645,14 @@ def layer_statistics(
         v if measured else np.full(np.shape(v), nan), dims, units=units, long_name=long_name
     )
     sensitivity = {}
+    for k, st_k in enumerate(stats):
+        st_k["fraction"] = frac[k]
     for dim, pick, what in (("layer_threshold", BY_THRESHOLD, "threshold"), ("layer_rest", BY_REST, "rest time")):
-        values = {
-            "passage_corr": ([stats[k]["corr"] for k in pick], "1"),
-            "transit_time": ([stats[k]["ts_mean"] for k in pick], "s"),
-            "transit_excess": ([stats[k]["tx_mean"] for k in pick], "s"),
-            "passage_slope": ([stats[k]["m"] for k in pick], "1"),
-            "sigma_passage": ([stats[k]["sigma"] for k in pick], "1"),
-            "layer_fraction": ([frac[k] for k in pick], "1"),
-            "passages": ([stats[k]["n"] for k in pick], "1"),
-        }
         tag = dim.split("_")[1]
-        for name, (v, units) in values.items():
+        for name, units in LAYER_SENSITIVITY.items():
+            v = np.array([stats[k][SENSITIVITY_KEYS[name]] for k in pick])
             sensitivity[f"{name}_by_{tag}_dem"] = field(
-                np.array(v), dim, units, f"{name}_dem at each {what} of the layer criterion"
+                v, dim, units, f"{name}_dem at each {what} of the layer criterion"
             )
     tan_a = geometry.tan_alpha(float(surface.attrs["beta"]), float(surface["gamma"]))
     out = xr.Dataset(

@@ -29,7 +29,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from os import PathLike
 from pathlib import Path
 
@@ -150,6 +150,44 @@ def _time_problems(ds: xr.Dataset) -> list[str]:
     return []
 
 
+#: each model's point files: model name -> (their ``model`` attribute, the model's name in the cube's
+#: long names), in the order the cube gathers them
+MODEL_NAMES = {
+    "mc": ("montecarlo", "Monte Carlo model"),
+    "dem": ("dem", "DEM"),
+    "cal": ("calibration", "sigma calibration on the horizontal drum"),
+    "mc_matched": ("montecarlo_matched", "Monte Carlo matched to the DEM"),
+    "mc_measured": ("montecarlo_measured", "Monte Carlo with the DEM's measured avalanche"),
+    "p_fit": ("mixing_fit", "partial mixing fitted to the DEM's RMSD"),
+    "rtd": ("montecarlo_rtd", "Monte Carlo residence times"),
+}
+
+
+def model_contract(model: str, *, dims: tuple[str, ...] | None = None, **spec) -> PointContract:
+    """The contract of ``model``: its files' attribute and title from :data:`MODEL_NAMES`, its axes
+    ``dims`` (default :data:`rotdisp.points.grid.MODEL_DIMS` [model]) and the :class:`PointContract`
+    fields ``spec``."""
+    model_attr, title = MODEL_NAMES[model]
+    return PointContract(model, model_attr, title, MODEL_DIMS[model] if dims is None else dims, **spec)
+
+
+def fit_contract(
+    model: str, *, series: tuple[str, str], fitted: tuple[str, str], constants: tuple[str, ...]
+) -> PointContract:
+    """The contract of a value fitted on the DEM's points (:mod:`rotdisp.sweep.calibrate`): one
+    RMSD series [m^2] on t and the fitted value [1] with its standard error ``<fitted>_err`` [1].
+    ``series`` and ``fitted``: (the name in the point file, the name in the cube; the error's is
+    the cube name + ``_err``)."""
+    (rmsd, rmsd_cube), (value, value_cube) = series, fitted
+    return model_contract(
+        model,
+        series={rmsd: "m2"},
+        scalars={value: "1", f"{value}_err": "1"},
+        constants=constants,
+        cube_names={rmsd: rmsd_cube, value: value_cube, f"{value}_err": f"{value_cube}_err"},
+    )
+
+
 #: the DEM's flowing layer (rotdisp.dem.passages): scalars -> units, named as in the cube
 LAYER_SCALARS = {
     "passages_dem": "1",
@@ -181,64 +219,70 @@ LAYER_SCALARS = {
     "layer_axial_velocity_dem": "m s-1",
     "bed_axial_velocity_dem": "m s-1",
 }
-#: ... and its variables on dims of their own: name -> (dims, units)
-LAYER_FIELDS = {
-    "landing_density": (("w1_frac", "w2_frac"), "1"),
-    "landing_joint_density": (("w1_frac", "w2_frac"), "1"),
-    "landing_mean_dem": (("w1_frac",), "1"),
-    "entry_density_dem": (("w1_frac",), "1"),
-    "transit_time_binned_dem": (("chord_frac",), "s"),
-    "passage_dz_binned_dem": (("chord_frac",), "m"),
-    "passage_count_binned_dem": (("chord_frac",), "1"),
-    "velocity_profile_dem": (("layer_depth",), "m s-1"),
-    "velocity_profile_count_dem": (("layer_depth",), "1"),
-    "passage_corr_by_threshold_dem": (("layer_threshold",), "1"),
-    "transit_time_by_threshold_dem": (("layer_threshold",), "s"),
-    "transit_excess_by_threshold_dem": (("layer_threshold",), "s"),
-    "passage_slope_by_threshold_dem": (("layer_threshold",), "1"),
-    "sigma_passage_by_threshold_dem": (("layer_threshold",), "1"),
-    "layer_fraction_by_threshold_dem": (("layer_threshold",), "1"),
-    "passages_by_threshold_dem": (("layer_threshold",), "1"),
-    "passage_corr_by_rest_dem": (("layer_rest",), "1"),
-    "transit_time_by_rest_dem": (("layer_rest",), "s"),
-    "transit_excess_by_rest_dem": (("layer_rest",), "s"),
-    "passage_slope_by_rest_dem": (("layer_rest",), "1"),
-    "sigma_passage_by_rest_dem": (("layer_rest",), "1"),
-    "layer_fraction_by_rest_dem": (("layer_rest",), "1"),
-    "passages_by_rest_dem": (("layer_rest",), "1"),
-}
-#: the residence-time file's variables (:mod:`rotdisp.montecarlo.rtd`): name -> (dims, units)
-RTD_PROFILES = {
-    "rtd": (("kiln_length", "theta"), "1"),
-    "mean_residence": (("kiln_length",), "s"),
-    "mean_residence_se": (("kiln_length",), "s"),
-    "residence_var": (("kiln_length",), "s2"),
-    "d_ax": (("kiln_length",), "m2 s-1"),
-    "d_ax_se": (("kiln_length",), "m2 s-1"),
-    "peclet": (("kiln_length",), "1"),
-    "peclet_se": (("kiln_length",), "1"),
-    "exited": (("kiln_length",), "1"),
-    "plug_time": (("kiln_length",), "s"),
-    "d_ax_renewal": ((), "m2 s-1"),
-}
 
-#: the Monte Carlo's point contract; the matched Monte Carlo's is the same on its own axes
-MC_CONTRACT = PointContract(
-    model="mc",
-    model_attr="montecarlo",
-    title="Monte Carlo model",
-    dims=MODEL_DIMS["mc"],
-    series={**SERIES, "avalanches": "1"},
-    constants=("particles", "t_end", "radius", "rps"),
+
+def on_dims(groups: Mapping[tuple[str, ...], Mapping[str, str]]) -> dict[str, tuple[tuple[str, ...], str]]:
+    """Variables on dims of their own, written by their dims: ``{dims: {name: units}}`` ->
+    ``{name: (dims, units)}``, in the order given (a :class:`PointContract`'s ``fields``)."""
+    return {name: (dims, units) for dims, names in groups.items() for name, units in names.items()}
+
+
+#: the flowing layer's figures at each threshold (``*_by_threshold_dem``) and rest time
+#: (``*_by_rest_dem``) of the layer criterion: name -> units
+LAYER_SENSITIVITY = {
+    "passage_corr": "1",
+    "transit_time": "s",
+    "transit_excess": "s",
+    "passage_slope": "1",
+    "sigma_passage": "1",
+    "layer_fraction": "1",
+    "passages": "1",
+}
+#: ... and its variables on dims of their own: name -> (dims, units)
+LAYER_FIELDS = on_dims(
+    {
+        ("w1_frac", "w2_frac"): {"landing_density": "1", "landing_joint_density": "1"},
+        ("w1_frac",): {"landing_mean_dem": "1", "entry_density_dem": "1"},
+        ("chord_frac",): {
+            "transit_time_binned_dem": "s",
+            "passage_dz_binned_dem": "m",
+            "passage_count_binned_dem": "1",
+        },
+        ("layer_depth",): {"velocity_profile_dem": "m s-1", "velocity_profile_count_dem": "1"},
+        **{
+            (f"layer_{axis}",): {f"{name}_by_{axis}_dem": units for name, units in LAYER_SENSITIVITY.items()}
+            for axis in ("threshold", "rest")
+        },
+    }
 )
-#: the point contract of each model, by model name
+#: the residence-time file's variables (:mod:`rotdisp.montecarlo.rtd`): name -> (dims, units)
+RTD_PROFILES = on_dims(
+    {
+        ("kiln_length", "theta"): {"rtd": "1"},
+        ("kiln_length",): {
+            "mean_residence": "s",
+            "mean_residence_se": "s",
+            "residence_var": "s2",
+            "d_ax": "m2 s-1",
+            "d_ax_se": "m2 s-1",
+            "peclet": "1",
+            "peclet_se": "1",
+            "exited": "1",
+            "plug_time": "s",
+        },
+        (): {"d_ax_renewal": "m2 s-1"},
+    }
+)
+
+#: what the point file of every Monte Carlo run holds (the matched ones' too, on their own axes)
+MC_SPEC = dict(series={**SERIES, "avalanches": "1"}, constants=("particles", "t_end", "radius", "rps"))
+#: the Monte Carlo's point contract
+MC_CONTRACT = model_contract("mc", **MC_SPEC)
+#: the point contract of each model, by model name (in the order of :data:`MODEL_NAMES`)
 CONTRACTS = {
     "mc": MC_CONTRACT,
-    "dem": PointContract(
-        model="dem",
-        model_attr="dem",
-        title="DEM",
-        dims=MODEL_DIMS["dem"],
+    "dem": model_contract(
+        "dem",
         series=SERIES,
         scalars={"gamma": "degree", "fill": "1", "axial_velocity": "m s-1", **LAYER_SCALARS},
         fields=LAYER_FIELDS,
@@ -246,45 +290,17 @@ CONTRACTS = {
         cube_names={"rmsd_se": "rmsd_dem_err", **{v: v for v in (*LAYER_SCALARS, *LAYER_FIELDS)}},
         stacked={"n_particles": ("1", "number of particles in the periodic cell")},
     ),
-    "cal": PointContract(
-        model="cal",
-        model_attr="calibration",
-        title="sigma calibration on the horizontal drum",
-        dims=MODEL_DIMS["cal"],
-        series={"rmsd_unit": "m2"},
-        scalars={"sigma": "1", "sigma_err": "1"},
-        constants=("particles",),
-        cube_names={"rmsd_unit": "rmsd_cal_unit", "sigma": "sigma_cal", "sigma_err": "sigma_cal_err"},
+    "cal": fit_contract(
+        "cal", series=("rmsd_unit", "rmsd_cal_unit"), fitted=("sigma", "sigma_cal"), constants=("particles",)
     ),
-    "mc_matched": replace(
-        MC_CONTRACT,
-        model="mc_matched",
-        model_attr="montecarlo_matched",
-        title="Monte Carlo matched to the DEM",
-        dims=MODEL_DIMS["mc_matched"],
+    "mc_matched": model_contract("mc_matched", **MC_SPEC),
+    "mc_measured": model_contract("mc_measured", **MC_SPEC),
+    "p_fit": fit_contract(
+        "p_fit", series=("rmsd", "rmsd_mc_p_fit"), fitted=("p_fit", "p_fit"), constants=("particles", "radius", "rps")
     ),
-    "mc_measured": replace(
-        MC_CONTRACT,
-        model="mc_measured",
-        model_attr="montecarlo_measured",
-        title="Monte Carlo with the DEM's measured avalanche",
-        dims=MODEL_DIMS["mc_measured"],
-    ),
-    "p_fit": PointContract(
-        model="p_fit",
-        model_attr="mixing_fit",
-        title="partial mixing fitted to the DEM's RMSD",
-        dims=MODEL_DIMS["p_fit"],
-        series={"rmsd": "m2"},
-        scalars={"p_fit": "1", "p_fit_err": "1"},
-        constants=("particles", "radius", "rps"),
-        cube_names={"rmsd": "rmsd_mc_p_fit", "p_fit": "p_fit", "p_fit_err": "p_fit_err"},
-    ),
-    "rtd": PointContract(
-        model="rtd",
-        model_attr="montecarlo_rtd",
-        title="Monte Carlo residence times",
-        dims=MODEL_DIMS["mc"],
+    "rtd": model_contract(
+        "rtd",
+        dims=MODEL_DIMS["mc"],  # the Monte Carlo's points, each in the kilns of every length
         series={},
         fields=RTD_PROFILES,
         constants=("particles", "theta_max", "theta_bins", "radius", "rps"),
