@@ -57,6 +57,12 @@ def _no_data(ax, text: str = NO_DATA) -> None:
     ax.set_yticks([])
 
 
+def _titled(fig, what: str, beta: float, cube: xr.Dataset, points):
+    """``fig`` with the title ``what`` at ``beta`` [degree] and the DEM's scale."""
+    fig.suptitle(f"{what}, DEM, beta = {beta:g} deg\n{scale_text(cube, points)}", fontsize="medium")
+    return fig
+
+
 def _point_title(fill: float, length: float, lengths: int) -> str:
     return f"fill = {fill:g}" + (f", L = {length:g} m" if lengths > 1 else "")
 
@@ -133,11 +139,7 @@ def passages(cube: xr.Dataset, *, beta: float):
         dz.set_xlabel("(w1 + w2) tan alpha (mm), alpha at gamma_dem")
         dz.set_ylabel("axial step dz (mm)")
         dz.legend(loc="upper left", fontsize="x-small")
-    fig.suptitle(
-        f"Passages through the flowing layer, DEM, beta = {beta:g} deg\n{scale_text(cube, points)}",
-        fontsize="medium",
-    )
-    return fig
+    return _titled(fig, "Passages through the flowing layer", beta, cube, points)
 
 
 def layer_profile(cube: xr.Dataset, *, beta: float):
@@ -180,11 +182,7 @@ def layer_profile(cube: xr.Dataset, *, beta: float):
         ax.set_xlabel("velocity along the surface, downhill positive (mm s$^{-1}$)")
         ax.set_ylabel("depth below the free surface (mm)")
         ax.legend(loc="lower right", fontsize="x-small")
-    fig.suptitle(
-        f"Velocity profile of the flowing layer, DEM, beta = {beta:g} deg\n{scale_text(cube, points)}",
-        fontsize="medium",
-    )
-    return fig
+    return _titled(fig, "Velocity profile of the flowing layer", beta, cube, points)
 
 
 def bulk_velocity_budget(cube: xr.Dataset) -> xr.Dataset:
