@@ -340,6 +340,16 @@ def test_same_seed_runs_collapse_exactly_under_eq12_scaling():
     )
 
 
+def test_every_model_has_one_contract_with_its_names_and_axes_in_the_gathering_order():
+    from rotdisp.points.contract import MODEL_NAMES
+    from rotdisp.points.grid import MODEL_DIMS
+
+    assert list(cube.CONTRACTS) == list(MODEL_NAMES)
+    for model, c in cube.CONTRACTS.items():
+        assert (c.model, c.model_attr, c.title) == (model, *MODEL_NAMES[model])
+        assert c.dims == MODEL_DIMS.get(model, MODEL_DIMS["mc"])  # the residence times: the Monte Carlo's points
+
+
 # ---------------------------------------------------------------- the DEM's wall, an optional axis
 def walled(dem_runs, walls):
     """The DEM points of ``dem_runs`` once per wall in ``walls``, each file stating its wall (as the

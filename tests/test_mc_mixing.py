@@ -22,8 +22,18 @@ import numba
 import numpy as np
 import pytest
 import xarray as xr
-from helpers import serial_numba
-from test_mc_model import PAPER, TAU, Z, assert_within, run
+from helpers import (
+    MC_GOOD,
+    PAPER,
+    TAU,
+    Z,
+    assert_within,
+    diagonal_table,
+    perfect_table,
+    run_mc as run,
+    serial_numba,
+    write_table,
+)
 
 from rotdisp import montecarlo as mc
 from rotdisp.montecarlo import kernel, landing, reference, theory
@@ -31,33 +41,6 @@ from rotdisp.montecarlo.rng import stream
 
 GOLDEN = Path(__file__).parent / "data" / "mc_golden_5d02026.json"
 N = 100_000
-
-
-def write_table(path, density, x1=None, x2=None):
-    """A landing-table file as the DEM analysis writes it: landing_density(w1_frac, w2_frac)."""
-    density = np.asarray(density, dtype=float)
-    n1, n2 = density.shape
-    x1 = landing.uniform_centres(n1) if x1 is None else x1
-    x2 = landing.uniform_centres(n2) if x2 is None else x2
-    ds = xr.Dataset(
-        {"landing_density": (landing.DIMS, density, {"units": "1", "long_name": "density of w2/W given w1/W"})},
-        coords={
-            "w1_frac": ("w1_frac", x1, {"units": "1", "long_name": "w1 / W, bin centre"}),
-            "w2_frac": ("w2_frac", x2, {"units": "1", "long_name": "w2 / W, bin centre"}),
-        },
-    )
-    ds.to_netcdf(path)
-    return str(path)
-
-
-def perfect_table(n):
-    """Eq. 9 binned: 2 x at the bin centres in every row (the bin average of 2 x)."""
-    return np.tile(2.0 * landing.uniform_centres(n), (n, 1))
-
-
-def diagonal_table(n):
-    """w2 in the bin of w1: density n on the diagonal."""
-    return np.eye(n) * n
 
 
 # ------------------------------------------------------------------ perfect and none unchanged
@@ -274,18 +257,7 @@ def test_new_models_are_bitwise_independent_of_the_thread_count(tmp_path):
             np.testing.assert_array_equal(kernel.moments(params), ref)
 
 
-GOOD = dict(
-    fill=0.26,
-    beta=7.5,
-    gamma=28.0,
-    mixing="partial",
-    sigma=0.0,
-    particles=10,
-    seed=1,
-    t_end=1.0,
-    dt_out=0.1,
-    mixing_p=0.5,
-)
+GOOD = {**MC_GOOD, "mixing": "partial", "mixing_p": 0.5}
 
 
 @pytest.mark.parametrize(
