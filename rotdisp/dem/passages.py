@@ -126,7 +126,7 @@ BY_THRESHOLD = (1, 0, 2)  #: the variants along THRESHOLD_FACTORS
 BY_REST = (3, 0, 4)  #: the variants along REST_FACTORS
 #: the depth range of the velocity profile, as multiples of R: [-0.2 R, 2 R)
 PROFILE_RANGE = (-0.2, 2.0)
-#: the statistic of :func:`_statistics` behind each figure of the sensitivity table
+#: the statistic (of the private _statistics) behind each figure of the sensitivity table
 #: (:data:`rotdisp.points.contract.LAYER_SENSITIVITY`, its names and units)
 SENSITIVITY_KEYS = {
     "passage_corr": "corr",
