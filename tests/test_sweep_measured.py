@@ -236,3 +236,35 @@ def test_the_residence_times_of_the_measured_monte_carlo_gather_beside_the_monte
         assert part[name].dims == ("fill", "beta", "length", "kiln_length"), name
         assert part[name].attrs["units"] and "measured avalanche" in part[name].attrs["long_name"]
     assert np.isfinite(part["peclet_mc_measured"].sel(fill=0.26, kiln_length=0.5)).all()
+
+
+@pytest.mark.parametrize(
+    "blank",
+    [dict(transit_t0_dem=np.nan), dict(transit_slope_dem=np.nan), dict(landing=True), dict(horizontal_sigma=np.nan)],
+)
+def test_a_dem_point_with_too_few_passages_gives_nan_files_not_a_failed_dag(tmp_path, blank):
+    """A drum whose record held too few passages (a sliding smooth wall: NaN t_s law, an empty
+    landing table, or a NaN sigma in its horizontal drum) gets files of the usual shape, every value
+    NaN and the reason in their attributes, so the cube is still built; a measured point is marked 1."""
+    table = np.full((20, 20), np.nan) if blank.get("landing") else None
+    values = {k: v for k, v in blank.items() if k.endswith("_dem")}
+    dem = with_avalanche(dem_point(np.full(N_T, 1e-6), [np.full(N_T, 1e-6)] * 2, beta=7.5), table, **values)
+    path = write(dem, tmp_path / "dem.nc")
+    h = horizontal_file(tmp_path, sigma=blank.get("horizontal_sigma", 0.02))
+    rtd = dict(lengths=(0.2,), particles=50, theta_max=3.0, theta_bins=10, base_seed=9, radius=0.05, rps=1 / 12)
+    files = [
+        calibrate.write_measured(path, tmp_path / "m.nc", horizontal_point=h, t_end=6.0, **MC),
+        calibrate.write_p_fit(path, tmp_path / "p.nc", horizontal_point=h, **MC),
+        calibrate.write_measured_residence(path, tmp_path / "r.nc", horizontal_point=h, **rtd),
+    ]
+    for f in files:
+        ds = cube.open_run(f)
+        assert ds.attrs["measured_avalanche"] == 0 and "no measured avalanche" in ds.attrs["comment"]
+        floats = [v for v in ds.data_vars.values() if np.issubdtype(v.dtype, np.floating)]
+        assert floats and all(np.isnan(v.values).all() for v in floats)
+    c = cube.build_cube(files[:2])
+    assert np.isnan(c["rmsd_mc_measured"]).all() and np.isnan(c["p_fit"]).all()
+    good = with_avalanche(dem_point(np.full(N_T, 1e-6), [np.full(N_T, 1e-6)] * 2, beta=7.5))
+    good_path = write(good, tmp_path / "good.nc")
+    out = calibrate.write_measured(good_path, tmp_path / "g.nc", horizontal_point=h, t_end=6.0, **MC)
+    assert cube.open_run(out).attrs["measured_avalanche"] == (0 if "horizontal_sigma" in blank else 1)

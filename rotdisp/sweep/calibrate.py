@@ -62,6 +62,7 @@ model defines them, p_fit ~ 1 - corr(w1, w2) (``passage_corr_dem``).
 from __future__ import annotations
 
 import math
+import sys
 from os import PathLike
 from pathlib import Path
 
@@ -383,6 +384,43 @@ def measured_inputs(dem: xr.Dataset, horizontal: xr.Dataset | None = None, sourc
     return out
 
 
+#: the inputs that stand in for an unmeasured avalanche, so that its files have their shape (all NaN)
+STAND_IN = dict(mixing="perfect", landing_table=None, mixing_p=None, transit_t0=0.0, transit_slope=0.0, sigma=0.0)
+
+
+def unmeasured(dem: xr.Dataset, horizontal: xr.Dataset | None = None) -> list[str]:
+    """The measured inputs of the DEM point file ``dem`` (and the horizontal drum's sigma) that are not
+    finite: a drum whose record held too few passages to measure them (a sliding smooth wall)."""
+    names = [name for name in MEASURED if not math.isfinite(float(dem[name]))]
+    if not math.isfinite(float((dem if horizontal is None else horizontal)[HORIZONTAL_SIGMA])):
+        names.append(HORIZONTAL_SIGMA)
+    if not np.isfinite(dem[LANDING_VARIABLE].values).any():
+        names.append(LANDING_VARIABLE)
+    return names
+
+
+def _blank(out: xr.Dataset, missing: list[str], source: str) -> xr.Dataset:
+    """``out`` with every float variable NaN and the reason in its attributes (:func:`unmeasured`)."""
+    for name, da in out.data_vars.items():
+        if np.issubdtype(da.dtype, np.floating):
+            out[name] = da.copy(data=np.full(da.shape, np.nan))
+    reason = f"no measured avalanche: {', '.join(missing)} not finite (too few passages); every value NaN"
+    out.attrs.update(measured_avalanche=0, mc_sigma=math.nan, mc_transit_t0=math.nan, mc_transit_slope=math.nan)
+    out.attrs["comment"] = f"{reason}. {out.attrs.get('comment', '')}".strip()
+    print(f"rotdisp: {source}: {reason}", file=sys.stderr)
+    return out
+
+
+def _measured_file(out: xr.Dataset, dem: xr.Dataset, horizontal: xr.Dataset | None, source) -> xr.Dataset:
+    """``out`` marked measured (attribute ``measured_avalanche`` 1), or blanked where the DEM point
+    file ``source`` has no measured avalanche (:func:`_blank`)."""
+    missing = unmeasured(dem, horizontal)
+    if missing:
+        return _blank(out, missing, str(source))
+    out.attrs["measured_avalanche"] = 1
+    return out
+
+
 def _dem_axes(dem: xr.Dataset) -> dict[str, float]:
     return {k: float(dem.attrs[k]) for k in ("fill", "beta", "length")}
 
@@ -398,7 +436,7 @@ def _measured_fields(
         if mixing_p is None
         else dict(mixing="partial", mixing_p=mixing_p)
     )
-    return dict(
+    fields = dict(
         fill=_mc_fill(dem)[0],
         beta=float(dem.attrs["beta"]),
         gamma=float(dem["gamma"]),
@@ -406,6 +444,9 @@ def _measured_fields(
         **mixing,
         **measured_inputs(dem, horizontal, str(dem_path)),
     )
+    if unmeasured(dem, horizontal):  # the files keep their shape, blanked by _measured_file
+        fields.update(STAND_IN, **({} if mixing_p is None else dict(mixing="partial", mixing_p=mixing_p)))
+    return fields
 
 
 def measured_params(
@@ -478,7 +519,7 @@ def measured_residence(dem: xr.Dataset, dem_path: str | PathLike, **settings) ->
             "landing table, time in the layer and sigma from its passages); fill is the DEM's requested fill",
         )
     )
-    return out
+    return _measured_file(out, dem, settings.get("horizontal"), dem_path)
 
 
 def _measured_attrs(dem: xr.Dataset, p: MonteCarloParams, model: str, comment: str) -> dict:
@@ -512,7 +553,7 @@ def measured(dem: xr.Dataset, dem_path: str | PathLike, **settings) -> xr.Datase
             "fill is the DEM's requested fill (the axis)",
         )
     )
-    return out
+    return _measured_file(out, dem, settings.get("horizontal"), dem_path)
 
 
 def fit_p(g: np.ndarray, curves: np.ndarray, grid: np.ndarray) -> float:
@@ -552,7 +593,7 @@ def p_fit(dem: xr.Dataset, dem_path: str | PathLike, *, t_max: float | None = No
     s = (p - grid[j]) / (grid[j + 1] - grid[j])
     params = measured_params(dem, dem_path, t_end=float(t_dem[-1]), mixing_p=p, **settings)
     first = runs[0]
-    return xr.Dataset(
+    out = xr.Dataset(
         {
             "rmsd": (
                 "t",
@@ -597,6 +638,7 @@ def p_fit(dem: xr.Dataset, dem_path: str | PathLike, *, t_max: float | None = No
             source=str(dem_path),
         ),
     )
+    return _measured_file(out, dem, settings.get("horizontal"), dem_path)
 
 
 def _open_measured(dem_point, horizontal_point) -> tuple[xr.Dataset, xr.Dataset | None]:
