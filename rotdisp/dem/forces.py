@@ -53,7 +53,7 @@ from numba import njit, prange
 from rotdisp import kernelcache  # noqa: F401  (cache invalidation across kernel files; before @njit)
 from rotdisp.dem.contact import contact, damping
 from rotdisp.dem.neighbour import nearest_image
-from rotdisp.dem.walls import ROUGH_SLOTS, wall_forces
+from rotdisp.dem.walls import ROUGH_SLOTS, particle_wall, rotate_line
 
 #: default particles per work chunk (module docstring; a chunk is one task of a thread)
 CHUNK = 256
@@ -151,6 +151,83 @@ def windows(nbr, nn, w):
     return total
 
 
+@njit(cache=True, inline="always", fastmath={"contract"})
+def pair_contact(
+    xi,
+    yi,
+    zi,
+    vxi,
+    vyi,
+    vzi,
+    wxi,
+    wyi,
+    wzi,
+    ri,
+    xj,
+    yj,
+    zj,
+    vxj,
+    vyj,
+    vzj,
+    wxj,
+    wyj,
+    wzj,
+    rj,
+    h0,
+    h1,
+    h2,
+    damp,
+    length,
+    law,
+):
+    """The contact of particles i and j (module docstring): centres [m] (z in [0, L), minimum image
+    along z), velocities [m/s], angular velocities [rad/s], radii [m]; spring history (h0, h1, h2) of
+    i relative to j [m]; ``damp`` the pair's :func:`~rotdisp.dem.contact.damping` [kg/s]; ``length`` L
+    [m]; ``law`` the :class:`~rotdisp.dem.contact.ContactLaw`.
+
+    Returns (touching, fx, fy, fz, tix, tiy, tiz, tjx, tjy, tjz, hx, hy, hz): whether they overlap,
+    the force on i [N] (on j: minus it), the torques on i and on j [N m], the updated history [m];
+    zeros where they do not overlap (the caller drops the spring).
+    """
+    dx = xj - xi
+    dy = yj - yi
+    dz = zj - zi
+    dz = nearest_image(dz, length)
+    rs = ri + rj
+    r2 = dx * dx + dy * dy + dz * dz
+    if r2 >= rs * rs:
+        return False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+    r = math.sqrt(r2)
+    inv = 1.0 / r
+    nx = dx * inv
+    ny = dy * inv
+    nz = dz * inv
+    dlt = rs - r
+    fx, fy, fz, tix, tiy, tiz, tjx, tjy, tjz, hx, hy, hz = contact(
+        dlt,
+        nx,
+        ny,
+        nz,
+        ri - 0.5 * dlt,
+        rj - 0.5 * dlt,
+        vxi - vxj,
+        vyi - vyj,
+        vzi - vzj,
+        wxi,
+        wyi,
+        wzi,
+        wxj,
+        wyj,
+        wzj,
+        h0,
+        h1,
+        h2,
+        damp,
+        law,
+    )
+    return True, fx, fy, fz, tix, tiy, tiz, tjx, tjy, tjz, hx, hy, hz
+
+
 @njit(cache=True, parallel=True, fastmath={"contract"})
 def pair_damping(nbr, nn, mass, k_n, out):
     """out[i, k] = :func:`~rotdisp.dem.contact.damping` (m_ij, k_n) [kg/s] of the listed pair (i, nbr[i, k]).
@@ -240,18 +317,14 @@ def contact_forces(
     particle-roughener contacts. Histories are updated in place.
     """
     length = cyl.length
-    wall_radius = cyl.radius
     n_r = cyl.n_r
-    d_r = cyl.d_r
-    half_dr = 0.5 * d_r if n_r > 0 else 0.0
     cp = math.cos(phase)
     sp = math.sin(phase)
     turn = phase % (2.0 * math.pi)  # the phase within one turn, for walls.wall_forces
     ccos = np.empty(max(n_r, 1))
     csin = np.empty(max(n_r, 1))
     for k in range(n_r):
-        ccos[k] = cp * base_cos[k] - sp * base_sin[k]
-        csin[k] = sp * base_cos[k] + cp * base_sin[k]
+        ccos[k], csin[k] = rotate_line(cp, sp, base_cos[k], base_sin[k])
     lo = win.lo
     for c in prange(lo.shape[0] - 1):
         sc = scratch[c]
@@ -270,10 +343,33 @@ def contact_forces(
             wzi = omg[i, 2]
             ri = radius[i]
             mi = mass[i]
-            r2w = xi * xi + yi * yi
-            reach = wall_radius - ri - half_dr  # inside this radius nothing of the wall is touched
-            if reach < 0.0 or r2w > reach * reach:
-                fx, fy, fz, tx, ty, tz = wall_forces(
+            fx, fy, fz, tx, ty, tz = particle_wall(
+                xi,
+                yi,
+                zi,
+                vxi,
+                vyi,
+                vzi,
+                wxi,
+                wyi,
+                wzi,
+                ri,
+                mi,
+                i,
+                whist,
+                rid,
+                rhist,
+                cyl,
+                omega,
+                turn,
+                ccos,
+                csin,
+                wall_law,
+                sc,
+            )
+            for k in range(nn[i]):
+                j = nbr[i, k]
+                touch, cfx, cfy, cfz, tix, tiy, tiz, tjx, tjy, tjz, hx, hy, hz = pair_contact(
                     xi,
                     yi,
                     zi,
@@ -284,80 +380,29 @@ def contact_forces(
                     wyi,
                     wzi,
                     ri,
-                    mi,
-                    i,
-                    whist,
-                    rid,
-                    rhist,
-                    cyl,
-                    omega,
-                    turn,
-                    ccos,
-                    csin,
-                    wall_law,
-                    sc,
+                    pos[j, 0],
+                    pos[j, 1],
+                    pos[j, 2],
+                    vel[j, 0],
+                    vel[j, 1],
+                    vel[j, 2],
+                    omg[j, 0],
+                    omg[j, 1],
+                    omg[j, 2],
+                    radius[j],
+                    phist[i, k, 0],
+                    phist[i, k, 1],
+                    phist[i, k, 2],
+                    pdamp[i, k],
+                    length,
+                    pair_law,
                 )
-            else:
-                fx = 0.0
-                fy = 0.0
-                fz = 0.0
-                tx = 0.0
-                ty = 0.0
-                tz = 0.0
-                # contacts ended: drop their springs (rare writes; slots are read-only otherwise)
-                if whist[i, 0] != 0.0 or whist[i, 1] != 0.0 or whist[i, 2] != 0.0:
-                    whist[i, 0] = 0.0
-                    whist[i, 1] = 0.0
-                    whist[i, 2] = 0.0
-                for s in range(ROUGH_SLOTS):
-                    if rid[i, s] >= 0:
-                        rid[i, s] = -1
-                        rhist[i, s, 0] = 0.0
-                        rhist[i, s, 1] = 0.0
-                        rhist[i, s, 2] = 0.0
-            for k in range(nn[i]):
-                j = nbr[i, k]
-                dx = pos[j, 0] - xi
-                dy = pos[j, 1] - yi
-                dz = pos[j, 2] - zi
-                dz = nearest_image(dz, length)
-                rj = radius[j]
-                rs = ri + rj
-                r2 = dx * dx + dy * dy + dz * dz
-                if r2 >= rs * rs:
+                if not touch:
                     if phist[i, k, 0] != 0.0 or phist[i, k, 1] != 0.0 or phist[i, k, 2] != 0.0:
                         phist[i, k, 0] = 0.0
                         phist[i, k, 1] = 0.0
                         phist[i, k, 2] = 0.0
                     continue
-                r = math.sqrt(r2)
-                inv = 1.0 / r
-                nx = dx * inv
-                ny = dy * inv
-                nz = dz * inv
-                dlt = rs - r
-                cfx, cfy, cfz, tix, tiy, tiz, tjx, tjy, tjz, hx, hy, hz = contact(
-                    dlt,
-                    nx,
-                    ny,
-                    nz,
-                    ri - 0.5 * dlt,
-                    rj - 0.5 * dlt,
-                    vxi - vel[j, 0],
-                    vyi - vel[j, 1],
-                    vzi - vel[j, 2],
-                    wxi,
-                    wyi,
-                    wzi,
-                    omg[j, 0],
-                    omg[j, 1],
-                    omg[j, 2],
-                    phist[i, k, 0],
-                    phist[i, k, 1],
-                    phist[i, k, 2],
-                    pdamp[i, k],
-                    pair_law,
-                )
                 phist[i, k, 0] = hx
                 phist[i, k, 1] = hy
                 phist[i, k, 2] = hz

@@ -48,6 +48,55 @@ def ab_coefficients(order):
     return 23.0 / 12.0, -16.0 / 12.0, 5.0 / 12.0
 
 
+@njit(cache=True, fastmath={"contract"})
+def ab_update(y, f0, f1, f2, c0, c1, c2, h):
+    """One Adams-Bashforth update y + h (c0 f0 + c1 f1 + c2 f2) of one component (module docstring)."""
+    return y + h * (c0 * f0 + c1 * f1 + c2 * f2)
+
+
+@njit(cache=True)
+def wrap_axial(z, length):
+    """(z', dk): z wrapped into [0, L) and the change of its image counter (module docstring) [m, 1]."""
+    if z >= length:
+        return z - length, 1
+    if z < 0.0:
+        zw = z + length
+        if zw < length:
+            return zw, -1
+        return 0.0, 0  # -ulp(L)/2 < z < 0: z + L rounds to L, and 0.0 is z within rounding
+    return z, 0
+
+
+@njit(cache=True, fastmath={"contract"})
+def advance_particle(
+    pos, vel, omg, hv, ha, hal, image, i, fx, fy, fz, tx, ty, tz, im, ii, gravity, c0, c1, c2, h, length
+):
+    """The AB update of particle i with this step's force (fx, fy, fz) [N] and torque (tx, ty, tz) [N m].
+
+    Arrays as :func:`ab3_step` takes them (row i updated in place); im = 1/m [1/kg], ii = 1/I
+    [1/(kg m^2)], ``gravity`` (gx, gy, gz) [m/s^2], (c0, c1, c2) the :func:`ab_coefficients`, h = dt
+    [s], ``length`` L [m]: x, v, omega advanced, the histories shifted, z wrapped into [0, L).
+    """
+    gx, gy, gz = gravity
+    acc = (fx * im + gx, fy * im + gy, fz * im + gz)
+    alp = (tx * ii, ty * ii, tz * ii)
+    for k in range(3):
+        v = vel[i, k]
+        pos[i, k] = ab_update(pos[i, k], v, hv[i, 0, k], hv[i, 1, k], c0, c1, c2, h)
+        hv[i, 1, k] = hv[i, 0, k]
+        hv[i, 0, k] = v
+        a = acc[k]
+        vel[i, k] = ab_update(v, a, ha[i, 0, k], ha[i, 1, k], c0, c1, c2, h)
+        ha[i, 1, k] = ha[i, 0, k]
+        ha[i, 0, k] = a
+        al = alp[k]
+        omg[i, k] = ab_update(omg[i, k], al, hal[i, 0, k], hal[i, 1, k], c0, c1, c2, h)
+        hal[i, 1, k] = hal[i, 0, k]
+        hal[i, 0, k] = al
+    pos[i, 2], dk = wrap_axial(pos[i, 2], length)
+    image[i] += dk
+
+
 @njit(cache=True, inline="always")
 def _displacement2(pos, image, ref, length, i):
     """Squared displacement [m^2] of particle i since ``ref`` (z unwrapped)."""
@@ -129,7 +178,6 @@ def ab3_step(pos, vel, omg, hv, ha, hal, win, buf, inv_mass, inv_inertia, gravit
     (start-up); image (N,) int64 periodic image counters; ref (N, 3) positions (z unwrapped)
     at the last neighbour-list build [m].
     """
-    gx, gy, gz = gravity
     c0, c1, c2 = ab_coefficients(order)
     h = dt
     lo = win.lo
@@ -151,34 +199,30 @@ def ab3_step(pos, vel, omg, hv, ha, hal, win, buf, inv_mass, inv_inertia, gravit
                     break
                 if i >= win.tlo[b]:
                     fx, fy, fz, tx, ty, tz = _take(buf, win.toff[b] - win.tlo[b] + i, fx, fy, fz, tx, ty, tz)
-            im = inv_mass[i]
-            ii = inv_inertia[i]
-            acc = (fx * im + gx, fy * im + gy, fz * im + gz)
-            alp = (tx * ii, ty * ii, tz * ii)
-            for k in range(3):
-                v = vel[i, k]
-                pos[i, k] += h * (c0 * v + c1 * hv[i, 0, k] + c2 * hv[i, 1, k])
-                hv[i, 1, k] = hv[i, 0, k]
-                hv[i, 0, k] = v
-                a = acc[k]
-                vel[i, k] = v + h * (c0 * a + c1 * ha[i, 0, k] + c2 * ha[i, 1, k])
-                ha[i, 1, k] = ha[i, 0, k]
-                ha[i, 0, k] = a
-                al = alp[k]
-                omg[i, k] += h * (c0 * al + c1 * hal[i, 0, k] + c2 * hal[i, 1, k])
-                hal[i, 1, k] = hal[i, 0, k]
-                hal[i, 0, k] = al
-            z = pos[i, 2]
-            if z >= length:
-                pos[i, 2] = z - length
-                image[i] += 1
-            elif z < 0.0:
-                zw = z + length
-                if zw < length:
-                    pos[i, 2] = zw
-                    image[i] -= 1
-                else:  # -ulp(L)/2 < z < 0: z + L rounds to L, and 0.0 is z within rounding
-                    pos[i, 2] = 0.0
+            advance_particle(
+                pos,
+                vel,
+                omg,
+                hv,
+                ha,
+                hal,
+                image,
+                i,
+                fx,
+                fy,
+                fz,
+                tx,
+                ty,
+                tz,
+                inv_mass[i],
+                inv_inertia[i],
+                gravity,
+                c0,
+                c1,
+                c2,
+                h,
+                length,
+            )
             d1, d2 = _top2(d1, d2, _displacement2(pos, image, ref, length, i))
         m1[c] = d1
         m2[c] = d2

@@ -83,6 +83,13 @@ def roughener_centre(k, m, n_r, d_r, radius, phase):
     return radius * math.cos(th), radius * math.sin(th), (m + 0.5) * d_r
 
 
+@njit(cache=True, inline="always", fastmath={"contract"})
+def rotate_line(cp, sp, bc, bs):
+    """(cos, sin) of a roughener line's angle 2 pi k / n_r + phase from bc, bs = cos, sin of 2 pi k / n_r
+    and cp, sp = cos, sin of the phase (the angle sum formulas)."""
+    return cp * bc - sp * bs, sp * bc + cp * bs
+
+
 #: bound [rad] on the error of :func:`fast_atan2` (measured: 2.0e-4 rad), with a margin
 ATAN_TOL = 1.0e-3
 
@@ -113,10 +120,12 @@ def fast_atan2(y, x):
 
 
 @njit(cache=True, fastmath={"contract"})
-def _wall_contact(dlt, nx, ny, nz, a, x, y, vx, vy, vz, wx, wy, wz, omega, h0, h1, h2, m, law):
+def wall_contact(dlt, nx, ny, nz, a, x, y, vx, vy, vz, wx, wy, wz, omega, h0, h1, h2, m, law):
     """One contact with the rotating wall or a roughener: body j moves with Omega x p at the contact point p.
 
-    The wall's mass is infinite, so m_ij is the particle's mass m [kg].
+    The wall's mass is infinite, so m_ij is the particle's mass m [kg]. Returns the force
+    (fx, fy, fz) [N] and torque (tx, ty, tz) [N m] on the particle and the updated spring
+    history (hx, hy, hz) [m].
     """
     lev = a - 0.5 * dlt
     ux, uy, uz = wall_velocity(omega, x + lev * nx, y + lev * ny)
@@ -143,6 +152,23 @@ def _wall_contact(dlt, nx, ny, nz, a, x, y, vx, vy, vz, wx, wy, wz, omega, h0, h
         law,
     )
     return fx, fy, fz, tx, ty, tz, hx, hy, hz
+
+
+@njit(cache=True, inline="always", fastmath={"contract"})
+def add6(fx, fy, fz, tx, ty, tz, cfx, cfy, cfz, ctx, cty, ctz):
+    """The force and torque sums (fx, fy, fz, tx, ty, tz) with one contact's (cfx, ..., ctz) added [N, N m]."""
+    return fx + cfx, fy + cfy, fz + cfz, tx + ctx, ty + cty, tz + ctz
+
+
+@njit(cache=True)
+def drop_roughener_springs(i, rid, rhist):
+    """Free every roughener slot of particle i (rid -1, history zero): its contacts have ended."""
+    for s in range(ROUGH_SLOTS):
+        if rid[i, s] >= 0:
+            rid[i, s] = -1
+            rhist[i, s, 0] = 0.0
+            rhist[i, s, 1] = 0.0
+            rhist[i, s, 2] = 0.0
 
 
 @njit(cache=True, fastmath={"contract"})
@@ -175,12 +201,7 @@ def wall_forces(
     b = 0.5 * d_r
     reach = radius - a - b
     if n_r == 0 or (reach > 0.0 and r2 <= reach * reach):
-        for s in range(ROUGH_SLOTS):
-            if rid[i, s] >= 0:
-                rid[i, s] = -1
-                rhist[i, s, 0] = 0.0
-                rhist[i, s, 1] = 0.0
-                rhist[i, s, 2] = 0.0
+        drop_roughener_springs(i, rid, rhist)
     else:
         # candidate spheres: two nearest lines x three nearest spheres
         dth = 2.0 * math.pi / n_r
@@ -254,7 +275,7 @@ def wall_forces(
             dist = math.sqrt(ddx * ddx + ddy * ddy + ddz * ddz)
             dlt = a + b - dist
             inv = 1.0 / dist
-            cfx, cfy, cfz, ctx, cty, ctz, hx, hy, hz = _wall_contact(
+            cfx, cfy, cfz, ctx, cty, ctz, hx, hy, hz = wall_contact(
                 dlt,
                 ddx * inv,
                 ddy * inv,
@@ -278,18 +299,13 @@ def wall_forces(
             rhist[i, slot, 0] = hx
             rhist[i, slot, 1] = hy
             rhist[i, slot, 2] = hz
-            fx += cfx
-            fy += cfy
-            fz += cfz
-            tx += ctx
-            ty += cty
-            tz += ctz
+            fx, fy, fz, tx, ty, tz = add6(fx, fy, fz, tx, ty, tz, cfx, cfy, cfz, ctx, cty, ctz)
     # smooth cylinder
     r = math.sqrt(r2)
     dlt = r + a - radius
     if dlt > 0.0 and r > 0.0:
         inv = 1.0 / r
-        cfx, cfy, cfz, ctx, cty, ctz, hx, hy, hz = _wall_contact(
+        cfx, cfy, cfz, ctx, cty, ctz, hx, hy, hz = wall_contact(
             dlt,
             x * inv,
             y * inv,
@@ -313,17 +329,35 @@ def wall_forces(
         whist[i, 0] = hx
         whist[i, 1] = hy
         whist[i, 2] = hz
-        fx += cfx
-        fy += cfy
-        fz += cfz
-        tx += ctx
-        ty += cty
-        tz += ctz
+        fx, fy, fz, tx, ty, tz = add6(fx, fy, fz, tx, ty, tz, cfx, cfy, cfz, ctx, cty, ctz)
     else:
         whist[i, 0] = 0.0
         whist[i, 1] = 0.0
         whist[i, 2] = 0.0
     return fx, fy, fz, tx, ty, tz
+
+
+@njit(cache=True, inline="always", fastmath={"contract"})
+def particle_wall(
+    x, y, z, vx, vy, vz, wx, wy, wz, a, m, i, whist, rid, rhist, cyl, omega, phase, ccos, csin, law, scratch
+):
+    """:func:`wall_forces` of a particle within reach of the wall (r > R - a - d_r/2); zero for the others,
+    which only drop stale wall and roughener springs (rare writes: the slots are read-only otherwise).
+
+    Arguments as :func:`wall_forces` takes them; returns (fx, fy, fz, tx, ty, tz) [N, N m].
+    """
+    half_dr = 0.5 * cyl.d_r if cyl.n_r > 0 else 0.0
+    reach = cyl.radius - a - half_dr  # inside this radius nothing of the wall is touched
+    if reach < 0.0 or x * x + y * y > reach * reach:
+        return wall_forces(
+            x, y, z, vx, vy, vz, wx, wy, wz, a, m, i, whist, rid, rhist, cyl, omega, phase, ccos, csin, law, scratch
+        )
+    if whist[i, 0] != 0.0 or whist[i, 1] != 0.0 or whist[i, 2] != 0.0:
+        whist[i, 0] = 0.0
+        whist[i, 1] = 0.0
+        whist[i, 2] = 0.0
+    drop_roughener_springs(i, rid, rhist)
+    return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
 
 
 def line_angles(n_r: int, phase: float) -> tuple[np.ndarray, np.ndarray]:
