@@ -417,3 +417,30 @@ class CudaBatch:
         s.step = int(self.step[b])
         s.n_builds = int(self.dev["builds"].copy_to_host()[b])
         return s
+
+
+class CudaStepper:
+    """Drum b of a :class:`CudaBatch` as a :class:`rotdisp.dem.simulate.Stepper`: its step count,
+    ``advance`` (the other drums of the batch wait), its frame and its complete host state."""
+
+    def __init__(self, batch: CudaBatch, b: int) -> None:
+        self.batch, self.b = batch, b
+
+    @property
+    def step(self) -> int:
+        """Steps drum b has taken since t = 0."""
+        return int(self.batch.step[self.b])
+
+    def advance(self, nsteps: int) -> None:
+        """Advance drum b alone by ``nsteps`` steps."""
+        active = np.zeros(len(self.batch.states), bool)
+        active[self.b] = True
+        self.batch.advance(nsteps, active)
+
+    def frame(self) -> DEMState:
+        """Drum b's host state with current positions, velocities and images."""
+        return self.batch.frame(self.b)
+
+    def host(self) -> DEMState:
+        """Drum b's complete current host state."""
+        return self.batch.state(self.b)

@@ -309,6 +309,58 @@ def _start(
     return Start(None)
 
 
+# ---------------------------------------------------------------- the backends
+#: the engines a run can step with: the CPU engine (numba, threads) and the GPU (numba-cuda, rotdisp.dem.gpu)
+BACKENDS = ("cpu", "cuda")
+
+
+class Stepper:
+    """One drum's stepping, whatever the backend: its step count, ``advance(n)``, and its host state as a
+    frame needs it (positions, velocities, images: :meth:`frame`) or complete (a checkpoint: :meth:`host`).
+    This one is the CPU engine (:func:`~rotdisp.dem.engine.advance`) on the host state itself."""
+
+    def __init__(self, state: DEMState, drum) -> None:
+        self.state, self.drum = state, drum
+
+    @property
+    def step(self) -> int:
+        """Steps taken since t = 0."""
+        return self.state.step
+
+    def advance(self, nsteps: int) -> None:
+        """Advance by ``nsteps`` steps."""
+        advance(self.state, self.drum, nsteps)
+
+    def frame(self) -> DEMState:
+        """The host state with current positions, velocities and images."""
+        return self.state
+
+    def host(self) -> DEMState:
+        """The complete current host state."""
+        return self.state
+
+
+def check_backend(backend: str) -> None:
+    """``ValueError`` (one line naming the option) if ``backend`` is unknown or cannot run here."""
+    if backend not in BACKENDS:
+        raise ValueError(f"backend = {backend!r} is not one of {', '.join(BACKENDS)}")
+    if backend == "cuda":
+        from rotdisp.dem.gpu import unavailable
+
+        why = unavailable()
+        if why:
+            raise ValueError(f"backend = 'cuda' cannot run here: {why}; use --backend cpu")
+
+
+def stepper(state: DEMState, drum, backend: str) -> Stepper:
+    """The :class:`Stepper` of one drum on ``backend`` (the cuda one: a batch of one drum)."""
+    if backend == "cuda":
+        from rotdisp.dem.gpu import CudaBatch, CudaStepper
+
+        return CudaStepper(CudaBatch([state], [drum]), 0)
+    return Stepper(state, drum)
+
+
 # ---------------------------------------------------------------- the run loop and its actions
 class Periodic(NamedTuple):
     """A trigger (HOOMD's ``trigger.Periodic``): fires at steps ``phase + k period``, k = 0, 1, ...,
@@ -343,10 +395,11 @@ class Recorder:
         """Whether every frame of the schedule has been recorded."""
         return self.recorded == self.sched.n_frames
 
-    def __call__(self, state: DEMState) -> None:
-        if self.complete or state.step != self.sched.frame_step(self.recorded):
+    def __call__(self, run: Stepper) -> None:
+        if self.complete or run.step != self.sched.frame_step(self.recorded):
             return
         p = self.p
+        state = run.frame()
         zu = state.by_id(state.z_unwrapped(p.length))
         velocity = () if p.record == "positions" else tuple(state.by_id(state.vel[:, k]) for k in range(3))
         self.buffer.add(
@@ -379,13 +432,13 @@ class Checkpointer:
         self.last = state.step  #: step of the checkpoint on disk (or of the start)
         self.cost = sum(a.nbytes for a in state.arrays().values()) / ASSUMED_WRITE_RATE  #: seconds per write
 
-    def pending(self, state: DEMState) -> bool:
+    def pending(self, run: Stepper) -> bool:
         """The state has moved on since the last checkpoint."""
-        return state.step != self.last
+        return run.step != self.last
 
-    def __call__(self, state: DEMState) -> None:
-        if self.trigger(state.step) and self.pending(state):
-            self.save(state)
+    def __call__(self, run: Stepper) -> None:
+        if self.trigger(run.step) and self.pending(run):
+            self.save(run.host())
 
     def save(self, state: DEMState) -> None:
         """Write the checkpoint of ``state`` (frames flushed first); a failed write keeps the previous one."""
@@ -420,8 +473,7 @@ class WallLimit:
 
 
 def _run_loop(
-    state: DEMState,
-    drum,
+    run: Stepper,
     sched: Schedule,
     recorder: Recorder,
     saver: Checkpointer,
@@ -435,31 +487,27 @@ def _run_loop(
     order: record a frame, checkpoint; blocks end where a trigger fires and every BLOCK_STEPS steps."""
     done = 0  # steps of this call
     while True:
-        recorder(state)
+        recorder(run)
         if recorder.complete:
             return True
-        saver(state)
-        target = min(recorder.trigger.next(state.step), saver.trigger.next(state.step), state.step + BLOCK_STEPS)
+        saver(run)
+        target = min(recorder.trigger.next(run.step), saver.trigger.next(run.step), run.step + BLOCK_STEPS)
         if stop_after is not None:
             if done >= stop_after:
                 return False
-            target = min(target, state.step + stop_after - done)
-        if (
-            wall is not None
-            and done > 0
-            and wall.reached(target - state.step, saver.cost if saver.pending(state) else 0.0)
-        ):
-            if saver.pending(state):
-                saver.save(state)
+            target = min(target, run.step + stop_after - done)
+        if wall is not None and done > 0 and wall.reached(target - run.step, saver.cost if saver.pending(run) else 0.0):
+            if saver.pending(run):
+                saver.save(run.host())
             return Stopped(
-                saver.path, state.step, sched.last, (state.step - sched.n_settle) * sched.dt, clock() - wall.t_begin
+                saver.path, run.step, sched.last, (run.step - sched.n_settle) * sched.dt, clock() - wall.t_begin
             )
-        n0, t0 = state.step, clock()
-        advance(state, drum, target - state.step)
-        done += state.step - n0
+        n0, t0 = run.step, clock()
+        run.advance(target - run.step)
+        done += run.step - n0
         if wall is not None:
-            wall.observe(state.step - n0, clock() - t0)
-        bar.update(state.step)
+            wall.observe(run.step - n0, clock() - t0)
+        bar.update(run.step)
 
 
 def check_memory(p: DEMParams, checkpoint_interval: float) -> None:
@@ -493,6 +541,7 @@ def simulate(
     max_wall: float | None = None,
     wall_start: float | None = None,
     clock: Callable[[], float] = time.monotonic,
+    backend: str = "cpu",
 ) -> Path | Stopped | None:
     """Run the drum and write the trajectory file ``output``; returns its path.
 
@@ -501,17 +550,55 @@ def simulate(
     ``max_wall`` [s]: stop at a checkpoint before that many wall seconds since ``wall_start``
     (default: this call's start, on ``clock``) and return :class:`Stopped`. ``stop_after``:
     stop, as if killed, after this many steps of this call and return None (no checkpoint is
-    written; used by tests). Bad input is a ``ValueError`` before any work; :class:`Unfinished`
+    written; used by tests). ``backend``: one of :data:`BACKENDS` (the same checkpoints and trajectory
+    files; a run may continue on the other backend). Bad input is a ``ValueError`` before any work; :class:`Unfinished`
     if a file cannot be written during the run (what was done is kept).
     """
     t_begin = clock() if wall_start is None else wall_start
+    _check_run_options(checkpoint_interval, max_wall, resume, auto_resume, overwrite, backend)
+    plan = _plan(p, output, checkpoint_interval, resume, auto_resume, overwrite)
+    job = _begin(plan, clock)
+    run = stepper(job.state, job.drum, backend)
+    wall = None if max_wall is None else WallLimit(max_wall, t_begin, clock)
+    sched = plan.sched
+    bar = Progress(
+        sched.last, job.state.step, job.state.n, p.dt, sched.n_settle, sched.n_settle + sched.n_warm, enabled=progress
+    )
+    try:
+        ended = _run_loop(run, sched, job.recorder, job.saver, bar, stop_after, wall, clock)
+    finally:
+        bar.close()
+    if isinstance(ended, Stopped):
+        return ended
+    if not ended:  # stop_after: as if killed
+        return None
+    return _finish(job, run, backend)
+
+
+def _check_run_options(checkpoint_interval, max_wall, resume, auto_resume, overwrite, backend) -> None:
+    """The run options' one-line errors, before any work."""
     check_range("checkpoint_interval", checkpoint_interval, 0.0, lo_open=True, unit="s")
     if max_wall is not None:
         check_range("max_wall", max_wall, 0.0, lo_open=True, unit="s")
     if resume + auto_resume + overwrite > 1:
         raise ValueError("resume, auto_resume and overwrite exclude one another: give at most one")
+    check_backend(backend)
+
+
+class Plan(NamedTuple):
+    """Where one run starts, decided and checked before any work (:func:`_plan`)."""
+
+    p: DEMParams
+    output: Path
+    sched: Schedule
+    pjson: dict
+    start: Start
+    state: DEMState  #: the checkpoint's state or the new bed
+
+
+def _plan(p: DEMParams, output, checkpoint_interval: float, resume: bool, auto_resume: bool, overwrite: bool) -> Plan:
+    """Every check of one run and its starting state (the bed built, nothing on disk changed yet)."""
     output = check_output(output)
-    cpath = ckpt.checkpoint_path(output)
     sched = Schedule(p, checkpoint_interval)
     check_memory(p, checkpoint_interval)
     pjson = json.loads(json.dumps(asdict(p)))
@@ -519,6 +606,29 @@ def simulate(
     if start.state is None:
         pos, diam = insert_bed(p, np.random.default_rng(p.seed))  # may refuse the bed: before anything is moved
         state = make_state(pos, diam, p.rho)
+    else:
+        state = start.state
+    return Plan(p, output, sched, pjson, start, state)
+
+
+class Job(NamedTuple):
+    """A run under way: its plan's pieces, its drum records and its actions."""
+
+    p: DEMParams
+    output: Path
+    sched: Schedule
+    state: DEMState
+    drum: object  #: the :class:`~rotdisp.dem.drum.Drum`
+    recorder: Recorder
+    saver: Checkpointer
+
+
+def _begin(plan: Plan, clock: Callable[[], float]) -> Job:
+    """Act on a :class:`Plan`: keep aside or remove what a fresh start replaces, say how the run starts,
+    and set up its frame buffer, recorder and checkpointer."""
+    p, output, sched, start, state = plan.p, plan.output, plan.sched, plan.start, plan.state
+    cpath = ckpt.checkpoint_path(output)
+    if start.state is None:
         if start.aside is not None:
             keep_aside(output, start.aside)
         print(
@@ -530,7 +640,6 @@ def simulate(
         cpath.unlink(missing_ok=True)  # --overwrite (an aside checkpoint was moved)
         remove_parts(output)
     else:
-        state = start.state
         print(
             f"rotdisp dem: continuing from checkpoint {str(cpath)!r} at step {state.step} of {sched.last} "
             f"({start.frames} frames on disk)",
@@ -542,29 +651,114 @@ def simulate(
     for path in (output, cpath):
         remove_temporary_files(path)
     remove_part_temporaries(output)
-
     recorder = Recorder(p, sched, buffer, start.sums)
-    saver = Checkpointer(cpath, pjson, recorder, Periodic(sched.ckpt_steps), state, clock)
+    saver = Checkpointer(cpath, plan.pjson, recorder, Periodic(sched.ckpt_steps), state, clock)
+    return Job(p, output, sched, state, drum_of(p, step_rot=sched.n_settle), recorder, saver)
+
+
+def _finish(job: Job, run: Stepper, backend: str) -> Path:
+    """The final checkpoint (a failed assembly is then finished by a resume without stepping) and the trajectory."""
+    state = run.host()
+    if job.saver.pending(run):
+        job.saver.save(state)
+    return _write_trajectory(job.p, job.output, job.sched, state, job.recorder.sums, backend)
+
+
+def simulate_batch(
+    runs: list[tuple[DEMParams, str | Path]],
+    *,
+    resume: bool = False,
+    auto_resume: bool = False,
+    overwrite: bool = False,
+    checkpoint_interval: float = 10.0,
+    progress: bool = True,
+    max_wall: float | None = None,
+    wall_start: float | None = None,
+    clock: Callable[[], float] = time.monotonic,
+    backend: str = "cuda",
+) -> list[Path | Stopped]:
+    """Several independent runs ``runs`` (parameters, output) stepped together: on ``backend`` cuda one
+    :class:`~rotdisp.dem.gpu.CudaBatch` (one launch per kernel and step for all drums), on cpu one drum
+    after another within each block. Each run writes its own checkpoints and trajectory, the same files as
+    :func:`simulate` of it on that backend (a drum's results do not depend on the others of its batch).
+
+    Options as :func:`simulate`'s, for every run; every run is checked before any work. Returns, per run,
+    its trajectory's path or, stopped by ``max_wall``, its :class:`Stopped`.
+    """
+    t_begin = clock() if wall_start is None else wall_start
+    _check_run_options(checkpoint_interval, max_wall, resume, auto_resume, overwrite, backend)
+    if not runs:
+        raise ValueError("runs = [] is out of range: allowed at least one run")
+    outputs = [check_output(out).resolve() for _, out in runs]
+    for k, out in enumerate(outputs):
+        if out in outputs[:k]:
+            raise ValueError(f"output = {str(out)!r} is given to more than one run of the batch: give each its own")
+    plans = [_plan(p, out, checkpoint_interval, resume, auto_resume, overwrite) for p, out in runs]
+    jobs = [_begin(plan, clock) for plan in plans]
+    if backend == "cuda":
+        from rotdisp.dem.gpu import CudaBatch, CudaStepper
+
+        batch = CudaBatch([j.state for j in jobs], [j.drum for j in jobs])
+        steppers = [CudaStepper(batch, b) for b in range(len(jobs))]
+    else:
+        batch, steppers = None, [Stepper(j.state, j.drum) for j in jobs]
     wall = None if max_wall is None else WallLimit(max_wall, t_begin, clock)
-    bar = Progress(
-        sched.last, state.step, state.n, p.dt, sched.n_settle, sched.n_settle + sched.n_warm, enabled=progress
-    )
+    results: list[Path | Stopped | None] = [None] * len(jobs)
+    live = list(range(len(jobs)))
+    total = sum(j.sched.last for j in jobs)
+    n_mean = sum(j.state.n for j in jobs) / len(jobs)  # drum-steps x mean particles: particle-steps
+    bar = Progress(total, sum(j.state.step for j in jobs), n_mean, 1.0, 0, 0, enabled=progress)
+    done = 0
     try:
-        ended = _run_loop(
-            state, drum_of(p, step_rot=sched.n_settle), sched, recorder, saver, bar, stop_after, wall, clock
-        )
+        while live:
+            for b in list(live):
+                jobs[b].recorder(steppers[b])
+                if jobs[b].recorder.complete:
+                    results[b] = _finish(jobs[b], steppers[b], backend)
+                    live.remove(b)
+                else:
+                    jobs[b].saver(steppers[b])
+            if not live:
+                break
+            n = min(
+                min(j.recorder.trigger.next(r.step), j.saver.trigger.next(r.step), r.step + BLOCK_STEPS) - r.step
+                for j, r in ((jobs[b], steppers[b]) for b in live)
+            )
+            if wall is not None and done > 0:
+                cost = sum(jobs[b].saver.cost for b in live if jobs[b].saver.pending(steppers[b]))
+                if wall.reached(n, cost):
+                    for b in live:
+                        j, r = jobs[b], steppers[b]
+                        if j.saver.pending(r):
+                            j.saver.save(r.host())
+                        results[b] = Stopped(
+                            j.saver.path,
+                            r.step,
+                            j.sched.last,
+                            (r.step - j.sched.n_settle) * j.sched.dt,
+                            clock() - wall.t_begin,
+                        )
+                    return results
+            t0 = clock()
+            if batch is not None:
+                active = np.zeros(len(jobs), bool)
+                active[live] = True
+                batch.advance(n, active)
+            else:
+                for b in live:
+                    steppers[b].advance(n)
+            done += n
+            if wall is not None:
+                wall.observe(n, clock() - t0)
+            bar.update(sum(r.step for r in steppers))
     finally:
         bar.close()
-    if isinstance(ended, Stopped):
-        return ended
-    if not ended:  # stop_after: as if killed
-        return None
-    if saver.pending(state):
-        saver.save(state)  # the final state: a failed assembly below is finished by a resume without stepping
-    return _write_trajectory(p, output, sched, state, recorder.sums)
+    return results
 
 
-def _write_trajectory(p: DEMParams, output: Path, sched: Schedule, state: DEMState, sums: BedSums) -> Path:
+def _write_trajectory(
+    p: DEMParams, output: Path, sched: Schedule, state: DEMState, sums: BedSums, backend: str = "cpu"
+) -> Path:
     """Assemble the parts into ``output`` with the run's attributes; then remove checkpoint and parts."""
     cpath = ckpt.checkpoint_path(output)
     attrs = provenance(
@@ -577,6 +771,7 @@ def _write_trajectory(p: DEMParams, output: Path, sched: Schedule, state: DEMSta
         k_t_pair=p.k_t_pair,
         n_frames=sched.n_frames,
         neighbour_builds=state.n_builds,
+        backend=backend,
         kinetic_energy_final=kinetic_energy(state),
         comment="rotdisp DEM (paper Section 3). surface_angle psi and repose_angle gamma (Eq. 3) [degree] and "
         "fill_measured are rough per-frame estimates averaged over the frames (observables.bed_figures); "
