@@ -42,6 +42,7 @@ def one_thread_module():
 #: listed with the fixture's cost.
 SLOW_S = 3.0
 SWEEP_FIXTURE_S = 12.2  # tests/test_workflow.py's tiny sweep, end to end (its first test's setup)
+CUDA_SIM_FIXTURE_S = 18.2  # tests/test_dem_cuda.py's simulator child (its first test's setup; measured alone)
 SLOW: dict[str, float] = {
     "tests/test_workflow_dem.py": 61.2,  # the tiny DEM grid end to end, a killed DEM job resumed, bad blocks
     "tests/test_cli_errors.py::test_every_option_refuses_bad_values": 39.0,  # every option of every command
@@ -54,6 +55,14 @@ SLOW: dict[str, float] = {
     "tests/test_workflow.py::test_second_run_does_nothing": SWEEP_FIXTURE_S,
     "tests/test_workflow.py::test_report_has_the_figures_and_their_captions": SWEEP_FIXTURE_S,
     "tests/test_dem_threads.py::test_state_is_bitwise_independent_of_the_thread_count": 3.3,
+    # the cuda backend on numba-cuda's simulator: one child process for all (its module fixture), 2026-12-17
+    "tests/test_dem_cuda.py::test_force_kernel_matches_the_cpu_force_loop": CUDA_SIM_FIXTURE_S,
+    "tests/test_dem_cuda.py::test_integrate_kernel_matches_the_cpu_update": CUDA_SIM_FIXTURE_S,
+    "tests/test_dem_cuda.py::test_short_run_agrees_with_the_cpu_backend_and_moves_between_backends": CUDA_SIM_FIXTURE_S,
+    "tests/test_dem_cuda.py::test_runs_are_bitwise_reproducible_for_any_launch_shape": CUDA_SIM_FIXTURE_S,
+    "tests/test_dem_cuda.py::test_a_batch_of_two_drums_equals_the_two_single_runs": CUDA_SIM_FIXTURE_S,
+    "tests/test_dem_cuda.py::test_dem_batch_writes_each_drums_trajectory_as_the_single_runs_do": CUDA_SIM_FIXTURE_S,
+    "tests/test_dem_cuda.py::test_every_kernel_compiles_to_ptx_for_a_gpu": 6.5,
 }
 
 

@@ -294,38 +294,48 @@ class CudaBatch:
         gk.k_check[gp](dev["pos"], dev["image"], dev["ref"], dev["drum"], dev["par"], active, dev["need"])
         for q in range(nsteps):
             self._rebuild(gp, gb)
-            gk.k_lines[gl](
-                dev["par"],
-                dev["ipar"],
-                active,
-                step0,
-                q,
-                dev["base_cos"],
-                dev["base_sin"],
-                dev["ccos"],
-                dev["csin"],
-                dev["wall"],
-            )
+            self._lines(gl, active, step0, q)
             self.forces(gp, active)
-            gk.k_integrate[gp](
-                dev["pos"],
-                dev["vel"],
-                dev["omg"],
-                dev["hv"],
-                dev["ha"],
-                dev["hal"],
-                dev["image"],
-                dev["ref"],
-                dev["inv_mass"],
-                dev["inv_inertia"],
-                dev["drum"],
-                dev["par"],
-                active,
-                step0,
-                q,
-                dev["force"],
-                dev["need"],
-            )
+            self._integrate(gp, active, step0, q)
+
+    def _lines(self, gl: tuple, active, step0, q: int) -> None:
+        """The wall's motion and the roughener lines at step step0 + q."""
+        dev = self.dev
+        self.gk.k_lines[gl](
+            dev["par"],
+            dev["ipar"],
+            active,
+            step0,
+            q,
+            dev["base_cos"],
+            dev["base_sin"],
+            dev["ccos"],
+            dev["csin"],
+            dev["wall"],
+        )
+
+    def _integrate(self, gp: tuple, active, step0, q: int) -> None:
+        """The AB3 update of step step0 + q with the forces of ``dev['force']``."""
+        dev = self.dev
+        self.gk.k_integrate[gp](
+            dev["pos"],
+            dev["vel"],
+            dev["omg"],
+            dev["hv"],
+            dev["ha"],
+            dev["hal"],
+            dev["image"],
+            dev["ref"],
+            dev["inv_mass"],
+            dev["inv_inertia"],
+            dev["drum"],
+            dev["par"],
+            active,
+            step0,
+            q,
+            dev["force"],
+            dev["need"],
+        )
 
     def _rebuild(self, gp: tuple, gb: tuple) -> None:
         """The neighbour-list kernels (each returns at once for drums that need no rebuild)."""
@@ -393,6 +403,34 @@ class CudaBatch:
             dev["wall"],
             dev["force"],
         )
+
+    # ------------------------------------------------------------ single kernels (tests, benchmark)
+    def force_pass(self) -> np.ndarray:
+        """The forces and torques (N, 6) [N, N m] at the drums' current steps (lists rebuilt where needed),
+        without integrating; the spring histories advance as in a step. For tests and the benchmark."""
+        cuda, gk, dev = self.cuda, self.gk, self.dev
+        nb, bs, sim = len(self.states), self.block, self.simulator
+        gp, gb = launch(self.n, bs, sim), launch(nb, bs, sim)
+        active = cuda.to_device(np.ones(nb, np.int32))
+        step0 = cuda.to_device(self.step)
+        gk.k_check[gp](dev["pos"], dev["image"], dev["ref"], dev["drum"], dev["par"], active, dev["need"])
+        self._rebuild(gp, gb)
+        self._lines(launch(nb * dev["ccos"].shape[1], bs, sim), active, step0, 0)
+        self.forces(gp, active)
+        return dev["force"].copy_to_host()
+
+    def integrate_pass(self, force: np.ndarray) -> None:
+        """One AB3 update of every drum with the given forces and torques (N, 6) [N, N m] (tests)."""
+        cuda, dev = self.cuda, self.dev
+        nb = len(self.states)
+        dev["force"] = cuda.to_device(np.ascontiguousarray(force, np.float64))
+        self._integrate(
+            launch(self.n, self.block, self.simulator),
+            cuda.to_device(np.ones(nb, np.int32)),
+            cuda.to_device(self.step),
+            0,
+        )
+        self.step = self.step + 1
 
     # ------------------------------------------------------------ back to the host
     def frame(self, b: int) -> DEMState:
