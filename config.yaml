@@ -124,6 +124,9 @@ dem:
   # at once, one per core, which gives more particle-steps/s in all than one 2-thread job and does
   # not slow down badly when another process takes a core (OpenMP threads wait for each other)
   threads: 1
+  # the engine of the DEM runs: cpu, or cuda (numba-cuda on one GPU per run: `pip install -e '.[gpu]'`,
+  # docs/gpu.md; set throughput to the GPU's particle-steps/s, benchmarks/dem_gpu.py measures it)
+  backend: cpu
   # measured throughput of one DEM job [particle-steps/s]: the slowest measured on this 2-core host,
   # one thread at L = 0.012 m on 2026-12-16 (8e6 in session 2; docs/performance.md, "How long it took"). Sets
   # each job's runtime (twice the estimate, more on a retry) and so its --max-wall; too high only

@@ -264,3 +264,23 @@ def test_what_only_the_jobs_found_stops_the_dry_run(tmp_path):
     out = snakemake(tmp_path, "-n", config=bad)
     assert out.returncode != 0 and "n_particles = 100000 is out of range: at most" in out.stdout + out.stderr
     assert not (tmp_path / "results").exists()
+
+
+def test_the_dem_backend_comes_from_the_config_and_a_cuda_run_asks_for_a_gpu(tmp_path):
+    """dem.backend (schema: cpu or cuda, default cpu) reaches `rotdisp dem --backend`; with cuda each DEM
+    run asks the scheduler for one GPU (resource gpu = 1: SLURM's --gpus through the executor plugin),
+    with cpu for none; any other value stops the dry run naming it."""
+    for backend, gpus in ((None, 0), ("cuda", 1)):
+        config = yaml.safe_load(yaml.safe_dump(TINY_DEM))
+        if backend is not None:
+            config["dem"]["backend"] = backend
+        out = snakemake(tmp_path, "-n", "-p", config=config)
+        text = out.stdout + out.stderr
+        assert out.returncode == 0, text[-3000:]
+        runs = re.findall(r"^Shell command: rotdisp --log results/logs/dem_run/\S+ dem .*$", text, flags=re.M)
+        assert len(runs) == 2 and all(f"--backend {backend or 'cpu'} " in r for r in runs), runs
+        jobs = [block for block in text.split("\n\n") if "rule dem_run:" in block]
+        assert len(jobs) == 2 and all(f"gpu={gpus}" in block for block in jobs), jobs
+    config["dem"]["backend"] = "opencl"
+    out = snakemake(tmp_path, "-n", config=config)
+    assert out.returncode != 0 and "opencl" in out.stdout + out.stderr

@@ -38,6 +38,12 @@ set-resources:
   dem_run:
     runtime: 1440   # [min]: the partition's MaxTime (sinfo -o "%P %l")
     # slurm_partition: "long"
+    # With dem.backend: cuda the rule asks for one GPU (its `gpu` resource: sbatch --gpus=1). A site
+    # that wants a model or its own GRES syntax says so here instead (the plugin refuses gpu with gres):
+    # slurm_partition: "gpu"
+    # gpu_model: "h100"          # --gpus=h100:1
+    # gres: "gpu:h100:1"         # or --gres, with gpu: 0
+    # slurm_extra: "'--constraint=h100'"
 
 # The short Monte Carlo jobs travel together instead of each waiting in the queue: up to 8 slices
 # of the grid per SLURM job (a slice takes minutes), and per (fill, L) the horizontal drum's

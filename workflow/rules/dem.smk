@@ -3,6 +3,10 @@
 # per DEM point and mixing hypothesis the matched Monte Carlo; per DEM point the Monte Carlo with its
 # measured avalanche and p of partial mixing fitted to its RMSD (rotdisp.sweep.calibrate).
 
+# the DEM runs' engine (config dem.backend): cpu, or cuda (one GPU per run, asked for as the `gpu`
+# resource: SLURM's --gpus through the executor plugin, docs/gpu.md)
+DEM_BACKEND = DEM.get("backend", "cpu")
+
 
 rule dem_run:
     """DEM run of one point: insertion, settling, warm-up, the recorded trajectory. A killed or
@@ -19,6 +23,7 @@ rule dem_run:
     params:
         options=lambda wildcards: dem_sweep.options(dem_run_params(wildcards)),
         checkpoint_interval=DEM["checkpoint_interval"],
+        backend=DEM_BACKEND,
         # a new rotdisp version or an edit of the engine's code reruns the point (params trigger)
         rotdisp_version=ROTDISP_VERSION,
         code=DEM_RUN_CODE,
@@ -29,13 +34,14 @@ rule dem_run:
     resources:
         mem_mb=dem_mem_mb,
         runtime=dem_runtime_min,
+        gpu=1 if DEM_BACKEND == "cuda" else 0,
     # only the submitting Snakemake retries: inside a cluster job a retry would get the job's
     # remaining time only and be killed at its limit (snakemake-executor-plugin-slurm issue 284)
     retries: 0 if workflow.remote_exec else DEM["retries"]
     conda:
         "../envs/rotdisp.yaml"
     shell:
-        "rotdisp --log {log} dem {params.options} --threads {threads}"
+        "rotdisp --log {log} dem {params.options} --backend {params.backend} --threads {threads}"
         " --checkpoint-interval {params.checkpoint_interval}"
         " --max-wall $(( {resources.runtime} * 60 - 60 )) --auto-resume -o {output.traj}"
 

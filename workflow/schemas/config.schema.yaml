@@ -118,6 +118,10 @@ properties:
       analysis: {description: "rotdisp dem-analyse options (AnalysisParams fields)", type: object}
       base_seed: {type: integer}
       threads: {type: integer, minimum: 1}
+      backend:
+        description: "the engine of the DEM runs (rotdisp dem --backend): cpu, or cuda (one GPU per run, the gpu extra)"
+        enum: [cpu, cuda]
+        default: cpu
       throughput: {description: "particle-steps/s of one DEM job", type: number, exclusiveMinimum: 0}
       checkpoint_interval: {type: number, exclusiveMinimum: 0}
       retries: {type: integer, minimum: 0}
