@@ -18,10 +18,12 @@ other compilers and CPUs. Run to run, for any launch shape and batch composition
 bitwise reproducible (no float atomics), which is asserted exactly.
 """
 
+import json
 import os
 import subprocess
 import sys
 import textwrap
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -41,6 +43,7 @@ from rotdisp.dem.params import DEMParams  # noqa: E402
 from rotdisp.dem.state import make_state  # noqa: E402
 from rotdisp.dem.walls import line_angles, wall_motion  # noqa: E402
 
+ROOT = Path(__file__).resolve().parents[1]
 P = DEMParams(
     radius=0.016, length=0.012, n_particles=40, n_rougheners=16, rps=0.5, settle=0.05, warmup=0.0, duration=0.0, seed=2
 )
@@ -92,6 +95,10 @@ ab = CudaBatch([copy.deepcopy(settled), copy.deepcopy(pair)], [drum, drum])
 ab.advance(100)
 save("ab_a100", ab.state(0))
 save("ab_b100", ab.state(1))
+# the benchmark's measurement (benchmarks/dem_gpu.py) on a few steps
+import json
+from benchmarks.dem_gpu import measure
+(d / "bench.json").write_text(json.dumps(measure(CudaBatch([copy.deepcopy(settled)], [drum]), 3, 2)))
 # end to end: two single `rotdisp dem --backend cuda` runs and one `rotdisp dem-batch` of both
 opts = sys.argv[5]
 for k in (1, 2):
@@ -135,7 +142,7 @@ def sim(settled):
     """The child's results (module docstring): a folder of checkpoints, forces and trajectories."""
     kw = {f: getattr(P, f) for f in ("radius", "length", "n_particles", "n_rougheners", "rps", "settle", "seed")}
     kw.update(warmup=0.0, duration=0.0)
-    env = dict(os.environ, NUMBA_ENABLE_CUDASIM="1", NUMBA_NUM_THREADS="1")
+    env = dict(os.environ, NUMBA_ENABLE_CUDASIM="1", NUMBA_NUM_THREADS="1", PYTHONPATH=str(ROOT))
     res = subprocess.run(
         [sys.executable, "-c", CHILD, str(settled), repr(kw), str(STEP_ROT), str(RUN_STEPS), RUN_OPTIONS],
         env=env,
@@ -263,7 +270,8 @@ def test_dem_batch_writes_each_drums_trajectory_as_the_single_runs_do(sim):
 
 
 def test_the_cuda_backend_without_a_device_is_a_one_line_error(tmp_path):
-    """Without a CUDA device (and without the simulator) `--backend cuda` is refused before any work."""
+    """Without a CUDA device (and without the simulator) `--backend cuda` is refused before any work, and
+    so is the GPU benchmark."""
     env = {k: v for k, v in os.environ.items() if k != "NUMBA_ENABLE_CUDASIM"}
     for cmd in (["dem", "--backend", "cuda", "-o", "x.nc"], ["dem-batch", "--run", "-o x.nc"]):
         res = subprocess.run(
@@ -272,6 +280,19 @@ def test_the_cuda_backend_without_a_device_is_a_one_line_error(tmp_path):
         assert res.returncode == 2 and res.stderr.count("\n") == 1, res.stderr
         assert "backend = 'cuda'" in res.stderr and "--backend cpu" in res.stderr
         assert list(tmp_path.iterdir()) == []
+    res = subprocess.run(
+        [sys.executable, str(ROOT / "benchmarks" / "dem_gpu.py")], env=env, cwd=tmp_path, capture_output=True, text=True
+    )
+    assert res.returncode == 2 and res.stderr.count("\n") == 1 and "no CUDA device" in res.stderr, res.stderr
+
+
+def test_the_benchmark_times_every_kernel(sim):
+    """benchmarks/dem_gpu.py's measurement, run on the simulator for a few steps: a throughput and the
+    time per step of each of the eight kernels (their figures on a GPU await a device: docs/gpu.md)."""
+    res = json.loads((sim / "bench.json").read_text())
+    assert res["particles"] == P.n_particles and res["particle_steps_per_s"] > 0
+    kernels = {"k_check", "k_bin", "k_gather", "k_commit", "k_reset", "k_lines", "k_forces", "k_integrate"}
+    assert set(res["kernel_us_per_step"]) == kernels and all(v > 0 for v in res["kernel_us_per_step"].values())
 
 
 def test_full_and_half_lists_convert_both_ways():

@@ -29,6 +29,8 @@ Needs numba-cuda (the ``gpu`` extra) and a CUDA device, or numba-cuda's simulato
 
 from __future__ import annotations
 
+import time
+
 import numpy as np
 
 from rotdisp.dem.drum import Drum
@@ -108,7 +110,7 @@ def half_list(fnbr: np.ndarray, fnn: np.ndarray, fhist: np.ndarray, cap: int) ->
     return nbr, nn, phist
 
 
-def launch(n: int, block: int, simulator: bool) -> tuple[int, int]:
+def grid_of(n: int, block: int, simulator: bool) -> tuple[int, int]:
     """(blocks, threads per block) of a kernel over ``n`` items: one thread per item in blocks of ``block``
     on a GPU; on the simulator one block of ``block`` threads (grid-stride loops)."""
     threads = max(1, min(block, n))
@@ -134,6 +136,8 @@ class CudaBatch:
 
         self.cuda, self.gk = cuda, gk
         self.simulator = bool(config.ENABLE_CUDASIM)
+        #: None, or a dict that collects each kernel's wall seconds (:meth:`launch`; slows the steps)
+        self.timings: dict[str, float] | None = None
         self.block = int(block or (1 if self.simulator else BLOCK))
         self.states, self.drums = list(states), list(drums)
         nb = len(self.states)
@@ -276,6 +280,19 @@ class CudaBatch:
             dev["over"] = cuda.to_device(np.zeros(2, np.int32))
         self.step = self.step + nsteps * (act != 0)
 
+    def launch(self, kernel, grid: tuple, *args) -> None:
+        """Launch ``kernel`` on ``grid`` (blocks, threads); with :attr:`timings` a dict, synchronised and its
+        wall time [s] added there under the kernel's name (the benchmark's per-kernel times)."""
+        if self.timings is None:
+            kernel[grid](*args)
+            return
+        self.cuda.synchronize()
+        t0 = time.perf_counter()
+        kernel[grid](*args)
+        self.cuda.synchronize()
+        name = kernel.py_func.__name__
+        self.timings[name] = self.timings.get(name, 0.0) + time.perf_counter() - t0
+
     def _snapshot(self) -> dict:
         """Device copies of the arrays a block changes (device to device: no host transfer)."""
         out = {}
@@ -286,12 +303,14 @@ class CudaBatch:
         return out
 
     def _block(self, nsteps: int, active, step0) -> None:
-        gk, dev = self.gk, self.dev
+        dev = self.dev
         n, nb, bs = self.n, len(self.states), self.block
         sim = self.simulator
-        gp, gb = launch(n, bs, sim), launch(nb, bs, sim)
-        gl = launch(nb * dev["ccos"].shape[1], bs, sim)
-        gk.k_check[gp](dev["pos"], dev["image"], dev["ref"], dev["drum"], dev["par"], active, dev["need"])
+        gp, gb = grid_of(n, bs, sim), grid_of(nb, bs, sim)
+        gl = grid_of(nb * dev["ccos"].shape[1], bs, sim)
+        self.launch(
+            self.gk.k_check, gp, dev["pos"], dev["image"], dev["ref"], dev["drum"], dev["par"], active, dev["need"]
+        )
         for q in range(nsteps):
             self._rebuild(gp, gb)
             self._lines(gl, active, step0, q)
@@ -301,7 +320,9 @@ class CudaBatch:
     def _lines(self, gl: tuple, active, step0, q: int) -> None:
         """The wall's motion and the roughener lines at step step0 + q."""
         dev = self.dev
-        self.gk.k_lines[gl](
+        self.launch(
+            self.gk.k_lines,
+            gl,
             dev["par"],
             dev["ipar"],
             active,
@@ -317,7 +338,9 @@ class CudaBatch:
     def _integrate(self, gp: tuple, active, step0, q: int) -> None:
         """The AB3 update of step step0 + q with the forces of ``dev['force']``."""
         dev = self.dev
-        self.gk.k_integrate[gp](
+        self.launch(
+            self.gk.k_integrate,
+            gp,
             dev["pos"],
             dev["vel"],
             dev["omg"],
@@ -339,11 +362,22 @@ class CudaBatch:
 
     def _rebuild(self, gp: tuple, gb: tuple) -> None:
         """The neighbour-list kernels (each returns at once for drums that need no rebuild)."""
-        gk, dev = self.gk, self.dev
-        gk.k_bin[gp](
-            dev["pos"], dev["drum"], dev["par"], dev["ipar"], dev["need"], dev["count"], dev["members"], dev["over"]
+        dev = self.dev
+        self.launch(
+            self.gk.k_bin,
+            gp,
+            dev["pos"],
+            dev["drum"],
+            dev["par"],
+            dev["ipar"],
+            dev["need"],
+            dev["count"],
+            dev["members"],
+            dev["over"],
         )
-        gk.k_gather[gp](
+        self.launch(
+            self.gk.k_gather,
+            gp,
             dev["pos"],
             dev["radius"],
             dev["drum"],
@@ -360,7 +394,9 @@ class CudaBatch:
             dev["hist2"],
             dev["over"],
         )
-        gk.k_commit[gp](
+        self.launch(
+            self.gk.k_commit,
+            gp,
             dev["pos"],
             dev["image"],
             dev["drum"],
@@ -377,12 +413,14 @@ class CudaBatch:
             dev["ref"],
             dev["builds"],
         )
-        gk.k_reset[gb](dev["need"])
+        self.launch(self.gk.k_reset, gb, dev["need"])
 
     def forces(self, gp: tuple, active) -> None:
         """The force pass of this step into ``dev['force']`` (also used alone by the tests and benchmark)."""
-        gk, dev = self.gk, self.dev
-        gk.k_forces[gp](
+        dev = self.dev
+        self.launch(
+            self.gk.k_forces,
+            gp,
             dev["pos"],
             dev["vel"],
             dev["omg"],
@@ -408,14 +446,16 @@ class CudaBatch:
     def force_pass(self) -> np.ndarray:
         """The forces and torques (N, 6) [N, N m] at the drums' current steps (lists rebuilt where needed),
         without integrating; the spring histories advance as in a step. For tests and the benchmark."""
-        cuda, gk, dev = self.cuda, self.gk, self.dev
+        cuda, dev = self.cuda, self.dev
         nb, bs, sim = len(self.states), self.block, self.simulator
-        gp, gb = launch(self.n, bs, sim), launch(nb, bs, sim)
+        gp, gb = grid_of(self.n, bs, sim), grid_of(nb, bs, sim)
         active = cuda.to_device(np.ones(nb, np.int32))
         step0 = cuda.to_device(self.step)
-        gk.k_check[gp](dev["pos"], dev["image"], dev["ref"], dev["drum"], dev["par"], active, dev["need"])
+        self.launch(
+            self.gk.k_check, gp, dev["pos"], dev["image"], dev["ref"], dev["drum"], dev["par"], active, dev["need"]
+        )
         self._rebuild(gp, gb)
-        self._lines(launch(nb * dev["ccos"].shape[1], bs, sim), active, step0, 0)
+        self._lines(grid_of(nb * dev["ccos"].shape[1], bs, sim), active, step0, 0)
         self.forces(gp, active)
         return dev["force"].copy_to_host()
 
@@ -425,7 +465,7 @@ class CudaBatch:
         nb = len(self.states)
         dev["force"] = cuda.to_device(np.ascontiguousarray(force, np.float64))
         self._integrate(
-            launch(self.n, self.block, self.simulator),
+            grid_of(self.n, self.block, self.simulator),
             cuda.to_device(np.ones(nb, np.int32)),
             cuda.to_device(self.step),
             0,
