@@ -10,7 +10,7 @@ histories carried over; (2) the wall's motion and roughener lines; (3) forces an
 gathered per particle in a fixed order (no float atomics); (4) the AB3 update with the periodic
 wrap, and the rebuild test for the next step.
 
-Host transfers: the states go to the device once (:meth:`CudaBatch.__init__`), frames come back
+Host transfers: the states go to the device once (when a :class:`CudaBatch` is made), frames come back
 as positions, velocities and images (:meth:`CudaBatch.frame`), checkpoints as the whole state
 (:meth:`CudaBatch.state`); per block of steps the host sends B step counters and flags and reads
 two overflow flags. The state comes back as a :class:`~rotdisp.dem.state.DEMState` with the CPU

@@ -586,7 +586,7 @@ def _check_run_options(checkpoint_interval, max_wall, resume, auto_resume, overw
 
 
 class Plan(NamedTuple):
-    """Where one run starts, decided and checked before any work (:func:`_plan`)."""
+    """Where one run starts, decided and checked before any work (``_plan``)."""
 
     p: DEMParams
     output: Path
