@@ -187,20 +187,7 @@ def run(args: argparse.Namespace) -> int:
         "rotdisp dem",
         [args.output],
         opts,
-        lambda: [
-            simulate(
-                params,
-                args.output,
-                resume=args.resume,
-                auto_resume=args.auto_resume,
-                overwrite=args.overwrite,
-                checkpoint_interval=opts.checkpoint_interval,
-                progress=not args.no_progress,
-                max_wall=opts.max_wall,
-                wall_start=wall_start,
-                backend=opts.backend,
-            )
-        ],
+        lambda: [simulate(params, args.output, **run_keywords(args, opts, wall_start))],
     )
 
 
@@ -216,17 +203,21 @@ def run_batch(args: argparse.Namespace) -> int:
         "rotdisp dem-batch",
         [out for _, out in runs],
         opts,
-        lambda: simulate_batch(
-            runs,
-            resume=args.resume,
-            auto_resume=args.auto_resume,
-            overwrite=args.overwrite,
-            checkpoint_interval=opts.checkpoint_interval,
-            progress=not args.no_progress,
-            max_wall=opts.max_wall,
-            wall_start=wall_start,
-            backend=opts.backend,
-        ),
+        lambda: simulate_batch(runs, **run_keywords(args, opts, wall_start)),
+    )
+
+
+def run_keywords(args: argparse.Namespace, opts: RunOptions, wall_start: float) -> dict:
+    """The keywords of :func:`~rotdisp.dem.simulate.simulate` and ``simulate_batch`` from the run options."""
+    return dict(
+        resume=args.resume,
+        auto_resume=args.auto_resume,
+        overwrite=args.overwrite,
+        checkpoint_interval=opts.checkpoint_interval,
+        progress=not args.no_progress,
+        max_wall=opts.max_wall,
+        wall_start=wall_start,
+        backend=opts.backend,
     )
 
 

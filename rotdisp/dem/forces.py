@@ -53,7 +53,7 @@ from numba import njit, prange
 from rotdisp import kernelcache  # noqa: F401  (cache invalidation across kernel files; before @njit)
 from rotdisp.dem.contact import contact, damping
 from rotdisp.dem.neighbour import nearest_image
-from rotdisp.dem.walls import ROUGH_SLOTS, particle_wall, rotate_line
+from rotdisp.dem.walls import ROUGH_SLOTS, rotate_line, wall_of_particle
 
 #: default particles per work chunk (module docstring; a chunk is one task of a thread)
 CHUNK = 256
@@ -342,30 +342,8 @@ def contact_forces(
             wyi = omg[i, 1]
             wzi = omg[i, 2]
             ri = radius[i]
-            mi = mass[i]
-            fx, fy, fz, tx, ty, tz = particle_wall(
-                xi,
-                yi,
-                zi,
-                vxi,
-                vyi,
-                vzi,
-                wxi,
-                wyi,
-                wzi,
-                ri,
-                mi,
-                i,
-                whist,
-                rid,
-                rhist,
-                cyl,
-                omega,
-                turn,
-                ccos,
-                csin,
-                wall_law,
-                sc,
+            fx, fy, fz, tx, ty, tz = wall_of_particle(
+                i, pos, vel, omg, radius, mass, whist, rid, rhist, cyl, omega, turn, ccos, csin, wall_law, sc
             )
             for k in range(nn[i]):
                 j = nbr[i, k]

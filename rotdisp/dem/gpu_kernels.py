@@ -43,7 +43,7 @@ import types
 from numba import cuda, float64
 from numba.core.dispatcher import Dispatcher
 
-from rotdisp.dem import forces, integrate, walls
+from rotdisp.dem import forces, integrate, neighbour, walls
 from rotdisp.dem.contact import ContactLaw
 from rotdisp.dem.walls import Cylinder
 
@@ -69,11 +69,11 @@ def device(kernel: Dispatcher):
 
 
 pair_contact = device(forces.pair_contact)
-particle_wall = device(walls.particle_wall)
+wall_of_particle = device(walls.wall_of_particle)
 wall_motion = device(walls.wall_motion)
 rotate_line = device(walls.rotate_line)
 damping = device(forces.damping)
-nearest_image = device(forces.nearest_image)
+listed = device(neighbour.listed)
 advance_particle = device(integrate.advance_particle)
 ab_coefficients = device(integrate.ab_coefficients)
 
@@ -202,11 +202,7 @@ def gather_row(i, b, pos, radius, par, ipar, count, members, nbr, nn, hist, nbr2
                     j = members[c, s]
                     if j == i:
                         continue
-                    ddx = pos[j, 0] - xi
-                    ddy = pos[j, 1] - yi
-                    ddz = nearest_image(pos[j, 2] - zi, length)
-                    rc = ri + radius[j]
-                    if ddx * ddx + ddy * ddy + ddz * ddz < rc * rc:
+                    if listed(pos, j, xi, yi, zi, ri + radius[j], length):
                         if m < cap:  # insertion into the row, ascending j
                             q = m
                             while q > 0 and nbr2[i, q - 1] > j:
@@ -315,41 +311,10 @@ def particle_forces(
     cyl = cylinder(par, ipar, b)
     pair_law = law(par, b, P_PAIR)
     sc = cuda.local.array(SCRATCH, float64)
-    xi = pos[i, 0]
-    yi = pos[i, 1]
-    zi = pos[i, 2]
-    vxi = vel[i, 0]
-    vyi = vel[i, 1]
-    vzi = vel[i, 2]
-    wxi = omg[i, 0]
-    wyi = omg[i, 1]
-    wzi = omg[i, 2]
-    ri = radius[i]
-    mi = mass[i]
-    fx, fy, fz, tx, ty, tz = particle_wall(
-        xi,
-        yi,
-        zi,
-        vxi,
-        vyi,
-        vzi,
-        wxi,
-        wyi,
-        wzi,
-        ri,
-        mi,
-        i,
-        whist,
-        rid,
-        rhist,
-        cyl,
-        wall[b, 0],
-        wall[b, 1],
-        ccos[b],
-        csin[b],
-        law(par, b, P_WALL),
-        sc,
-    )
+    fx, fy, fz, tx, ty, tz = wall_of_particle(
+        i, pos, vel, omg, radius, mass, whist, rid, rhist, cyl, wall[b, 0], wall[b, 1], ccos[b], csin[b],
+        law(par, b, P_WALL), sc,
+    )  # fmt: skip
     length = cyl.length
     for k in range(nn[i]):
         j = nbr[i, k]

@@ -40,6 +40,16 @@ def nearest_image(dz, period):
     return dz
 
 
+@njit(cache=True, inline="always")
+def listed(pos, j, xi, yi, zi, rc, length):
+    """Whether particle j's centre is closer than rc [m] to (xi, yi, zi) [m], minimum image along z (period
+    ``length`` [m]): the list's criterion, rc = r_i + r_j + skin."""
+    ddx = pos[j, 0] - xi
+    ddy = pos[j, 1] - yi
+    ddz = nearest_image(pos[j, 2] - zi, length)
+    return ddx * ddx + ddy * ddy + ddz * ddz < rc * rc
+
+
 @njit(cache=True)
 def _bin(pos, length, cut):
     n = pos.shape[0]
@@ -115,11 +125,7 @@ def build(pos, radius, skin, length, nbr, nn):
                     j = order[s]
                     if j <= i:
                         continue
-                    ddx = pos[j, 0] - xi
-                    ddy = pos[j, 1] - yi
-                    ddz = nearest_image(pos[j, 2] - zi, length)
-                    rc = ri + radius[j]
-                    if ddx * ddx + ddy * ddy + ddz * ddz < rc * rc:
+                    if listed(pos, j, xi, yi, zi, ri + radius[j], length):
                         if cnt < cap:
                             nbr[i, cnt] = j
                         cnt += 1

@@ -360,6 +360,16 @@ def particle_wall(
     return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
 
 
+@njit(cache=True, inline="always", fastmath={"contract"})
+def wall_of_particle(i, pos, vel, omg, radius, mass, whist, rid, rhist, cyl, omega, phase, ccos, csin, law, scratch):
+    """:func:`particle_wall` of particle i of the arrays pos, vel, omg (N, 3), radius, mass (N,) [SI]; the
+    other arguments as :func:`wall_forces` takes them."""
+    return particle_wall(
+        pos[i, 0], pos[i, 1], pos[i, 2], vel[i, 0], vel[i, 1], vel[i, 2], omg[i, 0], omg[i, 1], omg[i, 2],
+        radius[i], mass[i], i, whist, rid, rhist, cyl, omega, phase, ccos, csin, law, scratch,
+    )  # fmt: skip
+
+
 def line_angles(n_r: int, phase: float) -> tuple[np.ndarray, np.ndarray]:
     """cos and sin of the roughener line angles phase + 2 pi k / n_r (numpy, for callers/tests)."""
     th = phase + 2.0 * np.pi * np.arange(n_r) / max(n_r, 1)
