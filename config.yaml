@@ -127,6 +127,8 @@ dem:
   # the engine of the DEM runs: cpu, or cuda (numba-cuda on one GPU per run: `pip install -e '.[gpu]'`,
   # docs/gpu.md; set throughput to the GPU's particle-steps/s, benchmarks/dem_gpu.py measures it)
   backend: cpu
+  # every DEM run in one job (rotdisp dem-batch): with backend cuda one GPU advances all drums together
+  batch: false
   # measured throughput of one DEM job [particle-steps/s]: the slowest measured on this 2-core host,
   # one thread at L = 0.012 m on 2026-12-16 (8e6 in session 2; docs/performance.md, "How long it took"). Sets
   # each job's runtime (twice the estimate, more on a retry) and so its --max-wall; too high only

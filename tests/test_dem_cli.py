@@ -100,3 +100,34 @@ def test_max_wall_counts_from_the_start_of_the_process():
 
     age = time.monotonic() - process_start()
     assert time.monotonic() - _IMPORTED <= age + 0.02 < 7 * 86400  # /proc's start time has 10 ms ticks
+
+
+#: 20 spheres, 100 steps of settling and 100 of rotation, 11 frames
+SMALL = (
+    "--radius 0.016 --length 0.012 --n-particles 20 --n-rougheners 16 --settle 0.001 --warmup 0 --duration 0.001 "
+    "--dt-out 0.0001"
+)
+
+
+def test_dem_batch_on_the_cpu_writes_the_files_of_the_single_runs(tmp_path, capsys):
+    """`rotdisp dem-batch --backend cpu` of two drums (two seeds) writes each drum's trajectory with the data
+    of its single `rotdisp dem` run, bit for bit; a bad --run is refused naming it, before any work."""
+    for k in (1, 2):
+        assert main(["dem", *f"{SMALL} --seed {k}".split(), "--no-progress", "-o", str(tmp_path / f"s{k}.nc")]) == 0
+    runs = [arg for k in (1, 2) for arg in ("--run", f"{SMALL} --seed {k} -o {tmp_path / f'b{k}.nc'}")]
+    assert main(["dem-batch", "--backend", "cpu", "--no-progress", *runs]) == 0
+    for k in (1, 2):
+        with xr.open_dataset(tmp_path / f"s{k}.nc") as single, xr.open_dataset(tmp_path / f"b{k}.nc") as batched:
+            assert single.sizes == batched.sizes == {"time": 11, "particle": 20}
+            assert batched.attrs["backend"] == "cpu" and batched.attrs["seed"] == k
+            for name in single.variables:
+                assert np.array_equal(single[name].values, batched[name].values), name
+    before = sorted(tmp_path.iterdir())
+    capsys.readouterr()
+    bad = ["--run", f"{SMALL} -o {tmp_path / 'c1.nc'}", "--run", f"{SMALL} --mu -1 -o {tmp_path / 'c2.nc'}"]
+    assert main(["dem-batch", "--backend", "cpu", *bad]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "--run 2" in err and "mu = -1.0 is out of range" in err, err
+    same = ["--run", f"{SMALL} -o {tmp_path / 'c1.nc'}", "--run", f"{SMALL} --seed 3 -o {tmp_path / 'c1.nc'}"]
+    assert main(["dem-batch", "--backend", "cpu", *same]) == 2
+    assert "more than one run" in capsys.readouterr().err and sorted(tmp_path.iterdir()) == before

@@ -284,3 +284,21 @@ def test_the_dem_backend_comes_from_the_config_and_a_cuda_run_asks_for_a_gpu(tmp
     config["dem"]["backend"] = "opencl"
     out = snakemake(tmp_path, "-n", config=config)
     assert out.returncode != 0 and "opencl" in out.stdout + out.stderr
+
+
+def test_dem_batch_runs_every_dem_point_in_one_gpu_job(tmp_path):
+    """dem.batch: the DEM points of the campaign become one `rotdisp dem-batch` job (one --run with its
+    own options and output per point, asking for one GPU with cuda) instead of a dem_run job each."""
+    config = yaml.safe_load(yaml.safe_dump(TINY_DEM))
+    config["dem"].update(backend="cuda", batch=True)
+    out = snakemake(tmp_path, "-n", "-p", config=config)
+    text = out.stdout + out.stderr
+    assert out.returncode == 0, text[-3000:]
+    counts = job_counts(text)
+    assert counts["dem_batch"] == 1 and "dem_run" not in counts and counts["dem_analyse"] == 2, counts
+    cmd = re.findall(r"^Shell command: rotdisp --log results/logs/dem_batch.log dem-batch .*$", text, flags=re.M)
+    assert len(cmd) == 1 and cmd[0].count("--run '") == 2 and "--backend cuda" in cmd[0] and "--auto-resume" in cmd[0]
+    assert "-o results/dem/fill~0.26_beta~0.0_length~0.012.nc'" in cmd[0]
+    assert "-o results/dem/fill~0.26_beta~7.5_length~0.012.nc'" in cmd[0]
+    job = [block for block in text.split("\n\n") if "rule dem_batch:" in block]
+    assert len(job) == 1 and "gpu=1" in job[0], job

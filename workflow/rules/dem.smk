@@ -2,10 +2,15 @@
 # per DEM point a run and its analysis; per (fill, L) the horizontal drum's calibration of sigma;
 # per DEM point and mixing hypothesis the matched Monte Carlo; per DEM point the Monte Carlo with its
 # measured avalanche and p of partial mixing fitted to its RMSD (rotdisp.sweep.calibrate).
+import shlex
+from types import SimpleNamespace
 
 # the DEM runs' engine (config dem.backend): cpu, or cuda (one GPU per run, asked for as the `gpu`
 # resource: SLURM's --gpus through the executor plugin, docs/gpu.md)
 DEM_BACKEND = DEM.get("backend", "cpu")
+# dem.batch: every DEM run of the campaign in one job (rotdisp dem-batch: on cuda one launch per step
+# for all drums, so one GPU runs the campaign at full occupancy), instead of a job per point
+DEM_BATCH = bool(DEM.get("batch", False))
 
 
 rule dem_run:
@@ -44,6 +49,44 @@ rule dem_run:
         "rotdisp --log {log} dem {params.options} --backend {params.backend} --threads {threads}"
         " --checkpoint-interval {params.checkpoint_interval}"
         " --max-wall $(( {resources.runtime} * 60 - 60 )) --auto-resume -o {output.traj}"
+
+
+if DEM_BATCH and DEM_POINTS:
+
+    ruleorder: dem_batch > dem_run
+
+    rule dem_batch:
+        """Every DEM run of the campaign in one job (rotdisp dem-batch), each point writing its own
+        checkpoints and trajectory as its dem_run job would; continued from the checkpoints and stopped
+        before the runtime as dem_run is. Its time limit is the sum of the points' (the job's throughput,
+        dem.throughput, counts all drums together)."""
+        output:
+            traj=[DEM_TRAJ.format(**p) for p in DEM_POINTS],
+        log:
+            "results/logs/dem_batch.log",
+        benchmark:
+            "results/benchmarks/dem_batch.tsv"
+        params:
+            runs=" ".join(
+                "--run " + shlex.quote(f"{dem_sweep.options(dem_run_params(SimpleNamespace(**p)))} -o {DEM_TRAJ.format(**p)}")
+                for p in DEM_POINTS
+            ),
+            checkpoint_interval=DEM["checkpoint_interval"],
+            backend=DEM_BACKEND,
+            rotdisp_version=ROTDISP_VERSION,
+            code=DEM_RUN_CODE,
+        threads: DEM["threads"]
+        resources:
+            mem_mb=sum(dem_mem_mb(SimpleNamespace(**p)) for p in DEM_POINTS),
+            runtime=lambda wildcards, attempt: sum(dem_runtime_min(SimpleNamespace(**p), attempt) for p in DEM_POINTS),
+            gpu=1 if DEM_BACKEND == "cuda" else 0,
+        retries: 0 if workflow.remote_exec else DEM["retries"]
+        conda:
+            "../envs/rotdisp.yaml"
+        shell:
+            "rotdisp --log {log} dem-batch {params.runs} --backend {params.backend} --threads {threads}"
+            " --checkpoint-interval {params.checkpoint_interval}"
+            " --max-wall $(( {resources.runtime} * 60 - 60 )) --auto-resume"
 
 
 rule dem_analyse:

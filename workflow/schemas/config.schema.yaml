@@ -122,6 +122,10 @@ properties:
         description: "the engine of the DEM runs (rotdisp dem --backend): cpu, or cuda (one GPU per run, the gpu extra)"
         enum: [cpu, cuda]
         default: cpu
+      batch:
+        description: "every DEM run of the campaign in one job (rotdisp dem-batch; with cuda: one GPU for all drums)"
+        type: boolean
+        default: false
       throughput: {description: "particle-steps/s of one DEM job", type: number, exclusiveMinimum: 0}
       checkpoint_interval: {type: number, exclusiveMinimum: 0}
       retries: {type: integer, minimum: 0}
