@@ -63,6 +63,7 @@ SLOW: dict[str, float] = {
     "tests/test_dem_cuda.py::test_a_batch_of_two_drums_equals_the_two_single_runs": CUDA_SIM_FIXTURE_S,
     "tests/test_dem_cuda.py::test_dem_batch_writes_each_drums_trajectory_as_the_single_runs_do": CUDA_SIM_FIXTURE_S,
     "tests/test_dem_cuda.py::test_the_benchmark_times_every_kernel": CUDA_SIM_FIXTURE_S,
+    "tests/test_dem_cuda.py::test_runs_move_between_backends_through_their_checkpoints": CUDA_SIM_FIXTURE_S,
     "tests/test_dem_cuda.py::test_every_kernel_compiles_to_ptx_for_a_gpu": 6.5,
 }
 

@@ -40,6 +40,7 @@ from rotdisp.dem.gpu import full_list, half_list  # noqa: E402
 from rotdisp.dem.insert import insert_bed  # noqa: E402
 from rotdisp.dem.integrate import ab_coefficients, advance_particle  # noqa: E402
 from rotdisp.dem.params import DEMParams  # noqa: E402
+from rotdisp.dem.simulate import simulate  # noqa: E402
 from rotdisp.dem.state import make_state  # noqa: E402
 from rotdisp.dem.walls import line_angles, wall_motion  # noqa: E402
 
@@ -53,6 +54,15 @@ RUN_OPTIONS = (
     "--radius 0.016 --length 0.012 --n-particles 20 --n-rougheners 16 --settle 0.0005 --warmup 0 "
     "--duration 0.0005 --dt-out 0.00025 --seed {seed}"
 )
+#: the same as DEMParams (seed 1): the runs that move between backends through their checkpoints
+P_RUN = DEMParams(
+    radius=0.016, length=0.012, n_particles=20, n_rougheners=16, settle=0.0005, warmup=0.0, duration=0.0005,
+    dt_out=0.00025, seed=1,
+)  # fmt: skip
+#: simulated time between checkpoints of those runs (30 steps), and the step at which they stop as if killed
+CKPT_S, KILL_AT = 0.0003, 75
+P_RUN_KW = repr({f: getattr(P_RUN, f) for f in ("radius", "length", "n_particles", "n_rougheners", "settle",
+                                                "warmup", "duration", "dt_out", "seed")})  # fmt: skip
 TOL_X, TOL_V, TOL_W = 1e-12, 1e-9, 1e-6  # [m, m/s, rad/s] after RUN_STEPS steps (module docstring)
 STATE = ("pos", "vel", "omg", "image", "hv", "ha", "hal", "whist", "rid", "rhist")
 
@@ -99,6 +109,12 @@ save("ab_b100", ab.state(1))
 import json
 from benchmarks.dem_gpu import measure
 (d / "bench.json").write_text(json.dumps(measure(CudaBatch([copy.deepcopy(settled)], [drum]), 3, 2)))
+# a cpu run's checkpoint (step 60) finished on cuda; a cuda run stopped as if killed after step 75
+from rotdisp.dem.simulate import simulate
+p_run = DEMParams(**eval(sys.argv[6]))
+kw = dict(backend="cuda", checkpoint_interval=3e-4, progress=False)
+assert simulate(p_run, d / "cpu2cuda.nc", resume=True, **kw)
+assert simulate(p_run, d / "cuda2cpu.nc", stop_after=75, **kw) is None
 # end to end: two single `rotdisp dem --backend cuda` runs and one `rotdisp dem-batch` of both
 opts = sys.argv[5]
 for k in (1, 2):
@@ -134,6 +150,9 @@ def settled(tmp_path_factory, one_thread_module):
     meta = {"params": {}, "frames": 0, "figures": ckpt.BedSums()}
     ckpt.save(d / "settled.npz", st, meta)
     ckpt.save(d / "pair.npz", pair, meta)
+    # the end-to-end runs: the cpu reference, and a cpu run stopped as if killed for the child to finish on cuda
+    simulate(P_RUN, d / "ref.nc", checkpoint_interval=CKPT_S, progress=False)
+    assert simulate(P_RUN, d / "cpu2cuda.nc", checkpoint_interval=CKPT_S, progress=False, stop_after=KILL_AT) is None
     return d
 
 
@@ -144,7 +163,7 @@ def sim(settled):
     kw.update(warmup=0.0, duration=0.0)
     env = dict(os.environ, NUMBA_ENABLE_CUDASIM="1", NUMBA_NUM_THREADS="1", PYTHONPATH=str(ROOT))
     res = subprocess.run(
-        [sys.executable, "-c", CHILD, str(settled), repr(kw), str(STEP_ROT), str(RUN_STEPS), RUN_OPTIONS],
+        [sys.executable, "-c", CHILD, str(settled), repr(kw), str(STEP_ROT), str(RUN_STEPS), RUN_OPTIONS, P_RUN_KW],
         env=env,
         capture_output=True,
         text=True,
@@ -267,6 +286,24 @@ def test_dem_batch_writes_each_drums_trajectory_as_the_single_runs_do(sim):
                 assert np.array_equal(single[name].values, batched[name].values), name
     with xr.open_dataset(sim / "s1.nc") as one, xr.open_dataset(sim / "s2.nc") as two:
         assert not np.array_equal(one["x"].values, two["x"].values)  # two seeds: two beds
+
+
+def test_runs_move_between_backends_through_their_checkpoints(sim):
+    """A `simulate` run killed on the CPU and resumed on cuda, one killed on cuda and resumed on the CPU, and a
+    whole cuda run (rotdisp dem --backend cuda, seed 1) write the CPU run's trajectory to within TOL_X (its
+    float32 positions: the same numbers but for the last bit); every file says which backend finished it."""
+    import xarray as xr
+
+    assert simulate(P_RUN, sim / "cuda2cpu.nc", resume=True, checkpoint_interval=CKPT_S, progress=False)
+    with xr.open_dataset(sim / "ref.nc") as ref:
+        assert ref.attrs["backend"] == "cpu" and ref.sizes == {"time": 3, "particle": 20}
+        for name, backend in (("cpu2cuda", "cuda"), ("cuda2cpu", "cpu"), ("s1", "cuda")):
+            with xr.open_dataset(sim / f"{name}.nc") as other:
+                assert other.attrs["backend"] == backend, name
+                for v in ("x", "y", "z"):
+                    tol = TOL_X + 2 * np.spacing(np.abs(ref[v].values))
+                    assert np.all(np.abs(other[v].values.astype(float) - ref[v].values) <= tol), (name, v)
+                assert not (sim / f"{name}.nc.ckpt.npz").exists()
 
 
 def test_the_cuda_backend_without_a_device_is_a_one_line_error(tmp_path):

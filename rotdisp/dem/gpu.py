@@ -478,7 +478,7 @@ class CudaBatch:
         s = self.states[b]
         sl = slice(int(self.first[b]), int(self.first[b + 1]))
         for name in ("pos", "vel", "image"):
-            getattr(s, name)[...] = self.dev[name].copy_to_host()[sl]
+            getattr(s, name)[...] = self.dev[name][sl].copy_to_host()
         s.step = int(self.step[b])
         return s
 
@@ -487,10 +487,10 @@ class CudaBatch:
         s = self.states[b]
         sl = slice(int(self.first[b]), int(self.first[b + 1]))
         for name in ("pos", "vel", "omg", "image", "hv", "ha", "hal", "ref", "whist", "rid", "rhist"):
-            setattr(s, name, np.ascontiguousarray(self.dev[name].copy_to_host()[sl]))
-        fnbr = self.dev["nbr"].copy_to_host()[sl] - int(self.first[b])
-        fnn = self.dev["nn"].copy_to_host()[sl]
-        fhist = self.dev["hist"].copy_to_host()[sl]
+            setattr(s, name, np.ascontiguousarray(self.dev[name][sl].copy_to_host()))
+        fnbr = self.dev["nbr"][sl].copy_to_host() - int(self.first[b])
+        fnn = self.dev["nn"][sl].copy_to_host()
+        fhist = self.dev["hist"][sl].copy_to_host()
         s.nbr, s.nn, s.phist = half_list(fnbr, fnn, fhist, s.nbr.shape[1])
         s.step = int(self.step[b])
         s.n_builds = int(self.dev["builds"].copy_to_host()[b])
