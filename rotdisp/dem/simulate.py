@@ -706,8 +706,17 @@ def simulate_batch(
     results: list[Path | Stopped | None] = [None] * len(jobs)
     live = list(range(len(jobs)))
     total = sum(j.sched.last for j in jobs)
-    n_mean = sum(j.state.n for j in jobs) / len(jobs)  # drum-steps x mean particles: particle-steps
-    bar = Progress(total, sum(j.state.step for j in jobs), n_mean, 1.0, 0, 0, enabled=progress)
+    # one bar over the drums' summed steps: particle-steps from the mean N, the mean simulated time and phase
+    nb = len(jobs)
+    bar = Progress(
+        total,
+        sum(j.state.step for j in jobs),
+        sum(j.state.n for j in jobs) / nb,
+        jobs[0].p.dt / nb,
+        sum(j.sched.n_settle for j in jobs),
+        sum(j.sched.n_settle + j.sched.n_warm for j in jobs),
+        enabled=progress,
+    )
     done = 0
     try:
         while live:
