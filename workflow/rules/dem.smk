@@ -67,8 +67,11 @@ if DEM_BATCH and DEM_POINTS:
         benchmark:
             "results/benchmarks/dem_batch.tsv"
         params:
+            # one --run per point: its `rotdisp dem` options and its output, quoted as one argument
             runs=" ".join(
-                "--run " + shlex.quote(f"{dem_sweep.options(dem_run_params(SimpleNamespace(**p)))} -o {DEM_TRAJ.format(**p)}")
+                "--run {}".format(
+                    shlex.quote(f"{dem_sweep.options(dem_run_params(SimpleNamespace(**p)))} -o {DEM_TRAJ.format(**p)}")
+                )
                 for p in DEM_POINTS
             ),
             checkpoint_interval=DEM["checkpoint_interval"],
