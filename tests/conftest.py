@@ -43,6 +43,7 @@ def one_thread_module():
 #: next): it is listed with the fixture's cost.
 SLOW_S = 3.0
 SWEEP_FIXTURE_S = 12.8  # tests/test_workflow.py's tiny sweep, end to end (its first test's setup)
+CUDA_SIM_FIXTURE_S = 18.2  # tests/test_dem_cuda.py's simulator child (its first test's setup; measured alone)
 SLOW: dict[str, float] = {
     "tests/test_workflow_dem.py": 72.1,  # the tiny DEM grid end to end, a killed DEM job resumed, bad blocks
     "tests/test_workflow.py::test_adding_one_grid_value_runs_only_its_points_then_the_cube_and_the_figures": 13.6,
@@ -55,6 +56,16 @@ SLOW: dict[str, float] = {
     "tests/test_workflow.py::test_second_run_does_nothing": SWEEP_FIXTURE_S,
     "tests/test_workflow.py::test_report_has_the_figures_and_their_captions": SWEEP_FIXTURE_S,
     "tests/test_packaging.py::test_wheel_installs_and_runs_in_a_fresh_venv": 3.5,  # a fresh venv, the wheel installed
+    # the cuda backend on numba-cuda's simulator: one child process for all (its module fixture), 2026-12-17
+    "tests/test_dem_cuda.py::test_force_kernel_matches_the_cpu_force_loop": CUDA_SIM_FIXTURE_S,
+    "tests/test_dem_cuda.py::test_integrate_kernel_matches_the_cpu_update": CUDA_SIM_FIXTURE_S,
+    "tests/test_dem_cuda.py::test_short_run_agrees_with_the_cpu_backend_and_moves_between_backends": CUDA_SIM_FIXTURE_S,
+    "tests/test_dem_cuda.py::test_runs_are_bitwise_reproducible_for_any_launch_shape": CUDA_SIM_FIXTURE_S,
+    "tests/test_dem_cuda.py::test_a_batch_of_two_drums_equals_the_two_single_runs": CUDA_SIM_FIXTURE_S,
+    "tests/test_dem_cuda.py::test_dem_batch_writes_each_drums_trajectory_as_the_single_runs_do": CUDA_SIM_FIXTURE_S,
+    "tests/test_dem_cuda.py::test_the_benchmark_times_every_kernel": CUDA_SIM_FIXTURE_S,
+    "tests/test_dem_cuda.py::test_runs_move_between_backends_through_their_checkpoints": CUDA_SIM_FIXTURE_S,
+    "tests/test_dem_cuda.py::test_every_kernel_compiles_to_ptx_for_a_gpu": 6.5,
 }
 
 
