@@ -309,7 +309,9 @@ def test_dem_batch_runs_every_dem_point_in_one_gpu_job(tmp_path):
     assert counts["dem_batch"] == 1 and "dem_run" not in counts and counts["dem_analyse"] == 2, counts
     cmd = re.findall(r"^Shell command: rotdisp --log results/logs/dem_batch.log dem-batch .*$", text, flags=re.M)
     assert len(cmd) == 1 and cmd[0].count("--run '") == 2 and "--backend cuda" in cmd[0] and "--auto-resume" in cmd[0]
-    assert "-o results/dem/fill~0.26_beta~0.0_length~0.012.nc'" in cmd[0]
-    assert "-o results/dem/fill~0.26_beta~7.5_length~0.012.nc'" in cmd[0]
+    # the tiny grid names the wall (dem.grid.rougheners: [52]), and each run gets its wall's lines
+    assert "-o results/dem/fill~0.26_beta~0.0_length~0.012_rougheners~52.0.nc'" in cmd[0]
+    assert "-o results/dem/fill~0.26_beta~7.5_length~0.012_rougheners~52.0.nc'" in cmd[0]
+    assert cmd[0].count("--n-rougheners 52 ") == 2
     job = [block for block in text.split("\n\n") if "rule dem_batch:" in block]
     assert len(job) == 1 and "gpu=1" in job[0], job
