@@ -653,41 +653,26 @@ def _open_measured(dem_point, horizontal_point) -> tuple[xr.Dataset, xr.Dataset 
     return dem, horizontal
 
 
-def write_measured(
-    dem_point: str | PathLike,
-    output: str | PathLike,
-    *,
-    horizontal_point: str | PathLike | None = None,
-    **settings,
-) -> Path:
-    """:func:`measured` of the DEM point file ``dem_point`` with sigma from the horizontal drum's
-    point file ``horizontal_point`` (same fill and L; None: ``dem_point`` is it), written atomically
-    to ``output``."""
-    dem, horizontal = _open_measured(dem_point, horizontal_point)
-    return write_netcdf(measured(dem, dem_point, horizontal=horizontal, **settings), output)
+def _measured_writer(compute, name: str):
+    """The writer of :func:`compute`'s file: ``name(dem_point, output, *, horizontal_point=None,
+    **settings)`` opens and checks the DEM point file and the horizontal drum's (same fill and L;
+    None: ``dem_point`` is it), and writes atomically to ``output``."""
+
+    def write(
+        dem_point: str | PathLike, output: str | PathLike, *, horizontal_point: str | PathLike | None = None, **settings
+    ) -> Path:
+        dem, horizontal = _open_measured(dem_point, horizontal_point)
+        return write_netcdf(compute(dem, dem_point, horizontal=horizontal, **settings), output)
+
+    write.__name__ = write.__qualname__ = name
+    write.__doc__ = (
+        f":func:`{compute.__name__}` of the DEM point file ``dem_point`` with sigma from the horizontal "
+        "drum's point file ``horizontal_point`` (same fill and L; None: ``dem_point`` is it), written "
+        "atomically to ``output``."
+    )
+    return write
 
 
-def write_p_fit(
-    dem_point: str | PathLike,
-    output: str | PathLike,
-    *,
-    horizontal_point: str | PathLike | None = None,
-    **settings,
-) -> Path:
-    """:func:`p_fit` of the DEM point file ``dem_point`` (sigma as :func:`write_measured`), written
-    atomically to ``output``."""
-    dem, horizontal = _open_measured(dem_point, horizontal_point)
-    return write_netcdf(p_fit(dem, dem_point, horizontal=horizontal, **settings), output)
-
-
-def write_measured_residence(
-    dem_point: str | PathLike,
-    output: str | PathLike,
-    *,
-    horizontal_point: str | PathLike | None = None,
-    **settings,
-) -> Path:
-    """:func:`measured_residence` of the DEM point file ``dem_point`` (sigma as :func:`write_measured`),
-    written atomically to ``output``."""
-    dem, horizontal = _open_measured(dem_point, horizontal_point)
-    return write_netcdf(measured_residence(dem, dem_point, horizontal=horizontal, **settings), output)
+write_measured = _measured_writer(measured, "write_measured")
+write_p_fit = _measured_writer(p_fit, "write_p_fit")
+write_measured_residence = _measured_writer(measured_residence, "write_measured_residence")
