@@ -48,13 +48,13 @@ def ab_coefficients(order):
     return 23.0 / 12.0, -16.0 / 12.0, 5.0 / 12.0
 
 
-@njit(cache=True, fastmath={"contract"})
+@njit(cache=True, inline="always", fastmath={"contract"})
 def ab_update(y, f0, f1, f2, c0, c1, c2, h):
     """One Adams-Bashforth update y + h (c0 f0 + c1 f1 + c2 f2) of one component (module docstring)."""
     return y + h * (c0 * f0 + c1 * f1 + c2 * f2)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def wrap_axial(z, length):
     """(z', dk): z wrapped into [0, L) and the change of its image counter (module docstring) [m, 1]."""
     if z >= length:
@@ -67,7 +67,7 @@ def wrap_axial(z, length):
     return z, 0
 
 
-@njit(cache=True, fastmath={"contract"})
+@njit(cache=True, inline="always", fastmath={"contract"})
 def advance_particle(
     pos, vel, omg, hv, ha, hal, image, i, fx, fy, fz, tx, ty, tz, im, ii, gravity, c0, c1, c2, h, length
 ):
