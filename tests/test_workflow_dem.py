@@ -98,6 +98,9 @@ def test_the_cube_has_the_dem_variables_on_the_dem_axes(rmsd):
         "transit_time_dem",
         "transit_t0_dem",
         "transit_slope_dem",
+        "transit_excess_dem",
+        "transit_excess_t0_dem",
+        "passage_slope_dem",
         "sigma_passage_dem",
         "layer_fraction_dem",
         "layer_thickness_dem",
@@ -105,6 +108,7 @@ def test_the_cube_has_the_dem_variables_on_the_dem_axes(rmsd):
     ):
         assert rmsd[name].dims == ("fill", "beta", "length") and rmsd[name].attrs["units"], name
     assert float(rmsd["passages_dem"].sel(at)) > 0 and 0.0 < float(rmsd["layer_fraction_dem"].sel(at)) < 1.0
+    assert rmsd["transit_excess_by_rest_dem"].dims == ("fill", "beta", "length", "layer_rest")
     rows = rmsd["landing_density"].sel(at).dropna("w1_frac", how="all")
     np.testing.assert_allclose(rows.sum("w2_frac") / 20, 1.0, rtol=1e-9)  # each row a density over w2/W
     # the Monte Carlo with the measured avalanche and p of partial mixing fitted (rotdisp.sweep.calibrate)
