@@ -265,8 +265,9 @@ def test_a_dip_shorter_than_the_rest_time_does_not_end_the_passage():
     # the rest is checked at the frames: at frame 4, 0.05 s after the landing, the particle is still
     # out, so rests up to 0.05 s split the passage, longer ones (the next frame finds it back) do not
     res = passages.layer_statistics(traj, surface(), rest=0.04)
-    np.testing.assert_allclose(res["layer_rest"].values, [0.02, 0.04, 0.08])
-    np.testing.assert_array_equal(res["passages_by_rest_dem"].values, [2, 2, 1])
+    np.testing.assert_allclose(res["layer_rest"].values, [0.02, 0.04, 0.08, 0.16, 0.32])
+    # 0.16 and 0.32 s: one passage too, landed at 6.5 frames and confirmed at frames 9 and 10
+    np.testing.assert_array_equal(res["passages_by_rest_dem"].values, [2, 2, 1, 1, 1])
 
 
 def test_bad_layer_options_are_refused_before_any_work(known):

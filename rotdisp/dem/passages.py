@@ -44,7 +44,7 @@ does not end the passage. Without tau (0) a passage is split at every dip: in th
 avalanche rate, 0.1 s still 1.7 times, 0.25 s the closed form's rate once the record's ends are
 allowed for. Passages open at the record's start or end are not counted (a bias of order
 (t_s + tau) / record on the passage rate). The same statistics are computed at theta / 2 and
-2 theta (``*_by_threshold_dem``) and at tau / 2 and 2 tau (``*_by_rest_dem``) to show how much
+2 theta (``*_by_threshold_dem``) and at tau / 2, 2 tau, 4 tau and 8 tau (``*_by_rest_dem``) to show how much
 they hinge on the criterion.
 
 Measured per trajectory (NaN where there is no passage or no velocity)
@@ -117,13 +117,14 @@ DEFAULT_THRESHOLD = 0.5
 DEFAULT_PROFILE_BIN = 1.5e-3
 DEFAULT_PROFILE_WIDTH = 0.01
 #: the thresholds and rest times at which the sensitivity is measured, as multiples of ``layer_threshold``
-#: and ``layer_rest``
+#: and ``layer_rest``: the rest time up to 8 tau, where (in the default drum) t_x turns positive and
+#: the step per chord passes tan alpha (docs/validation.md, "What the passages are")
 THRESHOLD_FACTORS = (0.5, 1.0, 2.0)
-REST_FACTORS = (0.5, 1.0, 2.0)
+REST_FACTORS = (0.5, 1.0, 2.0, 4.0, 8.0)
 #: the variants of the criterion computed in one pass: (threshold factor, rest factor), the main one first
-VARIANTS = ((1.0, 1.0), (0.5, 1.0), (2.0, 1.0), (1.0, 0.5), (1.0, 2.0))
+VARIANTS = ((1.0, 1.0), (0.5, 1.0), (2.0, 1.0), (1.0, 0.5), (1.0, 2.0), (1.0, 4.0), (1.0, 8.0))
 BY_THRESHOLD = (1, 0, 2)  #: the variants along THRESHOLD_FACTORS
-BY_REST = (3, 0, 4)  #: the variants along REST_FACTORS
+BY_REST = (3, 0, 4, 5, 6)  #: the variants along REST_FACTORS
 #: the depth range of the velocity profile, as multiples of R: [-0.2 R, 2 R)
 PROFILE_RANGE = (-0.2, 2.0)
 #: the statistic (of the private _statistics) behind each figure of the sensitivity table
