@@ -118,6 +118,9 @@ def test_partial_mixing_variance_is_the_covariance_sum(q):
 def test_layer_time_and_partial_bad_input():
     with pytest.raises(ValueError, match=r"^transit_slope = 1.0 s/m: a closed form at fill 0.5 exists only without"):
         theory.half_fill_rmsd(1.0, **PAPER, mixing="perfect", transit_slope=1.0)
+    # a falling law must keep t_s >= 0 over the chords w1 + w2 <= 2 R (= 2 W at fill 0.5)
+    with pytest.raises(ValueError, match=r"^transit_slope = -2.0 s/m is out of range: .* 2 W = 0.1 m; allowed \[-1, "):
+        theory.half_fill_rmsd(1.0, **PAPER, mixing="none", transit_t0=0.1, transit_slope=-2.0)
     with pytest.raises(ValueError, match=r"^mixing_p = None: needed by, and only by, mixing partial"):
         theory.half_fill_rmsd(1.0, **PAPER, mixing="partial")
     with pytest.raises(ValueError, match=r"^mixing_p = 0.5: needed by"):

@@ -38,6 +38,16 @@ MAX_TRANSIT_S = 1e6
 MAX_TRANSIT_SLOPE = 1e6
 
 
+def check_layer_time(t0: float, slope: float, longest: float) -> None:
+    """t_s = t0 + slope (w1 + w2) >= 0 for every chord of the bed, w1 + w2 in [0, 2 W] (``longest`` = 2 W
+    [m]); ``ValueError`` naming ``transit_slope`` and its allowed range otherwise."""
+    if t0 + min(slope, 0.0) * longest < 0.0:
+        raise ValueError(
+            f"transit_slope = {slope!r} s/m is out of range: with transit_t0 = {t0:g} s it gives t_s < 0 at "
+            f"w1 + w2 = 2 W = {longest:g} m; allowed [{-t0 / longest:g}, {MAX_TRANSIT_SLOPE:g}] [s/m]"
+        )
+
+
 @dataclass(frozen=True)
 class MonteCarloParams:
     """Inputs of one Monte Carlo run, validated on construction (ranges: the field declarations;
@@ -160,15 +170,7 @@ class MonteCarloParams:
             raise ValueError(f"landing_table = {self.landing_table!r} is not a file")
 
     def _check_layer_time(self) -> None:
-        """t_s = t0 + slope (w1 + w2) >= 0 for every chord of the bed, w1 + w2 in [0, 2 W]."""
-        longest = 2.0 * geometry.half_chord(self.depth, self.radius)
-        shortest_time = self.transit_t0 + min(self.transit_slope, 0.0) * longest
-        if shortest_time < 0.0:
-            raise ValueError(
-                f"transit_slope = {self.transit_slope!r} s/m is out of range: with transit_t0 = "
-                f"{self.transit_t0:g} s it gives t_s < 0 at w1 + w2 = 2 W = {longest:g} m; allowed "
-                f"[{-self.transit_t0 / longest:g}, {MAX_TRANSIT_SLOPE:g}] [s/m]"
-            )
+        check_layer_time(self.transit_t0, self.transit_slope, 2.0 * geometry.half_chord(self.depth, self.radius))
 
     @property
     def n_times(self) -> int:

@@ -98,6 +98,7 @@ import math
 import numpy as np
 
 from rotdisp import geometry, paper
+from rotdisp.montecarlo.params import check_layer_time
 from rotdisp.validation import check_choice, check_range
 
 
@@ -222,11 +223,7 @@ def _half_fill_layer(t, a, mixing, sigma, radius, rps, mixing_p, t0, slope):
     t = np.asarray(t, dtype=float)
     tau = 0.5 / rps
     q = 1.0 if mixing == "none" else (0.0 if mixing == "perfect" else 1.0 - mixing_p)
-    if t0 + 2.0 * min(slope, 0.0) * radius < 0.0:
-        raise ValueError(
-            f"transit_slope = {slope!r} s/m is out of range: with transit_t0 = {t0:g} s it gives t_s < 0 at "
-            f"w1 + w2 = 2 R = {2.0 * radius:g} m"
-        )
+    check_layer_time(t0, slope, 2.0 * radius)  # at fill 0.5, W = R
     if slope != 0.0:  # no mixing: per particle w, t_s = t0 + 2 slope w
         w = (np.arange(W_NODES) + 0.5) / W_NODES * radius
         weight = 2.0 * w / radius**2 * (radius / W_NODES)
