@@ -135,6 +135,22 @@ def rtd(cube: xr.Dataset, *, beta: float, gamma: float) -> Figure:
     return fig
 
 
+def _pe_curve(ax, lengths, pe, se, color: str, j: int, marker: str, linewidth: float, label: str) -> None:
+    """Pe against the kiln length with its +-BAND_SE standard-error bars, in line style ``j``."""
+    ax.errorbar(
+        lengths,
+        pe,
+        yerr=BAND_SE * se,
+        color=color,
+        linestyle=LINESTYLES[j % len(LINESTYLES)],
+        marker=marker,
+        markersize=3,
+        linewidth=linewidth,
+        capsize=2,
+        label=label,
+    )
+
+
 def peclet(cube: xr.Dataset, *, gamma: float) -> Figure:
     """Pe against the kiln length for every (beta, sigma) at ``gamma`` (module docstring)."""
     _require(cube, "peclet_mc", "peclet_se_mc", "plug_time_mc", "d_ax_renewal_mc")
@@ -152,18 +168,7 @@ def peclet(cube: xr.Dataset, *, gamma: float) -> Figure:
                     at = dict(fill=fill, beta=beta, gamma=gamma, mixing=mixing, sigma=sigma)
                     pe = select(cube["peclet_mc"], **at).values
                     se = select(cube["peclet_se_mc"], **at).values
-                    ax.errorbar(
-                        lengths,
-                        pe,
-                        yerr=BAND_SE * se,
-                        color=f"C{i % 10}",
-                        linestyle=LINESTYLES[j % len(LINESTYLES)],
-                        marker="o",
-                        markersize=3,
-                        linewidth=1.0,
-                        capsize=2,
-                        label=f"beta {beta:g} deg, sigma {sigma:g}",
-                    )
+                    _pe_curve(ax, lengths, pe, se, f"C{i % 10}", j, "o", 1.0, f"beta {beta:g} deg, sigma {sigma:g}")
                     d_inf = float(select(cube["d_ax_renewal_mc"], **at))
                     if np.isfinite(d_inf) and d_inf > 0:
                         v = lengths / select(cube["plug_time_mc"], **at).values
@@ -171,18 +176,8 @@ def peclet(cube: xr.Dataset, *, gamma: float) -> Figure:
             dem = [(b, L, pe) for b in dem_betas for L, pe in measured(cube, "peclet", fill=fill, beta=b)]
             for j, (b, L, pe) in enumerate(dem):
                 se = cube["peclet_se_mc_measured"].sel(fill=fill, beta=b, length=L).values
-                ax.errorbar(
-                    lengths,
-                    pe.values,
-                    yerr=BAND_SE * se,
-                    color="k",
-                    linestyle=LINESTYLES[j % len(LINESTYLES)],
-                    marker="s",
-                    markersize=3,
-                    linewidth=1.2,
-                    capsize=2,
-                    label=f"MC with the DEM's measured avalanche, beta {b:g} deg, L = {L:g} m",
-                )
+                label = f"MC with the DEM's measured avalanche, beta {b:g} deg, L = {L:g} m"
+                _pe_curve(ax, lengths, pe.values, se, "k", j, "s", 1.2, label)
             ax.set_xscale("log")
             ax.set_yscale("log")
             ax.set_xlabel("kiln length L_k (m)")
