@@ -211,13 +211,13 @@ def test_integrate_kernel_matches_the_cpu_update(settled, sim):
     force = np.load(sim / "force.npy")
     for name, first in (("settled", 0), ("pair", load(settled / "settled.npz").n)):
         s = load(settled / f"{name}.npz")
-        c0, c1, c2 = ab_coefficients(min(s.step + 1, 3))
+        coeffs = ab_coefficients(min(s.step + 1, 3))
         k = s.kernel_arrays()
         for i in range(s.n):
-            f = force[first + i]
+            f = tuple(force[first + i])
             advance_particle(
-                k.pos, k.vel, k.omg, k.hv, k.ha, k.hal, k.image, i, *f, k.inv_mass[i], k.inv_inertia[i],
-                drum.gravity, c0, c1, c2, drum.dt, drum.wall.length,
+                k.pos, k.vel, k.omg, k.hv, k.ha, k.hal, k.image, i, f, k.inv_mass[i], k.inv_inertia[i],
+                drum.gravity, coeffs, drum.dt, drum.wall.length,
             )  # fmt: skip
         g = load(sim / f"k_{name}.npz")
         for a in ("pos", "vel", "omg", "hv", "ha", "hal"):

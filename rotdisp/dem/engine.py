@@ -36,7 +36,7 @@ from rotdisp import kernelcache  # noqa: F401  (cache invalidation across kernel
 from rotdisp.dem.drum import Drum
 from rotdisp.dem.forces import SCRATCH, compute_forces, new_windows, pair_damping, windows
 from rotdisp.dem.integrate import integrate, max_displacement
-from rotdisp.dem.neighbour import build, spatial_order, transfer_history
+from rotdisp.dem.neighbour import build, commit_row, spatial_order, transfer_history
 from rotdisp.dem.state import DEMState, grow_capacity, renumber
 from rotdisp.dem.walls import line_angles, wall_motion
 
@@ -67,21 +67,7 @@ def _commit(pos, image, length, nbr, nn, phist, ref, nbr2, nn2, phist2):
     k >= nn[i], so only the old rows' used slots need clearing.
     """
     for i in prange(pos.shape[0]):
-        m = nn2[i]
-        for k in range(m):
-            nbr[i, k] = nbr2[i, k]
-            phist[i, k, 0] = phist2[i, k, 0]
-            phist[i, k, 1] = phist2[i, k, 1]
-            phist[i, k, 2] = phist2[i, k, 2]
-        for k in range(m, nn[i]):
-            nbr[i, k] = 0
-            phist[i, k, 0] = 0.0
-            phist[i, k, 1] = 0.0
-            phist[i, k, 2] = 0.0
-        nn[i] = m
-        ref[i, 0] = pos[i, 0]
-        ref[i, 1] = pos[i, 1]
-        ref[i, 2] = pos[i, 2] + image[i] * length
+        commit_row(i, nn[i], pos, image, length, nbr, nn, phist, ref, nbr2, nn2, phist2)
 
 
 @njit(cache=True)

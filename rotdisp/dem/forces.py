@@ -53,7 +53,7 @@ from numba import njit, prange
 from rotdisp import kernelcache  # noqa: F401  (cache invalidation across kernel files; before @njit)
 from rotdisp.dem.contact import contact, damping
 from rotdisp.dem.neighbour import nearest_image
-from rotdisp.dem.walls import ROUGH_SLOTS, rotate_line, wall_of_particle
+from rotdisp.dem.walls import ROUGH_SLOTS, add6, rotate_line, wall_of_particle
 
 #: default particles per work chunk (module docstring; a chunk is one task of a thread)
 CHUNK = 256
@@ -151,44 +151,31 @@ def windows(nbr, nn, w):
     return total
 
 
+@njit(cache=True, inline="always")
+def particle(pos, vel, omg, radius, i):
+    """Particle i of the arrays pos, vel, omg (N, 3), radius (N,) as the tuple (x, y, z, vx, vy, vz,
+    wx, wy, wz, r) that :func:`pair_contact` takes [m, m/s, rad/s, m]."""
+    return (
+        pos[i, 0], pos[i, 1], pos[i, 2], vel[i, 0], vel[i, 1], vel[i, 2], omg[i, 0], omg[i, 1], omg[i, 2],
+        radius[i],
+    )  # fmt: skip
+
+
 @njit(cache=True, inline="always", fastmath={"contract"})
-def pair_contact(
-    xi,
-    yi,
-    zi,
-    vxi,
-    vyi,
-    vzi,
-    wxi,
-    wyi,
-    wzi,
-    ri,
-    xj,
-    yj,
-    zj,
-    vxj,
-    vyj,
-    vzj,
-    wxj,
-    wyj,
-    wzj,
-    rj,
-    h0,
-    h1,
-    h2,
-    damp,
-    length,
-    law,
-):
-    """The contact of particles i and j (module docstring): centres [m] (z in [0, L), minimum image
-    along z), velocities [m/s], angular velocities [rad/s], radii [m]; spring history (h0, h1, h2) of
-    i relative to j [m]; ``damp`` the pair's :func:`~rotdisp.dem.contact.damping` [kg/s]; ``length`` L
-    [m]; ``law`` the :class:`~rotdisp.dem.contact.ContactLaw`.
+def pair_contact(pi, pj, h, damp, length, law):
+    """The contact of particles i and j (module docstring), each a :func:`particle` tuple: centre [m]
+    (z in [0, L), minimum image along z), velocity [m/s], angular velocity [rad/s], radius [m];
+    spring history h (h0, h1, h2) of i relative to j [m]; ``damp`` the pair's
+    :func:`~rotdisp.dem.contact.damping` [kg/s]; ``length`` L [m]; ``law`` the
+    :class:`~rotdisp.dem.contact.ContactLaw`.
 
     Returns (touching, fx, fy, fz, tix, tiy, tiz, tjx, tjy, tjz, hx, hy, hz): whether they overlap,
     the force on i [N] (on j: minus it), the torques on i and on j [N m], the updated history [m];
     zeros where they do not overlap (the caller drops the spring).
     """
+    xi, yi, zi, vxi, vyi, vzi, wxi, wyi, wzi, ri = pi
+    xj, yj, zj, vxj, vyj, vzj, wxj, wyj, wzj, rj = pj
+    h0, h1, h2 = h
     dx = xj - xi
     dy = yj - yi
     dz = zj - zi
@@ -332,48 +319,16 @@ def contact_forces(
         tlo = win.tlo[c]
         tbase = win.toff[c] - tlo  # ... and in its tail window (j >= tlo)
         for i in range(lo[c], lo[c + 1]):
-            xi = pos[i, 0]
-            yi = pos[i, 1]
-            zi = pos[i, 2]
-            vxi = vel[i, 0]
-            vyi = vel[i, 1]
-            vzi = vel[i, 2]
-            wxi = omg[i, 0]
-            wyi = omg[i, 1]
-            wzi = omg[i, 2]
-            ri = radius[i]
+            pi = particle(pos, vel, omg, radius, i)
             fx, fy, fz, tx, ty, tz = wall_of_particle(
                 i, pos, vel, omg, radius, mass, whist, rid, rhist, cyl, omega, turn, ccos, csin, wall_law, sc
             )
             for k in range(nn[i]):
                 j = nbr[i, k]
+                h = (phist[i, k, 0], phist[i, k, 1], phist[i, k, 2])
+                pj = particle(pos, vel, omg, radius, j)
                 touch, cfx, cfy, cfz, tix, tiy, tiz, tjx, tjy, tjz, hx, hy, hz = pair_contact(
-                    xi,
-                    yi,
-                    zi,
-                    vxi,
-                    vyi,
-                    vzi,
-                    wxi,
-                    wyi,
-                    wzi,
-                    ri,
-                    pos[j, 0],
-                    pos[j, 1],
-                    pos[j, 2],
-                    vel[j, 0],
-                    vel[j, 1],
-                    vel[j, 2],
-                    omg[j, 0],
-                    omg[j, 1],
-                    omg[j, 2],
-                    radius[j],
-                    phist[i, k, 0],
-                    phist[i, k, 1],
-                    phist[i, k, 2],
-                    pdamp[i, k],
-                    length,
-                    pair_law,
+                    pi, pj, h, pdamp[i, k], length, pair_law
                 )
                 if not touch:
                     if phist[i, k, 0] != 0.0 or phist[i, k, 1] != 0.0 or phist[i, k, 2] != 0.0:
@@ -384,12 +339,7 @@ def contact_forces(
                 phist[i, k, 0] = hx
                 phist[i, k, 1] = hy
                 phist[i, k, 2] = hz
-                fx += cfx
-                fy += cfy
-                fz += cfz
-                tx += tix
-                ty += tiy
-                tz += tiz
+                fx, fy, fz, tx, ty, tz = add6(fx, fy, fz, tx, ty, tz, cfx, cfy, cfz, tix, tiy, tiz)
                 row = (tbase if j >= tlo else base) + j
                 buf[row, 0] -= cfx
                 buf[row, 1] -= cfy

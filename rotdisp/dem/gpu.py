@@ -29,6 +29,8 @@ Needs numba-cuda (the ``gpu`` extra) and a CUDA device, or numba-cuda's simulato
 
 from __future__ import annotations
 
+import functools
+import inspect
 import time
 
 import numpy as np
@@ -108,6 +110,12 @@ def half_list(fnbr: np.ndarray, fnn: np.ndarray, fhist: np.ndarray, cap: int) ->
     nbr[rows, pos] = fnbr[rows, slots]
     phist[rows, pos] = fhist[rows, slots]
     return nbr, nn, phist
+
+
+@functools.cache
+def parameters(kernel) -> tuple[str, ...]:
+    """The names of ``kernel``'s parameters, in order (:meth:`CudaBatch.launch` binds them by name)."""
+    return tuple(inspect.signature(kernel.py_func).parameters)
 
 
 def grid_of(n: int, block: int, simulator: bool) -> tuple[int, int]:
@@ -280,9 +288,13 @@ class CudaBatch:
             dev["over"] = cuda.to_device(np.zeros(2, np.int32))
         self.step = self.step + nsteps * (act != 0)
 
-    def launch(self, kernel, grid: tuple, *args) -> None:
-        """Launch ``kernel`` on ``grid`` (blocks, threads); with :attr:`timings` a dict, synchronised and its
-        wall time [s] added there under the kernel's name (the benchmark's per-kernel times)."""
+    def launch(self, kernel, grid: tuple, **given) -> None:
+        """Launch ``kernel`` on ``grid`` (blocks, threads), its arguments bound by their names: those
+        ``given`` (the per-step values ``active``, ``step0``, ``q``), every other one the device array of
+        that name in :attr:`dev` (so the kernel's signature is the one home of its argument order).
+        With :attr:`timings` a dict, synchronised and its wall time [s] added there under the kernel's
+        name (the benchmark's per-kernel times)."""
+        args = [given[a] if a in given else self.dev[a] for a in parameters(kernel)]
         if self.timings is None:
             kernel[grid](*args)
             return
@@ -303,14 +315,11 @@ class CudaBatch:
         return out
 
     def _block(self, nsteps: int, active, step0) -> None:
-        dev = self.dev
         n, nb, bs = self.n, len(self.states), self.block
         sim = self.simulator
         gp, gb = grid_of(n, bs, sim), grid_of(nb, bs, sim)
-        gl = grid_of(nb * dev["ccos"].shape[1], bs, sim)
-        self.launch(
-            self.gk.k_check, gp, dev["pos"], dev["image"], dev["ref"], dev["drum"], dev["par"], active, dev["need"]
-        )
+        gl = grid_of(nb * self.dev["ccos"].shape[1], bs, sim)
+        self.launch(self.gk.k_check, gp, active=active)
         for q in range(nsteps):
             self._rebuild(gp, gb)
             self._lines(gl, active, step0, q)
@@ -319,128 +328,21 @@ class CudaBatch:
 
     def _lines(self, gl: tuple, active, step0, q: int) -> None:
         """The wall's motion and the roughener lines at step step0 + q."""
-        dev = self.dev
-        self.launch(
-            self.gk.k_lines,
-            gl,
-            dev["par"],
-            dev["ipar"],
-            active,
-            step0,
-            q,
-            dev["base_cos"],
-            dev["base_sin"],
-            dev["ccos"],
-            dev["csin"],
-            dev["wall"],
-        )
+        self.launch(self.gk.k_lines, gl, active=active, step0=step0, q=q)
 
     def _integrate(self, gp: tuple, active, step0, q: int) -> None:
         """The AB3 update of step step0 + q with the forces of ``dev['force']``."""
-        dev = self.dev
-        self.launch(
-            self.gk.k_integrate,
-            gp,
-            dev["pos"],
-            dev["vel"],
-            dev["omg"],
-            dev["hv"],
-            dev["ha"],
-            dev["hal"],
-            dev["image"],
-            dev["ref"],
-            dev["inv_mass"],
-            dev["inv_inertia"],
-            dev["drum"],
-            dev["par"],
-            active,
-            step0,
-            q,
-            dev["force"],
-            dev["need"],
-        )
+        self.launch(self.gk.k_integrate, gp, active=active, step0=step0, q=q)
 
     def _rebuild(self, gp: tuple, gb: tuple) -> None:
         """The neighbour-list kernels (each returns at once for drums that need no rebuild)."""
-        dev = self.dev
-        self.launch(
-            self.gk.k_bin,
-            gp,
-            dev["pos"],
-            dev["drum"],
-            dev["par"],
-            dev["ipar"],
-            dev["need"],
-            dev["count"],
-            dev["members"],
-            dev["over"],
-        )
-        self.launch(
-            self.gk.k_gather,
-            gp,
-            dev["pos"],
-            dev["radius"],
-            dev["drum"],
-            dev["par"],
-            dev["ipar"],
-            dev["need"],
-            dev["count"],
-            dev["members"],
-            dev["nbr"],
-            dev["nn"],
-            dev["hist"],
-            dev["nbr2"],
-            dev["nn2"],
-            dev["hist2"],
-            dev["over"],
-        )
-        self.launch(
-            self.gk.k_commit,
-            gp,
-            dev["pos"],
-            dev["image"],
-            dev["drum"],
-            dev["par"],
-            dev["ipar"],
-            dev["need"],
-            dev["count"],
-            dev["nbr"],
-            dev["nn"],
-            dev["hist"],
-            dev["nbr2"],
-            dev["nn2"],
-            dev["hist2"],
-            dev["ref"],
-            dev["builds"],
-        )
-        self.launch(self.gk.k_reset, gb, dev["need"])
+        for kernel in (self.gk.k_bin, self.gk.k_gather, self.gk.k_commit):
+            self.launch(kernel, gp)
+        self.launch(self.gk.k_reset, gb)
 
     def forces(self, gp: tuple, active) -> None:
         """The force pass of this step into ``dev['force']`` (also used alone by the tests and benchmark)."""
-        dev = self.dev
-        self.launch(
-            self.gk.k_forces,
-            gp,
-            dev["pos"],
-            dev["vel"],
-            dev["omg"],
-            dev["radius"],
-            dev["mass"],
-            dev["drum"],
-            dev["par"],
-            dev["ipar"],
-            active,
-            dev["nbr"],
-            dev["nn"],
-            dev["hist"],
-            dev["whist"],
-            dev["rid"],
-            dev["rhist"],
-            dev["ccos"],
-            dev["csin"],
-            dev["wall"],
-            dev["force"],
-        )
+        self.launch(self.gk.k_forces, gp, active=active)
 
     # ------------------------------------------------------------ single kernels (tests, benchmark)
     def force_pass(self) -> np.ndarray:
@@ -451,9 +353,7 @@ class CudaBatch:
         gp, gb = grid_of(self.n, bs, sim), grid_of(nb, bs, sim)
         active = cuda.to_device(np.ones(nb, np.int32))
         step0 = cuda.to_device(self.step)
-        self.launch(
-            self.gk.k_check, gp, dev["pos"], dev["image"], dev["ref"], dev["drum"], dev["par"], active, dev["need"]
-        )
+        self.launch(self.gk.k_check, gp, active=active)
         self._rebuild(gp, gb)
         self._lines(grid_of(nb * dev["ccos"].shape[1], bs, sim), active, step0, 0)
         self.forces(gp, active)

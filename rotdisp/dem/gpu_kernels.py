@@ -69,11 +69,14 @@ def device(kernel: Dispatcher):
 
 
 pair_contact = device(forces.pair_contact)
+particle = device(forces.particle)
 wall_of_particle = device(walls.wall_of_particle)
+add6 = device(walls.add6)
 wall_motion = device(walls.wall_motion)
 rotate_line = device(walls.rotate_line)
 damping = device(forces.damping)
 listed = device(neighbour.listed)
+commit_row = device(neighbour.commit_row)
 advance_particle = device(integrate.advance_particle)
 ab_coefficients = device(integrate.ab_coefficients)
 
@@ -233,36 +236,16 @@ def gather_row(i, b, pos, radius, par, ipar, count, members, nbr, nn, hist, nbr2
 
 @cuda.jit
 def k_commit(pos, image, drum, par, ipar, need, count, nbr, nn, hist, nbr2, nn2, hist2, ref, builds):
-    """Copy the new rows into the list (slots past a row's end zero), set ``ref``, count the build, and
-    empty the particle's cell for the next build (every particle of a cell writes the same 0)."""
+    """Copy the new rows into the list (every slot past a row's end zero), set ``ref``, count the build,
+    and empty the particle's cell for the next build (every particle of a cell writes the same 0)."""
     for i in range(cuda.grid(1), pos.shape[0], cuda.gridsize(1)):
         b = drum[i]
-        if need[b] != 0:
-            commit_row(i, b, pos, image, par, ipar, count, nbr, nn, hist, nbr2, nn2, hist2, ref, builds)
-
-
-@cuda.jit(device=True)
-def commit_row(i, b, pos, image, par, ipar, count, nbr, nn, hist, nbr2, nn2, hist2, ref, builds):
-    """Row i of :func:`k_commit`."""
-    m = nn2[i]
-    for k in range(nbr.shape[1]):
-        if k < m:
-            nbr[i, k] = nbr2[i, k]
-            hist[i, k, 0] = hist2[i, k, 0]
-            hist[i, k, 1] = hist2[i, k, 1]
-            hist[i, k, 2] = hist2[i, k, 2]
-        else:
-            nbr[i, k] = 0
-            hist[i, k, 0] = 0.0
-            hist[i, k, 1] = 0.0
-            hist[i, k, 2] = 0.0
-    nn[i] = m
-    ref[i, 0] = pos[i, 0]
-    ref[i, 1] = pos[i, 1]
-    ref[i, 2] = pos[i, 2] + image[i] * par[b, P_LENGTH]
-    if i == ipar[b, I_FIRST]:
-        builds[b] += 1
-    count[cell_of(pos, i, par, ipar, b)] = 0
+        if need[b] == 0:
+            continue
+        commit_row(i, nbr.shape[1], pos, image, par[b, P_LENGTH], nbr, nn, hist, ref, nbr2, nn2, hist2)
+        if i == ipar[b, I_FIRST]:
+            builds[b] += 1
+        count[cell_of(pos, i, par, ipar, b)] = 0
 
 
 @cuda.jit
@@ -322,52 +305,19 @@ def particle_forces(
         hi = max(i, j)
         mlo = mass[lo]
         mhi = mass[hi]
-        touch, cfx, cfy, cfz, tix, tiy, tiz, tjx, tjy, tjz, hx, hy, hz = pair_contact(
-            pos[lo, 0],
-            pos[lo, 1],
-            pos[lo, 2],
-            vel[lo, 0],
-            vel[lo, 1],
-            vel[lo, 2],
-            omg[lo, 0],
-            omg[lo, 1],
-            omg[lo, 2],
-            radius[lo],
-            pos[hi, 0],
-            pos[hi, 1],
-            pos[hi, 2],
-            vel[hi, 0],
-            vel[hi, 1],
-            vel[hi, 2],
-            omg[hi, 0],
-            omg[hi, 1],
-            omg[hi, 2],
-            radius[hi],
-            hist[i, k, 0],
-            hist[i, k, 1],
-            hist[i, k, 2],
-            damping(mlo * mhi / (mlo + mhi), pair_law.k_n),
-            length,
-            pair_law,
-        )
+        pi = particle(pos, vel, omg, radius, lo)
+        pj = particle(pos, vel, omg, radius, hi)
+        h = (hist[i, k, 0], hist[i, k, 1], hist[i, k, 2])
+        damp = damping(mlo * mhi / (mlo + mhi), pair_law.k_n)
+        touch, cfx, cfy, cfz, tix, tiy, tiz, tjx, tjy, tjz, hx, hy, hz = pair_contact(pi, pj, h, damp, length, pair_law)
         hist[i, k, 0] = hx
         hist[i, k, 1] = hy
         hist[i, k, 2] = hz
-        if touch:
+        if touch:  # the force on i, or on j (minus it: a + (-b) is a - b exactly), and the torque on either
             if i == lo:
-                fx += cfx
-                fy += cfy
-                fz += cfz
-                tx += tix
-                ty += tiy
-                tz += tiz
+                fx, fy, fz, tx, ty, tz = add6(fx, fy, fz, tx, ty, tz, cfx, cfy, cfz, tix, tiy, tiz)
             else:
-                fx -= cfx
-                fy -= cfy
-                fz -= cfz
-                tx += tjx
-                ty += tjy
-                tz += tjz
+                fx, fy, fz, tx, ty, tz = add6(fx, fy, fz, tx, ty, tz, -cfx, -cfy, -cfz, tjx, tjy, tjz)
     force[i, 0] = fx
     force[i, 1] = fy
     force[i, 2] = fz
@@ -393,31 +343,12 @@ def k_integrate(
 @cuda.jit(device=True)
 def integrate_particle(i, b, pos, vel, omg, hv, ha, hal, image, ref, inv_mass, inv_inertia, par, step0, q, force, need):
     """Particle i of :func:`k_integrate`."""
-    c0, c1, c2 = ab_coefficients(min(step0[b] + q + 1, 3))
     length = par[b, P_LENGTH]
+    f = (force[i, 0], force[i, 1], force[i, 2], force[i, 3], force[i, 4], force[i, 5])
+    gravity = (par[b, P_GX], par[b, P_GY], par[b, P_GZ])
+    coeffs = ab_coefficients(min(step0[b] + q + 1, 3))
     advance_particle(
-        pos,
-        vel,
-        omg,
-        hv,
-        ha,
-        hal,
-        image,
-        i,
-        force[i, 0],
-        force[i, 1],
-        force[i, 2],
-        force[i, 3],
-        force[i, 4],
-        force[i, 5],
-        inv_mass[i],
-        inv_inertia[i],
-        (par[b, P_GX], par[b, P_GY], par[b, P_GZ]),
-        c0,
-        c1,
-        c2,
-        par[b, P_DT],
-        length,
+        pos, vel, omg, hv, ha, hal, image, i, f, inv_mass[i], inv_inertia[i], gravity, coeffs, par[b, P_DT], length
     )
     if moved_far(pos, image, ref, i, length, par[b, P_SKIN]):
         need[b] = 1

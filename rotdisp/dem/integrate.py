@@ -68,15 +68,16 @@ def wrap_axial(z, length):
 
 
 @njit(cache=True, inline="always", fastmath={"contract"})
-def advance_particle(
-    pos, vel, omg, hv, ha, hal, image, i, fx, fy, fz, tx, ty, tz, im, ii, gravity, c0, c1, c2, h, length
-):
-    """The AB update of particle i with this step's force (fx, fy, fz) [N] and torque (tx, ty, tz) [N m].
+def advance_particle(pos, vel, omg, hv, ha, hal, image, i, force, im, ii, gravity, coeffs, h, length):
+    """The AB update of particle i with this step's ``force`` (fx, fy, fz, tx, ty, tz) [N, N m].
 
     Arrays as :func:`ab3_step` takes them (row i updated in place); im = 1/m [1/kg], ii = 1/I
-    [1/(kg m^2)], ``gravity`` (gx, gy, gz) [m/s^2], (c0, c1, c2) the :func:`ab_coefficients`, h = dt
-    [s], ``length`` L [m]: x, v, omega advanced, the histories shifted, z wrapped into [0, L).
+    [1/(kg m^2)], ``gravity`` (gx, gy, gz) [m/s^2], ``coeffs`` the :func:`ab_coefficients` (c0, c1,
+    c2), h = dt [s], ``length`` L [m]: x, v, omega advanced, the histories shifted, z wrapped into
+    [0, L).
     """
+    fx, fy, fz, tx, ty, tz = force
+    c0, c1, c2 = coeffs
     gx, gy, gz = gravity
     acc = (fx * im + gx, fy * im + gy, fz * im + gz)
     alp = (tx * ii, ty * ii, tz * ii)
@@ -178,8 +179,7 @@ def ab3_step(pos, vel, omg, hv, ha, hal, win, buf, inv_mass, inv_inertia, gravit
     (start-up); image (N,) int64 periodic image counters; ref (N, 3) positions (z unwrapped)
     at the last neighbour-list build [m].
     """
-    c0, c1, c2 = ab_coefficients(order)
-    h = dt
+    coeffs = ab_coefficients(order)
     lo = win.lo
     nch = lo.shape[0] - 1
     m1 = np.zeros(nch)  # per chunk: the two largest squared displacements
@@ -199,29 +199,9 @@ def ab3_step(pos, vel, omg, hv, ha, hal, win, buf, inv_mass, inv_inertia, gravit
                     break
                 if i >= win.tlo[b]:
                     fx, fy, fz, tx, ty, tz = _take(buf, win.toff[b] - win.tlo[b] + i, fx, fy, fz, tx, ty, tz)
+            f = (fx, fy, fz, tx, ty, tz)
             advance_particle(
-                pos,
-                vel,
-                omg,
-                hv,
-                ha,
-                hal,
-                image,
-                i,
-                fx,
-                fy,
-                fz,
-                tx,
-                ty,
-                tz,
-                inv_mass[i],
-                inv_inertia[i],
-                gravity,
-                c0,
-                c1,
-                c2,
-                h,
-                length,
+                pos, vel, omg, hv, ha, hal, image, i, f, inv_mass[i], inv_inertia[i], gravity, coeffs, dt, length
             )
             d1, d2 = _top2(d1, d2, _displacement2(pos, image, ref, length, i))
         m1[c] = d1

@@ -50,6 +50,29 @@ def listed(pos, j, xi, yi, zi, rc, length):
     return ddx * ddx + ddy * ddy + ddz * ddz < rc * rc
 
 
+@njit(cache=True, inline="always")
+def commit_row(i, end, pos, image, length, nbr, nn, phist, ref, nbr2, nn2, phist2):
+    """Row i of a new list (nbr2, nn2, phist2) into the list (nbr, nn, phist): its nn2[i] used slots
+    copied, the slots from there up to ``end`` cleared (nbr 0, history 0: clean checkpoints), and
+    ref[i] = the particle's position with z unwrapped (pos, image, period ``length`` [m]), from
+    which the next build's displacements count. Shared by the CPU and GPU kernels."""
+    m = nn2[i]
+    for k in range(m):
+        nbr[i, k] = nbr2[i, k]
+        phist[i, k, 0] = phist2[i, k, 0]
+        phist[i, k, 1] = phist2[i, k, 1]
+        phist[i, k, 2] = phist2[i, k, 2]
+    for k in range(m, end):
+        nbr[i, k] = 0
+        phist[i, k, 0] = 0.0
+        phist[i, k, 1] = 0.0
+        phist[i, k, 2] = 0.0
+    nn[i] = m
+    ref[i, 0] = pos[i, 0]
+    ref[i, 1] = pos[i, 1]
+    ref[i, 2] = pos[i, 2] + image[i] * length
+
+
 @njit(cache=True)
 def _bin(pos, length, cut):
     n = pos.shape[0]

@@ -120,13 +120,20 @@ def fast_atan2(y, x):
 
 
 @njit(cache=True, fastmath={"contract"})
-def wall_contact(dlt, nx, ny, nz, a, x, y, vx, vy, vz, wx, wy, wz, omega, h0, h1, h2, m, law):
+def wall_contact(dlt, normal, a, x, y, v, w, omega, h, m, law):
     """One contact with the rotating wall or a roughener: body j moves with Omega x p at the contact point p.
 
-    The wall's mass is infinite, so m_ij is the particle's mass m [kg]. Returns the force
+    Overlap dlt [m] along the unit ``normal`` (nx, ny, nz) from the particle's centre (x, y) [m] (radius a
+    [m]) to the wall; the particle's velocity v and angular velocity w (3-tuples) [m/s, rad/s]; the wall's
+    angular velocity omega [rad/s]; the spring history h (h0, h1, h2) [m]. The wall's mass is infinite,
+    so m_ij is the particle's mass m [kg]. Returns the force
     (fx, fy, fz) [N] and torque (tx, ty, tz) [N m] on the particle and the updated spring
     history (hx, hy, hz) [m].
     """
+    nx, ny, nz = normal
+    vx, vy, vz = v
+    wx, wy, wz = w
+    h0, h1, h2 = h
     lev = a - 0.5 * dlt
     ux, uy, uz = wall_velocity(omega, x + lev * nx, y + lev * ny)
     fx, fy, fz, tx, ty, tz, _, _, _, hx, hy, hz = contact(
@@ -191,6 +198,8 @@ def wall_forces(
     n_r = cyl.n_r
     n_line = cyl.n_line
     d_r = cyl.d_r
+    v = (vx, vy, vz)
+    w = (wx, wy, wz)
     fx = 0.0
     fy = 0.0
     fz = 0.0
@@ -275,27 +284,9 @@ def wall_forces(
             dist = math.sqrt(ddx * ddx + ddy * ddy + ddz * ddz)
             dlt = a + b - dist
             inv = 1.0 / dist
-            cfx, cfy, cfz, ctx, cty, ctz, hx, hy, hz = wall_contact(
-                dlt,
-                ddx * inv,
-                ddy * inv,
-                ddz * inv,
-                a,
-                x,
-                y,
-                vx,
-                vy,
-                vz,
-                wx,
-                wy,
-                wz,
-                omega,
-                rhist[i, slot, 0],
-                rhist[i, slot, 1],
-                rhist[i, slot, 2],
-                m,
-                law,
-            )
+            normal = (ddx * inv, ddy * inv, ddz * inv)
+            h = (rhist[i, slot, 0], rhist[i, slot, 1], rhist[i, slot, 2])
+            cfx, cfy, cfz, ctx, cty, ctz, hx, hy, hz = wall_contact(dlt, normal, a, x, y, v, w, omega, h, m, law)
             rhist[i, slot, 0] = hx
             rhist[i, slot, 1] = hy
             rhist[i, slot, 2] = hz
@@ -305,27 +296,9 @@ def wall_forces(
     dlt = r + a - radius
     if dlt > 0.0 and r > 0.0:
         inv = 1.0 / r
-        cfx, cfy, cfz, ctx, cty, ctz, hx, hy, hz = wall_contact(
-            dlt,
-            x * inv,
-            y * inv,
-            0.0,
-            a,
-            x,
-            y,
-            vx,
-            vy,
-            vz,
-            wx,
-            wy,
-            wz,
-            omega,
-            whist[i, 0],
-            whist[i, 1],
-            whist[i, 2],
-            m,
-            law,
-        )
+        normal = (x * inv, y * inv, 0.0)
+        h = (whist[i, 0], whist[i, 1], whist[i, 2])
+        cfx, cfy, cfz, ctx, cty, ctz, hx, hy, hz = wall_contact(dlt, normal, a, x, y, v, w, omega, h, m, law)
         whist[i, 0] = hx
         whist[i, 1] = hy
         whist[i, 2] = hz
