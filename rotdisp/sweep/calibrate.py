@@ -509,21 +509,29 @@ def measured_residence(dem: xr.Dataset, dem_path: str | PathLike, **settings) ->
     residence time, D_ax and Pe of the ADM) of the Monte Carlo with the DEM point's measured
     avalanche (:func:`measured_residence_params`), filed under the DEM's axes (fill, beta, length)."""
     p = measured_residence_params(dem, dem_path, **settings)
-    out = residence(p)
-    out.attrs.update(
-        _measured_attrs(
-            dem,
-            p,
-            "montecarlo_measured_rtd",
-            "residence times of the Monte Carlo with the DEM point's measured avalanche (its gamma and fill, "
-            "landing table, time in the layer and sigma from its passages); fill is the DEM's requested fill",
-        )
+    comment = (
+        "residence times of the Monte Carlo with the DEM point's measured avalanche (its gamma and fill, "
+        "landing table, time in the layer and sigma from its passages); fill is the DEM's requested fill"
     )
-    return _measured_file(out, dem, settings.get("horizontal"), dem_path)
+    return _measured_result(
+        residence(p), dem, dem_path, p, settings.get("horizontal"), "montecarlo_measured_rtd", comment
+    )
 
 
-def _measured_attrs(dem: xr.Dataset, p: MonteCarloParams, model: str, comment: str) -> dict:
-    return dict(
+def _measured_result(
+    out: xr.Dataset,
+    dem: xr.Dataset,
+    dem_path: str | PathLike,
+    p: MonteCarloParams,
+    horizontal: xr.Dataset | None,
+    model: str,
+    comment: str,
+    **extra,
+) -> xr.Dataset:
+    """``out``, a result of the Monte Carlo ``p`` of the DEM point file ``dem`` (read from
+    ``dem_path``), filed as the measured ``model``: the DEM's axes and wall, the inputs it ran with,
+    ``comment`` and ``extra`` in its attributes, then marked measured or blanked (:func:`_measured_file`)."""
+    out.attrs.update(
         _dem_axes(dem),
         **_wall(dem),
         model=model,
@@ -535,25 +543,21 @@ def _measured_attrs(dem: xr.Dataset, p: MonteCarloParams, model: str, comment: s
         mc_transit_t0=p.transit_t0,
         mc_transit_slope=p.transit_slope,
         comment=comment,
+        **extra,
     )
+    return _measured_file(out, dem, horizontal, dem_path)
 
 
 def measured(dem: xr.Dataset, dem_path: str | PathLike, **settings) -> xr.Dataset:
     """The Monte Carlo with the DEM point's measured avalanche (:func:`measured_params`), filed
     under the DEM's axes (fill, beta, length): nothing in it was fitted to an RMSD."""
     p = measured_params(dem, dem_path, **settings)
-    out = run(p)
-    out.attrs.update(
-        _measured_attrs(
-            dem,
-            p,
-            "montecarlo_measured",
-            "Monte Carlo with the DEM point's measured avalanche: its gamma and fill, landing table, "
-            "time in the layer, and sigma from the passages of the horizontal drum at its fill and L; "
-            "fill is the DEM's requested fill (the axis)",
-        )
+    comment = (
+        "Monte Carlo with the DEM point's measured avalanche: its gamma and fill, landing table, "
+        "time in the layer, and sigma from the passages of the horizontal drum at its fill and L; "
+        "fill is the DEM's requested fill (the axis)"
     )
-    return _measured_file(out, dem, settings.get("horizontal"), dem_path)
+    return _measured_result(run(p), dem, dem_path, p, settings.get("horizontal"), "montecarlo_measured", comment)
 
 
 def fit_p(g: np.ndarray, curves: np.ndarray, grid: np.ndarray) -> float:
@@ -623,22 +627,22 @@ def p_fit(dem: xr.Dataset, dem_path: str | PathLike, *, t_max: float | None = No
             "t": ("t", first["t"].values, dict(first["t"].attrs)),
             "tn": ("t", first["tn"].values, dict(first["tn"].attrs)),
         },
-        attrs=provenance(
-            params,
-            **_measured_attrs(
-                dem,
-                params,
-                "mixing_fit",
-                "p of partial mixing fitted to the DEM point's RMSD; the other inputs as the measured Monte Carlo",
-            ),
-            dt_out=float(dem.attrs["dt_out"]),
-            mc_seed=params.seed,
-            fit_t_max=float(t_dem[n - 1]),
-            segments=k,
-            source=str(dem_path),
-        ),
+        attrs=provenance(params),
     )
-    return _measured_file(out, dem, settings.get("horizontal"), dem_path)
+    return _measured_result(
+        out,
+        dem,
+        dem_path,
+        params,
+        settings.get("horizontal"),
+        "mixing_fit",
+        "p of partial mixing fitted to the DEM point's RMSD; the other inputs as the measured Monte Carlo",
+        dt_out=float(dem.attrs["dt_out"]),
+        mc_seed=params.seed,
+        fit_t_max=float(t_dem[n - 1]),
+        segments=k,
+        source=str(dem_path),
+    )
 
 
 def _open_measured(dem_point, horizontal_point) -> tuple[xr.Dataset, xr.Dataset | None]:
