@@ -17,7 +17,7 @@ import pytest
 from rotdisp.cli import main
 from rotdisp.dem import simulate as sim
 from rotdisp.dem.params import DEMParams
-from rotdisp.dem.simulate import Stopped, simulate
+from rotdisp.dem.simulate import RunControl, Stopped, simulate
 
 P = DEMParams(radius=0.03, length=0.012, settle=0.02, warmup=0.02, duration=0.04, dt_out=0.01, seed=3)
 CI = 0.01  #: checkpoint interval [s]: 1000 steps
@@ -64,6 +64,35 @@ def unfinished(tmp_path_factory):
     d = tmp_path_factory.mktemp("unfinished")
     assert simulate(P, d / "out.nc", progress=False, checkpoint_interval=CI, stop_after=5500) is None
     return d
+
+
+def test_run_control_is_the_record_of_the_run_keywords(tmp_path, reference):
+    """simulate's run keywords build one RunControl (the record the CLI hands over); keywords beside a
+    record replace its fields: killed and resumed that way, the run ends in the reference bytes."""
+    control = RunControl(checkpoint_interval=CI, progress=False)
+    assert RunControl.of(None, {"checkpoint_interval": CI, "progress": False}) == control
+    assert RunControl.of(control, {"resume": True}) == RunControl(resume=True, checkpoint_interval=CI, progress=False)
+    assert RunControl.of(None, {}, backend="cpu", resume=True).resume
+    out = tmp_path / "out.nc"
+    assert simulate(P, out, control=control, stop_after=5500) is None
+    assert simulate(P, out, control=control, resume=True) == out
+    assert out.read_bytes() == reference
+
+
+@pytest.mark.parametrize(
+    "fields, message",
+    [
+        ({"checkpoint_interval": 0.0}, r"^checkpoint_interval = 0.0 s is outside the allowed range \(0, inf\) s"),
+        ({"max_wall": -1.0}, r"^max_wall = -1.0 s is outside the allowed range \(0, inf\) s"),
+        ({"resume": True, "overwrite": True}, r"^resume, auto_resume and overwrite exclude one another"),
+        ({"backend": "tpu"}, r"^backend = 'tpu' is not one of cpu, cuda"),
+    ],
+)
+def test_run_control_refuses_bad_fields_when_made(fields, message):
+    with pytest.raises(ValueError, match=message):
+        RunControl(**fields)
+    with pytest.raises(ValueError, match=message):
+        RunControl.of(RunControl(), fields)
 
 
 def copy_unfinished(unfinished, tmp_path):

@@ -187,7 +187,7 @@ def run(args: argparse.Namespace) -> int:
         "rotdisp dem",
         [args.output],
         opts,
-        lambda: [simulate(params, args.output, **run_keywords(args, opts, wall_start))],
+        lambda: [simulate(params, args.output, control=run_control(args, opts, wall_start))],
     )
 
 
@@ -203,13 +203,17 @@ def run_batch(args: argparse.Namespace) -> int:
         "rotdisp dem-batch",
         [out for _, out in runs],
         opts,
-        lambda: simulate_batch(runs, **run_keywords(args, opts, wall_start)),
+        lambda: simulate_batch(runs, control=run_control(args, opts, wall_start)),
     )
 
 
-def run_keywords(args: argparse.Namespace, opts: RunOptions, wall_start: float) -> dict:
-    """The keywords of :func:`~rotdisp.dem.simulate.simulate` and ``simulate_batch`` from the run options."""
-    return dict(
+def run_control(args: argparse.Namespace, opts: RunOptions, wall_start: float):
+    """The :class:`~rotdisp.dem.simulate.RunControl` of :func:`~rotdisp.dem.simulate.simulate` and
+    :func:`~rotdisp.dem.simulate.simulate_batch` from the parsed run options (``--max-wall`` counted
+    from ``wall_start``)."""
+    from rotdisp.dem.simulate import RunControl
+
+    return RunControl(
         resume=args.resume,
         auto_resume=args.auto_resume,
         overwrite=args.overwrite,

@@ -95,6 +95,7 @@ order, so the results do not depend on the slab size.
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 import xarray as xr
@@ -371,10 +372,32 @@ def surface_geometry(surface: xr.Dataset, radius: float) -> dict[str, float]:
     }
 
 
-def _scan(ds, radius, rps, line, threshold, rest, profile_bin, profile_width, max_bytes, cap):
-    """Run :func:`scan_frames` over the record for every variant of :data:`VARIANTS`; the
-    accumulators (first index: the variant) and the record of passages."""
-    n_frames, n = ds.sizes["time"], ds.sizes["particle"]
+class Scan(NamedTuple):
+    """One pass of :func:`scan_frames` over a trajectory (:func:`_scan`)."""
+
+    ds: xr.Dataset  #: the trajectory
+    line: dict  #: the free-surface line (:func:`~rotdisp.dem.surface.surface_geometry`)
+    thresholds: np.ndarray  #: the variants' thresholds [m s-1]
+    acc: dict  #: the accumulators (first index: the variant) and the record of passages ``rec``
+    depth: np.ndarray  #: the profile's bin centres [m]
+
+
+def _scan(traj, surface, threshold, rest, max_bytes, profile_bin=None, profile_width=None, cap=None) -> Scan:
+    """Open and check the trajectory ``traj`` and run :func:`scan_frames` over its record for every
+    variant of :data:`VARIANTS`; ``profile_bin`` and ``profile_width`` [m] default to the radius (a
+    profile of one bin). ``cap``: the passages themselves are wanted, up to ``cap`` of them, and the
+    velocities are required; None: the statistics only (without velocities the accumulators stay zero)."""
+    ds = open_trajectory(traj)
+    radius, rps = float(ds.attrs["radius"]), float(ds.attrs["rps"])
+    profile_bin = radius if profile_bin is None else profile_bin
+    profile_width = radius if profile_width is None else profile_width
+    _check(ds, radius, rps, threshold, rest, profile_bin, profile_width)
+    if cap is not None and not has_velocities(ds):
+        raise ValueError(
+            f"trajectory lacks variable(s) {list(VELOCITY_VARIABLES)}: write it with rotdisp dem --record velocities"
+        )
+    line = surface_geometry(surface, radius)
+    n_frames, n, cap = ds.sizes["time"], ds.sizes["particle"], cap or 0
     if not line["W"] > 0.0:
         raise ValueError(
             f"the fitted free surface lies {line['s0']:g} m from the axis, outside the cylinder R = {radius:g} m"
@@ -432,7 +455,7 @@ def _scan(ds, radius, rps, line, threshold, rest, profile_bin, profile_width, ma
                 acc["prof"],
                 acc["rec"],
             )
-    return thresholds, acc, depth_lo + profile_bin * (np.arange(nd) + 0.5)
+    return Scan(ds, line, thresholds, acc, depth_lo + profile_bin * (np.arange(nd) + 0.5))
 
 
 def _check(ds, radius, rps, threshold, rest, profile_bin, profile_width):
@@ -458,16 +481,8 @@ def passages(
     docstring) as a table on dim ``passage``: ``particle``, ``t_entry`` [s], ``w1``, ``w2`` [m], ``t_s``
     [s], ``dz`` [m], in the order they ended. For tests and small records: the analysis keeps only
     the accumulators (:func:`layer_statistics`). ``surface`` is :func:`rotdisp.dem.surface.bed_surface`'s."""
-    ds = open_trajectory(traj)
-    radius, rps = float(ds.attrs["radius"]), float(ds.attrs["rps"])
-    _check(ds, radius, rps, threshold, rest, radius, radius)
-    if not has_velocities(ds):
-        raise ValueError(
-            f"trajectory lacks variable(s) {list(VELOCITY_VARIABLES)}: write it with rotdisp dem --record velocities"
-        )
-    line = surface_geometry(surface, radius)
-    _, acc, _ = _scan(ds, radius, rps, line, threshold, rest, radius, radius, max_bytes, int(capacity))
-    rec = acc["rec"]
+    scan = _scan(traj, surface, threshold, rest, max_bytes, cap=int(capacity))
+    line, rec = scan.line, scan.acc["rec"]
     m = min(int(rec[0, 0]), int(capacity))
     rows = rec[1 : m + 1]
     rows = rows[rows[:, 0] == 0]  # the main variant
@@ -573,13 +588,9 @@ def layer_statistics(
     bins of ``profile_bin`` [m] within ``profile_width`` [m] of the normal through the axis.
     ``surface`` is :func:`rotdisp.dem.surface.bed_surface`'s result (its line, gamma and beta). A
     trajectory without velocities gives the same variables, NaN (attribute ``layer_measured`` 0)."""
-    ds = open_trajectory(traj)
-    radius, rps = float(ds.attrs["radius"]), float(ds.attrs["rps"])
-    _check(ds, radius, rps, threshold, rest, profile_bin, profile_width)
+    ds, line, _, acc, depth = _scan(traj, surface, threshold, rest, max_bytes, profile_bin, profile_width)
     measured = has_velocities(ds)
-    line = surface_geometry(surface, radius)
     W = line["W"]
-    _, acc, depth = _scan(ds, radius, rps, line, threshold, rest, profile_bin, profile_width, max_bytes, 0)
     n_frames, n = ds.sizes["time"], ds.sizes["particle"]
     t = np.asarray(ds["time"].values, dtype=np.float64)
     record = float(t[-1] - t[0])

@@ -51,7 +51,7 @@ import os
 import sys
 import time
 from collections.abc import Callable
-from dataclasses import asdict, fields
+from dataclasses import asdict, dataclass, fields, replace
 from pathlib import Path
 from typing import NamedTuple
 
@@ -472,6 +472,54 @@ class WallLimit:
         return self.clock() - self.t_begin + need > self.max_wall
 
 
+@dataclass(frozen=True)
+class RunControl:
+    """How a run starts, checkpoints, shows its progress and stops: the run keywords of :func:`simulate`
+    and :func:`simulate_batch` (not the physics: the results do not depend on them). Bad values are a
+    ``ValueError`` naming the field, when the record is made (before any work).
+
+    ``resume``, ``auto_resume``, ``overwrite``: how to start (module docstring; at most one of them).
+    ``checkpoint_interval`` [s]: simulated time between checkpoints (> 0). ``progress``: a progress bar
+    or progress lines. ``max_wall`` [s]: stop at a checkpoint before that many wall seconds since
+    ``wall_start`` (default: the start of the call, on ``clock``) and return :class:`Stopped`.
+    ``backend``: one of :data:`BACKENDS` (the same checkpoints and trajectory files; a run may continue
+    on the other backend).
+    """
+
+    resume: bool = False
+    auto_resume: bool = False
+    overwrite: bool = False
+    checkpoint_interval: float = 10.0
+    progress: bool = True
+    max_wall: float | None = None
+    wall_start: float | None = None
+    clock: Callable[[], float] = time.monotonic
+    backend: str = "cpu"
+
+    def __post_init__(self) -> None:
+        check_range("checkpoint_interval", self.checkpoint_interval, 0.0, lo_open=True, unit="s")
+        if self.max_wall is not None:
+            check_range("max_wall", self.max_wall, 0.0, lo_open=True, unit="s")
+        if self.resume + self.auto_resume + self.overwrite > 1:
+            raise ValueError("resume, auto_resume and overwrite exclude one another: give at most one")
+        check_backend(self.backend)
+
+    @classmethod
+    def of(cls, control: RunControl | None, keywords: dict, **defaults) -> RunControl:
+        """``control`` with ``keywords`` (field names) replaced, or, without ``control``, the record of
+        ``keywords`` over ``defaults``: how :func:`simulate` and :func:`simulate_batch` take either."""
+        if control is None:
+            return cls(**{**defaults, **keywords})
+        return replace(control, **keywords) if keywords else control
+
+    def wall_limit(self) -> WallLimit | None:
+        """The :class:`WallLimit` of ``max_wall`` counted from ``wall_start`` (None: now), or None."""
+        if self.max_wall is None:
+            return None
+        t_begin = self.clock() if self.wall_start is None else self.wall_start
+        return WallLimit(self.max_wall, t_begin, self.clock)
+
+
 def _run_loop(
     run: Stepper,
     sched: Schedule,
@@ -532,37 +580,34 @@ def simulate(
     p: DEMParams,
     output: str | Path,
     *,
-    resume: bool = False,
-    auto_resume: bool = False,
-    overwrite: bool = False,
-    checkpoint_interval: float = 10.0,
-    progress: bool = True,
+    control: RunControl | None = None,
     stop_after: int | None = None,
-    max_wall: float | None = None,
-    wall_start: float | None = None,
-    clock: Callable[[], float] = time.monotonic,
-    backend: str = "cpu",
+    **keywords,
 ) -> Path | Stopped | None:
     """Run the drum and write the trajectory file ``output``; returns its path.
 
-    ``checkpoint_interval`` [s] simulated time between checkpoints (> 0). ``resume``,
-    ``auto_resume``, ``overwrite``: how to start (module docstring; at most one of them).
-    ``max_wall`` [s]: stop at a checkpoint before that many wall seconds since ``wall_start``
-    (default: this call's start, on ``clock``) and return :class:`Stopped`. ``stop_after``:
-    stop, as if killed, after this many steps of this call and return None (no checkpoint is
-    written; used by tests). ``backend``: one of :data:`BACKENDS` (the same checkpoints and trajectory
-    files; a run may continue on the other backend). Bad input is a ``ValueError`` before any work; :class:`Unfinished`
-    if a file cannot be written during the run (what was done is kept).
+    ``control``: the :class:`RunControl` (how to start, checkpoint, show progress, stop; ``backend``
+    default cpu); its fields may be given as keywords instead (``resume=True``,
+    ``checkpoint_interval=...``, ``max_wall=...``, ...), or beside it to replace them. With
+    ``max_wall``, returns :class:`Stopped` at a checkpoint before the limit. ``stop_after``: stop, as
+    if killed, after this many steps of this call and return None (no checkpoint is written; used by
+    tests). Bad input is a ``ValueError`` before any work; :class:`Unfinished` if a file cannot be
+    written during the run (what was done is kept).
     """
-    t_begin = clock() if wall_start is None else wall_start
-    _check_run_options(checkpoint_interval, max_wall, resume, auto_resume, overwrite, backend)
-    plan = _plan(p, output, checkpoint_interval, resume, auto_resume, overwrite)
+    ctl = RunControl.of(control, keywords)
+    wall, clock = ctl.wall_limit(), ctl.clock
+    plan = _plan(p, output, ctl)
     job = _begin(plan, clock)
-    run = stepper(job.state, job.drum, backend)
-    wall = None if max_wall is None else WallLimit(max_wall, t_begin, clock)
+    run = stepper(job.state, job.drum, ctl.backend)
     sched = plan.sched
     bar = Progress(
-        sched.last, job.state.step, job.state.n, p.dt, sched.n_settle, sched.n_settle + sched.n_warm, enabled=progress
+        sched.last,
+        job.state.step,
+        job.state.n,
+        p.dt,
+        sched.n_settle,
+        sched.n_settle + sched.n_warm,
+        enabled=ctl.progress,
     )
     try:
         ended = _run_loop(run, sched, job.recorder, job.saver, bar, stop_after, wall, clock)
@@ -572,17 +617,7 @@ def simulate(
         return ended
     if not ended:  # stop_after: as if killed
         return None
-    return _finish(job, run, backend)
-
-
-def _check_run_options(checkpoint_interval, max_wall, resume, auto_resume, overwrite, backend) -> None:
-    """The run options' one-line errors, before any work."""
-    check_range("checkpoint_interval", checkpoint_interval, 0.0, lo_open=True, unit="s")
-    if max_wall is not None:
-        check_range("max_wall", max_wall, 0.0, lo_open=True, unit="s")
-    if resume + auto_resume + overwrite > 1:
-        raise ValueError("resume, auto_resume and overwrite exclude one another: give at most one")
-    check_backend(backend)
+    return _finish(job, run, ctl.backend)
 
 
 class Plan(NamedTuple):
@@ -596,13 +631,13 @@ class Plan(NamedTuple):
     state: DEMState  #: the checkpoint's state or the new bed
 
 
-def _plan(p: DEMParams, output, checkpoint_interval: float, resume: bool, auto_resume: bool, overwrite: bool) -> Plan:
+def _plan(p: DEMParams, output, ctl: RunControl) -> Plan:
     """Every check of one run and its starting state (the bed built, nothing on disk changed yet)."""
     output = check_output(output)
-    sched = Schedule(p, checkpoint_interval)
-    check_memory(p, checkpoint_interval)
+    sched = Schedule(p, ctl.checkpoint_interval)
+    check_memory(p, ctl.checkpoint_interval)
     pjson = json.loads(json.dumps(asdict(p)))
-    start = _start(p, sched, output, pjson, resume, auto_resume, overwrite)
+    start = _start(p, sched, output, pjson, ctl.resume, ctl.auto_resume, ctl.overwrite)
     if start.state is None:
         pos, diam = insert_bed(p, np.random.default_rng(p.seed))  # may refuse the bed: before anything is moved
         state = make_state(pos, diam, p.rho)
@@ -665,35 +700,26 @@ def _finish(job: Job, run: Stepper, backend: str) -> Path:
 
 
 def simulate_batch(
-    runs: list[tuple[DEMParams, str | Path]],
-    *,
-    resume: bool = False,
-    auto_resume: bool = False,
-    overwrite: bool = False,
-    checkpoint_interval: float = 10.0,
-    progress: bool = True,
-    max_wall: float | None = None,
-    wall_start: float | None = None,
-    clock: Callable[[], float] = time.monotonic,
-    backend: str = "cuda",
+    runs: list[tuple[DEMParams, str | Path]], *, control: RunControl | None = None, **keywords
 ) -> list[Path | Stopped]:
     """Several independent runs ``runs`` (parameters, output) stepped together: on ``backend`` cuda one
     :class:`~rotdisp.dem.gpu.CudaBatch` (one launch per kernel and step for all drums), on cpu one drum
     after another within each block. Each run writes its own checkpoints and trajectory, the same files as
     :func:`simulate` of it on that backend (a drum's results do not depend on the others of its batch).
 
-    Options as :func:`simulate`'s, for every run; every run is checked before any work. Returns, per run,
-    its trajectory's path or, stopped by ``max_wall``, its :class:`Stopped`.
+    ``control`` and ``keywords`` as :func:`simulate`'s (``backend`` default cuda), for every run; every
+    run is checked before any work. Returns, per run, its trajectory's path or, stopped by ``max_wall``,
+    its :class:`Stopped`.
     """
-    t_begin = clock() if wall_start is None else wall_start
-    _check_run_options(checkpoint_interval, max_wall, resume, auto_resume, overwrite, backend)
+    ctl = RunControl.of(control, keywords, backend="cuda")
+    wall, clock, backend = ctl.wall_limit(), ctl.clock, ctl.backend
     if not runs:
         raise ValueError("runs = [] is out of range: allowed at least one run")
     outputs = [check_output(out).resolve() for _, out in runs]
     for k, out in enumerate(outputs):
         if out in outputs[:k]:
             raise ValueError(f"output = {str(out)!r} is given to more than one run of the batch: give each its own")
-    plans = [_plan(p, out, checkpoint_interval, resume, auto_resume, overwrite) for p, out in runs]
+    plans = [_plan(p, out, ctl) for p, out in runs]
     jobs = [_begin(plan, clock) for plan in plans]
     if backend == "cuda":
         from rotdisp.dem.gpu import CudaBatch, CudaStepper
@@ -702,7 +728,6 @@ def simulate_batch(
         steppers = [CudaStepper(batch, b) for b in range(len(jobs))]
     else:
         batch, steppers = None, [Stepper(j.state, j.drum) for j in jobs]
-    wall = None if max_wall is None else WallLimit(max_wall, t_begin, clock)
     results: list[Path | Stopped | None] = [None] * len(jobs)
     live = list(range(len(jobs)))
     total = sum(j.sched.last for j in jobs)
@@ -715,7 +740,7 @@ def simulate_batch(
         jobs[0].p.dt / nb,
         sum(j.sched.n_settle for j in jobs),
         sum(j.sched.n_settle + j.sched.n_warm for j in jobs),
-        enabled=progress,
+        enabled=ctl.progress,
     )
     done = 0
     try:
