@@ -373,10 +373,10 @@ def surface_geometry(surface: xr.Dataset, radius: float) -> dict[str, float]:
 
 
 class Scan(NamedTuple):
-    """One pass of :func:`scan_frames` over a trajectory (:func:`_scan`)."""
+    """One pass of :func:`scan_frames` over a trajectory, for :func:`passages` and :func:`layer_statistics`."""
 
     ds: xr.Dataset  #: the trajectory
-    line: dict  #: the free-surface line (:func:`~rotdisp.dem.surface.surface_geometry`)
+    line: dict  #: the free-surface line (:func:`surface_geometry`)
     thresholds: np.ndarray  #: the variants' thresholds [m s-1]
     acc: dict  #: the accumulators (first index: the variant) and the record of passages ``rec``
     depth: np.ndarray  #: the profile's bin centres [m]
