@@ -1,4 +1,4 @@
-"""Observables of a DEM state or frame: kinetic energy and rough bed figures.
+"""Observables of a DEM state or frame: kinetic energy, rough bed figures, the bed's rotation with the wall.
 
 Symbols (SI unless noted): m, I mass [kg] and moment of inertia [kg m^2]; v, omega
 [m/s, rad/s]; x, y cross-section coordinates of the particle centres [m] (frame of
@@ -8,6 +8,15 @@ Eq. 3 of the paper (evaluated by :func:`rotdisp.geometry.gamma_from_psi`, the on
 of Eqs. 3-5); beta inclination of the axis [degree]. The kinetic energy::
 
     E_kin = sum_i (m_i |v_i|^2 + I_i |omega_i|^2) / 2                 [J]
+
+The rotation ratio of the particles at radii r in [r_min, r_max) (the wall turns at Omega [rad/s],
+its velocity Omega x r = (-Omega y, Omega x, 0), :func:`rotdisp.dem.walls.wall_velocity`)::
+
+    s = < (x v_y - y v_x) / r^2 > / Omega                            [1]
+
+the mean over particle-frames of a particle's angular velocity about the axis: 1 where the bed turns
+with the wall (rolling or cascading regime), below 1 where it slips (the slipping and slumping
+regimes of a smooth wall), 0 for a bed at rest.
 
 Numpy only (no kernels).
 """
@@ -57,3 +66,22 @@ def bed_figures(
     psi = math.degrees(math.atan2(float(np.mean(x)), -float(np.mean(y))))
     gamma = geometry.gamma_from_psi(abs(beta_deg), abs(psi)) if abs(psi) < 90.0 else float("nan")
     return fill, psi, float(gamma)
+
+
+def rotation_ratio(
+    x: np.ndarray, y: np.ndarray, vx: np.ndarray, vy: np.ndarray, omega: float, r_min: float, r_max: float
+) -> float:
+    """The rotation ratio s (module docstring) of the particle-frames at radii r in [r_min, r_max) [m],
+    from centres x, y [m] and velocities vx, vy [m/s] (arrays of one shape, e.g. (frames, N)); omega the
+    wall's angular velocity [rad/s] (non-zero). NaN if no particle-frame lies in the range."""
+    if not omega:
+        raise ValueError(f"omega = {omega!r} is out of range: allowed a non-zero angular velocity [rad/s]")
+    if not 0.0 <= r_min < r_max:
+        raise ValueError(f"r_min, r_max = {r_min!r}, {r_max!r} are out of range: allowed 0 <= r_min < r_max [m]")
+    x, y, vx, vy = (np.asarray(a, np.float64) for a in (x, y, vx, vy))
+    r2 = x * x + y * y
+    inside = (r2 >= r_min * r_min) & (r2 < r_max * r_max) & (r2 > 0.0)
+    if not inside.any():
+        return float("nan")
+    w = (x[inside] * vy[inside] - y[inside] * vx[inside]) / r2[inside]
+    return float(w.mean() / omega)
