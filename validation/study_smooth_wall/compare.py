@@ -9,8 +9,9 @@ SMOOTH_RESULTS: the results/ of the smooth-wall sweep (docs/study.md, question (
 The two share every DEM seed (rotdisp.points.grid: the wall does not enter a point's seed), so each
 difference is the wall's. Printed per fill and beta: the cube's DEM figures with their errors, the RMSD at
 5, 10 and 20 s (mm^2), the ripple's period, the closed-form bulk velocity at the DEM's gamma and fill, and
-the rotation ratio s of the bed (rotdisp.dem.observables.rotation_ratio) from the trajectory: in the shell
-within one particle diameter of the wall and over the whole bed.
+the rotation ratio s of the particles within one diameter of the wall (rotdisp.dem.observables.rotation_ratio,
+from the trajectory: 1 where the bed turns with the wall, below 1 where it slips). (Not over the whole bed:
+the layer's particles near the axis, r -> 0, would dominate a mean of angular velocities.)
 """
 
 import json
@@ -41,16 +42,14 @@ def trajectory(results: Path, fill: float, beta: float) -> Path:
     return names[0]
 
 
-def rotation(path: Path) -> tuple[float, float, float]:
-    """(s in the wall shell, s of the whole bed, n_rougheners) of one trajectory."""
+def rotation(path: Path) -> tuple[float, int]:
+    """(s in the shell R - d <= r < R, n_rougheners) of one trajectory."""
     with xr.open_dataset(path) as t:
         p = json.loads(t.attrs["parameters"])
         omega = 2 * math.pi * p["rps"]
         radius, d = p["radius"], p["d"]
         x, y, vx, vy = (t[v].values for v in ("x", "y", "vx", "vy"))
-    shell = rotation_ratio(x, y, vx, vy, omega, radius - d, radius)
-    bed = rotation_ratio(x, y, vx, vy, omega, 0.0, radius)
-    return shell, bed, p["n_rougheners"]
+    return rotation_ratio(x, y, vx, vy, omega, radius - d, radius), p["n_rougheners"]
 
 
 def main(rough: Path, smooth: Path) -> None:
@@ -62,12 +61,12 @@ def main(rough: Path, smooth: Path) -> None:
             print(f"fill {fill}, beta {beta}, L = {LENGTH} m")
             for wall, c in cubes.items():
                 d = point(c, fill=fill, beta=beta, length=LENGTH)
-                shell, bed, n_r = rotation(trajectory(dirs[wall], fill, beta))
+                shell, n_r = rotation(trajectory(dirs[wall], fill, beta))
                 g, f = float(d.gamma_dem), float(d.fill_dem)
                 v = float(d.axial_velocity_dem)
                 line = (
                     f"  {wall:6s} (n_rougheners {n_r:2d}): gamma {g:.2f} deg, fill {f:.3f}, "
-                    f"s wall shell {shell:.3f}, s bed {bed:.3f}, layer fraction {float(d.layer_fraction_dem):.3f}, "
+                    f"s at the wall {shell:.3f}, layer fraction {float(d.layer_fraction_dem):.3f}, "
                     f"passages {float(d.passages_dem):.0f}, corr(w1, w2) {float(d.passage_corr_dem):.3f}, "
                     f"u_s {float(d.surface_velocity_dem):.4f} m/s, delta_0 {float(d.layer_thickness_dem) * 1e3:.1f} mm"
                 )
