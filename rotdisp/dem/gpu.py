@@ -291,7 +291,7 @@ class CudaBatch:
     def launch(self, kernel, grid: tuple, **given) -> None:
         """Launch ``kernel`` on ``grid`` (blocks, threads), its arguments bound by their names: those
         ``given`` (the per-step values ``active``, ``step0``, ``q``), every other one the device array of
-        that name in :attr:`dev` (so the kernel's signature is the one home of its argument order).
+        that name in ``dev`` (so the kernel's signature is the one home of its argument order).
         With :attr:`timings` a dict, synchronised and its wall time [s] added there under the kernel's
         name (the benchmark's per-kernel times)."""
         args = [given[a] if a in given else self.dev[a] for a in parameters(kernel)]
