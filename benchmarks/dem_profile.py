@@ -42,7 +42,7 @@ except ImportError:  # run as a script from benchmarks/
 def _phases(st, drum, nsteps):
     """Python-driven copy of :func:`rotdisp.dem.engine.run_block`, each kernel call timed [s]."""
     from rotdisp.dem import engine
-    from rotdisp.dem.forces import SCRATCH, compute_forces, new_windows, pair_damping, windows
+    from rotdisp.dem.forces import SCRATCH, compute_forces, new_windows, windows
     from rotdisp.dem.integrate import integrate, max_displacement
     from rotdisp.dem.neighbour import spatial_order
     from rotdisp.dem.state import renumber
@@ -57,8 +57,6 @@ def _phases(st, drum, nsteps):
     win = new_windows(st.n, drum.chunk)
     scratch = np.empty((win.lo.shape[0] - 1, SCRATCH))
     buf = np.zeros((engine._buffer_rows(windows(s.nbr, s.nn, win)), 6))
-    pdamp = np.empty(s.nbr.shape)
-    pair_damping(s.nbr, s.nn, s.mass, drum.pair.k_n, pdamp)
     moved = max_displacement(s.pos, s.image, s.ref, cyl.length)
     for q in range(nsteps):
         step = st.step + q
@@ -70,14 +68,13 @@ def _phases(st, drum, nsteps):
             if need > s.nbr.shape[1]:
                 raise RuntimeError("neighbour rows overflowed during the profile: raise --warm")
             st.n_builds += 1
-            pair_damping(s.nbr, s.nn, s.mass, drum.pair.k_n, pdamp)
             rows = windows(s.nbr, s.nn, win)
             if rows > buf.shape[0]:
                 buf = np.zeros((engine._buffer_rows(rows), 6))
             t["rebuild"] += clock() - a
         omega, phase = wall_motion(cyl, step, drum.dt)
         a = clock()
-        compute_forces(s, drum, pdamp, win, buf, scratch, omega, phase, bc, bs)
+        compute_forces(s, drum, win, buf, scratch, omega, phase, bc, bs)
         b = clock()
         moved = integrate(s, drum, win, buf, min(step + 1, 3))
         c = clock()
@@ -85,7 +82,7 @@ def _phases(st, drum, nsteps):
         t["integrate"] += c - b
     st.step += nsteps
     t["python"] = clock() - start - sum(t.values())
-    return t, (win, buf, scratch, bc, bs, pdamp)
+    return t, (win, buf, scratch, bc, bs)
 
 
 def _split_forces(st, drum, work, calls):
@@ -93,7 +90,7 @@ def _split_forces(st, drum, work, calls):
     from rotdisp.dem.forces import compute_forces
     from rotdisp.dem.walls import wall_motion
 
-    win, buf, scratch, bc, bs, pdamp = work
+    win, buf, scratch, bc, bs = work
     omega, phase = wall_motion(drum.wall, st.step, drum.dt)
     out = {}
     for name in ("pairs", "walls"):
@@ -106,7 +103,7 @@ def _split_forces(st, drum, work, calls):
         for _ in range(calls):
             buf[:] = 0.0
             a = time.perf_counter()
-            compute_forces(s2, drum2, pdamp, win, buf, scratch, omega, phase, bc, bs)
+            compute_forces(s2, drum2, win, buf, scratch, omega, phase, bc, bs)
             total += time.perf_counter() - a
         out[name] = total
     buf[:] = 0.0

@@ -35,7 +35,7 @@ numba_cuda = pytest.importorskip(
 from rotdisp.dem import checkpoint as ckpt  # noqa: E402
 from rotdisp.dem.drum import drum_of  # noqa: E402
 from rotdisp.dem.engine import advance, rebuild_now  # noqa: E402
-from rotdisp.dem.forces import compute_forces, new_windows, pair_damping, windows  # noqa: E402
+from rotdisp.dem.forces import compute_forces, new_windows, windows  # noqa: E402
 from rotdisp.dem.gpu import full_list, half_list  # noqa: E402
 from rotdisp.dem.insert import insert_bed  # noqa: E402
 from rotdisp.dem.integrate import ab_coefficients, advance_particle  # noqa: E402
@@ -179,11 +179,9 @@ def cpu_forces(state, drum):
     n = state.n
     win = new_windows(n, n)
     buf = np.zeros((windows(s.nbr, s.nn, win), 6))
-    pdamp = np.empty(s.nbr.shape)
-    pair_damping(s.nbr, s.nn, s.mass, drum.pair.k_n, pdamp)
     omega, phase = wall_motion(drum.wall, state.step, drum.dt)
     base_cos, base_sin = line_angles(drum.wall.n_r, 0.0)
-    compute_forces(s, drum, pdamp, win, buf, np.empty((1, 12)), omega, phase, base_cos, base_sin)
+    compute_forces(s, drum, win, buf, np.empty((1, 12)), omega, phase, base_cos, base_sin)
     f = buf[win.woff[0] : win.woff[0] + n].copy()
     tail = np.arange(win.tlo[0], n)
     f[tail] += buf[win.toff[0] + tail - win.tlo[0]]

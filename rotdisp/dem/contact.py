@@ -50,10 +50,10 @@ a_j n x F_t on j.
 
 Parameters travel as a :class:`ContactLaw` record (a namedtuple of floats: numba passes
 it by value, so named fields cost nothing against positional scalars). The dashpots'
-common factor c = 2 sqrt(m_ij k_n,ij) [kg/s] (:func:`damping`) is an argument of the law,
-not computed inside it: it depends only on the pair, so the force loop computes it once per
-listed pair at each neighbour-list build (a division and a square root per contact and
-step fewer; the same expression, so the same bits).
+common factor c = 2 sqrt(m_ij k_n,ij) [kg/s] (:func:`damping`) is an argument of the law, computed
+by its caller for each touching pair (:func:`rotdisp.dem.forces.pair_contact`, the wall contacts).
+(Computing it once per listed pair at each list build and reading it from an (N, cap) array was
+measured 2-3 % slower on 2026-12-18: the array's reads cost more than the division and square root.)
 """
 
 from __future__ import annotations

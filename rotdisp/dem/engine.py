@@ -34,7 +34,7 @@ from numba import njit, prange
 
 from rotdisp import kernelcache  # noqa: F401  (cache invalidation across kernel files; before @njit)
 from rotdisp.dem.drum import Drum
-from rotdisp.dem.forces import SCRATCH, compute_forces, new_windows, pair_damping, windows
+from rotdisp.dem.forces import SCRATCH, compute_forces, new_windows, windows
 from rotdisp.dem.integrate import integrate, max_displacement
 from rotdisp.dem.neighbour import build, commit_row, spatial_order, transfer_history
 from rotdisp.dem.state import DEMState, grow_capacity, renumber
@@ -94,8 +94,6 @@ def run_block(s, drum, base_cos, base_sin, step0, builds0, nsteps):
     win = new_windows(s.pos.shape[0], drum.chunk)
     scratch = np.empty((win.lo.shape[0] - 1, SCRATCH))
     buf = np.zeros((_buffer_rows(windows(s.nbr, s.nn, win)), 6))
-    pdamp = np.empty(s.nbr.shape)
-    pair_damping(s.nbr, s.nn, s.mass, drum.pair.k_n, pdamp)
     moved = max_displacement(s.pos, s.image, s.ref, length)
     builds = 0
     for q in range(nsteps):
@@ -107,12 +105,11 @@ def run_block(s, drum, base_cos, base_sin, step0, builds0, nsteps):
             if need > s.nbr.shape[1]:
                 return q, OVERFLOW, builds
             builds += 1
-            pair_damping(s.nbr, s.nn, s.mass, drum.pair.k_n, pdamp)
             rows = windows(s.nbr, s.nn, win)  # buf is all zero here
             if rows > buf.shape[0]:
                 buf = np.zeros((_buffer_rows(rows), 6))
         omega, phase = wall_motion(cyl, step, dt)
-        compute_forces(s, drum, pdamp, win, buf, scratch, omega, phase, base_cos, base_sin)
+        compute_forces(s, drum, win, buf, scratch, omega, phase, base_cos, base_sin)
         moved = integrate(s, drum, win, buf, min(step + 1, 3))
     return nsteps, OK, builds
 

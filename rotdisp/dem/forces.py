@@ -162,12 +162,12 @@ def particle(pos, vel, omg, radius, i):
 
 
 @njit(cache=True, inline="always", fastmath={"contract"})
-def pair_contact(pi, pj, h, damp, length, law):
+def pair_contact(pi, pj, h, mi, mj, length, law):
     """The contact of particles i and j (module docstring), each a :func:`particle` tuple: centre [m]
     (z in [0, L), minimum image along z), velocity [m/s], angular velocity [rad/s], radius [m];
-    spring history h (h0, h1, h2) of i relative to j [m]; ``damp`` the pair's
-    :func:`~rotdisp.dem.contact.damping` [kg/s]; ``length`` L [m]; ``law`` the
-    :class:`~rotdisp.dem.contact.ContactLaw`.
+    spring history h (h0, h1, h2) of i relative to j [m]; masses mi, mj [kg] (the dashpot's
+    :func:`~rotdisp.dem.contact.damping` of m_ij = mi mj / (mi + mj), computed only for a touching
+    pair); ``length`` L [m]; ``law`` the :class:`~rotdisp.dem.contact.ContactLaw`.
 
     Returns (touching, fx, fy, fz, tix, tiy, tiz, tjx, tjy, tjz, hx, hy, hz): whether they overlap,
     the force on i [N] (on j: minus it), the torques on i and on j [N m], the updated history [m];
@@ -184,6 +184,7 @@ def pair_contact(pi, pj, h, damp, length, law):
     r2 = dx * dx + dy * dy + dz * dz
     if r2 >= rs * rs:
         return False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+    damp = damping(mi * mj / (mi + mj), law.k_n)
     r = math.sqrt(r2)
     inv = 1.0 / r
     nx = dx * inv
@@ -215,28 +216,14 @@ def pair_contact(pi, pj, h, damp, length, law):
     return True, fx, fy, fz, tix, tiy, tiz, tjx, tjy, tjz, hx, hy, hz
 
 
-@njit(cache=True, parallel=True, fastmath={"contract"})
-def pair_damping(nbr, nn, mass, k_n, out):
-    """out[i, k] = :func:`~rotdisp.dem.contact.damping` (m_ij, k_n) [kg/s] of the listed pair (i, nbr[i, k]).
-
-    m_ij = m_i m_j / (m_i + m_j) [kg]; k_n the pair stiffness [N/m]. Computed at each
-    list build (a pair's factor never changes), read by :func:`compute_forces`.
-    """
-    for i in prange(nn.shape[0]):
-        mi = mass[i]
-        for k in range(nn[i]):
-            mj = mass[nbr[i, k]]
-            out[i, k] = damping(mi * mj / (mi + mj), k_n)
-
-
 @njit(cache=True)
-def compute_forces(s, drum, pdamp, win, buf, scratch, omega, phase, base_cos, base_sin):
+def compute_forces(s, drum, win, buf, scratch, omega, phase, base_cos, base_sin):
     """:func:`contact_forces` of the :class:`~rotdisp.dem.state.KernelArrays` ``s`` in the
     :class:`~rotdisp.dem.drum.Drum` ``drum`` (its wall and its two contact laws).
 
-    pdamp, win, buf, scratch, omega, phase, base_cos, base_sin as :func:`contact_forces` takes
-    them. (The records are unpacked here, outside the parallel kernel: numba's parfors cannot
-    lower a loop over fields of a record that is itself a field of an argument.)
+    win, buf, scratch, omega, phase, base_cos, base_sin as :func:`contact_forces` takes them. (The
+    records are unpacked here, outside the parallel kernel: numba's parfors cannot lower a loop over
+    fields of a record that is itself a field of an argument.)
     """
     contact_forces(
         s.pos,
@@ -246,7 +233,6 @@ def compute_forces(s, drum, pdamp, win, buf, scratch, omega, phase, base_cos, ba
         s.mass,
         s.nbr,
         s.nn,
-        pdamp,
         s.phist,
         s.whist,
         s.rid,
@@ -273,7 +259,6 @@ def contact_forces(
     mass,
     nbr,
     nn,
-    pdamp,
     phist,
     whist,
     rid,
@@ -292,8 +277,7 @@ def contact_forces(
     """Accumulate contact forces and torques of this step into the chunk windows of ``buf``.
 
     pos (N, 3) [m], z in [0, L); vel [m/s]; omg [rad/s]; radius [m], mass [kg] (N,);
-    nbr, nn half neighbour list; pdamp (N, cap) the listed pairs' :func:`pair_damping`
-    [kg/s]; phist (N, cap, 3) pair spring histories [m]; whist (N, 3)
+    nbr, nn half neighbour list; phist (N, cap, 3) pair spring histories [m]; whist (N, 3)
     wall histories; rid (N, ROUGH_SLOTS) roughener ids, rhist (N, ROUGH_SLOTS, 3) [m];
     ``win`` the :class:`Windows` of this list; buf (rows, 6) their force [N] and torque
     [N m] rows, zero on entry (the integrator clears them); scratch (chunks, SCRATCH);
@@ -320,6 +304,7 @@ def contact_forces(
         tbase = win.toff[c] - tlo  # ... and in its tail window (j >= tlo)
         for i in range(lo[c], lo[c + 1]):
             pi = particle(pos, vel, omg, radius, i)
+            mi = mass[i]
             fx, fy, fz, tx, ty, tz = wall_of_particle(
                 i, pos, vel, omg, radius, mass, whist, rid, rhist, cyl, omega, turn, ccos, csin, wall_law, sc
             )
@@ -328,7 +313,7 @@ def contact_forces(
                 h = (phist[i, k, 0], phist[i, k, 1], phist[i, k, 2])
                 pj = particle(pos, vel, omg, radius, j)
                 touch, cfx, cfy, cfz, tix, tiy, tiz, tjx, tjy, tjz, hx, hy, hz = pair_contact(
-                    pi, pj, h, pdamp[i, k], length, pair_law
+                    pi, pj, h, mi, mass[j], length, pair_law
                 )
                 if not touch:
                     if phist[i, k, 0] != 0.0 or phist[i, k, 1] != 0.0 or phist[i, k, 2] != 0.0:

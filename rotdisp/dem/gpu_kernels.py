@@ -74,7 +74,6 @@ wall_of_particle = device(walls.wall_of_particle)
 add6 = device(walls.add6)
 wall_motion = device(walls.wall_motion)
 rotate_line = device(walls.rotate_line)
-damping = device(forces.damping)
 listed = device(neighbour.listed)
 commit_row = device(neighbour.commit_row)
 advance_particle = device(integrate.advance_particle)
@@ -303,13 +302,12 @@ def particle_forces(
         j = nbr[i, k]
         lo = min(i, j)
         hi = max(i, j)
-        mlo = mass[lo]
-        mhi = mass[hi]
         pi = particle(pos, vel, omg, radius, lo)
         pj = particle(pos, vel, omg, radius, hi)
         h = (hist[i, k, 0], hist[i, k, 1], hist[i, k, 2])
-        damp = damping(mlo * mhi / (mlo + mhi), pair_law.k_n)
-        touch, cfx, cfy, cfz, tix, tiy, tiz, tjx, tjy, tjz, hx, hy, hz = pair_contact(pi, pj, h, damp, length, pair_law)
+        touch, cfx, cfy, cfz, tix, tiy, tiz, tjx, tjy, tjz, hx, hy, hz = pair_contact(
+            pi, pj, h, mass[lo], mass[hi], length, pair_law
+        )
         hist[i, k, 0] = hx
         hist[i, k, 1] = hy
         hist[i, k, 2] = hz
