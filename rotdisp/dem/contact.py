@@ -82,6 +82,17 @@ def contact_law(k_n: float, k_t: float, eta_n: float, eta_t: float, mu: float, d
     return ContactLaw(float(k_n), float(k_t), float(eta_n), float(eta_t), float(mu), float(dt))
 
 
+@njit(cache=True, inline="always")
+def particle(pos, vel, omg, radius, i):
+    """Particle i of the arrays pos, vel, omg (N, 3), radius (N,) as the tuple (x, y, z, vx, vy, vz,
+    wx, wy, wz, r) that the contacts take (:func:`rotdisp.dem.forces.pair_contact`,
+    :func:`rotdisp.dem.walls.wall_of_particle`) [m, m/s, rad/s, m]."""
+    return (
+        pos[i, 0], pos[i, 1], pos[i, 2], vel[i, 0], vel[i, 1], vel[i, 2], omg[i, 0], omg[i, 1], omg[i, 2],
+        radius[i],
+    )  # fmt: skip
+
+
 @njit(cache=True, fastmath={"contract"})
 def damping(m_eff, k_n):
     """The dashpots' factor 2 sqrt(m_ij k_n,ij) [kg/s] of Eqs. 16-17 (m_eff [kg], k_n [N/m])."""

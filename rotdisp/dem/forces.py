@@ -51,7 +51,7 @@ import numpy as np
 from numba import njit, prange
 
 from rotdisp import kernelcache  # noqa: F401  (cache invalidation across kernel files; before @njit)
-from rotdisp.dem.contact import contact, damping
+from rotdisp.dem.contact import contact, damping, particle
 from rotdisp.dem.neighbour import nearest_image
 from rotdisp.dem.walls import ROUGH_SLOTS, add6, rotate_line, wall_of_particle
 
@@ -151,20 +151,10 @@ def windows(nbr, nn, w):
     return total
 
 
-@njit(cache=True, inline="always")
-def particle(pos, vel, omg, radius, i):
-    """Particle i of the arrays pos, vel, omg (N, 3), radius (N,) as the tuple (x, y, z, vx, vy, vz,
-    wx, wy, wz, r) that :func:`pair_contact` takes [m, m/s, rad/s, m]."""
-    return (
-        pos[i, 0], pos[i, 1], pos[i, 2], vel[i, 0], vel[i, 1], vel[i, 2], omg[i, 0], omg[i, 1], omg[i, 2],
-        radius[i],
-    )  # fmt: skip
-
-
 @njit(cache=True, inline="always", fastmath={"contract"})
 def pair_contact(pi, pj, h, mi, mj, length, law):
-    """The contact of particles i and j (module docstring), each a :func:`particle` tuple: centre [m]
-    (z in [0, L), minimum image along z), velocity [m/s], angular velocity [rad/s], radius [m];
+    """The contact of particles i and j (module docstring), each a :func:`~rotdisp.dem.contact.particle`
+    tuple: centre [m] (z in [0, L), minimum image along z), velocity [m/s], angular velocity [rad/s], radius [m];
     spring history h (h0, h1, h2) of i relative to j [m]; masses mi, mj [kg] (the dashpot's
     :func:`~rotdisp.dem.contact.damping` of m_ij = mi mj / (mi + mj), computed only for a touching
     pair); ``length`` L [m]; ``law`` the :class:`~rotdisp.dem.contact.ContactLaw`.

@@ -43,7 +43,7 @@ import types
 from numba import cuda, float64
 from numba.core.dispatcher import Dispatcher
 
-from rotdisp.dem import forces, integrate, neighbour, walls
+from rotdisp.dem import contact, forces, integrate, neighbour, walls
 from rotdisp.dem.contact import ContactLaw
 from rotdisp.dem.walls import Cylinder
 
@@ -69,7 +69,7 @@ def device(kernel: Dispatcher):
 
 
 pair_contact = device(forces.pair_contact)
-particle = device(forces.particle)
+particle = device(contact.particle)
 wall_of_particle = device(walls.wall_of_particle)
 add6 = device(walls.add6)
 wall_motion = device(walls.wall_motion)

@@ -42,7 +42,7 @@ import numpy as np
 from numba import njit
 
 from rotdisp import kernelcache  # noqa: F401  (cache invalidation across kernel files; before @njit)
-from rotdisp.dem.contact import contact, damping
+from rotdisp.dem.contact import contact, damping, particle
 from rotdisp.dem.neighbour import nearest_image
 
 #: tangential-history slots per particle for roughener contacts (2 lines x 3 spheres)
@@ -337,10 +337,10 @@ def particle_wall(
 def wall_of_particle(i, pos, vel, omg, radius, mass, whist, rid, rhist, cyl, omega, phase, ccos, csin, law, scratch):
     """:func:`particle_wall` of particle i of the arrays pos, vel, omg (N, 3), radius, mass (N,) [SI]; the
     other arguments as :func:`wall_forces` takes them."""
+    x, y, z, vx, vy, vz, wx, wy, wz, a = particle(pos, vel, omg, radius, i)
     return particle_wall(
-        pos[i, 0], pos[i, 1], pos[i, 2], vel[i, 0], vel[i, 1], vel[i, 2], omg[i, 0], omg[i, 1], omg[i, 2],
-        radius[i], mass[i], i, whist, rid, rhist, cyl, omega, phase, ccos, csin, law, scratch,
-    )  # fmt: skip
+        x, y, z, vx, vy, vz, wx, wy, wz, a, mass[i], i, whist, rid, rhist, cyl, omega, phase, ccos, csin, law, scratch
+    )
 
 
 def line_angles(n_r: int, phase: float) -> tuple[np.ndarray, np.ndarray]:
