@@ -59,8 +59,7 @@ def test_dry_run_of_the_default_config_plans_every_grid_point(tmp_path):
     assert out.returncode == 0, out.stderr
     counts = job_counts(out.stdout + out.stderr)
     assert counts == {
-        "mc_slice": N_SLICES,
-        "mc_rtd": N_SLICES,  # the kilns' residence times, one job per slice too
+        "mc_slice": N_SLICES,  # the RMSD runs and the kilns' residence times of one slice
         "cube": 1,
         "figures": 1,
         "all": 1,  # one job draws every figure
@@ -88,7 +87,6 @@ def test_dry_run_of_the_study_config_plans_the_open_questions(tmp_path):
     counts = job_counts(text)
     assert counts == {
         "mc_slice": N_SLICES,
-        "mc_rtd": N_SLICES,
         "cube": 1,
         "figures": 1,
         "all": 1,
@@ -200,7 +198,7 @@ def test_figures_whose_conditions_are_off_the_grid_are_skipped_with_a_note(tmp_p
     out = snakemake(tmp_path, "-n", config=off)
     text = out.stdout + out.stderr
     assert out.returncode == 0, text
-    assert job_counts(text) == {"mc_slice": N_SLICES // 2, "mc_rtd": N_SLICES // 2, "cube": 1, "all": 1}
+    assert job_counts(text) == {"mc_slice": N_SLICES // 2, "cube": 1, "all": 1}
     for name in FIGURES:
         assert f"note: figure {name} skipped" in text
 
@@ -293,7 +291,6 @@ def test_results_layout_one_file_per_point_one_log_and_benchmark_per_slice(sweep
     assert {p.stem for p in (res / "logs" / "mc_slice").iterdir()} == slices
     assert {p.stem for p in (res / "benchmarks" / "mc_slice").iterdir()} == slices
     assert len(list((res / "points" / "rtd").iterdir())) == N_POINTS
-    assert {p.stem for p in (res / "logs" / "mc_rtd").iterdir()} == slices
     log = (res / "logs" / "mc_slice" / "sigma~0.055.log").read_text()
     assert "rotdisp mc --fill 0.26 --beta 7.5 --gamma 28.0 --mixing perfect --sigma 0.055" in log
     assert log.count("same as: rotdisp mc") == N_POINTS // N_SLICES
@@ -360,7 +357,8 @@ def test_no_room_for_snakemakes_backup_of_the_old_cube_is_one_line_naming_it_and
         assert f"the update() outputs of job {rule} before it runs: copies of 'results/" in lines[0]
         assert "4096 bytes free" in lines[0] and "the old files are kept" in lines[0]
     assert "copies of 'results/rmsd.nc' take " in text["cube"]
-    assert re.search(r"_sigma~0.0(55)?.nc' and 47 more take", text["mc_slice"])  # one slice's 48 files
+    # one slice's 48 point files and its 48 residence-time files
+    assert re.search(r"_sigma~0.0(55)?.nc' and 95 more take", text["mc_slice"])
     assert cube_file.read_bytes() == before  # and no backup begun (earlier jobs' empty folders may be there)
     assert not [p for p in (sweep / ".snakemake" / "backups").rglob("*") if not p.is_dir()]
 
@@ -388,16 +386,15 @@ def test_adding_one_grid_value_runs_only_its_points_then_the_cube_and_the_figure
     out = snakemake(sweep, "-j2", config=bigger)
     assert out.returncode == 0, out.stderr[-3000:]
     counts = job_counts(out.stdout + out.stderr)
-    assert counts == {"mc_slice": N_SLICES, "mc_rtd": N_SLICES, "cube": 1, "figures": 1, "all": 1}
+    assert counts == {"mc_slice": N_SLICES, "cube": 1, "figures": 1, "all": 1}
     assert {p: state(p) for p in old} == old
     logs = "".join(p.read_text() for p in (sweep / "results" / "logs" / "mc_slice").iterdir())
-    assert logs.count("same as: rotdisp mc") == N_POINTS // 4 and logs.count("kept") == N_POINTS
+    # the old points kept: N_POINTS Monte Carlo runs and as many residence-time runs
+    assert logs.count("same as: rotdisp mc") == N_POINTS // 4 and logs.count("kept") == 2 * N_POINTS
     ran = re.findall(r"same as: rotdisp mc .* -o (\S+)$", logs, flags=re.M)
     assert len(ran) == N_POINTS // 4 and all("_beta~12.5_" in p for p in ran)
-    # the residence times likewise: only the new points run
-    rtd_logs = "".join(p.read_text() for p in (sweep / "results" / "logs" / "mc_rtd").iterdir())
-    assert rtd_logs.count("kept") == N_POINTS
-    ran = re.findall(r" s\] (results/points/rtd/\S+): \{", rtd_logs)  # "[  0.123 s] <file>: {params}"
+    # the residence times likewise (in the same jobs' logs): only the new points run
+    ran = re.findall(r" s\] (results/points/rtd/\S+): \{", logs)  # "[  0.123 s] <file>: {params}"
     assert len(ran) == N_POINTS // 4 and all("_beta~12.5_" in p for p in ran)
     with xr.open_dataset(sweep / "results" / "rmsd.nc") as ds:
         assert ds.sizes["beta"] == 5

@@ -137,32 +137,31 @@ def point_files(model):
 
 
 def mc_slice_runs(wildcards, output):
-    """simulate() keyword arguments for each output file of a slice job, in the outputs' order."""
-    return [MC.run_params(rgrid.point_from_name(Path(f).stem)) for f in output]
+    """simulate() keyword arguments for each point file of a slice job, in the outputs' order."""
+    return [MC.run_params(rgrid.point_from_name(Path(f).stem)) for f in output.points]
 
 
 def rtd_slice_runs(wildcards, output):
-    """ResidenceParams keyword arguments for each output file of a residence-time slice job."""
-    return [KILN.run_params(MC, rgrid.point_from_name(Path(f).stem)) for f in output]
+    """ResidenceParams keyword arguments for each residence-time file of a slice job, in order."""
+    return [KILN.run_params(MC, rgrid.point_from_name(Path(f).stem)) for f in output.rtd]
 
 
 N_TIMES = MC.n_times(POINTS[0])  # output times of every Monte Carlo run
 
 
 def mc_mem_mb(wildcards):
-    return MC.memory_mb(N_TIMES)
+    """A slice job runs the RMSD runs, then the residence times: the larger of the two."""
+    return max(MC.memory_mb(N_TIMES), KILN.memory_mb())
 
 
 def mc_runtime_min(wildcards):
-    return MC.runtime_min(AXIS)
+    """A slice job runs both: the sum of the two time limits."""
+    return MC.runtime_min(AXIS) + KILN.runtime_min(MC, AXIS)
 
 
 def rtd_mem_mb(wildcards):
+    """The residence times of one DEM point's measured Monte Carlo (rule mc_measured_rtd)."""
     return KILN.memory_mb()
-
-
-def rtd_runtime_min(wildcards):
-    return KILN.runtime_min(MC, AXIS)
 
 
 def cube_mem_mb(wildcards, input):
@@ -184,7 +183,8 @@ def backup_mb(rule, paths):
 
 
 def slice_backup_mb(wildcards):
-    return backup_mb("mc_slice", [f.format(**dict(wildcards.items())) for f in slice_files()])
+    files = [*slice_files(), *slice_files(RTD_POINT_FILE)]
+    return backup_mb("mc_slice", [f.format(**dict(wildcards.items())) for f in files])
 
 
 def cube_backup_mb(wildcards):
