@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from rotdisp.cube.oscillation import PERIOD_RANGE, oscillation_period, rmsd_periods
+from rotdisp.cube.oscillation import PERIOD_RANGE, oscillation_period, rmsd_periods, trend
 from rotdisp.montecarlo import theory
 
 RPS = 1.0 / 12.0
@@ -47,6 +47,21 @@ def test_the_default_runs_dem_curve_reads_its_ripple_not_twice_it():
 def test_a_sine_on_a_quadratic_trend():
     y = 3.0 * T + 0.05 * T**2 + 0.4 * np.sin(2 * np.pi * T / 5.5 + 0.3)
     assert oscillation_period(T, y, RPS) == pytest.approx(5.5, rel=1e-3)
+
+
+def test_the_trend_under_the_ripple_is_recovered_and_its_curvature_has_its_sign():
+    """A quadratic plus a sine of the given period is in the model: its trend comes back to rounding
+    (a NaN point is skipped). On the exact fill-0.5 curves over the default's 20 s window, no mixing
+    grows far faster than linearly about its ripple (the paper's Fig. 5b: c2 T / c1 = 10.2 here),
+    perfect mixing nearly linearly (Fig. 3b: 0.39, the ballistic start and the cusps of its
+    ripple)."""
+    y = 1.0 + 3.0 * T - 0.05 * T**2 + 0.4 * np.sin(2 * np.pi * T / 5.5 + 0.3)
+    y[7] = np.nan
+    assert trend(T, y, 5.5) == pytest.approx((1.0, 3.0, -0.05), rel=1e-9)
+    _, slope, c2 = trend(T, curve("none", 0.0), TAU)
+    assert c2 * T[-1] > 5.0 * slope
+    _, slope, c2 = trend(T, curve("perfect", 0.0), TAU)
+    assert 0.0 < c2 * T[-1] < 1.0 * slope
 
 
 def test_too_short_a_window_or_too_few_points_is_nan():

@@ -64,6 +64,18 @@ def _rss(t: np.ndarray, y: np.ndarray, period: float) -> float:
     return float(r @ r)
 
 
+def trend(t, y, period: float) -> tuple[float, float, float]:
+    """The smooth growth (c0, c1, c2) [m^2, m^2/s, m^2/s^2] of the model of the module docstring fitted
+    to ``y(t)`` with the ripple's period ``period`` [s] held fixed (least squares over the finite
+    points). c2 > 0: the curve grows faster than linearly about its ripple (the paper's fill-0.5
+    DEM), c2 < 0 slower."""
+    t = np.asarray(t, dtype=np.float64)
+    y = np.asarray(y, dtype=np.float64)
+    ok = np.isfinite(t) & np.isfinite(y)
+    coef, *_ = np.linalg.lstsq(_design(t[ok], 2.0 * math.pi / period), y[ok], rcond=None)
+    return float(coef[0]), float(coef[1]), float(coef[2])
+
+
 def oscillation_period(t, y, rps: float) -> float:
     """The period P [s] of the ripple of the curve ``y(t)`` (module docstring) for a drum turning at
     ``rps`` [rev/s]; NaN where the curve has fewer than 10 finite points or its window holds fewer

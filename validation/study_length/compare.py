@@ -11,7 +11,9 @@ The two numbers files are fill_numbers.py's, one per cell (the 12 mm cell's is q
 per fill found in both: each quantity in both cells, and where both have a standard error (sigma_cal, the
 RMSD at 5, 10 and 20 s) the difference in units of the combined error, z = (x21 - x12) / sqrt(e21^2 + e12^2)
 (|z| < 2: no difference at two standard errors); and the DEM's own split of question (iv): the horizontal
-drum's RMSD (collisional alone: no geometric step there) over the inclined drum's at 20 s. Also writes
+drum's RMSD (collisional alone: no geometric step there) over the inclined drum's at 20 s; and for question
+(v) the curvature of the trend under the ripple (rotdisp.cube.oscillation.trend) of the DEM and of the matched
+and measured Monte Carlo in the 21 mm cell. Also writes
 length_rmsd.png beside the output: the 21 mm cell's RMSD(t) (+-2 s.e.) with the 12 mm cell's at 5, 10, 20 s.
 """
 
@@ -22,6 +24,8 @@ from pathlib import Path
 
 import numpy as np
 import xarray as xr
+
+from rotdisp.cube.oscillation import rmsd_periods, trend
 
 NUMBER = r"([-+0-9.eE]+)"
 PM = rf"{NUMBER} \+- {NUMBER}"
@@ -87,9 +91,33 @@ def draw(cube: xr.Dataset, small: dict, fills: list[float], out: Path) -> None:
     fig.savefig(out, dpi=120)
 
 
+def curvature(cube: xr.Dataset, fill: float) -> dict[str, float]:
+    """c2 T / c1 of the trend under the ripple (rotdisp.cube.oscillation.trend, each curve at its own
+    period) over the DEM's window T, at beta 7.5 in the 21 mm cell: > 0 faster than linear."""
+    periods = rmsd_periods(cube).sel(fill=fill, beta=7.5, length=0.021)
+    d = cube.sel(fill=fill, beta=7.5, length=0.021)
+    window = d.rmsd_dem.notnull()
+    curves = {
+        "dem": d.rmsd_dem,
+        "mc_perfect": d.rmsd_mc_matched.sel(mixing="perfect"),
+        "mc_none": d.rmsd_mc_matched.sel(mixing="none"),
+        "mc_measured": d.rmsd_mc_measured,
+    }
+    out = {}
+    for name, y in curves.items():
+        y = y.where(window, drop=True)
+        _, c1, c2 = trend(y.t.values, y.values, float(periods[f"period_{name}"]))
+        out[name] = c2 * float(y.t.max()) / c1
+    return out
+
+
 def main(numbers_12: Path, numbers_21: Path, results_21: Path) -> None:
     small, large = read_numbers(numbers_12), read_numbers(numbers_21)
     fills = sorted(set(small) & set(large))
+    with xr.open_dataset(results_21 / "rmsd.nc") as cube:
+        if "rougheners" in cube.dims:
+            cube = cube.squeeze("rougheners", drop=True)
+        cube = cube.load()
     for fill in fills:
         a, b = small[fill], large[fill]
         print(f"fill {fill:g}: 12 mm -> 21 mm")
@@ -128,10 +156,13 @@ def main(numbers_12: Path, numbers_21: Path, results_21: Path) -> None:
                 f"   (iv) the DEM's collisional share at 20.16 s (horizontal / inclined RMSD, 21 mm): "
                 f"{share:.2f} +- {err:.2f}"
             )
-    with xr.open_dataset(results_21 / "rmsd.nc") as cube:
-        if "rougheners" in cube.dims:
-            cube = cube.squeeze("rougheners", drop=True)
-        draw(cube.load(), small, fills, Path(__file__).with_name("length_rmsd.png"))
+        k = curvature(cube, fill)
+        print(
+            "   (v) the trend's curvature c2 T / c1 under the ripple (21 mm; > 0 faster than linear): DEM "
+            f"{k['dem']:+.2f}, perfect mixing {k['mc_perfect']:+.2f}, no mixing {k['mc_none']:+.2f}, measured MC "
+            f"{k['mc_measured']:+.2f}"
+        )
+    draw(cube, small, fills, Path(__file__).with_name("length_rmsd.png"))
 
 
 if __name__ == "__main__":
