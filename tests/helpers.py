@@ -37,7 +37,15 @@ MC_GOOD = dict(
 
 #: small bins of the flowing layer's coordinates for synthetic DEM point files (:func:`layer_variables`)
 #: (w1_frac, w2_frac: the analysis's 20 bins of [0, 1], whose centres a landing table must have)
-LAYER_COORDS = {"w1_frac": 20, "w2_frac": 20, "chord_frac": 2, "layer_depth": 4, "layer_threshold": 3, "layer_rest": 5}
+LAYER_COORDS = {
+    "w1_frac": 20,
+    "w2_frac": 20,
+    "chord_frac": 2,
+    "layer_depth": 4,
+    "layer_threshold": 3,
+    "layer_rest": 5,
+    "cycle_hysteresis": 3,
+}
 
 
 def layer_variables(offset=0.0):

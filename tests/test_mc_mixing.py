@@ -35,7 +35,7 @@ from helpers import (
     write_table,
 )
 
-from rotdisp import montecarlo as mc
+from rotdisp import geometry, montecarlo as mc
 from rotdisp.montecarlo import kernel, landing, reference, theory
 from rotdisp.montecarlo.rng import stream
 
@@ -91,6 +91,44 @@ def test_constant_layer_time_half_fill_closed_form(mixing, p_mix):
     assert_within(ds.rmsd.values[moved], ds.rmsd_se.values[moved], exact)
     mean = theory.half_fill_mean(t, **PAPER, transit_t0=1.7)
     assert_within(ds.mean_dz.values[moved], ds.mean_dz_se.values[moved], mean)
+
+
+@pytest.mark.parametrize("mixing, p_mix", [("partial", 0.4), ("perfect", None), ("none", None)])
+def test_a_cycle_shorter_than_its_arc_half_fill_closed_form(mixing, p_mix):
+    """Fill 0.5 and a constant t_s = -1.5 s (the DEM's cycles: a thick layer takes a particle out of
+    rigid rotation before its circle reaches the surface): every cycle is tau - 1.5 s; a step booked
+    before t = 0 is not counted, and the exact count law (theory._counted_survival) gives RMSD and
+    mean. Against the t_s >= 0 law (which counts that step) the run fails: the test tells them apart."""
+    ds = run(mixing=mixing, mixing_p=p_mix, sigma=mc.SIGMA_PAPER, seed=74, transit_t0=-1.5)
+    t = ds.t.values[1:]
+    exact = theory.half_fill_rmsd(t, **PAPER, mixing=mixing, sigma=mc.SIGMA_PAPER, mixing_p=p_mix, transit_t0=-1.5)
+    assert_within(ds.rmsd.values[1:], ds.rmsd_se.values[1:], exact)
+    mean = theory.half_fill_mean(t, **PAPER, transit_t0=-1.5)
+    assert_within(ds.mean_dz.values[1:], ds.mean_dz_se.values[1:], mean)
+    assert ds.mean_dz.values[0] == 0.0 and ds.rmsd.values[0] == 0.0  # z(0) is after any skipped step
+    k = np.arange(1, 40, dtype=float)  # the same cycles, every first step counted (what the skip corrects)
+    counted = np.clip((t[:, None] + 0.75 - (k - 1.0) * (TAU - 1.5)) / TAU, 0.0, 1.0).sum(axis=1)
+    with pytest.raises(AssertionError, match="z-score"):
+        assert_within(
+            ds.mean_dz.values[1:], ds.mean_dz_se.values[1:], 4.0 * 0.05 / 3.0 * counted * geometry.tan_alpha(**PAPER)
+        )
+
+
+@pytest.mark.parametrize("fill", [0.5, 0.3])
+def test_a_cycle_shorter_than_its_arc_agrees_with_the_numpy_reference(fill):
+    """Partial mixing with t_s = -1 s + 10 s/m (w1 + w2) < 0 on every chord (no closed form: the count
+    depends on the landing points; at fill 0.3 the floor -min(T(w1), T(w2)) / 2 binds near the
+    surface's centre): the kernel and the numpy event loop agree within Z sqrt(se1^2 + se2^2), the
+    first steps before t = 0 skipped in both."""
+    p = mc.MonteCarloParams(
+        fill, 7.5, 28.0, "partial", mc.SIGMA_PAPER, 50_000, 77, 40.0, 0.5,
+        mixing_p=0.3, transit_t0=-1.0, transit_slope=10.0,
+    )  # fmt: skip
+    a = mc.summarise(kernel.moments(p), p.particles)
+    b = mc.summarise(reference.power_sums_numpy(p), p.particles)
+    for name in ("rmsd", "mean_dz"):
+        se = np.hypot(a[f"{name}_se"], b[f"{name}_se"])[1:]
+        assert_within(a[name][1:] - b[name][1:], se, 0.0)
 
 
 def test_layer_time_growing_with_the_span_without_mixing_half_fill():
@@ -272,13 +310,8 @@ GOOD = {**MC_GOOD, "mixing": "partial", "mixing_p": 0.5}
             dict(mixing="tabulated", mixing_p=None, landing_table="/no/such.nc"),
             r"^landing_table = '/no/such.nc' is not a file",
         ),
-        (dict(transit_t0=-1.0), r"^transit_t0 = -1.0 is out of range: allowed \[0, 1e\+06\] \[s\]"),
+        (dict(transit_t0=-2e6), r"^transit_t0 = -2000000.0 is out of range: allowed \[-1e\+06, 1e\+06\] \[s\]"),
         (dict(transit_slope=float("nan")), r"^transit_slope = nan is not finite"),
-        (
-            dict(transit_t0=0.1, transit_slope=-2.0),
-            r"^transit_slope = -2.0 s/m is out of range: with transit_t0 = 0.1 s it gives t_s < 0 at "
-            r"w1 \+ w2 = 2 W = 0.0\d+ m; allowed \[-1\.\d+, 1e\+06\] \[s/m\]",
-        ),
     ],
 )
 def test_bad_mixing_and_layer_inputs_are_refused_with_their_name(change, message):

@@ -221,7 +221,7 @@ def test_partial_mixing_at_p_1_and_0_are_perfect_and_none_and_bad_mixing_options
         (dict(mixing="partial"), "mixing_p = None is out of range: mixing partial needs it"),
         (dict(mixing="partial", mixing_p=1.5), "mixing_p"),
         (dict(mixing="tabulated"), "landing_table = None"),
-        (dict(transit_t0=-1.0), "transit_t0"),
+        (dict(transit_t0=-2e6), "transit_t0"),
     ):
         with pytest.raises(ValueError, match=message):
             params(**kw)

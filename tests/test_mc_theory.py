@@ -118,14 +118,21 @@ def test_partial_mixing_variance_is_the_covariance_sum(q):
 def test_layer_time_and_partial_bad_input():
     with pytest.raises(ValueError, match=r"^transit_slope = 1.0 s/m: a closed form at fill 0.5 exists only without"):
         theory.half_fill_rmsd(1.0, **PAPER, mixing="perfect", transit_slope=1.0)
-    # a falling law must keep t_s >= 0 over the chords w1 + w2 <= 2 R (= 2 W at fill 0.5)
-    with pytest.raises(ValueError, match=r"^transit_slope = -2.0 s/m is out of range: .* 2 W = 0.1 m; allowed \[-1, "):
+    # with a slope the closed form needs t_s >= 0 over the chords w1 + w2 <= 2 R (= 2 W at fill 0.5)
+    with pytest.raises(
+        ValueError, match=r"^transit_t0 = 0.1 s, transit_slope = -2.0 s/m: .* allowed transit_t0 >= 0.2 s"
+    ):
         theory.half_fill_rmsd(1.0, **PAPER, mixing="none", transit_t0=0.1, transit_slope=-2.0)
+    # a constant t_s may be negative; the kernel floors it at -min(T(w1), T(w2)) / 2 = -tau / 2 = -3 s here
+    t = np.linspace(0.0, 30.0, 61)
+    for f in (theory.half_fill_mean, lambda t, **kw: theory.half_fill_rmsd(t, mixing="none", **kw)):
+        np.testing.assert_array_equal(f(t, **PAPER, transit_t0=-5.0), f(t, **PAPER, transit_t0=-3.0))
+        assert not np.array_equal(f(t, **PAPER, transit_t0=-2.0), f(t, **PAPER, transit_t0=-3.0))
     with pytest.raises(ValueError, match=r"^mixing_p = None: needed by, and only by, mixing partial"):
         theory.half_fill_rmsd(1.0, **PAPER, mixing="partial")
     with pytest.raises(ValueError, match=r"^mixing_p = 0.5: needed by"):
         theory.half_fill_rmsd(1.0, **PAPER, mixing="perfect", mixing_p=0.5)
     with pytest.raises(ValueError, match=r"^transit_t0"):
-        theory.half_fill_mean(1.0, **PAPER, transit_t0=-1.0)
+        theory.half_fill_mean(1.0, **PAPER, transit_t0=math.nan)
     with pytest.raises(ValueError, match=r"^mixing_p"):
         theory.half_fill_partial_slope(**PAPER, mixing_p=0.0)

@@ -111,6 +111,12 @@ def test_the_cube_has_the_dem_variables_on_the_dem_axes(rmsd):
     assert rmsd["transit_excess_by_rest_dem"].dims == ("fill", "beta", "length", "layer_rest")
     rows = rmsd["landing_density"].sel(at).dropna("w1_frac", how="all")
     np.testing.assert_allclose(rows.sum("w2_frac") / 20, 1.0, rtol=1e-9)  # each row a density over w2/W
+    # the cycles through the bed (rotdisp.dem.cycles), on the DEM's axes and their own
+    for name in ("cycles_dem", "cycle_time_dem", "cycle_corr_dem", "cycle_excess_t0_dem", "sigma_cycle_dem"):
+        assert rmsd[name].dims == ("fill", "beta", "length") and rmsd[name].attrs["units"], name
+    assert rmsd["cycle_landing_density"].dims == ("fill", "beta", "length", "w1_frac", "w2_frac")
+    assert rmsd["cycle_corr_by_hysteresis_dem"].dims == ("fill", "beta", "length", "cycle_hysteresis")
+    assert rmsd["cycle_hysteresis"].attrs["units"] == "rad"
     # the Monte Carlo with the measured avalanche and p of partial mixing fitted (rotdisp.sweep.calibrate)
     assert rmsd["rmsd_mc_measured"].dims == on_t and rmsd["rmsd_mc_measured"].attrs["units"] == "m2"
     assert np.isfinite(rmsd["rmsd_mc_measured"].sel(at)).all()

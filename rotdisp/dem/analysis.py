@@ -20,6 +20,8 @@ Measured quantities and their definitions (the paper does not spell them out):
 * The flowing layer (passages through it, the velocity profile): :mod:`rotdisp.dem.passages`,
   from trajectories written with ``rotdisp dem --record velocities``; without velocities its
   variables are NaN and the attribute ``layer_measured`` is 0.
+* The cycles through the bed (crossings of the ray into the bed, no threshold, positions only):
+  :mod:`rotdisp.dem.cycles`.
 * Fig. 7 map: for every observation window [t_0, t_0 + T_obs] that fits in the
   record (starts every ``window_step``, default T_obs: non-overlapping windows), each
   particle's displacement z(t_0 + T_obs) - z(t_0) is binned by its (x, y) at t_0 in
@@ -35,6 +37,7 @@ from dataclasses import dataclass
 import numpy as np
 import xarray as xr
 
+from rotdisp.dem.cycles import DEFAULT_HYSTERESIS, cycle_statistics
 from rotdisp.dem.passages import (
     DEFAULT_PROFILE_BIN,
     DEFAULT_PROFILE_WIDTH,
@@ -155,6 +158,15 @@ class AnalysisParams:
         DEFAULT_PROFILE_WIDTH,
         "width of the strip about that normal whose particles make the velocity profile, <= 2 R",
         "m",
+    )
+    cycle_hysteresis: float = param(
+        DEFAULT_HYSTERESIS,
+        help="hysteresis of a crossing of the ray into the bed: a particle's next crossing counts only after it "
+        "has been this far behind the ray (rotdisp.dem.cycles)",
+        unit="rad",
+        lo=0.0,
+        hi=0.5,
+        lo_open=True,
     )
     max_bytes: int = count(DEFAULT_MAX_BYTES, "memory budget of one slab of frames read at a time", "bytes")
 
@@ -296,7 +308,8 @@ def check_params(ds: xr.Dataset, p: AnalysisParams) -> None:
 
 def analyse(traj, params: AnalysisParams = AnalysisParams()) -> xr.Dataset:
     """RMSD by segments, bed surface / angle of repose / fill, axial velocity, the Fig. 7 map and the
-    flowing layer (:func:`rotdisp.dem.passages.layer_statistics`; NaN without velocities) in one Dataset."""
+    flowing layer (:func:`rotdisp.dem.passages.layer_statistics`; NaN without velocities) and the cycles
+    through the bed (:func:`rotdisp.dem.cycles.cycle_statistics`) in one Dataset."""
     ds = open_trajectory(traj)
     check_params(ds, params)
     rmsd = segment_rmsd(
@@ -325,7 +338,8 @@ def analyse(traj, params: AnalysisParams = AnalysisParams()) -> xr.Dataset:
         profile_width=params.profile_width,
         max_bytes=params.max_bytes,
     )
-    out = xr.merge([rmsd, surface, vel, layer], combine_attrs="override")
+    cyc = cycle_statistics(ds, surface, hysteresis=params.cycle_hysteresis, max_bytes=params.max_bytes)
+    out = xr.merge([rmsd, surface, vel, layer, cyc], combine_attrs="override")
     out.attrs = {"windows": rmsd.attrs["windows"], "layer_measured": layer.attrs["layer_measured"]}
     out["displacement_map"] = dmap
     out = out.rename({"count": "displacement_count"})

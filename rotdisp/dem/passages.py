@@ -128,7 +128,7 @@ BY_THRESHOLD = (1, 0, 2)  #: the variants along THRESHOLD_FACTORS
 BY_REST = (3, 0, 4, 5, 6)  #: the variants along REST_FACTORS
 #: the depth range of the velocity profile, as multiples of R: [-0.2 R, 2 R)
 PROFILE_RANGE = (-0.2, 2.0)
-#: the statistic (of the private _statistics) behind each figure of the sensitivity table
+#: the statistic (of :func:`record_statistics`) behind each figure of the sensitivity table
 #: (:data:`rotdisp.points.contract.LAYER_SENSITIVITY`, its names and units)
 SENSITIVITY_KEYS = {
     "passage_corr": "corr",
@@ -179,7 +179,7 @@ def _half_chord(x, y, s0sq):
 
 
 @njit(cache=True)
-def _wrap(a):
+def wrap_angle(a):
     """The angle ``a`` [rad] reduced to (-pi, pi]."""
     return a - 2.0 * math.pi * math.ceil((a - math.pi) / (2.0 * math.pi))
 
@@ -191,12 +191,13 @@ def _arc_to_end(px, py, w, s0, nx, ny, tx, ty, side):
     point is before U), the downstream end D = s0 n + w t with ``side`` = +1 (positive: after D)."""
     ex = s0 * nx + side * w * tx
     ey = s0 * ny + side * w * ty
-    return _wrap(math.atan2(py, px) - math.atan2(ey, ex))
+    return wrap_angle(math.atan2(py, px) - math.atan2(ey, ex))
 
 
 @njit(cache=True)
-def _add_passage(k, i, t_entry, w1, w2, ts, tx, dz, W, acc_joint, acc_w2, acc_chord, sums, rec):
-    """Add one passage of threshold ``k`` and particle ``i`` to the accumulators (:func:`scan_frames`)."""
+def add_passage(k, i, t_entry, w1, w2, ts, tx, dz, W, acc_joint, acc_w2, acc_chord, sums, rec):
+    """Add one passage of threshold ``k`` and particle ``i`` to the accumulators (:func:`scan_frames`;
+    also the cycles of :mod:`rotdisp.dem.cycles`, with the cycle time as ``ts``)."""
     nb = acc_joint.shape[1]
     nc = acc_chord.shape[1]
     chord = w1 + w2
@@ -327,7 +328,7 @@ def scan_frames(
                     continue
                 if tf - st[4] >= rest:  # below the threshold for the rest time: landed at B
                     if st[0] == RESTING:
-                        _add_passage(
+                        add_passage(
                             k,
                             i,
                             st[1],
@@ -522,9 +523,9 @@ def _line(n, sx, sy, sxx, sxy, syy) -> tuple[float, float, float, float]:
     return sy / n - b * mx, b, math.sqrt(res * (1.0 / n + mx * mx / cxx)), math.sqrt(res / cxx)
 
 
-def _statistics(s: np.ndarray) -> dict[str, float]:
+def record_statistics(s: np.ndarray) -> dict[str, float]:
     """Correlation, the t_s and t_x laws and their errors, the dz slope and sigma from one variant's
-    power sums."""
+    power sums (:data:`SUMS`, as :func:`add_passage` adds them)."""
     v = dict(zip(SUMS, s))
     n = v["n"]
     nan = math.nan
@@ -552,6 +553,19 @@ def _statistics(s: np.ndarray) -> dict[str, float]:
                 sig = math.sqrt(max(v["dzdz"] - m * v["Ldz"], 0.0) / v["LL"] * n / (n - 1))
                 out.update(sigma=sig, sigma_err=sig / math.sqrt(2.0 * (n - 1)))
     return out
+
+
+def excess_law(st: dict, prefix: str, chord: str, scalar) -> dict:
+    """The variables ``<prefix>_t0_dem``, ``<prefix>_slope_dem`` and their ``_err`` of the least-squares law
+    t_x = t0 + slope L from :func:`record_statistics`' result ``st`` (``chord`` names L in the long names;
+    ``scalar(value, units, long_name)`` makes each variable)."""
+    law = f"the least-squares law t_x = t0 + slope ({chord})"
+    return {
+        f"{prefix}_t0_dem": scalar(st["x0"], "s", f"intercept of {law}"),
+        f"{prefix}_t0_err_dem": scalar(st["x0_err"], "s", f"standard error of {prefix}_t0_dem"),
+        f"{prefix}_slope_dem": scalar(st["xslope"], "s m-1", f"slope of {law}"),
+        f"{prefix}_slope_err_dem": scalar(st["xslope_err"], "s m-1", f"standard error of {prefix}_slope_dem"),
+    }
 
 
 def _profile_figures(u: np.ndarray, depth: np.ndarray) -> tuple[float, float]:
@@ -594,7 +608,7 @@ def layer_statistics(
     n_frames, n = ds.sizes["time"], ds.sizes["particle"]
     t = np.asarray(ds["time"].values, dtype=np.float64)
     record = float(t[-1] - t[0])
-    stats = [_statistics(s) for s in acc["sums"]]
+    stats = [record_statistics(s) for s in acc["sums"]]
     main = 0
     st = stats[main]
     nan = math.nan
@@ -708,16 +722,7 @@ def layer_statistics(
                 "s",
                 "mean time in the layer as the Monte Carlo counts it, t_x = t_s - (phi_A + phi_B) / Omega",
             ),
-            "transit_excess_t0_dem": scalar(
-                st["x0"], "s", "intercept of the least-squares law t_x = t0 + slope (w1 + w2)"
-            ),
-            "transit_excess_t0_err_dem": scalar(st["x0_err"], "s", "standard error of transit_excess_t0_dem"),
-            "transit_excess_slope_dem": scalar(
-                st["xslope"], "s m-1", "slope of the least-squares law t_x = t0 + slope (w1 + w2)"
-            ),
-            "transit_excess_slope_err_dem": scalar(
-                st["xslope_err"], "s m-1", "standard error of transit_excess_slope_dem"
-            ),
+            **excess_law(st, "transit_excess", "w1 + w2", scalar),
             "passage_slope_dem": scalar(
                 st["m"], "1", "axial step per chord, sum (w1+w2) dz / sum (w1+w2)^2 (the model: tan alpha)"
             ),

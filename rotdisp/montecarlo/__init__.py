@@ -30,14 +30,20 @@ Each of N point particles alternates between
 
 Time in the flowing layer. A particle that leaves the bed at A (w1) at time t spends
 
-       t_s(w1, w2) = t0 + slope (w1 + w2)          [s]; t0 [s] >= 0, slope [s/m] with t_s >= 0 for w1 + w2 in [0, 2 W]
+       t_s(w1, w2) = t0 + slope (w1 + w2)          [s]; t0 [s], slope [s/m]
 
 in the layer and rejoins rigid rotation at B (w2) at t + t_s; its axial step Delta z is booked
 at the middle of the passage, t + t_s / 2 (the step nearest, in the time-integrated square, to
 a steady motion through the layer). The default t0 = slope = 0 is the paper's instantaneous
 avalanche, number for number. The cycle of a particle is T(w1) + t_s, so the layer stretches
 the period of the RMSD's oscillation (at fill 0.5 from tau = 1/(2n) to tau + t_s) and lowers the
-bulk velocity by the factor E[T] / E[T + t_s].
+bulk velocity by the factor E[T] / E[T + t_s]. t_s may be negative, a cycle shorter than its rigid
+arc (the DEM's cycles through the bed, :mod:`rotdisp.dem.cycles`: a layer several diameters deep
+takes a particle out of rigid rotation before its circle reaches the surface). It is floored at
+-min(T(w1), T(w2)) / 2, which keeps a particle's steps in order (successive bookings at least
+T(w2) / 2 apart) and changes no t_s >= 0; for the DEM's cycles the floor binds only for chords
+near the surface's centre, where T(w) -> 0 (fill < 0.5). A step booked before t = 0 is not counted
+(z(0) is the position after it), so the observation starts in the stationary state.
 
 Initially the particles are uniform over the bed cross-section at z = 0 (the layer empty), so a
 particle on the circle of half-chord w first reaches the surface after a time uniform on [0, T(w)].

@@ -113,9 +113,11 @@ def landing(s, w1, W, mode, p_mix, cdf):
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def layer_time(w1, w2, t0, slope):
-    """Time in the flowing layer of an avalanche from w1 to w2: t_s = t0 + slope (w1 + w2) [s]."""
-    return t0 + slope * (w1 + w2)
+def layer_time(w1, w2, t0, slope, shorter_arc):
+    """Time in the flowing layer of an avalanche from w1 to w2: t_s = t0 + slope (w1 + w2) [s], floored
+    at -``shorter_arc`` / 2, the shorter of the rigid arcs T(w1), T(w2) halved (:mod:`rotdisp.montecarlo`:
+    it keeps a particle's steps in order; a t_s >= 0 is never changed)."""
+    return max(t0 + slope * (w1 + w2), -0.5 * shorter_arc)
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -160,7 +162,9 @@ def _power_sums(n_particles, seed, radius, d, W, tan_a, sigma, mode, p_mix, cdf,
 
     An avalanche that leaves the bed at time t is booked at t + t_s / 2, the middle of its time
     t_s in the layer, and the particle rejoins rigid rotation at t + t_s; with t_s = 0 this is
-    the instantaneous avalanche (t + 0.0 is t exactly, so the numbers are those of t_s = 0)."""
+    the instantaneous avalanche (t + 0.0 is t exactly, so the numbers are those of t_s = 0). A
+    negative t_s (a cycle shorter than its rigid arc, :func:`layer_time`) can book a particle's first
+    step before t = 0: it is not counted, and z(0) is the position after it."""
     acc = np.zeros((N_CHUNKS, n_times, 5))
     t_last = (n_times - 1) * dt_out
     inv_dt = 1.0 / dt_out
@@ -171,24 +175,25 @@ def _power_sums(n_particles, seed, radius, d, W, tan_a, sigma, mode, p_mix, cdf,
         for i in range(lo, hi):
             s, w1, t, period = initial_position(stream(seed, i), radius, d, W, omega)
             z = 0.0
-            while t <= t_last:
+            while True:  # until a step is booked after t_last (with t_s < 0 that may be one taking off later)
                 s, w2, dz, moved = avalanche(s, w1, W, tan_a, sigma, mode, p_mix, cdf)
-                t_s = layer_time(w1, w2, t0, slope)
+                landed = two_over_omega * arc_half_angle(w2, d) if moved else period
+                t_s = layer_time(w1, w2, t0, slope, min(period, landed))
                 t_book = t + 0.5 * t_s
                 if t_book > t_last:
                     break
-                zn = z + dz
-                j = min(int(math.ceil(t_book * inv_dt)), n_times - 1)
-                z2 = z * z
-                zn2 = zn * zn
-                acc[c, j, 0] += dz
-                acc[c, j, 1] += zn2 - z2
-                acc[c, j, 2] += zn2 * zn - z2 * z
-                acc[c, j, 3] += zn2 * zn2 - z2 * z2
-                acc[c, j, 4] += 1.0
-                z = zn
-                if moved:
-                    period = two_over_omega * arc_half_angle(w2, d)
+                if t_book >= 0.0:  # a step booked before t = 0 (t_s < 0) precedes the observation
+                    zn = z + dz
+                    j = min(int(math.ceil(t_book * inv_dt)), n_times - 1)
+                    z2 = z * z
+                    zn2 = zn * zn
+                    acc[c, j, 0] += dz
+                    acc[c, j, 1] += zn2 - z2
+                    acc[c, j, 2] += zn2 * zn - z2 * z
+                    acc[c, j, 3] += zn2 * zn2 - z2 * z2
+                    acc[c, j, 4] += 1.0
+                    z = zn
+                period = landed
                 t += t_s
                 t += period
                 w1 = w2

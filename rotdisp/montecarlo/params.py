@@ -38,16 +38,6 @@ MAX_TRANSIT_S = 1e6
 MAX_TRANSIT_SLOPE = 1e6
 
 
-def check_layer_time(t0: float, slope: float, longest: float) -> None:
-    """t_s = t0 + slope (w1 + w2) >= 0 for every chord of the bed, w1 + w2 in [0, 2 W] (``longest`` = 2 W
-    [m]); ``ValueError`` naming ``transit_slope`` and its allowed range otherwise."""
-    if t0 + min(slope, 0.0) * longest < 0.0:
-        raise ValueError(
-            f"transit_slope = {slope!r} s/m is out of range: with transit_t0 = {t0:g} s it gives t_s < 0 at "
-            f"w1 + w2 = 2 W = {longest:g} m; allowed [{-t0 / longest:g}, {MAX_TRANSIT_SLOPE:g}] [s/m]"
-        )
-
-
 @dataclass(frozen=True)
 class MonteCarloParams:
     """Inputs of one Monte Carlo run, validated on construction (ranges: the field declarations;
@@ -83,10 +73,11 @@ class MonteCarloParams:
     landing_table : str or None
         NetCDF file with ``landing_density(w1_frac, w2_frac)``; required by and only for "tabulated"
     transit_t0 : float
-        time in the flowing layer at w1 + w2 = 0, >= 0 [s]
+        time in the flowing layer at w1 + w2 = 0 [s]
     transit_slope : float
         growth of the time in the layer with w1 + w2 [s/m]; may be negative (a DEM's faster long
-        passages) provided t_s = t0 + slope (w1 + w2) >= 0 over the whole range w1 + w2 in [0, 2 W]
+        passages). t_s itself may be negative (a cycle shorter than its rigid arc: the DEM's cycles);
+        it is floored at -min(T(w1), T(w2)) / 2 (:func:`rotdisp.montecarlo.kernel.layer_time`)
     """
 
     fill: float = param(
@@ -130,7 +121,12 @@ class MonteCarloParams:
         none_text="unset; required by mixing tabulated",
     )
     transit_t0: float = param(
-        0.0, help="time in the flowing layer t_s = t0 + slope (w1 + w2): t0", unit="s", lo=0.0, hi=MAX_TRANSIT_S
+        0.0,
+        help="time in the flowing layer t_s = t0 + slope (w1 + w2): t0 (t_s < 0: a cycle shorter than its "
+        "rigid arc; t_s is floored at -min(T(w1), T(w2)) / 2)",
+        unit="s",
+        lo=-MAX_TRANSIT_S,
+        hi=MAX_TRANSIT_S,
     )
     transit_slope: float = param(
         0.0,
@@ -151,7 +147,6 @@ class MonteCarloParams:
                 f"(t_end = {self.t_end:g} s, dt_out = {self.dt_out:g} s)"
             )
         self._check_mixing()
-        self._check_layer_time()
         if self.t_end * self.rps > MAX_REVOLUTIONS:
             raise ValueError(
                 f"t_end * rps = {self.t_end * self.rps:.3g} revolutions exceeds the allowed "
@@ -168,9 +163,6 @@ class MonteCarloParams:
                 raise ValueError(f"{name} = {value!r} is out of range: allowed only with mixing {model}")
         if self.landing_table is not None and not Path(self.landing_table).is_file():
             raise ValueError(f"landing_table = {self.landing_table!r} is not a file")
-
-    def _check_layer_time(self) -> None:
-        check_layer_time(self.transit_t0, self.transit_slope, 2.0 * geometry.half_chord(self.depth, self.radius))
 
     @property
     def n_times(self) -> int:

@@ -42,7 +42,9 @@ def power_sums_numpy(p: MonteCarloParams) -> np.ndarray:
     z = np.zeros(n)
     sums = np.zeros((p.n_times, 5))
     t_last = (p.n_times - 1) * p.dt_out
-    live = np.flatnonzero(t <= t_last)
+    # the earliest a step can be booked after its take-off t: t + min(t_s) / 2 (t_s < 0: a short cycle)
+    early = 0.5 * max(min(0.0, p.transit_t0 + min(0.0, p.transit_slope) * 2.0 * W), -0.5 * math.pi / omega)
+    live = np.flatnonzero(t + early <= t_last)
     while live.size:
         wa = w1[live]
         if p.mixing == "perfect":
@@ -55,16 +57,18 @@ def power_sums_numpy(p: MonteCarloParams) -> np.ndarray:
         dz = p.tan_alpha * span
         if p.sigma > 0.0:
             dz = dz + p.sigma * span * rng.standard_normal(live.size)
-        t_s = p.transit_t0 + p.transit_slope * span
+        arc_a, arc_b = 2.0 * np.arctan2(wa, d) / omega, 2.0 * np.arctan2(wb, d) / omega
+        t_s = np.maximum(p.transit_t0 + p.transit_slope * span, -0.5 * np.minimum(arc_a, arc_b))
         booked = t[live] + 0.5 * t_s <= t_last  # the step at the middle of the passage
-        live, wa, wb, dz, t_s = live[booked], wa[booked], wb[booked], dz[booked], t_s[booked]
+        live, wa, wb, dz, t_s, arc_b = live[booked], wa[booked], wb[booked], dz[booked], t_s[booked], arc_b[booked]
+        seen = t[live] + 0.5 * t_s >= 0.0  # a step booked before t = 0 (t_s < 0) is not counted
         z0 = z[live]
-        z1 = z0 + dz
-        j = np.minimum(np.ceil((t[live] + 0.5 * t_s) / p.dt_out).astype(np.int64), p.n_times - 1)
+        z1 = np.where(seen, z0 + dz, z0)
+        j = np.minimum(np.ceil(np.maximum(t[live] + 0.5 * t_s, 0.0) / p.dt_out).astype(np.int64), p.n_times - 1)
         for k in range(4):
             sums[:, k] += np.bincount(j, weights=z1 ** (k + 1) - z0 ** (k + 1), minlength=p.n_times)
-        sums[:, 4] += np.bincount(j, minlength=p.n_times)
+        sums[:, 4] += np.bincount(j, weights=seen.astype(np.float64), minlength=p.n_times)
         z[live], w1[live] = z1, wb
-        t[live] += t_s + 2.0 * np.arctan2(wb, d) / omega
-        live = live[t[live] <= t_last]
+        t[live] += t_s + arc_b
+        live = live[t[live] + early <= t_last]
     return np.cumsum(sums, axis=0)

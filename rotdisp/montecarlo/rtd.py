@@ -98,17 +98,19 @@ def exit_times(n_particles, seed, radius, d, W, tan_a, sigma, mode, p_mix, cdf, 
         k = 0
         while t <= t_max:
             s, w2, dz, moved = avalanche(s, w1, W, tan_a, sigma, mode, p_mix, cdf)
-            t_s = layer_time(w1, w2, t0, slope)
+            landed = two_over_omega * arc_half_angle(w2, d) if moved else period
+            t_s = layer_time(w1, w2, t0, slope, min(period, landed))
             z_old = z
-            z = z + dz
+            if t + 0.5 * t_s >= 0.0:  # a step booked before t = 0 (t_s < 0) precedes the feed, as in the kernel
+                z = z + dz
             while k < n_len and z >= lengths[k]:
                 # the avalanche at t lands at or beyond L_k: first passage, on the way through the layer
-                out[i, k] = t + t_s * ((lengths[k] - z_old) / dz) if t_s > 0.0 else t
+                # (a cycle shorter than its arc, t_s < 0: at the step's booking time t + t_s / 2)
+                out[i, k] = t + t_s * ((lengths[k] - z_old) / dz) if t_s > 0.0 else t + 0.5 * t_s
                 k += 1
             if k == n_len:
                 break
-            if moved:
-                period = two_over_omega * arc_half_angle(w2, d)
+            period = landed
             t += t_s
             t += period
             w1 = w2

@@ -98,7 +98,6 @@ import math
 import numpy as np
 
 from rotdisp import geometry, paper
-from rotdisp.montecarlo.params import check_layer_time
 from rotdisp.validation import check_choice, check_range
 
 
@@ -198,7 +197,7 @@ def _half_fill_args(beta, gamma, mixing, sigma, mixing_p, transit_t0, transit_sl
     """tan alpha and whether the general (layer-time) form is needed, after checking the inputs."""
     check_choice("mixing", mixing, ("perfect", "none", "partial"))
     check_range("sigma", sigma, 0.0)
-    check_range("transit_t0", transit_t0, 0.0, unit="s")
+    check_range("transit_t0", transit_t0, unit="s")
     check_range("transit_slope", transit_slope, unit="s/m")
     if (mixing == "partial") != (mixing_p is not None):
         raise ValueError(f"mixing_p = {mixing_p!r}: needed by, and only by, mixing partial (mixing = {mixing!r})")
@@ -209,7 +208,7 @@ def _half_fill_args(beta, gamma, mixing, sigma, mixing_p, transit_t0, transit_sl
             f"transit_slope = {transit_slope!r} s/m: a closed form at fill 0.5 exists only without mixing "
             "(with mixing the avalanche count depends on the landing points)"
         )
-    layer = transit_t0 > 0.0 or transit_slope != 0.0 or mixing == "partial"
+    layer = transit_t0 != 0.0 or transit_slope != 0.0 or mixing == "partial"
     return geometry.tan_alpha(beta, gamma), layer
 
 
@@ -223,8 +222,13 @@ def _half_fill_layer(t, a, mixing, sigma, radius, rps, mixing_p, t0, slope):
     t = np.asarray(t, dtype=float)
     tau = 0.5 / rps
     q = 1.0 if mixing == "none" else (0.0 if mixing == "perfect" else 1.0 - mixing_p)
-    check_layer_time(t0, slope, 2.0 * radius)  # at fill 0.5, W = R
+    t0 = max(t0, -0.5 * tau) if slope == 0.0 else t0  # the kernel's floor -min(T(w1), T(w2)) / 2, T = tau here
     if slope != 0.0:  # no mixing: per particle w, t_s = t0 + 2 slope w
+        if t0 + min(0.0, 2.0 * slope * radius) < 0.0:
+            raise ValueError(
+                f"transit_t0 = {t0!r} s, transit_slope = {slope!r} s/m: the closed form with a slope needs "
+                f"t_s >= 0 for every chord; allowed transit_t0 >= {-min(0.0, 2.0 * slope * radius):g} s"
+            )
         w = (np.arange(W_NODES) + 0.5) / W_NODES * radius
         weight = 2.0 * w / radius**2 * (radius / W_NODES)
         em, em2 = _count_moments(t[..., None], tau, t0 + 2.0 * slope * w)
@@ -234,12 +238,34 @@ def _half_fill_layer(t, a, mixing, sigma, radius, rps, mixing_p, t0, slope):
         return mean, np.maximum(second - mean * mean, 0.0)
     k_max = int(np.ceil(np.max(t, initial=0.0) / (tau + t0))) + 2
     k = np.arange(1, k_max + 1, dtype=float)
-    surv = np.clip((t[..., None] - 0.5 * t0 - (k - 1.0) * (tau + t0)) / tau, 0.0, 1.0)  # P(m >= k)
+    if t0 >= 0.0:
+        surv = np.clip((t[..., None] - 0.5 * t0 - (k - 1.0) * (tau + t0)) / tau, 0.0, 1.0)  # P(m >= k)
+    else:
+        surv = _counted_survival(t, tau, t0, k_max)
     var = partial_mixing_variance(np.arange(k_max + 1), a, sigma, q, radius)
     em = surv.sum(axis=-1)
     em2 = (surv * (2.0 * k - 1.0)).sum(axis=-1)
     c = 4.0 * a * radius / 3.0
     return c * em, (surv * np.diff(var)).sum(axis=-1) + c * c * (em2 - em * em)
+
+
+def _counted_survival(t, tau, t_s, k_max):
+    """P(m >= k), k = 1 .. k_max, for the count m of steps booked in [0, t] with a negative constant
+    layer time t_s >= -tau / 2 (the kernel's floor at fill 0.5). The k-th step is booked at
+    b_k = u tau + t_s / 2 + (k - 1)(tau + t_s), u uniform on [0, 1), and one booked before t = 0 is
+    not counted (the kernel's rule). m is a step function of u whose jumps are where some b_k meets
+    0 or t: integrated exactly between them."""
+    t = np.asarray(t, dtype=float)
+    period = tau + t_s
+    ks = np.arange(k_max + 2) * period
+    out = np.zeros(t.shape + (k_max,))
+    for idx, ti in np.ndenumerate(t):
+        edges = np.concatenate(((ti - 0.5 * t_s - ks) / tau, (-0.5 * t_s - ks) / tau, (0.0, 1.0)))
+        edges = np.unique(np.clip(edges, 0.0, 1.0))
+        booked = 0.5 * (edges[1:] + edges[:-1])[:, None] * tau + 0.5 * t_s + ks
+        m = ((booked >= 0.0) & (booked <= ti)).sum(axis=1)
+        out[idx] = [np.diff(edges)[m >= j].sum() for j in range(1, k_max + 1)]
+    return out
 
 
 def _count_moments(t, tau, t_s):
@@ -281,11 +307,11 @@ def half_fill_partial_slope(
     """Long-time growth rate D = lim RMSD / t [m^2/s] at fill 0.5 with partial mixing (p > 0) and a
     constant time ``transit_t0`` [s] in the layer (module docstring)."""
     check_range("mixing_p", mixing_p, 0.0, 1.0, lo_open=True)
-    check_range("transit_t0", transit_t0, 0.0, unit="s")
+    check_range("transit_t0", transit_t0, unit="s")
     a = geometry.tan_alpha(beta, gamma)
     q = 1.0 - mixing_p
     v, mu = radius * radius / 18.0, 2.0 * radius / 3.0
-    tau = 0.5 / rps + transit_t0
+    tau = 0.5 / rps + max(transit_t0, -0.25 / rps)  # the cycle, with the kernel's floor of t_s at -tau / 2
     return (4.0 * a * a * v * (1.0 + q) / mixing_p + sigma * sigma * (2.0 * v * (1.0 + q) + 4.0 * mu * mu)) / tau
 
 

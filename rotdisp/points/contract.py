@@ -197,7 +197,8 @@ def fit_contract(
     )
 
 
-#: the DEM's flowing layer (rotdisp.dem.passages): scalars -> units, named as in the cube
+#: the DEM's flowing layer (rotdisp.dem.passages) and its cycles through the bed (rotdisp.dem.cycles):
+#: scalars -> units, named as in the cube
 LAYER_SCALARS = {
     "passages_dem": "1",
     "passage_corr_dem": "1",
@@ -227,6 +228,20 @@ LAYER_SCALARS = {
     "shear_rate_dem": "s-1",
     "layer_axial_velocity_dem": "m s-1",
     "bed_axial_velocity_dem": "m s-1",
+    "cycles_dem": "1",
+    "cycle_time_dem": "s",
+    "cycle_time_std_dem": "s",
+    "cycle_corr_dem": "1",
+    "cycle_excess_dem": "s",
+    "cycle_excess_t0_dem": "s",
+    "cycle_excess_t0_err_dem": "s",
+    "cycle_excess_slope_dem": "s m-1",
+    "cycle_excess_slope_err_dem": "s m-1",
+    "cycle_slope_dem": "1",
+    "sigma_cycle_dem": "1",
+    "sigma_cycle_err_dem": "1",
+    "cycle_chord_dem": "m",
+    "cycle_velocity_dem": "m s-1",
 }
 
 
@@ -250,8 +265,9 @@ LAYER_SENSITIVITY = {
 #: ... and its variables on dims of their own: name -> (dims, units)
 LAYER_FIELDS = on_dims(
     {
-        ("w1_frac", "w2_frac"): {"landing_density": "1", "landing_joint_density": "1"},
-        ("w1_frac",): {"landing_mean_dem": "1", "entry_density_dem": "1"},
+        ("w1_frac", "w2_frac"): {"landing_density": "1", "landing_joint_density": "1", "cycle_landing_density": "1"},
+        ("w1_frac",): {"landing_mean_dem": "1", "entry_density_dem": "1", "cycle_landing_mean_dem": "1"},
+        ("cycle_hysteresis",): {"cycle_corr_by_hysteresis_dem": "1", "cycle_time_by_hysteresis_dem": "s"},
         ("chord_frac",): {
             "transit_time_binned_dem": "s",
             "passage_dz_binned_dem": "m",
