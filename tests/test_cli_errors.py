@@ -145,7 +145,7 @@ CROSS_FIELD_CASES = {
         ("--mixing-p 0.5", "mixing_p"),
         ("--mixing tabulated", "landing_table"),
         ("--mixing tabulated --landing-table CUBE", "landing_density"),
-        ("--transit-t0 -2e6", "transit_t0"),
+        ("--transit-t0 -2000000.0", "transit_t0"),
     ],
     "dem": [
         ("--dt 2e-5", "dt"),
