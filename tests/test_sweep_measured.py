@@ -1,6 +1,6 @@
 """The Monte Carlo with a DEM point's measured avalanche and the fit of partial mixing's p
-(rotdisp.sweep.calibrate), on synthetic DEM analysis files with the variables the DEM's passage
-analysis writes (landing_density, transit_t0_dem, transit_slope_dem, sigma_passage_dem); sigma
+(rotdisp.sweep.calibrate), on synthetic DEM analysis files with the variables the DEM's cycle
+analysis writes (cycle_landing_density, cycle_excess_t0_dem, cycle_excess_slope_dem, sigma_cycle_dem); sigma
 comes from the horizontal drum's file at the same fill and L."""
 
 import numpy as np
@@ -16,19 +16,19 @@ from rotdisp.sweep import calibrate
 #: small runs: serially (thread start-up would dominate, tests/conftest.py)
 pytestmark = pytest.mark.usefixtures("one_thread")
 
-MEASURED = dict(transit_t0_dem=0.4, transit_slope_dem=12.0, sigma_passage_dem=0.03)
+MEASURED = dict(cycle_excess_t0_dem=0.4, cycle_excess_slope_dem=12.0, sigma_cycle_dem=0.03)
 
 
 def with_avalanche(ds, table=None, **values):
     """``ds`` with the measured avalanche of the DEM analysis (issue 18's interface)."""
     table = 0.5 * perfect_table(20) + 0.5 * diagonal_table(20) if table is None else table
     x = landing.uniform_centres(20)
-    units = {"transit_t0_dem": "s", "transit_slope_dem": "s m-1", "sigma_passage_dem": "1"}
+    units = {"cycle_excess_t0_dem": "s", "cycle_excess_slope_dem": "s m-1", "sigma_cycle_dem": "1"}
     out = ds.assign_coords(
         w1_frac=("w1_frac", x, {"units": "1", "long_name": "w1 / W"}),
         w2_frac=("w2_frac", x, {"units": "1", "long_name": "w2 / W"}),
     )
-    out["landing_density"] = (landing.DIMS, table, {"units": "1", "long_name": "density of w2/W given w1/W"})
+    out["cycle_landing_density"] = (landing.DIMS, table, {"units": "1", "long_name": "density of w2/W given w1/W"})
     for name, v in {**MEASURED, **values}.items():
         out[name] = ((), v, {"units": units[name], "long_name": name})
     return out
@@ -41,7 +41,7 @@ def write(ds, path):
 
 def horizontal_file(tmp_path, sigma=0.02, **axes):
     """The horizontal drum's DEM point at the same fill and L, with its own sigma from passages."""
-    ds = with_avalanche(dem_point(np.zeros(N_T), [np.zeros(N_T)] * 2, beta=0.0, **axes), sigma_passage_dem=sigma)
+    ds = with_avalanche(dem_point(np.zeros(N_T), [np.zeros(N_T)] * 2, beta=0.0, **axes), sigma_cycle_dem=sigma)
     return write(ds, tmp_path / "horizontal.nc")
 
 
@@ -65,13 +65,16 @@ def test_the_measured_monte_carlo_is_the_dem_points_avalanche_and_nothing_fitted
         t_end=6.0,
         dt_out=DT,
         landing_table=str(path),
+        landing_variable="cycle_landing_density",
         **measured,
     )
     np.testing.assert_array_equal(ds["rmsd"].values, direct["rmsd"].values)
     assert np.all(np.isfinite(ds["rmsd"].values)) and ds["rmsd"].values[-1] > 0
 
 
-@pytest.mark.parametrize("missing", ["landing_density", "transit_t0_dem", "transit_slope_dem", "sigma_passage_dem"])
+@pytest.mark.parametrize(
+    "missing", ["cycle_landing_density", "cycle_excess_t0_dem", "cycle_excess_slope_dem", "sigma_cycle_dem"]
+)
 def test_a_dem_point_without_its_measured_avalanche_is_a_one_line_error(tmp_path, missing):
     dem = with_avalanche(dem_point(np.zeros(N_T), [np.zeros(N_T)] * 2, beta=7.5)).drop_vars(missing)
     path = write(dem, tmp_path / "dem.nc")
@@ -182,7 +185,7 @@ def test_the_files_derived_from_a_dem_point_carry_its_wall_and_its_seed(tmp_path
     assert [cube.CONTRACTS["cal"].check(c)["rougheners"] for c in cal.values()] == [0.0, 52.0]
     dem = {n: with_avalanche(dem_point(u, [u, u], beta=7.5, gamma=29.0)).assign_attrs(rougheners=n) for n in (0, 52)}
     flat = {  # each wall's horizontal drum, whose passages give the measured Monte Carlo's sigma
-        n: with_avalanche(dem_point(u, [u, u], beta=0.0), sigma_passage_dem=0.02).assign_attrs(rougheners=n)
+        n: with_avalanche(dem_point(u, [u, u], beta=0.0), sigma_cycle_dem=0.02).assign_attrs(rougheners=n)
         for n in (0, 52)
     }
     for n in (0, 52):
@@ -240,7 +243,12 @@ def test_the_residence_times_of_the_measured_monte_carlo_gather_beside_the_monte
 
 @pytest.mark.parametrize(
     "blank",
-    [dict(transit_t0_dem=np.nan), dict(transit_slope_dem=np.nan), dict(landing=True), dict(horizontal_sigma=np.nan)],
+    [
+        dict(cycle_excess_t0_dem=np.nan),
+        dict(cycle_excess_slope_dem=np.nan),
+        dict(landing=True),
+        dict(horizontal_sigma=np.nan),
+    ],
 )
 def test_a_dem_point_with_too_few_passages_gives_nan_files_not_a_failed_dag(tmp_path, blank):
     """A drum whose record held too few passages (a sliding smooth wall: NaN t_s law, an empty

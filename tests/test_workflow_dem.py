@@ -28,7 +28,9 @@ pytestmark = pytest.mark.workflow  # and slow: tests/conftest.py SLOW
 TINY_DEM = {
     "models": ["mc", "dem"],
     "grid": {"fill": [0.26], "beta": [7.5], "gamma": [28.0], "mixing": ["perfect", "none"], "sigma": [0.0, 0.055]},
-    "cylinder": {"radius": 0.05, "rps": 1.0 / 12.0},
+    # 1 rev/s (Froude 0.2, cascading rather than rolling: the numbers mean nothing) so that the 0.96 s
+    # record holds complete cycles through the bed, which the measured Monte Carlo needs (rotdisp.dem.cycles)
+    "cylinder": {"radius": 0.05, "rps": 1.0},
     "time": {"t_end": 2.4, "dt_out": 0.12},
     "mc": {"particles": 2000, "base_seed": 11},
     "kiln": {"lengths": [0.2, 0.5], "particles": 200, "theta_max": 3.0, "theta_bins": 300},
@@ -36,7 +38,7 @@ TINY_DEM = {
     "dem": {
         # the wall as a grid axis of one value: every DEM rule's files named with it, the cube as without it
         "grid": {"fill": [0.26], "beta": [7.5], "length": [0.012], "rougheners": [52]},
-        "run": {"n_particles": 300, "settle": 0.12, "warmup": 0.24, "record": "velocities", "dt_out": 0.04},
+        "run": {"n_particles": 300, "settle": 0.12, "warmup": 0.24, "record": "velocities", "dt_out": 0.04, "rps": 1.0},
         "analysis": {"segment": 0.48, "segments": 2, "origin_step": 0.24, "observation": 0.48, "surface_frames": 9},
         "base_seed": 3,
         "threads": 1,

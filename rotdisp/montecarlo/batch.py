@@ -62,7 +62,7 @@ def check_runs(
         try:
             params.append(cls(**kwargs))
             if isinstance(params[-1], MonteCarloParams) and params[-1].mixing == "tabulated":
-                read_landing_cdf(params[-1].landing_table)  # the table's content too, before any run
+                read_landing_cdf(params[-1].landing_table, params[-1].landing_variable)  # its content, before any run
         except (TypeError, ValueError) as err:
             raise ValueError(f"run for {str(out)!r}: {err}") from None
         parent = Path(out).parent

@@ -212,7 +212,7 @@ def moments(p: MonteCarloParams, cdf: np.ndarray | None = None) -> np.ndarray:
     if p.mixing == "tabulated" and cdf is None:
         from rotdisp.montecarlo.landing import read_landing_cdf
 
-        cdf = read_landing_cdf(p.landing_table)
+        cdf = read_landing_cdf(p.landing_table, p.landing_variable)
     h = p.depth
     d = p.radius - h
     W = geometry.half_chord(h, p.radius)

@@ -40,6 +40,7 @@ import numpy as np
 
 from rotdisp import geometry, paper
 from rotdisp.montecarlo import theory
+from rotdisp.montecarlo.landing import VARIABLE as LANDING_VARIABLE
 from rotdisp.montecarlo.params import MonteCarloParams
 from rotdisp.validation import check_at_most, check_fields, check_int, check_range, param
 
@@ -151,10 +152,13 @@ class ResidenceParams:
 
     Attributes
     ----------
-    fill, beta, gamma, mixing, sigma, particles, seed, radius, rps, mixing_p, landing_table, transit_t0, transit_slope
+    fill, beta, gamma, mixing, sigma, particles, seed, radius, rps, mixing_p, landing_table
         as :class:`~rotdisp.montecarlo.params.MonteCarloParams`, validated by it (its ranges, its
         rules for the mixing models: ``mixing_p`` with and only with partial, ``landing_table``
-        with and only with tabulated; the time in the flowing layer t_s = t0 + slope (w1 + w2))
+        with and only with tabulated)
+    landing_variable, transit_t0, transit_slope
+        as :class:`~rotdisp.montecarlo.params.MonteCarloParams`: the landing table's variable, the
+        time in the flowing layer t_s = t0 + slope (w1 + w2)
     lengths : tuple of float
         kiln lengths L_k [m], ascending, each > 0, at most :data:`MAX_LENGTHS`
     theta_max : float
@@ -182,6 +186,7 @@ class ResidenceParams:
     landing_table: str | None = None
     transit_t0: float = 0.0
     transit_slope: float = 0.0
+    landing_variable: str = LANDING_VARIABLE
 
     def __post_init__(self):
         lengths = tuple(float(x) for x in self.lengths)

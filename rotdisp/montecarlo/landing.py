@@ -74,19 +74,20 @@ def landing_cdf(density, x1=None, x2=None, source: str = "table") -> np.ndarray:
     return cdf
 
 
-def read_landing_cdf(path: str | PathLike) -> np.ndarray:
-    """:func:`landing_cdf` of the ``landing_density`` table in the NetCDF file ``path``."""
+def read_landing_cdf(path: str | PathLike, variable: str = VARIABLE) -> np.ndarray:
+    """:func:`landing_cdf` of the table ``variable`` (default ``landing_density``; a DEM point file also
+    has the cycles' ``cycle_landing_density``, :mod:`rotdisp.dem.cycles`) in the NetCDF file ``path``."""
     import xarray as xr
 
     try:
         with xr.open_dataset(path) as ds:
-            if VARIABLE not in ds.variables:
+            if variable not in ds.variables:
                 raise ValueError(
-                    f"{str(path)!r}: variable {VARIABLE!r} missing (the landing table of mixing tabulated)"
+                    f"{str(path)!r}: variable {variable!r} missing (the landing table of mixing tabulated)"
                 )
-            table = ds[VARIABLE].load()
+            table = ds[variable].load()
     except (OSError, RuntimeError) as err:
         raise ValueError(f"{str(path)!r} cannot be read as NetCDF: {err}") from None
     if table.dims != DIMS:
-        raise ValueError(f"{str(path)!r}: {VARIABLE} has dims {table.dims}, expected {DIMS}")
+        raise ValueError(f"{str(path)!r}: {variable} has dims {table.dims}, expected {DIMS}")
     return landing_cdf(table.values, table[DIMS[0]].values, table[DIMS[1]].values, source=str(path))

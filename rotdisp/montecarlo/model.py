@@ -10,7 +10,7 @@ import xarray as xr
 from rotdisp import geometry, paper
 from rotdisp.io import provenance
 from rotdisp.montecarlo.kernel import moments
-from rotdisp.montecarlo.landing import read_landing_cdf
+from rotdisp.montecarlo.landing import VARIABLE as LANDING_VARIABLE, read_landing_cdf
 from rotdisp.montecarlo.params import MonteCarloParams
 from rotdisp.points.contract import MC_CONTRACT
 
@@ -59,6 +59,7 @@ def simulate(
     landing_table: str | None = None,
     transit_t0: float = 0.0,
     transit_slope: float = 0.0,
+    landing_variable: str = LANDING_VARIABLE,
 ) -> xr.Dataset:
     """Run the Monte Carlo model and return RMSD(t) and the mean displacement as an xarray Dataset.
 
@@ -86,13 +87,14 @@ def simulate(
             landing_table,
             transit_t0,
             transit_slope,
+            landing_variable,
         )
     )
 
 
 def run(p: MonteCarloParams) -> xr.Dataset:
     """:func:`simulate` for validated parameters ``p`` (a landing table is read and checked first)."""
-    cdf = read_landing_cdf(p.landing_table) if p.mixing == "tabulated" else None
+    cdf = read_landing_cdf(p.landing_table, p.landing_variable) if p.mixing == "tabulated" else None
     ds = to_dataset(p, summarise(moments(p, cdf), p.particles))
     if cdf is not None:
         ds.attrs["landing_table_sha256"] = hashlib.sha256(np.ascontiguousarray(cdf).tobytes()).hexdigest()

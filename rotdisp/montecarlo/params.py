@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from rotdisp import geometry, paper
+from rotdisp.montecarlo.landing import VARIABLE as LANDING_VARIABLE
 from rotdisp.points.grid import time_grid
 from rotdisp.validation import INT64_MAX, check_at_most, check_fields, param
 
@@ -135,6 +136,12 @@ class MonteCarloParams:
         lo=-MAX_TRANSIT_SLOPE,
         hi=MAX_TRANSIT_SLOPE,
     )
+    landing_variable: str = param(
+        LANDING_VARIABLE,
+        help="mixing tabulated: the table's variable in landing_table (a DEM point file has landing_density, "
+        "from its passages, and cycle_landing_density, from its cycles through the bed)",
+        kind=str,
+    )
 
     def __post_init__(self):
         check_fields(self)
@@ -161,6 +168,12 @@ class MonteCarloParams:
                 raise ValueError(f"{name} = None is out of range: mixing {model} needs it")
             if self.mixing != model and value is not None:
                 raise ValueError(f"{name} = {value!r} is out of range: allowed only with mixing {model}")
+        if self.landing_variable != LANDING_VARIABLE and self.mixing != "tabulated":
+            raise ValueError(
+                f"landing_variable = {self.landing_variable!r} is out of range: allowed only with mixing tabulated"
+            )
+        if not self.landing_variable.isidentifier():
+            raise ValueError(f"landing_variable = {self.landing_variable!r} is not a NetCDF variable name")
         if self.landing_table is not None and not Path(self.landing_table).is_file():
             raise ValueError(f"landing_table = {self.landing_table!r} is not a file")
 

@@ -124,7 +124,7 @@ def first_passage(p: ResidenceParams) -> np.ndarray:
     if p.mixing == "tabulated":
         from rotdisp.montecarlo.landing import read_landing_cdf
 
-        cdf = np.ascontiguousarray(read_landing_cdf(p.landing_table), dtype=np.float64)
+        cdf = np.ascontiguousarray(read_landing_cdf(p.landing_table, p.landing_variable), dtype=np.float64)
     else:
         cdf = NO_TABLE
     return exit_times(

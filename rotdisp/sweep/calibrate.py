@@ -32,16 +32,20 @@ carries its wall, ``rougheners``, where the DEM point file states it (an optiona
 The Monte Carlo with what was measured (issue 18)
 -------------------------------------------------
 For every DEM point the Monte Carlo runs with the avalanche the DEM's analysis measured, particle
-by particle, and nothing fitted to an RMSD: the DEM's gamma and fill as above, the landing points
-drawn from its conditional density of w2/W given w1/W (``landing_density``, mixing tabulated), the
-time in the layer t_s = t0 + slope (w1 + w2) with its fitted law (``transit_t0_dem``,
-``transit_slope_dem``) and sigma measured from the passages of the horizontal drum at the same
-fill and L (its ``sigma_passage_dem``, the spread of dz / (w1 + w2): at beta = 0 the geometric step
-vanishes and what is left is the collisional term of Eq. 7, as in the paper's calibration, but
-read from the passages instead of fitted to an RMSD). The inclined drum's own spread about its
-mean step (0.17-0.20 in the default run, against 0.045-0.049 horizontal) also holds the
-variability of the geometric step itself, which the Monte Carlo draws through w1 and w2 already:
-taken as sigma it counted that twice and put the Monte Carlo 5x above the DEM (docs/validation.md).
+by particle, and nothing fitted to an RMSD, from the particles' cycles through the bed
+(:mod:`rotdisp.dem.cycles`: crossing to crossing of the ray from the axis into the bed, no
+threshold): the DEM's gamma and fill as above, the landing points drawn from the cycles' conditional
+density of w_k+1/W given w_k/W (``cycle_landing_density``, mixing tabulated), the time in the layer
+t_s = t0 + slope (w1 + w2) from the least-squares line of the cycles' excess over their rigid arcs
+(``cycle_excess_t0_dem``, ``cycle_excess_slope_dem``; negative where a thick layer shortens the
+cycle), and sigma from the cycles of the horizontal drum at the same fill and L (its
+``sigma_cycle_dem``, the spread of dz / (w_k + w_k+1): at beta = 0 the geometric step vanishes and
+what is left is the collisional term of Eq. 7, as in the paper's calibration, but read from the
+cycles instead of fitted to an RMSD). The passages of :mod:`rotdisp.dem.passages` were used before
+(issue 18): they hinge on the layer criterion's rest time and cut an avalanche of a thick layer into
+fragments, and put the Monte Carlo's ripple 6-9 % long where the cycles put it within 3 % of the
+DEM's (docs/validation.md). A record shorter than about a revolution has no complete cycle: its
+measured Monte Carlo is NaN, with the reason in the file (:func:`unmeasured`).
 A DEM point file without these variables is refused with a one-line error naming the first one
 missing.
 
@@ -55,8 +59,8 @@ K_P, k = 0 .. K_P, with the same seed (one uniform u decides a redraw, u < p, so
 their random numbers and RMSD(t; p) is smooth in p); between two nodes RMSD(t; p) is taken
 linear in p, which makes the sum of squares piecewise quadratic and its minimum over [0, 1]
 exact. Its standard error is that of the segments, as for sigma: the same fit to each of the K
-segments' curves g_k gives p_k, se(p) = std(p_k, ddof=1) / sqrt(K). With passages measured as the
-model defines them, p_fit ~ 1 - corr(w1, w2) (``passage_corr_dem``).
+segments' curves g_k gives p_k, se(p) = std(p_k, ddof=1) / sqrt(K). With cycles measured as the
+model defines them, p_fit ~ 1 - corr(w_k, w_k+1) (``cycle_corr_dem``).
 """
 
 from __future__ import annotations
@@ -72,7 +76,7 @@ import xarray as xr
 from rotdisp import paper
 from rotdisp.geometry import FILL_MAX
 from rotdisp.io import provenance, write_netcdf
-from rotdisp.montecarlo import MonteCarloParams
+from rotdisp.montecarlo import MonteCarloParams, landing
 from rotdisp.montecarlo.kiln import ResidenceParams
 from rotdisp.montecarlo.model import run
 from rotdisp.montecarlo.rtd import residence
@@ -84,11 +88,11 @@ from rotdisp.validation import check_range
 CALIBRATION_MIXING = "perfect"
 #: what the measured Monte Carlo reads from a DEM point file (its analysis of the passages):
 #: variable -> the MonteCarloParams field it sets
-MEASURED = {"transit_t0_dem": "transit_t0", "transit_slope_dem": "transit_slope"}
+MEASURED = {"cycle_excess_t0_dem": "transit_t0", "cycle_excess_slope_dem": "transit_slope"}
 #: ... and from the horizontal drum's point file at the same fill and L: the collisional sigma
-HORIZONTAL_SIGMA = "sigma_passage_dem"
+HORIZONTAL_SIGMA = "sigma_cycle_dem"
 #: the DEM's landing table (rotdisp.montecarlo.landing)
-LANDING_VARIABLE = "landing_density"
+LANDING_VARIABLE = "cycle_landing_density"
 #: intervals of the grid of p on [0, 1] for the fit of partial mixing (K_P in the module docstring)
 P_INTERVALS = 10
 
@@ -349,7 +353,7 @@ def _require_measured(ds: xr.Dataset, names, source: str) -> None:
         if name not in ds.variables:
             raise ValueError(
                 f"{source}: variable {name!r} missing: the DEM point file has no measured avalanche "
-                "(rotdisp dem-analyse with the passage analysis of issue 18)"
+                "(rotdisp dem-analyse with the cycle analysis of rotdisp.dem.cycles)"
             )
 
 
@@ -385,12 +389,21 @@ def measured_inputs(dem: xr.Dataset, horizontal: xr.Dataset | None = None, sourc
 
 
 #: the inputs that stand in for an unmeasured avalanche, so that its files have their shape (all NaN)
-STAND_IN = dict(mixing="perfect", landing_table=None, mixing_p=None, transit_t0=0.0, transit_slope=0.0, sigma=0.0)
+STAND_IN = dict(
+    mixing="perfect",
+    landing_table=None,
+    landing_variable=landing.VARIABLE,
+    mixing_p=None,
+    transit_t0=0.0,
+    transit_slope=0.0,
+    sigma=0.0,
+)
 
 
 def unmeasured(dem: xr.Dataset, horizontal: xr.Dataset | None = None) -> list[str]:
     """The measured inputs of the DEM point file ``dem`` (and the horizontal drum's sigma) that are not
-    finite: a drum whose record held too few passages to measure them (a sliding smooth wall)."""
+    finite: a drum whose record held too few cycles to measure them (a sliding smooth wall, a record
+    shorter than about a revolution)."""
     names = [name for name in MEASURED if not math.isfinite(float(dem[name]))]
     if not math.isfinite(float((dem if horizontal is None else horizontal)[HORIZONTAL_SIGMA])):
         names.append(HORIZONTAL_SIGMA)
@@ -404,7 +417,7 @@ def _blank(out: xr.Dataset, missing: list[str], source: str) -> xr.Dataset:
     for name, da in out.data_vars.items():
         if np.issubdtype(da.dtype, np.floating):
             out[name] = da.copy(data=np.full(da.shape, np.nan))
-    reason = f"no measured avalanche: {', '.join(missing)} not finite (too few passages); every value NaN"
+    reason = f"no measured avalanche: {', '.join(missing)} not finite (too few cycles); every value NaN"
     out.attrs.update(measured_avalanche=0, mc_sigma=math.nan, mc_transit_t0=math.nan, mc_transit_slope=math.nan)
     out.attrs["comment"] = f"{reason}. {out.attrs.get('comment', '')}".strip()
     print(f"rotdisp: {source}: {reason}", file=sys.stderr)
@@ -432,7 +445,7 @@ def _measured_fields(
     DEM's fill (capped), beta and gamma, its measured avalanche (sigma from ``horizontal``,
     :func:`measured_inputs`), the mixing and the seed."""
     mixing = (
-        dict(mixing="tabulated", landing_table=str(dem_path))
+        dict(mixing="tabulated", landing_table=str(dem_path), landing_variable=LANDING_VARIABLE)
         if mixing_p is None
         else dict(mixing="partial", mixing_p=mixing_p)
     )
