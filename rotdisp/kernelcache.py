@@ -29,7 +29,7 @@ MODULE_ROLES = {
     "montecarlo": {"kernel": ("rng", "kernel")},
     "dem": {
         "kernel": ("contact", "walls", "neighbour", "forces", "integrate", "state", "drum", "engine"),
-        "analysis": ("analysis", "analysis_cli", "rmsd", "surface", "passages", "plots"),
+        "analysis": ("analysis", "analysis_cli", "rmsd", "surface", "passages", "cycles", "plots"),
     },
 }
 #: folder -> the modules whose compiled code ends up inside other modules' kernels

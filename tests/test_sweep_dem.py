@@ -88,6 +88,16 @@ def test_the_run_stamp_leaves_out_the_analysis_and_the_analysis_stamp_has_it(mon
     assert "dem/simulate.py" in run and "dem/forces.py" in run and "dem/__init__.py" in run
     assert not {"dem/analysis.py", "dem/rmsd.py", "dem/plots.py"} & set(run)
     assert {"dem/analysis.py", "dem/rmsd.py", "dem/surface.py", "dem/plots.py", "points"} <= set(analysis)
+    # the run's code, module by module: a new module of rotdisp.dem must be given its role in
+    # rotdisp.kernelcache.MODULE_ROLES, or every user's DEM runs would rerun (and Snakemake delete
+    # their trajectories first) for an edit of the analysis
+    assert sorted(m for m in run if m.startswith("dem/")) == [
+        f"dem/{m}.py"
+        for m in (
+            "__init__", "checkpoint", "cli", "contact", "drum", "engine", "forces", "gpu", "gpu_kernels",
+            "insert", "integrate", "neighbour", "observables", "output", "params", "simulate", "state", "walls",
+        )
+    ]  # fmt: skip
 
 
 @pytest.mark.parametrize(
