@@ -142,8 +142,8 @@ dem:
   # whole RMSD window)
   calibration:
     t_max: null
-  # per DEM point the Monte Carlo with its measured avalanche (landing table, time in the layer;
-  # sigma from the passages of the horizontal drum at its fill and L) and p fitted to its RMSD
-  # (rotdisp.sweep.calibrate); needs the DEM analysis's passage variables
+  # per DEM point the Monte Carlo with its measured avalanche, from the particles' cycles through the
+  # bed (landing table, time in the layer; sigma from the cycles of the horizontal drum at its fill and
+  # L) and p fitted to its RMSD (rotdisp.sweep.calibrate); needs the DEM analysis's cycle variables
   measured: true
 
