@@ -132,7 +132,8 @@ def fill_dependence(cube: xr.Dataset, *, beta: float) -> Figure:
 
 
 def landing_correlation(cube: xr.Dataset, *, beta: float) -> Figure:
-    """corr(w1, w2) of the DEM's passages against the fill, the hypotheses' 0 and 1 marked (module docstring)."""
+    """corr(w1, w2) of the DEM's passages (and corr(w_k, w_k+1) of its cycles, where the cube has them)
+    against the fill, the hypotheses' 0 and 1 marked (module docstring)."""
     _needs(cube, ("passage_corr_dem",))
     fills = cube["fill"].values
     fig, axes = new_figure(1, 2)
@@ -152,6 +153,11 @@ def landing_correlation(cube: xr.Dataset, *, beta: float) -> Figure:
                 continue
             corr = cube["passage_corr_dem"].sel(at | {"beta": b}).values
             ax.plot(fills, corr, color=f"C{k}", label=f"DEM corr(w1, w2), beta = {b:g} deg, {text}", **style)
+        if "cycle_corr_dem" in cube and beta in cube["beta"].values:  # the cycles (rotdisp.dem.cycles)
+            corr = cube["cycle_corr_dem"].sel(at | {"beta": beta}).values
+            ax.plot(
+                fills, corr, color="C3", label=f"DEM cycles' corr(w_k, w_k+1), beta = {beta:g} deg, {text}", **style
+            )
         if "p_fit" in cube and beta in cube["beta"].values:
             p = cube["p_fit"].sel(at | {"beta": beta}).values
             e = cube["p_fit_err"].sel(at | {"beta": beta}).values if "p_fit_err" in cube else None
