@@ -27,7 +27,7 @@ grid:
   # 0 = geometric dispersion only (Figs. 3, 5), 0.055 = the paper's value (Fig. 4)
   sigma: [0.0, 0.055]
 
-# The cylinder, the same for every run.
+# The cylinder, the same for every run of both models (the DEM runs in it too; dem.run refuses radius and rps).
 cylinder:
   # radius R [m], > 0 (paper: 0.05)
   radius: 0.05
@@ -104,7 +104,8 @@ dem:
     # periodic cell length L [m], each a multiple of the roughener diameter (3 mm) and >= 10.35 mm
     length: [0.012]
   # rotdisp dem options (Table 1 defaults otherwise; `rotdisp dem --help` lists every one with its
-  # unit and range). fill, beta, length and seed come from the point; duration from the analysis.
+  # unit and range). fill, beta, length and seed come from the point; duration from the analysis;
+  # radius and rps from the cylinder block.
   run:
     settle: 0.5      # settling with the cylinder at rest [s]
     warmup: 3.6      # rotation before the record (paper 40) [s], a multiple of the frame interval

@@ -157,3 +157,25 @@ def test_the_wall_as_a_grid_axis_runs_each_point_with_either_wall_and_the_same_s
     one_line = {**walls, "grid": {**walls["grid"], "rougheners": [1]}}
     bad = sweep.check_points(one_line, dt_out)
     assert len(bad) == 4 and all("rougheners=1.0" in b and "n_rougheners = 1" in b for b in bad)
+
+
+def test_the_dem_runs_in_the_cylinder_of_the_monte_carlo_and_nowhere_else():
+    """The DEM once took radius and rps from dem.run (Table 1 by default) while the calibration and
+    the matched and measured Monte Carlo used the cylinder block: a `cylinder: {rps: 0.1}` compared a
+    DEM at 1/12 rev/s with a Monte Carlo at 0.1 rev/s without a word. Now both come from the cylinder,
+    and dem.run refuses them."""
+    dem, dt_out = shipped("config.yaml")
+    point = sweep.points(dem)[0]
+    p = sweep.run_params(dem, point, dt_out, cylinder={"radius": 0.06, "rps": 0.1})
+    assert (p.radius, p.rps) == (0.06, 0.1) and "--radius 0.06" in sweep.options(p) and "--rps 0.1" in sweep.options(p)
+    shipped_cfg = yaml.safe_load((ROOT / "config.yaml").read_text())
+    default = sweep.run_params(dem, point, dt_out, cylinder=shipped_cfg["cylinder"])
+    assert default == sweep.run_params(dem, point, dt_out)  # the shipped cylinder is Table 1's: no rerun of a run
+    for key, value in (("rps", 0.1), ("radius", 0.06)):
+        bad = sweep.check_points({**dem, "run": {**dem["run"], key: value}}, dt_out, cylinder=shipped_cfg["cylinder"])
+        assert bad == [
+            f"dem.run.{key}: the drum of both models is the cylinder block (cylinder.{key}); set it there only"
+        ]
+    # a cylinder the DEM refuses is named per point before any job
+    bad = sweep.check_points(dem, dt_out, cylinder={"radius": 0.01, "rps": 1 / 12})
+    assert len(bad) == 4 and all("radius" in b for b in bad)

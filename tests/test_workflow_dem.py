@@ -38,7 +38,7 @@ TINY_DEM = {
     "dem": {
         # the wall as a grid axis of one value: every DEM rule's files named with it, the cube as without it
         "grid": {"fill": [0.26], "beta": [7.5], "length": [0.012], "rougheners": [52]},
-        "run": {"n_particles": 300, "settle": 0.12, "warmup": 0.24, "record": "velocities", "dt_out": 0.04, "rps": 1.0},
+        "run": {"n_particles": 300, "settle": 0.12, "warmup": 0.24, "record": "velocities", "dt_out": 0.04},
         "analysis": {"segment": 0.48, "segments": 2, "origin_step": 0.24, "observation": 0.48, "surface_frames": 9},
         "base_seed": 3,
         "threads": 1,

@@ -9,7 +9,9 @@ A sweep's ``dem`` settings (plain values, e.g. the ``dem:`` block of the workflo
   (fill, L[, rougheners]) the horizontal drum, beta = 0, is added: the calibration of sigma needs it.
 - ``run``: fields of :class:`~rotdisp.dem.params.DEMParams` (Table 1 defaults otherwise), except
   fill, beta, length, seed (and n_rougheners where ``grid`` sweeps the wall) and duration, which
-  come from the point, ``base_seed`` and the analysis
+  come from the point, ``base_seed`` and the analysis, and radius and rps, which come from the
+  sweep's ``cylinder`` (the workflow's ``cylinder:`` block, which its Monte Carlo runs use too: one
+  drum for both models; a ``run.radius`` or ``run.rps`` is refused)
   (the record is ``segments`` x ``segment`` long unless ``run.duration`` says otherwise); the frame
   interval ``run.dt_out`` defaults to the sweep's output interval.
 - ``analysis``: fields of :class:`~rotdisp.dem.analysis.AnalysisParams`; the lag interval is the
@@ -41,6 +43,8 @@ from rotdisp.validation import check_range
 
 #: DEMParams fields that the sweep sets itself
 SET_BY_SWEEP = ("fill", "beta", "length", "seed")
+#: DEMParams fields that come from the sweep's cylinder (the Monte Carlo's drum)
+CYLINDER_FIELDS = ("radius", "rps")
 #: the DEMParams field of each optional axis of the DEM's points (the wall)
 AXIS_FIELDS = {"rougheners": "n_rougheners"}
 #: the horizontal drum, run for every (fill, L): the calibration of sigma needs it [degree]
@@ -71,9 +75,9 @@ def calibration_grid(dem: Mapping) -> dict[str, list]:
 
 def unknown_keys(dem: Mapping) -> list[str]:
     """Keys of ``run`` and ``analysis`` that are no parameters (``run.<key>``, ``analysis.<key>``),
-    and ``run.n_rougheners`` where ``grid`` sweeps the wall."""
+    ``run.n_rougheners`` where ``grid`` sweeps the wall, and ``run.radius``, ``run.rps`` (the cylinder's)."""
     swept = {AXIS_FIELDS[d] for d in WALL_DIMS if d in dem["grid"]}
-    run_fields = {f.name for f in dataclasses.fields(DEMParams)} - set(SET_BY_SWEEP) - swept
+    run_fields = {f.name for f in dataclasses.fields(DEMParams)} - set(SET_BY_SWEEP) - swept - set(CYLINDER_FIELDS)
     ana_fields = {f.name for f in dataclasses.fields(AnalysisParams)} - {"dt_out"}
     return [f"run.{k}" for k in dem.get("run", {}) if k not in run_fields] + [
         f"analysis.{k}" for k in dem.get("analysis", {}) if k not in ana_fields
@@ -85,15 +89,18 @@ def analysis_params(dem: Mapping, dt_out: float) -> AnalysisParams:
     return AnalysisParams(**{**dem.get("analysis", {}), "dt_out": float(dt_out)})
 
 
-def run_params(dem: Mapping, point: Mapping, dt_out: float) -> DEMParams:
-    """The DEM run of ``point`` (module docstring); ``ValueError`` naming a bad value."""
+def run_params(dem: Mapping, point: Mapping, dt_out: float, *, cylinder: Mapping | None = None) -> DEMParams:
+    """The DEM run of ``point`` (module docstring) in the drum ``cylinder`` (``radius`` [m], ``rps``
+    [rev/s]; None: Table 1's); ``ValueError`` naming a bad value."""
     ana = analysis_params(dem, dt_out)
     run = dict(dem.get("run", {}))
     record = ana.segment * ana.segments
     run.setdefault("duration", record)
     run.setdefault("dt_out", float(dt_out))
+    drum = {k: float(cylinder[k]) for k in CYLINDER_FIELDS} if cylinder is not None else {}
     p = DEMParams(
         **run,
+        **drum,
         fill=point["fill"],
         beta=point["beta"],
         length=point["length"],
@@ -123,14 +130,18 @@ def record_outline(p: DEMParams) -> xr.Dataset:
     )
 
 
-def check_points(dem: Mapping, dt_out: float) -> list[str]:
-    """One message per bad DEM point (or a bad key of ``run``/``analysis``); empty if all are fine."""
-    bad = [
-        f"dem.{k}: not a parameter (see `rotdisp dem --help` and `rotdisp dem-analyse --help`)"
-        if k != "run.n_rougheners"
-        else "dem.run.n_rougheners: the wall is an axis of dem.grid (rougheners); set it there only"
-        for k in unknown_keys(dem)
-    ]
+def _unknown_key_message(key: str) -> str:
+    if key == "run.n_rougheners":
+        return "dem.run.n_rougheners: the wall is an axis of dem.grid (rougheners); set it there only"
+    if key.removeprefix("run.") in CYLINDER_FIELDS:
+        return f"dem.{key}: the drum of both models is the cylinder block (cylinder.{key[4:]}); set it there only"
+    return f"dem.{key}: not a parameter (see `rotdisp dem --help` and `rotdisp dem-analyse --help`)"
+
+
+def check_points(dem: Mapping, dt_out: float, *, cylinder: Mapping | None = None) -> list[str]:
+    """One message per bad DEM point (or a bad key of ``run``/``analysis``) in the drum ``cylinder``
+    (as :func:`run_params` takes it); empty if all are fine."""
+    bad = [_unknown_key_message(k) for k in unknown_keys(dem)]
     if bad:
         return bad
     try:  # the calibration job's fit window, checked now (lags every dt_out)
@@ -139,7 +150,7 @@ def check_points(dem: Mapping, dt_out: float) -> list[str]:
         bad.append(str(err))
     for point in points(dem):
         try:
-            run_params(dem, point, dt_out)
+            run_params(dem, point, dt_out, cylinder=cylinder)
         except (TypeError, ValueError) as err:
             bad.append(f"{point_label(point)}: {err}")
     return bad

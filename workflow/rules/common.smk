@@ -197,7 +197,7 @@ def cube_backup_mb(wildcards):
 DEM = config.get("dem", {})
 DT_OUT = float(config["time"]["dt_out"])
 if "dem" in MODELS:
-    _bad = dem_sweep.check_points(DEM, DT_OUT)
+    _bad = dem_sweep.check_points(DEM, DT_OUT, cylinder=config["cylinder"])
     if _bad:
         raise ValueError(f"config: {len(_bad)} problem(s) in the dem block:\n" + "\n".join(f"  {b}" for b in _bad))
     DEM_POINTS = dem_sweep.points(DEM)
@@ -226,7 +226,7 @@ DEM_ANALYSIS_CODE = dem_sweep.analysis_code()
 def dem_run_params(wildcards):
     """The DEMParams of a DEM job, from its wildcards."""
     point = rgrid.canonical_point({d: float(getattr(wildcards, d)) for d in dem_sweep.dims(DEM)})
-    return dem_sweep.run_params(DEM, point, DT_OUT)
+    return dem_sweep.run_params(DEM, point, DT_OUT, cylinder=config["cylinder"])
 
 
 def dem_runtime_min(wildcards, attempt):
