@@ -58,6 +58,7 @@ def test_the_measured_monte_carlo_is_the_dem_points_avalanche_and_nothing_fitted
     # sigma is the horizontal drum's (0.02), not the inclined drum's own spread (0.03)
     measured = dict(fill=0.23, gamma=29.0, mixing="tabulated", sigma=0.02, transit_t0=0.4, transit_slope=12.0)
     assert {k: ds.attrs[k if k == "mixing" else f"mc_{k}"] for k in measured} == measured
+    assert ds.attrs["start"] == "stationary"  # the landing table's stationary state, as the DEM's record is
     direct = simulate(
         beta=7.5,
         particles=MC["particles"],
@@ -66,6 +67,7 @@ def test_the_measured_monte_carlo_is_the_dem_points_avalanche_and_nothing_fitted
         dt_out=DT,
         landing_table=str(path),
         landing_variable="cycle_landing_density",
+        start="stationary",
         **measured,
     )
     np.testing.assert_array_equal(ds["rmsd"].values, direct["rmsd"].values)

@@ -45,8 +45,17 @@ T(w2) / 2 apart) and changes no t_s >= 0; for the DEM's cycles the floor binds o
 near the surface's centre, where T(w) -> 0 (fill < 0.5). A step booked before t = 0 is not counted
 (z(0) is the position after it), so the observation starts in the stationary state.
 
-Initially the particles are uniform over the bed cross-section at z = 0 (the layer empty), so a
-particle on the circle of half-chord w first reaches the surface after a time uniform on [0, T(w)].
+Start (``start``). By default (``bed``, the paper's) the particles are uniform over the bed
+cross-section at z = 0 (the layer empty), so a particle on the circle of half-chord w first reaches
+the surface after a time uniform on [0, T(w)]. The bed's area element is T(w) w dw, i.e. T(w)
+times Eq. 9's density of landing points: for perfect, partial and no mixing (and any layer time)
+this start is the model's stationary state on the rigid arcs, as a warmed-up bed is. A tabulated
+landing has a stationary law pi of its own (a DEM's cycles never land near the surface centre,
+where the flowing layer covers the bed), and ``stationary`` starts the particles in it: on the arc
+of half-chord w with density pi(w) T(w), at a uniform phase along it
+(:mod:`rotdisp.montecarlo.landing`). Without it, a tabulated run begins with a transient in which
+the particles started where the chain never lands make short, slow cycles
+(docs/validation.md, "The cycles through the bed").
 Closed forms (fill 0.5, every mixing model but tabulated, a constant layer time; long times):
 :mod:`rotdisp.montecarlo.theory`.
 

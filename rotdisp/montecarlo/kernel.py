@@ -4,6 +4,7 @@ See :mod:`rotdisp.montecarlo` for the model (the mixing models, Eq. 9 and its va
 time in the flowing layer) and the algorithm (difference-array accumulation, one random stream
 per particle, a fixed number of chunks). The pieces of one avalanche are small inlined functions
 that other event loops can reuse: :func:`initial_position` (a start uniform over the bed),
+:func:`stationary_position` (a start in the landing table's stationary law), :func:`start_position` (either),
 :func:`avalanche` (landing point and axial step), :func:`landing` (the landing point w2), :func:`layer_time`
 (t_s) and :func:`arc_half_angle` (the rigid-rotation time T(w) = 2 atan2(w, d) / Omega).
 """
@@ -28,6 +29,8 @@ MODE_PERFECT, MODE_NONE, MODE_PARTIAL, MODE_TABULATED = (
 )
 #: the landing table passed when the model has none (never read)
 NO_TABLE = np.zeros((1, 2))
+#: the start table passed for the start uniform over the bed (a stationary start's has n2 + 1 > 1 entries)
+BED_START = np.zeros(1)
 
 _ATAN_GRID = np.array([math.atan(k / 8.0) for k in range(9)])  # atan(k/8), k = 0..8
 _HALF_PI = 0.5 * math.pi
@@ -143,6 +146,44 @@ def initial_position(s, radius, d, W, omega):
 
 
 @njit(cache=True, inline="always", error_model="numpy")
+def stationary_position(s, d, W, omega, weights):
+    """A particle's start in the landing chain's stationary state (:mod:`rotdisp.montecarlo.landing`,
+    :func:`~rotdisp.montecarlo.landing.start_table`): (s, w1, t1, T(w1)) from stream state ``s``.
+
+    A bin k is drawn by the cumulative ``weights`` (n2 + 1,) of pi_k T(w_k+), a w1 uniform in it and
+    kept with probability T(w1) / T(w_k+), so w1 has the density pi_k T(w1); the time t1 to the
+    take-off at A is uniform on [0, T(w1)) (a uniform phase along the arc).
+    """
+    n2 = weights.shape[0] - 1
+    while True:
+        s, u = uniform(s)
+        lo = 0
+        hi = n2  # invariant: weights[lo] <= u < weights[hi]
+        while hi - lo > 1:
+            mid = (lo + hi) // 2
+            if weights[mid] <= u:
+                lo = mid
+            else:
+                hi = mid
+        s, v = uniform(s)
+        w1 = W * (lo + v) / n2
+        s, a = uniform(s)
+        if a * arc_half_angle(W * hi / n2, d) <= arc_half_angle(w1, d):
+            break
+    period = 2.0 * arc_half_angle(w1, d) / omega
+    s, phase = uniform(s)
+    return s, w1, phase * period, period
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def start_position(s, radius, d, W, omega, weights):
+    """:func:`initial_position` where ``weights`` is :data:`BED_START`, else :func:`stationary_position`."""
+    if weights.shape[0] > 1:
+        return stationary_position(s, d, W, omega, weights)
+    return initial_position(s, radius, d, W, omega)
+
+
+@njit(cache=True, inline="always", error_model="numpy")
 def avalanche(s, w1, W, tan_a, sigma, mode, p_mix, cdf):
     """One avalanche from A at w1: (s, w2, dz, moved), the landing point (:func:`landing`), the
     axial step (Eq. 7 plus the collisional term sigma (w1 + w2) xi) and whether w2 was redrawn."""
@@ -156,7 +197,9 @@ def avalanche(s, w1, W, tan_a, sigma, mode, p_mix, cdf):
 
 
 @njit(cache=True, parallel=True, error_model="numpy")
-def _power_sums(n_particles, seed, radius, d, W, tan_a, sigma, mode, p_mix, cdf, t0, slope, omega, dt_out, n_times):
+def _power_sums(
+    n_particles, seed, radius, d, W, tan_a, sigma, mode, p_mix, cdf, start, t0, slope, omega, dt_out, n_times
+):
     """Power sums S_p(t_j) = sum_i z_i(t_j)^p, p = 1..4, and the number of avalanches up to t_j,
     as an (n_times, 5) array.
 
@@ -164,7 +207,8 @@ def _power_sums(n_particles, seed, radius, d, W, tan_a, sigma, mode, p_mix, cdf,
     t_s in the layer, and the particle rejoins rigid rotation at t + t_s; with t_s = 0 this is
     the instantaneous avalanche (t + 0.0 is t exactly, so the numbers are those of t_s = 0). A
     negative t_s (a cycle shorter than its rigid arc, :func:`layer_time`) can book a particle's first
-    step before t = 0: it is not counted, and z(0) is the position after it."""
+    step before t = 0: it is not counted, and z(0) is the position after it. ``start``: the start's
+    table (:func:`start_position`)."""
     acc = np.zeros((N_CHUNKS, n_times, 5))
     t_last = (n_times - 1) * dt_out
     inv_dt = 1.0 / dt_out
@@ -173,7 +217,7 @@ def _power_sums(n_particles, seed, radius, d, W, tan_a, sigma, mode, p_mix, cdf,
         lo = c * n_particles // N_CHUNKS
         hi = (c + 1) * n_particles // N_CHUNKS
         for i in range(lo, hi):
-            s, w1, t, period = initial_position(stream(seed, i), radius, d, W, omega)
+            s, w1, t, period = start_position(stream(seed, i), radius, d, W, omega, start)
             z = 0.0
             while True:  # until a step is booked after t_last (with t_s < 0 that may be one taking off later)
                 s, w2, dz, moved = avalanche(s, w1, W, tan_a, sigma, mode, p_mix, cdf)
@@ -216,6 +260,7 @@ def moments(p: MonteCarloParams, cdf: np.ndarray | None = None) -> np.ndarray:
     h = p.depth
     d = p.radius - h
     W = geometry.half_chord(h, p.radius)
+    start = start_weights(p.start, cdf, d, W, p.landing_table)
     return _power_sums(
         p.particles,
         p.seed,
@@ -227,9 +272,20 @@ def moments(p: MonteCarloParams, cdf: np.ndarray | None = None) -> np.ndarray:
         MIXING.index(p.mixing),
         0.0 if p.mixing_p is None else p.mixing_p,
         NO_TABLE if cdf is None else np.ascontiguousarray(cdf, dtype=np.float64),
+        start,
         p.transit_t0,
         p.transit_slope,
         2.0 * math.pi * p.rps,
         p.dt_out,
         p.n_times,
     )
+
+
+def start_weights(start: str, cdf: np.ndarray | None, d: float, W: float, source: str | None = None) -> np.ndarray:
+    """The table that :func:`start_position` takes for ``start`` ("bed" or "stationary", the latter
+    of the landing table ``cdf``: :func:`rotdisp.montecarlo.landing.start_table`)."""
+    if start == "bed":
+        return BED_START
+    from rotdisp.montecarlo.landing import start_table
+
+    return start_table(cdf, d, W, str(source))

@@ -156,9 +156,9 @@ class ResidenceParams:
         as :class:`~rotdisp.montecarlo.params.MonteCarloParams`, validated by it (its ranges, its
         rules for the mixing models: ``mixing_p`` with and only with partial, ``landing_table``
         with and only with tabulated)
-    landing_variable, transit_t0, transit_slope
+    landing_variable, transit_t0, transit_slope, start
         as :class:`~rotdisp.montecarlo.params.MonteCarloParams`: the landing table's variable, the
-        time in the flowing layer t_s = t0 + slope (w1 + w2)
+        time in the flowing layer t_s = t0 + slope (w1 + w2), the particles' start
     lengths : tuple of float
         kiln lengths L_k [m], ascending, each > 0, at most :data:`MAX_LENGTHS`
     theta_max : float
@@ -187,6 +187,7 @@ class ResidenceParams:
     transit_t0: float = 0.0
     transit_slope: float = 0.0
     landing_variable: str = LANDING_VARIABLE
+    start: str = "bed"
 
     def __post_init__(self):
         lengths = tuple(float(x) for x in self.lengths)

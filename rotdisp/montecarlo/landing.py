@@ -14,6 +14,20 @@ two equally near): the DEM has few passages where the surface flux Omega w is sm
 surface centre, and a particle there lands as its nearest measured neighbours do. Any negative
 or infinite density, a table with no row of data, or bins that are not uniform on [0, 1] is an
 error naming the file.
+
+The table's stationary start (``start = "stationary"``, :func:`start_table`). The landing points
+are a Markov chain on the n2 bins, P[i, k] = C_i[k + 1] - C_i[k] (a point is uniform within its
+bin), with the stationary law pi = pi P (unique if the chain has one closed class; else an
+error). A particle in steady rolling is on the rigid arc of the circle it landed on, for the time
+T(w) = 2 atan2(w, d) / Omega of that arc, so its half-chord has the density
+
+    p(w) ~ pi_k T(w)   for w in bin k,
+
+and its position along the arc is uniform in time. (With Eq. 9's landing, pi_k ~ the integral of
+2 w / W^2 over bin k, this is the bed's area element, T(w) w dw: the uniform start over the bed.)
+The table gives the cumulative weights of the bins, pi_k T(w_k+), w_k+ = W (k + 1) / n2 the bin's
+top, with which the kernel draws a bin and a w uniform in it, kept with probability
+T(w) / T(w_k+) (rejection: exact, T grows with w).
 """
 
 from __future__ import annotations
@@ -72,6 +86,35 @@ def landing_cdf(density, x1=None, x2=None, source: str = "table") -> np.ndarray:
     cdf /= cdf[:, -1:]
     cdf[:, -1] = 1.0
     return cdf
+
+
+def stationary_law(cdf: np.ndarray, source: str = "table") -> np.ndarray:
+    """The stationary law pi (n2,) of the landing chain of the cumulative table ``cdf`` (n1 = n2
+    bins; module docstring); ``ValueError`` naming ``source`` where it is not unique."""
+    P = np.diff(np.asarray(cdf, dtype=np.float64), axis=1)
+    if P.shape[0] != P.shape[1]:
+        raise ValueError(f"{source}: a stationary start needs as many w1_frac as w2_frac bins, got {P.shape}")
+    values, vectors = np.linalg.eig(P.T)
+    ones = np.flatnonzero(np.abs(values - 1.0) < 1e-9)
+    if ones.size != 1:
+        raise ValueError(
+            f"{source}: the landing chain has {ones.size} stationary laws (closed classes of bins), "
+            "so no stationary start: use start = bed"
+        )
+    pi = np.abs(np.real(vectors[:, ones[0]]))
+    return pi / pi.sum()
+
+
+def start_table(cdf: np.ndarray, d: float, W: float, source: str = "table") -> np.ndarray:
+    """The cumulative bin weights (n2 + 1,) of the stationary start (module docstring) of the landing
+    table ``cdf`` in a bed whose surface lies d [m] from the axis with half-chord W [m]."""
+    pi = stationary_law(cdf, source)
+    n = pi.size
+    weights = pi * np.arctan2(W * (np.arange(n) + 1.0) / n, d)
+    out = np.zeros(n + 1)
+    out[1:] = np.cumsum(weights) / weights.sum()
+    out[-1] = 1.0
+    return out
 
 
 def read_landing_cdf(path: str | PathLike, variable: str = VARIABLE) -> np.ndarray:

@@ -60,6 +60,7 @@ def simulate(
     transit_t0: float = 0.0,
     transit_slope: float = 0.0,
     landing_variable: str = LANDING_VARIABLE,
+    start: str = "bed",
 ) -> xr.Dataset:
     """Run the Monte Carlo model and return RMSD(t) and the mean displacement as an xarray Dataset.
 
@@ -68,7 +69,8 @@ def simulate(
     coordinate ``t`` [s], auxiliary coordinate ``tn`` (revolutions), and the inputs, ``tan_alpha``,
     the bed depth and the Froude number as attributes. Warns when the Froude number is outside
     the rolling-mode range. ``mixing_p`` (partial), ``landing_table`` (tabulated) and the time in
-    the flowing layer t_s = ``transit_t0`` + ``transit_slope`` (w1 + w2) [s] as in :mod:`rotdisp.montecarlo`.
+    the flowing layer t_s = ``transit_t0`` + ``transit_slope`` (w1 + w2) [s] and the ``start`` as in
+    :mod:`rotdisp.montecarlo`.
     """
     return run(
         MonteCarloParams(
@@ -88,6 +90,7 @@ def simulate(
             transit_t0,
             transit_slope,
             landing_variable,
+            start,
         )
     )
 

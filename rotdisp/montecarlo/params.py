@@ -21,6 +21,8 @@ from rotdisp.validation import INT64_MAX, check_at_most, check_fields, param
 
 #: the mixing models (:mod:`rotdisp.montecarlo`); the kernel knows them by their index here
 MIXING = ("perfect", "none", "partial", "tabulated")
+#: the starts of a run (:mod:`rotdisp.montecarlo`): uniform over the bed, or the landing table's stationary state
+START = ("bed", "stationary")
 #: chunks the kernel splits the particles into; fixed so results do not depend on the thread count
 N_CHUNKS = 64
 #: the paper's collisional dispersion constant (Section 2, Fig. 4): :data:`rotdisp.paper.SIGMA`
@@ -79,6 +81,12 @@ class MonteCarloParams:
         growth of the time in the layer with w1 + w2 [s/m]; may be negative (a DEM's faster long
         passages). t_s itself may be negative (a cycle shorter than its rigid arc: the DEM's cycles);
         it is floored at -min(T(w1), T(w2)) / 2 (:func:`rotdisp.montecarlo.kernel.layer_time`)
+    landing_variable : str
+        the table's variable in landing_table (mixing tabulated)
+    start : str
+        "bed" (uniform over the bed's cross-section: the paper's, and the stationary state of perfect,
+        partial and no mixing) or "stationary" (the landing table's stationary state; only with mixing
+        tabulated: :mod:`rotdisp.montecarlo.landing`)
     """
 
     fill: float = param(
@@ -142,6 +150,13 @@ class MonteCarloParams:
         "from its passages, and cycle_landing_density, from its cycles through the bed)",
         kind=str,
     )
+    start: str = param(
+        "bed",
+        help="the particles' start: bed (uniform over the bed's cross-section) or stationary (mixing tabulated: "
+        "on the rigid arcs in the landing table's stationary law, a uniform phase)",
+        kind=str,
+        choices=START,
+    )
 
     def __post_init__(self):
         check_fields(self)
@@ -171,6 +186,11 @@ class MonteCarloParams:
         if self.landing_variable != LANDING_VARIABLE and self.mixing != "tabulated":
             raise ValueError(
                 f"landing_variable = {self.landing_variable!r} is out of range: allowed only with mixing tabulated"
+            )
+        if self.start == "stationary" and self.mixing != "tabulated":
+            raise ValueError(
+                f"start = {self.start!r} is out of range: allowed only with mixing tabulated (with {self.mixing} "
+                "mixing the start uniform over the bed is already stationary: start = bed)"
             )
         if not self.landing_variable.isidentifier():
             raise ValueError(f"landing_variable = {self.landing_variable!r} is not a NetCDF variable name")

@@ -1,7 +1,7 @@
 r"""Residence-time distributions of a kiln from the Monte Carlo model: first-passage times, E(t), Pe.
 
-A pulse of N particles is fed at z = 0 at t = 0 (uniform over the bed's cross-section, as in
-:mod:`rotdisp.montecarlo`) into a kiln of length L_k [m]; a particle leaves the kiln the first
+A pulse of N particles is fed at z = 0 at t = 0 (uniform over the bed's cross-section, or in the
+landing table's stationary state, as in :mod:`rotdisp.montecarlo`) into a kiln of length L_k [m]; a particle leaves the kiln the first
 time its axial position passes the exit, z >= L_k. Its residence (exit) time is
 
     t_exit(L_k) = t_m,   m = min{ k : z_k >= L_k },    z_k = sum_{j <= k} Delta z_j      (Eq. 7 + sigma term)
@@ -23,7 +23,7 @@ L_k is gone (an *absorbing* exit, first passage).
 
 Kernel: :func:`exit_times` draws every particle's history from its own random stream
 (:mod:`rotdisp.montecarlo.rng`) with the same draws in the same order as the RMSD kernel
-(:func:`rotdisp.montecarlo.kernel.initial_position` and :func:`~rotdisp.montecarlo.kernel.avalanche`
+(:func:`rotdisp.montecarlo.kernel.start_position` and :func:`~rotdisp.montecarlo.kernel.avalanche`
 are shared), so a seed gives the same particle histories in both; it stops a particle when it has
 passed the longest kiln or at t_max. Memory O(N K) for K kiln lengths (the N x K exit times);
 the particles are spread over the threads one by one (each draws from its own stream and writes its
@@ -75,7 +75,7 @@ from rotdisp import (
 )
 from rotdisp.io import provenance
 from rotdisp.montecarlo import theory
-from rotdisp.montecarlo.kernel import NO_TABLE, arc_half_angle, avalanche, initial_position, layer_time
+from rotdisp.montecarlo.kernel import NO_TABLE, arc_half_angle, avalanche, layer_time, start_position, start_weights
 from rotdisp.montecarlo.kiln import ResidenceParams
 from rotdisp.montecarlo.params import MIXING
 from rotdisp.montecarlo.rng import stream
@@ -84,16 +84,19 @@ from rotdisp.validation import check_range
 
 
 @njit(cache=True, parallel=True, error_model="numpy")
-def exit_times(n_particles, seed, radius, d, W, tan_a, sigma, mode, p_mix, cdf, t0, slope, omega, lengths, t_max):
+def exit_times(
+    n_particles, seed, radius, d, W, tan_a, sigma, mode, p_mix, cdf, start, t0, slope, omega, lengths, t_max
+):
     """First-passage times [s] of z through each of ``lengths`` (ascending) for every particle,
     shape (N, K); +inf for a particle that has not passed by t_max (module docstring). ``mode``,
     ``p_mix``, ``cdf``: the mixing model as :func:`~rotdisp.montecarlo.kernel.landing` takes it;
+    ``start``: the start's table (:func:`~rotdisp.montecarlo.kernel.start_position`);
     ``t0``, ``slope``: the time in the layer (:func:`~rotdisp.montecarlo.kernel.layer_time`)."""
     n_len = lengths.size
     out = np.full((n_particles, n_len), np.inf)
     two_over_omega = 2.0 / omega
     for i in prange(n_particles):  # each particle its own stream and its own row: any thread count
-        s, w1, t, period = initial_position(stream(seed, i), radius, d, W, omega)
+        s, w1, t, period = start_position(stream(seed, i), radius, d, W, omega, start)
         z = 0.0
         k = 0
         while t <= t_max:
@@ -127,17 +130,19 @@ def first_passage(p: ResidenceParams) -> np.ndarray:
         cdf = np.ascontiguousarray(read_landing_cdf(p.landing_table, p.landing_variable), dtype=np.float64)
     else:
         cdf = NO_TABLE
+    d, W = p.radius - h, geometry.half_chord(h, p.radius)
     return exit_times(
         p.particles,
         p.seed,
         p.radius,
-        p.radius - h,
-        geometry.half_chord(h, p.radius),
+        d,
+        W,
         geometry.tan_alpha(p.beta, p.gamma),
         p.sigma,
         MIXING.index(p.mixing),
         0.0 if p.mixing_p is None else p.mixing_p,
         cdf,
+        start_weights(p.start, cdf, d, W, p.landing_table),
         p.transit_t0,
         p.transit_slope,
         2.0 * math.pi * p.rps,

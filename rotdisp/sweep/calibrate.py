@@ -44,7 +44,12 @@ what is left is the collisional term of Eq. 7, as in the paper's calibration, bu
 cycles instead of fitted to an RMSD). The passages of :mod:`rotdisp.dem.passages` were used before
 (issue 18): they hinge on the layer criterion's rest time and cut an avalanche of a thick layer into
 fragments, and put the Monte Carlo's ripple 6-9 % long where the cycles put it within 3 % of the
-DEM's (docs/validation.md). A record shorter than about a revolution has no complete cycle: its
+DEM's (docs/validation.md). Its particles start in the landing table's stationary state
+(``start = "stationary"``, :mod:`rotdisp.montecarlo`), as the DEM's warmed-up record is in its own: the
+cycles never land where the flowing layer covers the bed, and a start uniform over the bed put 8-12 %
+of the particles there, on short, slow cycles, which raised the RMSD at fill 0.5 by 40 % after the
+first revolution. (The fit of p below keeps the bed's start: with partial mixing it is stationary.)
+A record shorter than about a revolution has no complete cycle: its
 measured Monte Carlo is NaN, with the reason in the file (:func:`unmeasured`).
 A DEM point file without these variables is refused with a one-line error naming the first one
 missing.
@@ -93,6 +98,9 @@ MEASURED = {"cycle_excess_t0_dem": "transit_t0", "cycle_excess_slope_dem": "tran
 HORIZONTAL_SIGMA = "sigma_cycle_dem"
 #: the DEM's landing table (rotdisp.montecarlo.landing)
 LANDING_VARIABLE = "cycle_landing_density"
+#: the measured Monte Carlo's start: the landing table's stationary state (rotdisp.montecarlo), as the DEM's
+#: warmed-up record is in its own
+START = "stationary"
 #: intervals of the grid of p on [0, 1] for the fit of partial mixing (K_P in the module docstring)
 P_INTERVALS = 10
 
@@ -393,6 +401,7 @@ STAND_IN = dict(
     mixing="perfect",
     landing_table=None,
     landing_variable=landing.VARIABLE,
+    start="bed",
     mixing_p=None,
     transit_t0=0.0,
     transit_slope=0.0,
@@ -445,7 +454,7 @@ def _measured_fields(
     DEM's fill (capped), beta and gamma, its measured avalanche (sigma from ``horizontal``,
     :func:`measured_inputs`), the mixing and the seed."""
     mixing = (
-        dict(mixing="tabulated", landing_table=str(dem_path), landing_variable=LANDING_VARIABLE)
+        dict(mixing="tabulated", landing_table=str(dem_path), landing_variable=LANDING_VARIABLE, start=START)
         if mixing_p is None
         else dict(mixing="partial", mixing_p=mixing_p)
     )
