@@ -11,7 +11,7 @@ from numba import njit
 from rotdisp import geometry
 from rotdisp.montecarlo import MonteCarloParams, simulate
 from rotdisp.montecarlo.kernel import arc_half_angle, stationary_position
-from rotdisp.montecarlo.landing import landing_cdf, stationary_law, start_table, uniform_centres
+from rotdisp.montecarlo.landing import landing_cdf, start_table, stationary_law, uniform_centres
 from rotdisp.montecarlo.rng import stream
 
 
@@ -61,7 +61,7 @@ def test_the_stationary_law_is_the_chains_and_unique():
     np.testing.assert_allclose(pi @ np.diff(cdf, axis=1), pi, atol=1e-12)
     assert pi[:6].max() == 0.0 and pi.sum() == pytest.approx(1.0)
     # no mixing at all (w2 in the bin of w1): every law is stationary, so none is the start
-    with pytest.raises(ValueError, match="20 stationary laws .* use start = bed"):
+    with pytest.raises(ValueError, match=r"20 stationary laws .* use start = bed"):
         stationary_law(landing_cdf(np.eye(BINS) * BINS), "t.nc")
 
 

@@ -249,14 +249,17 @@ def test_the_residence_times_of_the_measured_monte_carlo_gather_beside_the_monte
         dict(cycle_excess_t0_dem=np.nan),
         dict(cycle_excess_slope_dem=np.nan),
         dict(landing=True),
+        dict(landing="diagonal"),
         dict(horizontal_sigma=np.nan),
     ],
 )
 def test_a_dem_point_with_too_few_passages_gives_nan_files_not_a_failed_dag(tmp_path, blank):
     """A drum whose record held too few passages (a sliding smooth wall: NaN t_s law, an empty
     landing table, or a NaN sigma in its horizontal drum) gets files of the usual shape, every value
-    NaN and the reason in their attributes, so the cube is still built; a measured point is marked 1."""
-    table = np.full((20, 20), np.nan) if blank.get("landing") else None
+    NaN and the reason in their attributes, so the cube is still built; a measured point is marked 1.
+    A table of few cycles whose bins land only in themselves (diagonal) has no unique stationary law,
+    so no stationary start: the same."""
+    table = {True: np.full((20, 20), np.nan), "diagonal": diagonal_table(20)}.get(blank.get("landing"))
     values = {k: v for k, v in blank.items() if k.endswith("_dem")}
     dem = with_avalanche(dem_point(np.full(N_T, 1e-6), [np.full(N_T, 1e-6)] * 2, beta=7.5), table, **values)
     path = write(dem, tmp_path / "dem.nc")

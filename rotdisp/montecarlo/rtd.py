@@ -1,8 +1,9 @@
 r"""Residence-time distributions of a kiln from the Monte Carlo model: first-passage times, E(t), Pe.
 
 A pulse of N particles is fed at z = 0 at t = 0 (uniform over the bed's cross-section, or in the
-landing table's stationary state, as in :mod:`rotdisp.montecarlo`) into a kiln of length L_k [m]; a particle leaves the kiln the first
-time its axial position passes the exit, z >= L_k. Its residence (exit) time is
+landing table's stationary state, as in :mod:`rotdisp.montecarlo`) into a kiln of length L_k [m];
+a particle leaves the kiln the first time its axial position passes the exit, z >= L_k. Its
+residence (exit) time is
 
     t_exit(L_k) = t_m,   m = min{ k : z_k >= L_k },    z_k = sum_{j <= k} Delta z_j      (Eq. 7 + sigma term)
 

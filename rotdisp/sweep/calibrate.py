@@ -411,13 +411,20 @@ STAND_IN = dict(
 
 def unmeasured(dem: xr.Dataset, horizontal: xr.Dataset | None = None) -> list[str]:
     """The measured inputs of the DEM point file ``dem`` (and the horizontal drum's sigma) that are not
-    finite: a drum whose record held too few cycles to measure them (a sliding smooth wall, a record
+    finite, or a landing table whose chain has no unique stationary law (the measured Monte Carlo's
+    start): a drum whose record held too few cycles to measure them (a sliding smooth wall, a record
     shorter than about a revolution)."""
     names = [name for name in MEASURED if not math.isfinite(float(dem[name]))]
     if not math.isfinite(float((dem if horizontal is None else horizontal)[HORIZONTAL_SIGMA])):
         names.append(HORIZONTAL_SIGMA)
-    if not np.isfinite(dem[LANDING_VARIABLE].values).any():
+    table = dem[LANDING_VARIABLE].values
+    if not np.isfinite(table).any():
         names.append(LANDING_VARIABLE)
+    elif START == "stationary":
+        try:  # a sparse table (few cycles) may hold bins that only land in themselves: no stationary start
+            landing.stationary_law(landing.landing_cdf(table))
+        except ValueError:
+            names.append(f"{LANDING_VARIABLE} (no unique stationary law)")
     return names
 
 

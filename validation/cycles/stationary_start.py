@@ -18,7 +18,8 @@ there make short, slow cycles until the chain carries them out: a transient that
 starts, the same particles (seeds) and parameters:
 
 - bed: the package's start (uniform over the bed);
-- arcs: on a rigid arc, its half-chord w drawn from the chain's stationary law pi weighted by the arc time
+- arcs: (the package's start = "stationary" since it was found here: the same draws in the same order) on a
+  rigid arc, its half-chord w drawn from the chain's stationary law pi weighted by the arc time
   T(w) (pi of the binned chain; w uniform within a bin, accepted with T(w) / T(bin top)), a uniform phase
   along the arc;
 - renewal: the equilibrium renewal start: a cycle (take-off at w1, the avalanche to w2, the arc of w2) drawn
