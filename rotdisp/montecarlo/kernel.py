@@ -64,6 +64,21 @@ def arc_half_angle(w, d):
 
 
 @njit(cache=True, inline="always", error_model="numpy")
+def search_bin(cumulative, u):
+    """The bin k with cumulative[k] <= u < cumulative[k + 1] of an ascending table (n + 1,) from 0 to 1,
+    u in [0, 1) (bisection; a bin of zero width is never returned)."""
+    lo = 0
+    hi = cumulative.shape[0] - 1  # invariant: cumulative[lo] <= u < cumulative[hi]
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        if cumulative[mid] <= u:
+            lo = mid
+        else:
+            hi = mid
+    return lo
+
+
+@njit(cache=True, inline="always", error_model="numpy")
 def tabulated_landing(s, w1, W, cdf):
     """w2 drawn from the tabulated conditional density of w2/W given w1/W (exact inverse CDF).
 
@@ -76,15 +91,8 @@ def tabulated_landing(s, w1, W, cdf):
     n2 = cdf.shape[1] - 1
     i = min(int(w1 / W * n1), n1 - 1)
     s, u = uniform(s)
-    lo = 0
-    hi = n2  # invariant: cdf[i, lo] <= u < cdf[i, hi]
-    while hi - lo > 1:
-        mid = (lo + hi) // 2
-        if cdf[i, mid] <= u:
-            lo = mid
-        else:
-            hi = mid
-    frac = (u - cdf[i, lo]) / (cdf[i, hi] - cdf[i, lo])
+    lo = search_bin(cdf[i], u)
+    frac = (u - cdf[i, lo]) / (cdf[i, lo + 1] - cdf[i, lo])
     return s, W * (lo + min(frac, 1.0)) / n2
 
 
@@ -157,18 +165,11 @@ def stationary_position(s, d, W, omega, weights):
     n2 = weights.shape[0] - 1
     while True:
         s, u = uniform(s)
-        lo = 0
-        hi = n2  # invariant: weights[lo] <= u < weights[hi]
-        while hi - lo > 1:
-            mid = (lo + hi) // 2
-            if weights[mid] <= u:
-                lo = mid
-            else:
-                hi = mid
+        k = search_bin(weights, u)
         s, v = uniform(s)
-        w1 = W * (lo + v) / n2
+        w1 = W * (k + v) / n2
         s, a = uniform(s)
-        if a * arc_half_angle(W * hi / n2, d) <= arc_half_angle(w1, d):
+        if a * arc_half_angle(W * (k + 1) / n2, d) <= arc_half_angle(w1, d):
             break
     period = 2.0 * arc_half_angle(w1, d) / omega
     s, phase = uniform(s)
