@@ -1,0 +1,139 @@
+"""The cycles' axial step against Eq. 7, and what the measured step would do to the Monte Carlo (issue 18).
+
+Usage:
+    python validation/cycles/step_law.py RESULTS > validation/cycles/step_law.txt
+
+RESULTS: the default run's results/ (the cube, the DEM trajectories and point files, the measured Monte Carlo's
+points). Exploratory: not part of the workflow.
+
+Why. The measured Monte Carlo steps (w1 + w2) tan(alpha) per avalanche (Eq. 7) plus the collisional term. The
+DEM's cycles carry its bulk flux, and their step per chord through the origin is 1.2-1.3 tan(alpha)
+(docs/validation.md): with Eq. 7 the Monte Carlo's bulk velocity is 18-25 % below the DEM's although its RMSD
+follows the DEM's. This script fits the cycles' step dz_k against the chord L_k = w_k + w_k+1 (least squares,
+with an intercept: dz = c0 + c1 L) and against (L, dt_k); runs the measured Monte Carlo (the landing table, the
+t_x line, the stationary start; rotdisp.montecarlo.kernel's pieces in a loop whose step is c0 + c1 L +
+sigma L xi) with Eq. 7, with the step through the origin (c0 = 0, c1 = sum L dz / sum L^2) and with the
+affine fit; and measures which part of the DEM's flux moves in rigid rotation (|v - Omega x r| below 10 % of
+Omega r plus 1 mm/s, every fifth frame).
+"""
+
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+import xarray as xr
+from numba import njit, prange
+
+from rotdisp.cube.oscillation import oscillation_period
+from rotdisp.dem.cycles import cycles
+from rotdisp.dem.rmsd import open_trajectory, read_frames
+from rotdisp.montecarlo.kernel import MODE_TABULATED, arc_half_angle, landing, layer_time, start_position, start_weights
+from rotdisp.montecarlo.landing import read_landing_cdf
+from rotdisp.montecarlo.params import N_CHUNKS
+from rotdisp.montecarlo.rng import normal, stream
+
+PARTICLES = 100_000
+TIMES = (5.04, 10.08, 20.16)
+
+
+@njit(parallel=True)
+def _sums(n, seed, radius, d, W, c0, c1, sigma, cdf, start, t0, slope, omega, dt_out, n_times):
+    """Power sums S_1, S_2 of z at the output times, the kernel's event loop with the step c0 + c1 L + sigma L xi."""
+    acc = np.zeros((N_CHUNKS, n_times, 2))
+    t_last = (n_times - 1) * dt_out
+    for c in prange(N_CHUNKS):
+        for i in range(c * n // N_CHUNKS, (c + 1) * n // N_CHUNKS):
+            s, w1, t, period = start_position(stream(seed, i), radius, d, W, omega, start)
+            z = 0.0
+            while True:
+                s, w2, _ = landing(s, w1, W, MODE_TABULATED, 0.0, cdf)
+                span = w1 + w2
+                s, xi = normal(s)
+                dz = c0 + c1 * span + sigma * span * xi
+                landed = 2.0 / omega * arc_half_angle(w2, d)
+                t_s = layer_time(w1, w2, t0, slope, min(period, landed))
+                t_book = t + 0.5 * t_s
+                if t_book > t_last:
+                    break
+                if t_book >= 0.0:
+                    j = min(int(math.ceil(t_book / dt_out)), n_times - 1)
+                    acc[c, j, 0] += dz
+                    acc[c, j, 1] += (z + dz) ** 2 - z * z
+                    z += dz
+                period = landed
+                t += t_s + period
+                w1 = w2
+    out = acc.sum(axis=0)
+    for j in range(1, n_times):
+        out[j] += out[j - 1]
+    return out
+
+
+def cycle_table(results: Path, name: str, beta: float) -> xr.Dataset:
+    with xr.open_dataset(results / "points" / "dem" / name) as point:
+        surface = point[["surface_intercept", "surface_slope", "gamma"]].load()
+        surface.attrs["beta"] = beta
+    return cycles(results / "dem" / name, surface)
+
+
+def rigid_share(path: Path) -> tuple[float, float, float]:
+    """Fraction of particle-frames in rigid rotation, their mean vz [m/s], and their share of the flux."""
+    ds = open_trajectory(path)
+    frames = slice(0, ds.sizes["time"], 5)
+    x, y, vx, vy, vz = (read_frames(ds, v, frames) for v in ("x", "y", "vx", "vy", "vz"))
+    omega = 2 * math.pi * float(ds.attrs["rps"])
+    rigid = np.hypot(vx + omega * y, vy - omega * x) < 0.1 * omega * np.hypot(x, y) + 1e-3
+    return float(rigid.mean()), float(vz[rigid].mean()), float(vz[rigid].sum() / vz.sum())
+
+
+def main(results: Path) -> None:
+    cube = xr.open_dataset(results / "rmsd.nc")
+    rps = float(cube.attrs["rps_dem"])
+    print(f"# python validation/cycles/step_law.py {results}  ({PARTICLES} particles)")
+    for fill in cube.fill.values:
+        name = f"fill~{fill:g}_beta~7.5_length~0.012.nc"
+        with xr.open_dataset(results / "points" / "mc_measured" / name) as ds:
+            point = dict(ds.attrs)
+        tan_a, sigma = point["tan_alpha"], point["sigma"]
+        table = cycle_table(results, name, 7.5)
+        L, dz, dt = (table.w1 + table.w2).values, table.dz.values, table.dt.values
+        c1, c0 = np.polyfit(L, dz, 1)
+        m = float(np.sum(L * dz) / np.sum(L * L))
+        (a_l, a_t, a_0), *_ = np.linalg.lstsq(np.c_[L, dt, np.ones_like(L)], dz, rcond=None)
+        share = rigid_share(results / "dem" / name)
+        print(f"fill {fill:g}: tan alpha {tan_a:.4f}")
+        corr = np.corrcoef(L, dz)[0, 1]
+        print(f"   dz = {c0 * 1e3:+.3f} mm + {c1:.4f} L (corr(dz, L) {corr:.3f}); through 0: {m:.4f} L")
+        print(f"   dz = {a_l:.4f} L + {a_t * 1e3:.3f} mm/s dt {a_0 * 1e3:+.3f} mm")
+        print(
+            f"   rigid rotation: {share[0]:.2f} of the particle-frames, mean vz {share[1] * 1e3:.3f} mm/s, "
+            f"{share[2]:.3f} of the flux"
+        )
+        cdf = read_landing_cdf(point["landing_table"], point["landing_variable"])
+        R = point["radius"]
+        d, W = R - point["depth"], point["half_chord"]
+        start = start_weights("stationary", cdf, d, W)
+        dem = cube.sel(fill=fill, beta=7.5, length=0.012)
+        ok = dem.rmsd_dem.notnull().values
+        t, y = dem.t.values[ok], dem.rmsd_dem.values[ok]
+        at = " / ".join(f"{np.interp(s, t, y) * 1e6:.1f}" for s in TIMES)
+        print(f"   DEM: RMSD at 5, 10, 20 s {at} mm^2, period {oscillation_period(t, y, rps):.2f} s, "
+              f"velocity {float(dem.axial_velocity_dem) * 1e3:.3f} mm/s")  # fmt: skip
+        for label, (k0, k1) in (("Eq. 7", (0.0, tan_a)), ("through 0", (0.0, m)), ("affine", (c0, c1))):
+            s1, s2 = _sums(
+                PARTICLES, int(point["seed"]), R, d, W, k0, k1, sigma, cdf, start, point["transit_t0"],
+                point["transit_slope"], 2 * math.pi * point["rps"], point["dt_out"], t.size,
+            ).T / PARTICLES  # fmt: skip
+            v = s2 - s1 * s1
+            late = t > 1.0
+            rms = np.sqrt(np.mean(((v[late] - y[late]) / y[late]) ** 2))
+            at = " / ".join(f"{np.interp(s, t, v) * 1e6:.1f}" for s in TIMES)
+            print(
+                f"   MC step {label:9s}: RMSD at 5, 10, 20 s {at} mm^2, RMS deviation {rms:.3f}, "
+                f"velocity {s1[-1] / t[-1] * 1e3:.3f} mm/s"
+            )
+
+
+if __name__ == "__main__":
+    main(Path(sys.argv[1]))
