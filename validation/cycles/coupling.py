@@ -1,0 +1,130 @@
+"""The cycle's step and its time coupled: the measured Monte Carlo with the inclined drum's own spread (issue 18).
+
+Usage:
+    python validation/cycles/coupling.py RESULTS > validation/cycles/coupling.txt
+
+RESULTS: the default run's results/ (the cube, the DEM trajectories and point files, the measured Monte Carlo's
+points). Exploratory: not part of the workflow.
+
+Why. In the DEM a cycle whose axial step is longer than Eq. 7's for its chord also takes longer: the residuals
+of dz_k (about tan(alpha) L, its mean offset removed) and of t_x (about the t_x line) are correlated (0.50 at
+fill 0.26, 0.29 at fill 0.5). The measured Monte Carlo has sigma from the horizontal drum and a layer time
+fixed by the chord. Here the same Monte Carlo (landing table, t_x line, stationary start; the kernel's pieces
+in a loop) is run with sigma from the inclined drum's own residual spread, with t_s + kappa sigma L xi (kappa the
+regression of the t_x residual on the step residual [s/m]), and with the rest of the t_x scatter as
+independent Gaussian noise, each against the DEM: RMSD at 5, 10, 20 s, period, the fraction inside +-2 s.e.,
+the RMS of (MC - DEM) / DEM over t > 1 s.
+"""
+
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+import xarray as xr
+from numba import njit, prange
+
+from rotdisp.cube.oscillation import oscillation_period
+from rotdisp.dem.cycles import cycles
+from rotdisp.montecarlo.kernel import MODE_TABULATED, arc_half_angle, landing, start_position, start_weights
+from rotdisp.montecarlo.landing import read_landing_cdf
+from rotdisp.montecarlo.params import N_CHUNKS
+from rotdisp.montecarlo.rng import normal, stream
+
+
+@njit(parallel=True)
+def sums(n, seed, radius, d, W, tan_a, sigma, cdf, start, t0, slope, kappa, noise, omega, dt_out, n_times):
+    acc = np.zeros((N_CHUNKS, n_times, 2))
+    t_last = (n_times - 1) * dt_out
+    for c in prange(N_CHUNKS):
+        for i in range(c * n // N_CHUNKS, (c + 1) * n // N_CHUNKS):
+            s, w1, t, period = start_position(stream(seed, i), radius, d, W, omega, start)
+            z = 0.0
+            while True:
+                s, w2, _ = landing(s, w1, W, MODE_TABULATED, 0.0, cdf)
+                span = w1 + w2
+                s, xi = normal(s)
+                extra = sigma * span * xi
+                dz = tan_a * span + extra
+                landed = 2.0 / omega * arc_half_angle(w2, d)
+                t_s = t0 + slope * span + kappa * extra
+                if noise > 0.0:
+                    s, eta = normal(s)
+                    t_s += noise * eta
+                t_s = max(t_s, -0.5 * min(period, landed))
+                tb = t + 0.5 * t_s
+                if tb > t_last:
+                    break
+                if tb >= 0.0:
+                    j = min(int(math.ceil(tb / dt_out)), n_times - 1)
+                    acc[c, j, 0] += dz
+                    acc[c, j, 1] += (z + dz) ** 2 - z * z
+                    z += dz
+                period = landed
+                t += t_s + period
+                w1 = w2
+    out = acc.sum(axis=0)
+    for j in range(1, n_times):
+        out[j] += out[j - 1]
+    return out
+
+
+def describe(t, y, rps):
+    at = " / ".join(f"{np.interp(q, t, y) * 1e6:.1f}" for q in (5.04, 10.08, 20.16))
+    return f"RMSD at 5, 10, 20 s {at} mm^2, period {oscillation_period(t, y, rps):.2f} s"
+
+
+def main(results: Path) -> None:
+    cube = xr.open_dataset(results / "rmsd.nc")
+    rps = float(cube.attrs["rps_dem"])
+    print(f"# python validation/cycles/coupling.py {results}  (100000 particles)")
+    for fill in cube.fill.values:
+        nm = f"fill~{fill:g}_beta~7.5_length~0.012.nc"
+        a = dict(xr.open_dataset(results / "points" / "mc_measured" / nm).attrs)
+        with xr.open_dataset(results / "points" / "dem" / nm) as p:
+            surf = p[["surface_intercept", "surface_slope", "gamma"]].load()
+            surf.attrs["beta"] = 7.5
+        tab = cycles(results / "dem" / nm, surf)
+        L = (tab.w1 + tab.w2).values
+        dz = tab.dz.values
+        tx = tab.t_x.values
+        tan_a = a["tan_alpha"]
+        rz = dz - tan_a * L - np.mean(dz - tan_a * L)  # residual about Eq. 7's slope (offset removed)
+        sig_i = math.sqrt(np.sum(rz**2) / np.sum(L**2))
+        b, t0 = a["transit_slope"], a["transit_t0"]
+        rt = tx - t0 - b * L
+        kappa = np.sum(rz * rt) / np.sum(rz * rz)
+        noise = math.sqrt(max(np.var(rt) - kappa**2 * np.var(rz), 0.0))
+        print(
+            f"fill {fill:g}: sigma of the inclined drum's steps about Eq. 7 {sig_i:.4f} (the horizontal drum's "
+            f"{a['sigma']:.4f}); kappa {kappa:.1f} s/m; independent timing noise {noise:.3f} s"
+        )
+        cdf = read_landing_cdf(a["landing_table"], a["landing_variable"])
+        R = a["radius"]
+        d = R - a["depth"]
+        W = a["half_chord"]
+        st = start_weights("stationary", cdf, d, W)
+        dc = cube.sel(fill=fill, beta=7.5, length=0.012)
+        ok = dc.rmsd_dem.notnull().values
+        t, y, e = dc.t.values[ok], dc.rmsd_dem.values[ok], dc.rmsd_dem_err.values[ok]
+        for label, sg, kp, nz in (
+            ("now", a["sigma"], 0.0, 0.0),
+            ("sigma incl", sig_i, 0.0, 0.0),
+            ("sigma incl + kappa", sig_i, kappa, 0.0),
+            ("sigma incl + kappa + noise", sig_i, kappa, noise),
+            ("sigma h + noise", a["sigma"], 0.0, noise),
+        ):
+            o = sums(
+                100000, int(a["seed"]), R, d, W, tan_a, sg, cdf, st, t0, b, kp, nz, 2 * math.pi * a["rps"], 0.12, t.size
+            )
+            s1, s2 = o[:, 0] / 1e5, o[:, 1] / 1e5
+            v = s2 - s1 * s1
+            late = t > 1
+            rms = np.sqrt(np.mean(((v[late] - y[late]) / y[late]) ** 2))
+            band = np.mean(np.abs(v - y) <= 2 * e)
+            print(f"   {label:28s}: {describe(t, v, rps)}, band {band:.2f}, RMS deviation {rms:.3f}")
+        print(f"   DEM: {describe(t, y, rps)}")
+
+
+if __name__ == "__main__":
+    main(Path(sys.argv[1]))
