@@ -9,8 +9,8 @@ points). Exploratory: not part of the workflow.
 Why. In the DEM a cycle whose axial step is longer than Eq. 7's for its chord also takes longer: the residuals
 of dz_k (about tan(alpha) L, its mean offset removed) and of t_x (about the t_x line) are correlated (0.50 at
 fill 0.26, 0.29 at fill 0.5). The measured Monte Carlo has sigma from the horizontal drum and a layer time
-fixed by the chord. Here the same Monte Carlo (landing table, t_x line, stationary start; the kernel's pieces
-in a loop) is run with sigma from the inclined drum's own residual spread, with t_s + kappa sigma L xi (kappa the
+fixed by the chord. Here the same Monte Carlo (landing table, t_x line, stationary start; variants.py's
+loop) is run with sigma from the inclined drum's own residual spread, with t_s + kappa sigma L xi (kappa the
 regression of the t_x residual on the step residual [s/m]), and with the rest of the t_x scatter as
 independent Gaussian noise, each against the DEM: RMSD at 5, 10, 20 s, period, the fraction inside +-2 s.e.,
 the RMS of (MC - DEM) / DEM over t > 1 s.
@@ -22,51 +22,11 @@ from pathlib import Path
 
 import numpy as np
 import xarray as xr
-from numba import njit, prange
+from variants import rmsd
 
 from rotdisp.cube.oscillation import oscillation_period
 from rotdisp.dem.cycles import cycles
-from rotdisp.montecarlo.kernel import MODE_TABULATED, arc_half_angle, landing, start_position, start_weights
 from rotdisp.montecarlo.landing import read_landing_cdf
-from rotdisp.montecarlo.params import N_CHUNKS
-from rotdisp.montecarlo.rng import normal, stream
-
-
-@njit(parallel=True)
-def sums(n, seed, radius, d, W, tan_a, sigma, cdf, start, t0, slope, kappa, noise, omega, dt_out, n_times):
-    acc = np.zeros((N_CHUNKS, n_times, 2))
-    t_last = (n_times - 1) * dt_out
-    for c in prange(N_CHUNKS):
-        for i in range(c * n // N_CHUNKS, (c + 1) * n // N_CHUNKS):
-            s, w1, t, period = start_position(stream(seed, i), radius, d, W, omega, start)
-            z = 0.0
-            while True:
-                s, w2, _ = landing(s, w1, W, MODE_TABULATED, 0.0, cdf)
-                span = w1 + w2
-                s, xi = normal(s)
-                extra = sigma * span * xi
-                dz = tan_a * span + extra
-                landed = 2.0 / omega * arc_half_angle(w2, d)
-                t_s = t0 + slope * span + kappa * extra
-                if noise > 0.0:
-                    s, eta = normal(s)
-                    t_s += noise * eta
-                t_s = max(t_s, -0.5 * min(period, landed))
-                tb = t + 0.5 * t_s
-                if tb > t_last:
-                    break
-                if tb >= 0.0:
-                    j = min(int(math.ceil(tb / dt_out)), n_times - 1)
-                    acc[c, j, 0] += dz
-                    acc[c, j, 1] += (z + dz) ** 2 - z * z
-                    z += dz
-                period = landed
-                t += t_s + period
-                w1 = w2
-    out = acc.sum(axis=0)
-    for j in range(1, n_times):
-        out[j] += out[j - 1]
-    return out
 
 
 def describe(t, y, rps):
@@ -100,10 +60,6 @@ def main(results: Path) -> None:
             f"{a['sigma']:.4f}); kappa {kappa:.1f} s/m; independent timing noise {noise:.3f} s"
         )
         cdf = read_landing_cdf(a["landing_table"], a["landing_variable"])
-        R = a["radius"]
-        d = R - a["depth"]
-        W = a["half_chord"]
-        st = start_weights("stationary", cdf, d, W)
         dc = cube.sel(fill=fill, beta=7.5, length=0.012)
         ok = dc.rmsd_dem.notnull().values
         t, y, e = dc.t.values[ok], dc.rmsd_dem.values[ok], dc.rmsd_dem_err.values[ok]
@@ -114,11 +70,7 @@ def main(results: Path) -> None:
             ("sigma incl + kappa + noise", sig_i, kappa, noise),
             ("sigma h + noise", a["sigma"], 0.0, noise),
         ):
-            o = sums(
-                100000, int(a["seed"]), R, d, W, tan_a, sg, cdf, st, t0, b, kp, nz, 2 * math.pi * a["rps"], 0.12, t.size
-            )
-            s1, s2 = o[:, 0] / 1e5, o[:, 1] / 1e5
-            v = s2 - s1 * s1
+            v, _ = rmsd(a, 100_000, int(a["seed"]), t.size, cdf, sigma=sg, kappa=kp, noise=nz)
             late = t > 1
             rms = np.sqrt(np.mean(((v[late] - y[late]) / y[late]) ** 2))
             band = np.mean(np.abs(v - y) <= 2 * e)

@@ -11,10 +11,9 @@ DEM's cycles carry its bulk flux, and their step per chord through the origin is
 (docs/validation.md): with Eq. 7 the Monte Carlo's bulk velocity is 18-25 % below the DEM's although its RMSD
 follows the DEM's. This script fits the cycles' step dz_k against the chord L_k = w_k + w_k+1 (least squares,
 with an intercept: dz = c0 + c1 L) and against (L, dt_k); runs the measured Monte Carlo (the landing table, the
-t_x line, the stationary start; rotdisp.montecarlo.kernel's pieces in a loop whose step is c0 + c1 L +
-sigma L xi) with Eq. 7, with the step through the origin (c0 = 0, c1 = sum L dz / sum L^2) and with the
-affine fit; and measures which part of the DEM's flux moves in rigid rotation (|v - Omega x r| below 10 % of
-Omega r plus 1 mm/s, every fifth frame).
+t_x line, the stationary start; variants.py's loop with the step c0 + c1 L + sigma L xi) with Eq. 7, with the
+step through the origin (c0 = 0, c1 = sum L dz / sum L^2) and with the affine fit; and measures which part of
+the DEM's flux moves in rigid rotation (|v - Omega x r| below 10 % of Omega r plus 1 mm/s, every fifth frame).
 """
 
 import math
@@ -23,51 +22,15 @@ from pathlib import Path
 
 import numpy as np
 import xarray as xr
-from numba import njit, prange
+from variants import rmsd
 
 from rotdisp.cube.oscillation import oscillation_period
 from rotdisp.dem.cycles import cycles
 from rotdisp.dem.rmsd import open_trajectory, read_frames
-from rotdisp.montecarlo.kernel import MODE_TABULATED, arc_half_angle, landing, layer_time, start_position, start_weights
 from rotdisp.montecarlo.landing import read_landing_cdf
-from rotdisp.montecarlo.params import N_CHUNKS
-from rotdisp.montecarlo.rng import normal, stream
 
 PARTICLES = 100_000
 TIMES = (5.04, 10.08, 20.16)
-
-
-@njit(parallel=True)
-def _sums(n, seed, radius, d, W, c0, c1, sigma, cdf, start, t0, slope, omega, dt_out, n_times):
-    """Power sums S_1, S_2 of z at the output times, the kernel's event loop with the step c0 + c1 L + sigma L xi."""
-    acc = np.zeros((N_CHUNKS, n_times, 2))
-    t_last = (n_times - 1) * dt_out
-    for c in prange(N_CHUNKS):
-        for i in range(c * n // N_CHUNKS, (c + 1) * n // N_CHUNKS):
-            s, w1, t, period = start_position(stream(seed, i), radius, d, W, omega, start)
-            z = 0.0
-            while True:
-                s, w2, _ = landing(s, w1, W, MODE_TABULATED, 0.0, cdf)
-                span = w1 + w2
-                s, xi = normal(s)
-                dz = c0 + c1 * span + sigma * span * xi
-                landed = 2.0 / omega * arc_half_angle(w2, d)
-                t_s = layer_time(w1, w2, t0, slope, min(period, landed))
-                t_book = t + 0.5 * t_s
-                if t_book > t_last:
-                    break
-                if t_book >= 0.0:
-                    j = min(int(math.ceil(t_book / dt_out)), n_times - 1)
-                    acc[c, j, 0] += dz
-                    acc[c, j, 1] += (z + dz) ** 2 - z * z
-                    z += dz
-                period = landed
-                t += t_s + period
-                w1 = w2
-    out = acc.sum(axis=0)
-    for j in range(1, n_times):
-        out[j] += out[j - 1]
-    return out
 
 
 def cycle_table(results: Path, name: str, beta: float) -> xr.Dataset:
@@ -111,9 +74,6 @@ def main(results: Path) -> None:
             f"{share[2]:.3f} of the flux"
         )
         cdf = read_landing_cdf(point["landing_table"], point["landing_variable"])
-        R = point["radius"]
-        d, W = R - point["depth"], point["half_chord"]
-        start = start_weights("stationary", cdf, d, W)
         dem = cube.sel(fill=fill, beta=7.5, length=0.012)
         ok = dem.rmsd_dem.notnull().values
         t, y = dem.t.values[ok], dem.rmsd_dem.values[ok]
@@ -121,11 +81,7 @@ def main(results: Path) -> None:
         print(f"   DEM: RMSD at 5, 10, 20 s {at} mm^2, period {oscillation_period(t, y, rps):.2f} s, "
               f"velocity {float(dem.axial_velocity_dem) * 1e3:.3f} mm/s")  # fmt: skip
         for label, (k0, k1) in (("Eq. 7", (0.0, tan_a)), ("through 0", (0.0, m)), ("affine", (c0, c1))):
-            s1, s2 = _sums(
-                PARTICLES, int(point["seed"]), R, d, W, k0, k1, sigma, cdf, start, point["transit_t0"],
-                point["transit_slope"], 2 * math.pi * point["rps"], point["dt_out"], t.size,
-            ).T / PARTICLES  # fmt: skip
-            v = s2 - s1 * s1
+            v, s1 = rmsd(point, PARTICLES, int(point["seed"]), t.size, cdf, c0=k0, c1=k1, sigma=sigma)
             late = t > 1.0
             rms = np.sqrt(np.mean(((v[late] - y[late]) / y[late]) ** 2))
             at = " / ".join(f"{np.interp(s, t, v) * 1e6:.1f}" for s in TIMES)
