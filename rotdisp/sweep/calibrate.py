@@ -420,8 +420,9 @@ def unmeasured(dem: xr.Dataset, horizontal: xr.Dataset | None = None) -> list[st
     table = dem[LANDING_VARIABLE].values
     if not np.isfinite(table).any():
         names.append(LANDING_VARIABLE)
-    elif START == "stationary":
-        try:  # a sparse table (few cycles) may hold bins that only land in themselves: no stationary start
+    else:
+        try:  # the stationary START needs one stationary law; a sparse table (few cycles) may hold bins
+            # that only land in themselves
             landing.stationary_law(landing.landing_cdf(table))
         except ValueError:
             names.append(f"{LANDING_VARIABLE} (no unique stationary law)")

@@ -22,10 +22,10 @@ from pathlib import Path
 
 import numpy as np
 import xarray as xr
+from inputs import agreement, cycle_table, dem_curve, measured_point
 from variants import rmsd
 
 from rotdisp.cube.oscillation import oscillation_period
-from rotdisp.dem.cycles import cycles
 from rotdisp.montecarlo.landing import read_landing_cdf
 
 
@@ -39,12 +39,8 @@ def main(results: Path) -> None:
     rps = float(cube.attrs["rps_dem"])
     print(f"# python validation/cycles/coupling.py {results}  (100000 particles)")
     for fill in cube.fill.values:
-        nm = f"fill~{fill:g}_beta~7.5_length~0.012.nc"
-        a = dict(xr.open_dataset(results / "points" / "mc_measured" / nm).attrs)
-        with xr.open_dataset(results / "points" / "dem" / nm) as p:
-            surf = p[["surface_intercept", "surface_slope", "gamma"]].load()
-            surf.attrs["beta"] = 7.5
-        tab = cycles(results / "dem" / nm, surf)
+        a = measured_point(results, fill)
+        tab = cycle_table(results, fill)
         L = (tab.w1 + tab.w2).values
         dz = tab.dz.values
         tx = tab.t_x.values
@@ -60,9 +56,7 @@ def main(results: Path) -> None:
             f"{a['sigma']:.4f}); kappa {kappa:.1f} s/m; independent timing noise {noise:.3f} s"
         )
         cdf = read_landing_cdf(a["landing_table"], a["landing_variable"])
-        dc = cube.sel(fill=fill, beta=7.5, length=0.012)
-        ok = dc.rmsd_dem.notnull().values
-        t, y, e = dc.t.values[ok], dc.rmsd_dem.values[ok], dc.rmsd_dem_err.values[ok]
+        t, y, e = dem_curve(cube, fill)
         for label, sg, kp, nz in (
             ("now", a["sigma"], 0.0, 0.0),
             ("sigma incl", sig_i, 0.0, 0.0),
@@ -71,9 +65,7 @@ def main(results: Path) -> None:
             ("sigma h + noise", a["sigma"], 0.0, noise),
         ):
             v, _ = rmsd(a, 100_000, int(a["seed"]), t.size, cdf, sigma=sg, kappa=kp, noise=nz)
-            late = t > 1
-            rms = np.sqrt(np.mean(((v[late] - y[late]) / y[late]) ** 2))
-            band = np.mean(np.abs(v - y) <= 2 * e)
+            band, rms = agreement(t, v, y, e)
             print(f"   {label:28s}: {describe(t, v, rps)}, band {band:.2f}, RMS deviation {rms:.3f}")
         print(f"   DEM: {describe(t, y, rps)}")
 

@@ -26,6 +26,7 @@ from pathlib import Path
 
 import numpy as np
 import xarray as xr
+from inputs import fitted_surface, point_name
 
 from rotdisp import geometry
 from rotdisp.cube.oscillation import oscillation_period
@@ -39,11 +40,8 @@ SEED = 20141231
 
 def measured(results: Path, fill: float, beta: float, length: float) -> xr.Dataset:
     """The cycles' statistics of one DEM run (rotdisp.dem.cycles), on the surface its analysis fitted."""
-    name = f"fill~{fill:g}_beta~{beta:.1f}_length~{length:g}.nc"
-    with xr.open_dataset(results / "points" / "dem" / name) as point:
-        surface = point[["surface_intercept", "surface_slope", "gamma"]].load()
-        surface.attrs["beta"] = beta
-    return cycle_statistics(results / "dem" / name, surface)
+    name = point_name(fill, beta, length)
+    return cycle_statistics(results / "dem" / name, fitted_surface(results, name, beta))
 
 
 def monte_carlo(fill, gamma, t_end, **kw):

@@ -28,9 +28,9 @@ from pathlib import Path
 
 import numpy as np
 import xarray as xr
+from inputs import cycle_table
 
 from rotdisp import geometry
-from rotdisp.dem.cycles import cycles
 
 BINS = 20
 LAGS = 8
@@ -39,10 +39,6 @@ MIN_PAIRS = 500
 #: lags tau of the fixed-time dispersion [s] and the spacing of its origins [s]
 TAUS = (5.04, 10.08, 15.12, 20.16)
 ORIGIN_STEP = 0.48
-
-
-def point_name(fill, beta, length):
-    return f"fill~{fill:g}_beta~{beta:.1f}_length~{length:g}.nc"
 
 
 def sequences(table: xr.Dataset) -> list[dict[str, np.ndarray]]:
@@ -159,15 +155,11 @@ def fixed_time(seqs, tan_a, sigma, d, rps, rng):
 
 
 def main(results: Path, fill: float, length: float) -> None:
-    name = point_name(fill, 7.5, length)
-    with xr.open_dataset(results / "points" / "dem" / name) as point:
-        surface = point[["surface_intercept", "surface_slope", "gamma"]].load()
-        surface.attrs["beta"] = 7.5
     with xr.open_dataset(results / "rmsd.nc") as cube:
         gamma = float(cube.gamma_dem.sel(fill=fill, beta=7.5, length=length))
         sigma = float(cube.sigma_cycle_dem.sel(fill=fill, beta=0.0, length=length))
         rps = float(cube.attrs["rps_dem"])
-    table = cycles(results / "dem" / name, surface)
+    table = cycle_table(results, fill, 7.5, length)
     seqs = sequences(table)
     rng = np.random.default_rng(1)
     print(f"# python validation/cycles/memory.py {results} {fill:g} {length:g}")

@@ -37,6 +37,7 @@ from pathlib import Path
 
 import numpy as np
 import xarray as xr
+from inputs import agreement, dem_curve, measured_point
 from variants import rmsd
 
 from rotdisp.cube.oscillation import oscillation_period
@@ -62,23 +63,14 @@ def main(results: Path) -> None:
     rps = float(cube.attrs["rps_dem"])
     print(f"# python validation/cycles/stationary_start.py {results}  ({PARTICLES} particles, seed {SEED})")
     for fill in cube.fill.values:
-        name = f"fill~{fill:g}_beta~7.5_length~0.012.nc"
-        with xr.open_dataset(results / "points" / "mc_measured" / name) as ds:
-            point = dict(ds.attrs)
-        dem = cube.sel(fill=fill, beta=7.5, length=0.012)
-        ok = dem.rmsd_dem.notnull().values
-        t, y_dem, err = dem.t.values[ok], dem.rmsd_dem.values[ok], dem.rmsd_dem_err.values[ok]
+        point = measured_point(results, fill)
+        t, y_dem, err = dem_curve(cube, fill)
         curves = {"DEM": y_dem, **{k: v[: t.size] for k, v in run(point, t.size).items()}}
         print(f"fill {fill:g} (fill_dem {point['mc_fill']:.3f}):")
         for label, y in curves.items():
             at = " / ".join(f"{np.interp(s, t, y) * 1e6:.1f}" for s in TIMES)
-            late = t > 1.0
-            rms = np.sqrt(np.mean(((y[late] - y_dem[late]) / y_dem[late]) ** 2))
-            band = (
-                ""
-                if label == "DEM"
-                else f", inside +-2 s.e. {np.mean(np.abs(y - y_dem) <= 2 * err):.2f}, RMS deviation (t > 1 s) {rms:.3f}"
-            )
+            inside, rms = agreement(t, y, y_dem, err)
+            band = "" if label == "DEM" else f", inside +-2 s.e. {inside:.2f}, RMS deviation (t > 1 s) {rms:.3f}"
             print(f"   {label:8s} RMSD at 5, 10, 20 s {at} mm^2, period {oscillation_period(t, y, rps):.2f} s{band}")
 
 

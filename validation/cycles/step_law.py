@@ -22,22 +22,15 @@ from pathlib import Path
 
 import numpy as np
 import xarray as xr
+from inputs import agreement, cycle_table, dem_curve, measured_point, point_name
 from variants import rmsd
 
 from rotdisp.cube.oscillation import oscillation_period
-from rotdisp.dem.cycles import cycles
 from rotdisp.dem.rmsd import open_trajectory, read_frames
 from rotdisp.montecarlo.landing import read_landing_cdf
 
 PARTICLES = 100_000
 TIMES = (5.04, 10.08, 20.16)
-
-
-def cycle_table(results: Path, name: str, beta: float) -> xr.Dataset:
-    with xr.open_dataset(results / "points" / "dem" / name) as point:
-        surface = point[["surface_intercept", "surface_slope", "gamma"]].load()
-        surface.attrs["beta"] = beta
-    return cycles(results / "dem" / name, surface)
 
 
 def rigid_share(path: Path) -> tuple[float, float, float]:
@@ -55,16 +48,14 @@ def main(results: Path) -> None:
     rps = float(cube.attrs["rps_dem"])
     print(f"# python validation/cycles/step_law.py {results}  ({PARTICLES} particles)")
     for fill in cube.fill.values:
-        name = f"fill~{fill:g}_beta~7.5_length~0.012.nc"
-        with xr.open_dataset(results / "points" / "mc_measured" / name) as ds:
-            point = dict(ds.attrs)
+        point = measured_point(results, fill)
         tan_a, sigma = point["tan_alpha"], point["sigma"]
-        table = cycle_table(results, name, 7.5)
+        table = cycle_table(results, fill)
         L, dz, dt = (table.w1 + table.w2).values, table.dz.values, table.dt.values
         c1, c0 = np.polyfit(L, dz, 1)
         m = float(np.sum(L * dz) / np.sum(L * L))
         (a_l, a_t, a_0), *_ = np.linalg.lstsq(np.c_[L, dt, np.ones_like(L)], dz, rcond=None)
-        share = rigid_share(results / "dem" / name)
+        share = rigid_share(results / "dem" / point_name(fill, 7.5))
         print(f"fill {fill:g}: tan alpha {tan_a:.4f}")
         corr = np.corrcoef(L, dz)[0, 1]
         print(f"   dz = {c0 * 1e3:+.3f} mm + {c1:.4f} L (corr(dz, L) {corr:.3f}); through 0: {m:.4f} L")
@@ -74,16 +65,14 @@ def main(results: Path) -> None:
             f"{share[2]:.3f} of the flux"
         )
         cdf = read_landing_cdf(point["landing_table"], point["landing_variable"])
-        dem = cube.sel(fill=fill, beta=7.5, length=0.012)
-        ok = dem.rmsd_dem.notnull().values
-        t, y = dem.t.values[ok], dem.rmsd_dem.values[ok]
+        t, y, err = dem_curve(cube, fill)
+        velocity = float(cube.axial_velocity_dem.sel(fill=fill, beta=7.5, length=0.012))
         at = " / ".join(f"{np.interp(s, t, y) * 1e6:.1f}" for s in TIMES)
         print(f"   DEM: RMSD at 5, 10, 20 s {at} mm^2, period {oscillation_period(t, y, rps):.2f} s, "
-              f"velocity {float(dem.axial_velocity_dem) * 1e3:.3f} mm/s")  # fmt: skip
+              f"velocity {velocity * 1e3:.3f} mm/s")  # fmt: skip
         for label, (k0, k1) in (("Eq. 7", (0.0, tan_a)), ("through 0", (0.0, m)), ("affine", (c0, c1))):
             v, s1 = rmsd(point, PARTICLES, int(point["seed"]), t.size, cdf, c0=k0, c1=k1, sigma=sigma)
-            late = t > 1.0
-            rms = np.sqrt(np.mean(((v[late] - y[late]) / y[late]) ** 2))
+            rms = agreement(t, v, y, err)[1]
             at = " / ".join(f"{np.interp(s, t, v) * 1e6:.1f}" for s in TIMES)
             print(
                 f"   MC step {label:9s}: RMSD at 5, 10, 20 s {at} mm^2, RMS deviation {rms:.3f}, "
