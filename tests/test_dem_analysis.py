@@ -174,6 +174,28 @@ def test_segment_rmsd_gaussian_increments_is_linear():
     assert 0.29 < ratio < 1.86
 
 
+def test_band_coverage_closed_forms_and_sampled_segments():
+    """P(|T_{K-1}| <= z), the pointwise coverage of the +-z s.e. band of K segments, against the
+    closed forms of Student's t for 1 and 2 degrees of freedom ((2/pi) atan z; z / sqrt(2 + z^2)),
+    the normal limit, and 40000 sampled sets of K = 4 Gaussian segments: the fraction whose band
+    +-2 s_K / sqrt(K) (ddof 1) covers the exact mean has sd sqrt(p (1 - p) / 40000) = 0.0017;
+    tolerance 5 sd."""
+    for z in (1.0, 2.0, 3.0):
+        assert rmsd.band_coverage(2, z) == pytest.approx(2.0 / math.pi * math.atan(z), rel=1e-12)
+        assert rmsd.band_coverage(3, z) == pytest.approx(z / math.sqrt(2.0 + z * z), rel=1e-12)
+    assert rmsd.band_coverage(10**7) == pytest.approx(math.erf(2.0 / math.sqrt(2.0)), abs=1e-6)
+    assert math.isnan(rmsd.band_coverage(1))
+    draws, k = 40000, 4
+    x = np.random.default_rng(7).normal(size=(draws, k))
+    covered = np.abs(x.mean(axis=1)) <= 2.0 * x.std(axis=1, ddof=1) / math.sqrt(k)
+    p = rmsd.band_coverage(k)
+    assert abs(covered.mean() - p) < 5 * math.sqrt(p * (1 - p) / draws)
+    bad_inputs = (((0,), "segments"), ((2.5,), "segments"), ((2, 0.0), "half_width"), ((2, math.inf), "half_width"))
+    for bad, name in bad_inputs:
+        with pytest.raises(ValueError, match=name):
+            rmsd.band_coverage(*bad)
+
+
 def test_segment_rmsd_reads_in_bounded_slabs(tmp_path, monkeypatch):
     """Memory: no read returns more than max_bytes / 3 of float64 (three slab-sized arrays live at once)."""
     x, y, z = random_walk(500, 61, 1e-3, 0.0, 0.1, seed=3)

@@ -14,6 +14,7 @@ import numpy as np
 import xarray as xr
 
 from rotdisp.cube.figures import BAND_SE, MIXING_TEXT, MM2_PER_M2, select
+from rotdisp.dem.rmsd import band_coverage
 
 DEM_COLOUR = "k"
 #: panels of the DEM against the Monte Carlo show t up to this many times the DEM's window
@@ -155,12 +156,16 @@ def dem_view(ax, cube: xr.Dataset, sels: Iterable[dict]) -> None:
 
 
 def dem_band(ax, cube, sel: dict, label: str = "DEM", **style):
-    """The DEM's RMSD at ``sel`` with its band of +-``BAND_SE`` standard errors (``rmsd_dem_err``)."""
+    """The DEM's RMSD at ``sel`` with its band of +-``BAND_SE`` standard errors (``rmsd_dem_err``), its
+    label saying how often such a band holds the exact curve (:func:`rotdisp.dem.rmsd.band_coverage`)."""
+    require(cube, "DEM band", attrs=("segments_dem",))
+    coverage = band_coverage(int(cube.attrs["segments_dem"]), BAND_SE)
+    held = f" (holds the exact curve at each t with p = {coverage:.2f})" if np.isfinite(coverage) else ""
     return rmsd_curve(
         ax,
         cube,
         cube["rmsd_dem"].sel(sel),
-        f"{label}, band +-{BAND_SE:g} s.e.",
+        f"{label}, band +-{BAND_SE:g} s.e.{held}",
         cube["rmsd_dem_err"].sel(sel),
         **{"color": DEM_COLOUR, "zorder": 3, **style},
     )

@@ -33,6 +33,16 @@ Equations
      RMSD(t) = (1/K) sum_k RMSD_k(t); its uncertainty is the standard error of that
      segment mean, s_K / sqrt(K) with s_K the sample standard deviation (ddof=1) of
      RMSD_k(t) between segments (segments treated as independent).
+
+Coverage of a band of +-z standard errors (:func:`band_coverage`): with Gaussian segment values,
+independent between segments, (mean - exact) / (s_K / sqrt(K)) is Student's t with K - 1 degrees of
+freedom, so at each t the band covers the exact RMSD(t) with probability
+
+     P(|T_{K-1}| <= z) = 2 F_{K-1}(z) - 1         (K = 2: (2/pi) atan z, 0.705 for z = 2; K = 15: 0.935)
+
+and the band has zero width wherever two segments' curves cross (K = 2: at every crossing), where no
+curve but the mean itself lies inside. The mean over overlapping windows lies closer to the exact
+curve than the segments' mean, so its band covers at least that.
 """
 
 from __future__ import annotations
@@ -170,6 +180,17 @@ def scalar(value, units: str, long_name: str, **attrs) -> xr.DataArray:
 
 
 # ---------------------------------------------------------------------------- RMSD (Eq. 2)
+
+
+def band_coverage(segments: int, half_width: float = 2.0) -> float:
+    """Probability that the band +-``half_width`` standard errors (s_K / sqrt(K), ddof 1) of ``segments``
+    = K segments covers the exact RMSD at one t (module docstring): P(|T_{K-1}| <= half_width) [1];
+    NaN for K = 1 (no standard error)."""
+    from scipy.special import stdtr
+
+    k = check_int("segments", segments, 1)
+    z = check_range("half_width", half_width, 0.0, lo_open=True)
+    return math.nan if k == 1 else float(2.0 * stdtr(k - 1, z) - 1.0)
 
 
 def check_segments(ds: xr.Dataset, segment: float, segments: int) -> int:
