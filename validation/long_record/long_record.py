@@ -18,6 +18,7 @@ its file exists (the DEM run resumes from its checkpoint when stopped):
    run's measured Monte Carlo and for the DEM's own mean of its segments; the RMS deviations.
 """
 
+import shlex
 import subprocess
 import sys
 from pathlib import Path
@@ -37,7 +38,9 @@ NAME = "fill~0.26_beta~7.5_length~0.012.nc"
 HORIZONTAL = "fill~0.26_beta~0.0_length~0.012.nc"
 
 
-def run(cmd: str) -> None:
+def rotdisp(args: str) -> None:
+    """``rotdisp ARGS`` with this interpreter's package."""
+    cmd = f"{shlex.quote(sys.executable)} -m rotdisp {args}"
     print(f"# {cmd}", file=sys.stderr)
     subprocess.run(cmd, shell=True, check=True)
 
@@ -66,9 +69,9 @@ def main(results: str, workdir: str, segments: str = "8") -> None:
     traj, point, measured = work / "traj.nc", work / NAME, work / "measured.nc"
     if not traj.exists():  # written when complete; a stopped run left its checkpoint beside it
         p = run_params(dem, POINT, dt_out, cylinder=config["cylinder"])
-        run(f"rotdisp dem {options(p)} --threads 1 --auto-resume --no-progress -o {traj}")
+        rotdisp(f"dem {options(p)} --threads 1 --auto-resume --no-progress -o {traj}")
     if not point.exists():
-        run(f"rotdisp dem-analyse {traj} -o {point} {analysis_options(analysis_params(dem, dt_out))}")
+        rotdisp(f"dem-analyse {traj} -o {point} {analysis_options(analysis_params(dem, dt_out))}")
     if not measured.exists():
         settings = dict(
             particles=int(config["mc"]["particles"]),
