@@ -1,15 +1,16 @@
-"""The default's fill-0.26 DEM point with a longer record: a test of issue 18's band goal that the default's two
-segments cannot give (docs/validation.md, "What the band can test").
+"""A default DEM point (beta 7.5, L = 0.012 m) with a longer record: a test of issue 18's band goal that the
+default's two segments cannot give (docs/validation.md, "What the band can test").
 
 Usage:
-    python validation/long_record/long_record.py RESULTS WORKDIR [SEGMENTS] > long_record.txt
+    python validation/long_record/long_record.py RESULTS WORKDIR FILL [SEGMENTS] > fill_FILL.txt
 
 RESULTS is a finished default run (`make run`), WORKDIR a folder for this script's files. Steps, each skipped when
 its file exists (the DEM run resumes from its checkpoint when stopped):
 
-1. `rotdisp dem` of the default's point fill 0.26, beta 7.5, L = 0.012 m with the same parameters and seed
-   (rotdisp.sweep.dem.run_params of config.yaml), the record SEGMENTS x 20.16 s instead of 2 x 20.16 s (its first two
-   segments are the default's; 8 segments: 1.45e10 particle-steps, about 45 min on one core here);
+1. `rotdisp dem` of the default's point at FILL (0.26 or 0.5), beta 7.5, L = 0.012 m with the same parameters and
+   seed (rotdisp.sweep.dem.run_params of config.yaml), the record SEGMENTS x 20.16 s instead of 2 x 20.16 s (its first
+   two segments are the default's; 8 segments: 1.45e10 particle-steps at fill 0.26, about 45 min on one core here,
+   3.0e10 at fill 0.5, about 105 min);
 2. `rotdisp dem-analyse` with the default's analysis options and SEGMENTS segments;
 3. the measured Monte Carlo of that point (rotdisp.sweep.calibrate.write_measured, the workflow's settings; sigma from
    the default run's horizontal drum);
@@ -33,9 +34,7 @@ from rotdisp.sweep.calibrate import write_measured
 from rotdisp.sweep.dem import analysis_options, analysis_params, options, run_params
 
 REPO = Path(__file__).resolve().parents[2]
-POINT = {"fill": 0.26, "beta": 7.5, "length": 0.012}
-NAME = "fill~0.26_beta~7.5_length~0.012.nc"
-HORIZONTAL = "fill~0.26_beta~0.0_length~0.012.nc"
+BETA, LENGTH = 7.5, 0.012
 
 
 def rotdisp(args: str) -> None:
@@ -59,16 +58,19 @@ def rms(y, dem, t) -> float:
     return float(np.sqrt(np.mean(((y[late] - dem[late]) / dem[late]) ** 2)))
 
 
-def main(results: str, workdir: str, segments: str = "8") -> None:
-    results, work = Path(results), Path(workdir)
+def main(results: str, workdir: str, fill: str, segments: str = "8") -> None:
+    results, work, fill = Path(results), Path(workdir), float(fill)
+    point_of = {"fill": fill, "beta": BETA, "length": LENGTH}
+    name = f"fill~{fill:g}_beta~{BETA:.1f}_length~{LENGTH:g}.nc"
+    horizontal = f"fill~{fill:g}_beta~0.0_length~{LENGTH:g}.nc"
     work.mkdir(parents=True, exist_ok=True)
     config = yaml.safe_load((REPO / "config.yaml").read_text())
     dem = config["dem"]
     dem["analysis"]["segments"] = int(segments)
     dt_out = float(config["time"]["dt_out"])
-    traj, point, measured = work / "traj.nc", work / NAME, work / "measured.nc"
+    traj, point, measured = work / "traj.nc", work / name, work / "measured.nc"
     if not traj.exists():  # written when complete; a stopped run left its checkpoint beside it
-        p = run_params(dem, POINT, dt_out, cylinder=config["cylinder"])
+        p = run_params(dem, point_of, dt_out, cylinder=config["cylinder"])
         rotdisp(f"dem {options(p)} --threads 1 --auto-resume --no-progress -o {traj}")
     if not point.exists():
         rotdisp(f"dem-analyse {traj} -o {point} {analysis_options(analysis_params(dem, dt_out))}")
@@ -80,7 +82,7 @@ def main(results: str, workdir: str, segments: str = "8") -> None:
             rps=float(config["cylinder"]["rps"]),
             t_end=float(config["time"]["t_end"]),
         )
-        write_measured(point, measured, horizontal_point=results / "points" / "dem" / HORIZONTAL, **settings)
+        write_measured(point, measured, horizontal_point=results / "points" / "dem" / horizontal, **settings)
     with xr.open_dataset(point) as long, xr.open_dataset(measured) as mc:
         t = long.t.values
         ok = t > 0.0
@@ -88,13 +90,14 @@ def main(results: str, workdir: str, segments: str = "8") -> None:
         dem_rmsd, err = long.rmsd.values[ok], long.rmsd_se.values[ok]
         y = mc.rmsd.sel(t=t[ok]).values
     with xr.open_dataset(results / "rmsd.nc") as cube:
-        default_mc = cube.rmsd_mc_measured.sel(fill=0.26, beta=7.5, length=0.012).sel(t=t[ok]).values
+        default_mc = cube.rmsd_mc_measured.sel(fill=fill, beta=BETA, length=LENGTH).sel(t=t[ok]).values
     k = seg.shape[0]
     crossings = sum(int(np.sum(np.diff(np.sign(a - b)) != 0)) for i, a in enumerate(seg) for b in seg[i + 1 :])
+    rel = err / dem_rmsd
     print(
-        f"fill 0.26, beta 7.5, L = 0.012 m, {k} segments of 20.16 s: the band +-{BAND_SE:g} s.e. holds the exact "
-        f"curve at each t with p = {band_coverage(k, BAND_SE):.3f}; {crossings} crossings among the {k * (k - 1) // 2} "
-        f"pairs of segment curves; s.e. / RMSD median {np.median(err / dem_rmsd):.3f}, min {np.min(err / dem_rmsd):.3f}"
+        f"fill {fill:g}, beta {BETA:g}, L = {LENGTH:g} m, {k} segments of 20.16 s: the band +-{BAND_SE:g} s.e. "
+        f"holds the exact curve at each t with p = {band_coverage(k, BAND_SE):.3f}; {crossings} crossings among "
+        f"the {k * (k - 1) // 2} pairs of segment curves; s.e. / RMSD median {np.median(rel):.3f}, min {rel.min():.3f}"
     )
     print(f"   DEM: RMSD at 5, 10, 20 s {at(t[ok], dem_rmsd)} mm^2")
     for name, curve in (
