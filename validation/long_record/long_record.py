@@ -111,6 +111,28 @@ def main(results: str, workdir: str, fill: str, segments: str = "8") -> None:
             f"{rms(curve, dem_rmsd, t[ok]):.1%}, RMSD at 5, 10, 20 s {at(t[ok], curve)} mm^2"
         )
 
+    figure(work / f"fill_{fill:g}.png", fill, k, t[ok], dem_rmsd, err, seg[:2].mean(axis=0), y, default_mc)
+
+
+def figure(path: Path, fill: float, k: int, t, dem, err, first_two, mc, default_mc) -> None:
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(6.4, 4.2), layout="constrained")
+    FigureCanvasAgg(fig)
+    ax = fig.add_subplot()
+    mm2 = 1e6
+    ax.fill_between(t, (dem - BAND_SE * err) * mm2, (dem + BAND_SE * err) * mm2, color="0.75", linewidth=0)
+    ax.plot(t, dem * mm2, "k", label=f"DEM, {k} segments, band +-{BAND_SE:g} s.e. (p = {band_coverage(k):.2f})")
+    ax.plot(t, first_two * mm2, "k:", label="DEM, its first 2 segments (the default's record)")
+    ax.plot(t, mc * mm2, "C3", label=f"measured Monte Carlo from the {k}-segment record")
+    ax.plot(t, default_mc * mm2, "C3--", label="measured Monte Carlo of the default run")
+    ax.set_xlabel("t (s)")
+    ax.set_ylabel("RMSD (mm$^2$)")
+    ax.set_title(f"fill {fill:g}, beta {BETA:g} deg, L = {LENGTH * 1e3:g} mm")
+    ax.legend(loc="upper left", fontsize="x-small")
+    fig.savefig(path, dpi=110)
+
 
 if __name__ == "__main__":
     main(*sys.argv[1:])
