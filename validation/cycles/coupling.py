@@ -2,9 +2,11 @@
 
 Usage:
     python validation/cycles/coupling.py RESULTS > validation/cycles/coupling.txt
+    python validation/cycles/coupling.py RESULTS DEM_POINT > validation/long_record/coupling_fill_0.26.txt
 
 RESULTS: the default run's results/ (the cube, the DEM trajectories and point files, the measured Monte Carlo's
-points). Exploratory: not part of the workflow.
+points). With DEM_POINT (a DEM point file of a longer record of one of its points, validation/long_record), only
+that fill, judged against that record's RMSD and band. Exploratory: not part of the workflow.
 
 Why. In the DEM a cycle whose axial step is longer than Eq. 7's for its chord also takes longer: the residuals
 of dz_k (about tan(alpha) L, its mean offset removed) and of t_x (about the t_x line) are correlated (0.50 at
@@ -22,7 +24,7 @@ from pathlib import Path
 
 import numpy as np
 import xarray as xr
-from inputs import agreement, cycle_table, dem_curve, measured_point
+from inputs import agreement, cycle_table, dem_curve, measured_point, point_curve
 from variants import rmsd
 
 from rotdisp.cube.oscillation import oscillation_period
@@ -34,11 +36,12 @@ def describe(t, y, rps):
     return f"RMSD at 5, 10, 20 s {at} mm^2, period {oscillation_period(t, y, rps):.2f} s"
 
 
-def main(results: Path) -> None:
+def main(results: Path, against: Path | None = None) -> None:
     cube = xr.open_dataset(results / "rmsd.nc")
     rps = float(cube.attrs["rps_dem"])
-    print(f"# python validation/cycles/coupling.py {results}  (100000 particles)")
-    for fill in cube.fill.values:
+    print(f"# python validation/cycles/coupling.py {results} {against or ''} (100000 particles)")
+    fills = cube.fill.values if against is None else [point_curve(against)[3]]
+    for fill in fills:
         a = measured_point(results, fill)
         tab = cycle_table(results, fill)
         L = (tab.w1 + tab.w2).values
@@ -56,7 +59,7 @@ def main(results: Path) -> None:
             f"{a['sigma']:.4f}); kappa {kappa:.1f} s/m; independent timing noise {noise:.3f} s"
         )
         cdf = read_landing_cdf(a["landing_table"], a["landing_variable"])
-        t, y, e = dem_curve(cube, fill)
+        t, y, e = dem_curve(cube, fill) if against is None else point_curve(against)[:3]
         for label, sg, kp, nz in (
             ("now", a["sigma"], 0.0, 0.0),
             ("sigma incl", sig_i, 0.0, 0.0),
@@ -71,4 +74,4 @@ def main(results: Path) -> None:
 
 
 if __name__ == "__main__":
-    main(Path(sys.argv[1]))
+    main(*map(Path, sys.argv[1:]))

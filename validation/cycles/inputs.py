@@ -47,6 +47,12 @@ def dem_curve(cube: xr.Dataset, fill: float, length: float = 0.012):
     return d.t.values[ok], d.rmsd_dem.values[ok], d.rmsd_dem_err.values[ok]
 
 
+def point_curve(path: Path):
+    """t [s], rmsd and rmsd_se [m^2] of a DEM point file (e.g. validation/long_record's longer record), and its fill."""
+    with xr.open_dataset(path) as point:
+        return point.t.values, point.rmsd.values, point.rmsd_se.values, float(point.attrs["fill"])
+
+
 def agreement(t, y, dem, err) -> tuple[float, float]:
     """The fraction of the window where |y - dem| <= 2 err, and the RMS of (y - dem) / dem over t > RMS_FROM."""
     late = t > RMS_FROM
