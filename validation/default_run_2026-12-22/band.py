@@ -21,6 +21,9 @@ import xarray as xr
 from rotdisp.cube.figures import BAND_SE
 from rotdisp.dem.rmsd import band_coverage
 
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "cycles"))
+from inputs import agreement  # the band fraction of validation/cycles
+
 
 def main(results: str) -> None:
     results = Path(results)
@@ -50,7 +53,7 @@ def main(results: str) -> None:
             "the DEM's mean of its segments": seg.mean(axis=0),
         }
         for name, y in curves.items():
-            inside = np.mean(np.abs(y[late] - dem) <= BAND_SE * err)
+            inside = agreement(t[late], y[late], dem, err)[0]
             print(f"   {name}: inside the band on {inside:.1%} of the window")
 
 

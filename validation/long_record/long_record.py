@@ -34,6 +34,9 @@ from rotdisp.sweep.calibrate import write_measured
 from rotdisp.sweep.dem import analysis_options, analysis_params, options, run_params
 
 REPO = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(REPO / "validation" / "cycles"))
+from inputs import agreement  # noqa: E402  (the band fraction and RMS deviation of validation/cycles)
+
 BETA, LENGTH = 7.5, 0.012
 
 
@@ -47,15 +50,6 @@ def rotdisp(args: str) -> None:
 def at(t, y) -> str:
     """RMSD y [m^2] at 5, 10 and 20 s in mm^2."""
     return " / ".join(f"{np.interp(s, t, y) * 1e6:.1f}" for s in (5.04, 10.08, 20.16))
-
-
-def inside(y, dem, err) -> float:
-    return float(np.mean(np.abs(y - dem) <= BAND_SE * err))
-
-
-def rms(y, dem, t) -> float:
-    late = t > 1.0
-    return float(np.sqrt(np.mean(((y[late] - dem[late]) / dem[late]) ** 2)))
 
 
 def main(results: str, workdir: str, fill: str, segments: str = "8") -> None:
@@ -106,9 +100,10 @@ def main(results: str, workdir: str, fill: str, segments: str = "8") -> None:
         ("the DEM's mean of its segments", seg.mean(axis=0)),
         ("the DEM's first two segments (the default's record)", seg[:2].mean(axis=0)),
     ):
+        inside, rms = agreement(t[ok], curve, dem_rmsd, err)
         print(
-            f"   {name}: inside the band on {inside(curve, dem_rmsd, err):.1%} of the window, RMS deviation "
-            f"{rms(curve, dem_rmsd, t[ok]):.1%}, RMSD at 5, 10, 20 s {at(t[ok], curve)} mm^2"
+            f"   {name}: inside the band on {inside:.1%} of the window, RMS deviation "
+            f"{rms:.1%}, RMSD at 5, 10, 20 s {at(t[ok], curve)} mm^2"
         )
 
     figure(work / f"fill_{fill:g}.png", fill, k, t[ok], dem_rmsd, err, seg[:2].mean(axis=0), y, default_mc)
