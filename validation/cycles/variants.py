@@ -9,7 +9,9 @@ table, the layer time's line and floor, the starts, the random streams) with
 - the layer time t0 + slope L + kappa sigma L xi (+ noise eta, an independent N(0, 1) drawn only where
   noise > 0), floored at -min(T(w1), T(w2)) / 2 as in the package;
 - ``ramp``: a step of t_s > 0 moved through the layer at a uniform rate (z at every output time inside the
-  avalanche interpolated, the part after t = 0 counted) instead of booked at the middle of t_s.
+  avalanche interpolated, the part after t = 0 counted) instead of booked at the middle of t_s;
+- ``width`` > 0: the step moved at a uniform rate over ``width`` seconds centred on the middle of t_s instead
+  (the DEM's own axial motion within a cycle, measured in validation/long_record/step_shape.py).
 
 Returns RMSD(t) = <z^2> - <z>^2 at the output times [m^2] and the mean displacement [m].
 """
@@ -94,7 +96,7 @@ def _ramp(acc, z, dz, t_a, t_s, dt_out, n_times):
 @njit(parallel=True)
 def _sums(
     n, seed, radius, d, W, cdf, start, weighted, stationary, longest,
-    c0, c1, sigma, t0, slope, kappa, noise, ramp, omega, dt_out, n_times,
+    c0, c1, sigma, t0, slope, kappa, noise, ramp, width, omega, dt_out, n_times,
 ):  # fmt: skip
     acc = np.zeros((N_CHUNKS, n_times, 2))
     t_last = (n_times - 1) * dt_out
@@ -125,7 +127,12 @@ def _sums(
                     s, eta = normal(s)
                     t_s += noise * eta
                 t_s = max(t_s, -0.5 * min(period, landed))
-                if ramp and t_s > 0.0:
+                if width > 0.0:
+                    t_a = t + 0.5 * (t_s - width)
+                    if t_a > t_last:
+                        break
+                    z = _ramp(acc[c], z, dz, t_a, width, dt_out, n_times)
+                elif ramp and t_s > 0.0:
                     if t > t_last:
                         break
                     z = _ramp(acc[c], z, dz, t, t_s, dt_out, n_times)
@@ -146,7 +153,7 @@ def _sums(
 
 
 def rmsd(point: dict, n: int, seed: int, n_times: int, cdf, *, start=1, c0=0.0, c1=None, sigma=None, kappa=0.0,
-         noise=0.0, ramp=False):  # fmt: skip
+         noise=0.0, ramp=False, width=0.0):  # fmt: skip
     """RMSD(t) [m^2] and the mean displacement [m] of the measured Monte Carlo point ``point`` (a point file's
     attributes) with the variants above; c1 and sigma default to the point's tan alpha and sigma."""
     from rotdisp.montecarlo.landing import start_table, stationary_law
@@ -160,6 +167,6 @@ def rmsd(point: dict, n: int, seed: int, n_times: int, cdf, *, start=1, c0=0.0, 
     s1, s2 = _sums(
         n, seed, R, d, W, cdf, start, start_table(cdf, d, W), np.r_[0.0, np.cumsum(pi)], longest,
         c0, point["tan_alpha"] if c1 is None else c1, point["sigma"] if sigma is None else sigma,
-        t0, slope, kappa, noise, ramp, omega, point["dt_out"], n_times,
+        t0, slope, kappa, noise, ramp, width, omega, point["dt_out"], n_times,
     ).T  # fmt: skip
     return s2 - s1 * s1, s1
