@@ -111,6 +111,7 @@ def main(traj_path: str, point_path: str, measured_path: str, segments: str = "8
     with xr.open_dataset(point_path) as point:
         surface = point[["surface_intercept", "surface_slope", "gamma"]].load()
         t, dem, err = point.t.values, point.rmsd.values, point.rmsd_se.values
+        dem_mean = point.mean_dz.values
         fill, rps = float(point.attrs["fill"]), float(point.attrs["rps"])
     surface.attrs["beta"] = float(traj.attrs["beta"])
     with xr.open_dataset(measured_path) as m:
@@ -119,6 +120,7 @@ def main(traj_path: str, point_path: str, measured_path: str, segments: str = "8
     if against is not None:
         with xr.open_dataset(against) as long:
             t, dem, err = long.t.values, long.rmsd.values, long.rmsd_se.values
+            long_mean = long.mean_dz.values
     cyc = cycles(traj, surface)
     L, dz, tx = (cyc.w1 + cyc.w2).values, cyc.dz.values, cyc.t_x.values
     print(f"# python validation/long_record/step_shape.py {' '.join(sys.argv[1:])}")
@@ -158,14 +160,14 @@ def main(traj_path: str, point_path: str, measured_path: str, segments: str = "8
     n_t = t.size
 
     def mc(**kw):
-        return rmsd(a, PARTICLES, seed, n_t, cdf, **kw)[0]
+        return rmsd(a, PARTICLES, seed, n_t, cdf, **kw)
 
     line = {"c0": c0, "c1": c1, "sigma": spread}
     timing = {"kappa": kappa, "noise": noise}
     rows = (
-        (f"DEM, raw z ({segments} segments)", raw),
-        ("DEM, step function", curve(traj, step, segments)),
-        (f"DEM, ramp {width:.2f} s", curve(traj, ramp, segments)),
+        (f"DEM, raw z ({segments} segments)", (raw, dem_mean)),
+        ("DEM, step function", (curve(traj, step, segments), dem_mean)),
+        (f"DEM, ramp {width:.2f} s", (curve(traj, ramp, segments), dem_mean)),
         ("MC as the workflow's (Eq. 7, sigma h)", mc()),
         ("MC, step line", mc(**line)),
         ("MC, step line + timing", mc(**line, **timing)),
@@ -176,15 +178,15 @@ def main(traj_path: str, point_path: str, measured_path: str, segments: str = "8
         ("MC, step line + ramp, renewal start", mc(**line, width=width, start=2)),
     )
     judge = f"the DEM point {against}" if against else "the raw DEM"
-    print(
-        f"RMSD [mm^2] at {', '.join(f'{s:g}' for s in AT)} s; share inside +-2 s.e. of {judge}; RMS deviation; period"
-    )
+    lags = ", ".join(f"{s:g}" for s in AT)
+    print(f"RMSD [mm^2] at {lags} s; share inside +-2 s.e. of {judge}; RMS deviation; period; mean dz at 20.16 s [mm]")
     if against:
-        rows = ((f"DEM, {against}", dem),) + rows
-    for label, y in rows:
+        rows = ((f"DEM, {against}", (dem, long_mean)),) + rows
+    for label, (y, mean) in rows:
         band, rms = agreement(t, y, dem, err)
         at = " ".join(f"{np.interp(s, t, y) * 1e6:7.1f}" for s in AT)
-        print(f"  {label:44s} {at}   band {band:.3f}   RMS {rms:.3f}   {oscillation_period(t, y, rps):.2f} s")
+        period, drift = oscillation_period(t, y, rps), np.interp(AT[-1], t, mean) * 1e3
+        print(f"  {label:44s} {at}   band {band:.3f}   RMS {rms:.3f}   {period:.2f} s   {drift:6.1f}")
 
 
 if __name__ == "__main__":
