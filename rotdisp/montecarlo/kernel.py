@@ -130,8 +130,8 @@ def layer_time(w1, w2, t0, slope, shorter_arc):
     it keeps a particle's steps in order; a t_s >= 0 is never changed).
 
     The floor is taken in a branch, not as ``max(t_s, -shorter_arc / 2)``: the select made the event
-    loop's clock wait for T(w2) at every avalanche and cost 0.6x of the kernel's speed with t_s = 0
-    (``benchmarks/mc_throughput.py``); the branch gives the same numbers."""
+    loop's clock wait for T(w2) at every avalanche and the kernel 1.6x slower, also with t_s = 0
+    (``benchmarks/mc_throughput.py``, docs/performance.md); the branch gives the same numbers."""
     t_s = t0 + slope * (w1 + w2)
     if t_s < 0.0:
         t_s = max(t_s, -0.5 * shorter_arc)

@@ -23,7 +23,8 @@ step dz_k at the middle of its time in the layer. This script cuts the DEM's rec
 3. the measured Monte Carlo (validation/cycles/variants.py's loop, the point's landing table, t_x line and
    stationary start) with, one by one, what the cycles measure: the step line dz = c0 + c1 L with its spread
    (instead of Eq. 7 and the horizontal drum's sigma), the timing (the t_x residual's regression kappa on the step
-   residual and the rest as independent noise, validation/cycles/coupling.py), and the ramp of width w.
+   residual and the rest as independent noise, validation/cycles/coupling.py), the ramp of width w, and the
+   equilibrium renewal start (variants.py's start 2: a cycle drawn by its length, the particle anywhere in it).
 None of these is fitted to the RMSD. Each curve is set against the raw DEM: RMSD at 0.72, 2.88, 5.04, 10.08 and
 20.16 s, the share of the window inside +-2 s.e., the RMS relative deviation (validation/cycles/inputs.agreement)
 and the oscillation period (rotdisp.cube.oscillation).
