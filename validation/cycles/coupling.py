@@ -24,7 +24,7 @@ from pathlib import Path
 
 import numpy as np
 import xarray as xr
-from inputs import agreement, cycle_table, dem_curve, measured_point, point_curve
+from inputs import agreement, cycle_table, dem_curve, measured_point, point_curve, timing_regression
 from variants import rmsd
 
 from rotdisp.cube.oscillation import oscillation_period
@@ -52,8 +52,7 @@ def main(results: Path, against: Path | None = None) -> None:
         sig_i = math.sqrt(np.sum(rz**2) / np.sum(L**2))
         b, t0 = a["transit_slope"], a["transit_t0"]
         rt = tx - t0 - b * L
-        kappa = np.sum(rz * rt) / np.sum(rz * rz)
-        noise = math.sqrt(max(np.var(rt) - kappa**2 * np.var(rz), 0.0))
+        kappa, noise = timing_regression(rz, rt)
         print(
             f"fill {fill:g}: sigma of the inclined drum's steps about Eq. 7 {sig_i:.4f} (the horizontal drum's "
             f"{a['sigma']:.4f}); kappa {kappa:.1f} s/m; independent timing noise {noise:.3f} s"

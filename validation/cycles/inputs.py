@@ -2,9 +2,11 @@
 
 A DEM point's name, the free surface its analysis fitted (on which rotdisp.dem.cycles finds the cycles), its
 cycles table, the measured Monte Carlo's point attributes, and the DEM's RMSD curve with its errors in the
-cube; and how a Monte Carlo curve is set against it (the fraction inside +-2 s.e., the RMS relative deviation).
+cube; the regression of the cycles' timing on their step; and how a Monte Carlo curve is set against the DEM
+(the fraction inside +-2 s.e., the RMS relative deviation).
 """
 
+import math
 from pathlib import Path
 
 import numpy as np
@@ -20,12 +22,17 @@ def point_name(fill: float, beta: float, length: float = 0.012) -> str:
     return f"fill~{fill:g}_beta~{beta:.1f}_length~{length:g}.nc"
 
 
-def fitted_surface(results: Path, name: str, beta: float) -> xr.Dataset:
-    """The free surface the DEM point ``name``'s analysis fitted, as rotdisp.dem.cycles takes it."""
-    with xr.open_dataset(results / "points" / "dem" / name) as point:
+def point_surface(path: Path, beta: float) -> xr.Dataset:
+    """The free surface the DEM point file ``path``'s analysis fitted, as rotdisp.dem.cycles takes it."""
+    with xr.open_dataset(path) as point:
         surface = point[["surface_intercept", "surface_slope", "gamma"]].load()
     surface.attrs["beta"] = beta
     return surface
+
+
+def fitted_surface(results: Path, name: str, beta: float) -> xr.Dataset:
+    """:func:`point_surface` of the DEM point ``name`` of a results/ directory."""
+    return point_surface(results / "points" / "dem" / name, beta)
 
 
 def cycle_table(results: Path, fill: float, beta: float = 7.5, length: float = 0.012) -> xr.Dataset:
@@ -51,6 +58,13 @@ def point_curve(path: Path):
     """t [s], rmsd and rmsd_se [m^2] of a DEM point file (e.g. validation/long_record's longer record), and its fill."""
     with xr.open_dataset(path) as point:
         return point.t.values, point.rmsd.values, point.rmsd_se.values, float(point.attrs["fill"])
+
+
+def timing_regression(step_residual, tx_residual) -> tuple[float, float]:
+    """kappa [s/m], the least-squares regression (through 0) of the cycles' t_x residual on their step residual,
+    and the sd [s] of the rest of the t_x residual, drawn as independent noise (variants.py's kappa and noise)."""
+    kappa = float(np.sum(step_residual * tx_residual) / np.sum(step_residual**2))
+    return kappa, math.sqrt(max(np.var(tx_residual) - kappa**2 * np.var(step_residual), 0.0))
 
 
 def agreement(t, y, dem, err) -> tuple[float, float]:

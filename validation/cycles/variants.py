@@ -26,6 +26,7 @@ from rotdisp.montecarlo.kernel import (
     arc_half_angle,
     initial_position,
     landing,
+    layer_time,
     search_bin,
     stationary_position,
 )
@@ -43,11 +44,6 @@ def _bin(s, table):
 
 
 @njit
-def _layer_time(w1, w2, t0, slope, shorter_arc):
-    return max(t0 + slope * (w1 + w2), -0.5 * shorter_arc)
-
-
-@njit
 def _start_renewal(s, d, W, omega, cdf, stationary, t0, slope, longest):
     n = stationary.shape[0] - 1
     while True:
@@ -56,7 +52,7 @@ def _start_renewal(s, d, W, omega, cdf, stationary, t0, slope, longest):
         s, w2, _ = landing(s, w1, W, MODE_TABULATED, 0.0, cdf)
         t1 = 2.0 * arc_half_angle(w1, d) / omega
         t2 = 2.0 * arc_half_angle(w2, d) / omega
-        t_s = _layer_time(w1, w2, t0, slope, min(t1, t2))
+        t_s = layer_time(w1, w2, t0, slope, min(t1, t2))
         s, a = uniform(s)
         if a * longest <= t_s + t2:
             break

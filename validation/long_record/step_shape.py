@@ -44,7 +44,7 @@ from rotdisp.montecarlo.landing import read_landing_cdf
 
 REPO = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(REPO / "validation" / "cycles"))
-from inputs import agreement  # noqa: E402
+from inputs import agreement, point_surface, timing_regression  # noqa: E402
 from variants import rmsd  # noqa: E402
 
 #: the default's analysis windows (config.yaml dem.analysis) and lag interval (time.dt_out) [s]
@@ -109,12 +109,11 @@ def curve(traj: xr.Dataset, z: np.ndarray, segments: int) -> np.ndarray:
 def main(traj_path: str, point_path: str, measured_path: str, segments: str = "8", against: str | None = None) -> None:
     segments = int(segments)
     traj = xr.open_dataset(traj_path).load()
+    surface = point_surface(point_path, float(traj.attrs["beta"]))
     with xr.open_dataset(point_path) as point:
-        surface = point[["surface_intercept", "surface_slope", "gamma"]].load()
         t, dem, err = point.t.values, point.rmsd.values, point.rmsd_se.values
         dem_mean = point.mean_dz.values
         fill, rps = float(point.attrs["fill"]), float(point.attrs["rps"])
-    surface.attrs["beta"] = float(traj.attrs["beta"])
     with xr.open_dataset(measured_path) as m:
         a = dict(m.attrs)
     raw = dem
@@ -131,8 +130,7 @@ def main(traj_path: str, point_path: str, measured_path: str, segments: str = "8
     res = dz - c0 - c1 * L
     spread = math.sqrt(np.sum(res**2) / np.sum(L**2))
     rt = tx - a["transit_t0"] - a["transit_slope"] * L
-    kappa = np.sum(res * rt) / np.sum(res * res)
-    noise = math.sqrt(max(np.var(rt) - kappa**2 * np.var(res), 0.0))
+    kappa, noise = timing_regression(res, rt)
     print(
         f"step: Eq. 7 tan alpha {a['tan_alpha']:.4f} with the horizontal drum's sigma {a['sigma']:.4f}; the cycles' "
         f"line dz = {c0 * 1e3:.2f} mm + {c1:.4f} L, spread {spread:.4f}; E[dz^2] {np.mean(dz**2) * 1e6:.0f} mm^2"
