@@ -114,6 +114,112 @@ def test_a_cycle_shorter_than_its_arc_half_fill_closed_form(mixing, p_mix):
         )
 
 
+@pytest.mark.parametrize("mixing, p_mix", [("partial", 0.4), ("perfect", None), ("none", None)])
+def test_the_step_line_half_fill_closed_form(mixing, p_mix):
+    """Fill 0.5, the step c0 + c1 (w1 + w2) + sigma (w1 + w2) xi of a DEM's cycles (c0 = 7.5 mm, c1 = 0.28,
+    sigma 0.077) and t_s = 1.7 s: the offset shifts every step alike, so Var S_m keeps c1 and the mean step
+    is c0 + 4 c1 R / 3 (theory.half_fill_rmsd); RMSD and mean exact. Eq. 7 (c0 = 0, c1 = tan alpha) fails."""
+    line = dict(step_offset=0.0075, step_slope=0.28)
+    ds = run(mixing=mixing, mixing_p=p_mix, sigma=0.077, seed=75, transit_t0=1.7, **line)
+    moved = ds.t.values > 0.85
+    t = ds.t.values[moved]
+    kw = dict(mixing=mixing, mixing_p=p_mix, sigma=0.077, transit_t0=1.7)
+    assert_within(ds.rmsd.values[moved], ds.rmsd_se.values[moved], theory.half_fill_rmsd(t, **PAPER, **kw, **line))
+    mean = theory.half_fill_mean(t, **PAPER, transit_t0=1.7, **line)
+    assert_within(ds.mean_dz.values[moved], ds.mean_dz_se.values[moved], mean)
+    with pytest.raises(AssertionError, match="z-score"):
+        assert_within(ds.rmsd.values[moved], ds.rmsd_se.values[moved], theory.half_fill_rmsd(t, **PAPER, **kw))
+
+
+@pytest.mark.parametrize("mixing, p_mix", [("partial", 0.4), ("perfect", None)])
+def test_a_noisy_layer_time_half_fill_closed_form(mixing, p_mix):
+    """Fill 0.5, t_s = 3 s + 0.5 s eta: the k-th step is booked at a normal of sd 0.5 sqrt(k - 3/4) s about its
+    noiseless time, which smooths the count law (theory._noisy_survival; t0 = 6 noise: a step out of order
+    or before t = 0 has probability < 1e-9). RMSD and mean exact; the noiseless law fails after a few cycles."""
+    kw = dict(mixing=mixing, mixing_p=p_mix, sigma=mc.SIGMA_PAPER, transit_t0=3.0)
+    ds = run(**kw, seed=76, transit_noise=0.5, t_end=90.0)
+    moved = ds.t.values >= 2.0  # the first steps come from t0 / 2 - a few 0.25 s on
+    t, rmsd, rmsd_se = ds.t.values[moved], ds.rmsd.values[moved], ds.rmsd_se.values[moved]
+    assert_within(rmsd, rmsd_se, theory.half_fill_rmsd(t, **PAPER, **kw, transit_noise=0.5))
+    mean = theory.half_fill_mean(t, **PAPER, transit_t0=3.0, transit_noise=0.5)
+    assert_within(ds.mean_dz.values[moved], ds.mean_dz_se.values[moved], mean)
+    with pytest.raises(AssertionError, match="z-score"):
+        assert_within(rmsd, rmsd_se, theory.half_fill_rmsd(t, **PAPER, **kw))
+
+
+@pytest.mark.parametrize("mixing, p_mix", [("partial", 0.4), ("perfect", None), ("none", None)])
+def test_a_step_made_over_a_time_half_fill_closed_form(mixing, p_mix):
+    """Fill 0.5, t_s = 2 s and each step made at a uniform rate over 1.65 s about the middle of t_s (the
+    DEM's rise): booked at every output time it covers, its RMSD and mean are the quadrature over the
+    start's phase of theory.half_fill_ramp. The step made at once (the same run without the width) fails."""
+    kw = dict(mixing=mixing, mixing_p=p_mix, sigma=0.077, transit_t0=2.0, step_offset=0.0075, step_slope=0.28)
+    ds = run(**kw, seed=77, step_width=1.65, dt_out=0.12)
+    moved = ds.t.values > 0.2  # the first steps start at t0 / 2 - 1.65 / 2 = 0.175 s
+    t, rmsd, rmsd_se = ds.t.values[moved], ds.rmsd.values[moved], ds.rmsd_se.values[moved]
+    assert np.all(ds.rmsd.values[~moved] == 0.0)
+    assert_within(rmsd, rmsd_se, theory.half_fill_rmsd(t, **PAPER, **kw, step_width=1.65))
+    mean = theory.half_fill_mean(t, **PAPER, transit_t0=2.0, step_offset=0.0075, step_slope=0.28, step_width=1.65)
+    assert_within(ds.mean_dz.values[moved], ds.mean_dz_se.values[moved], mean)
+    at_once = run(**kw, seed=77, dt_out=0.12)
+    with pytest.raises(AssertionError, match="z-score"):
+        assert_within(rmsd, rmsd_se, at_once.rmsd.values[moved])
+    # the avalanches are counted at the middle of their steps, as without a width
+    np.testing.assert_allclose(ds.avalanches.values, at_once.avalanches.values, atol=3e-3)
+
+
+def test_the_step_line_and_a_coupled_noisy_layer_time_agree_with_the_numpy_reference():
+    """No closed form for a layer time coupled to the collisional step (kappa): at fill 0.26 with partial
+    mixing, the step line and t_s = 0.5 s + 13 s/m L + 44 s/m sigma L xi + 0.4 s eta (a DEM's cycles), the
+    kernel and the independent numpy event loop agree within Z sqrt(se1^2 + se2^2); without kappa and the
+    noise they do not."""
+    p = mc.MonteCarloParams(
+        0.26, 7.5, 28.0, "partial", 0.077, 50_000, 78, 60.0, 1.0, mixing_p=0.3, transit_t0=0.5,
+        transit_slope=13.0, transit_kappa=44.0, transit_noise=0.4, step_offset=0.0075, step_slope=0.28,
+    )  # fmt: skip
+    a = mc.summarise(kernel.moments(p), p.particles)
+    b = mc.summarise(reference.power_sums_numpy(p), p.particles)
+    for name in ("rmsd", "mean_dz"):
+        se = np.hypot(a[f"{name}_se"], b[f"{name}_se"])[1:]
+        assert_within(a[name][1:] - b[name][1:], se, 0.0)
+    c = mc.summarise(kernel.moments(dataclasses.replace(p, transit_kappa=0.0, transit_noise=0.0)), p.particles)
+    with pytest.raises(AssertionError, match="z-score"):
+        assert_within(a["rmsd"][1:] - c["rmsd"][1:], np.hypot(a["rmsd_se"], c["rmsd_se"])[1:], 0.0)
+
+
+def renewal_velocity(cdf, p):
+    """v = E[dz] / E[t_s + T(w2)] over a cycle drawn by the landing chain's stationary law pi (w uniform within
+    a bin, so E[w1 + w2] = 2 pi . w_mid; T averaged over each bin by a midpoint rule of 200 nodes; E[xi] = 0),
+    the mean velocity of a stationary run."""
+    n = cdf.shape[0]
+    W = geometry.half_chord(p.depth, p.radius)
+    pi = landing.stationary_law(cdf)
+    chord = 2.0 * float(pi @ ((np.arange(n) + 0.5) / n * W))
+    nodes = (np.arange(n)[:, None] + (np.arange(200) + 0.5) / 200) / n * W
+    arc = float(pi @ (2.0 * np.arctan2(nodes, p.radius - p.depth) / (2.0 * math.pi * p.rps)).mean(axis=1))
+    c0, c1, _ = p.step
+    return (c0 + c1 * chord) / (p.transit_t0 + p.transit_slope * chord + arc)
+
+
+def test_the_renewal_start_is_stationary_from_t_0(tmp_path):
+    """start renewal: a particle anywhere in a cycle drawn by its length, the layer included, so the run is
+    stationary at once: <z(t)> = v t and the avalanche count t / E[cycle] from t = 0 on (a stationary marked
+    point process), with a noisy, coupled layer time and a step width. The stationary start (nobody in the
+    layer at t = 0) lags by about t_s / 2 and fails."""
+    table = write_table(tmp_path / "t.nc", perfect_table(20) * 0.5 + diagonal_table(20) * 0.5)
+    p = mc.MonteCarloParams(
+        0.3, 7.5, 28.0, "tabulated", 0.077, 100_000, 79, 12.0, 0.12, landing_table=table, transit_t0=2.0,
+        transit_slope=5.0, transit_kappa=20.0, transit_noise=0.2, step_offset=0.005, step_slope=0.28,
+        step_width=1.0, start="renewal",
+    )  # fmt: skip
+    ds = mc.simulate(**dataclasses.asdict(p))
+    v = renewal_velocity(landing.read_landing_cdf(table), p)
+    t = ds.t.values[1:]
+    assert_within(ds.mean_dz.values[1:], ds.mean_dz_se.values[1:], v * t)
+    stationary = mc.simulate(**{**dataclasses.asdict(p), "start": "stationary"})
+    with pytest.raises(AssertionError, match="z-score"):
+        assert_within(stationary.mean_dz.values[1:], np.hypot(stationary.mean_dz_se, ds.mean_dz_se)[1:], v * t)
+
+
 @pytest.mark.parametrize("fill", [0.5, 0.3])
 def test_a_cycle_shorter_than_its_arc_agrees_with_the_numpy_reference(fill):
     """Partial mixing with t_s = -1 s + 10 s/m (w1 + w2) < 0 on every chord (no closed form: the count
@@ -312,6 +418,14 @@ GOOD = {**MC_GOOD, "mixing": "partial", "mixing_p": 0.5}
         ),
         (dict(transit_t0=-2e6), r"^transit_t0 = -2000000.0 is out of range: allowed \[-1e\+06, 1e\+06\] \[s\]"),
         (dict(transit_slope=float("nan")), r"^transit_slope = nan is not finite"),
+        (dict(transit_noise=-0.1), r"^transit_noise = -0.1 is out of range: allowed \[0, 1e\+06\] \[s\]"),
+        (dict(step_width=float("inf")), r"^step_width = inf is not finite"),
+        (dict(step_width=-1.0), r"^step_width = -1.0 is out of range"),
+        (dict(transit_kappa=2e6), r"^transit_kappa = 2000000.0 is out of range"),
+        (dict(step_offset=-2e6), r"^step_offset = -2000000.0 is out of range: allowed \[-1e\+06, 1e\+06\] \[m\]"),
+        (dict(step_slope=float("nan")), r"^step_slope = nan is not finite"),
+        (dict(start="renewal"), r"^start = 'renewal' is out of range: allowed only with mixing tabulated"),
+        (dict(start="warm"), r"^start = 'warm' is not a choice: allowed one of bed, stationary, renewal"),
     ],
 )
 def test_bad_mixing_and_layer_inputs_are_refused_with_their_name(change, message):

@@ -211,6 +211,24 @@ def test_a_time_in_the_layer_moves_the_exit_to_the_crossing_on_the_way_through_i
     assert np.all(times[np.isfinite(times)] > plain[np.isfinite(times)])
 
 
+def test_a_step_width_moves_the_exit_to_the_crossing_within_the_step():
+    """A step made at a uniform rate over ``step_width`` w about the middle of a constant t_s = t0 crosses L
+    a share f = (L - z_before) / dz of the way: t_exit(w) = t_m + t0 / 2 + w (f - 1/2), linear in w with a
+    slope f - 1/2 in [-1/2, 1/2] per particle; at w = t0 it is the passage through the layer of the test
+    above (the same motion, to rounding)."""
+    t0, length, n = 0.7, 0.3, 300
+    base = dict(fill=0.5, mixing="none", particles=n, lengths=(length,), transit_t0=t0)
+    layer = rtd.first_passage(params(**base))[:, 0]
+    by_width = [rtd.first_passage(params(**base, step_width=w))[:, 0] for w in (0.2, 0.45, t0)]
+    np.testing.assert_allclose(by_width[2], layer, rtol=1e-12)
+    out = np.isfinite(layer)
+    assert out.sum() > n // 2 and np.all(np.isfinite(by_width[0]) == out)
+    t02, t045, t07 = (x[out] for x in by_width)
+    slope_a, slope_b = (t045 - t02) / 0.25, (t07 - t045) / 0.25
+    np.testing.assert_allclose(slope_a, slope_b, atol=1e-9)
+    assert np.all(np.abs(slope_a) <= 0.5 + 1e-9) and np.ptp(slope_a) > 0.5
+
+
 def test_partial_mixing_at_p_1_and_0_are_perfect_and_none_and_bad_mixing_options_are_refused():
     for p_mix, same in ((1.0, "perfect"), (0.0, "none")):
         partial = rtd.first_passage(params(mixing="partial", mixing_p=p_mix, sigma=paper.SIGMA, particles=500))

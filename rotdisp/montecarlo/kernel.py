@@ -5,8 +5,11 @@ time in the flowing layer) and the algorithm (difference-array accumulation, one
 per particle, a fixed number of chunks). The pieces of one avalanche are small inlined functions
 that other event loops can reuse: :func:`initial_position` (a start uniform over the bed),
 :func:`stationary_position` (a start in the landing table's stationary law), :func:`start_position` (either),
-:func:`avalanche` (landing point and axial step), :func:`landing` (the landing point w2), :func:`layer_time`
-(t_s) and :func:`arc_half_angle` (the rigid-rotation time T(w) = 2 atan2(w, d) / Omega).
+:func:`renewal_position` (a start in its equilibrium renewal state), :func:`cycle` (the avalanche that ends a
+rigid arc: landing point, step and time in the layer), :func:`avalanche` (landing point and axial step),
+:func:`landing` (the landing point w2), :func:`layer_time` and :func:`floored` (t_s), :func:`book` and
+:func:`ramp` (a step into the difference array, at once or over a time) and :func:`arc_half_angle` (the
+rigid-rotation time T(w) = 2 atan2(w, d) / Omega).
 """
 
 from __future__ import annotations
@@ -20,13 +23,15 @@ from rotdisp import (
     geometry,
     kernelcache,  # noqa: F401  (cache invalidation across kernel files; before @njit)
 )
-from rotdisp.montecarlo.params import MIXING, N_CHUNKS, MonteCarloParams
+from rotdisp.montecarlo.params import MIXING, N_CHUNKS, START, MonteCarloParams
 from rotdisp.montecarlo.rng import normal, stream, uniform
 
 #: the mixing models' codes in the kernel: their index in MIXING
 MODE_PERFECT, MODE_NONE, MODE_PARTIAL, MODE_TABULATED = (
     MIXING.index(m) for m in ("perfect", "none", "partial", "tabulated")
 )
+#: the renewal start's code in the kernel: its index in START
+START_RENEWAL = START.index("renewal")
 #: the landing table passed when the model has none (never read)
 NO_TABLE = np.zeros((1, 2))
 #: the start table passed for the start uniform over the bed (a stationary start's has n2 + 1 > 1 entries)
@@ -124,18 +129,22 @@ def landing(s, w1, W, mode, p_mix, cdf):
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def layer_time(w1, w2, t0, slope, shorter_arc):
-    """Time in the flowing layer of an avalanche from w1 to w2: t_s = t0 + slope (w1 + w2) [s], floored
-    at -``shorter_arc`` / 2, the shorter of the rigid arcs T(w1), T(w2) halved (:mod:`rotdisp.montecarlo`:
-    it keeps a particle's steps in order; a t_s >= 0 is never changed).
+def floored(t_s, shorter_arc):
+    """A time in the layer t_s [s] floored at -``shorter_arc`` / 2, the shorter of the rigid arcs T(w1), T(w2)
+    halved (:mod:`rotdisp.montecarlo`: it keeps a particle's steps in order; a t_s >= 0 is never changed).
 
     The floor is taken in a branch, not as ``max(t_s, -shorter_arc / 2)``: the select made the event
     loop's clock wait for T(w2) at every avalanche and the kernel 1.6x slower, also with t_s = 0
     (``benchmarks/mc_throughput.py``, docs/performance.md); the branch gives the same numbers."""
-    t_s = t0 + slope * (w1 + w2)
     if t_s < 0.0:
         t_s = max(t_s, -0.5 * shorter_arc)
     return t_s
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def layer_time(w1, w2, t0, slope, shorter_arc):
+    """Time in the flowing layer of an avalanche from w1 to w2: t_s = t0 + slope (w1 + w2) [s], :func:`floored`."""
+    return floored(t0 + slope * (w1 + w2), shorter_arc)
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -192,21 +201,109 @@ def start_position(s, radius, d, W, omega, weights):
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def avalanche(s, w1, W, tan_a, sigma, mode, p_mix, cdf):
-    """One avalanche from A at w1: (s, w2, dz, moved), the landing point (:func:`landing`), the
-    axial step (Eq. 7 plus the collisional term sigma (w1 + w2) xi) and whether w2 was redrawn."""
+def avalanche(s, w1, W, c0, c1, sigma, mode, p_mix, cdf):
+    """One avalanche from A at w1: (s, w2, dz, extra, moved), the landing point (:func:`landing`), the
+    axial step dz = c0 + c1 (w1 + w2) + extra, its collisional part extra = sigma (w1 + w2) xi (Eq. 7
+    with c0 = 0, c1 = tan alpha) and whether w2 was redrawn."""
     s, w2, moved = landing(s, w1, W, mode, p_mix, cdf)
     span = w1 + w2
-    dz = tan_a * span
+    dz = c0 + c1 * span
+    extra = 0.0
     if sigma > 0.0:
         s, xi = normal(s)
-        dz += sigma * span * xi
-    return s, w2, dz, moved
+        extra = sigma * span * xi
+        dz += extra
+    return s, w2, dz, extra, moved
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def cycle(s, w1, period, d, W, two_over_omega, step, timing, mode, p_mix, cdf):
+    """The avalanche that ends a rigid arc of ``period`` [s] at A (w1): (s, w2, dz, t_s, landed), the landing
+    point and axial step (:func:`avalanche`, ``step`` = (c0, c1, sigma)), the time in the layer
+    t_s = t0 + slope (w1 + w2) + kappa extra + noise eta (``timing`` = (t0, slope, kappa, noise, width);
+    eta ~ N(0, 1) drawn only where noise > 0), :func:`floored`, and the landing arc T(w2) [s]."""
+    s, w2, dz, extra, moved = avalanche(s, w1, W, step[0], step[1], step[2], mode, p_mix, cdf)
+    landed = two_over_omega * arc_half_angle(w2, d) if moved else period
+    t_s = timing[0] + timing[1] * (w1 + w2)
+    if timing[2] != 0.0:
+        t_s += timing[2] * extra
+    if timing[3] > 0.0:
+        s, eta = normal(s)
+        t_s += timing[3] * eta
+    return s, w2, dz, floored(t_s, min(period, landed)), landed
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def renewal_position(s, d, W, omega, law, step, timing, mode, p_mix, cdf, longest):
+    """A particle's start in the landing chain's equilibrium renewal state (``start = "renewal"``):
+    (s, w1, t, T(w1), w2, dz, t_s, T(w2)), the avalanche in progress from w1 to w2 that took off at t <= 0.
+
+    A cycle (the layer from w1, then the rigid arc of w2) is drawn with the probability pi(w1) P(w2 | w1)
+    of its landing points (``law``: the cumulative (n2 + 1,) of pi; w1 uniform in its bin) and kept with
+    probability (t_s + T(w2)) / ``longest`` (rejection by its length: the cycle that covers a fixed
+    time), and the particle is a time uniform on [0, t_s + T(w2)) past its take-off."""
+    n2 = law.shape[0] - 1
+    two_over_omega = 2.0 / omega
+    while True:
+        s, u = uniform(s)
+        k = search_bin(law, u)
+        s, v = uniform(s)
+        w1 = W * (k + v) / n2
+        period = two_over_omega * arc_half_angle(w1, d)
+        s, w2, dz, t_s, landed = cycle(s, w1, period, d, W, two_over_omega, step, timing, mode, p_mix, cdf)
+        s, a = uniform(s)
+        if a * longest <= t_s + landed:
+            break
+    s, u = uniform(s)
+    return s, w1, -u * (t_s + landed), period, w2, dz, t_s, landed
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def book(acc, j, z, zn, dz, count):
+    """Add a particle's move from z to zn (dz = zn - z, as drawn) and ``count`` avalanches to bin j of the
+    difference array ``acc`` (n_times, 5): dz, zn^p - z^p (p = 2..4), count."""
+    z2 = z * z
+    zn2 = zn * zn
+    acc[j, 0] += dz
+    acc[j, 1] += zn2 - z2
+    acc[j, 2] += zn2 * zn - z2 * z
+    acc[j, 3] += zn2 * zn2 - z2 * z2
+    acc[j, 4] += count
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def ramp(acc, z, dz, t_a, width, dt_out, n_times):
+    """A step dz made at a uniform rate over [t_a, t_a + width] (width > 0), booked at every output time
+    it covers, its avalanche counted at the middle; returns the new z. The part before t = 0 is not
+    counted (z(0) is the position then), a step over by t = 0 not at all."""
+    t_b = t_a + width
+    if t_b < 0.0:
+        return z
+    inv_dt = 1.0 / dt_out
+    t_first = max(t_a, 0.0)
+    rate = dz / width
+    base = z - rate * (t_first - t_a)  # the path through z at t_first
+    j = int(math.ceil(t_first * inv_dt))
+    z_at = z
+    while j < n_times and j * dt_out < t_b:
+        z_j = base + rate * (j * dt_out - t_a)
+        book(acc, j, z_at, z_j, z_j - z_at, 0.0)
+        z_at = z_j
+        j += 1
+    z_end = base + dz
+    if j < n_times:  # the first output time at or after t_b
+        book(acc, j, z_at, z_end, z_end - z_at, 0.0)
+    middle = t_a + 0.5 * width
+    if middle >= 0.0:
+        jm = int(math.ceil(middle * inv_dt))
+        if jm < n_times:
+            acc[jm, 4] += 1.0
+    return z_end
 
 
 @njit(cache=True, parallel=True, error_model="numpy")
 def _power_sums(
-    n_particles, seed, radius, d, W, tan_a, sigma, mode, p_mix, cdf, start, t0, slope, omega, dt_out, n_times
+    n_particles, seed, radius, d, W, step, timing, mode, p_mix, cdf, start_kind, start, longest, omega, dt_out, n_times
 ):
     """Power sums S_p(t_j) = sum_i z_i(t_j)^p, p = 1..4, and the number of avalanches up to t_j,
     as an (n_times, 5) array.
@@ -214,47 +311,90 @@ def _power_sums(
     An avalanche that leaves the bed at time t is booked at t + t_s / 2, the middle of its time
     t_s in the layer, and the particle rejoins rigid rotation at t + t_s; with t_s = 0 this is
     the instantaneous avalanche (t + 0.0 is t exactly, so the numbers are those of t_s = 0). A
-    negative t_s (a cycle shorter than its rigid arc, :func:`layer_time`) can book a particle's first
-    step before t = 0: it is not counted, and z(0) is the position after it. ``start``: the start's
-    table (:func:`start_position`)."""
+    negative t_s (a cycle shorter than its rigid arc, :func:`floored`) can book a particle's first
+    step before t = 0: it is not counted, and z(0) is the position after it. With a step width
+    (``timing[4]`` > 0) the step is made over that time instead (:func:`ramp`), centred on the middle
+    of t_s and starting no earlier than the previous one ended. ``step``, ``timing``: :func:`cycle`;
+    ``start_kind``: the index of the start in :data:`~rotdisp.montecarlo.params.START`, ``start`` its
+    table (:func:`start_weights`), ``longest`` the renewal start's bound on a cycle (:func:`longest_cycle`)."""
     acc = np.zeros((N_CHUNKS, n_times, 5))
     t_last = (n_times - 1) * dt_out
     inv_dt = 1.0 / dt_out
     two_over_omega = 2.0 / omega
+    width = timing[4]
     for c in prange(N_CHUNKS):
         lo = c * n_particles // N_CHUNKS
         hi = (c + 1) * n_particles // N_CHUNKS
+        acc_c = acc[c]
         for i in range(lo, hi):
-            s, w1, t, period = start_position(stream(seed, i), radius, d, W, omega, start)
+            s = stream(seed, i)
+            if start_kind == START_RENEWAL:  # the first avalanche is the one in progress
+                s, w1, t, period, w2, dz, t_s, landed = renewal_position(
+                    s, d, W, omega, start, step, timing, mode, p_mix, cdf, longest
+                )
+            else:
+                s, w1, t, period = start_position(s, radius, d, W, omega, start)
+                s, w2, dz, t_s, landed = cycle(s, w1, period, d, W, two_over_omega, step, timing, mode, p_mix, cdf)
             z = 0.0
+            t_free = -np.inf  # when the previous step's motion ended (a step width)
             while True:  # until a step is booked after t_last (with t_s < 0 that may be one taking off later)
-                s, w2, dz, moved = avalanche(s, w1, W, tan_a, sigma, mode, p_mix, cdf)
-                landed = two_over_omega * arc_half_angle(w2, d) if moved else period
-                t_s = layer_time(w1, w2, t0, slope, min(period, landed))
-                t_book = t + 0.5 * t_s
-                if t_book > t_last:
-                    break
-                if t_book >= 0.0:  # a step booked before t = 0 (t_s < 0) precedes the observation
-                    zn = z + dz
-                    j = min(int(math.ceil(t_book * inv_dt)), n_times - 1)
-                    z2 = z * z
-                    zn2 = zn * zn
-                    acc[c, j, 0] += dz
-                    acc[c, j, 1] += zn2 - z2
-                    acc[c, j, 2] += zn2 * zn - z2 * z
-                    acc[c, j, 3] += zn2 * zn2 - z2 * z2
-                    acc[c, j, 4] += 1.0
-                    z = zn
+                if width > 0.0:
+                    t_a = max(t + 0.5 * (t_s - width), t_free)
+                    if t_a > t_last:
+                        break
+                    t_free = t_a + width
+                    z = ramp(acc_c, z, dz, t_a, width, dt_out, n_times)
+                else:
+                    t_book = t + 0.5 * t_s
+                    if t_book > t_last:
+                        break
+                    if t_book >= 0.0:  # a step booked before t = 0 (t_s < 0) precedes the observation
+                        zn = z + dz
+                        book(acc_c, min(int(math.ceil(t_book * inv_dt)), n_times - 1), z, zn, dz, 1.0)
+                        z = zn
                 period = landed
                 t += t_s
                 t += period
                 w1 = w2
+                s, w2, dz, t_s, landed = cycle(s, w1, period, d, W, two_over_omega, step, timing, mode, p_mix, cdf)
     out = np.zeros((n_times, 5))
     for c in range(N_CHUNKS):
         out += acc[c]
     for j in range(1, n_times):
         out[j] += out[j - 1]
     return out
+
+
+def longest_cycle(p: MonteCarloParams, d: float, W: float) -> float:
+    """A bound [s] on a cycle t_s + T(w2) for the renewal start's rejection (:func:`renewal_position`): the
+    longest arc T(W), the layer time's line at its longest, and six standard deviations of its noise and
+    of its share kappa sigma (w1 + w2) xi of the step (a longer draw, probability below 2e-9, is kept
+    with probability 1 instead of its length's)."""
+    t0, slope, kappa, noise, _ = p.timing
+    arc = math.atan2(W, d) / (math.pi * p.rps)
+    return arc + max(0.0, t0, t0 + 2.0 * slope * W) + 6.0 * (noise + abs(kappa) * p.sigma * 2.0 * W)
+
+
+def kernel_inputs(p: MonteCarloParams, cdf: np.ndarray | None) -> tuple:
+    """The arguments the event loops share, after ``n_particles, seed``: (radius, d, W, step, timing, mode,
+    p_mix, cdf, start_kind, start, longest, omega) of the run ``p`` with the landing table ``cdf``."""
+    h = p.depth
+    d = p.radius - h
+    W = geometry.half_chord(h, p.radius)
+    return (
+        p.radius,
+        d,
+        W,
+        p.step,
+        p.timing,
+        MIXING.index(p.mixing),
+        0.0 if p.mixing_p is None else p.mixing_p,
+        NO_TABLE if cdf is None else np.ascontiguousarray(cdf, dtype=np.float64),
+        START.index(p.start),
+        start_weights(p.start, cdf, d, W, p.landing_table),
+        longest_cycle(p, d, W),
+        2.0 * math.pi * p.rps,
+    )
 
 
 def moments(p: MonteCarloParams, cdf: np.ndarray | None = None) -> np.ndarray:
@@ -265,35 +405,15 @@ def moments(p: MonteCarloParams, cdf: np.ndarray | None = None) -> np.ndarray:
         from rotdisp.montecarlo.landing import read_landing_cdf
 
         cdf = read_landing_cdf(p.landing_table, p.landing_variable)
-    h = p.depth
-    d = p.radius - h
-    W = geometry.half_chord(h, p.radius)
-    start = start_weights(p.start, cdf, d, W, p.landing_table)
-    return _power_sums(
-        p.particles,
-        p.seed,
-        p.radius,
-        d,
-        W,
-        p.tan_alpha,
-        p.sigma,
-        MIXING.index(p.mixing),
-        0.0 if p.mixing_p is None else p.mixing_p,
-        NO_TABLE if cdf is None else np.ascontiguousarray(cdf, dtype=np.float64),
-        start,
-        p.transit_t0,
-        p.transit_slope,
-        2.0 * math.pi * p.rps,
-        p.dt_out,
-        p.n_times,
-    )
+    return _power_sums(p.particles, p.seed, *kernel_inputs(p, cdf), p.dt_out, p.n_times)
 
 
 def start_weights(start: str, cdf: np.ndarray | None, d: float, W: float, source: str | None = None) -> np.ndarray:
-    """The table that :func:`start_position` takes for ``start`` ("bed" or "stationary", the latter
-    of the landing table ``cdf``: :func:`rotdisp.montecarlo.landing.start_table`)."""
+    """The table of the start ``start``: :data:`BED_START` for "bed" (:func:`start_position`), the stationary
+    start's weights for "stationary" (:func:`rotdisp.montecarlo.landing.start_table`) and the cumulative
+    stationary law of the landing points for "renewal" (:func:`renewal_position`), of the landing table ``cdf``."""
     if start == "bed":
         return BED_START
-    from rotdisp.montecarlo.landing import start_table
+    from rotdisp.montecarlo.landing import renewal_table, start_table
 
-    return start_table(cdf, d, W, str(source))
+    return (start_table if start == "stationary" else renewal_table)(cdf, d, W, str(source))

@@ -156,9 +156,10 @@ class ResidenceParams:
         as :class:`~rotdisp.montecarlo.params.MonteCarloParams`, validated by it (its ranges, its
         rules for the mixing models: ``mixing_p`` with and only with partial, ``landing_table``
         with and only with tabulated)
-    landing_variable, transit_t0, transit_slope, start
+    landing_variable, transit_t0, transit_slope, start, step_offset, step_slope, transit_kappa, transit_noise, step_width
         as :class:`~rotdisp.montecarlo.params.MonteCarloParams`: the landing table's variable, the
-        time in the flowing layer t_s = t0 + slope (w1 + w2), the particles' start
+        time in the flowing layer t_s = t0 + slope (w1 + w2) (+ kappa sigma (w1 + w2) xi + noise eta), the
+        particles' start, the axial step c0 + c1 (w1 + w2) + sigma (w1 + w2) xi and the time it is made over
     lengths : tuple of float
         kiln lengths L_k [m], ascending, each > 0, at most :data:`MAX_LENGTHS`
     theta_max : float
@@ -188,6 +189,11 @@ class ResidenceParams:
     transit_slope: float = 0.0
     landing_variable: str = LANDING_VARIABLE
     start: str = "bed"
+    step_offset: float = 0.0
+    step_slope: float | None = None
+    transit_kappa: float = 0.0
+    transit_noise: float = 0.0
+    step_width: float = 0.0
 
     def __post_init__(self):
         lengths = tuple(float(x) for x in self.lengths)

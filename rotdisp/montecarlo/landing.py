@@ -117,6 +117,17 @@ def start_table(cdf: np.ndarray, d: float, W: float, source: str = "table") -> n
     return out
 
 
+def renewal_table(cdf: np.ndarray, d: float, W: float, source: str = "table") -> np.ndarray:
+    """The cumulative stationary law (n2 + 1,) of the landing points of ``cdf``, from which the renewal start
+    draws a cycle's w1 (:func:`rotdisp.montecarlo.kernel.renewal_position`; ``d``, ``W`` as :func:`start_table`
+    takes them, unused)."""
+    pi = stationary_law(cdf, source)
+    out = np.zeros(pi.size + 1)
+    out[1:] = np.cumsum(pi)
+    out[-1] = 1.0
+    return out
+
+
 def read_landing_cdf(path: str | PathLike, variable: str = VARIABLE) -> np.ndarray:
     """:func:`landing_cdf` of the table ``variable`` (default ``landing_density``; a DEM point file also
     has the cycles' ``cycle_landing_density``, :mod:`rotdisp.dem.cycles`) in the NetCDF file ``path``."""

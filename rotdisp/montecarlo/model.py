@@ -61,6 +61,11 @@ def simulate(
     transit_slope: float = 0.0,
     landing_variable: str = LANDING_VARIABLE,
     start: str = "bed",
+    step_offset: float = 0.0,
+    step_slope: float | None = None,
+    transit_kappa: float = 0.0,
+    transit_noise: float = 0.0,
+    step_width: float = 0.0,
 ) -> xr.Dataset:
     """Run the Monte Carlo model and return RMSD(t) and the mean displacement as an xarray Dataset.
 
@@ -69,8 +74,10 @@ def simulate(
     coordinate ``t`` [s], auxiliary coordinate ``tn`` (revolutions), and the inputs, ``tan_alpha``,
     the bed depth and the Froude number as attributes. Warns when the Froude number is outside
     the rolling-mode range. ``mixing_p`` (partial), ``landing_table`` (tabulated) and the time in
-    the flowing layer t_s = ``transit_t0`` + ``transit_slope`` (w1 + w2) [s] and the ``start`` as in
-    :mod:`rotdisp.montecarlo`.
+    the flowing layer t_s = ``transit_t0`` + ``transit_slope`` (w1 + w2) [s] (with its coupling
+    ``transit_kappa`` [s/m] to the collisional step and its noise ``transit_noise`` [s]), the ``start``,
+    the step's line ``step_offset`` [m] + ``step_slope`` (w1 + w2) and the time ``step_width`` [s] it
+    is made over as in :mod:`rotdisp.montecarlo`.
     """
     return run(
         MonteCarloParams(
@@ -91,6 +98,11 @@ def simulate(
             transit_slope,
             landing_variable,
             start,
+            step_offset,
+            step_slope,
+            transit_kappa,
+            transit_noise,
+            step_width,
         )
     )
 

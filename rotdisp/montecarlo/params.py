@@ -2,7 +2,8 @@
 
 Symbols and units as in :mod:`rotdisp.geometry`: fill [1] (Eq. 4), beta and gamma [degree]
 (Eqs. 3, 6), sigma [1] (the collisional constant of Section 2), R [m], n [rev/s], times [s];
-the mixing models and the time in the flowing layer t_s = t0 + slope (w1 + w2) [s] as in
+the mixing models, the axial step Delta z = c0 + c1 (w1 + w2) + sigma (w1 + w2) xi [m] and the time
+in the flowing layer t_s = t0 + slope (w1 + w2) + kappa sigma (w1 + w2) xi + noise eta [s] as in
 :mod:`rotdisp.montecarlo`.
 """
 
@@ -22,7 +23,7 @@ from rotdisp.validation import INT64_MAX, check_at_most, check_fields, param
 #: the mixing models (:mod:`rotdisp.montecarlo`); the kernel knows them by their index here
 MIXING = ("perfect", "none", "partial", "tabulated")
 #: the starts of a run (:mod:`rotdisp.montecarlo`): uniform over the bed, or the landing table's stationary state
-START = ("bed", "stationary")
+START = ("bed", "stationary", "renewal")
 #: chunks the kernel splits the particles into; fixed so results do not depend on the thread count
 N_CHUNKS = 64
 #: the paper's collisional dispersion constant (Section 2, Fig. 4): :data:`rotdisp.paper.SIGMA`
@@ -39,6 +40,9 @@ MAX_RADIUS = 1e150
 #: avalanche lasts ~1 s), small enough that t + t_s stays a float of the run's precision
 MAX_TRANSIT_S = 1e6
 MAX_TRANSIT_SLOPE = 1e6
+#: largest offset c0 of the axial step [m] and its slope c1 per chord [1]: far beyond any drum's
+MAX_STEP_OFFSET = 1e6
+MAX_STEP_SLOPE = 1e6
 
 
 @dataclass(frozen=True)
@@ -85,8 +89,22 @@ class MonteCarloParams:
         the table's variable in landing_table (mixing tabulated)
     start : str
         "bed" (uniform over the bed's cross-section: the paper's, and the stationary state of perfect,
-        partial and no mixing) or "stationary" (the landing table's stationary state; only with mixing
-        tabulated: :mod:`rotdisp.montecarlo.landing`)
+        partial and no mixing), "stationary" (on the rigid arcs in the landing table's stationary state) or
+        "renewal" (the landing table's equilibrium renewal state: a particle anywhere in its cycle, the
+        flowing layer included); the last two only with mixing tabulated (:mod:`rotdisp.montecarlo`)
+    step_offset : float
+        c0 of the axial step Delta z = c0 + c1 (w1 + w2) + sigma (w1 + w2) xi [m]; 0 is Eq. 7
+    step_slope : float or None
+        c1 of the axial step [1]; None is tan alpha of Eq. 6 (Eq. 7)
+    transit_kappa : float
+        coupling kappa of the time in the layer to the collisional step: t_s gains kappa sigma (w1 + w2) xi
+        (a step longer than its mean takes longer) [s/m]
+    transit_noise : float
+        standard deviation of an independent normal term of t_s, >= 0 [s]
+    step_width : float
+        the axial step is made at a uniform rate over this time, centred on the middle of t_s, >= 0 [s];
+        0 is the step made at once at the middle (a step starts no earlier than the particle's previous
+        one ended)
     """
 
     fill: float = param(
@@ -152,10 +170,47 @@ class MonteCarloParams:
     )
     start: str = param(
         "bed",
-        help="the particles' start: bed (uniform over the bed's cross-section) or stationary (mixing tabulated: "
-        "on the rigid arcs in the landing table's stationary law, a uniform phase)",
+        help="the particles' start: bed (uniform over the bed's cross-section), stationary (mixing tabulated: "
+        "on the rigid arcs in the landing table's stationary law, a uniform phase) or renewal (mixing tabulated: "
+        "anywhere in a cycle drawn by its length, the flowing layer included)",
         kind=str,
         choices=START,
+    )
+    step_offset: float = param(
+        0.0,
+        help="axial step Delta z = c0 + c1 (w1 + w2) + sigma (w1 + w2) xi: c0 (0: Eq. 7)",
+        unit="m",
+        lo=-MAX_STEP_OFFSET,
+        hi=MAX_STEP_OFFSET,
+    )
+    step_slope: float | None = param(
+        None,
+        help="axial step Delta z = c0 + c1 (w1 + w2) + sigma (w1 + w2) xi: c1",
+        lo=-MAX_STEP_SLOPE,
+        hi=MAX_STEP_SLOPE,
+        nullable=True,
+        none_text="unset: tan alpha of Eq. 6",
+    )
+    transit_kappa: float = param(
+        0.0,
+        help="time in the flowing layer: t_s gains kappa sigma (w1 + w2) xi, the collisional step's share",
+        unit="s/m",
+        lo=-MAX_TRANSIT_SLOPE,
+        hi=MAX_TRANSIT_SLOPE,
+    )
+    transit_noise: float = param(
+        0.0,
+        help="time in the flowing layer: standard deviation of an independent normal term of t_s",
+        unit="s",
+        lo=0.0,
+        hi=MAX_TRANSIT_S,
+    )
+    step_width: float = param(
+        0.0,
+        help="the axial step made at a uniform rate over this time, centred on the middle of t_s (0: at once)",
+        unit="s",
+        lo=0.0,
+        hi=MAX_TRANSIT_S,
     )
 
     def __post_init__(self):
@@ -187,7 +242,7 @@ class MonteCarloParams:
             raise ValueError(
                 f"landing_variable = {self.landing_variable!r} is out of range: allowed only with mixing tabulated"
             )
-        if self.start == "stationary" and self.mixing != "tabulated":
+        if self.start != "bed" and self.mixing != "tabulated":
             raise ValueError(
                 f"start = {self.start!r} is out of range: allowed only with mixing tabulated (with {self.mixing} "
                 "mixing the start uniform over the bed is already stationary: start = bed)"
@@ -216,3 +271,13 @@ class MonteCarloParams:
     def tan_alpha(self) -> float:
         """tan alpha of Eq. 6 [1]."""
         return geometry.tan_alpha(self.beta, self.gamma)
+
+    @property
+    def step(self) -> tuple[float, float, float]:
+        """(c0 [m], c1 [1], sigma [1]) of the axial step Delta z = c0 + c1 (w1 + w2) + sigma (w1 + w2) xi."""
+        return (self.step_offset, self.tan_alpha if self.step_slope is None else self.step_slope, self.sigma)
+
+    @property
+    def timing(self) -> tuple[float, float, float, float, float]:
+        """(t0 [s], slope [s/m], kappa [s/m], noise [s], step width [s]) of the time in the layer and the step's motion."""
+        return (self.transit_t0, self.transit_slope, self.transit_kappa, self.transit_noise, self.step_width)

@@ -20,11 +20,13 @@ def power_sums_numpy(p: MonteCarloParams) -> np.ndarray:
     One iteration advances every particle still inside the time window by one avalanche. It uses
     numpy's PCG64 generator instead of the per-particle streams, so it is an independent
     implementation (tests compare the two statistically) and the baseline of
-    ``benchmarks/mc_throughput.py``. Mixing perfect, none and partial, with the time in the layer;
-    not tabulated (``ValueError``).
+    ``benchmarks/mc_throughput.py``. Mixing perfect, none and partial, with the time in the layer (its
+    noise and coupling kappa) and the step line; not tabulated, a step width or a renewal start (``ValueError``).
     """
     if p.mixing == "tabulated":
         raise ValueError("mixing = 'tabulated' is not one of the reference's perfect, none, partial")
+    if p.step_width > 0.0:
+        raise ValueError(f"step_width = {p.step_width!r} s: the reference makes every step at once")
     rng = np.random.default_rng(p.seed)
     n, R = p.particles, p.radius
     h = p.depth
@@ -43,7 +45,11 @@ def power_sums_numpy(p: MonteCarloParams) -> np.ndarray:
     sums = np.zeros((p.n_times, 5))
     t_last = (p.n_times - 1) * p.dt_out
     # the earliest a step can be booked after its take-off t: t + min(t_s) / 2 (t_s < 0: a short cycle)
-    early = 0.5 * max(min(0.0, p.transit_t0 + min(0.0, p.transit_slope) * 2.0 * W), -0.5 * math.pi / omega)
+    # (the floor -T / 2 >= -pi / (2 Omega) where a noise or kappa makes t_s unbounded below)
+    low = p.transit_t0 + min(0.0, p.transit_slope) * 2.0 * W
+    if p.transit_noise > 0.0 or (p.transit_kappa != 0.0 and p.sigma > 0.0):
+        low = -math.inf
+    early = 0.5 * max(min(0.0, low), -0.5 * math.pi / omega)
     live = np.flatnonzero(t + early <= t_last)
     while live.size:
         wa = w1[live]
@@ -54,11 +60,14 @@ def power_sums_numpy(p: MonteCarloParams) -> np.ndarray:
         else:
             wb = wa
         span = wa + wb
-        dz = p.tan_alpha * span
-        if p.sigma > 0.0:
-            dz = dz + p.sigma * span * rng.standard_normal(live.size)
+        c0, c1, sigma = p.step
+        extra = sigma * span * rng.standard_normal(live.size) if sigma > 0.0 else np.zeros(live.size)
+        dz = c0 + c1 * span + extra
         arc_a, arc_b = 2.0 * np.arctan2(wa, d) / omega, 2.0 * np.arctan2(wb, d) / omega
-        t_s = np.maximum(p.transit_t0 + p.transit_slope * span, -0.5 * np.minimum(arc_a, arc_b))
+        t_s = p.transit_t0 + p.transit_slope * span + p.transit_kappa * extra
+        if p.transit_noise > 0.0:
+            t_s = t_s + p.transit_noise * rng.standard_normal(live.size)
+        t_s = np.maximum(t_s, -0.5 * np.minimum(arc_a, arc_b))
         booked = t[live] + 0.5 * t_s <= t_last  # the step at the middle of the passage
         live, wa, wb, dz, t_s, arc_b = live[booked], wa[booked], wb[booked], dz[booked], t_s[booked], arc_b[booked]
         seen = t[live] + 0.5 * t_s >= 0.0  # a step booked before t = 0 (t_s < 0) is not counted

@@ -76,9 +76,8 @@ from rotdisp import (
 )
 from rotdisp.io import provenance
 from rotdisp.montecarlo import theory
-from rotdisp.montecarlo.kernel import NO_TABLE, arc_half_angle, avalanche, layer_time, start_position, start_weights
+from rotdisp.montecarlo.kernel import START_RENEWAL, cycle, kernel_inputs, renewal_position, start_position
 from rotdisp.montecarlo.kiln import ResidenceParams
-from rotdisp.montecarlo.params import MIXING
 from rotdisp.montecarlo.rng import stream
 from rotdisp.points.contract import RTD_PROFILES
 from rotdisp.validation import check_range
@@ -86,69 +85,68 @@ from rotdisp.validation import check_range
 
 @njit(cache=True, parallel=True, error_model="numpy")
 def exit_times(
-    n_particles, seed, radius, d, W, tan_a, sigma, mode, p_mix, cdf, start, t0, slope, omega, lengths, t_max
+    n_particles, seed, radius, d, W, step, timing, mode, p_mix, cdf, start_kind, start, longest, omega, lengths, t_max
 ):
     """First-passage times [s] of z through each of ``lengths`` (ascending) for every particle,
-    shape (N, K); +inf for a particle that has not passed by t_max (module docstring). ``mode``,
-    ``p_mix``, ``cdf``: the mixing model as :func:`~rotdisp.montecarlo.kernel.landing` takes it;
-    ``start``: the start's table (:func:`~rotdisp.montecarlo.kernel.start_position`);
-    ``t0``, ``slope``: the time in the layer (:func:`~rotdisp.montecarlo.kernel.layer_time`)."""
+    shape (N, K); +inf for a particle that has not passed by t_max (module docstring). The
+    arguments from ``radius`` to ``omega`` are those of :func:`rotdisp.montecarlo.kernel._power_sums`
+    (:func:`~rotdisp.montecarlo.kernel.kernel_inputs`)."""
     n_len = lengths.size
     out = np.full((n_particles, n_len), np.inf)
     two_over_omega = 2.0 / omega
+    width = timing[4]
     for i in prange(n_particles):  # each particle its own stream and its own row: any thread count
-        s, w1, t, period = start_position(stream(seed, i), radius, d, W, omega, start)
+        s = stream(seed, i)
+        if start_kind == START_RENEWAL:  # the first avalanche is the one in progress
+            s, w1, t, period, w2, dz, t_s, landed = renewal_position(
+                s, d, W, omega, start, step, timing, mode, p_mix, cdf, longest
+            )
+        else:
+            s, w1, t, period = start_position(s, radius, d, W, omega, start)
+            s, w2, dz, t_s, landed = cycle(s, w1, period, d, W, two_over_omega, step, timing, mode, p_mix, cdf)
         z = 0.0
         k = 0
+        t_free = -np.inf
         while t <= t_max:
-            s, w2, dz, moved = avalanche(s, w1, W, tan_a, sigma, mode, p_mix, cdf)
-            landed = two_over_omega * arc_half_angle(w2, d) if moved else period
-            t_s = layer_time(w1, w2, t0, slope, min(period, landed))
             z_old = z
-            if t + 0.5 * t_s >= 0.0:  # a step booked before t = 0 (t_s < 0) precedes the feed, as in the kernel
-                z = z + dz
-            while k < n_len and z >= lengths[k]:
-                # the avalanche at t lands at or beyond L_k: first passage, on the way through the layer
-                # (a cycle shorter than its arc, t_s < 0: at the step's booking time t + t_s / 2)
-                out[i, k] = t + t_s * ((lengths[k] - z_old) / dz) if t_s > 0.0 else t + 0.5 * t_s
-                k += 1
+            if width > 0.0:  # the step made at a uniform rate over [t_a, t_a + width], its part after t = 0
+                t_a = max(t + 0.5 * (t_s - width), t_free)
+                t_free = t_a + width
+                t_first = max(t_a, 0.0)
+                if t_free > 0.0:
+                    z = z + dz * ((t_free - t_first) / width)
+                while k < n_len and z >= lengths[k]:
+                    out[i, k] = t_first + width * ((lengths[k] - z_old) / dz)
+                    k += 1
+            else:
+                if t + 0.5 * t_s >= 0.0:  # a step booked before t = 0 (t_s < 0) precedes the feed, as in the kernel
+                    z = z + dz
+                while k < n_len and z >= lengths[k]:
+                    # the avalanche at t lands at or beyond L_k: first passage, on the way through the layer
+                    # (a cycle shorter than its arc, t_s < 0: at the step's booking time t + t_s / 2)
+                    out[i, k] = t + t_s * ((lengths[k] - z_old) / dz) if t_s > 0.0 else t + 0.5 * t_s
+                    k += 1
             if k == n_len:
                 break
             period = landed
             t += t_s
             t += period
             w1 = w2
+            s, w2, dz, t_s, landed = cycle(s, w1, period, d, W, two_over_omega, step, timing, mode, p_mix, cdf)
     return out
 
 
 def first_passage(p: ResidenceParams) -> np.ndarray:
     """Run :func:`exit_times` for ``p``: exit times [s], shape (particles, len(lengths)), +inf if not
     out (the landing table of ``mixing = "tabulated"`` read from ``p.landing_table``)."""
-    h = geometry.depth_from_fill(p.fill, p.radius)
+    mc = p.mc_params()
+    cdf = None
     if p.mixing == "tabulated":
         from rotdisp.montecarlo.landing import read_landing_cdf
 
-        cdf = np.ascontiguousarray(read_landing_cdf(p.landing_table, p.landing_variable), dtype=np.float64)
-    else:
-        cdf = NO_TABLE
-    d, W = p.radius - h, geometry.half_chord(h, p.radius)
+        cdf = read_landing_cdf(p.landing_table, p.landing_variable)
     return exit_times(
-        p.particles,
-        p.seed,
-        p.radius,
-        d,
-        W,
-        geometry.tan_alpha(p.beta, p.gamma),
-        p.sigma,
-        MIXING.index(p.mixing),
-        0.0 if p.mixing_p is None else p.mixing_p,
-        cdf,
-        start_weights(p.start, cdf, d, W, p.landing_table),
-        p.transit_t0,
-        p.transit_slope,
-        2.0 * math.pi * p.rps,
-        np.asarray(p.lengths, dtype=np.float64),
-        p.t_max,
+        p.particles, p.seed, *kernel_inputs(mc, cdf), np.asarray(p.lengths, dtype=np.float64), p.t_max
     )
 
 

@@ -148,16 +148,32 @@ def half_fill_rmsd(
     mixing_p: float | None = None,
     transit_t0: float = 0.0,
     transit_slope: float = 0.0,
+    transit_noise: float = 0.0,
+    step_offset: float = 0.0,
+    step_slope: float | None = None,
+    step_width: float = 0.0,
 ):
     """Exact expected RMSD(t) [m^2] of the Monte Carlo model at fill 0.5 (see the module docstring).
 
     ``mixing``: perfect, none or partial (with ``mixing_p``); the time in the layer t_s =
     ``transit_t0`` [s] + ``transit_slope`` [s/m] (w1 + w2), a slope only without mixing (with
-    mixing the count of avalanches depends on the w's and there is no closed form).
+    mixing the count of avalanches depends on the w's and there is no closed form), plus an
+    independent normal term of sd ``transit_noise`` [s] (without a slope; transit_t0 >= 6 transit_noise);
+    the step c0 + c1 (w1 + w2) + sigma (w1 + w2) xi with c0 = ``step_offset`` [m] and c1 =
+    ``step_slope`` (None: tan alpha), made over ``step_width`` [s] (a constant layer time, transit_t0 >=
+    step_width: :func:`half_fill_ramp`).
     """
-    a, layer = _half_fill_args(beta, gamma, mixing, sigma, mixing_p, transit_t0, transit_slope)
+    a, c0, layer = _half_fill_args(
+        beta, gamma, mixing, sigma, mixing_p, transit_t0, transit_slope, transit_noise, step_offset, step_slope
+    )
+    if step_width > 0.0:
+        return half_fill_ramp(
+            t, a, c0, mixing, sigma, radius, rps, mixing_p, transit_t0, transit_slope, transit_noise, step_width
+        )[1]
     if layer:
-        return _half_fill_layer(t, a, mixing, sigma, radius, rps, mixing_p, transit_t0, transit_slope)[1]
+        return _half_fill_layer(
+            t, a, c0, mixing, sigma, radius, rps, mixing_p, transit_t0, transit_slope, transit_noise
+        )[1]
     x = np.asarray(t, dtype=float) * 2.0 * rps  # t / tau, tau = 1 / (2 n)
     K = np.floor(x)
     f = x - K
@@ -170,7 +186,7 @@ def half_fill_rmsd(
             v = R2 * (2.0 * m * m * a * a / 9.0 + 2.0 * m * sigma * sigma)
         return np.where(m >= 1, v, 0.0)
 
-    c = 4.0 * a * radius / 3.0
+    c = c0 + 4.0 * a * radius / 3.0
     return (1.0 - f) * var(K) + f * var(K + 1.0) + f * (1.0 - f) * c * c
 
 
@@ -183,22 +199,41 @@ def half_fill_mean(
     *,
     transit_t0: float = 0.0,
     transit_slope: float = 0.0,
+    transit_noise: float = 0.0,
+    step_offset: float = 0.0,
+    step_slope: float | None = None,
+    step_width: float = 0.0,
 ):
-    """Exact expected mean displacement [m] at fill 0.5: (4 a R / 3) t / tau = bulk_velocity * t
-    without a layer time; (4 a R / 3) E[m(t)] with a constant one ``transit_t0`` [s], for every
-    mixing model; with a ``transit_slope`` [s/m] too, the mean without mixing."""
-    a, layer = _half_fill_args(beta, gamma, "none", 0.0, None, transit_t0, transit_slope)
+    """Exact expected mean displacement [m] at fill 0.5: c t / tau (c = c0 + 4 c1 R / 3, the mean step;
+    bulk_velocity * t for Eq. 7) without a layer time; c E[m(t)] with a constant one ``transit_t0`` [s]
+    (and its noise ``transit_noise`` [s]), for every mixing model; with a ``transit_slope`` [s/m] too,
+    the mean without mixing. ``step_offset``, ``step_slope``, ``step_width``: as :func:`half_fill_rmsd`."""
+    a, c0, layer = _half_fill_args(
+        beta, gamma, "none", 0.0, None, transit_t0, transit_slope, transit_noise, step_offset, step_slope
+    )
+    if step_width > 0.0:
+        return half_fill_ramp(
+            t, a, c0, "none", 0.0, radius, rps, None, transit_t0, transit_slope, transit_noise, step_width
+        )[0]
     if not layer:
-        return bulk_velocity(0.5, beta, gamma, radius, rps) * np.asarray(t, dtype=float)
-    return _half_fill_layer(t, a, "none", 0.0, radius, rps, None, transit_t0, transit_slope)[0]
+        return (c0 + 4.0 * a * radius / 3.0) * 2.0 * rps * np.asarray(t, dtype=float)
+    return _half_fill_layer(t, a, c0, "none", 0.0, radius, rps, None, transit_t0, transit_slope, transit_noise)[0]
 
 
-def _half_fill_args(beta, gamma, mixing, sigma, mixing_p, transit_t0, transit_slope):
-    """tan alpha and whether the general (layer-time) form is needed, after checking the inputs."""
+#: the closed form with a noisy layer time neglects a step booked before t = 0 or out of order, which needs
+#: the noise beyond this many standard deviations (transit_t0 >= NOISE_MARGIN transit_noise: probability < 1e-9)
+NOISE_MARGIN = 6.0
+
+
+def _half_fill_args(beta, gamma, mixing, sigma, mixing_p, transit_t0, transit_slope, noise, step_offset, step_slope):
+    """c1 (tan alpha unless ``step_slope``), c0 and whether the general (layer-time) form is needed, after
+    checking the inputs."""
     check_choice("mixing", mixing, ("perfect", "none", "partial"))
     check_range("sigma", sigma, 0.0)
     check_range("transit_t0", transit_t0, unit="s")
     check_range("transit_slope", transit_slope, unit="s/m")
+    check_range("transit_noise", noise, 0.0, unit="s")
+    check_range("step_offset", step_offset, unit="m")
     if (mixing == "partial") != (mixing_p is not None):
         raise ValueError(f"mixing_p = {mixing_p!r}: needed by, and only by, mixing partial (mixing = {mixing!r})")
     if mixing_p is not None:
@@ -208,8 +243,14 @@ def _half_fill_args(beta, gamma, mixing, sigma, mixing_p, transit_t0, transit_sl
             f"transit_slope = {transit_slope!r} s/m: a closed form at fill 0.5 exists only without mixing "
             "(with mixing the avalanche count depends on the landing points)"
         )
-    layer = transit_t0 != 0.0 or transit_slope != 0.0 or mixing == "partial"
-    return geometry.tan_alpha(beta, gamma), layer
+    if noise > 0.0 and (transit_slope != 0.0 or transit_t0 < NOISE_MARGIN * noise):
+        raise ValueError(
+            f"transit_noise = {noise!r} s: the closed form with a noisy layer time needs transit_slope = 0 and "
+            f"transit_t0 >= {NOISE_MARGIN:g} transit_noise (got {transit_slope!r} s/m, {transit_t0!r} s)"
+        )
+    layer = transit_t0 != 0.0 or transit_slope != 0.0 or noise > 0.0 or mixing == "partial"
+    a = geometry.tan_alpha(beta, gamma) if step_slope is None else check_range("step_slope", step_slope)
+    return a, step_offset, layer
 
 
 #: nodes of the midpoint rule over the particles' w at fill 0.5 without mixing and with a slope
@@ -217,7 +258,7 @@ def _half_fill_args(beta, gamma, mixing, sigma, mixing_p, transit_t0, transit_sl
 W_NODES = 4000
 
 
-def _half_fill_layer(t, a, mixing, sigma, radius, rps, mixing_p, t0, slope):
+def _half_fill_layer(t, a, c0, mixing, sigma, radius, rps, mixing_p, t0, slope, noise=0.0):
     """(mean, RMSD) at fill 0.5 with the partial-mixing variance and the count law of a layer time."""
     t = np.asarray(t, dtype=float)
     tau = 0.5 / rps
@@ -233,20 +274,76 @@ def _half_fill_layer(t, a, mixing, sigma, radius, rps, mixing_p, t0, slope):
         weight = 2.0 * w / radius**2 * (radius / W_NODES)
         em, em2 = _count_moments(t[..., None], tau, t0 + 2.0 * slope * w)
         s = 2.0 * w
-        mean = np.sum(weight * a * s * em, axis=-1)
-        second = np.sum(weight * s * s * (a * a * em2 + sigma * sigma * em), axis=-1)
+        step = c0 + a * s
+        mean = np.sum(weight * step * em, axis=-1)
+        second = np.sum(weight * (step * step * em2 + sigma * sigma * s * s * em), axis=-1)
         return mean, np.maximum(second - mean * mean, 0.0)
-    k_max = int(np.ceil(np.max(t, initial=0.0) / (tau + t0))) + 2
+    k_max = int(np.ceil(np.max(t, initial=0.0) / (tau + t0))) + 4
     k = np.arange(1, k_max + 1, dtype=float)
-    if t0 >= 0.0:
+    if noise > 0.0:
+        surv = _noisy_survival(t[..., None], tau, t0, noise, k)
+    elif t0 >= 0.0:
         surv = np.clip((t[..., None] - 0.5 * t0 - (k - 1.0) * (tau + t0)) / tau, 0.0, 1.0)  # P(m >= k)
     else:
         surv = _counted_survival(t, tau, t0, k_max)
     var = partial_mixing_variance(np.arange(k_max + 1), a, sigma, q, radius)
     em = surv.sum(axis=-1)
     em2 = (surv * (2.0 * k - 1.0)).sum(axis=-1)
-    c = 4.0 * a * radius / 3.0
+    c = c0 + 4.0 * a * radius / 3.0
     return c * em, (surv * np.diff(var)).sum(axis=-1) + c * c * (em2 - em * em)
+
+
+#: nodes of the midpoint rule over the start's phase u in :func:`half_fill_ramp` (the integrand is piecewise
+#: quadratic in u: error ~ 1 / n^2, below 1e-7 relative)
+U_NODES = 4000
+
+
+def half_fill_ramp(t, a, c0, mixing, sigma, radius, rps, mixing_p, t0, slope, noise, width):
+    """(mean, RMSD) at fill 0.5 of steps made at a uniform rate over ``width`` [s] centred on the middle of a
+    constant layer time ``t0`` >= ``width`` [s] (so no step is under way at t = 0 and none waits for the one
+    before). Given the start's phase u (the k-th step centred on b_k = u tau + t0 / 2 + (k - 1)(tau + t0)),
+    the share of step k made by t is phi_k = clip((t - b_k) / width + 1/2, 0, 1), so with the steps' mean c
+    and covariance C_kl (partial mixing: c1^2 Cov(s_k, s_l) + sigma^2 E[s^2] delta_kl, module docstring) ::
+
+        <z> = c E_u[sum_k phi_k],   RMSD = E_u[phi^T C phi] + c^2 Var_u[sum_k phi_k]
+
+    (the law of total variance over u, a midpoint rule of :data:`U_NODES` nodes)."""
+    check_range("step_width", width, 0.0, lo_open=True, unit="s")
+    if slope != 0.0 or noise != 0.0 or t0 < width:
+        raise ValueError(
+            f"step_width = {width!r} s: the closed form with a step width needs a constant layer time transit_t0 "
+            f">= step_width (got transit_t0 = {t0!r} s, transit_slope = {slope!r} s/m, transit_noise = {noise!r} s)"
+        )
+    t = np.asarray(t, dtype=float)
+    tau = 0.5 / rps
+    q = 1.0 if mixing == "none" else (0.0 if mixing == "perfect" else 1.0 - mixing_p)
+    k_max = int(np.ceil(np.max(t, initial=0.0) / (tau + t0))) + 2
+    u = (np.arange(U_NODES) + 0.5) / U_NODES
+    centre = u[:, None] * tau + 0.5 * t0 + np.arange(k_max) * (tau + t0)
+    phi = np.clip((t[..., None, None] - centre) / width + 0.5, 0.0, 1.0)  # (..., u, k)
+    v, mu = radius * radius / 18.0, 2.0 * radius / 3.0
+    lag = np.abs(np.subtract.outer(np.arange(k_max), np.arange(k_max)))
+    cov_s = np.where(lag == 0, 2.0 * v * (1.0 + q), v * q ** np.maximum(lag - 1, 0) * (1.0 + q) ** 2)
+    cov = a * a * cov_s + sigma * sigma * (2.0 * v * (1.0 + q) + 4.0 * mu * mu) * np.eye(k_max)
+    made = phi.sum(axis=-1)
+    c = c0 + 4.0 * a * radius / 3.0
+    spread = np.einsum("...uk,kl,...ul->...u", phi, cov, phi)
+    return c * made.mean(axis=-1), spread.mean(axis=-1) + c * c * made.var(axis=-1)
+
+
+def _noisy_survival(t, tau, t0, noise, k):
+    """P(m >= k) with t_s = t0 + noise eta: the k-th step is booked at b_k = u tau + t0 / 2 + (k - 1)(tau + t0)
+    + noise (eta_1 + ... + eta_k-1 + eta_k / 2), u uniform on [0, 1), a normal of sd s_k = noise sqrt(k - 3/4)
+    about the noiseless time; averaged over u, P(b_k <= t) = (s_k / tau) [Psi(x / s_k) - Psi((x - tau) / s_k)],
+    x = t - t0 / 2 - (k - 1)(tau + t0), Psi(y) = y Phi(y) + phi(y) (the integral of the normal CDF Phi)."""
+    from scipy.special import ndtr
+
+    def psi(y):
+        return y * ndtr(y) + np.exp(-0.5 * y * y) / math.sqrt(2.0 * math.pi)
+
+    s_k = noise * np.sqrt(k - 0.75)
+    x = t - 0.5 * t0 - (k - 1.0) * (tau + t0)
+    return np.clip(s_k / tau * (psi(x / s_k) - psi((x - tau) / s_k)), 0.0, 1.0)
 
 
 def _counted_survival(t, tau, t_s, k_max):
