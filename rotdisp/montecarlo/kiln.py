@@ -156,7 +156,8 @@ class ResidenceParams:
         as :class:`~rotdisp.montecarlo.params.MonteCarloParams`, validated by it (its ranges, its
         rules for the mixing models: ``mixing_p`` with and only with partial, ``landing_table``
         with and only with tabulated)
-    landing_variable, transit_t0, transit_slope, start, step_offset, step_slope, transit_kappa, transit_noise, step_width
+    landing_variable, transit_t0, transit_slope, start, step_offset, step_slope, transit_kappa, transit_noise,
+    step_width
         as :class:`~rotdisp.montecarlo.params.MonteCarloParams`: the landing table's variable, the
         time in the flowing layer t_s = t0 + slope (w1 + w2) (+ kappa sigma (w1 + w2) xi + noise eta), the
         particles' start, the axial step c0 + c1 (w1 + w2) + sigma (w1 + w2) xi and the time it is made over

@@ -279,5 +279,5 @@ class MonteCarloParams:
 
     @property
     def timing(self) -> tuple[float, float, float, float, float]:
-        """(t0 [s], slope [s/m], kappa [s/m], noise [s], step width [s]) of the time in the layer and the step's motion."""
+        """(t0 [s], slope [s/m], kappa [s/m], noise [s], step width [s]): the time in the layer, the step's motion."""
         return (self.transit_t0, self.transit_slope, self.transit_kappa, self.transit_noise, self.step_width)

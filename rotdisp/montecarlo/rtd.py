@@ -145,9 +145,7 @@ def first_passage(p: ResidenceParams) -> np.ndarray:
         from rotdisp.montecarlo.landing import read_landing_cdf
 
         cdf = read_landing_cdf(p.landing_table, p.landing_variable)
-    return exit_times(
-        p.particles, p.seed, *kernel_inputs(mc, cdf), np.asarray(p.lengths, dtype=np.float64), p.t_max
-    )
+    return exit_times(p.particles, p.seed, *kernel_inputs(mc, cdf), np.asarray(p.lengths, dtype=np.float64), p.t_max)
 
 
 def adm_moments(times: np.ndarray, length: float) -> dict[str, float]:
