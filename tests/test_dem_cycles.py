@@ -55,8 +55,8 @@ def path(w, layer, steps, phi0, t):
 #: three particles' schedules: half-chords at the crossings, layer times [s], axial steps [m], start angle
 SCHEDULES = [
     ([0.03, 0.015, 0.04, 0.025, 0.035], [0.8, 0.3, 1.1, 0.6], [0.004, 0.002, 0.006, 0.003], -0.6),
-    ([0.02, 0.038, 0.012, 0.03], [0.5, 0.9, 0.4], [0.003, 0.005, 0.001], -0.3),
-    ([0.036, 0.036, 0.02], [0.7, 0.45], [0.005, -0.001], -1.0),
+    ([0.02, 0.038, 0.012, 0.03], [0.5, 0.9, 0.4], [0.003, 0.005, 0.0008], -0.3),
+    ([0.036, 0.036, 0.02], [0.7, 0.45], [0.005, -0.0015], -1.0),
 ]
 
 
@@ -168,3 +168,54 @@ def test_a_bad_hysteresis_is_refused_by_name(known, value):
     ds, _ = known
     with pytest.raises(ValueError, match="hysteresis"):
         cycles.cycle_statistics(ds, surface(), hysteresis=value)
+
+
+def test_the_step_line_its_spread_and_the_timing_regression_are_those_of_the_cycles(known):
+    """c0 + c1 L by least squares, the spread sqrt(sum r^2 / sum L^2) of its residual r, and the regression
+    through 0 of the t_x line's residual e on r (kappa, and the sd of the rest): numpy on the known cycles."""
+    ds, expect = known
+    _, _, w1, w2, dt, dz, tx = expect.T
+    st = cycles.cycle_statistics(ds, surface())
+    L = w1 + w2
+    c1, c0 = np.polyfit(L, dz, 1)
+    r = dz - c0 - c1 * L
+    b, a = np.polyfit(L, tx, 1)
+    e = tx - a - b * L
+    kappa = (r * e).sum() / (r * r).sum()
+    assert float(st["cycle_step_intercept_dem"]) == pytest.approx(c0, rel=1e-9)
+    assert float(st["cycle_step_slope_dem"]) == pytest.approx(c1, rel=1e-9)
+    assert float(st["cycle_step_spread_dem"]) == pytest.approx(math.sqrt((r * r).sum() / (L * L).sum()), rel=1e-6)
+    assert float(st["cycle_timing_kappa_dem"]) == pytest.approx(kappa, rel=1e-6)
+    assert float(st["cycle_timing_noise_dem"]) == pytest.approx(math.sqrt(np.var(e) - kappa**2 * np.var(r)), rel=1e-6)
+    # the errors of the line are those of ordinary least squares
+    cov = np.polyfit(L, dz, 1, cov="unscaled")[1] * (r * r).sum() / (L.size - 2)
+    assert float(st["cycle_step_slope_err_dem"]) == pytest.approx(math.sqrt(cov[0, 0]), rel=1e-6)
+
+
+def test_the_rise_time_is_that_of_the_sampled_steps(known):
+    """Each synthetic step grows linearly over its time in the layer, so it rises from 10 % to 90 % of itself
+    in 0.8 x that time, up to the frame interval (the path is sampled every DT and joined by straight lines):
+    its rise along the sampled path (numpy's interp on the frames between the two crossings) has the median
+    the analysis reports, to its histogram's bin (the value where the count reaches half: the lower of the two
+    middle ones for an even count); the ramp of that rise is the rise / 0.8."""
+    ds, expect = known
+    t, z = ds.time.values, ds.z.values
+    rises, layer = [], []
+    for i, t_a, _, _, dt, dz, _ in expect:
+        if abs(dz) <= cycles.RISE_MIN_STEP:
+            continue
+        _, times, steps, _ = SCHEDULES[int(i)]
+        layer.append(times[int(np.argmin(np.abs(np.array(steps) - dz)))])
+        t_b = t_a + dt
+        inside = (t > t_a) & (t < t_b)
+        zi = z[:, int(i)]
+        z_a = np.interp(t_a, t, zi)
+        ts = np.r_[t_a, t[inside], t_b]
+        made = (np.r_[z_a, zi[inside], z_a + dz] - z_a) * np.sign(dz)
+        rises.append(np.interp(0.9 * abs(dz), made, ts) - np.interp(0.1 * abs(dz), made, ts))
+    np.testing.assert_array_less(np.abs(np.array(rises) - 0.8 * np.array(layer)), 2 * DT)
+    st = cycles.cycle_statistics(ds, surface())
+    assert int(st["cycle_rises_dem"]) == len(rises) > 5
+    lower_median = np.sort(rises)[(len(rises) - 1) // 2]  # where the cumulative count reaches half
+    assert float(st["cycle_rise_time_dem"]) == pytest.approx(lower_median, abs=cycles.RISE_BIN)
+    assert float(st["cycle_step_width_dem"]) == pytest.approx(float(st["cycle_rise_time_dem"]) / 0.8, rel=1e-12)

@@ -83,10 +83,45 @@ MAX_STEP = 0.5
 #: per-particle state carried between slabs: has a previous frame, its phi, r, z and t, armed (one
 #: per variant), has a last crossing, its t, w and z (one set per variant)
 _PREV = 5
+#: a cycle's rise time is measured where its step is larger than this [m] (a third of Table 1's diameter)
+RISE_MIN_STEP = 1e-3
+#: the rise's share of the step: from RISE_FROM to RISE_TO of it (a uniform ramp of width w rises in
+#: (RISE_TO - RISE_FROM) w)
+RISE_FROM, RISE_TO = 0.1, 0.9
+#: bin [s] and bins of the histogram of the rise times (its median is read from it)
+RISE_BIN, RISE_BINS = 1e-3, 20_000
+#: the time a cycle may span for its rise to be measured, in revolutions (a longer one, a particle resting
+#: near the axis, is not): the path buffer holds this many revolutions of frames per particle
+RISE_REVOLUTIONS = 1.0
 
 
 @njit(cache=True)
-def scan_cycles(x, y, z, t, geom, eps, prev, armed, last, joint, w2acc, chord, sums, rec):
+def rise_time(zbuf, tbuf, count, i, t_a, z_a, t_b, z_b):
+    """The time [s] a cycle's step dz = z_b - z_a takes from RISE_FROM to RISE_TO of itself along the path
+    (t_a, z_a), its ``count`` buffered frames ``tbuf[:count], zbuf[:count, i]``, (t_b, z_b): the first
+    crossings of each level, linear between the points; NaN for |dz| <= RISE_MIN_STEP."""
+    dz = z_b - z_a
+    if not abs(dz) > RISE_MIN_STEP:
+        return math.nan
+    sign = 1.0 if dz > 0.0 else -1.0
+    lo_level, hi_level = RISE_FROM * abs(dz), RISE_TO * abs(dz)
+    t_lo = math.nan
+    pt, pm = t_a, 0.0
+    for m in range(count + 1):
+        if m < count:
+            tm, mm = tbuf[m], (zbuf[m, i] - z_a) * sign
+        else:
+            tm, mm = t_b, abs(dz)
+        if math.isnan(t_lo) and mm >= lo_level:
+            t_lo = pt + (tm - pt) * (lo_level - pm) / (mm - pm)
+        if mm >= hi_level:
+            return pt + (tm - pt) * (hi_level - pm) / (mm - pm) - t_lo
+        pt, pm = tm, mm
+    return math.nan
+
+
+@njit(cache=True)
+def scan_cycles(x, y, z, t, geom, eps, prev, armed, last, joint, w2acc, chord, sums, rec, path, times, f0, rises):
     """Add the cycles completed in one slab of frames to the accumulators, in frame order.
 
     ``x``, ``y``, ``z`` (frames, N) [m]; ``t`` (frames,) [s]; ``geom`` = (Omega, d, W, ray angle)
@@ -95,7 +130,12 @@ def scan_cycles(x, y, z, t, geom, eps, prev, armed, last, joint, w2acc, chord, s
     of the last crossing. Accumulated per variant k as :func:`rotdisp.dem.passages.add_passage` does
     (``ts`` the cycle time dt_k, ``tx`` its excess t_x); ``rec`` row 0 counts the cycles, rows 1 .. cap
     hold the first cap (``RECORD_COLUMNS``: variant, particle, t_k, w_k, w_k+1, dt_k, dz_k, t_x).
+    The main variant's path since its last crossing: ``path`` (M + 2, N), row 0 the number of frames
+    buffered in rows 2 .. M + 1 (-1: more than M, not measured), row 1 the record's index of the first
+    of them (``times``: every frame's time; ``f0`` the slab's first frame); each completed cycle's
+    :func:`rise_time` goes into the histogram ``rises`` (RISE_BINS,).
     """
+    cap = path.shape[0] - 2
     omega, d, W, ray = geom[0], geom[1], geom[2], geom[3]
     dsq = d * d
     n_frames, n = x.shape
@@ -126,6 +166,16 @@ def scan_cycles(x, y, z, t, geom, eps, prev, armed, last, joint, w2acc, chord, s
                             add_passage(
                                 k, i, lk[1], lk[2], w, dt, dt - half_arcs, zc - lk[3], W, joint, w2acc, chord, sums, rec
                             )
+                            if k == 0 and path[0, i] >= 0.0:
+                                n_path = int(path[0, i])
+                                first = int(path[1, i])
+                                rise = rise_time(
+                                    path[2:], times[first : first + n_path], n_path, i, lk[1], lk[3], tc, zc
+                                )
+                                if rise == rise:  # not NaN
+                                    rises[min(int(rise / RISE_BIN), RISE_BINS - 1)] += 1
+                        if k == 0:
+                            path[0, i] = 0.0  # a new cycle's path
                         lk[0] = 1.0
                         lk[1] = tc
                         lk[2] = w
@@ -139,6 +189,15 @@ def scan_cycles(x, y, z, t, geom, eps, prev, armed, last, joint, w2acc, chord, s
             prev[2, i] = r
             prev[3, i] = zi
             prev[4, i] = tf
+            m = int(path[0, i])
+            if m >= 0:  # this frame on the path of the cycle under way
+                if m < cap:
+                    if m == 0:
+                        path[1, i] = f0 + f
+                    path[m + 2, i] = zi
+                    path[0, i] = m + 1.0
+                else:
+                    path[0, i] = -1.0
 
 
 def bed_ray(surface: xr.Dataset, radius: float) -> dict[str, float]:
@@ -170,8 +229,11 @@ def _scan(traj, surface, hysteresis, max_bytes, cap):
         "chord": np.zeros((k, CHORD_BINS, 3)),
         "sums": np.zeros((k, len(SUMS))),
         "rec": np.zeros((cap + 1, len(RECORD_COLUMNS))),
+        "rises": np.zeros(RISE_BINS, dtype=np.int64),
     }
     t = np.asarray(ds["time"].values, dtype=np.float64)
+    frame = float(np.median(np.diff(t))) if n_frames > 1 else 1.0
+    acc["path"] = np.zeros((int(math.ceil(RISE_REVOLUTIONS / rps / frame)) + 2, n))
     slab = slab_frames(n, max_bytes, arrays=4)  # three float64 reads and the stored-type copy
     for i0 in range(0, n_frames, slab):
         sl = slice(i0, min(i0 + slab, n_frames))
@@ -183,7 +245,10 @@ def _scan(traj, surface, hysteresis, max_bytes, cap):
             t[sl],
             geom,
             eps,
-            *(acc[a] for a in ("prev", "armed", "last", "joint", "w2", "chord", "sums", "rec")),
+            *(acc[a] for a in ("prev", "armed", "last", "joint", "w2", "chord", "sums", "rec", "path")),
+            t,
+            i0,
+            acc["rises"],
         )
     return ray, acc
 
@@ -219,6 +284,17 @@ def cycles(
     return out
 
 
+def histogram_median(counts: np.ndarray, width: float) -> float:
+    """The median of values counted in bins [k width, (k + 1) width), linear within its bin; NaN if none."""
+    total = int(counts.sum())
+    if total == 0:
+        return math.nan
+    cum = np.cumsum(counts)
+    k = int(np.searchsorted(cum, 0.5 * total))
+    below = cum[k - 1] if k > 0 else 0
+    return (k + (0.5 * total - below) / counts[k]) * width
+
+
 def cycle_statistics(
     traj, surface: xr.Dataset, *, hysteresis: float = DEFAULT_HYSTERESIS, max_bytes: int = DEFAULT_MAX_BYTES
 ) -> xr.Dataset:
@@ -243,6 +319,7 @@ def cycle_statistics(
     def scalar(value, units, long_name):
         return data_array(float(value), (), units=units, long_name=long_name)
 
+    rise = histogram_median(acc["rises"], RISE_BIN)
     variants = np.array([HYSTERESIS_FACTORS[k] for k in BY_HYSTERESIS]) * hysteresis
     by = {key: np.array([stats[k][key] for k in BY_HYSTERESIS]) for key in ("corr", "ts_mean")}
     out = xr.Dataset(
@@ -276,6 +353,36 @@ def cycle_statistics(
             ),
             "sigma_cycle_err_dem": scalar(st["sigma_err"], "1", "standard error of sigma_cycle_dem"),
             "cycle_chord_dem": scalar(st["L_mean"], "m", "mean chord w_k + w_k+1 of a cycle"),
+            "cycle_step_intercept_dem": scalar(
+                st["c0"], "m", "intercept c0 of the least-squares step line dz = c0 + c1 (w_k + w_k+1) of the cycles"
+            ),
+            "cycle_step_intercept_err_dem": scalar(st["c0_err"], "m", "standard error of cycle_step_intercept_dem"),
+            "cycle_step_slope_dem": scalar(
+                st["c1"], "1", "slope c1 of the least-squares step line dz = c0 + c1 (w_k + w_k+1) of the cycles"
+            ),
+            "cycle_step_slope_err_dem": scalar(st["c1_err"], "1", "standard error of cycle_step_slope_dem"),
+            "cycle_step_spread_dem": scalar(
+                st["spread"], "1", "spread of the step about its line per chord, sqrt(sum r^2 / sum L^2)"
+            ),
+            "cycle_timing_kappa_dem": scalar(
+                st["kappa"],
+                "s m-1",
+                "regression of the t_x line's residual on the step line's residual (through 0)",
+            ),
+            "cycle_timing_noise_dem": scalar(
+                st["noise"], "s", "standard deviation of the t_x residual beyond its regression on the step's"
+            ),
+            "cycle_rise_time_dem": scalar(
+                rise, "s", f"median time a cycle's step takes from {RISE_FROM:.0%} to {RISE_TO:.0%} of itself"
+            ),
+            "cycle_step_width_dem": scalar(
+                rise / (RISE_TO - RISE_FROM),
+                "s",
+                "width of the uniform ramp with the cycles' median rise time (the Monte Carlo's step_width)",
+            ),
+            "cycle_rises_dem": scalar(
+                int(acc["rises"].sum()), "1", f"cycles whose rise time was measured (|dz| > {RISE_MIN_STEP:g} m)"
+            ),
             "cycle_velocity_dem": scalar(
                 st["dz_mean"] / st["ts_mean"] if n > 0 else nan,
                 "m s-1",

@@ -160,6 +160,7 @@ SUMS = (
     "tx",
     "Ltx",
     "txtx",
+    "dztx",
 )
 #: columns of a passage record (:func:`passages`)
 RECORD_COLUMNS = ("threshold", "particle", "t_entry", "w1", "w2", "t_s", "dz", "t_x")
@@ -227,6 +228,7 @@ def add_passage(k, i, t_entry, w1, w2, ts, tx, dz, W, acc_joint, acc_w2, acc_cho
     s[14] += tx
     s[15] += chord * tx
     s[16] += tx * tx
+    s[17] += dz * tx
     m = int(rec[0, 0])
     if m < rec.shape[0] - 1:
         r = rec[m + 1]
@@ -523,6 +525,27 @@ def _line(n, sx, sy, sxx, sxy, syy) -> tuple[float, float, float, float]:
     return sy / n - b * mx, b, math.sqrt(res * (1.0 / n + mx * mx / cxx)), math.sqrt(res / cxx)
 
 
+def _step_timing(v: dict) -> dict[str, float]:
+    """The spread of the step about its line dz = c0 + c1 L, sqrt(sum r^2 / sum L^2) [1] (r the residual), and
+    the regression of the t_x line's residual e on r through 0: kappa = sum r e / sum r^2 [s/m] and the sd of
+    the rest, sqrt((sum e^2 - kappa^2 sum r^2) / n) [s] (NaN where L does not vary or r vanishes)."""
+    n = v["n"]
+    nan = math.nan
+    cll = v["LL"] - v["L"] ** 2 / n
+    if not (n > 2 and cll > 0 and v["LL"] > 0):
+        return dict(spread=nan, kappa=nan, noise=nan)
+
+    def c(a, b):  # the centred cross-product of a and b
+        return v[a + b] - v[a] * v[b] / n
+
+    rr = max(c("dz", "dz") - c("L", "dz") ** 2 / cll, 0.0)
+    ee = max(c("tx", "tx") - c("L", "tx") ** 2 / cll, 0.0)
+    re = c("dz", "tx") - c("L", "dz") * c("L", "tx") / cll
+    kappa = re / rr if rr > 0 else nan
+    noise = math.sqrt(max(ee - kappa * kappa * rr, 0.0) / n) if rr > 0 else nan
+    return dict(spread=math.sqrt(rr / v["LL"]), kappa=kappa, noise=noise)
+
+
 def record_statistics(s: np.ndarray) -> dict[str, float]:
     """Correlation, the t_s and t_x laws and their errors, the dz slope and sigma from one variant's
     power sums (:data:`SUMS`, as :func:`add_passage` adds them)."""
@@ -530,7 +553,8 @@ def record_statistics(s: np.ndarray) -> dict[str, float]:
     n = v["n"]
     nan = math.nan
     keys = ("corr", "ts_mean", "t0", "t0_err", "slope", "slope_err", "tx_mean", "x0", "x0_err", "xslope")
-    out = dict.fromkeys((*keys, "xslope_err", "m", "sigma", "sigma_err", "L_mean", "dz_mean"), nan)
+    line = ("c0", "c1", "c0_err", "c1_err", "spread", "kappa", "noise")
+    out = dict.fromkeys((*keys, "xslope_err", "m", "sigma", "sigma_err", "L_mean", "dz_mean", *line), nan)
     out["n"] = n
     if n < 1:
         return out
@@ -543,9 +567,11 @@ def record_statistics(s: np.ndarray) -> dict[str, float]:
         for y, names in (
             ("ts", ("t0", "slope", "t0_err", "slope_err")),
             ("tx", ("x0", "xslope", "x0_err", "xslope_err")),
+            ("dz", ("c0", "c1", "c0_err", "c1_err")),
         ):
             law = _line(n, v["L"], v[y], v["LL"], v["L" + y], v[y + y])
             out.update(zip(names, law))
+        out.update(_step_timing(v))
         if v["LL"] > 0:
             m = v["Ldz"] / v["LL"]
             out["m"] = m

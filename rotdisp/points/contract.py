@@ -242,6 +242,16 @@ LAYER_SCALARS = {
     "sigma_cycle_err_dem": "1",
     "cycle_chord_dem": "m",
     "cycle_velocity_dem": "m s-1",
+    "cycle_step_intercept_dem": "m",
+    "cycle_step_intercept_err_dem": "m",
+    "cycle_step_slope_dem": "1",
+    "cycle_step_slope_err_dem": "1",
+    "cycle_step_spread_dem": "1",
+    "cycle_timing_kappa_dem": "s m-1",
+    "cycle_timing_noise_dem": "s",
+    "cycle_rise_time_dem": "s",
+    "cycle_step_width_dem": "s",
+    "cycle_rises_dem": "1",
 }
 
 
