@@ -174,7 +174,7 @@ def test_the_step_line_its_spread_and_the_timing_regression_are_those_of_the_cyc
     """c0 + c1 L by least squares, the spread sqrt(sum r^2 / sum L^2) of its residual r, and the regression
     through 0 of the t_x line's residual e on r (kappa, and the sd of the rest): numpy on the known cycles."""
     ds, expect = known
-    _, _, w1, w2, dt, dz, tx = expect.T
+    _, _, w1, w2, _, dz, tx = expect.T
     st = cycles.cycle_statistics(ds, surface())
     L = w1 + w2
     c1, c0 = np.polyfit(L, dz, 1)

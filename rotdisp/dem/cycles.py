@@ -320,6 +320,7 @@ def cycle_statistics(
         return data_array(float(value), (), units=units, long_name=long_name)
 
     rise = histogram_median(acc["rises"], RISE_BIN)
+    line = "the least-squares step line dz = c0 + c1 (w_k + w_k+1) of the cycles"
     variants = np.array([HYSTERESIS_FACTORS[k] for k in BY_HYSTERESIS]) * hysteresis
     by = {key: np.array([stats[k][key] for k in BY_HYSTERESIS]) for key in ("corr", "ts_mean")}
     out = xr.Dataset(
@@ -353,13 +354,9 @@ def cycle_statistics(
             ),
             "sigma_cycle_err_dem": scalar(st["sigma_err"], "1", "standard error of sigma_cycle_dem"),
             "cycle_chord_dem": scalar(st["L_mean"], "m", "mean chord w_k + w_k+1 of a cycle"),
-            "cycle_step_intercept_dem": scalar(
-                st["c0"], "m", "intercept c0 of the least-squares step line dz = c0 + c1 (w_k + w_k+1) of the cycles"
-            ),
+            "cycle_step_intercept_dem": scalar(st["c0"], "m", f"intercept c0 of {line}"),
             "cycle_step_intercept_err_dem": scalar(st["c0_err"], "m", "standard error of cycle_step_intercept_dem"),
-            "cycle_step_slope_dem": scalar(
-                st["c1"], "1", "slope c1 of the least-squares step line dz = c0 + c1 (w_k + w_k+1) of the cycles"
-            ),
+            "cycle_step_slope_dem": scalar(st["c1"], "1", f"slope c1 of {line}"),
             "cycle_step_slope_err_dem": scalar(st["c1_err"], "1", "standard error of cycle_step_slope_dem"),
             "cycle_step_spread_dem": scalar(
                 st["spread"], "1", "spread of the step about its line per chord, sqrt(sum r^2 / sum L^2)"
