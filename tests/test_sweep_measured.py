@@ -1,7 +1,7 @@
 """The Monte Carlo with a DEM point's measured avalanche and the fit of partial mixing's p
 (rotdisp.sweep.calibrate), on synthetic DEM analysis files with the variables the DEM's cycle
-analysis writes (cycle_landing_density, cycle_excess_t0_dem, cycle_excess_slope_dem, sigma_cycle_dem); sigma
-comes from the horizontal drum's file at the same fill and L."""
+analysis writes (cycle_landing_density, the t_x line, the step line and its spread, the timing regression and the
+step's width); the horizontal drum's sigma_cycle_dem at the same fill and L is recorded beside it."""
 
 import numpy as np
 import pytest
@@ -16,21 +16,41 @@ from rotdisp.sweep import calibrate
 #: small runs: serially (thread start-up would dominate, tests/conftest.py)
 pytestmark = pytest.mark.usefixtures("one_thread")
 
-MEASURED = dict(cycle_excess_t0_dem=0.4, cycle_excess_slope_dem=12.0, sigma_cycle_dem=0.03)
+MEASURED = dict(
+    cycle_excess_t0_dem=0.4,
+    cycle_excess_slope_dem=12.0,
+    sigma_cycle_dem=0.03,
+    cycle_step_intercept_dem=0.005,
+    cycle_step_slope_dem=0.25,
+    cycle_step_spread_dem=0.07,
+    cycle_timing_kappa_dem=30.0,
+    cycle_timing_noise_dem=0.3,
+    cycle_step_width_dem=1.2,
+)
+UNITS = dict(
+    cycle_excess_t0_dem="s",
+    cycle_excess_slope_dem="s m-1",
+    sigma_cycle_dem="1",
+    cycle_step_intercept_dem="m",
+    cycle_step_slope_dem="1",
+    cycle_step_spread_dem="1",
+    cycle_timing_kappa_dem="s m-1",
+    cycle_timing_noise_dem="s",
+    cycle_step_width_dem="s",
+)
 
 
 def with_avalanche(ds, table=None, **values):
     """``ds`` with the measured avalanche of the DEM analysis (issue 18's interface)."""
     table = 0.5 * perfect_table(20) + 0.5 * diagonal_table(20) if table is None else table
     x = landing.uniform_centres(20)
-    units = {"cycle_excess_t0_dem": "s", "cycle_excess_slope_dem": "s m-1", "sigma_cycle_dem": "1"}
     out = ds.assign_coords(
         w1_frac=("w1_frac", x, {"units": "1", "long_name": "w1 / W"}),
         w2_frac=("w2_frac", x, {"units": "1", "long_name": "w2 / W"}),
     )
     out["cycle_landing_density"] = (landing.DIMS, table, {"units": "1", "long_name": "density of w2/W given w1/W"})
     for name, v in {**MEASURED, **values}.items():
-        out[name] = ((), v, {"units": units[name], "long_name": name})
+        out[name] = ((), v, {"units": UNITS[name], "long_name": name})
     return out
 
 
@@ -55,10 +75,14 @@ def test_the_measured_monte_carlo_is_the_dem_points_avalanche_and_nothing_fitted
     point = dict(fill=0.26, beta=7.5, length=0.012)
     assert cube.CONTRACTS["mc_measured"].check(ds) == point
     # the DEM point's measured gamma, fill and avalanche, nothing fitted: in the attributes and the run;
-    # sigma is the horizontal drum's (0.02), not the inclined drum's own spread (0.03)
-    measured = dict(fill=0.23, gamma=29.0, mixing="tabulated", sigma=0.02, transit_t0=0.4, transit_slope=12.0)
+    # sigma is the inclined drum's own spread about its step line (0.07); the horizontal drum's (0.02) is recorded
+    measured = dict(
+        fill=0.23, gamma=29.0, mixing="tabulated", sigma=0.07, transit_t0=0.4, transit_slope=12.0, step_offset=0.005,
+        step_slope=0.25, transit_kappa=30.0, transit_noise=0.3, step_width=1.2,
+    )  # fmt: skip
     assert {k: ds.attrs[k if k == "mixing" else f"mc_{k}"] for k in measured} == measured
-    assert ds.attrs["start"] == "stationary"  # the landing table's stationary state, as the DEM's record is
+    assert ds.attrs["horizontal_sigma"] == 0.02
+    assert ds.attrs["start"] == "renewal"  # the cycles' equilibrium renewal state, as the DEM's record is
     direct = simulate(
         beta=7.5,
         particles=MC["particles"],
@@ -67,7 +91,7 @@ def test_the_measured_monte_carlo_is_the_dem_points_avalanche_and_nothing_fitted
         dt_out=DT,
         landing_table=str(path),
         landing_variable="cycle_landing_density",
-        start="stationary",
+        start="renewal",
         **measured,
     )
     np.testing.assert_array_equal(ds["rmsd"].values, direct["rmsd"].values)
@@ -75,7 +99,7 @@ def test_the_measured_monte_carlo_is_the_dem_points_avalanche_and_nothing_fitted
 
 
 @pytest.mark.parametrize(
-    "missing", ["cycle_landing_density", "cycle_excess_t0_dem", "cycle_excess_slope_dem", "sigma_cycle_dem"]
+    "missing", ["cycle_landing_density", "cycle_excess_t0_dem", "cycle_step_spread_dem", "cycle_step_width_dem"]
 )
 def test_a_dem_point_without_its_measured_avalanche_is_a_one_line_error(tmp_path, missing):
     dem = with_avalanche(dem_point(np.zeros(N_T), [np.zeros(N_T)] * 2, beta=7.5)).drop_vars(missing)
@@ -93,10 +117,10 @@ def test_a_dem_point_without_its_measured_avalanche_is_a_one_line_error(tmp_path
 @pytest.mark.parametrize(
     "horizontal, message",
     [
-        (dict(beta=7.5), r"h.nc: beta = 7.5 degree: the sigma of the measured Monte Carlo comes from the horizontal"),
+        (dict(beta=7.5), r"h.nc: beta = 7.5 degree: the measured Monte Carlo records the sigma of the horizontal"),
         (dict(fill=0.5), r"h.nc: fill = 0.5, but the DEM point .*dem.nc has fill = 0.26: the horizontal drum must be"),
         (dict(length=0.024), r"h.nc: length = 0.024, but .* has length = 0.012"),
-        (None, r"dem.nc: beta = 7.5 degree: the sigma .* comes from the horizontal drum"),
+        (None, r"dem.nc: beta = 7.5 degree: the measured Monte Carlo records the sigma of the horizontal drum"),
     ],
 )
 def test_the_horizontal_drum_must_be_the_one_of_the_same_fill_and_length(tmp_path, horizontal, message):
@@ -230,8 +254,10 @@ def test_the_residence_times_of_the_measured_monte_carlo_gather_beside_the_monte
         assert (p.seed, p.mixing, p.landing_table, p.fill, p.gamma) == (
             rmsd_run.seed, "tabulated", str(path), 0.24, 29.0
         )  # fmt: skip
-        # sigma from the horizontal drum's passages (0.02), as the measured RMSD run's
-        assert (p.sigma, p.transit_t0, p.transit_slope) == (rmsd_run.sigma, 0.4, 12.0) == (0.02, 0.4, 12.0)
+        # the measured avalanche of the RMSD run: the point's own step line, spread and timing, the step's width
+        fields = ("sigma", "transit_t0", "transit_slope", "step_offset", "transit_kappa", "step_width", "start")
+        want = (0.07, 0.4, 12.0, 0.005, 30.0, 1.2, "renewal")
+        assert tuple(getattr(p, f) for f in fields) == tuple(getattr(rmsd_run, f) for f in fields) == want
         assert out.attrs["mc_transit_t0"] == 0.4 and out.attrs["mixing"] == "tabulated"
         assert 0.0 < float(out["exited"].sel(kiln_length=0.2)) <= 1.0
         runs.append((None, out))

@@ -34,21 +34,27 @@ The Monte Carlo with what was measured (issue 18)
 For every DEM point the Monte Carlo runs with the avalanche the DEM's analysis measured, particle
 by particle, and nothing fitted to an RMSD, from the particles' cycles through the bed
 (:mod:`rotdisp.dem.cycles`: crossing to crossing of the ray from the axis into the bed, no
-threshold): the DEM's gamma and fill as above, the landing points drawn from the cycles' conditional
-density of w_k+1/W given w_k/W (``cycle_landing_density``, mixing tabulated), the time in the layer
-t_s = t0 + slope (w1 + w2) from the least-squares line of the cycles' excess over their rigid arcs
-(``cycle_excess_t0_dem``, ``cycle_excess_slope_dem``; negative where a thick layer shortens the
-cycle), and sigma from the cycles of the horizontal drum at the same fill and L (its
-``sigma_cycle_dem``, the spread of dz / (w_k + w_k+1): at beta = 0 the geometric step vanishes and
-what is left is the collisional term of Eq. 7, as in the paper's calibration, but read from the
-cycles instead of fitted to an RMSD). The passages of :mod:`rotdisp.dem.passages` were used before
+threshold): the DEM's gamma and fill as above; the landing points drawn from the cycles' conditional
+density of w_k+1/W given w_k/W (``cycle_landing_density``, mixing tabulated); the step
+dz = c0 + c1 L + sigma L xi with the cycles' least-squares line and its spread about it
+(``cycle_step_intercept_dem``, ``cycle_step_slope_dem``, ``cycle_step_spread_dem``: Eq. 7 has c0 = 0 and
+c1 = tan alpha, and the cycles' step carries an offset of a few mm that Eq. 7 lacks); the time in the layer
+t_s = t0 + b L from the least-squares line of the cycles' excess over their rigid arcs
+(``cycle_excess_t0_dem``, ``cycle_excess_slope_dem``; negative where a thick layer shortens the cycle)
+plus kappa sigma L xi + noise eta, the regression of the line's residual on the step's
+(``cycle_timing_kappa_dem``, ``cycle_timing_noise_dem``: a long step takes long); the step made at a
+uniform rate over the width of the cycles' median 10-90 % rise (``cycle_step_width_dem``: a DEM
+particle makes its step over about 1.3 s, not at once); and its particles start in the cycles'
+equilibrium renewal state (``start = "renewal"``, :mod:`rotdisp.montecarlo`): anywhere in a cycle
+drawn by its length, the flowing layer included, as the DEM's warmed-up record is. Each of these was
+measured to matter (docs/validation.md, "How a particle makes its step"): with Eq. 7's step, the horizontal
+drum's sigma and the start on the rigid arcs the Monte Carlo met the DEM only by a cancellation of errors.
+The horizontal drum's ``sigma_cycle_dem`` at the same fill and L is recorded beside the run's own
+(attribute ``horizontal_sigma``). The passages of :mod:`rotdisp.dem.passages` were used before
 (issue 18): they hinge on the layer criterion's rest time and cut an avalanche of a thick layer into
 fragments, and put the Monte Carlo's ripple 6-9 % long where the cycles put it within 3 % of the
-DEM's (docs/validation.md). Its particles start in the landing table's stationary state
-(``start = "stationary"``, :mod:`rotdisp.montecarlo`), as the DEM's warmed-up record is in its own: the
-cycles never land where the flowing layer covers the bed, and a start uniform over the bed put 8-12 %
-of the particles there, on short, slow cycles, which raised the RMSD at fill 0.5 by 40 % after the
-first revolution. (The fit of p below keeps the bed's start: with partial mixing it is stationary.)
+DEM's (docs/validation.md). (The fit of p below keeps the bed's start: with partial mixing it is
+stationary on the rigid arcs.)
 A record shorter than about a revolution has no complete cycle: its
 measured Monte Carlo is NaN, with the reason in the file (:func:`unmeasured`).
 A DEM point file without these variables is refused with a one-line error naming the first one
@@ -91,16 +97,26 @@ from rotdisp.validation import check_range
 
 #: calibration uses perfect mixing (as the paper's Fig. 4)
 CALIBRATION_MIXING = "perfect"
-#: what the measured Monte Carlo reads from a DEM point file (its analysis of the passages):
+#: what the measured Monte Carlo reads from a DEM point file (its analysis of the cycles, rotdisp.dem.cycles):
 #: variable -> the MonteCarloParams field it sets
-MEASURED = {"cycle_excess_t0_dem": "transit_t0", "cycle_excess_slope_dem": "transit_slope"}
-#: ... and from the horizontal drum's point file at the same fill and L: the collisional sigma
+MEASURED = {
+    "cycle_excess_t0_dem": "transit_t0",
+    "cycle_excess_slope_dem": "transit_slope",
+    "cycle_step_intercept_dem": "step_offset",
+    "cycle_step_slope_dem": "step_slope",
+    "cycle_step_spread_dem": "sigma",
+    "cycle_timing_kappa_dem": "transit_kappa",
+    "cycle_timing_noise_dem": "transit_noise",
+    "cycle_step_width_dem": "step_width",
+}
+#: ... and from the horizontal drum's point file at the same fill and L: its sigma, recorded beside the
+#: inclined drum's own spread for comparison (``horizontal_sigma``)
 HORIZONTAL_SIGMA = "sigma_cycle_dem"
 #: the DEM's landing table (rotdisp.montecarlo.landing)
 LANDING_VARIABLE = "cycle_landing_density"
-#: the measured Monte Carlo's start: the landing table's stationary state (rotdisp.montecarlo), as the DEM's
-#: warmed-up record is in its own
-START = "stationary"
+#: the measured Monte Carlo's start: the equilibrium renewal state of its cycles (rotdisp.montecarlo), as the
+#: DEM's warmed-up record is in its own, the flowing layer included
+START = "renewal"
 #: intervals of the grid of p on [0, 1] for the fit of partial mixing (K_P in the module docstring)
 P_INTERVALS = 10
 
@@ -366,11 +382,11 @@ def _require_measured(ds: xr.Dataset, names, source: str) -> None:
 
 
 def measured_inputs(dem: xr.Dataset, horizontal: xr.Dataset | None = None, source: str = "dataset") -> dict[str, float]:
-    """The measured avalanche of a DEM point file: ``{transit_t0, transit_slope}`` (the variables of
-    :data:`MEASURED`) and ``sigma`` from the horizontal drum's point file ``horizontal`` at the same
-    fill and L (:data:`HORIZONTAL_SIGMA`; ``None``: ``dem`` is itself the horizontal drum), after
-    checking that they have them and the landing table; ``ValueError`` naming the first missing
-    variable or the mismatched axis otherwise."""
+    """The measured avalanche of a DEM point file: the MonteCarloParams fields of :data:`MEASURED` (the time
+    in the layer, its coupling and noise, the step line, its spread as sigma and the step's width), after
+    checking that it has them and the landing table, and that the horizontal drum's point file ``horizontal``
+    (``None``: ``dem`` is itself the horizontal drum) has its sigma (:data:`HORIZONTAL_SIGMA`) at the same
+    fill and L; ``ValueError`` naming the first missing variable or the mismatched axis otherwise."""
     _require_measured(dem, (LANDING_VARIABLE, *MEASURED), source)
     if horizontal is None:
         horizontal, horizontal_source = dem, source
@@ -380,8 +396,8 @@ def measured_inputs(dem: xr.Dataset, horizontal: xr.Dataset | None = None, sourc
     axes, h_axes = _dem_axes(dem), _dem_axes(horizontal)
     if h_axes["beta"] != paper.BETA_HORIZONTAL:
         raise ValueError(
-            f"{horizontal_source}: beta = {h_axes['beta']:g} degree: the sigma of the measured Monte Carlo "
-            f"comes from the horizontal drum (beta = {paper.BETA_HORIZONTAL:g})"
+            f"{horizontal_source}: beta = {h_axes['beta']:g} degree: the measured Monte Carlo records the sigma "
+            f"of the horizontal drum (beta = {paper.BETA_HORIZONTAL:g}) beside its own"
         )
     axes.update(_wall(dem))
     h_axes.update(_wall(horizontal))
@@ -391,9 +407,12 @@ def measured_inputs(dem: xr.Dataset, horizontal: xr.Dataset | None = None, sourc
                 f"{horizontal_source}: {axis} = {h_axes.get(axis)!r}, but the DEM point {source} has {axis} = "
                 f"{axes.get(axis)!r}: the horizontal drum must be at the same fill, length and wall"
             )
-    out = {field: float(dem[name]) for name, field in MEASURED.items()}
-    out["sigma"] = float(horizontal[HORIZONTAL_SIGMA])
-    return out
+    return {field: float(dem[name]) for name, field in MEASURED.items()}
+
+
+def horizontal_sigma(dem: xr.Dataset, horizontal: xr.Dataset | None) -> float:
+    """The horizontal drum's sigma from its cycles (``dem`` itself where ``horizontal`` is None)."""
+    return float((dem if horizontal is None else horizontal)[HORIZONTAL_SIGMA])
 
 
 #: the inputs that stand in for an unmeasured avalanche, so that its files have their shape (all NaN)
@@ -406,6 +425,11 @@ STAND_IN = dict(
     transit_t0=0.0,
     transit_slope=0.0,
     sigma=0.0,
+    step_offset=0.0,
+    step_slope=None,
+    transit_kappa=0.0,
+    transit_noise=0.0,
+    step_width=0.0,
 )
 
 
@@ -435,7 +459,7 @@ def _blank(out: xr.Dataset, missing: list[str], source: str) -> xr.Dataset:
         if np.issubdtype(da.dtype, np.floating):
             out[name] = da.copy(data=np.full(da.shape, np.nan))
     reason = f"no measured avalanche: {', '.join(missing)} not finite (too few cycles); every value NaN"
-    out.attrs.update(measured_avalanche=0, mc_sigma=math.nan, mc_transit_t0=math.nan, mc_transit_slope=math.nan)
+    out.attrs.update(measured_avalanche=0, **dict.fromkeys((f"mc_{f}" for f in MEASURED.values()), math.nan))
     out.attrs["comment"] = f"{reason}. {out.attrs.get('comment', '')}".strip()
     print(f"rotdisp: {source}: {reason}", file=sys.stderr)
     return out
@@ -568,10 +592,9 @@ def _measured_result(
         mc_fill=p.fill,
         mc_fill_capped=int(_mc_fill(dem)[1]),
         mc_gamma=p.gamma,
-        mc_sigma=p.sigma,
         mc_beta=p.beta,
-        mc_transit_t0=p.transit_t0,
-        mc_transit_slope=p.transit_slope,
+        **{f"mc_{f}": getattr(p, f) for f in MEASURED.values()},
+        horizontal_sigma=horizontal_sigma(dem, horizontal),
         comment=comment,
         **extra,
     )
