@@ -9,7 +9,9 @@ compile, after the first run on a machine).
 Then the cost per avalanche of the mixing models and the time in the flowing layer (issue 18:
 within 1.5x of perfect mixing without a layer time), the variants timed interleaved, repeat by
 repeat, so a busy machine slows them alike: partial (p = 0.5), tabulated (a 20 x 20 table of
-Eq. 9, the DEM's size), and perfect, partial and tabulated with t_s = 0.3 s + 10 s/m (w1 + w2).
+Eq. 9, the DEM's size), and perfect, partial and tabulated with t_s = 0.3 s + 10 s/m (w1 + w2); then
+tabulated with the cycles' model of the measured Monte Carlo (step line, kappa, noise, renewal start),
+without and with the step made over 1.69 s (booked at every output time it covers: dt_out = 0.12 s).
 
     python benchmarks/mc_throughput.py [--repeats 7] [--threads 2]
 """
@@ -68,6 +70,10 @@ def variants(table: str) -> dict[str, mc.MonteCarloParams]:
     tabulated = dict(mixing="tabulated", landing_table=table)
     cases = {"perfect": {}, "partial p 0.5": partial, "tabulated 20x20": tabulated, "perfect + layer": layer}
     cases.update({"partial + layer": {**partial, **layer}, "tabulated + layer": {**tabulated, **layer}})
+    # the workflow's measured Monte Carlo (issue 18): the cycles' step line, timing and step width, renewal start
+    cycles = dict(step_offset=0.007, step_slope=0.29, transit_kappa=44.0, transit_noise=0.41, start="renewal")
+    cases["tabulated, cycles"] = {**tabulated, **layer, **cycles}
+    cases["tabulated, cycles + width"] = {**tabulated, **layer, **cycles, "step_width": 1.69}
     return {name: dataclasses.replace(CASE, **kw) for name, kw in cases.items()}
 
 

@@ -259,16 +259,15 @@ def renewal_position(s, d, W, omega, law, step, timing, mode, p_mix, cdf, longes
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def book(acc, j, z, zn, dz, count):
-    """Add a particle's move from z to zn (dz = zn - z, as drawn) and ``count`` avalanches to bin j of the
-    difference array ``acc`` (n_times, 5): dz, zn^p - z^p (p = 2..4), count."""
+def book(acc, j, z, zn, dz):
+    """Add a particle's move from z to zn (dz = zn - z, as drawn) to bin j of the difference array ``acc``
+    (n_times, 5): dz and zn^p - z^p, p = 2..4 (column 4 counts the avalanches: the caller's)."""
     z2 = z * z
     zn2 = zn * zn
     acc[j, 0] += dz
     acc[j, 1] += zn2 - z2
     acc[j, 2] += zn2 * zn - z2 * z
     acc[j, 3] += zn2 * zn2 - z2 * z2
-    acc[j, 4] += count
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -287,12 +286,12 @@ def ramp(acc, z, dz, t_a, width, dt_out, n_times):
     z_at = z
     while j < n_times and j * dt_out < t_b:
         z_j = base + rate * (j * dt_out - t_a)
-        book(acc, j, z_at, z_j, z_j - z_at, 0.0)
+        book(acc, j, z_at, z_j, z_j - z_at)
         z_at = z_j
         j += 1
     z_end = base + dz
     if j < n_times:  # the first output time at or after t_b
-        book(acc, j, z_at, z_end, z_end - z_at, 0.0)
+        book(acc, j, z_at, z_end, z_end - z_at)
     middle = t_a + 0.5 * width
     if middle >= 0.0:
         jm = int(math.ceil(middle * inv_dt))
@@ -350,7 +349,9 @@ def _power_sums(
                         break
                     if t_book >= 0.0:  # a step booked before t = 0 (t_s < 0) precedes the observation
                         zn = z + dz
-                        book(acc_c, min(int(math.ceil(t_book * inv_dt)), n_times - 1), z, zn, dz, 1.0)
+                        j = min(int(math.ceil(t_book * inv_dt)), n_times - 1)
+                        book(acc_c, j, z, zn, dz)
+                        acc_c[j, 4] += 1.0
                         z = zn
                 period = landed
                 t += t_s
