@@ -201,13 +201,14 @@ def start_position(s, radius, d, W, omega, weights):
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def avalanche(s, w1, W, c0, c1, sigma, mode, p_mix, cdf):
+def avalanche(s, w1, W, c0, c1, sigma, mode, p_mix, cdf, offset=True):
     """One avalanche from A at w1: (s, w2, dz, extra, moved), the landing point (:func:`landing`), the
     axial step dz = c0 + c1 (w1 + w2) + extra, its collisional part extra = sigma (w1 + w2) xi (Eq. 7
-    with c0 = 0, c1 = tan alpha) and whether w2 was redrawn."""
+    with c0 = 0, c1 = tan alpha) and whether w2 was redrawn; ``offset`` False (a constant at the call,
+    where c0 = 0) leaves out the add of c0 (the same numbers)."""
     s, w2, moved = landing(s, w1, W, mode, p_mix, cdf)
     span = w1 + w2
-    dz = c0 + c1 * span
+    dz = c0 + c1 * span if offset else c1 * span
     extra = 0.0
     if sigma > 0.0:
         s, xi = normal(s)
@@ -217,19 +218,23 @@ def avalanche(s, w1, W, c0, c1, sigma, mode, p_mix, cdf):
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def cycle(s, w1, period, d, W, two_over_omega, step, timing, mode, p_mix, cdf):
+def cycle(s, w1, period, d, W, two_over_omega, step, timing, mode, p_mix, cdf, coupled=True):
     """The avalanche that ends a rigid arc of ``period`` [s] at A (w1): (s, w2, dz, t_s, landed), the landing
     point and axial step (:func:`avalanche`, ``step`` = (c0, c1, sigma)), the time in the layer
     t_s = t0 + slope (w1 + w2) + kappa extra + noise eta (``timing`` = (t0, slope, kappa, noise, width);
-    eta ~ N(0, 1) drawn only where noise > 0), :func:`floored`, and the landing arc T(w2) [s]."""
-    s, w2, dz, extra, moved = avalanche(s, w1, W, step[0], step[1], step[2], mode, p_mix, cdf)
+    eta ~ N(0, 1) drawn only where noise > 0), :func:`floored`, and the landing arc T(w2) [s].
+
+    ``coupled`` False (a constant at the call: the event loop's, where c0 = kappa = noise = 0) leaves out
+    those terms altogether: their branches alone made Eq. 7's loop 16-25 % slower (``benchmarks/mc_throughput.py``)."""
+    s, w2, dz, extra, moved = avalanche(s, w1, W, step[0], step[1], step[2], mode, p_mix, cdf, coupled)
     landed = two_over_omega * arc_half_angle(w2, d) if moved else period
     t_s = timing[0] + timing[1] * (w1 + w2)
-    if timing[2] != 0.0:
-        t_s += timing[2] * extra
-    if timing[3] > 0.0:
-        s, eta = normal(s)
-        t_s += timing[3] * eta
+    if coupled:
+        if timing[2] != 0.0:
+            t_s += timing[2] * extra
+        if timing[3] > 0.0:
+            s, eta = normal(s)
+            t_s += timing[3] * eta
     return s, w2, dz, floored(t_s, min(period, landed)), landed
 
 
@@ -300,6 +305,57 @@ def ramp(acc, z, dz, t_a, width, dt_out, n_times):
     return z_end
 
 
+@njit(cache=True, inline="always", error_model="numpy")
+def uses_cycles_model(step, timing):
+    """Whether a run uses the cycles' model beyond Eq. 7 with a layer time: an offset c0, a coupling kappa, a
+    noise or a step width (:func:`cycle`, :func:`ramp`)."""
+    return step[0] != 0.0 or timing[2] != 0.0 or timing[3] > 0.0 or timing[4] > 0.0
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def history(
+    acc, s, radius, d, W, step, timing, mode, p_mix, cdf, start_kind, start, longest, omega, dt_out, n_times, full
+):
+    """One particle's history from its stream state ``s``, its moves booked into the difference array ``acc``
+    (n_times, 5) (:func:`_power_sums`). ``full``: a constant at the call, :func:`uses_cycles_model`; False
+    compiles Eq. 7's loop without the cycles' terms (:func:`cycle`) and the step width's branch."""
+    t_last = (n_times - 1) * dt_out
+    inv_dt = 1.0 / dt_out
+    two_over_omega = 2.0 / omega
+    width = timing[4]
+    if start_kind == START_RENEWAL:  # the first avalanche is the one in progress
+        s, w1, t, period, w2, dz, t_s, landed = renewal_position(
+            s, d, W, omega, start, step, timing, mode, p_mix, cdf, longest
+        )
+    else:
+        s, w1, t, period = start_position(s, radius, d, W, omega, start)
+        s, w2, dz, t_s, landed = cycle(s, w1, period, d, W, two_over_omega, step, timing, mode, p_mix, cdf, full)
+    z = 0.0
+    t_free = -np.inf  # when the previous step's motion ended (a step width)
+    while True:  # until a step is booked after t_last (with t_s < 0 that may be one taking off later)
+        if full and width > 0.0:
+            t_a = max(t + 0.5 * (t_s - width), t_free)
+            if t_a > t_last:
+                break
+            t_free = t_a + width
+            z = ramp(acc, z, dz, t_a, width, dt_out, n_times)
+        else:
+            t_book = t + 0.5 * t_s
+            if t_book > t_last:
+                break
+            if t_book >= 0.0:  # a step booked before t = 0 (t_s < 0) precedes the observation
+                zn = z + dz
+                j = min(int(math.ceil(t_book * inv_dt)), n_times - 1)
+                book(acc, j, z, zn, dz)
+                acc[j, 4] += 1.0
+                z = zn
+        period = landed
+        t += t_s
+        t += period
+        w1 = w2
+        s, w2, dz, t_s, landed = cycle(s, w1, period, d, W, two_over_omega, step, timing, mode, p_mix, cdf, full)
+
+
 @njit(cache=True, parallel=True, error_model="numpy")
 def _power_sums(
     n_particles, seed, radius, d, W, step, timing, mode, p_mix, cdf, start_kind, start, longest, omega, dt_out, n_times
@@ -317,47 +373,52 @@ def _power_sums(
     ``start_kind``: the index of the start in :data:`~rotdisp.montecarlo.params.START`, ``start`` its
     table (:func:`start_weights`), ``longest`` the renewal start's bound on a cycle (:func:`longest_cycle`)."""
     acc = np.zeros((N_CHUNKS, n_times, 5))
-    t_last = (n_times - 1) * dt_out
-    inv_dt = 1.0 / dt_out
-    two_over_omega = 2.0 / omega
-    width = timing[4]
+    full = uses_cycles_model(step, timing)
     for c in prange(N_CHUNKS):
         lo = c * n_particles // N_CHUNKS
         hi = (c + 1) * n_particles // N_CHUNKS
         acc_c = acc[c]
         for i in range(lo, hi):
-            s = stream(seed, i)
-            if start_kind == START_RENEWAL:  # the first avalanche is the one in progress
-                s, w1, t, period, w2, dz, t_s, landed = renewal_position(
-                    s, d, W, omega, start, step, timing, mode, p_mix, cdf, longest
+            if full:
+                history(
+                    acc_c,
+                    stream(seed, i),
+                    radius,
+                    d,
+                    W,
+                    step,
+                    timing,
+                    mode,
+                    p_mix,
+                    cdf,
+                    start_kind,
+                    start,
+                    longest,
+                    omega,
+                    dt_out,
+                    n_times,
+                    True,
                 )
             else:
-                s, w1, t, period = start_position(s, radius, d, W, omega, start)
-                s, w2, dz, t_s, landed = cycle(s, w1, period, d, W, two_over_omega, step, timing, mode, p_mix, cdf)
-            z = 0.0
-            t_free = -np.inf  # when the previous step's motion ended (a step width)
-            while True:  # until a step is booked after t_last (with t_s < 0 that may be one taking off later)
-                if width > 0.0:
-                    t_a = max(t + 0.5 * (t_s - width), t_free)
-                    if t_a > t_last:
-                        break
-                    t_free = t_a + width
-                    z = ramp(acc_c, z, dz, t_a, width, dt_out, n_times)
-                else:
-                    t_book = t + 0.5 * t_s
-                    if t_book > t_last:
-                        break
-                    if t_book >= 0.0:  # a step booked before t = 0 (t_s < 0) precedes the observation
-                        zn = z + dz
-                        j = min(int(math.ceil(t_book * inv_dt)), n_times - 1)
-                        book(acc_c, j, z, zn, dz)
-                        acc_c[j, 4] += 1.0
-                        z = zn
-                period = landed
-                t += t_s
-                t += period
-                w1 = w2
-                s, w2, dz, t_s, landed = cycle(s, w1, period, d, W, two_over_omega, step, timing, mode, p_mix, cdf)
+                history(
+                    acc_c,
+                    stream(seed, i),
+                    radius,
+                    d,
+                    W,
+                    step,
+                    timing,
+                    mode,
+                    p_mix,
+                    cdf,
+                    start_kind,
+                    start,
+                    longest,
+                    omega,
+                    dt_out,
+                    n_times,
+                    False,
+                )
     out = np.zeros((n_times, 5))
     for c in range(N_CHUNKS):
         out += acc[c]

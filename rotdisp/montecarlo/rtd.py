@@ -76,11 +76,65 @@ from rotdisp import (
 )
 from rotdisp.io import provenance
 from rotdisp.montecarlo import theory
-from rotdisp.montecarlo.kernel import START_RENEWAL, cycle, kernel_inputs, renewal_position, start_position
+from rotdisp.montecarlo.kernel import (
+    START_RENEWAL,
+    cycle,
+    kernel_inputs,
+    renewal_position,
+    start_position,
+    uses_cycles_model,
+)
 from rotdisp.montecarlo.kiln import ResidenceParams
 from rotdisp.montecarlo.rng import stream
 from rotdisp.points.contract import RTD_PROFILES
 from rotdisp.validation import check_range
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def exit_history(
+    out, s, radius, d, W, step, timing, mode, p_mix, cdf, start_kind, start, longest, omega, lengths, t_max, full
+):
+    """One particle's first-passage times into its row ``out`` (K,) from its stream state ``s``
+    (:func:`exit_times`; ``full`` as :func:`~rotdisp.montecarlo.kernel.history` takes it)."""
+    n_len = lengths.size
+    two_over_omega = 2.0 / omega
+    width = timing[4]
+    if start_kind == START_RENEWAL:  # the first avalanche is the one in progress
+        s, w1, t, period, w2, dz, t_s, landed = renewal_position(
+            s, d, W, omega, start, step, timing, mode, p_mix, cdf, longest
+        )
+    else:
+        s, w1, t, period = start_position(s, radius, d, W, omega, start)
+        s, w2, dz, t_s, landed = cycle(s, w1, period, d, W, two_over_omega, step, timing, mode, p_mix, cdf, full)
+    z = 0.0
+    k = 0
+    t_free = -np.inf
+    while t <= t_max:
+        z_old = z
+        if full and width > 0.0:  # the step made at a uniform rate over [t_a, t_a + width], its part after t = 0
+            t_a = max(t + 0.5 * (t_s - width), t_free)
+            t_free = t_a + width
+            t_first = max(t_a, 0.0)
+            if t_free > 0.0:
+                z = z + dz * ((t_free - t_first) / width)
+            while k < n_len and z >= lengths[k]:
+                out[k] = t_first + width * ((lengths[k] - z_old) / dz)
+                k += 1
+        else:
+            if t + 0.5 * t_s >= 0.0:  # a step booked before t = 0 (t_s < 0) precedes the feed, as in the kernel
+                z = z + dz
+            while k < n_len and z >= lengths[k]:
+                # the avalanche at t lands at or beyond L_k: first passage, on the way through the layer
+                # (a cycle shorter than its arc, t_s < 0: at the step's booking time t + t_s / 2)
+                out[k] = t + t_s * ((lengths[k] - z_old) / dz) if t_s > 0.0 else t + 0.5 * t_s
+                k += 1
+        if k == n_len:
+            break
+        period = landed
+        t += t_s
+        t += period
+        w1 = w2
+        s, w2, dz, t_s, landed = cycle(s, w1, period, d, W, two_over_omega, step, timing, mode, p_mix, cdf, full)
 
 
 @njit(cache=True, parallel=True, error_model="numpy")
@@ -91,48 +145,49 @@ def exit_times(
     shape (N, K); +inf for a particle that has not passed by t_max (module docstring). The
     arguments from ``radius`` to ``omega`` are those of :func:`rotdisp.montecarlo.kernel._power_sums`
     (:func:`~rotdisp.montecarlo.kernel.kernel_inputs`)."""
-    n_len = lengths.size
-    out = np.full((n_particles, n_len), np.inf)
-    two_over_omega = 2.0 / omega
-    width = timing[4]
+    out = np.full((n_particles, lengths.size), np.inf)
+    full = uses_cycles_model(step, timing)
     for i in prange(n_particles):  # each particle its own stream and its own row: any thread count
-        s = stream(seed, i)
-        if start_kind == START_RENEWAL:  # the first avalanche is the one in progress
-            s, w1, t, period, w2, dz, t_s, landed = renewal_position(
-                s, d, W, omega, start, step, timing, mode, p_mix, cdf, longest
+        if full:
+            exit_history(
+                out[i],
+                stream(seed, i),
+                radius,
+                d,
+                W,
+                step,
+                timing,
+                mode,
+                p_mix,
+                cdf,
+                start_kind,
+                start,
+                longest,
+                omega,
+                lengths,
+                t_max,
+                True,
             )
         else:
-            s, w1, t, period = start_position(s, radius, d, W, omega, start)
-            s, w2, dz, t_s, landed = cycle(s, w1, period, d, W, two_over_omega, step, timing, mode, p_mix, cdf)
-        z = 0.0
-        k = 0
-        t_free = -np.inf
-        while t <= t_max:
-            z_old = z
-            if width > 0.0:  # the step made at a uniform rate over [t_a, t_a + width], its part after t = 0
-                t_a = max(t + 0.5 * (t_s - width), t_free)
-                t_free = t_a + width
-                t_first = max(t_a, 0.0)
-                if t_free > 0.0:
-                    z = z + dz * ((t_free - t_first) / width)
-                while k < n_len and z >= lengths[k]:
-                    out[i, k] = t_first + width * ((lengths[k] - z_old) / dz)
-                    k += 1
-            else:
-                if t + 0.5 * t_s >= 0.0:  # a step booked before t = 0 (t_s < 0) precedes the feed, as in the kernel
-                    z = z + dz
-                while k < n_len and z >= lengths[k]:
-                    # the avalanche at t lands at or beyond L_k: first passage, on the way through the layer
-                    # (a cycle shorter than its arc, t_s < 0: at the step's booking time t + t_s / 2)
-                    out[i, k] = t + t_s * ((lengths[k] - z_old) / dz) if t_s > 0.0 else t + 0.5 * t_s
-                    k += 1
-            if k == n_len:
-                break
-            period = landed
-            t += t_s
-            t += period
-            w1 = w2
-            s, w2, dz, t_s, landed = cycle(s, w1, period, d, W, two_over_omega, step, timing, mode, p_mix, cdf)
+            exit_history(
+                out[i],
+                stream(seed, i),
+                radius,
+                d,
+                W,
+                step,
+                timing,
+                mode,
+                p_mix,
+                cdf,
+                start_kind,
+                start,
+                longest,
+                omega,
+                lengths,
+                t_max,
+                False,
+            )
     return out
 
 
