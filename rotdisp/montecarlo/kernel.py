@@ -317,8 +317,9 @@ def history(
     acc, s, radius, d, W, step, timing, mode, p_mix, cdf, start_kind, start, longest, omega, dt_out, n_times, full
 ):
     """One particle's history from its stream state ``s``, its moves booked into the difference array ``acc``
-    (n_times, 5) (:func:`_power_sums`). ``full``: a constant at the call, :func:`uses_cycles_model`; False
-    compiles Eq. 7's loop without the cycles' terms (:func:`cycle`) and the step width's branch."""
+    (n_times, 5) (the RMSD kernel's loop over particles). ``full``: a constant at the call,
+    :func:`uses_cycles_model`; False compiles Eq. 7's loop without the cycles' terms (:func:`cycle`) and the
+    step width's branch."""
     t_last = (n_times - 1) * dt_out
     inv_dt = 1.0 / dt_out
     two_over_omega = 2.0 / omega

@@ -143,7 +143,7 @@ def exit_times(
 ):
     """First-passage times [s] of z through each of ``lengths`` (ascending) for every particle,
     shape (N, K); +inf for a particle that has not passed by t_max (module docstring). The
-    arguments from ``radius`` to ``omega`` are those of :func:`rotdisp.montecarlo.kernel._power_sums`
+    arguments from ``radius`` to ``omega`` are those of the RMSD kernel
     (:func:`~rotdisp.montecarlo.kernel.kernel_inputs`)."""
     out = np.full((n_particles, lengths.size), np.inf)
     full = uses_cycles_model(step, timing)
