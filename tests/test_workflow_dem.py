@@ -114,8 +114,20 @@ def test_the_cube_has_the_dem_variables_on_the_dem_axes(rmsd):
     rows = rmsd["landing_density"].sel(at).dropna("w1_frac", how="all")
     np.testing.assert_allclose(rows.sum("w2_frac") / 20, 1.0, rtol=1e-9)  # each row a density over w2/W
     # the cycles through the bed (rotdisp.dem.cycles), on the DEM's axes and their own
-    for name in ("cycles_dem", "cycle_time_dem", "cycle_corr_dem", "cycle_excess_t0_dem", "sigma_cycle_dem"):
+    cycle_model = ("cycle_step_intercept_dem", "cycle_step_slope_dem", "cycle_step_spread_dem")
+    cycle_model += ("cycle_timing_kappa_dem", "cycle_timing_noise_dem", "cycle_rise_time_dem", "cycle_step_width_dem")
+    for name in (
+        "cycles_dem",
+        "cycle_time_dem",
+        "cycle_corr_dem",
+        "cycle_excess_t0_dem",
+        "sigma_cycle_dem",
+        *cycle_model,
+    ):
         assert rmsd[name].dims == ("fill", "beta", "length") and rmsd[name].attrs["units"], name
+    # the measured Monte Carlo's step width is the cycles' rise / 0.8 (finite where the record holds cycles)
+    width = rmsd["cycle_step_width_dem"].sel(at)
+    assert float(width) == float(rmsd["cycle_rise_time_dem"].sel(at)) / 0.8 and float(width) > 0
     assert rmsd["cycle_landing_density"].dims == ("fill", "beta", "length", "w1_frac", "w2_frac")
     assert rmsd["cycle_corr_by_hysteresis_dem"].dims == ("fill", "beta", "length", "cycle_hysteresis")
     assert rmsd["cycle_hysteresis"].attrs["units"] == "rad"
