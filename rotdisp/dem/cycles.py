@@ -46,6 +46,19 @@ m = sum L dz / sum L^2 (the model: tan alpha of Eq. 6), sigma = the weighted spr
 about it, and the axial velocity the cycles carry, <dz_k> / <dt_k> [m/s]. The correlation and the
 mean cycle time are also given at eps / 2 and 2 eps (``*_by_hysteresis_dem``).
 
+The cycles' model of the measured Monte Carlo (:mod:`rotdisp.sweep.calibrate`, issue 18):
+
+- the step line dz_k = c0 + c1 L_k by least squares, with its standard errors, and the spread of its residual
+  r_k per chord, sqrt(sum r^2 / sum L^2) [1] (Eq. 7: c0 = 0, c1 = tan alpha);
+- the timing: e_k, the residual of the t_x line, regressed through 0 on r_k, kappa = sum r e / sum r^2
+  [s/m] (a step longer than its line takes longer), and the sd of the rest, sqrt((sum e^2 - kappa^2
+  sum r^2) / n) [s];
+- the rise: per cycle with |dz_k| > RISE_MIN_STEP, the time z - z_k takes from 10 % to 90 % of dz_k along
+  the recorded path between the two crossings (the first crossing of each level, linear between frames);
+  the median over the cycles (a histogram of RISE_BIN) and the width of the uniform ramp with that rise,
+  median / 0.8 [s]. Each particle's path since its last crossing is kept for up to RISE_REVOLUTIONS
+  revolutions of frames (memory 8 M N bytes, M frames per revolution; a longer cycle is not measured).
+
 The frames are read in slabs (memory O(N x slab)); one compiled pass carries each particle's last
 frame and last crossing from slab to slab, so the results do not depend on the slab size.
 """
