@@ -56,8 +56,26 @@ of half-chord w with density pi(w) T(w), at a uniform phase along it
 (:mod:`rotdisp.montecarlo.landing`). Without it, a tabulated run begins with a transient in which
 the particles started where the chain never lands make short, slow cycles
 (docs/validation.md, "The cycles through the bed").
-Closed forms (fill 0.5, every mixing model but tabulated, a constant layer time; long times):
-:mod:`rotdisp.montecarlo.theory`.
+The cycles' model (issue 18: what the DEM's cycles measure, :mod:`rotdisp.dem.cycles`). Three
+generalisations, each off by default (Eq. 7's numbers, bit for bit):
+
+- the step line: Delta z = c0 + c1 (w1 + w2) + sigma (w1 + w2) xi       [m]; c0 (``step_offset``) [m],
+  c1 (``step_slope``, default tan alpha) [1];
+- the layer time's scatter: t_s = t0 + slope (w1 + w2) + kappa sigma (w1 + w2) xi + noise eta, with the
+  same xi as the step (``transit_kappa`` [s/m]: a longer step takes longer) and eta ~ N(0, 1) independent
+  (``transit_noise`` [s]), floored as above;
+- the step's motion: made at a uniform rate over ``step_width`` w [s] centred on the middle of t_s,
+  z(t) = z + Delta z clip((t - t_mid) / w + 1/2, 0, 1), booked at every output time it covers, and started
+  no earlier than the particle's previous step ended (a DEM particle makes its step over about 1.3 s).
+
+and a start in the equilibrium renewal state (``start = "renewal"``, mixing tabulated): a cycle (the layer
+from w1, then the rigid arc of w2) is drawn with probability proportional to pi(w1) P(w2 | w1) (t_s + T(w2))
+(pi the landing chain's stationary law) and the particle a uniform time into it, so that the run is
+stationary from t = 0 on, the flowing layer included (<z(t)> = v t exactly; the ``stationary`` start puts
+nobody in the layer at t = 0).
+
+Closed forms (fill 0.5, every mixing model but tabulated, a constant layer time, with the step line, a
+noisy layer time or a step width; long times): :mod:`rotdisp.montecarlo.theory`.
 
 Outputs on the grid t_j = j dt_out, j = 0 .. M (t_M <= t_end), with z(t) right-continuous
 (an avalanche at t_j counts at t_j):
