@@ -75,7 +75,7 @@ Fill 0.5, the cycles' model (:mod:`rotdisp.montecarlo`)
     The step line c0 + c1 s_k + sigma s_k xi_k shifts every step by c0: Var S_m keeps a = c1 and the
     mean step is c = c0 + 4 c1 R / 3. A noisy constant layer time t0 + noise eta_k (independent of the
     w's) books the k-th step at a normal of sd noise sqrt(k - 3/4) about u tau + t0 / 2 + (k - 1)(tau + t0),
-    so P(m >= k) is the clip above averaged over it (:func:`_noisy_survival`; exact while a step out of
+    so P(m >= k) is the clip above averaged over it (``_noisy_survival``; exact while a step out of
     order or before t = 0 is negligible, t0 >= 6 noise). A step made over w about the middle of a constant
     t0 >= w is the share phi_k = clip((t - b_k) / w + 1/2, 0, 1) of it by t, and the law of total
     variance over the start's phase u gives <z> and RMSD (:func:`half_fill_ramp`).
