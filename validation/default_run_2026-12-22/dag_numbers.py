@@ -9,11 +9,15 @@ DEM's window inside rmsd_dem +- 2 rmsd_dem_err; p_fit and the correlations of th
 """
 
 import sys
+from pathlib import Path
 
 import numpy as np
 import xarray as xr
 
 from rotdisp.cube.oscillation import oscillation_period
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "cycles"))
+from inputs import agreement  # the band fraction of validation/cycles
 
 TIMES = (5.04, 10.08, 20.16)
 
@@ -36,7 +40,7 @@ def main(path: str) -> None:
         curves = {v: d[v].values[ok] for v in ("rmsd_mc_measured", "rmsd_mc_p_fit")}
         curves["rmsd_mc_matched (perfect)"] = d.rmsd_mc_matched.sel(mixing="perfect").values[ok]
         for name, y in curves.items():
-            print(f"   {name}: {describe(t, y, rps)}, inside +-2 s.e. {np.mean(np.abs(y - dem) <= 2 * err):.2f}")
+            print(f"   {name}: {describe(t, y, rps)}, inside +-2 s.e. {agreement(t, y, dem, err)[0]:.2f}")
         print(
             f"   p_fit {float(d.p_fit):.3f} +- {float(d.p_fit_err):.3f}; cycle_corr_dem {float(d.cycle_corr_dem):.3f};"
             f" passage_corr_dem {float(d.passage_corr_dem):.3f}"
