@@ -238,7 +238,7 @@ def cycle(s, w1, period, d, W, two_over_omega, step, timing, mode, p_mix, cdf, c
     return s, w2, dz, floored(t_s, min(period, landed)), landed
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def renewal_position(s, d, W, omega, law, step, timing, mode, p_mix, cdf, longest):
     """A particle's start in the landing chain's equilibrium renewal state (``start = "renewal"``):
     (s, w1, t, T(w1), w2, dz, t_s, T(w2)), the avalanche in progress from w1 to w2 that took off at t <= 0.
@@ -312,7 +312,7 @@ def uses_cycles_model(step, timing):
     return step[0] != 0.0 or timing[2] != 0.0 or timing[3] > 0.0 or timing[4] > 0.0
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def history(
     acc, s, radius, d, W, step, timing, mode, p_mix, cdf, start_kind, start, longest, omega, dt_out, n_times, full
 ):
@@ -324,16 +324,21 @@ def history(
     inv_dt = 1.0 / dt_out
     two_over_omega = 2.0 / omega
     width = timing[4]
-    if start_kind == START_RENEWAL:  # the first avalanche is the one in progress
+    pending = start_kind == START_RENEWAL
+    w2 = dz = t_s = landed = 0.0
+    if pending:  # the first avalanche is the one in progress
         s, w1, t, period, w2, dz, t_s, landed = renewal_position(
             s, d, W, omega, start, step, timing, mode, p_mix, cdf, longest
         )
     else:
         s, w1, t, period = start_position(s, radius, d, W, omega, start)
-        s, w2, dz, t_s, landed = cycle(s, w1, period, d, W, two_over_omega, step, timing, mode, p_mix, cdf, full)
     z = 0.0
     t_free = -np.inf  # when the previous step's motion ended (a step width)
     while True:  # until a step is booked after t_last (with t_s < 0 that may be one taking off later)
+        if pending:
+            pending = False
+        else:
+            s, w2, dz, t_s, landed = cycle(s, w1, period, d, W, two_over_omega, step, timing, mode, p_mix, cdf, full)
         if full and width > 0.0:
             t_a = max(t + 0.5 * (t_s - width), t_free)
             if t_a > t_last:
@@ -354,7 +359,6 @@ def history(
         t += t_s
         t += period
         w1 = w2
-        s, w2, dz, t_s, landed = cycle(s, w1, period, d, W, two_over_omega, step, timing, mode, p_mix, cdf, full)
 
 
 @njit(cache=True, parallel=True, error_model="numpy")

@@ -90,7 +90,7 @@ from rotdisp.points.contract import RTD_PROFILES
 from rotdisp.validation import check_range
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def exit_history(
     out, s, radius, d, W, step, timing, mode, p_mix, cdf, start_kind, start, longest, omega, lengths, t_max, full
 ):
@@ -99,17 +99,22 @@ def exit_history(
     n_len = lengths.size
     two_over_omega = 2.0 / omega
     width = timing[4]
-    if start_kind == START_RENEWAL:  # the first avalanche is the one in progress
+    pending = start_kind == START_RENEWAL
+    w2 = dz = t_s = landed = 0.0
+    if pending:  # the first avalanche is the one in progress
         s, w1, t, period, w2, dz, t_s, landed = renewal_position(
             s, d, W, omega, start, step, timing, mode, p_mix, cdf, longest
         )
     else:
         s, w1, t, period = start_position(s, radius, d, W, omega, start)
-        s, w2, dz, t_s, landed = cycle(s, w1, period, d, W, two_over_omega, step, timing, mode, p_mix, cdf, full)
     z = 0.0
     k = 0
     t_free = -np.inf
     while t <= t_max:
+        if pending:
+            pending = False
+        else:
+            s, w2, dz, t_s, landed = cycle(s, w1, period, d, W, two_over_omega, step, timing, mode, p_mix, cdf, full)
         z_old = z
         if full and width > 0.0:  # the step made at a uniform rate over [t_a, t_a + width], its part after t = 0
             t_a = max(t + 0.5 * (t_s - width), t_free)
@@ -134,7 +139,6 @@ def exit_history(
         t += t_s
         t += period
         w1 = w2
-        s, w2, dz, t_s, landed = cycle(s, w1, period, d, W, two_over_omega, step, timing, mode, p_mix, cdf, full)
 
 
 @njit(cache=True, parallel=True, error_model="numpy")
