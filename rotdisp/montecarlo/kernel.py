@@ -313,13 +313,12 @@ def uses_cycles_model(step, timing):
 
 
 @njit(cache=True, error_model="numpy")
-def history(
-    acc, s, radius, d, W, step, timing, mode, p_mix, cdf, start_kind, start, longest, omega, dt_out, n_times, full
-):
+def history(acc, s, inputs, full):
     """One particle's history from its stream state ``s``, its moves booked into the difference array ``acc``
-    (n_times, 5) (the RMSD kernel's loop over particles). ``full``: a constant at the call,
-    :func:`uses_cycles_model`; False compiles Eq. 7's loop without the cycles' terms (:func:`cycle`) and the
-    step width's branch."""
+    (n_times, 5); ``inputs`` are the RMSD kernel's arguments from ``radius`` on. ``full``: a constant at
+    the call, :func:`uses_cycles_model`; False compiles Eq. 7's loop without the cycles' terms
+    (:func:`cycle`) and the step width's branch."""
+    radius, d, W, step, timing, mode, p_mix, cdf, start_kind, start, longest, omega, dt_out, n_times = inputs
     t_last = (n_times - 1) * dt_out
     inv_dt = 1.0 / dt_out
     two_over_omega = 2.0 / omega
@@ -383,47 +382,12 @@ def _power_sums(
         lo = c * n_particles // N_CHUNKS
         hi = (c + 1) * n_particles // N_CHUNKS
         acc_c = acc[c]
+        inputs = (radius, d, W, step, timing, mode, p_mix, cdf, start_kind, start, longest, omega, dt_out, n_times)
         for i in range(lo, hi):
             if full:
-                history(
-                    acc_c,
-                    stream(seed, i),
-                    radius,
-                    d,
-                    W,
-                    step,
-                    timing,
-                    mode,
-                    p_mix,
-                    cdf,
-                    start_kind,
-                    start,
-                    longest,
-                    omega,
-                    dt_out,
-                    n_times,
-                    True,
-                )
+                history(acc_c, stream(seed, i), inputs, True)
             else:
-                history(
-                    acc_c,
-                    stream(seed, i),
-                    radius,
-                    d,
-                    W,
-                    step,
-                    timing,
-                    mode,
-                    p_mix,
-                    cdf,
-                    start_kind,
-                    start,
-                    longest,
-                    omega,
-                    dt_out,
-                    n_times,
-                    False,
-                )
+                history(acc_c, stream(seed, i), inputs, False)
     out = np.zeros((n_times, 5))
     for c in range(N_CHUNKS):
         out += acc[c]

@@ -84,7 +84,7 @@ class MonteCarloParams:
     transit_slope : float
         growth of the time in the layer with w1 + w2 [s/m]; may be negative (a DEM's faster long
         passages). t_s itself may be negative (a cycle shorter than its rigid arc: the DEM's cycles);
-        it is floored at -min(T(w1), T(w2)) / 2 (:func:`rotdisp.montecarlo.kernel.layer_time`)
+        it is floored at -min(T(w1), T(w2)) / 2 (:func:`rotdisp.montecarlo.kernel.floored`)
     landing_variable : str
         the table's variable in landing_table (mixing tabulated)
     start : str

@@ -91,11 +91,11 @@ from rotdisp.validation import check_range
 
 
 @njit(cache=True, error_model="numpy")
-def exit_history(
-    out, s, radius, d, W, step, timing, mode, p_mix, cdf, start_kind, start, longest, omega, lengths, t_max, full
-):
-    """One particle's first-passage times into its row ``out`` (K,) from its stream state ``s``
-    (:func:`exit_times`; ``full`` as :func:`~rotdisp.montecarlo.kernel.history` takes it)."""
+def exit_history(out, s, inputs, full):
+    """One particle's first-passage times into its row ``out`` (K,) from its stream state ``s``; ``inputs``
+    are :func:`exit_times`' arguments from ``radius`` on (``full`` as :func:`~rotdisp.montecarlo.kernel.history`
+    takes it)."""
+    radius, d, W, step, timing, mode, p_mix, cdf, start_kind, start, longest, omega, lengths, t_max = inputs
     n_len = lengths.size
     two_over_omega = 2.0 / omega
     width = timing[4]
@@ -152,46 +152,11 @@ def exit_times(
     out = np.full((n_particles, lengths.size), np.inf)
     full = uses_cycles_model(step, timing)
     for i in prange(n_particles):  # each particle its own stream and its own row: any thread count
+        inputs = (radius, d, W, step, timing, mode, p_mix, cdf, start_kind, start, longest, omega, lengths, t_max)
         if full:
-            exit_history(
-                out[i],
-                stream(seed, i),
-                radius,
-                d,
-                W,
-                step,
-                timing,
-                mode,
-                p_mix,
-                cdf,
-                start_kind,
-                start,
-                longest,
-                omega,
-                lengths,
-                t_max,
-                True,
-            )
+            exit_history(out[i], stream(seed, i), inputs, True)
         else:
-            exit_history(
-                out[i],
-                stream(seed, i),
-                radius,
-                d,
-                W,
-                step,
-                timing,
-                mode,
-                p_mix,
-                cdf,
-                start_kind,
-                start,
-                longest,
-                omega,
-                lengths,
-                t_max,
-                False,
-            )
+            exit_history(out[i], stream(seed, i), inputs, False)
     return out
 
 
